@@ -1,0 +1,174 @@
+"""Command-line interface: ``oddit simulate`` and ``oddit dataset``.
+
+Degrees appear only here (rudder angles, actuator-fault angles); everything
+is converted to SI and radians at this edge.  Bad input exits with code 2
+and a one-line message naming the option and what would be valid.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import ConfigError, DataError, OdditError
+
+log = logging.getLogger("oddit")
+
+MAGNITUDE_HELP = ("disturbance magnitude: sensor noise sigma [m] (paper 2..8), actuator fault rudder angle "
+                  "[deg] (paper 40/45/50), current speed in the window [m/s] (paper 0.65)")
+
+
+def _parse_initial(text: str | None) -> dict[str, float]:
+    if not text:
+        return {}
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ConfigError(f"--initial expects name=value pairs like u=1.5,z=10 (SI, rad); got {item!r}") from None
+    return out
+
+
+def _read_table(path: str):
+    import pandas as pd
+
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"file not found: {path}")
+    try:
+        return pd.read_parquet(p) if p.suffix == ".parquet" else pd.read_csv(p)
+    except Exception as e:  # noqa: BLE001 - any reader failure is a data error for the user
+        raise DataError(f"cannot read {path}: {e}") from None
+
+
+def _write_table(df, path: str) -> None:
+    p = Path(path)
+    if p.suffix not in (".csv", ".parquet"):
+        raise ConfigError(f"--out must end in .csv or .parquet; got {path!r}")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + ".part")
+    if p.suffix == ".parquet":
+        df.to_parquet(tmp, index=False)
+    else:
+        df.to_csv(tmp, index=False)
+    tmp.replace(p)
+
+
+def cmd_simulate(a: argparse.Namespace) -> int:
+    from .scenario import Disturbance, Scenario
+    from .simulate import simulate, simulate_open_loop
+    from .vessels import get_vessel
+
+    v = get_vessel(a.vessel)
+    initial = _parse_initial(a.initial)
+    if a.duration is not None and not a.duration > 0:
+        raise ConfigError(f"--duration must be positive seconds; got {a.duration}")
+    if a.controls:
+        if a.disturbance != "none":
+            raise ConfigError("--controls (open loop) cannot be combined with --disturbance; drop one")
+        df = simulate_open_loop(v.name, _read_table(a.controls), initial=initial, duration=a.duration,
+                                Vc=a.current or 0.0, beta_c=math.radians(a.current_dir))
+    else:
+        if a.maneuver is None:
+            raise ConfigError(f"--maneuver is required without --controls; {v.name} supports "
+                              f"{', '.join(v.maneuvers)}")
+        mag = a.magnitude
+        if a.disturbance != "none" and mag is None:
+            mag = {"sensor": 5.0, "actuator": 45.0, "current": 0.65}[a.disturbance]
+        if a.disturbance == "actuator":
+            mag = math.radians(mag)
+        dist = Disturbance(a.disturbance, mag or 0.0, onset=a.onset)
+        kw = {}
+        if a.rudder is not None:
+            kw["zigzag_delta"] = math.radians(a.rudder)
+        if a.switch is not None:
+            kw["zigzag_psi_sw"] = math.radians(a.switch)
+        if (a.rudder is not None or a.switch is not None) and a.maneuver != "zigzag":
+            raise ConfigError("--rudder/--switch set a zigzag; use --maneuver zigzag")
+        if a.current is not None:
+            kw["Vc"] = a.current
+        sc = Scenario(v.name, a.maneuver, duration=a.duration or 3600.0, initial=initial,
+                      beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, **kw)
+        df = simulate([sc])
+    _write_table(df, a.out)
+    print(f"wrote {len(df)} rows ({df['t'].iloc[-1]:.0f} s) to {a.out}")
+    return 0
+
+
+def cmd_dataset(a: argparse.Namespace) -> int:
+    from .scenario import make_plan
+    from .simulate import simulate
+
+    plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for part, scs in (("train", plan.train), ("test", plan.test)):
+        df = simulate(scs)
+        _write_table(df, str(out / f"{part}.parquet"))
+        print(f"{part}: {len(scs)} missions, {len(df)} rows")
+    manifest = {"format": 1, "plan": plan.name, "vessel": plan.vessel, "seed": a.seed, "oddit": __version__,
+                "train": [s.to_dict() for s in plan.train], "test": [s.to_dict() for s in plan.test]}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
+    print(f"wrote {out}/train.parquet, test.parquet, manifest.json")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .vessels import VESSELS
+
+    p = argparse.ArgumentParser(prog="oddit", description="Digital-twin OOD detection for autonomous vessels.")
+    p.add_argument("--version", action="version", version=f"oddit {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("simulate", help="simulate one mission (closed loop, or open loop with --controls)",
+                       description="Simulate one mission and write it as CSV or Parquet (SI units, rad, rpm).")
+    s.add_argument("--vessel", required=True, choices=sorted(VESSELS))
+    s.add_argument("--maneuver", choices=["waypoint", "zigzag"], help="required unless --controls is given")
+    s.add_argument("--rudder", type=float, metavar="DEG", help="zigzag rudder angle delta [deg] (default 20)")
+    s.add_argument("--switch", type=float, metavar="DEG", help="zigzag switching heading psi [deg] (default = rudder)")
+    s.add_argument("--disturbance", default="none", choices=["none", "sensor", "actuator", "current"])
+    s.add_argument("--magnitude", type=float, help=MAGNITUDE_HELP)
+    s.add_argument("--onset", type=float, metavar="S", help="disturbance onset [s] (default: drawn from --seed)")
+    s.add_argument("--current", type=float, metavar="M_S", help="normal current speed [m/s] (default 0.5 where supported)")
+    s.add_argument("--current-dir", type=float, default=30.0, metavar="DEG", help="current direction [deg] (default 30)")
+    s.add_argument("--controls", metavar="FILE", help="open loop: CSV/Parquet with t [s] and the vessel's control "
+                   "columns (rad, rpm), held between rows")
+    s.add_argument("--initial", metavar="K=V,...", help="initial values, e.g. u=1.5,z=10 (SI, rad)")
+    s.add_argument("--duration", type=float, metavar="S", help="time limit [s] (default 3600; open loop: end of file)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True, metavar="FILE", help="output .csv or .parquet")
+    s.set_defaults(func=cmd_simulate)
+
+    d = sub.add_parser("dataset", help="simulate a paper data plan (train and test missions)",
+                       description="Write DIR/train.parquet, DIR/test.parquet and DIR/manifest.json.")
+    d.add_argument("--plan", required=True, choices=["rq1", "rq2", "rq3"])
+    d.add_argument("--vessel", required=True, choices=sorted(VESSELS))
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--n-train", type=int, default=20, help="normal training paths (rq1/rq3, default 20)")
+    d.add_argument("--n-test", type=int, default=10, help="test paths (rq1/rq3, default 10)")
+    d.add_argument("--out", required=True, metavar="DIR")
+    d.set_defaults(func=cmd_dataset)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except OdditError as e:
+        parser.exit(2, f"oddit {args.command}: error: {e}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,316 @@
+"""Closed-loop controllers per vessel and manoeuvre, composed from ``oddit.guidance``.
+
+Each pilot is a Numba kernel with one signature::
+
+    pilot(t, y, pos_meas, cs, cp, wps, n_wp, h, u)
+
+``y`` holds the vessel's canonical outputs (true states), ``pos_meas`` the
+positions the guidance sees (x, y, z with sensor noise), ``cs`` the pilot's
+own state (mutated; ``cs[0]`` the active leg, ``cs[1]`` 1 once the last
+waypoint is reached), ``cp`` its parameters and ``u`` receives the commands
+in the vessel's ``controls`` order.  Gains follow the MSS SIM scripts
+(reference/vessels.md section 6); deviations are listed in ``docs/simulator.md``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+from numba import njit
+
+from . import guidance as g
+from .errors import ConfigError
+from .vessels import container, mariner, npsauv, otter, remus100
+from .vessels._kinematics import sat, ssa
+
+__all__ = ["Pilot", "PILOTS", "get_pilot"]
+
+CS_LEG, CS_DONE = 0, 1
+INTEGRATE_BELOW = np.deg2rad(10.0)  # heading/course integrators (Mariner, AUVs) run only inside this error [rad]
+
+
+def _idx(vessel, name: str) -> int:
+    return vessel.outputs.index(name)
+
+
+# ---------------------------------------------------------------- Mariner
+# LOS course autopilot (SIMmariner, ControlFlag 2). MSS estimates the course with
+# an EKF on positions; here course and course rate come from the log (psi + beta, r).
+_M_X, _M_Y, _M_U, _M_V, _M_R, _M_PSI = (_idx(mariner.MARINER, c) for c in ("x", "y", "u", "v", "r", "psi"))
+M_T, M_K, M_WN = 107.3, 0.185, 0.05          # Nomoto time constant [s], gain [1/s], bandwidth [rad/s]
+M_KP = (M_T / M_K) * M_WN**2                  # [-]
+M_TD = M_T / (M_K * M_KP) * (2 * M_WN - 1 / M_T)  # [s]
+M_TI = 10 / M_WN                              # [s]
+M_DELTA_MAX = np.deg2rad(40.0)                # autopilot command limit [rad]
+M_OMEGA_MAX = np.deg2rad(1.0)                 # course-rate limit [rad/s]
+
+
+@njit(cache=True)
+def mariner_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """cp = [Delta_h, R_switch, K_f]; cs = [leg, done, chi_d, omega_chi_d, e_int, delta_c]."""
+    Delta_h, R_switch, K_f = cp[0], cp[1], cp[2]
+    chi_hat = y[_M_PSI] + np.arctan2(y[_M_V], y[_M_U])
+    omega_hat = y[_M_R]
+    pi_h, y_e, leg = g.path_2d(pm[0], pm[1], wps, n_wp, int(cs[0]), R_switch)
+    cs[0] = leg
+    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
+    chi_d, omega_d = g.los_observer(cs[2], cs[3], g.los_course(pi_h, y_e, Delta_h), h, K_f)
+    omega_d = sat(omega_d, M_OMEGA_MAX)
+    e = ssa(chi_hat - chi_d)
+    delta_pid = omega_d / M_K - M_KP * (e + M_TD * (omega_hat - omega_d) + cs[4] / M_TI)
+    u[0] = sat(cs[5], M_DELTA_MAX)
+    cs[2], cs[3] = chi_d, omega_d
+    if abs(e) < INTEGRATE_BELOW:               # anti-windup (not in MSS): integrate near the set-point
+        cs[4] += h * e
+    cs[5] += h * (delta_pid - cs[5]) / 1.0        # 1 s command filter
+
+
+# ---------------------------------------------------------------- zigzag (3 ships)
+@njit(cache=True)
+def _zigzag(t, psi, r, cs, cp):
+    """cp[0:4] = [delta, psi_sw, t_exec, psi0]; cs[2] = current command."""
+    cs[2] = g.zigzag_command(t, psi - cp[3], r, cs[2], cp[0], cp[1], cp[2])
+    return cs[2]
+
+
+_MZ_R, _MZ_PSI = _idx(mariner.MARINER, "r"), _idx(mariner.MARINER, "psi")
+
+
+@njit(cache=True)
+def mariner_zigzag(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """cp = [delta, psi_sw, t_exec, psi0]; cs = [0, 0, command]."""
+    u[0] = _zigzag(t, y[_MZ_PSI], y[_MZ_R], cs, cp)
+
+
+_C_R, _C_PSI = _idx(container.CONTAINER, "r"), _idx(container.CONTAINER, "psi")
+
+
+@njit(cache=True)
+def container_zigzag(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """cp = [delta, psi_sw, t_exec, psi0, n_c]; cs = [0, 0, command]."""
+    u[0] = _zigzag(t, y[_C_PSI], y[_C_R], cs, cp)
+    u[1] = cp[4]
+
+
+# ---------------------------------------------------------------- Remus 100
+_R = {c: _idx(remus100.REMUS100, c) for c in ("z", "u", "w", "q", "r", "theta", "psi")}
+_R_Z, _R_W, _R_Q, _R_R, _R_TH, _R_PSI = _R["z"], _R["w"], _R["q"], _R["r"], _R["theta"], _R["psi"]
+R_M55 = (remus100.MRB + remus100.MA)[4, 4]   # pitch inertia incl. added mass [kg m^2]
+R_W_THETA = 0.8                               # pitch bandwidth [rad/s]
+R_KP_TH = R_M55 * R_W_THETA**2                # pitch PID gains (SIMremus100, HEAD)
+R_KD_TH = R_M55 * 2 * 0.8 * R_W_THETA
+R_KI_TH = R_KP_TH * R_W_THETA / 10
+R_K_YAW, R_T_YAW = 5 / 20, 1.0               # Nomoto gain [1/s] and time constant [s]
+R_K_SIGMA, R_PHI_B = 0.05, 0.1               # SMC switching gain and boundary layer
+R_R_MAX = np.deg2rad(5.0)                    # yaw-rate reference limit [rad/s]
+R_DELTA_MAX = remus100.DELTA_MAX
+R_KP_Z, R_T_Z = 0.1, 100.0                    # depth-hold PI for zigzag [rad/m, s]
+R_THETA_MAX = np.deg2rad(30.0)
+
+
+@njit(cache=True)
+def _remus_pitch(theta, q, theta_d, theta_int):
+    """Pitch PID in MSS's book sign; returns the stern-plane command in the model sign [rad]."""
+    ds_book = sat(-R_KP_TH * ssa(theta - theta_d) - R_KD_TH * q - R_KI_TH * theta_int, R_DELTA_MAX)
+    return -ds_book
+
+
+@njit(cache=True)
+def remus_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """ALOS3D + LOS observers + integral SMC heading + pitch PID (SIMremus100, mode 4).
+
+    cp = [Delta_h, Delta_v, gamma_h, gamma_v, M_theta, R_switch, K_f, n_d]
+    cs = [leg, done, alpha_hat, beta_hat, theta_d, q_d, psi_d, r_d, theta_int, psi_int]
+    """
+    psi, r, theta, q = y[_R_PSI], y[_R_R], y[_R_TH], y[_R_Q]
+    delta_r = sat(g.integral_smc_heading(psi, r, cs[6], cs[7], 0.0, cs[9], 0.0, R_K_SIGMA, 1.0,
+                                         R_PHI_B, R_K_YAW, R_T_YAW), R_DELTA_MAX)
+    e_psi = ssa(psi - cs[6])
+    if abs(e_psi) < INTEGRATE_BELOW:           # anti-windup (not in MSS): integrate near the set-point
+        cs[9] += h * e_psi
+    u[1] = _remus_pitch(theta, q, cs[4], cs[8])
+    pi_h, pi_v, y_e, z_e, leg = g.path_3d(pm[0], pm[1], pm[2], wps, n_wp, int(cs[0]), cp[5])
+    cs[0] = leg
+    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
+    psi_ref, theta_ref, cs[2], cs[3] = g.alos_3d(pi_h, pi_v, y_e, z_e, cs[2], cs[3],
+                                                 cp[0], cp[1], cp[2], cp[3], cp[4], h)
+    cs[4], cs[5] = g.los_observer(cs[4], cs[5], theta_ref, h, cp[6])
+    cs[6], r_d = g.los_observer(cs[6], cs[7], psi_ref, h, cp[6])
+    cs[7] = sat(r_d, R_R_MAX)
+    cs[8] += h * ssa(theta - cs[4])
+    u[0] = delta_r
+    u[2] = cp[7]
+
+
+@njit(cache=True)
+def remus_zigzag(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """Zigzag in yaw, depth held by a PI depth law feeding the pitch PID.
+
+    cp = [delta, psi_sw, t_exec, psi0, n_d, z_d]; cs = [0, 0, command, theta_int, z_int]
+    """
+    u[0] = _zigzag(t, y[_R_PSI], y[_R_R], cs, cp)
+    z, theta = y[_R_Z], y[_R_TH]
+    theta_d = sat(R_KP_Z * ((z - cp[5]) + cs[4] / R_T_Z), R_THETA_MAX)
+    u[1] = _remus_pitch(theta, y[_R_Q], theta_d, cs[3])
+    u[2] = cp[4]
+    cs[3] += h * ssa(theta - theta_d)
+    cs[4] += h * (z - cp[5])
+
+
+# ---------------------------------------------------------------- Otter
+# ALOS heading guidance + LOS observer + PID yaw moment, thrust allocation
+# and first-order propeller lag (SIMotter, ControlFlag 2).
+_O = {c: _idx(otter.OTTER, c) for c in ("r", "psi")}
+_O_R, _O_PSI = _O["r"], _O["psi"]
+O_M66 = otter.M_MAT[5, 5]                    # yaw inertia incl. added mass [kg m^2]
+O_T = 1.0                                    # Nomoto time constant [s]
+O_WN, O_ZETA = 1.5, 1.0                      # yaw bandwidth [rad/s], damping [-]
+O_KP = O_M66 * O_WN**2
+O_TD = O_M66 * (2 * O_ZETA * O_WN - 1 / O_T) / O_KP  # [s]
+O_TI = 10 / O_WN                             # [s]
+O_T_N = 0.1                                  # propeller time constant [s]
+O_BINV = np.linalg.inv(otter.K_POS * np.array([[1.0, 1.0], [otter.Y_PONT, -otter.Y_PONT]]))
+O_N_MIN, O_N_MAX = otter.N_MIN, otter.N_MAX  # propeller limits [rad/s]
+
+
+@njit(cache=True)
+def otter_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """cp = [Delta_h, gamma_h, R_switch, K_f, tau_X]; cs = [leg, done, beta_hat, psi_d, r_d, z_psi, n1, n2] (n in rad/s)."""
+    psi, r = y[_O_PSI], y[_O_R]
+    pi_h, y_e, leg = g.path_2d(pm[0], pm[1], wps, n_wp, int(cs[0]), cp[2])
+    cs[0] = leg
+    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
+    psi_ref, cs[2] = g.alos_heading(pi_h, y_e, cs[2], cp[0], cp[1], h)
+    cs[3], cs[4] = g.los_observer(cs[3], cs[4], psi_ref, h, cp[3])
+    tau_N = O_M66 * cs[4] - O_KP * (ssa(psi - cs[3]) + O_TD * (r - cs[4]) + cs[5] / O_TI)
+    for i in range(2):
+        ui = O_BINV[i, 0] * cp[4] + O_BINV[i, 1] * tau_N
+        n_c = min(max(np.sign(ui) * np.sqrt(abs(ui)), O_N_MIN), O_N_MAX)
+        u[i] = cs[6 + i] * 60.0 / (2.0 * np.pi)          # applied speed [rpm]
+        cs[6 + i] = min(max(cs[6 + i] + h / O_T_N * (n_c - cs[6 + i]), O_N_MIN), O_N_MAX)
+    cs[5] += h * ssa(psi - cs[3])
+
+
+# ---------------------------------------------------------------- NPS AUV
+# ALOS3D + LOS observers + MIMO PID on pitch/yaw moments, least-squares fin
+# allocation (SIMnpsauv, ALOS mode, HEAD gains).
+_N = {c: _idx(npsauv.NPSAUV, c) for c in ("u", "q", "r", "theta", "psi")}
+_N_U, _N_Q, _N_R, _N_TH, _N_PSI = _N["u"], _N["q"], _N["r"], _N["theta"], _N["psi"]
+N_WN = np.array([0.6, 1.0])                  # pitch, yaw bandwidths [rad/s]
+N_ZETA = np.array([0.8, 0.8])                # pitch, yaw damping [-]
+N_M = np.array([npsauv.M_DIAG[4], npsauv.M_DIAG[5]])
+N_KP = N_M * N_WN**2
+N_KD = N_M * 2 * N_ZETA * N_WN
+N_KI = N_KP * N_WN / 10
+_W_INV = np.linalg.inv(np.diag([5.0, 5.0, 1.0, 1.0]))
+N_B_PSEUDO = _W_INV @ npsauv.B_DELTA.T @ np.linalg.inv(npsauv.B_DELTA @ _W_INV @ npsauv.B_DELTA.T)
+N_FIN_MAX = npsauv.DELTA_MAX
+N_U_MIN = 0.1                                # floor on u in the 1/u^2 allocation [m/s]
+
+
+@njit(cache=True)
+def nps_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
+    """cp = [Delta_h, Delta_v, gamma_h, gamma_v, M_theta, R_switch, K_f, n_d]
+    cs = [leg, done, alpha_hat, beta_hat, theta_d, q_d, psi_d, r_d, theta_int, psi_int, n_cmd]"""
+    theta, psi = y[_N_TH], y[_N_PSI]
+    pi_h, pi_v, y_e, z_e, leg = g.path_3d(pm[0], pm[1], pm[2], wps, n_wp, int(cs[0]), cp[5])
+    cs[0] = leg
+    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
+    psi_ref, theta_ref, cs[2], cs[3] = g.alos_3d(pi_h, pi_v, y_e, z_e, cs[2], cs[3],
+                                                 cp[0], cp[1], cp[2], cp[3], cp[4], h)
+    cs[4], cs[5] = g.los_observer(cs[4], cs[5], theta_ref, h, cp[6])
+    cs[6], cs[7] = g.los_observer(cs[6], cs[7], psi_ref, h, cp[6])
+    tau5 = -N_KP[0] * ssa(theta - cs[4]) - N_KD[0] * y[_N_Q] - N_KI[0] * cs[8]
+    tau6 = -N_KP[1] * ssa(psi - cs[6]) - N_KD[1] * y[_N_R] - N_KI[1] * cs[9]
+    if cs[10] < cp[7]:
+        cs[10] += 1.0                           # propeller ramp, 1 rpm per step (MSS)
+    uu = max(abs(y[_N_U]), N_U_MIN) ** 2
+    for i in range(4):
+        u[i] = sat((N_B_PSEUDO[i, 0] * tau5 + N_B_PSEUDO[i, 1] * tau6) / uu, N_FIN_MAX)
+    u[4] = sat(cs[10], npsauv.N_MAX)
+    cs[8] += h * ssa(theta - cs[4])
+    e_psi = ssa(psi - cs[6])
+    if abs(e_psi) < INTEGRATE_BELOW:           # anti-windup (not in MSS): integrate near the set-point
+        cs[9] += h * e_psi
+
+
+# ---------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class Pilot:
+    """A compiled controller for one (vessel, manoeuvre) pair.
+
+    ``params(scenario)`` packs ``cp``; ``init_state(scenario, x0)`` builds ``cs``.
+    """
+
+    vessel: str
+    maneuver: str
+    kernel: Any
+    n_state: int
+    params: Callable[[Any], np.ndarray]
+    init_state: Callable[[Any, dict], np.ndarray]
+
+
+def _zigzag_params(sc, *extra):
+    return np.array([sc.zigzag_delta, sc.psi_sw, sc.zigzag_t_exec, sc.initial_state().get("psi", 0.0), *extra])
+
+
+def _track_state(n, **at):
+    cs = np.zeros(n)
+    for i, v in at.items():
+        cs[int(i[1:])] = v
+    return cs
+
+
+PILOTS: dict[tuple[str, str], Pilot] = {
+    ("mariner", "waypoint"): Pilot(
+        "mariner", "waypoint", mariner_waypoint, 6,
+        lambda sc: np.array([sc.guidance_settings["Delta_h"], sc.R_switch, sc.guidance_settings["K_f"]]),
+        lambda sc, x0: _track_state(6, c2=x0.get("psi", 0.0))),
+    ("mariner", "zigzag"): Pilot(
+        "mariner", "zigzag", mariner_zigzag, 3, lambda sc: _zigzag_params(sc), lambda sc, x0: np.zeros(3)),
+    ("container", "zigzag"): Pilot(
+        "container", "zigzag", container_zigzag, 3,
+        lambda sc: _zigzag_params(sc, sc.guidance_settings["n_c"]), lambda sc, x0: np.zeros(3)),
+    ("remus100", "waypoint"): Pilot(
+        "remus100", "waypoint", remus_waypoint, 10,
+        lambda sc: np.array([sc.guidance_settings[k] for k in ("Delta_h", "Delta_v", "gamma_h", "gamma_v", "M_theta")]
+                            + [sc.R_switch, sc.guidance_settings["K_f"], sc.guidance_settings["n_d"]]),
+        lambda sc, x0: _track_state(10, c6=x0.get("psi", 0.0))),
+    ("remus100", "zigzag"): Pilot(
+        "remus100", "zigzag", remus_zigzag, 5,
+        lambda sc: _zigzag_params(sc, sc.guidance_settings["n_d"], sc.initial_state()["z"]), lambda sc, x0: np.zeros(5)),
+    ("npsauv", "waypoint"): Pilot(
+        "npsauv", "waypoint", nps_waypoint, 11,
+        lambda sc: np.array([sc.guidance_settings[k] for k in ("Delta_h", "Delta_v", "gamma_h", "gamma_v", "M_theta")]
+                            + [sc.R_switch, sc.guidance_settings["K_f"], sc.guidance_settings["n_d"]]),
+        lambda sc, x0: _track_state(11, c6=x0.get("psi", 0.0), c10=x0.get("n", 0.0))),
+    ("otter", "waypoint"): Pilot(
+        "otter", "waypoint", otter_waypoint, 8,
+        lambda sc: np.array([sc.guidance_settings["Delta_h"], sc.guidance_settings["gamma_h"], sc.R_switch,
+                             sc.guidance_settings["K_f"], sc.guidance_settings["tau_X"]]),
+        lambda sc, x0: _track_state(8, c3=x0.get("psi", 0.0))),
+}
+
+# Guidance settings per (vessel, manoeuvre), after the MSS SIM scripts [SI, rad, rpm, N]
+GUIDANCE_DEFAULTS: dict[tuple[str, str], dict[str, float]] = {
+    ("mariner", "waypoint"): {"Delta_h": 500.0, "K_f": 0.2},
+    ("mariner", "zigzag"): {},
+    ("container", "zigzag"): {"n_c": 80.0},
+    ("remus100", "waypoint"): {"Delta_h": 20.0, "Delta_v": 20.0, "gamma_h": 0.001, "gamma_v": 0.001,
+                               "M_theta": float(np.deg2rad(20.0)), "K_f": 0.5, "n_d": 1300.0},
+    ("remus100", "zigzag"): {"n_d": 1300.0},
+    ("npsauv", "waypoint"): {"Delta_h": 20.0, "Delta_v": 20.0, "gamma_h": 0.001, "gamma_v": 0.001,
+                             "M_theta": float(np.deg2rad(20.0)), "K_f": 0.4, "n_d": 1300.0},
+    ("otter", "waypoint"): {"Delta_h": 10.0, "gamma_h": 0.001, "K_f": 0.3, "tau_X": 100.0},
+}
+
+
+def get_pilot(vessel: str, maneuver: str) -> Pilot:
+    """The pilot for a (vessel, manoeuvre) pair; ConfigError listing what the vessel supports."""
+    try:
+        return PILOTS[(vessel, maneuver)]
+    except KeyError:
+        valid = sorted(m for v, m in PILOTS if v == vessel)
+        raise ConfigError(f"vessel {vessel!r} does not support maneuver {maneuver!r}; "
+                          f"expected one of {', '.join(valid) or '(none)'}") from None

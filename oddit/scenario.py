@@ -1,0 +1,364 @@
+"""Scenario and Disturbance specs, the waypoint-path generator and the paper's data plans.
+
+Everything is SI and radians; a ``Scenario`` round-trips through JSON.  All
+randomness comes from the scenario's ``seed`` (onset, sensor noise) or the
+generator's ``seed`` (paths), so the same seed gives the same data.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+from .vessels import get_vessel
+
+__all__ = ["Disturbance", "Scenario", "PathSpec", "PATH_DEFAULTS", "generate_waypoints",
+           "DataPlan", "make_plan", "PLANS", "DISTURBANCES", "ZIGZAG_RUDDER_LIMIT"]
+
+DISTURBANCES = ("none", "sensor", "actuator", "current")
+ZIGZAG_RUDDER_LIMIT = math.radians(35.0)  # normal rudder limit in zigzag scenarios (deviation from MSS) [rad]
+NORMAL_CURRENT = 0.5                      # normal current speed for vessels that see one [m/s]
+SPIKE_CURRENT = 0.65                      # current during an RQ3 spike [m/s]
+DEFAULT_BETA_C = math.radians(30.0)       # current direction of the MSS examples [rad]
+W_PLUS_H = 120.0                          # twin window + horizon: earliest useful onset [s]
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """An out-of-distribution episode.
+
+    kind : "none" | "sensor" | "actuator" | "current"
+    magnitude : sensor: noise std sigma [m]; actuator: extreme rudder angle [rad];
+        current: current speed during the window [m/s].
+    onset : start of the window [s]; None draws it from the scenario seed.
+    duration : length of the window [s].
+    rate_hz : sensor-noise sample rate (GNSS-like fixes, held in between) [Hz].
+    """
+
+    kind: str = "none"
+    magnitude: float = 0.0
+    onset: float | None = None
+    duration: float = 120.0
+    rate_hz: float = 1.0
+
+    def validate(self) -> None:
+        if self.kind not in DISTURBANCES:
+            raise ConfigError(f"unknown disturbance {self.kind!r}; expected one of {', '.join(DISTURBANCES)}")
+        if self.kind == "none":
+            return
+        for name, value in (("magnitude", self.magnitude), ("duration", self.duration), ("rate_hz", self.rate_hz)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"disturbance {name} must be a positive number; got {value!r}")
+        if self.onset is not None and not (math.isfinite(self.onset) and self.onset >= 0):
+            raise ConfigError(f"disturbance onset must be >= 0 s; got {self.onset!r}")
+        if self.kind == "actuator" and not (0 < self.magnitude < math.pi / 2):
+            raise ConfigError(f"actuator magnitude is a rudder angle in rad in (0, pi/2); got {self.magnitude!r}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One mission: vessel, manoeuvre, environment, disturbance and seed.
+
+    waypoints : list of [x, y, z] [m], the first one the start position (waypoint manoeuvre).
+    R_switch : radius of acceptance [m]; None takes the vessel's path default.
+    zigzag_delta, zigzag_psi_sw : rudder angle and switching heading [rad]; psi_sw None = delta.
+    zigzag_t_exec : time the zigzag starts [s].
+    duration : time limit [s]; a waypoint mission ends earlier at its last waypoint.
+    initial : canonical initial values (u, z, psi, n, ...); missing ones take the vessel's defaults,
+        and a waypoint mission heads for its second waypoint unless psi is given.
+    Vc, beta_c : current speed [m/s] and direction [rad]; Vc None = 0.5 for vessels that see a
+        current, else 0.
+    delta_max : normal rudder limit [rad]; None = the MSS limit, or max(MSS, 35 deg) for zigzag.
+    guidance : overrides of the pilot's settings (see ``oddit.pilots.GUIDANCE_DEFAULTS``).
+    """
+
+    vessel: str
+    maneuver: str
+    duration: float = 3600.0
+    waypoints: list[list[float]] | None = None
+    R_switch: float | None = None
+    zigzag_delta: float = math.radians(20.0)
+    zigzag_psi_sw: float | None = None
+    zigzag_t_exec: float = 10.0
+    initial: dict[str, float] = field(default_factory=dict)
+    Vc: float | None = None
+    beta_c: float = DEFAULT_BETA_C
+    delta_max: float | None = None
+    guidance: dict[str, float] = field(default_factory=dict)
+    disturbance: Disturbance = field(default_factory=Disturbance)
+    seed: int = 0
+
+    # ---- derived values (pure functions of the fields) ----
+    def __post_init__(self) -> None:
+        from .pilots import GUIDANCE_DEFAULTS, get_pilot  # pilots import vessels only
+
+        v = get_vessel(self.vessel)
+        get_pilot(self.vessel, self.maneuver)
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
+            raise ConfigError(f"duration must be a positive number of seconds; got {self.duration!r}")
+        d = self.disturbance
+        if isinstance(d, dict):
+            d = Disturbance(**d)
+            object.__setattr__(self, "disturbance", d)
+        d.validate()
+        if d.kind == "current" and not v.supports_current:
+            ok = ", ".join(n for n in ("npsauv", "otter", "remus100"))
+            raise ConfigError(f"vessel {self.vessel!r} has no ocean current; the current disturbance needs one of {ok}")
+        if d.kind == "actuator" and "delta_r" not in v.controls:
+            raise ConfigError(f"vessel {self.vessel!r} has no rudder; the actuator disturbance needs one of "
+                              "container, mariner, npsauv, remus100")
+        if d.kind == "sensor" and self.maneuver != "waypoint":
+            raise ConfigError("sensor noise acts on the positions the waypoint guidance sees; "
+                              f"use maneuver 'waypoint' (got {self.maneuver!r})")
+        if d.kind != "none" and d.onset is not None and d.onset >= self.duration:
+            raise ConfigError(f"disturbance onset {d.onset} s is after the end of the mission ({self.duration} s)")
+        unknown = set(self.initial) - set(v.outputs)
+        if unknown:
+            raise ConfigError(f"unknown initial value(s) {sorted(unknown)} for {self.vessel}; "
+                              f"expected names among {', '.join(v.outputs)}")
+        bad = set(self.guidance) - set(GUIDANCE_DEFAULTS[(self.vessel, self.maneuver)])
+        if bad:
+            raise ConfigError(f"unknown guidance setting(s) {sorted(bad)} for {self.vessel}-{self.maneuver}; "
+                              f"expected among {sorted(GUIDANCE_DEFAULTS[(self.vessel, self.maneuver)])}")
+        if self.maneuver == "waypoint":
+            wps = self.waypoints
+            if wps is None:
+                wps = generate_waypoints(self.vessel, n_paths=1, seed=self.seed)[0]
+                object.__setattr__(self, "waypoints", wps)
+            arr = np.asarray(wps, dtype=float)
+            if arr.ndim != 2 or arr.shape[0] < 2 or arr.shape[1] not in (2, 3) or not np.isfinite(arr).all():
+                raise ConfigError("waypoints must be a list of at least 2 finite [x, y] or [x, y, z] points [m]")
+            if arr.shape[1] == 2:
+                arr = np.c_[arr, np.zeros(len(arr))]
+            legs = np.linalg.norm(np.diff(arr, axis=0), axis=1)
+            object.__setattr__(self, "waypoints", arr.tolist())
+            if self.R_switch is None:
+                object.__setattr__(self, "R_switch", PATH_DEFAULTS[self.vessel].R_switch)
+            if not self.R_switch > 0 or legs.min() <= self.R_switch:
+                raise ConfigError(f"R_switch must be positive and shorter than the shortest leg "
+                                  f"({legs.min():.1f} m); got {self.R_switch!r}")
+
+    @property
+    def psi_sw(self) -> float:
+        return self.zigzag_delta if self.zigzag_psi_sw is None else self.zigzag_psi_sw
+
+    @property
+    def guidance_settings(self) -> dict[str, float]:
+        from .pilots import GUIDANCE_DEFAULTS
+
+        return {**GUIDANCE_DEFAULTS[(self.vessel, self.maneuver)], **self.guidance}
+
+    def initial_state(self) -> dict[str, float]:
+        """Canonical initial values with defaults filled in (start at the first waypoint)."""
+        v = get_vessel(self.vessel)
+        x0 = {**v.default_initial}
+        if self.maneuver == "waypoint":
+            w = self.waypoints
+            x0.update(x=w[0][0], y=w[0][1])
+            if "z" in v.outputs:
+                x0["z"] = w[0][2]
+            x0["psi"] = math.atan2(w[1][1] - w[0][1], w[1][0] - w[0][0])
+        x0.update(self.initial)
+        return x0
+
+    def current(self) -> float:
+        """Normal current speed of the mission [m/s]."""
+        if self.Vc is not None:
+            return float(self.Vc)
+        return NORMAL_CURRENT if get_vessel(self.vessel).supports_current else 0.0
+
+    def rudder_limit(self) -> float:
+        """Normal rudder limit in force [rad]."""
+        if self.delta_max is not None:
+            return float(self.delta_max)
+        v = get_vessel(self.vessel)
+        return max(v.delta_max, ZIGZAG_RUDDER_LIMIT) if self.maneuver == "zigzag" else v.delta_max
+
+    def path_length(self) -> float:
+        w = np.asarray(self.waypoints)
+        return float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum())
+
+    def expected_duration(self) -> float:
+        """Rough mission length used to place a random onset [s]."""
+        if self.maneuver != "waypoint":
+            return self.duration
+        return min(self.duration, self.path_length() / PATH_DEFAULTS[self.vessel].cruise_speed)
+
+    def rng(self, stream: int) -> np.random.Generator:
+        """Independent random stream ``stream`` of this scenario (0: onset, 1: noise)."""
+        return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(stream,)))
+
+    def onset(self) -> float:
+        """Disturbance onset [s]: as given, else uniform in [120 s, end - window - 60 s] from the seed."""
+        d = self.disturbance
+        if d.kind == "none":
+            return math.inf
+        if d.onset is not None:
+            return float(d.onset)
+        hi = max(W_PLUS_H, self.expected_duration() - d.duration - 60.0)
+        return float(np.floor(self.rng(0).uniform(W_PLUS_H, hi)))
+
+    # ---- serialisation ----
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Scenario":
+        d = dict(d)
+        try:
+            if "disturbance" in d and isinstance(d["disturbance"], dict):
+                d["disturbance"] = Disturbance(**d["disturbance"])
+            return cls(**d)
+        except TypeError as e:
+            raise ConfigError(f"bad scenario fields: {e}") from None
+
+    @classmethod
+    def from_json(cls, text: str) -> "Scenario":
+        return cls.from_dict(json.loads(text))
+
+
+# ---------------------------------------------------------------- waypoint paths
+@dataclass(frozen=True)
+class PathSpec:
+    """Parameters of the waypoint generator (paper section 4.2) [m, rad, m/s]."""
+
+    n_waypoints: int
+    R_switch: float
+    x_range: tuple[float, float]
+    y_range: tuple[float, float]
+    z_range: tuple[float, float] | None = None
+    min_distance: float = 0.0
+    max_slope: float = math.radians(15.0)  # steepest leg an AUV is asked to climb or dive
+    cruise_speed: float = 1.0              # for estimating mission length
+
+
+# Defaults that every generated path completes within an hour (tested).
+PATH_DEFAULTS: dict[str, PathSpec] = {
+    "mariner": PathSpec(6, 400.0, (-2000.0, 2000.0), (-2000.0, 2000.0), min_distance=1200.0, cruise_speed=7.0),
+    "remus100": PathSpec(6, 10.0, (-400.0, 400.0), (-400.0, 400.0), (10.0, 60.0), min_distance=150.0,
+                         cruise_speed=2.0),
+    "npsauv": PathSpec(7, 10.0, (-400.0, 400.0), (-400.0, 400.0), (10.0, 60.0), min_distance=150.0,
+                       cruise_speed=1.6),
+    "otter": PathSpec(7, 5.0, (-250.0, 250.0), (-250.0, 250.0), min_distance=80.0, cruise_speed=1.8),
+}
+
+
+def generate_waypoints(vessel: str, n_paths: int = 1, seed: int = 0, spec: PathSpec | None = None,
+                       start: tuple[float, float, float] | None = None) -> list[list[list[float]]]:
+    """Random waypoint paths: ``n_paths`` lists of [x, y, z] [m], each starting at ``start``.
+
+    Points are uniform in the spec's ranges, at least ``min_distance`` from the previous one,
+    and (3-D) no steeper than ``max_slope``.
+    """
+    get_vessel(vessel)
+    if spec is None:
+        if vessel not in PATH_DEFAULTS:
+            raise ConfigError(f"vessel {vessel!r} does not support maneuver 'waypoint'; "
+                              f"expected one of {', '.join(sorted(PATH_DEFAULTS))}")
+        spec = PATH_DEFAULTS[vessel]
+    if n_paths < 1 or spec.n_waypoints < 2:
+        raise ConfigError(f"need n_paths >= 1 and n_waypoints >= 2; got {n_paths}, {spec.n_waypoints}")
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
+    z0 = spec.z_range[0] if spec.z_range else 0.0
+    p0 = np.array(start if start is not None else (0.0, 0.0, z0), dtype=float)
+    paths = []
+    for _ in range(n_paths):
+        pts = [p0]
+        while len(pts) < spec.n_waypoints:
+            for _attempt in range(10_000):
+                p = np.array([rng.uniform(*spec.x_range), rng.uniform(*spec.y_range),
+                              rng.uniform(*spec.z_range) if spec.z_range else 0.0])
+                d_h = np.hypot(*(p[:2] - pts[-1][:2]))
+                if d_h < max(spec.min_distance, 2.5 * spec.R_switch):
+                    continue
+                if spec.z_range and abs(p[2] - pts[-1][2]) > d_h * math.tan(spec.max_slope):
+                    continue
+                break
+            else:
+                raise ConfigError("could not place a waypoint: ranges too small for min_distance")
+            pts.append(p)
+        paths.append([[round(float(c), 3) for c in p] for p in pts])
+    return paths
+
+
+# ---------------------------------------------------------------- data plans
+@dataclass(frozen=True)
+class DataPlan:
+    """Training (normal) and test scenarios of one recipe for one vessel."""
+
+    name: str
+    vessel: str
+    train: list[Scenario]
+    test: list[Scenario]
+
+
+SENSOR_SIGMAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)          # [m]
+ZIGZAG_ANGLES = tuple(math.radians(a) for a in (10, 15, 20, 30))   # normal delta [rad]
+EXTREME_ANGLES = tuple(math.radians(a) for a in (40, 45, 50))      # faulty rudder [rad]
+PLANS = ("rq1", "rq2", "rq3")
+
+
+def _sub_seed(seed: int, *key: int) -> int:
+    return int(np.random.SeedSequence(seed, spawn_key=key).generate_state(1)[0])
+
+
+def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: int = 10,
+              duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3) -> DataPlan:
+    """The paper's data recipes (paper section 4.3), seeded.
+
+    rq1: ``n_train`` normal waypoint paths; ``n_test`` other paths, each once per sigma in 2..8 m.
+    rq2: zigzag at delta in {10, 15, 20, 30} deg, ``zigzag_runs`` normal runs each (initial speed
+         varied by up to 10 %); tests add a 120 s fault at {40, 45, 50} deg, ``zigzag_tests`` each.
+    rq3: the rq1 paths at Vc = 0.5 m/s; tests raise Vc to 0.65 m/s for 120 s.
+    """
+    v = get_vessel(vessel)
+    if name not in PLANS:
+        raise ConfigError(f"unknown plan {name!r}; expected one of {', '.join(PLANS)}")
+    need = {"rq1": "waypoint", "rq2": "zigzag", "rq3": "waypoint"}[name]
+    if need not in v.maneuvers:
+        ok = [n for n in ("container", "mariner", "npsauv", "otter", "remus100")
+              if need in get_vessel(n).maneuvers and (name != "rq3" or get_vessel(n).supports_current)]
+        raise ConfigError(f"plan {name!r} needs maneuver {need!r}, which {vessel!r} does not support; "
+                          f"expected one of {', '.join(ok)}")
+    if name == "rq3" and not v.supports_current:
+        raise ConfigError(f"plan 'rq3' needs an ocean current, which {vessel!r} does not have; "
+                          "expected one of npsauv, otter, remus100")
+    if name in ("rq1", "rq3"):
+        paths = generate_waypoints(vessel, n_train + n_test, seed=seed)
+        kw = {} if duration is None else {"duration": duration}
+        train = [Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 0, i), **kw)
+                 for i, p in enumerate(paths[:n_train])]
+        test = []
+        for j, p in enumerate(paths[n_train:]):
+            if name == "rq1":
+                for sigma in SENSOR_SIGMAS:
+                    test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j, int(sigma)),
+                                         disturbance=Disturbance("sensor", sigma), **kw))
+            else:
+                test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j),
+                                     disturbance=Disturbance("current", SPIKE_CURRENT), **kw))
+        return DataPlan(name, vessel, train, test)
+    dur = 1200.0 if duration is None else duration
+    u0 = v.default_initial.get("u", 1.0)
+    train, test = [], []
+    for a, delta in enumerate(ZIGZAG_ANGLES):
+        for i in range(zigzag_runs):
+            s = _sub_seed(seed, 0, a, i)
+            u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1)) if i else u0
+            train.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta,
+                                  initial={"u": round(float(u), 4)}, seed=s))
+        for e, extreme in enumerate(EXTREME_ANGLES):
+            for i in range(zigzag_tests):
+                s = _sub_seed(seed, 1, a, e, i)
+                u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1))
+                test.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta,
+                                     initial={"u": round(float(u), 4)}, seed=s,
+                                     disturbance=Disturbance("actuator", extreme)))
+    return DataPlan(name, vessel, train, test)

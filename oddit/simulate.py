@@ -1,0 +1,286 @@
+"""Closed-loop and open-loop mission runner: scenarios in, a tidy DataFrame out.
+
+Fixed-step RK4 at h = 0.05 s with the input held over the step (as MSS
+``rk4.m``); guidance, autopilot and disturbances run at every step; one row
+is recorded every ``record_every`` seconds.  A batch runs in one compiled
+call, missions in parallel (``numba.prange``); each mission depends only on
+its own scenario, so a batch equals its missions run one by one.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from numba import njit, prange
+
+from .errors import ConfigError, DataError
+from .vessels import get_vessel
+from .vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
+
+__all__ = ["rk4_step", "simulate", "simulate_open_loop", "H_DEFAULT"]
+
+H_DEFAULT = 0.05  # integration step [s]
+KIND_CODES = {"none": 0, "sensor": 1, "actuator": 2, "current": 3}
+
+
+@njit(cache=True)
+def rk4_step(rhs, x, u, env, h, work):
+    """Advance x in place by one classic RK4 step; ``work`` is scratch of shape (5, n)."""
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    n = x.size
+    rhs(x, u, env, k1)
+    for i in range(n):
+        xt[i] = x[i] + 0.5 * h * k1[i]
+    rhs(xt, u, env, k2)
+    for i in range(n):
+        xt[i] = x[i] + 0.5 * h * k2[i]
+    rhs(xt, u, env, k3)
+    for i in range(n):
+        xt[i] = x[i] + h * k3[i]
+    rhs(xt, u, env, k4)
+    for i in range(n):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True)
+def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
+                 kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, rec):
+    """One closed-loop mission; returns the number of rows written to ``rec``.
+
+    rec row: [t, outputs..., (Vc, beta_c,) ood, leg]
+    """
+    n_out = rec.shape[1] - 3 - (2 if has_current else 0)
+    y = np.zeros(n_out)
+    pm = np.zeros(3)
+    work = np.zeros((5, x.size))
+    env_k = env.copy()
+    vc_normal = env[ENV_VC]
+    dmax_normal = env[ENV_DELTA_MAX]
+    n_rec = 0
+    stop_at_next_record = False
+    for k in range(n_steps + 1):
+        t = k * h
+        active = (t >= t_on) and (t < t_off)
+        env_k[ENV_VC] = magnitude if (active and kind == 3) else vc_normal
+        env_k[ENV_DELTA_MAX] = dmax_normal
+        outk(x, u, env_k, y)
+        pm[0] = y[0]
+        pm[1] = y[1]
+        pm[2] = y[2] if has_z else 0.0
+        if active and kind == 1:
+            j = min(int((t - t_on) * noise_rate), noise.shape[0] - 1)
+            pm[0] += noise[j, 0]
+            pm[1] += noise[j, 1]
+            pm[2] += noise[j, 2]
+        pilot(t, y, pm, cs, cp, wps, n_wp, h, u)
+        if active and kind == 2:
+            # actuator fault: the rudder goes hard over past the normal limit, sign of the command
+            s = 1.0 if u[0] >= 0.0 else -1.0
+            u[0] = s * magnitude
+            env_k[ENV_DELTA_MAX] = magnitude
+        if k % rec_every == 0:
+            outk(x, u, env_k, y)
+            row = rec[n_rec]
+            row[0] = t
+            for i in range(n_out):
+                row[1 + i] = y[i]
+            c = 1 + n_out
+            if has_current:
+                row[c] = env_k[ENV_VC]
+                row[c + 1] = env_k[ENV_BETA_C]
+                c += 2
+            row[c] = 1.0 if active else 0.0
+            row[c + 1] = cs[0]
+            n_rec += 1
+            if stop_at_next_record or k == n_steps:
+                break
+        if cs[1] > 0.5:
+            stop_at_next_record = True
+        rk4_step(rhs, x, u, env_k, h, work)
+    return n_rec
+
+
+@njit(cache=True, parallel=True)
+def _run_batch(rhs, outk, pilot, X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
+               KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, REC):
+    n_rec = np.zeros(X.shape[0], dtype=np.int64)
+    for i in prange(X.shape[0]):
+        n_rec[i] = _run_mission(rhs, outk, pilot, X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
+                                N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
+                                noise_rate, has_current, has_z, REC[i])
+    return n_rec
+
+
+def _group_arrays(scenarios, h: float, record_every: float):
+    """Pack scenarios of one (vessel, manoeuvre) into the kernel's arrays."""
+    from .pilots import get_pilot
+
+    sc0 = scenarios[0]
+    v = get_vessel(sc0.vessel)
+    pilot = get_pilot(sc0.vessel, sc0.maneuver)
+    n = len(scenarios)
+    rec_every = int(round(record_every / h))
+    if rec_every < 1 or abs(rec_every * h - record_every) > 1e-9:
+        raise ConfigError(f"record_every must be a positive multiple of h = {h} s; got {record_every!r}")
+    X = np.zeros((n, v.n_states))
+    U = np.zeros((n, len(v.controls)))
+    ENV = np.zeros((n, ENV_SIZE))
+    CS = np.zeros((n, pilot.n_state))
+    params = [pilot.params(sc) for sc in scenarios]
+    CP = np.zeros((n, max(len(p) for p in params)))
+    n_wp = [len(sc.waypoints) if sc.waypoints else 1 for sc in scenarios]
+    WPS = np.zeros((n, max(n_wp), 3))
+    N_STEPS = np.zeros(n, dtype=np.int64)
+    KIND = np.zeros(n, dtype=np.int64)
+    T_ON = np.full(n, np.inf)
+    T_OFF = np.full(n, np.inf)
+    MAG = np.zeros(n)
+    noise_rate = max((sc.disturbance.rate_hz for sc in scenarios if sc.disturbance.kind == "sensor"), default=1.0)
+    n_noise = max(1, int(np.ceil(max((sc.disturbance.duration for sc in scenarios), default=1.0) * noise_rate)) + 1)
+    NOISE = np.zeros((n, n_noise, 3))
+    for i, sc in enumerate(scenarios):
+        init = sc.initial_state()
+        X[i] = v.x0(**init)
+        for j, c in enumerate(v.controls):
+            U[i, j] = init.get(c, 0.0)
+        ENV[i] = v.env(sc.current(), sc.beta_c, sc.rudder_limit())
+        CS[i] = pilot.init_state(sc, init)
+        CP[i, :len(params[i])] = params[i]
+        if sc.waypoints:
+            WPS[i, :n_wp[i]] = np.asarray(sc.waypoints)
+        N_STEPS[i] = int(round(sc.duration / h))
+        d = sc.disturbance
+        KIND[i] = KIND_CODES[d.kind]
+        if d.kind != "none":
+            if d.kind == "sensor" and d.rate_hz != noise_rate:
+                raise ConfigError("all sensor disturbances of one batch must share rate_hz")
+            T_ON[i] = sc.onset()
+            T_OFF[i] = T_ON[i] + d.duration
+            MAG[i] = d.magnitude
+            if d.kind == "sensor":
+                NOISE[i] = d.magnitude * sc.rng(1).standard_normal((n_noise, 3))
+                if "z" not in v.outputs:
+                    NOISE[i, :, 2] = 0.0
+    n_rec = int(N_STEPS.max() // rec_every) + 2
+    columns = ["t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ()), "ood", "wp"]
+    REC = np.zeros((n, n_rec, len(columns)))
+    args = (v.rhs_kernel, v.output_kernel, pilot.kernel, X, U, ENV, CS, CP, WPS,
+            np.asarray(n_wp, dtype=np.int64), h, N_STEPS, rec_every, KIND, T_ON, T_OFF, MAG, NOISE,
+            noise_rate, v.supports_current, "z" in v.outputs, REC)
+    return args, columns
+
+
+def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> pd.DataFrame:
+    """Run scenarios in closed loop and return one long DataFrame.
+
+    Parameters
+    ----------
+    scenarios : Scenario or list of Scenario
+        Any mix of vessels and manoeuvres; each (vessel, manoeuvre) group runs as one
+        compiled parallel batch.
+    h : float
+        RK4 step [s].
+    record_every : float
+        Sampling interval of the output [s], a multiple of h.
+
+    Returns
+    -------
+    DataFrame with columns ``mission`` (index in ``scenarios``), ``t`` [s], the vessel's
+    canonical outputs (SI, rad, rpm; actuators as applied), ``Vc``, ``beta_c`` where the vessel
+    sees a current, ``ood`` (1 while the disturbance is active), ``disturbance`` (its kind) and
+    ``wp`` (the active leg: steering from waypoint wp to wp + 1).
+    """
+    from .scenario import Scenario
+
+    if isinstance(scenarios, Scenario):
+        scenarios = [scenarios]
+    scenarios = list(scenarios)
+    if not scenarios:
+        raise ConfigError("simulate needs at least one scenario")
+    if not all(isinstance(s, Scenario) for s in scenarios):
+        raise ConfigError("simulate takes Scenario objects (oddit.scenario.Scenario)")
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, sc in enumerate(scenarios):
+        groups.setdefault((sc.vessel, sc.maneuver), []).append(i)
+    frames = [None] * len(scenarios)
+    for idx in groups.values():
+        args, columns = _group_arrays([scenarios[i] for i in idx], h, record_every)
+        n_rec = _run_batch(*args)
+        REC = args[-1]
+        for j, i in enumerate(idx):
+            df = pd.DataFrame(REC[j, :n_rec[j]], columns=columns)
+            df["ood"] = df["ood"].astype(np.int8)
+            df["wp"] = df["wp"].astype(np.int16)
+            df.insert(0, "mission", i)
+            df["disturbance"] = scenarios[i].disturbance.kind
+            frames[i] = df
+    return pd.concat(frames, ignore_index=True)
+
+
+@njit(cache=True)
+def _open_loop(rhs, outk, x, env, T_CMD, CMD, h, n_steps, rec_every, rec):
+    y = np.zeros(rec.shape[1] - 1)
+    work = np.zeros((5, x.size))
+    u = CMD[0].copy()
+    j = 0
+    n_rec = 0
+    for k in range(n_steps + 1):
+        t = k * h
+        while j + 1 < T_CMD.size and T_CMD[j + 1] <= t + 1e-9:
+            j += 1
+        for i in range(u.size):
+            u[i] = CMD[j, i]
+        if k % rec_every == 0:
+            outk(x, u, env, y)
+            rec[n_rec, 0] = t
+            rec[n_rec, 1:] = y
+            n_rec += 1
+        rk4_step(rhs, x, u, env, h, work)
+    return n_rec
+
+
+def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str, float] | None = None,
+                       duration: float | None = None, Vc: float = 0.0, beta_c: float = 0.0,
+                       delta_max: float | None = None, h: float = H_DEFAULT,
+                       record_every: float = 1.0) -> pd.DataFrame:
+    """Drive a vessel with a time series of actuator commands (zero-order hold).
+
+    ``controls`` has a ``t`` column [s] and the vessel's control columns (rad, rpm; missing
+    controls hold their initial value).  Returns ``t``, the canonical outputs and, where the
+    vessel sees a current, ``Vc`` and ``beta_c``.
+    """
+    v = get_vessel(vessel)
+    if not isinstance(controls, pd.DataFrame) or "t" not in controls.columns:
+        raise DataError(f"controls must be a table with a 't' column and some of {', '.join(v.controls)}")
+    present = [c for c in v.controls if c in controls.columns]
+    if not present:
+        raise DataError(f"controls file has none of {vessel}'s controls; expected columns t and "
+                        f"some of {', '.join(v.controls)}; got {', '.join(map(str, controls.columns))}")
+    try:
+        data = controls[["t", *present]].astype(float)
+    except (TypeError, ValueError):
+        raise DataError(f"controls columns t, {', '.join(present)} must be numeric") from None
+    if not np.isfinite(data.to_numpy()).all():
+        raise DataError("controls contain NaN or infinite values")
+    if not data["t"].is_monotonic_increasing:
+        raise DataError("controls column 't' must be increasing")
+    init = {**v.default_initial, **(initial or {})}
+    unknown = set(init) - set(v.outputs)
+    if unknown:
+        raise ConfigError(f"unknown initial value(s) {sorted(unknown)}; expected names among {', '.join(v.outputs)}")
+    CMD = np.zeros((len(data), len(v.controls)))
+    for j, c in enumerate(v.controls):
+        CMD[:, j] = data[c].to_numpy() if c in present else init.get(c, 0.0)
+    duration = float(data["t"].iloc[-1]) if duration is None else float(duration)
+    if not duration > 0:
+        raise ConfigError(f"duration must be positive; got {duration!r}")
+    rec_every = int(round(record_every / h))
+    n_steps = int(round(duration / h))
+    rec = np.zeros((n_steps // rec_every + 1, 1 + len(v.outputs)))
+    x = v.x0(**init)
+    env = v.env(Vc, beta_c, delta_max)
+    n_rec = _open_loop(v.rhs_kernel, v.output_kernel, x, env, data["t"].to_numpy(), CMD, h, n_steps, rec_every, rec)
+    df = pd.DataFrame(rec[:n_rec], columns=["t", *v.outputs])
+    if v.supports_current:
+        df["Vc"] = Vc
+        df["beta_c"] = beta_c
+    return df
