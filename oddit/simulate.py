@@ -22,7 +22,7 @@ H_DEFAULT = 0.05  # integration step [s]
 KIND_CODES = {"none": 0, "sensor": 1, "actuator": 2, "current": 3}
 
 
-@njit(cache=True)
+@njit
 def rk4_step(rhs, x, u, env, h, work):
     """Advance x in place by one classic RK4 step; ``work`` is scratch of shape (5, n)."""
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
@@ -41,7 +41,7 @@ def rk4_step(rhs, x, u, env, h, work):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
+@njit
 def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
                  kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, rec):
     """One closed-loop mission; returns the number of rows written to ``rec``.
@@ -99,7 +99,7 @@ def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec
     return n_rec
 
 
-@njit(cache=True, parallel=True)
+@njit(parallel=True)  # not cached: Numba's cache breaks on several function-typed specialisations
 def _run_batch(rhs, outk, pilot, X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
                KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, REC):
     n_rec = np.zeros(X.shape[0], dtype=np.int64)
@@ -216,7 +216,7 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     return pd.concat(frames, ignore_index=True)
 
 
-@njit(cache=True)
+@njit
 def _open_loop(rhs, outk, x, env, T_CMD, CMD, h, n_steps, rec_every, rec):
     y = np.zeros(rec.shape[1] - 1)
     work = np.zeros((5, x.size))

@@ -25,7 +25,7 @@ ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag a
 ENV_SIZE = 3
 
 
-@njit(cache=True, parallel=True)
+@njit(parallel=True)  # not cached: see oddit.simulate._run_batch
 def _batch_rhs(kernel, X, U, E):
     out = np.empty_like(X)
     for i in prange(X.shape[0]):
@@ -33,7 +33,7 @@ def _batch_rhs(kernel, X, U, E):
     return out
 
 
-@njit(cache=True)
+@njit
 def _batch_map(kernel, X, U, E, n_out):
     out = np.empty((X.shape[0], n_out))
     for i in range(X.shape[0]):
