@@ -1,0 +1,290 @@
+"""Simulator benchmark: speed of one-hour missions, single and batched, against the issue's targets.
+
+    python bench/simulate.py [--out bench/results/simulate.json] [--batch 100] [--quick]
+
+Writes a JSON report (machine info, compile time, per-vessel figures, targets with pass/fail)
+and prints a short table.  This is a benchmark, not a test: it never fails on a missed target.
+
+Notes
+-----
+* Numba compilation is warmed up first (each vessel/manoeuvre runs once for 60 s) and timed
+  separately.  Unless NUMBA_CACHE_DIR is already set, the script points Numba at a fresh
+  temporary cache so that the figure is a cold compile and does not depend on (or touch) the
+  on-disk cache of the checkout; ``--use-cache`` keeps Numba's default cache location.
+* Wall times are end to end through ``oddit.simulate.simulate`` (packing, kernel, DataFrame).
+* Waypoint missions stop at the last waypoint, so they use a generated path with many more
+  waypoints than the default (``PathSpec`` with ``n_waypoints`` raised); the simulated seconds
+  actually run are measured from the output, never assumed, and every rate uses them.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import resource
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+MISSION_S = 3600.0
+WARMUP_S = 60.0
+# (vessel, manoeuvre) pairs benchmarked one mission at a time
+PAIRS = [("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"),
+         ("remus100", "waypoint"), ("remus100", "zigzag"), ("npsauv", "waypoint"), ("otter", "waypoint")]
+# manoeuvre of each vessel's batch (waypoint where possible: it admits the sensor disturbance)
+BATCH_MANEUVER = {"mariner": "waypoint", "container": "zigzag", "remus100": "waypoint",
+                  "npsauv": "waypoint", "otter": "waypoint"}
+# waypoints per generated path: enough that the path is not finished within an hour
+LONG_PATH_WAYPOINTS = {"mariner": 30, "remus100": 40, "npsauv": 40, "otter": 50}
+BASELINE_VESSEL = "remus100"
+
+TARGETS = {
+    "one_mission_wall_per_sim_hour_s_max": 5.0,
+    "batch_wall_s_max": 60.0,
+    "peak_rss_mb_max": 2048.0,
+    "one_mission_x_realtime_min": 700.0,
+    "batch_x_realtime_min": 6000.0,
+}
+
+
+def _parse(argv):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", default=str(ROOT / "bench" / "results" / "simulate.json"))
+    p.add_argument("--batch", type=int, default=100, help="missions per vessel batch (default 100)")
+    p.add_argument("--repeats", type=int, default=3, help="repeats of each single mission (median)")
+    p.add_argument("--quick", action="store_true", help="smoke check: batch 4, one repeat")
+    p.add_argument("--use-cache", action="store_true",
+                   help="keep Numba's default on-disk cache instead of a fresh temporary one")
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args(argv)
+    if a.quick:
+        a.batch, a.repeats = 4, 1
+    if a.batch < 1 or a.repeats < 1:
+        p.error("--batch and --repeats must be >= 1")
+    return a
+
+
+def _machine(numba, np, pd, cache_dir):
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except AttributeError:
+        affinity = None
+    return {
+        "nproc": os.cpu_count(), "cpus_usable": affinity, "cpu_model": cpu,
+        "loadavg_at_start": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "platform": platform.platform(), "python": sys.version.split()[0],
+        "numba": numba.__version__, "numpy": np.__version__, "pandas": pd.__version__,
+        "numba_threads": numba.get_num_threads(), "numba_num_threads_config": numba.config.NUMBA_NUM_THREADS,
+        "numba_threading_layer": _threading_layer(numba),
+        "numba_cache_dir": cache_dir or "(default: __pycache__ next to the sources)",
+    }
+
+
+def _threading_layer(numba):
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return None
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    cache_dir = None
+    if not args.use_cache and "NUMBA_CACHE_DIR" not in os.environ:
+        cache_dir = tempfile.mkdtemp(prefix="oddit-bench-numba-")
+        os.environ["NUMBA_CACHE_DIR"] = cache_dir   # must precede the first numba import
+    elif "NUMBA_CACHE_DIR" in os.environ:
+        cache_dir = os.environ["NUMBA_CACHE_DIR"]
+    sys.path.insert(0, str(ROOT))
+
+    import numba
+    import numpy as np
+    import pandas as pd
+
+    from oddit.scenario import (EXTREME_ANGLES, PATH_DEFAULTS, SENSOR_SIGMAS, SPIKE_CURRENT, ZIGZAG_ANGLES,
+                                Disturbance, Scenario, generate_waypoints)
+    from oddit.simulate import simulate
+    from oddit.vessels import get_vessel
+
+    def long_paths(vessel, n, seed):
+        spec = replace(PATH_DEFAULTS[vessel], n_waypoints=LONG_PATH_WAYPOINTS[vessel])
+        return generate_waypoints(vessel, n_paths=n, seed=seed, spec=spec)
+
+    def sim_seconds(df):
+        return float(df.groupby("mission")["t"].max().sum())
+
+    def timed(scenarios):
+        t0 = time.perf_counter()
+        df = simulate(scenarios)
+        wall = time.perf_counter() - t0
+        ends = df.groupby("mission")["t"].max()
+        return wall, float(ends.sum()), float(ends.min())
+
+    def one_mission(vessel, maneuver, duration, seed):
+        if maneuver == "waypoint":
+            return Scenario(vessel, "waypoint", duration=duration, waypoints=long_paths(vessel, 1, seed)[0], seed=seed)
+        return Scenario(vessel, "zigzag", duration=duration, seed=seed)
+
+    def allowed_kinds(vessel, maneuver):
+        v = get_vessel(vessel)
+        kinds = ["none"]
+        if maneuver == "waypoint":
+            kinds.append("sensor")
+        if "delta_r" in v.controls:
+            kinds.append("actuator")
+        if v.supports_current:
+            kinds.append("current")
+        return kinds
+
+    def batch_scenarios(vessel, n, seed):
+        maneuver = BATCH_MANEUVER[vessel]
+        kinds = allowed_kinds(vessel, maneuver)
+        rng = np.random.default_rng([seed, sum(map(ord, vessel))])   # stable across processes
+        paths = long_paths(vessel, n, seed) if maneuver == "waypoint" else None
+        out = []
+        for i in range(n):
+            kind = kinds[i % len(kinds)]
+            if kind == "sensor":
+                d = Disturbance("sensor", float(rng.choice(SENSOR_SIGMAS)))
+            elif kind == "actuator":
+                d = Disturbance("actuator", float(rng.choice(EXTREME_ANGLES)))
+            elif kind == "current":
+                d = Disturbance("current", SPIKE_CURRENT)
+            else:
+                d = Disturbance()
+            s = int(rng.integers(2**31))
+            if maneuver == "waypoint":
+                out.append(Scenario(vessel, "waypoint", duration=MISSION_S, waypoints=paths[i], disturbance=d, seed=s))
+            else:
+                u0 = get_vessel(vessel).default_initial.get("u", 1.0)
+                out.append(Scenario(vessel, "zigzag", duration=MISSION_S, disturbance=d, seed=s,
+                                    zigzag_delta=float(rng.choice(ZIGZAG_ANGLES)),
+                                    initial={"u": round(float(u0 * (1 + 0.1 * rng.uniform(-1, 1))), 4)}))
+        return out, kinds
+
+    report = {
+        "benchmark": "oddit.simulate", "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "settings": {"batch": args.batch, "repeats": args.repeats, "quick": args.quick, "mission_s": MISSION_S,
+                     "warmup_s": WARMUP_S, "h": 0.05, "record_every": 1.0, "seed": args.seed,
+                     "long_path_waypoints": LONG_PATH_WAYPOINTS, "batch_maneuver": BATCH_MANEUVER},
+        "machine": _machine(numba, np, pd, cache_dir),
+        "targets": TARGETS,
+    }
+    print(f"oddit simulate benchmark: batch {args.batch}, repeats {args.repeats}, "
+          f"{report['machine']['numba_threads']} numba threads, nproc {report['machine']['nproc']}", flush=True)
+
+    # ---- 1. warm-up: compile every (vessel, manoeuvre) kernel once
+    compile_s = {}
+    t_all = time.perf_counter()
+    for vessel, maneuver in PAIRS:
+        wall, _, _ = timed([one_mission(vessel, maneuver, WARMUP_S, args.seed)])
+        compile_s[f"{vessel}/{maneuver}"] = round(wall, 3)
+        print(f"  warm-up {vessel}/{maneuver}: {wall:.2f} s", flush=True)
+    report["compile"] = {"per_pair_s": compile_s, "total_s": round(time.perf_counter() - t_all, 3),
+                         "note": "first 60 s mission of each pair: Numba compile (or cache load) + run"}
+
+    # ---- 2. one one-hour mission per (vessel, manoeuvre), median of repeats
+    singles = []
+    for vessel, maneuver in PAIRS:
+        sc = one_mission(vessel, maneuver, MISSION_S, args.seed)
+        runs = [timed([sc]) for _ in range(args.repeats)]
+        wall = statistics.median(r[0] for r in runs)
+        sim = runs[0][1]
+        ratio = sim / wall
+        per_hour = wall * 3600.0 / sim
+        row = {"vessel": vessel, "maneuver": maneuver, "wall_s": round(wall, 4),
+               "wall_s_all": [round(r[0], 4) for r in runs], "sim_s": sim,
+               "x_realtime": round(ratio, 1), "wall_per_sim_hour_s": round(per_hour, 4),
+               "pass_wall_per_hour": per_hour <= TARGETS["one_mission_wall_per_sim_hour_s_max"],
+               "pass_x_realtime": ratio >= TARGETS["one_mission_x_realtime_min"]}
+        singles.append(row)
+        print(f"  single {vessel}/{maneuver}: {wall:.3f} s wall, {sim:.0f} s simulated, {ratio:.0f}x", flush=True)
+    report["single_mission"] = singles
+
+    # ---- 3. per-vessel batch in one simulate call (+ one-by-one baseline for one vessel)
+    batches = []
+    baseline = None
+    for vessel in ("mariner", "container", "remus100", "npsauv", "otter"):
+        scs, kinds = batch_scenarios(vessel, args.batch, args.seed)
+        wall, sim, sim_min = timed(scs)
+        ratio = sim / wall
+        row = {"vessel": vessel, "maneuver": BATCH_MANEUVER[vessel], "n_missions": len(scs),
+               "disturbances": {k: sum(s.disturbance.kind == k for s in scs) for k in kinds},
+               "wall_s": round(wall, 3), "sim_s": sim, "sim_s_min_mission": sim_min,
+               "x_realtime": round(ratio, 1), "missions_per_s": round(len(scs) / wall, 2),
+               "pass_wall": wall <= TARGETS["batch_wall_s_max"],
+               "pass_x_realtime": ratio >= TARGETS["batch_x_realtime_min"]}
+        batches.append(row)
+        print(f"  batch {vessel}/{BATCH_MANEUVER[vessel]} x{len(scs)}: {wall:.2f} s wall, {sim:.0f} s simulated, "
+              f"{ratio:.0f}x, {len(scs) / wall:.1f} missions/s", flush=True)
+        if vessel == BASELINE_VESSEL:
+            t0 = time.perf_counter()
+            per = [simulate([sc]) for sc in scs]
+            wall1 = time.perf_counter() - t0
+            sim1 = sum(sim_seconds(df) for df in per)
+            baseline = {"vessel": vessel, "n_missions": len(scs), "one_by_one_wall_s": round(wall1, 3),
+                        "one_by_one_sim_s": sim1, "one_by_one_x_realtime": round(sim1 / wall1, 1),
+                        "batch_wall_s": round(wall, 3), "batch_speedup": round(wall1 / wall, 2),
+                        "same_sim_s": abs(sim1 - sim) < 1e-6}
+            del per
+            print(f"  baseline {vessel} one by one: {wall1:.2f} s wall -> batch speed-up {wall1 / wall:.2f}x",
+                  flush=True)
+    report["batch"] = batches
+    report["baseline_one_by_one"] = baseline
+
+    # ---- 4. peak memory
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss_mb = rss / 1024.0 if sys.platform != "darwin" else rss / 2**20   # Linux KiB, macOS bytes
+    report["peak_rss_mb"] = round(rss_mb, 1)
+
+    # ---- 5. summary against the targets
+    summary = {
+        "one_mission_wall_per_sim_hour": all(r["pass_wall_per_hour"] for r in singles),
+        "batch_wall": all(r["pass_wall"] for r in batches),
+        "peak_rss": rss_mb <= TARGETS["peak_rss_mb_max"],
+        "one_mission_x_realtime": all(r["pass_x_realtime"] for r in singles),
+        "batch_x_realtime": all(r["pass_x_realtime"] for r in batches),
+    }
+    summary["all"] = all(summary.values())
+    report["pass"] = summary
+
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2) + "\n")
+
+    print(f"\n{'vessel/manoeuvre':22s} {'1-mission x':>11s} {'s/sim-h':>8s}  pass")
+    for r in singles:
+        ok = r["pass_wall_per_hour"] and r["pass_x_realtime"]
+        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['x_realtime']:11.0f} {r['wall_per_sim_hour_s']:8.3f}  "
+              f"{'PASS' if ok else 'FAIL'}")
+    print(f"\n{'vessel (batch)':22s} {'wall s':>8s} {'x real':>8s} {'miss/s':>8s}  pass")
+    for r in batches:
+        ok = r["pass_wall"] and r["pass_x_realtime"]
+        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['wall_s']:8.2f} {r['x_realtime']:8.0f} "
+              f"{r['missions_per_s']:8.2f}  {'PASS' if ok else 'FAIL'}")
+    if baseline:
+        print(f"\nbatch speed-up over one-by-one ({baseline['vessel']}): {baseline['batch_speedup']}x")
+    print(f"peak RSS {rss_mb:.0f} MB ({'PASS' if summary['peak_rss'] else 'FAIL'}); "
+          f"compile {report['compile']['total_s']:.1f} s; all targets: {'PASS' if summary['all'] else 'FAIL'}")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
