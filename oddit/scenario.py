@@ -193,13 +193,13 @@ class Scenario:
         return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(stream,)))
 
     def onset(self) -> float:
-        """Disturbance onset [s]: as given, else uniform in [120 s, end - window - 60 s] from the seed."""
+        """Disturbance onset [s]: as given, else uniform in [120 s, 0.85 expected end - window - 60 s] from the seed."""
         d = self.disturbance
         if d.kind == "none":
             return math.inf
         if d.onset is not None:
             return float(d.onset)
-        hi = max(W_PLUS_H, self.expected_duration() - d.duration - 60.0)
+        hi = max(W_PLUS_H, 0.85 * self.expected_duration() - d.duration - 60.0)
         return float(np.floor(self.rng(0).uniform(W_PLUS_H, hi)))
 
     # ---- serialisation ----

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kinematics import Hmtrx, Rzyx, Smtrx, Tzyx, cross_flow_drag, cylinder_drag, gRvect, gravity, m2c, sat
+from ._kinematics import Rzyx, Tzyx, cross_flow_drag, cylinder_drag, gRvect, sat
 from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, Vessel
 
 __all__ = ["REMUS100", "rhs", "outputs"]
@@ -91,6 +91,53 @@ CL_ALPHA = np.pi * AR_HULL / (1 + np.sqrt(1 + (AR_HULL / 2) ** 2))  # hull lift 
 
 
 @njit(cache=True)
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def _coriolis(nu, nu_r):
+    """(C_RB(nu) + C_A(nu_r)) nu_r for the spheroid (Fossen eqs. 3.57, 6.43), MSS's zeroed C_A entries.
+
+    C_RB = H^T blockdiag(m S(w), -S(I_g w)) H with H = H(r_bG), applied as H^T (C_CG (H nu_r)).
+    """
+    p, q, r = nu[3], nu[4], nu[5]
+    gx, gy, gz = R_BG[0], R_BG[1], R_BG[2]
+    # a = H nu_r: linear part nu_r - r_bG x w_r
+    cx, cy, cz = _cross(gx, gy, gz, nu_r[3], nu_r[4], nu_r[5])
+    ax, ay, az = nu_r[0] - cx, nu_r[1] - cy, nu_r[2] - cz
+    bx, by, bz = _cross(p, q, r, ax, ay, az)
+    bx, by, bz = MASS * bx, MASS * by, MASS * bz
+    Ip, Iq, Ir = I_DIAG[0] * p, I_DIAG[1] * q, I_DIAG[2] * r
+    ex, ey, ez = _cross(Ip, Iq, Ir, nu_r[3], nu_r[4], nu_r[5])
+    fx, fy, fz = _cross(gx, gy, gz, bx, by, bz)
+    out = np.empty(6)
+    out[0], out[1], out[2] = bx, by, bz
+    out[3], out[4], out[5] = fx - ex, fy - ey, fz - ez
+    # added mass, diagonal M_A: C_A = [[0, -S(a1)], [-S(a1), -S(a2)]], a1 = M_A11 nu1, a2 = M_A22 nu2
+    a1 = (MA[0, 0] * nu_r[0], MA[1, 1] * nu_r[1], MA[2, 2] * nu_r[2])
+    a2 = (MA[3, 3] * nu_r[3], MA[4, 4] * nu_r[4], MA[5, 5] * nu_r[5])
+    C = np.zeros((6, 6))
+    for blk_r, blk_c, a in ((0, 3, a1), (3, 0, a1), (3, 3, a2)):
+        C[blk_r + 0, blk_c + 1] = a[2]
+        C[blk_r + 0, blk_c + 2] = -a[1]
+        C[blk_r + 1, blk_c + 0] = -a[2]
+        C[blk_r + 1, blk_c + 2] = a[0]
+        C[blk_r + 2, blk_c + 0] = a[1]
+        C[blk_r + 2, blk_c + 1] = -a[0]
+    C[4, 2] = 0.0; C[2, 4] = 0.0  # Munk moments removed (MSS)
+    C[4, 0] = 0.0; C[0, 4] = 0.0
+    C[5, 0] = 0.0; C[0, 5] = 0.0
+    C[5, 1] = 0.0; C[1, 5] = 0.0
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += C[i, j] * nu_r[j]
+        out[i] += acc
+    return out
+
+
+@njit(cache=True)
 def rhs(x, u, env, xdot):
     """Remus 100 state derivative; x (12,), u (3,) [rad, rad, rpm], env (3,)."""
     nu = x[0:6]
@@ -118,19 +165,8 @@ def rhs(x, u, env, xdot):
         X_prop = RHO * D_PROP**4 * KT_0 * abs(n_p) * n_p
         K_prop = RHO * D_PROP**5 * KQ_0 * abs(n_p) * n_p
 
-    # rigid-body Coriolis (spheroid about CG, moved to CO) and added-mass Coriolis
-    w = nu[3:6]
-    Ig = np.diag(I_DIAG)
-    CRB_CG = np.zeros((6, 6))
-    CRB_CG[0:3, 0:3] = MASS * Smtrx(w)
-    CRB_CG[3:6, 3:6] = -Smtrx(Ig @ w)
-    H = Hmtrx(R_BG)
-    CRB = H.T @ CRB_CG @ H
-    CA = m2c(MA, nu_r)
-    CA[4, 2] = 0.0; CA[2, 4] = 0.0  # Munk moments removed (MSS)
-    CA[4, 0] = 0.0; CA[0, 4] = 0.0
-    CA[5, 0] = 0.0; CA[0, 5] = 0.0
-    CA[5, 1] = 0.0; CA[1, 5] = 0.0
+    # Coriolis forces C(nu) nu_r, written out (small BLAS calls dominate otherwise)
+    Cnu = _coriolis(nu, nu_r)
 
     # damping, surge term faded with speed
     U_g = np.sqrt(max(nu[0] + nu[1] ** 2, 0.0))        # MSS: sqrt(u^1 + v^2)
@@ -166,18 +202,19 @@ def rhs(x, u, env, xdot):
 
     R = Rzyx(phi, theta, psi)
     g = gRvect(WEIGHT, WEIGHT, R, R_BG, R_BB)
-    rhs6 = tau - (CRB + CA) @ nu_r - Dnu - g
-    nudot = MINV @ rhs6
-    nudot[0] += nu[5] * v_c                            # d/dt nu_c in BODY
-    nudot[1] -= nu[5] * u_c
-    T = Tzyx(phi, theta)
-    pos_dot = R @ nu[0:3]
-    ang_dot = T @ nu[3:6]
     for i in range(6):
-        xdot[i] = nudot[i]
+        tau[i] -= Cnu[i] + Dnu[i] + g[i]
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += MINV[i, j] * tau[j]
+        xdot[i] = acc
+    xdot[0] += nu[5] * v_c                             # d/dt nu_c in BODY
+    xdot[1] -= nu[5] * u_c
+    T = Tzyx(phi, theta)
     for i in range(3):
-        xdot[6 + i] = pos_dot[i]
-        xdot[9 + i] = ang_dot[i]
+        xdot[6 + i] = R[i, 0] * nu[0] + R[i, 1] * nu[1] + R[i, 2] * nu[2]
+        xdot[9 + i] = T[i, 0] * nu[3] + T[i, 1] * nu[4] + T[i, 2] * nu[5]
 
 
 @njit(cache=True)

@@ -1,0 +1,142 @@
+"""The command line, run as a user would: ``python -m oddit ...`` in a subprocess."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from oddit.scenario import Scenario, make_plan
+from oddit.vessels import VESSELS, get_vessel
+
+ROOT = Path(__file__).parents[1]
+
+
+def oddit(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "oddit", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def canonical_columns(vessel: str) -> list[str]:
+    v = get_vessel(vessel)
+    return ["mission", "t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ()), "ood", "wp",
+            "disturbance"]
+
+
+# ---------------------------------------------------------------- simulate
+def test_simulate_writes_csv(tmp_path):
+    out = tmp_path / "sub" / "mariner.csv"
+    r = oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--rudder", "20", "--duration", "100",
+              "--out", out)
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(out)
+    assert list(df.columns) == canonical_columns("mariner")
+    assert len(df) == 101 and df["t"].iloc[-1] == 100.0
+    assert df["delta_r"].abs().max() == pytest.approx(math.radians(20.0), abs=1e-3)
+    assert not list(tmp_path.glob("sub/*.part"))
+
+
+def test_simulate_writes_parquet_with_disturbance(tmp_path):
+    out = tmp_path / "otter.parquet"
+    r = oddit("simulate", "--vessel", "otter", "--maneuver", "waypoint", "--duration", "300", "--disturbance",
+              "current", "--onset", "100", "--seed", "2", "--out", out)
+    assert r.returncode == 0, r.stderr
+    df = pd.read_parquet(out)
+    assert list(df.columns) == canonical_columns("otter")
+    assert df["t"].iloc[-1] == 300.0
+    win = (df["t"] >= 100) & (df["t"] < 220)
+    assert (df.loc[win, "ood"] == 1).all() and (df.loc[~win, "ood"] == 0).all()
+    assert (df.loc[win, "Vc"] == 0.65).all() and (df.loc[~win, "Vc"] == 0.5).all()
+
+
+def test_simulate_open_loop_from_controls_file(tmp_path):
+    controls = tmp_path / "controls.csv"
+    pd.DataFrame({"t": [0.0, 20.0, 60.0], "delta_r": [0.0, 0.1, 0.1], "n": [1300.0, 1300.0, 1300.0]}).to_csv(
+        controls, index=False)
+    out = tmp_path / "remus.csv"
+    r = oddit("simulate", "--vessel", "remus100", "--controls", controls, "--initial", "u=1.5,z=10", "--out", out)
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["t", *get_vessel("remus100").outputs, "Vc", "beta_c"]
+    assert len(df) == 61 and df["t"].iloc[-1] == 60.0  # duration = end of the file
+    assert df.loc[0, "u"] == 1.5 and df.loc[0, "z"] == 10.0
+    assert (df.loc[df["t"] < 20, "delta_r"] == 0).all() and (df.loc[df["t"] >= 20, "delta_r"] == 0.1).all()
+    assert (df["delta_s"] == 0).all()  # a control missing from the file holds its initial value
+    assert df["r"].iloc[-1] > 0.05  # positive rudder, positive yaw rate
+
+
+# ---------------------------------------------------------------- bad requests
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+BAD = {
+    "current on the mariner": (
+        ["--vessel", "mariner", "--maneuver", "zigzag", "--disturbance", "current"],
+        ["'mariner'", "current", "npsauv, otter, remus100"]),
+    "zigzag on the otter": (
+        ["--vessel", "otter", "--maneuver", "zigzag"],
+        ["'otter'", "'zigzag'", "expected one of waypoint"]),
+    "unknown vessel": (
+        ["--vessel", "oter", "--maneuver", "waypoint"],
+        ["--vessel", "'oter'", *[f"'{v}'" for v in sorted(VESSELS)]]),
+    "negative duration": (
+        ["--vessel", "otter", "--maneuver", "waypoint", "--duration", "-5"],
+        ["--duration", "positive", "-5"]),
+    "onset after the end": (
+        ["--vessel", "otter", "--maneuver", "waypoint", "--duration", "100", "--disturbance", "sensor",
+         "--onset", "500"],
+        ["onset 500", "after the end", "100"]),
+    "controls without t": (
+        ["--vessel", "remus100", "--controls", "{dir}/no_t.csv"],
+        ["'t'", "delta_r, delta_s, n"]),
+    "controls not numeric": (
+        ["--vessel", "remus100", "--controls", "{dir}/text.csv"],
+        ["delta_r", "numeric"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_request_exits_2_with_message(case, tmp_path):
+    _write(tmp_path / "no_t.csv", "time,delta_r,n\n0,0,1300\n10,0.1,1300\n")
+    _write(tmp_path / "text.csv", "t,delta_r\n0,zero\n10,ten\n")
+    args, needles = BAD[case]
+    out = tmp_path / "out.csv"
+    r = oddit("simulate", *[a.format(dir=tmp_path) for a in args], "--out", out)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr + r.stdout
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("oddit simulate: error:"), r.stderr
+    for needle in needles:
+        assert needle in last, (needle, last)
+    assert not out.exists()
+
+
+# ---------------------------------------------------------------- dataset
+def test_dataset_rq1_otter(tmp_path):
+    out = tmp_path / "ds"
+    r = oddit("dataset", "--plan", "rq1", "--vessel", "otter", "--n-train", "1", "--n-test", "1", "--seed", "3",
+              "--out", out)
+    assert r.returncode == 0, r.stderr
+    train, test = pd.read_parquet(out / "train.parquet"), pd.read_parquet(out / "test.parquet")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert (manifest["plan"], manifest["vessel"], manifest["seed"]) == ("rq1", "otter", 3)
+    assert len(manifest["train"]) == 1 and len(manifest["test"]) == 7
+
+    plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1)
+    assert [Scenario.from_dict(d) for d in manifest["train"]] == plan.train
+    assert [Scenario.from_dict(d) for d in manifest["test"]] == plan.test
+
+    for df in (train, test):
+        assert list(df.columns) == canonical_columns("otter")
+    assert set(train["mission"]) == {0} and set(train["disturbance"]) == {"none"} and train["ood"].sum() == 0
+    assert set(test["mission"]) == set(range(7)) and set(test["disturbance"]) == {"sensor"}
+    for i, sc in enumerate(plan.test):
+        m = test[test["mission"] == i]
+        t_ood = m.loc[m["ood"] == 1, "t"]
+        assert t_ood.min() == sc.onset() and len(t_ood) == 120

@@ -1,0 +1,263 @@
+"""Closed-loop and open-loop simulation: disturbances, seeds, batches, scenarios, plans, bad input."""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from oddit.errors import ConfigError, DataError
+from oddit.scenario import ZIGZAG_RUDDER_LIMIT, Disturbance, Scenario, make_plan
+from oddit.simulate import simulate, simulate_open_loop
+from oddit.vessels import VESSELS, get_vessel
+
+ONSET, WINDOW = 200.0, 120.0
+
+
+def _shared() -> Path:
+    return Path(os.environ.get("ODDIT_SHARED", Path(__file__).parents[2] / "shared"))
+
+
+def _in_window(df: pd.DataFrame, onset: float, duration: float) -> np.ndarray:
+    t = df["t"].to_numpy()
+    return (t >= onset) & (t < onset + duration)
+
+
+# ---------------------------------------------------------------- fixtures (each simulated once)
+@pytest.fixture(scope="module")
+def otter_clean():
+    return simulate(Scenario("otter", "waypoint", duration=600.0, seed=3))
+
+
+@pytest.fixture(scope="module")
+def otter_noisy():
+    sc = Scenario("otter", "waypoint", duration=600.0, seed=3,
+                  disturbance=Disturbance("sensor", 8.0, onset=ONSET, duration=WINDOW))
+    return simulate(sc)
+
+
+@pytest.fixture(scope="module")
+def remus_fault():
+    sc = Scenario("remus100", "zigzag", duration=400.0, seed=1,
+                  disturbance=Disturbance("actuator", math.radians(45.0), onset=150.0, duration=WINDOW))
+    return simulate(sc)
+
+
+@pytest.fixture(scope="module")
+def otter_spike():
+    sc = Scenario("otter", "waypoint", duration=600.0, seed=5,
+                  disturbance=Disturbance("current", 0.65, onset=ONSET, duration=WINDOW))
+    return simulate(sc)
+
+
+# ---------------------------------------------------------------- 1. disturbances
+def test_ood_label_is_exactly_the_window(otter_noisy, remus_fault, otter_spike, otter_clean):
+    for df, onset in ((otter_noisy, ONSET), (remus_fault, 150.0), (otter_spike, ONSET)):
+        assert df["t"].iloc[-1] > onset + WINDOW  # the mission outlives the window
+        expected = _in_window(df, onset, WINDOW).astype(np.int8)
+        np.testing.assert_array_equal(df["ood"].to_numpy(), expected)
+        assert df["ood"].sum() == WINDOW  # 1 s records
+    assert (otter_clean["ood"] == 0).all()
+    assert set(otter_noisy["disturbance"]) == {"sensor"} and set(otter_clean["disturbance"]) == {"none"}
+
+
+def test_sensor_noise_changes_only_what_guidance_sees(otter_clean, otter_noisy):
+    a, b = otter_clean, otter_noisy
+    assert len(a) == len(b)
+    before = a["t"] < ONSET
+    cols = [c for c in a.columns if c not in ("ood", "disturbance")]
+    pd.testing.assert_frame_equal(a.loc[before, cols], b.loc[before, cols])
+    # the guidance reacted: the true path departs from the clean one after the onset
+    after = ~before
+    dev = np.hypot(a.loc[after, "x"] - b.loc[after, "x"], a.loc[after, "y"] - b.loc[after, "y"])
+    assert dev.max() > 1.0
+    # ... but the recorded positions are the true, smooth ones: no jumps of the noise size (8 m)
+    for df in (a, b):
+        step = np.hypot(np.diff(df["x"]), np.diff(df["y"]))
+        assert step.max() < 2.5  # m per 1 s record; the Otter cruises below 2 m/s
+        jerk = np.hypot(np.diff(df["x"], 2), np.diff(df["y"], 2))
+        assert jerk.max() < 1.0
+
+
+def test_actuator_fault_exceeds_zigzag_limit_only_in_window(remus_fault):
+    df = remus_fault
+    win = _in_window(df, 150.0, WINDOW)
+    rudder = df["delta_r"].abs().to_numpy()
+    assert (rudder[win] > ZIGZAG_RUDDER_LIMIT).all()
+    np.testing.assert_allclose(rudder[win], math.radians(45.0))
+    assert rudder[~win].max() <= ZIGZAG_RUDDER_LIMIT + 1e-12
+    assert rudder[~win].max() > math.radians(15.0)  # the zigzag itself ran outside the window
+
+
+def test_current_spike_only_in_window(otter_spike):
+    df = otter_spike
+    win = _in_window(df, ONSET, WINDOW)
+    np.testing.assert_array_equal(df.loc[win, "Vc"].unique(), [0.65])
+    np.testing.assert_array_equal(df.loc[~win, "Vc"].unique(), [0.5])
+
+
+# ---------------------------------------------------------------- 2. seeds and batches
+def test_same_seed_reproduces_bit_for_bit():
+    sc = Scenario("otter", "waypoint", duration=400.0, seed=11, disturbance=Disturbance("sensor", 4.0))
+    pd.testing.assert_frame_equal(simulate(sc), simulate(sc))
+    twin = Scenario("otter", "waypoint", duration=400.0, seed=11, disturbance=Disturbance("sensor", 4.0))
+    pd.testing.assert_frame_equal(simulate(sc), simulate(twin))
+
+
+def test_different_seeds_give_different_onsets():
+    scs = [Scenario("otter", "waypoint", duration=900.0, waypoints=[[0, 0], [300, 0], [300, 300], [0, 300]],
+                    seed=s, disturbance=Disturbance("current", 0.65)) for s in range(6)]
+    onsets = [sc.onset() for sc in scs]
+    assert len(set(onsets)) > 1
+    assert onsets[0] != onsets[1]
+    for o in onsets:
+        assert 120.0 <= o <= scs[0].expected_duration() - 120.0 - 60.0
+    # the drawn onset is the one the simulator labels
+    df = simulate(scs[1])
+    assert df.loc[df["ood"] == 1, "t"].min() == onsets[1]
+
+
+def test_batch_equals_missions_one_by_one():
+    scs = [
+        Scenario("otter", "waypoint", duration=500.0, seed=1, disturbance=Disturbance("sensor", 6.0, duration=60.0)),
+        Scenario("remus100", "zigzag", duration=300.0, seed=2,
+                 disturbance=Disturbance("actuator", math.radians(40.0), onset=130.0)),
+        Scenario("otter", "waypoint", duration=300.0, seed=3, disturbance=Disturbance("current", 0.65, onset=150.0)),
+        Scenario("mariner", "zigzag", duration=200.0, seed=4),
+        Scenario("otter", "waypoint", duration=400.0, seed=5, disturbance=Disturbance("sensor", 3.0, onset=130.0)),
+        Scenario("otter", "waypoint", duration=350.0, seed=6),
+    ]
+    batch = simulate(scs)
+    assert sorted(batch["mission"].unique()) == list(range(len(scs)))
+    for i, sc in enumerate(scs):
+        got = batch[batch["mission"] == i].dropna(axis=1, how="all").reset_index(drop=True)
+        got["mission"] = 0
+        alone = simulate(sc)
+        assert set(got.columns) == set(alone.columns)
+        pd.testing.assert_frame_equal(got[alone.columns], alone)
+
+
+# ---------------------------------------------------------------- 3. scenarios and plans
+def test_scenario_json_round_trip():
+    sc = Scenario("remus100", "zigzag", duration=300.0, zigzag_delta=math.radians(15.0), initial={"u": 1.4},
+                  seed=9, disturbance=Disturbance("actuator", math.radians(50.0), onset=140.0))
+    back = Scenario.from_json(sc.to_json())
+    assert back == sc
+    pd.testing.assert_frame_equal(simulate(back), simulate(sc))
+    wp = Scenario("otter", "waypoint", duration=300.0, seed=4, disturbance=Disturbance("sensor", 5.0))
+    assert Scenario.from_json(wp.to_json()) == wp
+    assert Scenario.from_dict(wp.to_dict()).onset() == wp.onset()
+
+
+@pytest.mark.parametrize("plan, vessel", [("rq1", "otter"), ("rq2", "mariner"), ("rq3", "remus100")])
+def test_make_plan_deterministic_and_clean_training(plan, vessel):
+    kw = dict(n_train=3, n_test=2) if plan != "rq2" else dict(zigzag_runs=2, zigzag_tests=1)
+    p1, p2 = make_plan(plan, vessel, seed=7, **kw), make_plan(plan, vessel, seed=7, **kw)
+    assert p1 == p2
+    assert p1.train and p1.test
+    assert all(s.disturbance.kind == "none" for s in p1.train)
+    expected = {"rq1": "sensor", "rq2": "actuator", "rq3": "current"}[plan]
+    assert all(s.disturbance.kind == expected for s in p1.test)
+    assert make_plan(plan, vessel, seed=8, **kw) != p1
+    if plan != "rq2":
+        train_paths = {tuple(map(tuple, s.waypoints)) for s in p1.train}
+        test_paths = {tuple(map(tuple, s.waypoints)) for s in p1.test}
+        assert len(train_paths) == 3 and len(test_paths) == 2
+        assert not train_paths & test_paths
+
+
+def test_rq1_has_ten_test_paths_times_seven_sigmas():
+    plan = make_plan("rq1", "otter", seed=0)
+    assert len(plan.train) == 20 and len(plan.test) == 70
+    by_path: dict = {}
+    for s in plan.test:
+        by_path.setdefault(tuple(map(tuple, s.waypoints)), []).append(s.disturbance.magnitude)
+    assert len(by_path) == 10
+    for sigmas in by_path.values():
+        assert sorted(sigmas) == [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+
+
+@pytest.mark.parametrize("plan, vessel, valid, invalid", [
+    ("rq2", "otter", ("container", "mariner", "remus100"), ("npsauv", "otter")),
+    ("rq3", "mariner", ("npsauv", "otter", "remus100"), ("container", "mariner")),
+])
+def test_invalid_plan_vessel_combination(plan, vessel, valid, invalid):
+    with pytest.raises(ConfigError) as e:
+        make_plan(plan, vessel)
+    msg = str(e.value)
+    valid_part = msg.split("expected one of")[-1]
+    assert "expected one of" in msg and plan in msg and vessel in msg.split("expected one of")[0]
+    for name in valid:
+        assert name in valid_part
+    for name in invalid:
+        assert name not in valid_part
+
+
+# ---------------------------------------------------------------- 4. bad input
+@pytest.mark.parametrize("make, pattern", [
+    (lambda: Scenario("oter", "waypoint"),
+     r"unknown vessel 'oter'; expected one of container, mariner, npsauv, otter, remus100"),
+    (lambda: Scenario("otter", "zigzag"), r"'otter' does not support maneuver 'zigzag'; expected one of waypoint"),
+    (lambda: Scenario("mariner", "zigzag", disturbance=Disturbance("current", 0.65)),
+     r"'mariner' has no ocean current.*npsauv, otter, remus100"),
+    (lambda: Scenario("otter", "waypoint", duration=-10.0), r"duration must be a positive.*-10"),
+    (lambda: Scenario("otter", "waypoint", duration=300.0, disturbance=Disturbance("sensor", 5.0, onset=400.0)),
+     r"onset 400.0 s is after the end of the mission \(300.0 s\)"),
+    (lambda: Scenario("remus100", "zigzag", initial={"speed": 1.0}), r"unknown initial value.*'speed'.*u, v, w"),
+])
+def test_bad_scenario_raises_config_error(make, pattern):
+    with pytest.raises(ConfigError, match=pattern):
+        make()
+
+
+def test_get_vessel_lists_valid_names():
+    with pytest.raises(ConfigError, match="oter.*" + ", ".join(sorted(VESSELS))):
+        get_vessel("oter")
+
+
+@pytest.mark.parametrize("controls, pattern", [
+    (pd.DataFrame({"time": [0.0, 10.0], "delta_r": [0.0, 0.1]}), r"'t' column.*delta_r, delta_s, n"),
+    (pd.DataFrame({"t": [0.0, 10.0], "rudder": [0.0, 0.1]}), r"none of remus100's controls.*got t, rudder"),
+    (pd.DataFrame({"t": [0.0, 10.0], "delta_r": ["zero", "ten"]}), r"t, delta_r must be numeric"),
+    (pd.DataFrame({"t": [0.0, 10.0], "delta_r": [0.0, np.nan]}), r"NaN"),
+])
+def test_bad_controls_raise_data_error(controls, pattern):
+    with pytest.raises(DataError, match=pattern):
+        simulate_open_loop("remus100", controls)
+
+
+# ---------------------------------------------------------------- 5. open loop vs MSS
+def _reference(name: str) -> pd.DataFrame:
+    path = _shared() / "reference" / "validation" / name
+    if not path.is_file():
+        pytest.skip(f"MSS reference {path} not found (set ODDIT_SHARED to the shared/ folder)")
+    return pd.read_csv(path)
+
+
+def _assert_matches(df: pd.DataFrame, ref: pd.DataFrame, tol: float = 1e-6) -> None:
+    assert len(df) == len(ref)
+    for c in ref.columns:
+        err = np.abs(df[c].to_numpy() - ref[c].to_numpy()).max()
+        assert err < tol, f"column {c}: max abs error {err:.3g}"
+
+
+def test_open_loop_remus100_matches_mss():
+    ref = _reference("remus100_open_loop.csv")
+    # 10 deg exactly: the MSS case uses deg2rad(10) (0.174533 rounded would cost ~1e-4 m in x)
+    controls = pd.DataFrame({"t": [0.0, 20.0], "delta_r": [0.0, math.radians(10.0)],
+                             "delta_s": [0.0, 0.0], "n": [1300.0, 1300.0]})
+    df = simulate_open_loop("remus100", controls, initial={"u": 1.5, "z": 10.0}, duration=200.0)
+    _assert_matches(df, ref)
+
+
+def test_open_loop_otter_matches_mss():
+    ref = _reference("otter_open_loop.csv")
+    rpm = 60.0 / (2.0 * math.pi)  # our n columns are rpm, the MSS reference is rad/s
+    controls = pd.DataFrame({"t": [0.0, 100.0], "n_left": [80.0 * rpm, 80.0 * rpm],
+                             "n_right": [80.0 * rpm, 50.0 * rpm]})
+    df = simulate_open_loop("otter", controls, duration=300.0)
+    ref[["n_left", "n_right"]] *= rpm
+    _assert_matches(df, ref)
