@@ -146,3 +146,22 @@ def test_vessel_declarations():
     assert get_vessel("npsauv").features[-1] == "Vc"
     with pytest.raises(ConfigError, match="expected one of container, mariner, npsauv, otter, remus100"):
         get_vessel("oter")
+
+
+def test_remus_coriolis_closed_form_equals_matrix_form():
+    from oddit.vessels import remus100 as rm
+    from oddit.vessels._kinematics import Hmtrx, Smtrx, m2c
+
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        nu = rng.normal(size=6)
+        nu_r = nu - np.r_[rng.normal(size=2), 0, 0, 0, 0]
+        w = nu[3:6]
+        crb_cg = np.zeros((6, 6))
+        crb_cg[:3, :3] = rm.MASS * Smtrx(w)
+        crb_cg[3:, 3:] = -Smtrx(np.diag(rm.I_DIAG) @ w)
+        H = Hmtrx(rm.R_BG)
+        CA = m2c(rm.MA, nu_r)
+        for i, j in ((4, 2), (4, 0), (5, 0), (5, 1)):
+            CA[i, j] = CA[j, i] = 0.0
+        np.testing.assert_allclose(rm._coriolis(nu, nu_r), (H.T @ crb_cg @ H + CA) @ nu_r, rtol=1e-12, atol=1e-12)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kinematics import Rzyx, Tzyx, cross_flow_drag, cylinder_drag, gRvect, sat
+from ._kinematics import Rzyx, Tzyx, cross_flow_drag, cylinder_drag, gRvect, gravity, sat
 from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, Vessel
 
 __all__ = ["REMUS100", "rhs", "outputs"]
@@ -39,7 +39,7 @@ R_BG = np.array([0.0, 0.0, 0.02])  # CG w.r.t. CO [m]
 R_BB = np.array([0.0, 0.0, 0.0])   # CB w.r.t. CO [m]
 CD_0 = 0.42 * np.pi * B_SPH**2 / S_AREA  # parasitic drag coefficient [-]
 MU_LAT = np.deg2rad(63.446827)     # latitude for gravity [rad]
-G_MU = 9.7803253359 * (1 + 0.001931850400 * np.sin(MU_LAT) ** 2) / np.sqrt(1 - 0.006694384442 * np.sin(MU_LAT) ** 2)
+G_MU = gravity(MU_LAT)            # 9.8218 [m/s^2]
 DELTA_MAX = np.deg2rad(20.0)  # fin limit [rad]
 N_MAX = 1525.0               # propeller limit [rpm]
 D_PROP = 0.14                # propeller diameter [m]
