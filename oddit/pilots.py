@@ -110,6 +110,22 @@ R_THETA_MAX = np.deg2rad(30.0)
 
 
 @njit(cache=True)
+def _alos3d_references(pm, cs, cp, wps, n_wp, h):
+    """ALOS3D path following with LOS observers, shared by the AUV pilots.
+
+    cp[0:7] = [Delta_h, Delta_v, gamma_h, gamma_v, M_theta, R_switch, K_f];
+    updates cs[0:8] = [leg, done, alpha_hat, beta_hat, theta_d, q_d, psi_d, r_d].
+    """
+    pi_h, pi_v, y_e, z_e, leg = g.path_3d(pm[0], pm[1], pm[2], wps, n_wp, int(cs[0]), cp[5])
+    cs[0] = leg
+    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
+    psi_ref, theta_ref, cs[2], cs[3] = g.alos_3d(pi_h, pi_v, y_e, z_e, cs[2], cs[3],
+                                                 cp[0], cp[1], cp[2], cp[3], cp[4], h)
+    cs[4], cs[5] = g.los_observer(cs[4], cs[5], theta_ref, h, cp[6])
+    cs[6], cs[7] = g.los_observer(cs[6], cs[7], psi_ref, h, cp[6])
+
+
+@njit(cache=True)
 def _remus_pitch(theta, q, theta_d, theta_int):
     """Pitch PID in MSS's book sign; returns the stern-plane command in the model sign [rad]."""
     ds_book = sat(-R_KP_TH * ssa(theta - theta_d) - R_KD_TH * q - R_KI_TH * theta_int, R_DELTA_MAX)
@@ -130,14 +146,8 @@ def remus_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
     if abs(e_psi) < INTEGRATE_BELOW:           # anti-windup (not in MSS): integrate near the set-point
         cs[9] += h * e_psi
     u[1] = _remus_pitch(theta, q, cs[4], cs[8])
-    pi_h, pi_v, y_e, z_e, leg = g.path_3d(pm[0], pm[1], pm[2], wps, n_wp, int(cs[0]), cp[5])
-    cs[0] = leg
-    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
-    psi_ref, theta_ref, cs[2], cs[3] = g.alos_3d(pi_h, pi_v, y_e, z_e, cs[2], cs[3],
-                                                 cp[0], cp[1], cp[2], cp[3], cp[4], h)
-    cs[4], cs[5] = g.los_observer(cs[4], cs[5], theta_ref, h, cp[6])
-    cs[6], r_d = g.los_observer(cs[6], cs[7], psi_ref, h, cp[6])
-    cs[7] = sat(r_d, R_R_MAX)
+    _alos3d_references(pm, cs, cp, wps, n_wp, h)
+    cs[7] = sat(cs[7], R_R_MAX)
     cs[8] += h * ssa(theta - cs[4])
     u[0] = delta_r
     u[2] = cp[7]
@@ -214,13 +224,7 @@ def nps_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
     """cp = [Delta_h, Delta_v, gamma_h, gamma_v, M_theta, R_switch, K_f, n_d]
     cs = [leg, done, alpha_hat, beta_hat, theta_d, q_d, psi_d, r_d, theta_int, psi_int, n_cmd]"""
     theta, psi = y[_N_TH], y[_N_PSI]
-    pi_h, pi_v, y_e, z_e, leg = g.path_3d(pm[0], pm[1], pm[2], wps, n_wp, int(cs[0]), cp[5])
-    cs[0] = leg
-    cs[1] = 1.0 if leg == n_wp - 1 else 0.0
-    psi_ref, theta_ref, cs[2], cs[3] = g.alos_3d(pi_h, pi_v, y_e, z_e, cs[2], cs[3],
-                                                 cp[0], cp[1], cp[2], cp[3], cp[4], h)
-    cs[4], cs[5] = g.los_observer(cs[4], cs[5], theta_ref, h, cp[6])
-    cs[6], cs[7] = g.los_observer(cs[6], cs[7], psi_ref, h, cp[6])
+    _alos3d_references(pm, cs, cp, wps, n_wp, h)
     tau5 = -N_KP[0] * ssa(theta - cs[4]) - N_KD[0] * y[_N_Q] - N_KI[0] * cs[8]
     tau6 = -N_KP[1] * ssa(psi - cs[6]) - N_KD[1] * y[_N_R] - N_KI[1] * cs[9]
     if cs[10] < cp[7]:

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "ssa", "sat", "Smtrx", "Hmtrx", "Rzyx", "Tzyx", "m2c", "gravity",
+    "ssa", "sat", "pose_outputs_6dof", "state_from_canonical", "Smtrx", "Hmtrx", "Rzyx", "Tzyx", "m2c", "gravity",
     "gRvect", "gvect", "hoerner", "cylinder_drag", "cross_flow_drag",
 ]
 
@@ -209,3 +209,21 @@ def cross_flow_drag(L: float, T: float, Cd_2D: float, nu_r: np.ndarray, out: np.
         out[2] -= k * Uv
         out[4] -= k * xL * Uv
         out[5] -= k * xL * Uh
+
+
+@njit(cache=True)
+def pose_outputs_6dof(x, y) -> None:
+    """Write x y z u v w p q r phi theta psi of a 6-DOF state [u v w p q r x y z phi theta psi] into y[0:12]."""
+    y[0] = x[6]
+    y[1] = x[7]
+    y[2] = x[8]
+    for i in range(6):
+        y[3 + i] = x[i]
+    y[9] = x[9]
+    y[10] = x[10]
+    y[11] = x[11]
+
+
+def state_from_canonical(states: tuple[str, ...], canonical: dict[str, float]) -> np.ndarray:
+    """Model state vector in ``states`` order from canonical values (missing ones are 0)."""
+    return np.array([float(canonical.get(s, 0.0)) for s in states])

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kinematics import sat
+from ._kinematics import sat, state_from_canonical
 from .base import ENV_DELTA_MAX, Vessel
 
 __all__ = ["MARINER", "rhs", "outputs"]
@@ -147,7 +147,7 @@ _STATES = ("u", "v", "r", "x", "y", "psi", "delta_r")
 
 def x0(**canonical: float) -> np.ndarray:
     """Model state from canonical values (missing ones are 0; u is the full surge speed)."""
-    return np.array([float(canonical.get(s, 0.0)) for s in _STATES])
+    return state_from_canonical(_STATES, canonical)
 
 
 MARINER = Vessel(

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kinematics import Rzyx, Tzyx, gvect, sat
+from ._kinematics import Rzyx, Tzyx, gvect, pose_outputs_6dof, sat, state_from_canonical
 from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, Vessel
 
 __all__ = ["NPSAUV", "rhs", "outputs", "B_DELTA", "M_DIAG"]
@@ -334,10 +334,7 @@ def rhs(x, u, env, xdot):
 @njit(cache=True)
 def outputs(x, u, env, y):
     """Canonical outputs: x y z u v w p q r phi theta psi, then the clipped actuator states."""
-    y[0] = x[6]; y[1] = x[7]; y[2] = x[8]
-    for i in range(6):
-        y[3 + i] = x[i]
-    y[9] = x[9]; y[10] = x[10]; y[11] = x[11]
+    pose_outputs_6dof(x, y)
     y[12] = sat(x[12], env[ENV_DELTA_MAX])
     y[13] = sat(x[13], DELTA_MAX)
     y[14] = sat(x[14], DELTA_MAX)
@@ -351,7 +348,7 @@ _STATES = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi",
 
 def x0(**canonical: float) -> np.ndarray:
     """Model state from canonical values (missing ones are 0; delta_r in the canonical sign, n in rpm)."""
-    return np.array([float(canonical.get(s, 0.0)) for s in _STATES])
+    return state_from_canonical(_STATES, canonical)
 
 
 NPSAUV = Vessel(

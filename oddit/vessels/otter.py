@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kinematics import Hmtrx, Rzyx, Smtrx, Tzyx, cross_flow_drag, hoerner
+from ._kinematics import Hmtrx, Rzyx, Smtrx, Tzyx, cross_flow_drag, hoerner, pose_outputs_6dof, state_from_canonical
 from .base import ENV_BETA_C, ENV_VC, Vessel
 
 __all__ = ["OTTER", "rhs", "outputs"]
@@ -225,10 +225,7 @@ def rhs(x, u, env, xdot):
 @njit(cache=True)
 def outputs(x, u, env, y):
     """Canonical outputs: x y z u v w p q r phi theta psi, then applied n_left n_right [rpm]."""
-    y[0] = x[6]; y[1] = x[7]; y[2] = x[8]
-    for i in range(6):
-        y[3 + i] = x[i]
-    y[9] = x[9]; y[10] = x[10]; y[11] = x[11]
+    pose_outputs_6dof(x, y)
     y[12] = min(max(u[0] * RPM2RAD, N_MIN), N_MAX) * RAD2RPM
     y[13] = min(max(u[1] * RPM2RAD, N_MIN), N_MAX) * RAD2RPM
 
@@ -238,7 +235,7 @@ _STATES = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
 
 def x0(**canonical: float) -> np.ndarray:
     """Model state from canonical values (missing ones are 0)."""
-    return np.array([float(canonical.get(s, 0.0)) for s in _STATES])
+    return state_from_canonical(_STATES, canonical)
 
 
 OTTER = Vessel(
