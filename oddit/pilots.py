@@ -26,7 +26,6 @@ from .vessels._kinematics import sat, ssa
 
 __all__ = ["Pilot", "PILOTS", "get_pilot"]
 
-CS_LEG, CS_DONE = 0, 1
 INTEGRATE_BELOW = np.deg2rad(10.0)  # heading/course integrators (Mariner, AUVs) run only inside this error [rad]
 
 
