@@ -44,6 +44,6 @@ if sc.waypoints:
     fig.add_trace(go.Scatter(x=[w[1] for w in sc.waypoints], y=[w[0] for w in sc.waypoints],
                              mode="markers+text", text=list(range(len(sc.waypoints))), name="waypoints"))
 fig.update_layout(xaxis_title="East y [m]", yaxis_title="North x [m]", yaxis_scaleanchor="x", height=500)
-st.plotly_chart(fig, use_container_width=True)
+st.plotly_chart(fig, width="stretch")
 st.line_chart(df.set_index("t")[["u", "r"]])
 st.dataframe(df.head(200))
