@@ -20,7 +20,7 @@ maneuver = st.selectbox("Manoeuvre", v.maneuvers)
 kinds = ["none"] + (["sensor"] if maneuver == "waypoint" else []) + \
         (["actuator"] if "delta_r" in v.controls else []) + (["current"] if v.supports_current else [])
 kind = st.selectbox("Disturbance", kinds)
-mag = {"none": 0.0, "sensor": st.session_state.get("sigma", 5.0)}.get(kind, 0.0)
+mag = 0.0
 if kind == "sensor":
     mag = st.slider("Sensor noise sigma [m]", 1.0, 10.0, 5.0)
 elif kind == "actuator":

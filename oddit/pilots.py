@@ -258,10 +258,11 @@ def _zigzag_params(sc, *extra):
     return np.array([sc.zigzag_delta, sc.psi_sw, sc.zigzag_t_exec, sc.initial_state().get("psi", 0.0), *extra])
 
 
-def _track_state(n, **at):
+def _track_state(n: int, at: dict[int, float]) -> np.ndarray:
+    """Pilot state of size n, zero but for the entries ``at`` (index -> value)."""
     cs = np.zeros(n)
     for i, v in at.items():
-        cs[int(i[1:])] = v
+        cs[i] = v
     return cs
 
 
@@ -269,7 +270,7 @@ PILOTS: dict[tuple[str, str], Pilot] = {
     ("mariner", "waypoint"): Pilot(
         "mariner", "waypoint", mariner_waypoint, 6,
         lambda sc: np.array([sc.guidance_settings["Delta_h"], sc.R_switch, sc.guidance_settings["K_f"]]),
-        lambda sc, x0: _track_state(6, c2=x0.get("psi", 0.0))),
+        lambda sc, x0: _track_state(6, {2: x0.get("psi", 0.0)})),
     ("mariner", "zigzag"): Pilot(
         "mariner", "zigzag", mariner_zigzag, 3, lambda sc: _zigzag_params(sc), lambda sc, x0: np.zeros(3)),
     ("container", "zigzag"): Pilot(
@@ -279,7 +280,7 @@ PILOTS: dict[tuple[str, str], Pilot] = {
         "remus100", "waypoint", remus_waypoint, 10,
         lambda sc: np.array([sc.guidance_settings[k] for k in ("Delta_h", "Delta_v", "gamma_h", "gamma_v", "M_theta")]
                             + [sc.R_switch, sc.guidance_settings["K_f"], sc.guidance_settings["n_d"]]),
-        lambda sc, x0: _track_state(10, c6=x0.get("psi", 0.0))),
+        lambda sc, x0: _track_state(10, {6: x0.get("psi", 0.0)})),
     ("remus100", "zigzag"): Pilot(
         "remus100", "zigzag", remus_zigzag, 5,
         lambda sc: _zigzag_params(sc, sc.guidance_settings["n_d"], sc.initial_state()["z"]), lambda sc, x0: np.zeros(5)),
@@ -287,12 +288,12 @@ PILOTS: dict[tuple[str, str], Pilot] = {
         "npsauv", "waypoint", nps_waypoint, 11,
         lambda sc: np.array([sc.guidance_settings[k] for k in ("Delta_h", "Delta_v", "gamma_h", "gamma_v", "M_theta")]
                             + [sc.R_switch, sc.guidance_settings["K_f"], sc.guidance_settings["n_d"]]),
-        lambda sc, x0: _track_state(11, c6=x0.get("psi", 0.0), c10=x0.get("n", 0.0))),
+        lambda sc, x0: _track_state(11, {6: x0.get("psi", 0.0), 10: x0.get("n", 0.0)})),
     ("otter", "waypoint"): Pilot(
         "otter", "waypoint", otter_waypoint, 8,
         lambda sc: np.array([sc.guidance_settings["Delta_h"], sc.guidance_settings["gamma_h"], sc.R_switch,
                              sc.guidance_settings["K_f"], sc.guidance_settings["tau_X"]]),
-        lambda sc, x0: _track_state(8, c3=x0.get("psi", 0.0))),
+        lambda sc, x0: _track_state(8, {3: x0.get("psi", 0.0)})),
 }
 
 # Guidance settings per (vessel, manoeuvre), after the MSS SIM scripts [SI, rad, rpm, N]
