@@ -213,7 +213,11 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
             df.insert(0, "mission", i)
             df["disturbance"] = scenarios[i].disturbance.kind
             frames[i] = df
-    return pd.concat(frames, ignore_index=True)
+    out = pd.concat(frames, ignore_index=True)
+    vessels = {sc.vessel for sc in scenarios}
+    if len(vessels) == 1:
+        out.attrs["vessel"] = vessels.pop()
+    return out
 
 
 @njit

@@ -1,0 +1,147 @@
+"""One scoring interface for ODDIT and its baselines (PyOD-style: higher score = more OOD).
+
+- ``OdditDetector``: the digital twin (autoencoder on the *forecast* states).
+- ``ResidualDetector(kind="rmse")`` = DTM-R, ``kind="euclid"`` = DTM-E: distance between the
+  forecast made at t-H and the actual states over (t-H, t] (normalised), same DTM.
+- ``ReactiveDetector``: the twin's autoencoder on the actual measured [state, control] at t.
+
+Every detector's ``threshold_`` is mean + 3 std of its scores on the (normal) training missions.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import torch
+
+from .errors import ConfigError, NotFittedError
+from .twin import DigitalTwin
+
+__all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "DETECTORS", "make_detector"]
+
+
+class BaseDetector:
+    """fit(missions) -> self (sets train_scores_, threshold_); score(missions) -> DataFrame of
+    mission, t, score, threshold, alarm (and ood); decision_function / predict on its rows."""
+
+    name = "base"
+    threshold_rule = "mean+3std"
+
+    def __init__(self, twin: DigitalTwin):
+        self.twin = twin
+
+    def _scores(self, missions: pd.DataFrame) -> pd.DataFrame:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _ensure_twin(self, missions: pd.DataFrame) -> None:
+        if not hasattr(self.twin, "threshold_"):
+            self.twin.fit(missions)
+
+    def fit(self, missions: pd.DataFrame) -> "BaseDetector":
+        """Fit on normal missions (the twin is trained first if it is not fitted yet)."""
+        self._ensure_twin(missions)
+        s = self._scores(missions)["score"].to_numpy()
+        self.train_scores_ = s
+        self.threshold_ = float(s.mean() + 3 * s.std())
+        return self
+
+    def score(self, missions: pd.DataFrame) -> pd.DataFrame:
+        if not hasattr(self, "threshold_"):
+            raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(missions)")
+        df = self._scores(missions)
+        df["threshold"] = self.threshold_
+        df["alarm"] = (df["score"] > self.threshold_).astype(np.int8)
+        df["detector"] = self.name
+        return df
+
+    def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
+        """Scores (n_rows,), higher = more OOD, rows as in ``score``."""
+        return self.score(missions)["score"].to_numpy()
+
+    def predict(self, missions: pd.DataFrame) -> np.ndarray:
+        return (self.decision_function(missions) > self.threshold_).astype(int)
+
+
+def _frame(m, g, idx, s):
+    part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float)})
+    if "ood" in g.columns:
+        part["ood"] = g["ood"].to_numpy()[idx]
+    return part
+
+
+class OdditDetector(BaseDetector):
+    """The twin itself; its threshold is the twin's (step errors of predicted training states)."""
+
+    name = "oddit"
+
+    def fit(self, missions: pd.DataFrame) -> "OdditDetector":
+        self._ensure_twin(missions)
+        self.threshold_ = self.twin.threshold_
+        self.train_scores_ = self.twin.train_errors_ if hasattr(self.twin, "train_errors_") else None
+        return self
+
+    def _scores(self, missions):
+        return self.twin.score(missions)[["mission", "t", "score", *(["ood"] if "ood" in missions else [])]]
+
+
+class ResidualDetector(BaseDetector):
+    """DTM-R (kind="rmse") or DTM-E (kind="euclid") on forecast residuals; rows from t = W - 1 + H."""
+
+    def __init__(self, twin: DigitalTwin, kind: str = "rmse"):
+        super().__init__(twin)
+        self.kind = kind
+
+    @property
+    def name(self):
+        return {"rmse": "dtm-r", "euclid": "dtm-e"}.get(self.kind, self.kind)
+
+    def _scores(self, missions):
+        if self.kind not in ("rmse", "euclid"):
+            raise ConfigError(f"unknown residual kind {self.kind!r}; expected one of rmse, euclid")
+        H = self.twin.horizon
+        out = []
+        for m, g, idx, pred, _, Y, _ in self.twin.iter_forecasts(missions):
+            if len(idx) <= H:
+                continue
+            # forecast made at idx[j] covers idx[j]+1..idx[j]+H; compare at t = idx[j] + H
+            past = pred[:-H]                                      # (n - H, H, Y)
+            rows = idx[H:]
+            actual = np.stack([Y[t - H + 1:t + 1] for t in rows])  # (n - H, H, Y)
+            d2 = ((past - actual) ** 2).reshape(len(rows), -1)
+            s = np.sqrt(d2.mean(axis=1)) if self.kind == "rmse" else np.sqrt(d2.sum(axis=1))
+            out.append(_frame(m, g, rows, s))
+        return pd.concat(out, ignore_index=True)
+
+
+class ReactiveDetector(BaseDetector):
+    """Autoencoder on the actual measured step [state, control] at t (reacts, never anticipates)."""
+
+    name = "reactive"
+
+    @torch.no_grad()
+    def _scores(self, missions):
+        out = []
+        W = self.twin.window
+        for m, g, Y, U in self.twin._arrays(self.twin._validate(missions)):
+            if len(Y) < W:
+                continue
+            z = torch.from_numpy(np.c_[Y, U])
+            err = torch.linalg.vector_norm(z - self.twin.autoencoder_(z), dim=-1).numpy()
+            idx = np.arange(W - 1, len(Y))
+            out.append(_frame(m, g, idx, err[idx]))
+        return pd.concat(out, ignore_index=True)
+
+
+DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")
+
+
+def make_detector(name: str, twin: DigitalTwin) -> BaseDetector:
+    """A detector by name on a (fitted or unfitted) twin."""
+    if name == "oddit":
+        return OdditDetector(twin)
+    if name == "dtm-r":
+        return ResidualDetector(twin, "rmse")
+    if name == "dtm-e":
+        return ResidualDetector(twin, "euclid")
+    if name == "reactive":
+        return ReactiveDetector(twin)
+    raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS)}")

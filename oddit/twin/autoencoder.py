@@ -1,0 +1,34 @@
+"""The DTC: a dense autoencoder on one normalised step [state, control]."""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+__all__ = ["Autoencoder", "reconstruction_error"]
+
+WIDTHS = (64, 32, 16, 8)
+
+
+class Autoencoder(nn.Module):
+    """Encoder 64-32-16-8, decoder 8-16-32-64, RReLU inside, Sigmoid output (inputs in [0, 1])."""
+
+    def __init__(self, n_features: int):
+        super().__init__()
+        layers: list[nn.Module] = []
+        dims = (n_features, *WIDTHS)
+        for a, b in zip(dims[:-1], dims[1:]):
+            layers += [nn.Linear(a, b), nn.RReLU()]
+        dec = (*WIDTHS[::-1], n_features)
+        for a, b in zip(dec[:-2], dec[1:-1]):
+            layers += [nn.Linear(a, b), nn.RReLU()]
+        layers += [nn.Linear(dec[-2], dec[-1]), nn.Sigmoid()]
+        self.net = nn.Sequential(*layers)
+        self.n_features = n_features
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
+def reconstruction_error(ae: Autoencoder, x: torch.Tensor) -> torch.Tensor:
+    """Euclidean norm of input minus reconstruction over the last axis (eval mode: RReLU deterministic)."""
+    return torch.linalg.vector_norm(x - ae(x), dim=-1)

@@ -1,0 +1,410 @@
+"""DigitalTwin = DTM (ReLiNet forecaster) + DTC (autoencoder on forecasts) + mean+3std threshold.
+
+Scores are higher-is-more-OOD: at every time t with a full window the twin
+forecasts t+1..t+H and the alarm score a_t is the largest (or mean) step
+reconstruction error over that horizon; alarm when a_t > ``threshold_``.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+import torch
+from torch import nn
+
+from .. import __version__
+from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
+from ..vessels import VESSELS, get_vessel
+from .autoencoder import Autoencoder, reconstruction_error
+from .profiles import Profile, get_profile
+from .relinet import ReLiNet, ReLiNetConfig
+from .scaling import MinMaxScaler
+from .windows import FUTURE_CONTROLS, windows
+
+__all__ = ["DigitalTwin", "TwinStream", "StepResult", "FORMAT_VERSION"]
+
+FORMAT_VERSION = 1
+W_DEFAULT = H_DEFAULT = 60
+REDUCE = ("max", "mean")
+Progress = Callable[[int, int], None] | None
+_CHUNK = 2048  # windows per forward pass when scoring
+
+
+def _check_choice(name, value, valid):
+    if value not in valid:
+        raise ConfigError(f"unknown {name} {value!r}; expected one of {', '.join(valid)}")
+
+
+class DigitalTwin:
+    """Digital twin of one vessel (scikit-learn/PyOD-style estimator).
+
+    Parameters
+    ----------
+    vessel : str
+    maneuver : str or None
+        Informative: what the training data was (shown in listings).
+    profile : "paper" | "quick" | "test" or Profile
+    future_controls : "causal" | "recorded"
+        Controls fed to the forecaster over the horizon (and used in training):
+        causal = last control held (only what is known at t); recorded = logged future.
+    reduce : "max" | "mean"
+        How step errors over the horizon become the alarm score.
+    window, horizon : int
+        W and H [samples of 1 s].
+    seed : int
+    """
+
+    def __init__(self, vessel: str, maneuver: str | None = None, profile: str | Profile = "quick",
+                 future_controls: str = "causal", reduce: str = "max", window: int = W_DEFAULT,
+                 horizon: int = H_DEFAULT, seed: int = 0):
+        self.vessel = vessel
+        self.maneuver = maneuver
+        self.profile = profile
+        self.future_controls = future_controls
+        self.reduce = reduce
+        self.window = window
+        self.horizon = horizon
+        self.seed = seed
+
+    # ------------------------------------------------------------------ features and data
+    @property
+    def state_features(self) -> tuple[str, ...]:
+        return get_vessel(self.vessel).feature_states
+
+    @property
+    def control_features(self) -> tuple[str, ...]:
+        v = get_vessel(self.vessel)
+        return v.feature_controls + (("Vc",) if v.supports_current else ())
+
+    @property
+    def features(self) -> tuple[str, ...]:
+        return self.state_features + self.control_features
+
+    def _validate(self, missions: pd.DataFrame) -> pd.DataFrame:
+        if not isinstance(missions, pd.DataFrame):
+            raise DataError("missions must be a DataFrame with columns mission, t and the twin's features")
+        v = get_vessel(self.vessel)
+        other = missions.attrs.get("vessel")
+        if other and other != self.vessel:
+            raise TwinMismatchError(f"data of vessel {other!r} given to a {self.vessel} twin")
+        missing = [c for c in ("t", *self.features) if c not in missions.columns]
+        if missing:
+            raise TwinMismatchError(f"data lacks column(s) {', '.join(missing)} that the {self.vessel} twin needs "
+                                    f"(features: {', '.join(self.features)})")
+        canonical = {c for vv in VESSELS.values() for c in vv.outputs} | {"Vc"}
+        extra = sorted((canonical & set(missions.columns)) - set(v.outputs) - {"Vc", "beta_c"})
+        if extra:
+            raise TwinMismatchError(f"data has column(s) {', '.join(extra)} that a {self.vessel} does not have; "
+                                    f"is it another vessel's? ({self.vessel} columns: {', '.join(v.outputs)})")
+        df = missions if "mission" in missions.columns else missions.assign(mission=0)
+        try:
+            vals = df[list(self.features)].to_numpy(dtype=float)
+        except (TypeError, ValueError):
+            raise DataError(f"feature columns must be numeric: {', '.join(self.features)}") from None
+        bad = [c for c, ok in zip(self.features, np.isfinite(vals).all(axis=0)) if not ok]
+        if bad:
+            raise DataError(f"NaN or infinite values in column(s) {', '.join(bad)}")
+        return df.sort_values(["mission", "t"], kind="stable")
+
+    def _arrays(self, df: pd.DataFrame):
+        """Per mission: (mission id, frame, normalised Y, normalised U)."""
+        ny = len(self.state_features)
+        for m, g in df.groupby("mission", sort=True):
+            Z = self.scaler_.transform(g[list(self.features)].to_numpy(dtype=float)).astype(np.float32)
+            yield m, g, Z[:, :ny], Z[:, ny:]
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, missions: pd.DataFrame, progress: Progress = None) -> "DigitalTwin":
+        """Train on normal missions only: scaler, DTM (two phases), DTC, threshold."""
+        _check_choice("future_controls mode", self.future_controls, FUTURE_CONTROLS)
+        _check_choice("reduce", self.reduce, REDUCE)
+        get_vessel(self.vessel)
+        prof = get_profile(self.profile)
+        df = self._validate(missions)
+        if "ood" in df.columns and df["ood"].any():
+            raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
+        X = df[list(self.features)].to_numpy(dtype=float)
+        self.scaler_ = MinMaxScaler().fit(X)
+        self.data_hash_ = hashlib.sha256(np.ascontiguousarray(X).tobytes()).hexdigest()[:16]
+        W, H = self.window, self.horizon
+        parts = [windows(Y, U, W, H, self.future_controls, prof.stride, with_targets=True)
+                 for _, _, Y, U in self._arrays(df)]
+        parts = [p for p in parts if p[0].size]
+        if not parts:
+            raise DataError(f"training missions are shorter than window + horizon = {W + H} samples")
+        yw, uw, uf, yf = (torch.from_numpy(np.concatenate([p[i] for p in parts])) for i in range(1, 5))
+        rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in self._arrays(df)]))
+        cfg = ReLiNetConfig(len(self.state_features), len(self.control_features), hidden=prof.hidden,
+                            layers=prof.layers, dropout=prof.dropout)
+        total = prof.epochs_init + prof.epochs_pred + prof.epochs_ae
+        done = 0
+
+        def tick():
+            nonlocal done
+            done += 1
+            if progress:
+                progress(done, total)
+
+        with torch.random.fork_rng(devices=[]):  # seeded without touching the caller's global RNG
+            torch.manual_seed(self.seed)
+            gen = torch.Generator().manual_seed(self.seed)
+            net = ReLiNet(cfg)
+            hist = {"init": [], "pred": [], "ae": []}
+            # phase 1: initializer, one step ahead over the window
+            opt = torch.optim.Adam(list(net.init_lstm.parameters()) + list(net.init_head.parameters()), lr=prof.lr)
+            for _ in range(prof.epochs_init):
+                hist["init"].append(_epoch(lambda b: nn.functional.mse_loss(net.initializer(yw[b], uw[b])[0],
+                                                                            yw[b][:, 1:]), len(yw), prof.batch, opt, gen))
+                tick()
+            # phase 2: predictor, multi-step MSE; the initializer is frozen
+            for p in list(net.init_lstm.parameters()) + list(net.init_head.parameters()):
+                p.requires_grad_(False)
+            opt = torch.optim.Adam([p for p in net.parameters() if p.requires_grad], lr=prof.lr)
+            for _ in range(prof.epochs_pred):
+                hist["pred"].append(_epoch(lambda b: nn.functional.mse_loss(net(yw[b], uw[b], uf[b]), yf[b]),
+                                           len(yw), prof.batch, opt, gen))
+                tick()
+            net.eval()
+            # DTC on normal [state, control] rows
+            ae = Autoencoder(rows.shape[1])
+            opt = torch.optim.Adam(ae.parameters(), lr=prof.lr_ae)
+            for _ in range(prof.epochs_ae):
+                hist["ae"].append(_epoch(lambda b: nn.functional.mse_loss(ae(rows[b]), rows[b]),
+                                         len(rows), prof.batch_ae, opt, gen))
+                tick()
+            ae.eval()
+        self.relinet_, self.autoencoder_, self.history_ = net, ae, hist
+        self.relinet_config_ = cfg
+        # threshold: mean + 3 std of the step errors of the *predicted* states on the training missions
+        with torch.no_grad():
+            pred = self._predict_chunks(yw, uw, uf)
+            err = reconstruction_error(ae, torch.cat([pred, uf], dim=-1)).numpy().ravel()
+            rmse = torch.sqrt(((pred - yf) ** 2).mean(dim=(0, 1))).numpy() * self.scaler_.scale_[: cfg.n_outputs]
+        self.train_errors_ = err
+        self.threshold_ = float(err.mean() + 3 * err.std())
+        self.metrics_ = {
+            "forecast_rmse": dict(zip(self.state_features, map(float, rmse))),
+            "forecast_nrmse_mean": float(np.mean(rmse / self.scaler_.scale_[: cfg.n_outputs])),
+            "train_windows": int(len(yw)), "train_missions": int(df["mission"].nunique()),
+            "step_error_mean": float(err.mean()), "step_error_std": float(err.std()),
+            "final_loss": {k: (v[-1] if v else None) for k, v in hist.items()},
+        }
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "threshold_"):
+            raise NotFittedError("this DigitalTwin is not fitted yet; call fit(missions) or DigitalTwin.load(dir)")
+
+    def _predict_chunks(self, yw, uw, uf) -> torch.Tensor:
+        out = [self.relinet_(yw[i:i + _CHUNK], uw[i:i + _CHUNK], uf[i:i + _CHUNK]) for i in range(0, len(yw), _CHUNK)]
+        return torch.cat(out) if out else torch.zeros(0, self.horizon, len(self.state_features))
+
+    # ------------------------------------------------------------------ scoring
+    @torch.no_grad()
+    def _step_errors(self, yw, uw, uf):
+        pred = self._predict_chunks(torch.from_numpy(yw), torch.from_numpy(uw), torch.from_numpy(uf))
+        z = torch.cat([pred, torch.from_numpy(uf)], dim=-1)
+        rec = self.autoencoder_(z)
+        return pred.numpy(), (z - rec).numpy()
+
+    def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
+              with_forecast: bool = False, with_contributions: bool = False) -> pd.DataFrame:
+        """One row per mission and time step with a full window.
+
+        Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
+        optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
+        squared reconstruction error per feature at the worst horizon step).
+        """
+        self._check_fitted()
+        mode = mode or self.future_controls
+        reduce = reduce or self.reduce
+        _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
+        _check_choice("reduce", reduce, REDUCE)
+        out = []
+        for m, g, idx, pred, resid, _, _ in self.iter_forecasts(missions, mode):
+            step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
+            s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
+            part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
+                                 "threshold": self.threshold_, "alarm": (s > self.threshold_).astype(np.int8),
+                                 "mode": mode})
+            if "ood" in g.columns:
+                part["ood"] = g["ood"].to_numpy()[idx]
+            if with_forecast:
+                ny = len(self.state_features)
+                lo, sc = self.scaler_.data_min_[:ny], self.scaler_.scale_[:ny]
+                part["forecast"] = list(pred * sc + lo)
+            if with_contributions:
+                worst = step_err.argmax(axis=1)
+                r2 = resid[np.arange(len(idx)), worst] ** 2
+                part["contrib"] = list(r2 / np.maximum(r2.sum(axis=1, keepdims=True), 1e-12))
+            out.append(part)
+        if not out:
+            raise DataError(f"no mission is long enough for a full window of {self.window} samples")
+        return pd.concat(out, ignore_index=True)
+
+    def iter_forecasts(self, missions: pd.DataFrame, mode: str | None = None):
+        """Per mission with a full window: (mission, frame, idx, forecast, residual, Y, U).
+
+        forecast (n, H, n_states) normalised; residual (n, H, n_features) = AE input minus
+        reconstruction; Y, U the mission's normalised states and controls; idx the rows of t.
+        """
+        self._check_fitted()
+        mode = mode or self.future_controls
+        _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
+        for m, g, Y, U in self._arrays(self._validate(missions)):
+            idx, yw, uw, uf = windows(Y, U, self.window, self.horizon, mode)
+            if idx.size:
+                pred, resid = self._step_errors(yw, uw, uf)
+                yield m, g, idx, pred, resid, Y, U
+
+    def forecast(self, missions: pd.DataFrame, mode: str | None = None) -> np.ndarray:
+        """Forecasts (n, H, n_state_features) in original units, rows as in ``score``."""
+        return np.stack(self.score(missions, mode=mode, with_forecast=True)["forecast"].to_numpy())
+
+    def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
+        """Alarm scores (n_rows,), higher = more OOD, rows as in ``score``."""
+        return self.score(missions)["score"].to_numpy()
+
+    def predict(self, missions: pd.DataFrame) -> np.ndarray:
+        return (self.decision_function(missions) > self.threshold_).astype(int)
+
+    def stream(self) -> "TwinStream":
+        self._check_fitted()
+        return TwinStream(self)
+
+    # ------------------------------------------------------------------ persistence
+    def manifest(self) -> dict:
+        self._check_fitted()
+        prof = get_profile(self.profile)
+        return {
+            "format_version": FORMAT_VERSION, "oddit_version": __version__,
+            "vessel": self.vessel, "maneuver": self.maneuver, "profile": prof.to_dict(),
+            "future_controls": self.future_controls, "reduce": self.reduce,
+            "window": self.window, "horizon": self.horizon, "seed": self.seed,
+            "state_features": list(self.state_features), "control_features": list(self.control_features),
+            "scaler": self.scaler_.to_dict(), "threshold": self.threshold_, "threshold_rule": "mean+3std",
+            "relinet": self.relinet_config_.to_dict(), "data_hash": self.data_hash_,
+            "metrics": self.metrics_, "history": self.history_,
+        }
+
+    def save(self, directory: str | os.PathLike) -> Path:
+        """Write manifest.json and weights.pt to ``directory`` atomically (no half-written twin)."""
+        target = Path(directory)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+        try:
+            torch.save({"relinet": self.relinet_.state_dict(), "autoencoder": self.autoencoder_.state_dict()},
+                       tmp / "weights.pt")
+            (tmp / "manifest.json").write_text(json.dumps(self.manifest(), indent=1))
+            if target.exists():
+                shutil.rmtree(target)
+            os.replace(tmp, target)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return target
+
+    @classmethod
+    def load(cls, directory: str | os.PathLike) -> "DigitalTwin":
+        d = Path(directory)
+        try:
+            man = json.loads((d / "manifest.json").read_text())
+        except FileNotFoundError:
+            raise TwinFormatError(f"no twin at {d}: manifest.json is missing") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise TwinFormatError(f"corrupted manifest.json in {d}: {e}") from None
+        if man.get("format_version") != FORMAT_VERSION:
+            raise TwinFormatError(f"twin format version {man.get('format_version')!r} in {d}; "
+                                  f"this oddit reads version {FORMAT_VERSION}")
+        try:
+            prof = man["profile"]
+            twin = cls(man["vessel"], man.get("maneuver"), Profile(**prof), man["future_controls"], man["reduce"],
+                       man["window"], man["horizon"], man["seed"])
+            if list(twin.features) != man["state_features"] + man["control_features"]:
+                raise TwinFormatError(f"twin in {d} lists features that do not match vessel {man['vessel']}")
+            state = torch.load(d / "weights.pt", weights_only=True)
+            cfg = ReLiNetConfig(**man["relinet"])
+            net = ReLiNet(cfg)
+            net.load_state_dict(state["relinet"])
+            ae = Autoencoder(cfg.n_outputs + cfg.n_controls)
+            ae.load_state_dict(state["autoencoder"])
+        except TwinFormatError:
+            raise
+        except FileNotFoundError:
+            raise TwinFormatError(f"no weights.pt in twin folder {d}") from None
+        except Exception as e:  # noqa: BLE001 - truncated zip, wrong keys, wrong shapes
+            raise TwinFormatError(f"cannot read twin in {d}: {type(e).__name__}: {str(e)[:200]}") from None
+        twin.relinet_, twin.autoencoder_ = net.eval(), ae.eval()
+        twin.relinet_config_ = cfg
+        twin.scaler_ = MinMaxScaler.from_dict(man["scaler"])
+        twin.threshold_ = float(man["threshold"])
+        twin.data_hash_ = man["data_hash"]
+        twin.metrics_ = man.get("metrics", {})
+        twin.history_ = man.get("history", {})
+        return twin
+
+
+def _epoch(loss_fn, n: int, batch: int, opt, gen) -> float:
+    """One epoch over shuffled mini-batches; returns the mean loss."""
+    perm = torch.randperm(n, generator=gen)
+    total, count = 0.0, 0
+    for i in range(0, n, batch):
+        b = perm[i:i + batch]
+        opt.zero_grad()
+        loss = loss_fn(b)
+        loss.backward()
+        opt.step()
+        total += loss.item() * len(b)
+        count += len(b)
+    return total / max(count, 1)
+
+
+@dataclass
+class StepResult:
+    """What the twin says at time t: forecast (H, n_states, original units), step errors (H,), score, alarm."""
+
+    t: float
+    forecast: np.ndarray
+    step_errors: np.ndarray
+    score: float
+    alarm: bool
+
+
+class TwinStream:
+    """Causal streaming: push one sample (state + control) at a time; bounded state (last W samples)."""
+
+    def __init__(self, twin: DigitalTwin):
+        self.twin = twin
+        self._buf: deque = deque(maxlen=twin.window)
+
+    def push(self, row) -> StepResult | None:
+        """Feed one sample (dict or Series with t and the twin's features); None until the window is full."""
+        tw = self.twin
+        try:
+            vals = np.array([float(row[c]) for c in tw.features])
+        except KeyError as e:
+            raise TwinMismatchError(f"sample lacks feature {e.args[0]!r}; the {tw.vessel} twin needs "
+                                    f"{', '.join(tw.features)}") from None
+        if not np.isfinite(vals).all():
+            raise DataError("sample has NaN or infinite feature values")
+        self._buf.append((float(row["t"]), tw.scaler_.transform(vals[None])[0].astype(np.float32)))
+        if len(self._buf) < tw.window:
+            return None
+        Z = np.stack([z for _, z in self._buf])
+        ny = len(tw.state_features)
+        idx, yw, uw, uf = windows(Z[:, :ny], Z[:, ny:], tw.window, tw.horizon, "causal")
+        pred, resid = tw._step_errors(yw[-1:], uw[-1:], uf[-1:])
+        step_err = np.linalg.norm(resid[0], axis=-1)
+        s = float(step_err.max() if tw.reduce == "max" else step_err.mean())
+        fc = pred[0] * tw.scaler_.scale_[:ny] + tw.scaler_.data_min_[:ny]
+        return StepResult(self._buf[-1][0], fc, step_err, s, s > tw.threshold_)

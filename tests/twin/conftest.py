@@ -1,0 +1,23 @@
+import math
+
+import pytest
+
+from oddit.scenario import Disturbance, Scenario, make_plan
+from oddit.simulate import simulate
+from oddit.twin import DigitalTwin
+
+
+@pytest.fixture(scope="session")
+def zigzag_data():
+    """Normal mariner zigzags (train) and one 20-deg zigzag with a 45-deg rudder fault at 300 s (test)."""
+    plan = make_plan("rq2", "mariner", seed=0, duration=700.0, zigzag_runs=2)
+    train = simulate(plan.train)
+    fault = Scenario("mariner", "zigzag", duration=700.0, zigzag_delta=math.radians(20), seed=5,
+                     disturbance=Disturbance("actuator", math.radians(45), onset=300.0))
+    clean = Scenario("mariner", "zigzag", duration=700.0, zigzag_delta=math.radians(20), seed=5)
+    return train, simulate([fault]), simulate([clean])
+
+
+@pytest.fixture(scope="session")
+def twin(zigzag_data):
+    return DigitalTwin("mariner", "zigzag", profile="test", seed=0).fit(zigzag_data[0])

@@ -1,0 +1,150 @@
+"""DigitalTwin: threshold, causality, streaming, persistence, bad input, detection."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from oddit.errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
+from oddit.scenario import Scenario
+from oddit.simulate import simulate
+from oddit.twin import DigitalTwin
+from oddit.twin.relinet import ReLiNet, ReLiNetConfig
+from oddit.twin.twin import _epoch
+
+
+def test_threshold_is_mean_plus_three_std(twin):
+    e = twin.train_errors_
+    assert twin.threshold_ == pytest.approx(e.mean() + 3 * e.std())
+    assert twin.metrics_["train_missions"] == 8
+
+
+def test_score_frame(twin, zigzag_data):
+    s = twin.score(zigzag_data[1])
+    assert list(s.columns[:6]) == ["mission", "t", "score", "threshold", "alarm", "mode"]
+    assert s["t"].min() == twin.window - 1 and len(s) == 701 - twin.window + 1
+    assert (s["mode"] == "causal").all() and set(s["alarm"]) <= {0, 1}
+    f = twin.score(zigzag_data[1].iloc[:200], with_forecast=True, with_contributions=True)
+    assert f["forecast"].iloc[0].shape == (60, 4)
+    np.testing.assert_allclose(np.stack(f["contrib"]).sum(axis=1), 1.0, rtol=1e-5)
+
+
+def test_fault_raises_alarm_inside_window(twin, zigzag_data):
+    s = twin.score(zigzag_data[1])
+    inside = s[(s.t >= 300) & (s.t < 420)]
+    assert inside["alarm"].any()
+    assert s.loc[s.ood == 1, "score"].mean() > 1.5 * s.loc[(s.ood == 0) & (s.t < 300), "score"].mean()
+
+
+def test_causal_scoring_never_reads_the_future(twin, zigzag_data):
+    clean = zigzag_data[2]
+    t0 = 400
+    future = clean.copy()
+    future.loc[future.t > t0, ["u", "v", "r", "psi", "delta_r"]] *= 1.7
+    a, b = twin.score(clean), twin.score(future)
+    upto = a.t <= t0
+    np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
+    ra, rb = twin.score(clean, mode="recorded"), twin.score(future, mode="recorded")
+    assert not np.array_equal(ra.loc[upto, "score"], rb.loc[upto, "score"])   # recorded mode does look ahead
+
+
+def test_stream_equals_batch(twin, zigzag_data):
+    df = zigzag_data[1].iloc[:200]
+    batch = twin.score(df)
+    st = twin.stream()
+    got = [r for r in (st.push(row) for _, row in df.iterrows()) if r is not None]
+    assert len(got) == len(batch)
+    np.testing.assert_allclose([r.score for r in got], batch["score"], rtol=1e-5, atol=1e-6)
+    assert [bool(r.alarm) for r in got] == list(batch["alarm"].astype(bool))
+    assert len(st._buf) == twin.window
+
+
+def test_save_load_identical(twin, zigzag_data, tmp_path):
+    twin.save(tmp_path / "tw")
+    back = DigitalTwin.load(tmp_path / "tw")
+    pd.testing.assert_frame_equal(twin.score(zigzag_data[1]), back.score(zigzag_data[1]))
+    man = json.loads((tmp_path / "tw" / "manifest.json").read_text())
+    assert man["format_version"] == 1 and man["future_controls"] == "causal" and man["data_hash"]
+
+
+def test_same_seed_same_twin(zigzag_data):
+    a = DigitalTwin("mariner", profile="test", seed=3).fit(zigzag_data[0])
+    state = torch.get_rng_state()
+    b = DigitalTwin("mariner", profile="test", seed=3).fit(zigzag_data[0])
+    assert torch.equal(state, torch.get_rng_state())          # the global RNG is left alone
+    assert a.threshold_ == b.threshold_
+
+
+def test_mismatch_and_bad_input(twin, zigzag_data, tmp_path):
+    remus = simulate([Scenario("remus100", "zigzag", duration=150.0)])
+    with pytest.raises(TwinMismatchError, match="remus100"):
+        twin.score(remus)
+    remus.attrs.clear()
+    with pytest.raises(TwinMismatchError, match="p, phi, q, theta, w"):
+        twin.score(remus)
+    with pytest.raises(TwinMismatchError, match="delta_r"):
+        twin.score(zigzag_data[1].drop(columns="delta_r"))
+    bad = zigzag_data[1].copy()
+    bad.loc[5, "u"] = np.nan
+    with pytest.raises(DataError, match="NaN .* u"):
+        twin.score(bad)
+    with pytest.raises(NotFittedError):
+        DigitalTwin("mariner").score(zigzag_data[1])
+    with pytest.raises(ConfigError, match="causal, recorded"):
+        twin.score(zigzag_data[1], mode="future")
+    with pytest.raises(DataError, match="normal"):
+        DigitalTwin("mariner", profile="test").fit(zigzag_data[1])
+    with pytest.raises(ConfigError, match="paper, quick, test"):
+        DigitalTwin("mariner", profile="fast").fit(zigzag_data[0])
+
+
+def test_corrupted_twin_folders(twin, tmp_path):
+    with pytest.raises(TwinFormatError, match="manifest.json is missing"):
+        DigitalTwin.load(tmp_path / "nothing")
+    d = twin.save(tmp_path / "tw")
+    w = (d / "weights.pt").read_bytes()
+    (d / "weights.pt").write_bytes(w[: len(w) // 2])
+    with pytest.raises(TwinFormatError, match="cannot read twin"):
+        DigitalTwin.load(d)
+    (d / "manifest.json").write_text("{not json")
+    with pytest.raises(TwinFormatError, match="corrupted manifest"):
+        DigitalTwin.load(d)
+
+
+def _linear_data(n=256, T=90, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    A = torch.tensor([[0.95, 0.1], [-0.1, 0.9]])
+    B = torch.tensor([[0.05], [0.1]])
+    u = torch.rand(n, T, 1, generator=g) * 0.5
+    x = torch.zeros(n, T, 2)
+    x[:, 0] = torch.rand(n, 2, generator=g) * 0.5
+    for t in range(1, T):
+        x[:, t] = x[:, t - 1] @ A.T + u[:, t] @ B.T
+    return x, u
+
+
+def test_relinet_fits_a_linear_system():
+    x, u = _linear_data()
+    W, H = 30, 60
+    yw, uw, uf, yf = x[:, :W], u[:, :W], u[:, W:], x[:, W:W + H]
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        net = ReLiNet(ReLiNetConfig(2, 1, hidden=16, layers=1))
+        opt = torch.optim.Adam(net.parameters(), lr=0.01)
+        gen = torch.Generator().manual_seed(0)
+        for _ in range(150):
+            _epoch(lambda b: torch.nn.functional.mse_loss(net(yw[b], uw[b], uf[b]), yf[b]), len(yw), 64, opt, gen)
+    with torch.no_grad():
+        mse = torch.nn.functional.mse_loss(net(yw, uw, uf), yf).item()
+        hold = torch.nn.functional.mse_loss(yw[:, -1:].expand_as(yf), yf).item()
+    assert mse < 0.05 * hold
+
+
+def test_stable_variant_eigenvalues_inside_unit_circle():
+    torch.manual_seed(0)
+    net = ReLiNet(ReLiNetConfig(3, 2, hidden=8, layers=1, stable=True, state_dim=4))
+    with torch.no_grad():
+        A, _ = net.matrices(torch.randn(5, 7, 8) * 10)
+    eig = torch.linalg.eigvals(A).abs()
+    assert A.shape == (5, 7, 4, 4) and (eig < 1).all()
