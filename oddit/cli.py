@@ -1,4 +1,4 @@
-"""Command-line interface: ``oddit simulate`` and ``oddit dataset``.
+"""Command-line interface: ``oddit simulate | dataset | train | score | twins``.
 
 Degrees appear only here (rudder angles, actuator-fault angles); everything
 is converted to SI and radians at this edge.  Bad input exits with code 2
@@ -121,6 +121,87 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     return 0
 
 
+def default_twins_dir() -> Path:
+    """Installed twins: $ODDIT_TWINS, else data/twins of the checkout."""
+    import os
+
+    return Path(os.environ.get("ODDIT_TWINS", Path(__file__).resolve().parents[1] / "data" / "twins"))
+
+
+def _progress_bar(desc: str):
+    from tqdm import tqdm
+
+    bar = tqdm(total=1, desc=desc, unit="epoch", file=sys.stderr)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+        if done == total:
+            bar.close()
+    return update
+
+
+def cmd_train(a: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from .scenario import make_plan
+    from .simulate import simulate
+    from .twin import DigitalTwin, get_profile
+    from .vessels import get_vessel
+
+    v = get_vessel(a.vessel)
+    if a.maneuver not in v.maneuvers:
+        raise ConfigError(f"vessel {v.name!r} does not support maneuver {a.maneuver!r}; "
+                          f"expected one of {', '.join(v.maneuvers)}")
+    get_profile(a.profile)
+    if a.data:
+        path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
+        train = _read_table(str(path))
+    else:
+        plan = a.plan or ("rq2" if a.maneuver == "zigzag" else "rq1")
+        need = "zigzag" if plan == "rq2" else "waypoint"
+        if need != a.maneuver:
+            raise ConfigError(f"plan {plan!r} is a {need} plan; use --maneuver {need} or another --plan")
+        train = simulate(make_plan(plan, v.name, seed=a.seed).train)
+    twin = DigitalTwin(v.name, a.maneuver, profile=a.profile, future_controls=a.mode, seed=a.seed)
+    twin.fit(train, progress=_progress_bar(f"train {v.name}-{a.maneuver} ({a.profile})"))
+    out = twin.save(a.out)
+    print(f"saved twin to {out}: threshold {twin.threshold_:.4f}, "
+          f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
+    return 0
+
+
+def cmd_score(a: argparse.Namespace) -> int:
+    from .twin import DigitalTwin
+
+    twin = DigitalTwin.load(a.twin)
+    df = twin.score(_read_table(a.input), mode=a.mode)
+    _write_table(df, a.out)
+    print(f"scored {len(df)} rows ({a.mode} mode): {int(df['alarm'].sum())} alarms; wrote {a.out}")
+    return 0
+
+
+def cmd_twins(a: argparse.Namespace) -> int:
+    root = Path(a.dir) if a.dir else default_twins_dir()
+    rows = []
+    for man in sorted(root.glob("*/manifest.json")):
+        try:
+            m = json.loads(man.read_text())
+            rows.append((man.parent.name, m["vessel"], m.get("maneuver") or "-", m["profile"]["name"],
+                         m["future_controls"], f"{m['threshold']:.4f}"))
+        except (KeyError, ValueError, TypeError):
+            rows.append((man.parent.name, "?", "?", "?", "?", "unreadable manifest"))
+    if not rows:
+        print(f"no twins in {root}")
+        return 0
+    head = ("name", "vessel", "maneuver", "profile", "mode", "threshold")
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    for r in [head, *rows]:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .vessels import VESSELS
 
@@ -156,6 +237,32 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--n-test", type=int, default=10, help="test paths (rq1/rq3, default 10)")
     d.add_argument("--out", required=True, metavar="DIR")
     d.set_defaults(func=cmd_dataset)
+
+    t = sub.add_parser("train", help="train a digital twin on normal missions",
+                       description="Train a twin (ReLiNet + autoencoder) and save it as a folder.")
+    t.add_argument("--vessel", required=True, choices=sorted(VESSELS))
+    t.add_argument("--maneuver", required=True, choices=["waypoint", "zigzag"])
+    t.add_argument("--plan", choices=["rq1", "rq2", "rq3"], help="simulate this plan's training missions "
+                   "(default rq1 for waypoint, rq2 for zigzag)")
+    t.add_argument("--data", metavar="DIR", help="train on DIR/train.parquet (from `oddit dataset`) or a file")
+    t.add_argument("--profile", default="quick", choices=["paper", "quick", "test"])
+    t.add_argument("--mode", default="causal", choices=["causal", "recorded"],
+                   help="future controls of the forecaster (default causal)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--out", required=True, metavar="DIR")
+    t.set_defaults(func=cmd_train)
+
+    c = sub.add_parser("score", help="score missions with a saved twin",
+                       description="Write one row per mission and time step: score, threshold, alarm.")
+    c.add_argument("--twin", required=True, metavar="DIR")
+    c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
+    c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
+    c.add_argument("--out", required=True, metavar="FILE")
+    c.set_defaults(func=cmd_score)
+
+    w = sub.add_parser("twins", help="list installed twins")
+    w.add_argument("--dir", help="folder of twins (default data/twins or $ODDIT_TWINS)")
+    w.set_defaults(func=cmd_twins)
     return p
 
 

@@ -140,3 +140,33 @@ def test_dataset_rq1_otter(tmp_path):
         m = test[test["mission"] == i]
         t_ood = m.loc[m["ood"] == 1, "t"]
         assert t_ood.min() == sc.onset() and len(t_ood) == 120
+
+
+def test_train_score_and_twins(tmp_path):
+    out = tmp_path / "twins" / "mz"
+    r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
+                        "--profile", "test", "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (out / "manifest.json").is_file() and (out / "weights.pt").is_file()
+    r = subprocess.run([sys.executable, "-m", "oddit", "twins", "--dir", str(out.parent)], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert "mariner" in r.stdout and "test" in r.stdout
+    mission = tmp_path / "m.csv"
+    subprocess.run([sys.executable, "-m", "oddit", "simulate", "--vessel", "mariner", "--maneuver", "zigzag",
+                    "--duration", "300", "--out", str(mission)], cwd=ROOT, check=True, capture_output=True)
+    scored = tmp_path / "s.csv"
+    r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(out), "--input", str(mission),
+                        "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(scored)
+    assert len(df) == 301 - 59 and set(df["mode"]) == {"causal"}
+    # a twin that does not fit the data: exit 2 with the mismatch named
+    remus = tmp_path / "r.csv"
+    subprocess.run([sys.executable, "-m", "oddit", "simulate", "--vessel", "remus100", "--maneuver", "zigzag",
+                    "--duration", "150", "--out", str(remus)], cwd=ROOT, check=True, capture_output=True)
+    r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(out), "--input", str(remus),
+                        "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "mariner does not have" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(tmp_path / "none"), "--input",
+                        str(mission), "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2 and "manifest.json is missing" in r.stderr

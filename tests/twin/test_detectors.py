@@ -1,0 +1,46 @@
+"""One contract for every detector: fit/score/predict, NotFittedError, shapes, OOD scores higher, seeds."""
+import numpy as np
+import pytest
+
+from oddit.detectors import DETECTORS, make_detector
+from oddit.errors import ConfigError, NotFittedError
+from oddit.twin import DigitalTwin
+
+
+@pytest.fixture(scope="module", params=DETECTORS)
+def fitted(request, twin, zigzag_data):
+    det = make_detector(request.param, twin)
+    with pytest.raises(NotFittedError):
+        det.score(zigzag_data[1])
+    assert det.fit(zigzag_data[0]) is det
+    return det
+
+
+def test_contract(fitted, zigzag_data):
+    s = fitted.score(zigzag_data[1])
+    assert {"mission", "t", "score", "threshold", "alarm", "ood", "detector"} <= set(s.columns)
+    scores = fitted.decision_function(zigzag_data[1])
+    assert scores.shape == (len(s),) and np.isfinite(scores).all()
+    np.testing.assert_array_equal(fitted.predict(zigzag_data[1]), (scores > fitted.threshold_).astype(int))
+    assert fitted.threshold_ > 0
+
+
+def test_threshold_rule(fitted):
+    if fitted.name != "oddit":
+        assert fitted.threshold_ == pytest.approx(fitted.train_scores_.mean() + 3 * fitted.train_scores_.std())
+
+
+def test_disturbed_scores_higher(fitted, zigzag_data):
+    s = fitted.score(zigzag_data[1])
+    assert s.loc[s.ood == 1, "score"].mean() > s.loc[(s.ood == 0) & (s.t < 300), "score"].mean()
+
+
+def test_same_seed_same_scores(fitted, zigzag_data):
+    other = make_detector(fitted.name, DigitalTwin("mariner", profile="test", seed=0)).fit(zigzag_data[0])
+    np.testing.assert_allclose(other.decision_function(zigzag_data[1]), fitted.decision_function(zigzag_data[1]),
+                               rtol=1e-5)
+
+
+def test_unknown_detector(twin):
+    with pytest.raises(ConfigError, match="oddit, dtm-r, dtm-e, reactive"):
+        make_detector("lof", twin)
