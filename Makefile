@@ -22,6 +22,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/simulate.py --out bench/results/simulate.json
+	$(PY) bench/twin.py --out bench/results/twin.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -1,4 +1,4 @@
-"""ODDIT placeholder app: simulate a mission and look at it (the full dashboard comes later)."""
+"""ODDIT placeholder app: simulate a mission and score it with the shipped twin (the full dashboard comes later)."""
 import math
 
 import plotly.graph_objects as go
@@ -7,7 +7,16 @@ import streamlit as st
 from oddit.errors import OdditError
 from oddit.scenario import Disturbance, Scenario
 from oddit.simulate import simulate
+from oddit.twin import DigitalTwin
+from oddit.twin.installed import default_twin_path
 from oddit.vessels import VESSELS
+
+
+@st.cache_resource
+def load_twin(vessel: str, maneuver: str):
+    path = default_twin_path(vessel, maneuver)
+    return DigitalTwin.load(path) if (path / "manifest.json").is_file() else None
+
 
 st.set_page_config(page_title="ODDIT", layout="wide")
 st.title("ODDIT: vessel simulator")
@@ -45,5 +54,19 @@ if sc.waypoints:
                              mode="markers+text", text=list(range(len(sc.waypoints))), name="waypoints"))
 fig.update_layout(xaxis_title="East y [m]", yaxis_title="North x [m]", yaxis_scaleanchor="x", height=500)
 st.plotly_chart(fig, width="stretch")
+twin = load_twin(vessel, maneuver)
+if twin is None:
+    st.info(f"No shipped twin for {vessel}-{maneuver} (build them with `make twins`).")
+else:
+    mode = st.radio("Future controls", ["causal", "recorded"], horizontal=True)
+    sc_df = twin.score(df, mode=mode)
+    err = go.Figure(go.Scattergl(x=sc_df["t"], y=sc_df["score"], mode="lines", name="twin score"))
+    err.add_hline(y=twin.threshold_, line_dash="dash", line_color="red", annotation_text="threshold")
+    if sc_df["ood"].any():
+        on = sc_df.loc[sc_df["ood"] == 1, "t"]
+        err.add_vrect(x0=on.min(), x1=on.max(), fillcolor="orange", opacity=0.2, line_width=0)
+    err.update_layout(xaxis_title="t [s]", yaxis_title="reconstruction error of the forecast", height=300)
+    st.plotly_chart(err, width="stretch")
+    st.caption(f"{int(sc_df['alarm'].sum())} alarm samples ({mode} future controls).")
 st.line_chart(df.set_index("t")[["u", "r"]])
 st.dataframe(df.head(200))

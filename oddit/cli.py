@@ -121,13 +121,6 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     return 0
 
 
-def default_twins_dir() -> Path:
-    """Installed twins: $ODDIT_TWINS, else data/twins of the checkout."""
-    import os
-
-    return Path(os.environ.get("ODDIT_TWINS", Path(__file__).resolve().parents[1] / "data" / "twins"))
-
-
 def _progress_bar(desc: str):
     from tqdm import tqdm
 
@@ -174,8 +167,9 @@ def cmd_train(a: argparse.Namespace) -> int:
 
 def cmd_score(a: argparse.Namespace) -> int:
     from .twin import DigitalTwin
+    from .twin.installed import resolve_twin
 
-    twin = DigitalTwin.load(a.twin)
+    twin = DigitalTwin.load(resolve_twin(a.twin))
     df = twin.score(_read_table(a.input), mode=a.mode)
     _write_table(df, a.out)
     print(f"scored {len(df)} rows ({a.mode} mode): {int(df['alarm'].sum())} alarms; wrote {a.out}")
@@ -183,15 +177,16 @@ def cmd_score(a: argparse.Namespace) -> int:
 
 
 def cmd_twins(a: argparse.Namespace) -> int:
-    root = Path(a.dir) if a.dir else default_twins_dir()
+    from .twin.installed import installed_twins, twins_dir
+
+    root = Path(a.dir) if a.dir else twins_dir()
     rows = []
-    for man in sorted(root.glob("*/manifest.json")):
+    for name, m in installed_twins(root):
         try:
-            m = json.loads(man.read_text())
-            rows.append((man.parent.name, m["vessel"], m.get("maneuver") or "-", m["profile"]["name"],
+            rows.append((name, m["vessel"], m.get("maneuver") or "-", m["profile"]["name"],
                          m["future_controls"], f"{m['threshold']:.4f}"))
-        except (KeyError, ValueError, TypeError):
-            rows.append((man.parent.name, "?", "?", "?", "?", "unreadable manifest"))
+        except (KeyError, TypeError):
+            rows.append((name, "?", "?", "?", "?", "unreadable manifest"))
     if not rows:
         print(f"no twins in {root}")
         return 0
@@ -254,7 +249,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("score", help="score missions with a saved twin",
                        description="Write one row per mission and time step: score, threshold, alarm.")
-    c.add_argument("--twin", required=True, metavar="DIR")
+    c.add_argument("--twin", required=True, metavar="DIR|NAME",
+                   help="a twin folder or an installed twin's name, e.g. remus100-waypoint (see `oddit twins`)")
     c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
     c.add_argument("--out", required=True, metavar="FILE")

@@ -19,3 +19,6 @@ def test_app_simulates_each_vessel_without_errors():
         fig = json.loads(at.get("plotly_chart")[0].proto.spec)
         names = [tr.get("name") for tr in fig["data"]]
         assert "track" in names and "disturbed" in names
+        if len(at.get("plotly_chart")) > 1:          # a shipped twin exists for this pair
+            score = json.loads(at.get("plotly_chart")[1].proto.spec)
+            assert score["data"][0]["name"] == "twin score" and score["layout"]["shapes"]

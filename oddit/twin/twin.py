@@ -12,6 +12,7 @@ import math
 import os
 import shutil
 import tempfile
+import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -130,6 +131,7 @@ class DigitalTwin:
         _check_choice("reduce", self.reduce, REDUCE)
         get_vessel(self.vessel)
         prof = get_profile(self.profile)
+        started = time.perf_counter()
         df = self._validate(missions)
         if "ood" in df.columns and df["ood"].any():
             raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
@@ -198,6 +200,7 @@ class DigitalTwin:
             "train_windows": int(len(yw)), "train_missions": int(df["mission"].nunique()),
             "step_error_mean": float(err.mean()), "step_error_std": float(err.std()),
             "final_loss": {k: (v[-1] if v else None) for k, v in hist.items()},
+            "fit_seconds": round(time.perf_counter() - started, 1),
         }
         return self
 

@@ -1,0 +1,41 @@
+"""Where installed twins live: ``$ODDIT_TWINS`` or the checkout's ``data/twins`` (the shipped defaults)."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from ..errors import ConfigError
+
+__all__ = ["twins_dir", "installed_twins", "resolve_twin", "default_twin_path"]
+
+
+def twins_dir() -> Path:
+    return Path(os.environ.get("ODDIT_TWINS", Path(__file__).resolve().parents[2] / "data" / "twins"))
+
+
+def installed_twins(root: Path | None = None) -> list[tuple[str, dict | None]]:
+    """(name, manifest or None if unreadable) of every twin folder under ``root``."""
+    out = []
+    for man in sorted((root or twins_dir()).glob("*/manifest.json")):
+        try:
+            out.append((man.parent.name, json.loads(man.read_text())))
+        except (OSError, ValueError):
+            out.append((man.parent.name, None))
+    return out
+
+
+def default_twin_path(vessel: str, maneuver: str) -> Path:
+    """The shipped twin of a (vessel, manoeuvre) pair (it may not exist)."""
+    return twins_dir() / f"{vessel}-{maneuver}"
+
+
+def resolve_twin(name_or_dir: str) -> Path:
+    """A twin folder, or the name of an installed twin (``remus100-waypoint``)."""
+    p = Path(name_or_dir)
+    if p.is_dir() or p.parent != Path("."):
+        return p                      # a path: the loader says what is missing there
+    if (twins_dir() / name_or_dir).is_dir():
+        return twins_dir() / name_or_dir
+    names = [n for n, _ in installed_twins()]
+    raise ConfigError(f"no twin folder {name_or_dir!r}; installed twins: {', '.join(names) or '(none)'}")
