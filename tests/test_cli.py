@@ -170,3 +170,18 @@ def test_train_score_and_twins(tmp_path):
     r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(tmp_path / "none"), "--input",
                         str(mission), "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "manifest.json is missing" in r.stderr
+
+
+def test_interrupted_training_leaves_no_twin(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "half"
+    proc = subprocess.Popen([sys.executable, "-m", "oddit", "train", "--vessel", "otter", "--maneuver", "waypoint",
+                             "--profile", "quick", "--out", str(out)], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(8)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+    assert proc.returncode != 0
+    assert not out.exists() and not list(tmp_path.glob(".half.*"))
