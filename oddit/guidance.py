@@ -156,3 +156,50 @@ def zigzag_command(t: float, psi_rel: float, r: float, command: float,
     elif psi_rel <= -psi_sw and r < 0:
         command = delta
     return command
+
+
+@njit(cache=True)
+def course_ekf(xh, P, x_meas: float, y_meas: float, update: bool, h: float,
+               q: float, r: float, alpha_1: float, alpha_2: float) -> None:
+    """5-state EKF for course estimation from positions (MSS EKF_5states, NED frame), in place.
+
+    xh = [x, y, U, chi, omega_chi] (m, m, m/s, rad, rad/s), P (5, 5); ``update`` applies the
+    position measurement (MSS updates every Z-th step); q, r: process/measurement variances
+    (Qd = q I2, Rd = r I2); alpha_1, alpha_2: Gauss-Markov rates of U and omega_chi [1/s].
+    """
+    if update:
+        # K = P C^T (C P C^T + R)^-1 with C = [I2 0]
+        s00, s01, s11 = P[0, 0] + r, P[0, 1], P[1, 1] + r
+        det = s00 * s11 - s01 * s01
+        i00, i01, i11 = s11 / det, -s01 / det, s00 / det
+        K = np.empty((5, 2))
+        for i in range(5):
+            K[i, 0] = P[i, 0] * i00 + P[i, 1] * i01
+            K[i, 1] = P[i, 0] * i01 + P[i, 1] * i11
+        e0, e1 = x_meas - xh[0], y_meas - xh[1]
+        for i in range(5):
+            xh[i] += K[i, 0] * e0 + K[i, 1] * e1
+        IKC = np.eye(5)
+        for i in range(5):
+            IKC[i, 0] -= K[i, 0]
+            IKC[i, 1] -= K[i, 1]
+        P_new = IKC @ P @ IKC.T + r * (K @ K.T)
+        P[:, :] = P_new
+    U, chi, w = xh[2], xh[3], xh[4]
+    Ad = np.eye(5)
+    Ad[0, 2] = h * np.cos(chi)
+    Ad[0, 3] = -h * U * np.sin(chi)
+    Ad[1, 2] = h * np.sin(chi)
+    Ad[1, 3] = h * U * np.cos(chi)
+    Ad[2, 2] = 1 - h * alpha_1
+    Ad[3, 4] = h
+    Ad[4, 4] = 1 - h * alpha_2
+    xh[0] += h * U * np.cos(chi)
+    xh[1] += h * U * np.sin(chi)
+    xh[2] += -h * alpha_1 * U
+    xh[3] += h * w
+    xh[4] += -h * alpha_2 * w
+    P_new = Ad @ P @ Ad.T
+    P_new[2, 2] += h * h * q      # Ed Qd Ed^T, Ed = h [0 0; 0 0; 1 0; 0 0; 0 1]
+    P_new[4, 4] += h * h * q
+    P[:, :] = P_new

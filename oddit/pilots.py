@@ -34,8 +34,8 @@ def _idx(vessel, name: str) -> int:
 
 
 # ---------------------------------------------------------------- Mariner
-# LOS course autopilot (SIMmariner, ControlFlag 2). MSS estimates the course with
-# an EKF on positions; here course and course rate come from the log (psi + beta, r).
+# LOS course autopilot (SIMmariner, ControlFlag 2): course and course rate are estimated
+# by MSS's 5-state EKF from the (possibly noisy) positions, so sensor noise acts through it.
 _M_X, _M_Y, _M_U, _M_V, _M_R, _M_PSI = (_idx(mariner.MARINER, c) for c in ("x", "y", "u", "v", "r", "psi"))
 M_T, M_K, M_WN = 107.3, 0.185, 0.05          # Nomoto time constant [s], gain [1/s], bandwidth [rad/s]
 M_KP = (M_T / M_K) * M_WN**2                  # [-]
@@ -43,14 +43,20 @@ M_TD = M_T / (M_K * M_KP) * (2 * M_WN - 1 / M_T)  # [s]
 M_TI = 10 / M_WN                              # [s]
 M_DELTA_MAX = np.deg2rad(40.0)                # autopilot command limit [rad]
 M_OMEGA_MAX = np.deg2rad(1.0)                 # course-rate limit [rad/s]
+M_EKF_Z = 2                                   # EKF measurement update every Z-th step (10 Hz)
+M_EKF_Q, M_EKF_R = 10.0, 1000.0               # EKF process [m^2/s^4 ...] and measurement [m^2] variances (MSS)
+M_EKF_ALPHA = 1e-5                            # EKF Gauss-Markov rates of U and omega_chi [1/s]
+M_CS = 6                                      # pilot state before the EKF: [leg, done, chi_d, omega_d, e_int, delta_c]
+M_CS_N = M_CS + 5 + 25 + 1                    # + x_hat, P, step counter
 
 
 @njit(cache=True)
 def mariner_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
-    """cp = [Delta_h, R_switch, K_f]; cs = [leg, done, chi_d, omega_chi_d, e_int, delta_c]."""
+    """cp = [Delta_h, R_switch, K_f]; cs = [leg, done, chi_d, omega_chi_d, e_int, delta_c, x_hat(5), P(25), k]."""
     Delta_h, R_switch, K_f = cp[0], cp[1], cp[2]
-    chi_hat = y[_M_PSI] + np.arctan2(y[_M_V], y[_M_U])
-    omega_hat = y[_M_R]
+    xh = cs[M_CS:M_CS + 5]
+    P = cs[M_CS + 5:M_CS + 30].reshape(5, 5)
+    chi_hat, omega_hat = xh[3], xh[4]
     pi_h, y_e, leg = g.path_2d(pm[0], pm[1], wps, n_wp, int(cs[0]), R_switch)
     cs[0] = leg
     cs[1] = 1.0 if leg == n_wp - 1 else 0.0
@@ -63,6 +69,17 @@ def mariner_waypoint(t, y, pm, cs, cp, wps, n_wp, h, u):
     if abs(e) < INTEGRATE_BELOW:               # anti-windup (not in MSS): integrate near the set-point
         cs[4] += h * e
     cs[5] += h * (delta_pid - cs[5]) / 1.0        # 1 s command filter
+    k = int(cs[M_CS + 30])
+    g.course_ekf(xh, P, pm[0], pm[1], k % M_EKF_Z == 0, h, M_EKF_Q, M_EKF_R, M_EKF_ALPHA, M_EKF_ALPHA)
+    cs[M_CS + 30] = k + 1
+
+
+def _mariner_waypoint_state(sc, x0):
+    cs = np.zeros(M_CS_N)
+    cs[2] = x0.get("psi", 0.0)
+    cs[M_CS:M_CS + 5] = [x0.get("x", 0.0), x0.get("y", 0.0), x0.get("u", 0.0), x0.get("psi", 0.0), 0.0]
+    cs[M_CS + 5:M_CS + 30] = np.eye(5).ravel()
+    return cs
 
 
 # ---------------------------------------------------------------- zigzag (3 ships)
@@ -268,9 +285,9 @@ def _track_state(n: int, at: dict[int, float]) -> np.ndarray:
 
 PILOTS: dict[tuple[str, str], Pilot] = {
     ("mariner", "waypoint"): Pilot(
-        "mariner", "waypoint", mariner_waypoint, 6,
+        "mariner", "waypoint", mariner_waypoint, M_CS_N,
         lambda sc: np.array([sc.guidance_settings["Delta_h"], sc.R_switch, sc.guidance_settings["K_f"]]),
-        lambda sc, x0: _track_state(6, {2: x0.get("psi", 0.0)})),
+        _mariner_waypoint_state),
     ("mariner", "zigzag"): Pilot(
         "mariner", "zigzag", mariner_zigzag, 3, lambda sc: _zigzag_params(sc), lambda sc, x0: np.zeros(3)),
     ("container", "zigzag"): Pilot(

@@ -59,3 +59,13 @@ def test_zigzag_rule():
 def test_unsupported_pair_names_valid_manoeuvres():
     with pytest.raises(ConfigError, match="expected one of waypoint"):
         get_pilot("otter", "zigzag")
+
+
+def test_course_ekf_tracks_a_straight_run():
+    h, U, chi = 0.05, 7.0, 0.6
+    xh = np.array([0.0, 0.0, 5.0, 0.0, 0.0])
+    P = np.eye(5)
+    for k in range(20 * 600):
+        t = k * h
+        g.course_ekf(xh, P, U * t * math.cos(chi), U * t * math.sin(chi), k % 2 == 0, h, 10.0, 1000.0, 1e-5, 1e-5)
+    assert xh[2] == pytest.approx(U, rel=0.02) and xh[3] == pytest.approx(chi, abs=0.01) and abs(xh[4]) < 1e-3
