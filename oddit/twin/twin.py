@@ -394,13 +394,14 @@ class TwinStream:
         """Feed one sample (dict or Series with t and the twin's features); None until the window is full."""
         tw = self.twin
         try:
+            t = float(row["t"])
             vals = np.array([float(row[c]) for c in tw.features])
         except KeyError as e:
-            raise TwinMismatchError(f"sample lacks feature {e.args[0]!r}; the {tw.vessel} twin needs "
+            raise TwinMismatchError(f"sample lacks {e.args[0]!r}; the {tw.vessel} twin needs t and "
                                     f"{', '.join(tw.features)}") from None
         if not np.isfinite(vals).all():
             raise DataError("sample has NaN or infinite feature values")
-        self._buf.append((float(row["t"]), tw.scaler_.transform(vals[None])[0].astype(np.float32)))
+        self._buf.append((t, tw.scaler_.transform(vals[None])[0].astype(np.float32)))
         if len(self._buf) < tw.window:
             return None
         Z = np.stack([z for _, z in self._buf])

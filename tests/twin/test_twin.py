@@ -148,3 +148,12 @@ def test_stable_variant_eigenvalues_inside_unit_circle():
         A, _ = net.matrices(torch.randn(5, 7, 8) * 10)
     eig = torch.linalg.eigvals(A).abs()
     assert A.shape == (5, 7, 4, 4) and (eig < 1).all()
+
+
+def test_stream_rejects_bad_samples(twin):
+    st = twin.stream()
+    with pytest.raises(TwinMismatchError, match="delta_r"):
+        st.push({"t": 0.0, "u": 7.0, "v": 0.0, "r": 0.0, "psi": 0.0})
+    with pytest.raises(DataError, match="NaN"):
+        st.push({"t": 0.0, "u": float("nan"), "v": 0.0, "r": 0.0, "psi": 0.0, "delta_r": 0.0})
+    assert st.push({"t": 0.0, "u": 7.0, "v": 0.0, "r": 0.0, "psi": 0.0, "delta_r": 0.0}) is None
