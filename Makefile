@@ -23,6 +23,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/simulate.py --out bench/results/simulate.json
 	$(PY) bench/twin.py --out bench/results/twin.json
+	$(PY) bench/paper_profile.py --out bench/results/paper_profile.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -49,7 +49,7 @@ def main() -> None:
            "extrapolated_full_paper_hours": full / 3600,
            "paper_truncated_forecast_nrmse_train": twin.metrics_["forecast_nrmse_mean"],
            "quick_forecast_nrmse_train": quick and quick["forecast_nrmse_mean"],
-           "note": "training-data NRMSE of the one-step-per-window forecasts; paper-truncated ran only "
+           "note": "NRMSE of the 60-step forecasts on the training windows; paper-truncated ran only "
                    f"{e} of 600/1000/100 epochs"}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1))
