@@ -1,0 +1,260 @@
+"""DuckDB store of twins, experiments, runs, metrics, events and traces.
+
+One process writes (the app, or the CLI's sweep writer); workers hand results back.  Every run
+is written in one transaction, so a crash never leaves half a run visible.  SQL is parameterised
+everywhere.  The file defaults to ``$ODDIT_DB`` or ``data/oddit.duckdb``.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterable
+
+import duckdb
+import pandas as pd
+
+from . import __version__
+from .errors import DataError
+
+__all__ = ["Store", "RunRecord", "SCHEMA_VERSION", "MIGRATIONS", "default_path"]
+
+# Ordered migrations: (version, statements).  Never edit a released step; append a new one.
+MIGRATIONS: list[tuple[int, list[str]]] = [
+    (1, [
+        "CREATE SEQUENCE IF NOT EXISTS twin_seq START 1",
+        "CREATE SEQUENCE IF NOT EXISTS experiment_seq START 1",
+        "CREATE SEQUENCE IF NOT EXISTS run_seq START 1",
+        """CREATE TABLE twins (twin_id BIGINT PRIMARY KEY DEFAULT nextval('twin_seq'), name TEXT NOT NULL,
+               vessel TEXT NOT NULL, maneuver TEXT, profile TEXT, future_controls TEXT, threshold DOUBLE,
+               data_hash TEXT, manifest TEXT, created TIMESTAMPTZ)""",
+        """CREATE TABLE experiments (experiment_id BIGINT PRIMARY KEY DEFAULT nextval('experiment_seq'),
+               name TEXT NOT NULL, plan TEXT, config TEXT, code_version TEXT, created TIMESTAMPTZ,
+               status TEXT DEFAULT 'running')""",
+        """CREATE TABLE runs (run_id BIGINT PRIMARY KEY DEFAULT nextval('run_seq'), experiment_id BIGINT,
+               mission INTEGER, vessel TEXT, maneuver TEXT, disturbance TEXT, magnitude DOUBLE,
+               detector TEXT, mode TEXT, twin TEXT, profile TEXT, seed BIGINT, scenario TEXT,
+               code_version TEXT, started TIMESTAMPTZ, finished TIMESTAMPTZ)""",
+        "CREATE TABLE metrics (run_id BIGINT NOT NULL, name TEXT NOT NULL, value DOUBLE)",
+        """CREATE TABLE events (run_id BIGINT NOT NULL, onset DOUBLE, window_end DOUBLE, first_alarm DOUBLE,
+               delay DOUBLE, lead DOUBLE, detected BOOLEAN)""",
+        """CREATE TABLE traces (run_id BIGINT NOT NULL, t DOUBLE, score DOUBLE, threshold DOUBLE,
+               alarm TINYINT, ood TINYINT, x DOUBLE, y DOUBLE, z DOUBLE, psi DOUBLE)""",
+    ]),
+    (2, [
+        "ALTER TABLE runs ADD COLUMN note TEXT DEFAULT NULL",
+        "CREATE INDEX IF NOT EXISTS runs_by_experiment ON runs (experiment_id)",
+    ]),
+]
+SCHEMA_VERSION = MIGRATIONS[-1][0]
+TRACE_COLUMNS = ("t", "score", "threshold", "alarm", "ood", "x", "y", "z", "psi")
+RUN_FILTERS = ("experiment_id", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin",
+               "profile")
+
+
+def default_path() -> Path:
+    return Path(os.environ.get("ODDIT_DB", Path(__file__).resolve().parents[1] / "data" / "oddit.duckdb"))
+
+
+def _now() -> datetime:
+    return datetime.now(timezone.utc)
+
+
+@dataclass
+class RunRecord:
+    """One mission scored by one detector, with what came out of it."""
+
+    experiment_id: int | None
+    mission: int
+    vessel: str
+    maneuver: str
+    disturbance: str
+    magnitude: float
+    detector: str
+    mode: str
+    twin: str
+    profile: str
+    seed: int
+    scenario: dict
+    metrics: dict[str, float] = field(default_factory=dict)
+    events: list[dict] = field(default_factory=list)
+    trace: pd.DataFrame | None = None
+    started: datetime | None = None
+    finished: datetime | None = None
+
+
+class Store:
+    """The results database. ``Store(path)`` opens (creating and migrating) the file."""
+
+    def __init__(self, path: str | os.PathLike | None = None, *, migrate_to: int | None = None):
+        self.path = Path(path) if path is not None else default_path()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.con = duckdb.connect(str(self.path))
+        except duckdb.IOException as e:
+            raise DataError(f"cannot open the results database {self.path}: {e}") from None
+        self.migrate(migrate_to)
+
+    # ------------------------------------------------------------------ schema
+    def schema_version(self) -> int:
+        self.con.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER, applied TIMESTAMPTZ)")
+        row = self.con.execute("SELECT max(version) FROM schema_version").fetchall()[0][0]
+        return int(row or 0)
+
+    def migrate(self, target: int | None = None) -> int:
+        """Apply the migrations after the file's version, each in its own transaction; returns the version."""
+        target = SCHEMA_VERSION if target is None else target
+        current = self.schema_version()
+        if current > SCHEMA_VERSION:
+            raise DataError(f"{self.path} has schema version {current}; this oddit knows up to {SCHEMA_VERSION}")
+        for version, steps in MIGRATIONS:
+            if current < version <= target:
+                self.con.execute("BEGIN TRANSACTION")
+                try:
+                    for sql in steps:
+                        self.con.execute(sql)
+                    self.con.execute("INSERT INTO schema_version VALUES (?, ?)", [version, _now()])
+                    self.con.execute("COMMIT")
+                except Exception:
+                    self.con.execute("ROLLBACK")
+                    raise
+                current = version
+        return current
+
+    def close(self) -> None:
+        self.con.close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ writing
+    def save_twin(self, name: str, manifest: dict) -> int:
+        return self.con.execute(
+            "INSERT INTO twins (name, vessel, maneuver, profile, future_controls, threshold, data_hash, manifest,"
+            " created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING twin_id",
+            [name, manifest["vessel"], manifest.get("maneuver"), manifest["profile"]["name"],
+             manifest["future_controls"], manifest["threshold"], manifest.get("data_hash"),
+             json.dumps(manifest), _now()]).fetchall()[0][0]
+
+    def create_experiment(self, name: str, plan: str | None = None, config: dict | None = None) -> int:
+        return self.con.execute(
+            "INSERT INTO experiments (name, plan, config, code_version, created) VALUES (?, ?, ?, ?, ?)"
+            " RETURNING experiment_id", [name, plan, json.dumps(config or {}), __version__, _now()]).fetchall()[0][0]
+
+    def finish_experiment(self, experiment_id: int, status: str = "done") -> None:
+        self._require("experiments", "experiment_id", experiment_id)
+        self.con.execute("UPDATE experiments SET status = ? WHERE experiment_id = ?", [status, experiment_id])
+
+    def save_run(self, run: RunRecord) -> int:
+        """Write a run with its metrics, events and trace in one transaction; returns run_id."""
+        if run.experiment_id is not None:
+            self._require("experiments", "experiment_id", run.experiment_id)
+        trace = run.trace
+        if trace is not None:
+            missing = [c for c in ("t", "score") if c not in trace.columns]
+            if missing:
+                raise DataError(f"trace lacks column(s) {', '.join(missing)}")
+            trace = trace.reindex(columns=list(TRACE_COLUMNS))
+        self.con.execute("BEGIN TRANSACTION")
+        try:
+            run_id = self.con.execute(
+                "INSERT INTO runs (experiment_id, mission, vessel, maneuver, disturbance, magnitude, detector, mode,"
+                " twin, profile, seed, scenario, code_version, started, finished)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
+                [run.experiment_id, run.mission, run.vessel, run.maneuver, run.disturbance, run.magnitude,
+                 run.detector, run.mode, run.twin, run.profile, run.seed, json.dumps(run.scenario), __version__,
+                 run.started or _now(), run.finished or _now()]).fetchall()[0][0]
+            for name, value in run.metrics.items():
+                self.con.execute("INSERT INTO metrics VALUES (?, ?, ?)", [run_id, name, _float(value)])
+            for ev in run.events:
+                self.con.execute("INSERT INTO events VALUES (?, ?, ?, ?, ?, ?, ?)",
+                                 [run_id, ev.get("onset"), ev.get("end"), _float(ev.get("first_alarm")),
+                                  _float(ev.get("delay")), _float(ev.get("lead")), bool(ev.get("detected"))])
+            if trace is not None and len(trace):
+                frame = trace.assign(run_id=run_id)[["run_id", *TRACE_COLUMNS]]
+                self.con.register("_trace_in", frame)
+                self.con.execute("INSERT INTO traces SELECT * FROM _trace_in")
+                self.con.unregister("_trace_in")
+            self.con.execute("COMMIT")
+        except BaseException:
+            self.con.execute("ROLLBACK")
+            raise
+        return run_id
+
+    # ------------------------------------------------------------------ reading
+    def _require(self, table: str, key: str, value: Any) -> None:
+        n = self.con.execute(f"SELECT count(*) FROM {table} WHERE {key} = ?", [value]).fetchall()[0][0]
+        if not n:
+            rng = self.con.execute(f"SELECT min({key}), max({key}) FROM {table}").fetchall()[0]
+            known = "none stored" if rng[0] is None else f"stored ids run from {rng[0]} to {rng[1]}"
+            raise DataError(f"no {table[:-1]} with {key} {value!r}; {known}")
+
+    def experiments(self) -> pd.DataFrame:
+        return self.con.execute(
+            "SELECT e.*, (SELECT count(*) FROM runs r WHERE r.experiment_id = e.experiment_id) AS n_runs"
+            " FROM experiments e ORDER BY experiment_id").df()
+
+    def runs(self, **filters: Any) -> pd.DataFrame:
+        """Runs filtered by any of experiment_id, vessel, maneuver, disturbance, magnitude, detector, mode, twin, profile."""
+        bad = set(filters) - set(RUN_FILTERS)
+        if bad:
+            raise DataError(f"unknown run filter(s) {sorted(bad)}; expected among {', '.join(RUN_FILTERS)}")
+        where, args = [], []
+        for k, v in filters.items():
+            if v is None:
+                continue
+            vals = list(v) if isinstance(v, (list, tuple, set)) else [v]
+            where.append(f"{k} IN ({', '.join('?' * len(vals))})")   # column names come from RUN_FILTERS
+            args += vals
+        sql = "SELECT * FROM runs" + (" WHERE " + " AND ".join(where) if where else "") + " ORDER BY run_id"
+        return self.con.execute(sql, args).df()
+
+    def metrics(self, run_ids: Iterable[int] | None = None, experiment_id: int | None = None) -> pd.DataFrame:
+        """Long table run_id, name, value joined with the run's grouping columns."""
+        sql = ("SELECT m.run_id, m.name, m.value, r.experiment_id, r.vessel, r.maneuver, r.disturbance, r.magnitude,"
+               " r.detector, r.mode, r.mission FROM metrics m JOIN runs r USING (run_id)")
+        where, args = [], []
+        if experiment_id is not None:
+            self._require("experiments", "experiment_id", experiment_id)
+            where.append("r.experiment_id = ?")
+            args.append(experiment_id)
+        if run_ids is not None:
+            ids = list(run_ids)
+            where.append(f"m.run_id IN ({', '.join('?' * len(ids)) or 'NULL'})")
+            args += ids
+        if where:
+            sql += " WHERE " + " AND ".join(where)
+        return self.con.execute(sql + " ORDER BY m.run_id, m.name", args).df()
+
+    def events(self, run_ids: Iterable[int]) -> pd.DataFrame:
+        ids = list(run_ids)
+        return self.con.execute(f"SELECT * FROM events WHERE run_id IN ({', '.join('?' * len(ids)) or 'NULL'})"
+                                " ORDER BY run_id", ids).df()
+
+    def trace(self, run_id: int) -> pd.DataFrame:
+        self._require("runs", "run_id", run_id)
+        return self.con.execute("SELECT * FROM traces WHERE run_id = ? ORDER BY t", [run_id]).df()
+
+    def aggregate(self, experiment_id: int, by: Iterable[str] = ("vessel", "detector", "mode")) -> pd.DataFrame:
+        """Mean, median, std and count of every metric per group of the experiment."""
+        by = list(by)
+        bad = set(by) - set(RUN_FILTERS) - {"mission"}
+        if bad:
+            raise DataError(f"cannot group by {sorted(bad)}; expected among {', '.join(RUN_FILTERS)}")
+        m = self.metrics(experiment_id=experiment_id)
+        if m.empty:
+            return m
+        return (m.groupby([*by, "name"], dropna=False)["value"]
+                .agg(["mean", "median", "std", "count"]).reset_index())
+
+
+def _float(v) -> float | None:
+    if v is None:
+        return None
+    v = float(v)
+    return None if v != v else v      # NaN stored as NULL
