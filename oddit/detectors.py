@@ -26,8 +26,9 @@ class BaseDetector:
     name = "base"
     threshold_rule = "mean+3std"
 
-    def __init__(self, twin: DigitalTwin):
+    def __init__(self, twin: DigitalTwin, mode: str | None = None):
         self.twin = twin
+        self.mode = mode          # future controls; None = the twin's own mode
 
     def _scores(self, missions: pd.DataFrame) -> pd.DataFrame:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -51,6 +52,7 @@ class BaseDetector:
         df["threshold"] = self.threshold_
         df["alarm"] = (df["score"] > self.threshold_).astype(np.int8)
         df["detector"] = self.name
+        df["mode"] = self.mode or self.twin.future_controls
         return df
 
     def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
@@ -74,20 +76,28 @@ class OdditDetector(BaseDetector):
     name = "oddit"
 
     def fit(self, missions: pd.DataFrame) -> "OdditDetector":
+        """The twin's threshold; in the other future-controls mode, mean + 3 std of that mode's training step errors."""
         self._ensure_twin(missions)
-        self.threshold_ = self.twin.threshold_
-        self.train_scores_ = self.twin.train_errors_ if hasattr(self.twin, "train_errors_") else None
+        if self.mode in (None, self.twin.future_controls):
+            self.threshold_ = self.twin.threshold_
+            self.train_scores_ = getattr(self.twin, "train_errors_", None)
+            return self
+        err = np.concatenate([np.linalg.norm(resid, axis=-1).ravel()
+                              for *_, resid, _, _ in self.twin.iter_forecasts(missions, self.mode)])
+        self.train_scores_ = err
+        self.threshold_ = float(err.mean() + 3 * err.std())
         return self
 
     def _scores(self, missions):
-        return self.twin.score(missions)[["mission", "t", "score", *(["ood"] if "ood" in missions else [])]]
+        cols = ["mission", "t", "score", *(["ood"] if "ood" in missions else [])]
+        return self.twin.score(missions, mode=self.mode)[cols]
 
 
 class ResidualDetector(BaseDetector):
     """DTM-R (kind="rmse") or DTM-E (kind="euclid") on forecast residuals; rows from t = W - 1 + H."""
 
-    def __init__(self, twin: DigitalTwin, kind: str = "rmse"):
-        super().__init__(twin)
+    def __init__(self, twin: DigitalTwin, kind: str = "rmse", mode: str | None = None):
+        super().__init__(twin, mode)
         self.kind = kind
 
     @property
@@ -99,7 +109,7 @@ class ResidualDetector(BaseDetector):
             raise ConfigError(f"unknown residual kind {self.kind!r}; expected one of rmse, euclid")
         H = self.twin.horizon
         out = []
-        for m, g, idx, pred, _, Y, _ in self.twin.iter_forecasts(missions):
+        for m, g, idx, pred, _, Y, _ in self.twin.iter_forecasts(missions, self.mode):
             if len(idx) <= H:
                 continue
             # forecast made at idx[j] covers idx[j]+1..idx[j]+H; compare at t = idx[j] + H
@@ -134,14 +144,14 @@ class ReactiveDetector(BaseDetector):
 DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")
 
 
-def make_detector(name: str, twin: DigitalTwin) -> BaseDetector:
-    """A detector by name on a (fitted or unfitted) twin."""
+def make_detector(name: str, twin: DigitalTwin, mode: str | None = None) -> BaseDetector:
+    """A detector by name on a (fitted or unfitted) twin, scoring with future controls ``mode``."""
     if name == "oddit":
-        return OdditDetector(twin)
+        return OdditDetector(twin, mode)
     if name == "dtm-r":
-        return ResidualDetector(twin, "rmse")
+        return ResidualDetector(twin, "rmse", mode)
     if name == "dtm-e":
-        return ResidualDetector(twin, "euclid")
+        return ResidualDetector(twin, "euclid", mode)
     if name == "reactive":
-        return ReactiveDetector(twin)
+        return ReactiveDetector(twin, mode)
     raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS)}")

@@ -44,3 +44,11 @@ def test_same_seed_same_scores(fitted, zigzag_data):
 def test_unknown_detector(twin):
     with pytest.raises(ConfigError, match="oddit, dtm-r, dtm-e, reactive"):
         make_detector("lof", twin)
+
+
+def test_recorded_mode_gets_its_own_threshold(twin, zigzag_data):
+    det = make_detector("oddit", twin, mode="recorded").fit(zigzag_data[0])
+    assert det.threshold_ != twin.threshold_
+    assert det.threshold_ == pytest.approx(det.train_scores_.mean() + 3 * det.train_scores_.std())
+    s = det.score(zigzag_data[1])
+    assert (s["mode"] == "recorded").all()
