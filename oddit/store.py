@@ -152,39 +152,59 @@ class Store:
 
     def save_run(self, run: RunRecord) -> int:
         """Write a run with its metrics, events and trace in one transaction; returns run_id."""
-        if run.experiment_id is not None:
-            self._require("experiments", "experiment_id", run.experiment_id)
-        trace = run.trace
-        if trace is not None:
-            missing = [c for c in ("t", "score") if c not in trace.columns]
-            if missing:
-                raise DataError(f"trace lacks column(s) {', '.join(missing)}")
-            trace = trace.reindex(columns=list(TRACE_COLUMNS))
+        return self.save_runs([run])[0]
+
+    def save_runs(self, runs: list[RunRecord]) -> list[int]:
+        """Write several runs (e.g. all detectors of one mission) in one transaction; returns their ids."""
+        for run in runs:
+            if run.experiment_id is not None:
+                self._require("experiments", "experiment_id", run.experiment_id)
+            if run.trace is not None:
+                missing = [c for c in ("t", "score") if c not in run.trace.columns]
+                if missing:
+                    raise DataError(f"trace lacks column(s) {', '.join(missing)}")
         self.con.execute("BEGIN TRANSACTION")
         try:
-            run_id = self.con.execute(
-                "INSERT INTO runs (experiment_id, mission, vessel, maneuver, disturbance, magnitude, detector, mode,"
-                " twin, profile, seed, scenario, code_version, started, finished)"
-                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
-                [run.experiment_id, run.mission, run.vessel, run.maneuver, run.disturbance, run.magnitude,
-                 run.detector, run.mode, run.twin, run.profile, run.seed, json.dumps(run.scenario), __version__,
-                 run.started or _now(), run.finished or _now()]).fetchall()[0][0]
-            for name, value in run.metrics.items():
-                self.con.execute("INSERT INTO metrics VALUES (?, ?, ?)", [run_id, name, _float(value)])
-            for ev in run.events:
-                self.con.execute("INSERT INTO events VALUES (?, ?, ?, ?, ?, ?, ?)",
-                                 [run_id, ev.get("onset"), ev.get("end"), _float(ev.get("first_alarm")),
-                                  _float(ev.get("delay")), _float(ev.get("lead")), bool(ev.get("detected"))])
-            if trace is not None and len(trace):
-                frame = trace.assign(run_id=run_id)[["run_id", *TRACE_COLUMNS]]
-                self.con.register("_trace_in", frame)
-                self.con.execute("INSERT INTO traces SELECT * FROM _trace_in")
-                self.con.unregister("_trace_in")
+            ids = [self._insert_run(run) for run in runs]
             self.con.execute("COMMIT")
         except BaseException:
             self.con.execute("ROLLBACK")
             raise
+        return ids
+
+    def _insert_run(self, run: RunRecord) -> int:
+        trace = None if run.trace is None else run.trace.reindex(columns=list(TRACE_COLUMNS))
+        run_id = self.con.execute(
+            "INSERT INTO runs (experiment_id, mission, vessel, maneuver, disturbance, magnitude, detector, mode,"
+            " twin, profile, seed, scenario, code_version, started, finished)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
+            [run.experiment_id, run.mission, run.vessel, run.maneuver, run.disturbance, run.magnitude,
+             run.detector, run.mode, run.twin, run.profile, run.seed, json.dumps(run.scenario), __version__,
+             run.started or _now(), run.finished or _now()]).fetchall()[0][0]
+        for name, value in run.metrics.items():
+            self.con.execute("INSERT INTO metrics VALUES (?, ?, ?)", [run_id, name, _float(value)])
+        for ev in run.events:
+            self.con.execute("INSERT INTO events VALUES (?, ?, ?, ?, ?, ?, ?)",
+                             [run_id, ev.get("onset"), ev.get("end"), _float(ev.get("first_alarm")),
+                              _float(ev.get("delay")), _float(ev.get("lead")), bool(ev.get("detected"))])
+        if trace is not None and len(trace):
+            frame = trace.assign(run_id=run_id)[["run_id", *TRACE_COLUMNS]]
+            self.con.register("_trace_in", frame)
+            self.con.execute("INSERT INTO traces SELECT * FROM _trace_in")
+            self.con.unregister("_trace_in")
         return run_id
+
+    def done_missions(self, experiment_id: int) -> set[int]:
+        """Missions of an experiment already stored (each mission's runs are written together)."""
+        rows = self.con.execute("SELECT DISTINCT mission FROM runs WHERE experiment_id = ?", [experiment_id]).fetchall()
+        return {int(r[0]) for r in rows}
+
+    def experiment(self, experiment_id: int) -> dict:
+        self._require("experiments", "experiment_id", experiment_id)
+        name, plan, config, status = self.con.execute(
+            "SELECT name, plan, config, status FROM experiments WHERE experiment_id = ?", [experiment_id]).fetchall()[0]
+        return {"experiment_id": experiment_id, "name": name, "plan": plan, "config": json.loads(config or "{}"),
+                "status": status}
 
     # ------------------------------------------------------------------ reading
     def _require(self, table: str, key: str, value: Any) -> None:
