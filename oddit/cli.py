@@ -1,4 +1,4 @@
-"""Command-line interface: ``oddit simulate | dataset | train | score | twins``.
+"""Command-line interface: ``oddit simulate | dataset | train | score | twins | experiment | report | reproduce``.
 
 Degrees appear only here (rudder angles, actuator-fault angles); everything
 is converted to SI and radians at this edge.  Bad input exits with code 2
@@ -197,6 +197,76 @@ def cmd_twins(a: argparse.Namespace) -> int:
     return 0
 
 
+def _csv(text: str | None) -> tuple[str, ...]:
+    return tuple(x.strip() for x in text.split(",") if x.strip()) if text else ()
+
+
+def cmd_experiment(a: argparse.Namespace) -> int:
+    from .detectors import DETECTORS
+    from .experiments import ExperimentSpec, run_experiment
+    from .store import Store
+
+    store = Store(a.db) if a.db else Store()
+    bar = _progress_bar("missions")
+    if a.resume is not None:
+        eid = run_experiment(store=store, resume=a.resume, workers=a.workers, cluster=a.cluster, progress=bar)
+    else:
+        if not a.plan:
+            raise ConfigError("give --plan (rq1, rq2, rq3, rq4, sweep) or --resume EXPERIMENT_ID")
+        sweep = None
+        if a.plan == "sweep":
+            if not (a.vessel and len(a.vessel) == 1 and a.sweep_parameter and a.values):
+                raise ConfigError("a sweep needs one --vessel, --sweep-parameter and --values")
+            try:
+                values = [float(v) for v in _csv(a.values)]
+            except ValueError:
+                raise ConfigError(f"--values must be numbers separated by commas; got {a.values!r}") from None
+            sweep = {"vessel": a.vessel[0], "maneuver": a.maneuver, "disturbance": a.disturbance,
+                     "parameter": a.sweep_parameter, "values": values, "n_paths": a.n_test}
+        spec = ExperimentSpec(a.name or f"{a.plan} {' '.join(a.vessel or ['all'])}", a.plan, tuple(a.vessel or ()),
+                              _csv(a.detectors) or DETECTORS, _csv(a.modes) or ("causal",), a.seed,
+                              a.n_test, a.zigzag_tests, sweep=sweep)
+        eid = run_experiment(spec, store, workers=a.workers, cluster=a.cluster, progress=bar)
+    exp = store.experiment(eid)
+    print(f"experiment {eid} ({exp['status']}): {len(store.done_missions(eid))} missions stored in {store.path}")
+    return 0
+
+
+def cmd_report(a: argparse.Namespace) -> int:
+    from .report import render, report_tables
+    from .store import Store
+
+    store = Store(a.db) if a.db else Store()
+    store.experiment(a.experiment)
+    text = render(report_tables(store, a.experiment, a.detector), a.format)
+    if a.out:
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.out).write_text(text)
+    print(text)
+    return 0
+
+
+def cmd_reproduce(a: argparse.Namespace) -> int:
+    """RQ1-RQ4 end to end with the shipped (quick) twins: one rq4 experiment over every vessel, then the report."""
+    from .experiments import ExperimentSpec, run_experiment
+    from .report import render, report_tables
+    from .store import Store
+
+    if a.profile != "quick":
+        raise ConfigError("reproduce uses the shipped quick twins; for another profile train twins with "
+                          "`oddit train --profile ...` and run `oddit experiment --plan rq4`")
+    store = Store(a.db) if a.db else Store()
+    small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
+    spec = ExperimentSpec("reproduce" + (" (small)" if a.small else ""), "rq4", modes=("causal", "recorded"),
+                          seed=a.seed, **small)
+    eid = run_experiment(spec, store, workers=a.workers, progress=_progress_bar("missions"))
+    out = Path(a.out or f"reports/reproduce-{eid}.md")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(render(report_tables(store, eid)))
+    print(f"experiment {eid}: report written to {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .vessels import VESSELS
 
@@ -255,6 +325,43 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
     c.add_argument("--out", required=True, metavar="FILE")
     c.set_defaults(func=cmd_score)
+
+    e = sub.add_parser("experiment", help="run or resume an RQ plan or a sweep into the results database",
+                       description="Simulate test missions, score them with the twins and detectors, store runs.")
+    e.add_argument("--plan", choices=["rq1", "rq2", "rq3", "rq4", "sweep"])
+    e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
+    e.add_argument("--vessel", action="append", choices=sorted(VESSELS), help="repeatable; default all that fit")
+    e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (default all)")
+    e.add_argument("--modes", help="comma list of causal,recorded (default causal)")
+    e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
+    e.add_argument("--zigzag-tests", type=int, default=3, help="rq2 fault runs per (delta, extreme angle)")
+    e.add_argument("--maneuver", default="waypoint", choices=["waypoint", "zigzag"], help="sweep manoeuvre")
+    e.add_argument("--disturbance", default="sensor", choices=["sensor", "actuator", "current"], help="sweep kind")
+    e.add_argument("--sweep-parameter", choices=["magnitude", "onset", "Vc"])
+    e.add_argument("--values", help="sweep values, comma separated (sensor sigma m, angle deg, Vc m/s, onset s)")
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--name")
+    e.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 1 = in process)")
+    e.add_argument("--cluster", metavar="ADDRESS", help="run on an existing Dask scheduler instead")
+    e.add_argument("--db", metavar="FILE", help="DuckDB file (default $ODDIT_DB or data/oddit.duckdb)")
+    e.set_defaults(func=cmd_experiment)
+
+    r = sub.add_parser("report", help="paper-style tables of a stored experiment")
+    r.add_argument("--experiment", type=int, required=True, metavar="ID")
+    r.add_argument("--format", default="md", choices=["md", "csv", "latex"])
+    r.add_argument("--detector", default="oddit", choices=["oddit", "dtm-r", "dtm-e", "reactive"])
+    r.add_argument("--out", metavar="FILE")
+    r.add_argument("--db", metavar="FILE")
+    r.set_defaults(func=cmd_report)
+
+    q = sub.add_parser("reproduce", help="RQ1-RQ4 end to end with the shipped twins, stored and reported")
+    q.add_argument("--profile", default="quick", choices=["quick", "test", "paper"])
+    q.add_argument("--small", action="store_true", help="2 test paths per vessel and 1 fault run per angle pair")
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--workers", type=int)
+    q.add_argument("--out", metavar="FILE", help="report file (default reports/reproduce-ID.md)")
+    q.add_argument("--db", metavar="FILE")
+    q.set_defaults(func=cmd_reproduce)
 
     w = sub.add_parser("twins", help="list installed twins")
     w.add_argument("--dir", help="folder of twins (default data/twins or $ODDIT_TWINS)")

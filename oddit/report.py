@@ -1,0 +1,169 @@
+"""Paper-style tables from a stored experiment, with the paper's values beside ours.
+
+Every table names the future-controls mode; lead time, detection rate and false alarms per hour
+(which the paper lacks) are columns of every main table.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pandas as pd
+
+from . import paper_values as P
+from . import stats as S
+from .store import Store
+
+__all__ = ["run_table", "report_tables", "render"]
+
+MAIN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "lead", "delay", "false_alarms_per_hour")
+METHOD_PAIRS = (("oddit", "dtm-r"), ("oddit", "dtm-e"), ("dtm-r", "dtm-e"), ("oddit", "reactive"))
+
+
+def run_table(store: Store, experiment_id: int) -> pd.DataFrame:
+    """One row per run: grouping columns, zigzag delta [deg] and every metric (wide)."""
+    runs = store.runs(experiment_id=experiment_id)
+    if runs.empty:
+        return runs
+    m = store.metrics(experiment_id=experiment_id).pivot_table(index="run_id", columns="name", values="value",
+                                                               aggfunc="first", dropna=False)
+    runs = runs.join(m, on="run_id")
+    runs["delta_deg"] = [round(math.degrees(json.loads(s).get("zigzag_delta", 0.0))) for s in runs["scenario"]]
+    return runs
+
+
+def _paper(table: dict, key, metric: str):
+    cell = table.get(key)
+    return np.nan if not cell or metric not in cell else cell[metric]
+
+
+def _main(df: pd.DataFrame, by: list[str], paper: dict | None, key) -> pd.DataFrame:
+    g = df.groupby(by, dropna=False)
+    out = df.groupby(by, dropna=False)[[c for c in MAIN_METRICS if c in df]].mean()
+    for c in ("auroc", "tnr_at_tpr95", "detected"):
+        if c in out:
+            out[c] *= 100
+    out.insert(0, "missions", g.size())
+    if paper is not None:
+        idx = out.index
+        out.insert(out.columns.get_loc("auroc") + 1, "paper_auroc", [_paper(paper, key(i), "auroc") for i in idx])
+        out.insert(out.columns.get_loc("tnr_at_tpr95") + 1, "paper_tnr_at_tpr95",
+                   [_paper(paper, key(i), "tnr_at_tpr95") for i in idx])
+    return out.reset_index()
+
+
+def _spearman(df: pd.DataFrame, x: str) -> pd.DataFrame:
+    rows = []
+    for (vessel, mode), g in df.groupby(["vessel", "mode"]):
+        for metric in ("auroc", "tnr_at_tpr95"):
+            d = g[[x, metric]].dropna()
+            if d[x].nunique() > 1 and len(d) > 2:
+                r, p = S.spearman(d[x], d[metric])
+                strength = "negligible" if abs(r) < 0.1 else "weak" if abs(r) < 0.4 else \
+                    "moderate" if abs(r) < 0.7 else "strong"
+                rows.append({"vessel": vessel, "mode": mode, "metric": metric, "r_s": r, "p": p,
+                             "significant": p < S.ALPHA, "strength": strength})
+    return pd.DataFrame(rows)
+
+
+def _pairs_between(df: pd.DataFrame, group: str, within: list[str]) -> pd.DataFrame:
+    """Kruskal-Wallis across ``group`` values, Dunn-Bonferroni and A12 per pair (appendix tables)."""
+    rows = []
+    for keys, g in df.groupby(within):
+        for metric in ("auroc", "tnr_at_tpr95"):
+            groups = {str(k): v[metric].dropna().to_numpy() for k, v in g.groupby(group)}
+            groups = {k: v for k, v in groups.items() if v.size}
+            if len(groups) < 2:
+                continue
+            try:
+                h, p_kw = S.kruskal_wallis(groups)
+            except ValueError:
+                h, p_kw = math.nan, math.nan
+            dunn = S.dunn_bonferroni(groups).set_index(["a", "b"])["p_adj"]
+            for a, b in itertools.combinations(groups, 2):
+                a12 = S.vargha_delaney_a12(groups[a], groups[b])
+                rows.append({**dict(zip(within, keys if isinstance(keys, tuple) else (keys,))), "metric": metric,
+                             "a": a, "b": b, "kruskal_p": p_kw, "dunn_p_bonferroni": dunn[(a, b)], "a12": a12,
+                             "magnitude": S.a12_magnitude(a12),
+                             "comparison": "better" if a12 > 0.5 else "worse" if a12 < 0.5 else "equal"})
+    return pd.DataFrame(rows)
+
+
+def _rq4(df: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for (dist, vessel, mode), g in df.groupby(["disturbance", "vessel", "mode"]):
+        acc = g.groupby("detector")[["n_correct", "n_rows"]].sum()
+        for a, b in METHOD_PAIRS:
+            if a not in acc.index or b not in acc.index:
+                continue
+            ca, na = acc.loc[a]
+            cb, nb = acc.loc[b]
+            chi2, p = S.chi_square_decisions(int(ca), int(na), int(cb), int(nb))
+            h = S.cohens_h(ca / na, cb / nb)
+            pv = P.rq4_lookup(dist, vessel, a, b)
+            rows.append({"disturbance": dist, "vessel": vessel, "mode": mode, "a": a, "b": b,
+                         "accuracy_a": 100 * ca / na, "accuracy_b": 100 * cb / nb, "chi2": chi2, "p": p,
+                         "cohens_h": h, "magnitude": S.h_magnitude(h),
+                         "comparison": "better" if h > 0 else "worse" if h < 0 else "equal",
+                         "paper": "" if not pv else f"{pv['comparison']}, p {pv['chi2_p']}, h {pv['cohens_h']} "
+                                                    f"({pv['magnitude']})"})
+    return pd.DataFrame(rows)
+
+
+def report_tables(store: Store, experiment_id: int, detector: str = "oddit") -> dict[str, pd.DataFrame]:
+    """The paper's tables for whatever RQs the experiment holds (empty ones are left out)."""
+    runs = run_table(store, experiment_id)
+    if runs.empty:
+        return {}
+    own = runs[runs.detector == detector]
+    t: dict[str, pd.DataFrame] = {}
+    sensor = own[own.disturbance == "sensor"]
+    if len(sensor):
+        t["RQ1 sensor noise (vessel x sigma [m])"] = _main(sensor, ["mode", "vessel", "magnitude"], P.RQ1_SENSOR,
+                                                           lambda i: (i[1], int(round(i[2]))))
+        t["RQ1 Spearman (sigma vs metric)"] = _spearman(sensor, "magnitude")
+        t["RQ1 appendix: vessels compared"] = _pairs_between(sensor, "vessel", ["mode"])
+        t["RQ1 appendix: magnitudes compared"] = _pairs_between(sensor, "magnitude", ["mode", "vessel"])
+    act = own[own.disturbance == "actuator"]
+    if len(act):
+        t["RQ2 actuator fault (vessel x normal delta [deg])"] = _main(act, ["mode", "vessel", "delta_deg"],
+                                                                      P.RQ2_NORMAL_ANGLE, lambda i: (i[1], int(i[2])))
+        t["RQ2 actuator fault (vessel x extreme angle [deg])"] = _main(
+            act, ["mode", "vessel", "magnitude"], P.RQ2_EXTREME_ANGLE, lambda i: (i[1], int(round(i[2]))))
+        t["RQ2 Spearman (extreme angle vs metric)"] = _spearman(act, "magnitude")
+        t["RQ2 appendix: vessels compared per extreme angle"] = _pairs_between(act, "vessel", ["mode", "magnitude"])
+    cur = own[own.disturbance == "current"]
+    if len(cur):
+        t["RQ3 ocean current (vessel)"] = _main(cur, ["mode", "vessel"], P.RQ3_CURRENT, lambda i: i[1])
+        t["RQ3 appendix: vessels compared"] = _pairs_between(cur, "vessel", ["mode"])
+    if runs.detector.nunique() > 1:
+        t["RQ4 methods compared (chi-square on decisions, Cohen's h)"] = _rq4(runs)
+        t["Detectors side by side"] = _main(runs, ["mode", "disturbance", "vessel", "detector"], None, None)
+    return {k: v for k, v in t.items() if v is not None and len(v)}
+
+
+def _md(df: pd.DataFrame) -> str:
+    def fmt(v):
+        if isinstance(v, float):
+            return "" if math.isnan(v) else f"{v:.4g}"
+        return str(v)
+    head = "| " + " | ".join(map(str, df.columns)) + " |"
+    sep = "|" + "---|" * len(df.columns)
+    body = ["| " + " | ".join(fmt(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return "\n".join([head, sep, *body])
+
+
+def render(tables: dict[str, pd.DataFrame], fmt: str = "md") -> str:
+    """Tables as one Markdown, CSV (sections separated by a '# title' line) or LaTeX document."""
+    parts = []
+    for title, df in tables.items():
+        if fmt == "md":
+            parts.append(f"## {title}\n\n{_md(df)}\n")
+        elif fmt == "csv":
+            parts.append(f"# {title}\n{df.to_csv(index=False)}")
+        else:
+            parts.append(f"% {title}\n" + df.to_latex(index=False, float_format="%.4g", na_rep="",
+                                                       caption=title.replace("_", " ")))
+    return "\n".join(parts)

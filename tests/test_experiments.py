@@ -1,0 +1,89 @@
+"""Experiments end to end into temporary DuckDB files: tasks, cancel/resume, kill/resume, Dask, report, CLI."""
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from oddit.errors import ConfigError
+from oddit.experiments import ExperimentSpec, plan_tasks, run_experiment
+from oddit.report import render, report_tables
+from oddit.store import Store
+
+ROOT = Path(__file__).resolve().parents[1]
+SWEEP = {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "parameter": "magnitude",
+         "values": [0.6, 0.8, 1.0], "n_paths": 1}
+
+
+def _spec(**kw):
+    return ExperimentSpec("t", "sweep", detectors=("oddit", "reactive"), sweep=SWEEP, **kw)
+
+
+def test_plan_tasks_are_deterministic_and_complete():
+    a = plan_tasks(ExperimentSpec("a", "rq1", vessels=("otter",), n_test=2))
+    assert len(a) == 14 and a == plan_tasks(ExperimentSpec("a", "rq1", vessels=("otter",), n_test=2))
+    assert sorted({t.magnitude for t in a}) == [2, 3, 4, 5, 6, 7, 8]
+    rq4 = plan_tasks(ExperimentSpec("b", "rq4", vessels=("remus100",), n_test=1, zigzag_tests=1))
+    assert {t.plan for t in rq4} == {"rq1", "rq2", "rq3"} and len(rq4) == 7 + 12 + 1
+    assert [t.magnitude for t in plan_tasks(_spec())] == [0.6, 0.8, 1.0]
+    with pytest.raises(ConfigError, match="oddit, dtm-r, dtm-e, reactive"):
+        plan_tasks(ExperimentSpec("c", "rq1", detectors=("lof",)))
+    with pytest.raises(ConfigError, match="rq1, rq2, rq3, rq4, sweep"):
+        plan_tasks(ExperimentSpec("c", "rq9"))
+
+
+def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
+    store = Store(tmp_path / "x.duckdb")
+    cancel = threading.Event()
+    eid = run_experiment(_spec(), store, workers=1, cancel=cancel,
+                         progress=lambda done, total: cancel.set() if done >= 1 else None)
+    assert store.experiment(eid)["status"] == "cancelled" and store.done_missions(eid) == {0}
+    first = store.runs(experiment_id=eid)[["run_id", "started"]]
+    run_experiment(store=store, resume=eid, workers=1)
+    runs = store.runs(experiment_id=eid)
+    assert store.experiment(eid)["status"] == "done"
+    assert sorted(runs.mission.unique()) == [0, 1, 2] and len(runs) == 3 * 2          # 2 detectors per mission
+    assert runs.merge(first, on="run_id")["started_x"].equals(runs.merge(first, on="run_id")["started_y"])
+    tables = report_tables(store, eid)
+    assert "RQ3 ocean current (vessel)" in tables and "lead" in tables["RQ3 ocean current (vessel)"]
+    assert "| mode |" in render(tables)
+
+
+def test_killed_sweep_resumes(tmp_path):
+    db = tmp_path / "k.duckdb"
+    cmd = [sys.executable, "-m", "oddit", "experiment", "--plan", "sweep", "--vessel", "otter", "--disturbance",
+           "current", "--sweep-parameter", "magnitude", "--values", "0.6,0.8,1.0", "--n-test", "1",
+           "--detectors", "oddit,reactive", "--workers", "1", "--db", str(db)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    buf = ""
+    deadline = time.time() + 300
+    while "1/3" not in buf and time.time() < deadline:
+        buf += proc.stderr.read(1) or ""
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert "1/3" in buf
+    store = Store(db)
+    done = store.done_missions(1)
+    assert 1 <= len(done) < 3
+    run_experiment(store=store, resume=1, workers=1)
+    assert store.done_missions(1) == {0, 1, 2} and len(store.runs(experiment_id=1)) == 6
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = ExperimentSpec("d", "sweep", detectors=("oddit",), sweep={**SWEEP, "values": [0.7]})
+    with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
+        eid = run_experiment(spec, Store(tmp_path / "d.duckdb"), cluster=cluster.scheduler_address)
+    assert Store(tmp_path / "d.duckdb").done_missions(eid) == {0}
+
+
+def test_cli_errors(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "oddit", "experiment", "--db", str(tmp_path / "e.duckdb")], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--plan" in r.stderr and "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "7", "--db",
+                        str(tmp_path / "e.duckdb")], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2 and "no experiment with experiment_id 7" in r.stderr
