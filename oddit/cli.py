@@ -242,6 +242,7 @@ def cmd_report(a: argparse.Namespace) -> int:
     if a.out:
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
         Path(a.out).write_text(text)
+        write_figures(store, a.experiment, Path(a.out).parent / f"{Path(a.out).stem}-figures")
     print(text)
     return 0
 
@@ -263,8 +264,35 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     out = Path(a.out or f"reports/reproduce-{eid}.md")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(render(report_tables(store, eid)))
-    print(f"experiment {eid}: report written to {out}")
+    figures = write_figures(store, eid, out.parent / f"{out.stem}-figures")
+    print(f"experiment {eid}: report written to {out}; {len(figures)} figures in {out.parent / (out.stem + '-figures')}")
     return 0
+
+
+def write_figures(store, experiment_id: int, folder: Path) -> list[Path]:
+    """The paper-style boxplots of an experiment as HTML (and PNG where kaleido is installed)."""
+    from .plots import metric_boxplot
+    from .report import run_table
+
+    runs = run_table(store, experiment_id)
+    runs = runs[runs.detector == "oddit"]
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for dist, g in runs.groupby("disturbance"):
+        for metric in ("auroc", "tnr_at_tpr95", "lead"):
+            if metric not in g or g[metric].isna().all():
+                continue
+            for mode, gm in g.groupby("mode"):
+                fig = metric_boxplot(gm, metric, title=f"{dist}: {metric} per test mission ({mode} future controls)")
+                path = folder / f"{dist}-{metric}-{mode}.html"
+                fig.write_html(path, include_plotlyjs="cdn")
+                written.append(path)
+                try:
+                    fig.write_image(path.with_suffix(".png"))
+                    written.append(path.with_suffix(".png"))
+                except (ImportError, ValueError, RuntimeError):
+                    pass           # kaleido not installed: HTML only
+    return written
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -50,6 +50,9 @@ def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
     tables = report_tables(store, eid)
     assert "RQ3 ocean current (vessel)" in tables and "lead" in tables["RQ3 ocean current (vessel)"]
     assert "| mode |" in render(tables)
+    from oddit.cli import write_figures
+    figs = write_figures(store, eid, tmp_path / "figs")
+    assert any(f.name == "current-auroc-causal.html" for f in figs)
 
 
 def test_killed_sweep_resumes(tmp_path):
