@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -92,10 +93,21 @@ class Store:
         self.path = Path(path) if path is not None else default_path()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
-            self.con = duckdb.connect(str(self.path))
+            self._base = duckdb.connect(str(self.path))
         except duckdb.IOException as e:
             raise DataError(f"cannot open the results database {self.path}: {e}") from None
+        self._local = threading.local()
         self.migrate(migrate_to)
+
+    @property
+    def con(self) -> duckdb.DuckDBPyConnection:
+        """This thread's handle on the database: threads (app sessions, a background sweep) each get
+        their own cursor, so one thread's transaction never swallows another's statements."""
+        con = getattr(self._local, "con", None)
+        if con is None:
+            con = self._local.con = self._base if threading.current_thread() is threading.main_thread() \
+                else self._base.cursor()
+        return con
 
     # ------------------------------------------------------------------ schema
     def schema_version(self) -> int:
@@ -124,7 +136,7 @@ class Store:
         return current
 
     def close(self) -> None:
-        self.con.close()
+        self._base.close()
 
     def __enter__(self) -> "Store":
         return self

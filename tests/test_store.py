@@ -99,3 +99,39 @@ def test_bad_ids_and_filters(tmp_path):
             r = _run(exp)
             r.trace = r.trace.drop(columns="score")
             st.save_run(r)
+
+
+def test_one_store_shared_by_threads(tmp_path):
+    """App sessions and a background sweep share one Store: each thread gets its own cursor, so
+    concurrent writers and readers neither interleave transactions nor see half a run."""
+    st = Store(tmp_path / "e.duckdb")
+    exp = st.create_experiment("threads")
+    errors: list[BaseException] = []
+    counts: list[int] = []
+
+    def writer(k):
+        try:
+            for m in range(5):
+                st.save_run(_run(exp, 10 * k + m))
+        except BaseException as e:           # noqa: BLE001 - reported below
+            errors.append(e)
+
+    def reader():
+        try:
+            for _ in range(20):
+                runs = st.runs(experiment_id=exp)
+                if len(runs):
+                    counts.append(len(st.trace(int(runs["run_id"].iloc[-1]))))
+        except BaseException as e:           # noqa: BLE001
+            errors.append(e)
+
+    threads = [threading.Thread(target=writer, args=(k,)) for k in range(3)] + [threading.Thread(target=reader)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors, errors
+    assert len(st.runs(experiment_id=exp)) == 15 and st.done_missions(exp) == {10 * k + m for k in range(3)
+                                                                             for m in range(5)}
+    assert all(n == 50 for n in counts)
+    st.close()
