@@ -16,7 +16,7 @@ import numpy as np
 from .errors import ConfigError
 from .vessels import get_vessel
 
-__all__ = ["Disturbance", "Scenario", "PathSpec", "PATH_DEFAULTS", "generate_waypoints",
+__all__ = ["Disturbance", "Scenario", "PathSpec", "PATH_DEFAULTS", "generate_waypoints", "valid_disturbances",
            "DataPlan", "make_plan", "PLANS", "DISTURBANCES", "ZIGZAG_RUDDER_LIMIT"]
 
 DISTURBANCES = ("none", "sensor", "actuator", "current")
@@ -57,6 +57,15 @@ class Disturbance:
             raise ConfigError(f"disturbance onset must be >= 0 s; got {self.onset!r}")
         if self.kind == "actuator" and not (0 < self.magnitude < math.pi / 2):
             raise ConfigError(f"actuator magnitude is a rudder angle in rad in (0, pi/2); got {self.magnitude!r}")
+
+
+def valid_disturbances(vessel: str, maneuver: str) -> tuple[str, ...]:
+    """Disturbance kinds a (vessel, manoeuvre) mission can have: sensor noise needs the waypoint
+    guidance (it acts on the measured positions), an actuator fault a rudder, a current spike a
+    vessel whose model sees the current."""
+    v = get_vessel(vessel)
+    return ("none", *(("sensor",) if maneuver == "waypoint" else ()),
+            *(("actuator",) if "delta_r" in v.controls else ()), *(("current",) if v.supports_current else ()))
 
 
 @dataclass(frozen=True)
@@ -105,13 +114,16 @@ class Scenario:
             d = Disturbance(**d)
             object.__setattr__(self, "disturbance", d)
         d.validate()
-        if d.kind == "current" and not v.supports_current:
-            ok = ", ".join(n for n in ("npsauv", "otter", "remus100"))
-            raise ConfigError(f"vessel {self.vessel!r} has no ocean current; the current disturbance needs one of {ok}")
-        if d.kind == "actuator" and "delta_r" not in v.controls:
-            raise ConfigError(f"vessel {self.vessel!r} has no rudder; the actuator disturbance needs one of "
-                              "container, mariner, npsauv, remus100")
-        if d.kind == "sensor" and self.maneuver != "waypoint":
+        if d.kind not in valid_disturbances(self.vessel, self.maneuver):
+            from .vessels import VESSELS
+
+            if d.kind == "current":
+                ok = ", ".join(n for n, w in sorted(VESSELS.items()) if w.supports_current)
+                raise ConfigError(f"vessel {self.vessel!r} has no ocean current; the current disturbance needs "
+                                  f"one of {ok}")
+            if d.kind == "actuator":
+                ok = ", ".join(n for n, w in sorted(VESSELS.items()) if "delta_r" in w.controls)
+                raise ConfigError(f"vessel {self.vessel!r} has no rudder; the actuator disturbance needs one of {ok}")
             raise ConfigError("sensor noise acts on the positions the waypoint guidance sees; "
                               f"use maneuver 'waypoint' (got {self.maneuver!r})")
         if d.kind != "none" and d.onset is not None and d.onset >= self.duration:

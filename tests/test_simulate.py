@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from oddit.errors import ConfigError, DataError
-from oddit.scenario import ZIGZAG_RUDDER_LIMIT, Disturbance, Scenario, make_plan
+from oddit.scenario import ZIGZAG_RUDDER_LIMIT, Disturbance, Scenario, make_plan, valid_disturbances
 from oddit.simulate import simulate, simulate_open_loop
 from oddit.vessels import VESSELS, get_vessel
 
@@ -261,3 +261,22 @@ def test_open_loop_otter_matches_mss():
     df = simulate_open_loop("otter", controls, duration=300.0)
     ref[["n_left", "n_right"]] *= rpm
     _assert_matches(df, ref)
+
+
+@pytest.mark.parametrize("vessel, maneuver, kinds", [
+    ("mariner", "waypoint", ("none", "sensor", "actuator")),
+    ("mariner", "zigzag", ("none", "actuator")),
+    ("otter", "waypoint", ("none", "sensor", "current")),
+    ("remus100", "zigzag", ("none", "actuator", "current")),
+    ("npsauv", "waypoint", ("none", "sensor", "actuator", "current")),
+])
+def test_valid_disturbances_agree_with_scenario_validation(vessel, maneuver, kinds):
+    assert valid_disturbances(vessel, maneuver) == kinds
+    for kind in ("sensor", "actuator", "current"):
+        magnitude = {"sensor": 4.0, "actuator": 0.6, "current": 0.65}[kind]
+        make = lambda: Scenario(vessel, maneuver, disturbance=Disturbance(kind, magnitude))  # noqa: E731
+        if kind in kinds:
+            make()
+        else:
+            with pytest.raises(ConfigError):
+                make()
