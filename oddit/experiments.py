@@ -31,7 +31,8 @@ from .twin.installed import default_twin_path
 from .twin.windows import FUTURE_CONTROLS
 from .vessels import get_vessel
 
-__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "EXPERIMENT_PLANS"]
+__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds",
+           "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
 
 log = logging.getLogger(__name__)
 EXPERIMENT_PLANS = (*PLANS, "rq4", "sweep")
@@ -118,7 +119,8 @@ def _plans_for(vessel: str, plan: str) -> list[str]:
     return out
 
 
-def _default_vessels(plan: str) -> tuple[str, ...]:
+def plan_vessels(plan: str) -> tuple[str, ...]:
+    """Vessels a plan can run on (rq4: every vessel; it takes each one's rq1-rq3 that apply)."""
     from .vessels import VESSELS
 
     ok = []
@@ -155,7 +157,7 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
                 s = replace(sc, disturbance=Disturbance(kind, mag_si, onset=onset), seed=sc.seed + j, **kw)
                 tasks.append(Task(len(tasks), "sweep", s.to_dict(), _twin_for(spec, vessel, maneuver), float(value)))
         return tasks
-    for vessel in spec.vessels or _default_vessels(spec.plan):
+    for vessel in spec.vessels or plan_vessels(spec.plan):
         for plan in _plans_for(vessel, spec.plan):
             p = make_plan(plan, vessel, seed=spec.seed, n_test=spec.n_test, zigzag_tests=spec.zigzag_tests)
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
@@ -167,6 +169,13 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
 
 
 # ---------------------------------------------------------------- worker side
+def _init_worker() -> None:
+    """One torch thread per worker process: the pool already uses every core."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
 @lru_cache(maxsize=16)
 def _load_twin(path: str) -> DigitalTwin:
     return DigitalTwin.load(path)
@@ -177,20 +186,34 @@ def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...],
     """Simulate one mission (and its clean version), score it with every detector and mode."""
     started = datetime.now(timezone.utc)
     sc = Scenario.from_dict(task.scenario)
-    twin = _load_twin(task.twin)
     data = simulate([sc, replace(sc, disturbance=Disturbance())])
     mission = data[data.mission == 0].reset_index(drop=True)
     clean = data[data.mission == 1].assign(mission=0).reset_index(drop=True)
     mission.attrs["vessel"] = clean.attrs["vessel"] = sc.vessel
+    return score_mission(_load_twin(task.twin), sc, mission, clean, detectors, modes, thresholds,
+                         twin_path=task.twin, mission_index=task.index, magnitude=task.magnitude, started=started)
+
+
+def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean: pd.DataFrame,
+                  detectors: tuple[str, ...], modes: tuple[str, ...], thresholds: dict[tuple[str, str], float], *,
+                  twin_path: str, mission_index: int = 0, magnitude: float | None = None,
+                  started: datetime | None = None) -> list[RunRecord]:
+    """Score a simulated mission (and its undisturbed twin ``clean``, for false alarms per hour) with
+    every detector in every mode; one RunRecord each with metrics, the event and (ODDIT) the trace."""
+    started = started or datetime.now(timezone.utc)
+    if magnitude is None:
+        d = sc.disturbance
+        magnitude = round(math.degrees(d.magnitude) if d.kind == "actuator" else d.magnitude, 6)
     onset = sc.onset()
     end = onset + sc.disturbance.duration
     records = []
     for mode in modes:
         scored = {}
-        for name in detectors:
-            det = make_detector(name, twin, mode)
-            det.threshold_ = thresholds[(name, mode)]
-            scored[name] = (det.score(mission), det.score(clean))
+        with twin.shared_forecasts():
+            for name in detectors:
+                det = make_detector(name, twin, mode)
+                det.threshold_ = thresholds[(name, mode)]
+                scored[name] = (det.score(mission), det.score(clean))
         ref = scored.get("reactive")
         for name, (s, c) in scored.items():
             y, score = s["ood"].to_numpy(), s["score"].to_numpy()
@@ -209,22 +232,26 @@ def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...],
                 trace = s[["t", "score", "threshold", "alarm", "ood"]].assign(
                     **{c: pos[c].to_numpy() if c in pos else np.nan for c in ("x", "y", "z", "psi")})
             records.append(RunRecord(
-                None, task.index, sc.vessel, sc.maneuver, sc.disturbance.kind, task.magnitude, name, mode,
-                task.twin, twin.manifest()["profile"]["name"], sc.seed, task.scenario, metrics,
+                None, mission_index, sc.vessel, sc.maneuver, sc.disturbance.kind, magnitude, name, mode,
+                twin_path, twin.manifest()["profile"]["name"], sc.seed, sc.to_dict(), metrics,
                 [ev], trace, started, datetime.now(timezone.utc)))
     return records
 
 
+def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
+                   seed: int = 0) -> dict[tuple[str, str], float]:
+    """Every detector's threshold in every mode, fitted on the twin's normal training plan (``seed``)."""
+    plan = "rq2" if twin.maneuver == "zigzag" else "rq1"
+    train = simulate(make_plan(plan, twin.vessel, seed=seed).train)
+    with twin.shared_forecasts():
+        return {(d, m): make_detector(d, twin, m).fit(train).threshold_ for d in detectors for m in modes}
+
+
 # ---------------------------------------------------------------- driver
 def _thresholds(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, dict[tuple[str, str], float]]:
-    """Per twin: every detector's threshold in every mode, fitted on that twin's normal training plan."""
-    out = {}
-    for tw in sorted({t.twin for t in tasks}):
-        twin = _load_twin(tw)
-        plan = "rq2" if twin.maneuver == "zigzag" else "rq1"
-        train = simulate(make_plan(plan, twin.vessel, seed=spec.seed).train)
-        out[tw] = {(d, m): make_detector(d, twin, m).fit(train).threshold_ for d in spec.detectors for m in spec.modes}
-    return out
+    """Per twin of the tasks: every detector's threshold in every mode."""
+    return {tw: fit_thresholds(_load_twin(tw), spec.detectors, spec.modes, spec.seed)
+            for tw in sorted({t.twin for t in tasks})}
 
 
 def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = None, *, resume: int | None = None,
@@ -283,7 +310,7 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
             store_result(run_task(*a))
     else:
         ctx = mp.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
             futures = [pool.submit(run_task, *a) for a in args]
             try:
                 for fut in cf.as_completed(futures):

@@ -14,6 +14,7 @@ import shutil
 import tempfile
 import time
 from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -221,12 +222,14 @@ class DigitalTwin:
         return pred.numpy(), (z - rec).numpy()
 
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
-              with_forecast: bool = False, with_contributions: bool = False) -> pd.DataFrame:
+              with_forecast: bool = False, with_contributions: bool = False,
+              with_step_errors: bool = False) -> pd.DataFrame:
         """One row per mission and time step with a full window.
 
         Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
         optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
-        squared reconstruction error per feature at the worst horizon step).
+        squared reconstruction error per feature at the worst horizon step) and ``step_errors`` (H,
+        reconstruction error of each forecast step t+1..t+H, normalised units).
         """
         self._check_fitted()
         mode = mode or self.future_controls
@@ -246,6 +249,8 @@ class DigitalTwin:
                 ny = len(self.state_features)
                 lo, sc = self.scaler_.data_min_[:ny], self.scaler_.scale_[:ny]
                 part["forecast"] = list(pred * sc + lo)
+            if with_step_errors:
+                part["step_errors"] = list(step_err)
             if with_contributions:
                 worst = step_err.argmax(axis=1)
                 r2 = resid[np.arange(len(idx)), worst] ** 2
@@ -264,11 +269,34 @@ class DigitalTwin:
         self._check_fitted()
         mode = mode or self.future_controls
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
+        memo = getattr(self, "_memo", None)
+        if memo is not None:
+            key = (id(missions), mode)
+            if key not in memo:      # the frame is kept alive in the memo, so its id stays unique
+                memo[key] = (missions, list(self._forecasts(missions, mode)))
+            yield from memo[key][1]
+            return
+        yield from self._forecasts(missions, mode)
+
+    def _forecasts(self, missions, mode):
         for m, g, Y, U in self._arrays(self._validate(missions)):
             idx, yw, uw, uf = windows(Y, U, self.window, self.horizon, mode)
             if idx.size:
                 pred, resid = self._step_errors(yw, uw, uf)
                 yield m, g, idx, pred, resid, Y, U
+
+    @contextmanager
+    def shared_forecasts(self):
+        """Within this block, forecasts of the same (unmodified) frame and mode are computed once
+        and shared by every detector on this twin (ODDIT, DTM-R, DTM-E use the same DTM)."""
+        outer = getattr(self, "_memo", None)
+        if outer is None:
+            self._memo = {}
+        try:
+            yield self
+        finally:
+            if outer is None:
+                self._memo = None
 
     def forecast(self, missions: pd.DataFrame, mode: str | None = None) -> np.ndarray:
         """Forecasts (n, H, n_state_features) in original units, rows as in ``score``."""

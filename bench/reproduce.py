@@ -1,0 +1,66 @@
+"""Reproduce benchmark: wall time of ``oddit reproduce`` (RQ1-RQ4 end to end) on this machine.
+
+    python bench/reproduce.py [--small] [--workers N] [--out bench/results/reproduce.json]
+
+Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
+it holds and the ODDIT AUROC per RQ and future-controls mode.  Target: <= 2 h for the quick
+profile on the 2-core dev machine; ``--small`` is the demo/CI variant.  Writes JSON; not a test.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from oddit.report import run_table
+from oddit.store import Store
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET_S = {"full": 2 * 3600}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--small", action="store_true")
+    ap.add_argument("--workers", type=int)
+    ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
+    a = ap.parse_args()
+    variant = "small" if a.small else "full"
+    out = Path(a.out or ROOT / "bench" / "results" / f"reproduce{'-small' if a.small else ''}.json")
+    with tempfile.TemporaryDirectory() as tmp:
+        db = Path(tmp) / "bench.duckdb"
+        cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", "quick", "--db", str(db),
+               "--out", str(Path(tmp) / "report.md"), *(["--small"] if a.small else []),
+               *(["--workers", str(a.workers)] if a.workers else [])]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        wall = time.perf_counter() - t0
+        store = Store(db)
+        eid = int(store.experiments()["experiment_id"].max())
+        runs = run_table(store, eid)
+        auroc = (runs[runs.detector == "oddit"].groupby(["disturbance", "mode"])["auroc"].mean()
+                 .round(4).reset_index().to_dict(orient="records"))
+        result = {
+            "benchmark": "reproduce", "variant": variant, "profile": "quick",
+            "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+            "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+            "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant), "missions": int(runs["mission"].nunique()),
+            "runs": int(len(runs)), "detectors": sorted(runs.detector.unique()), "modes": sorted(runs["mode"].unique()),
+            "seconds_per_mission": round(wall / max(runs["mission"].nunique(), 1), 2),
+            "oddit_mean_auroc": auroc,
+        }
+        store.close()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1))
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main()
