@@ -136,31 +136,15 @@ def _progress_bar(desc: str):
 
 
 def cmd_train(a: argparse.Namespace) -> int:
-    import pandas as pd
+    from .twin.train import train_twin
 
-    from .scenario import make_plan
-    from .simulate import simulate
-    from .twin import DigitalTwin, get_profile
-    from .vessels import get_vessel
-
-    v = get_vessel(a.vessel)
-    if a.maneuver not in v.maneuvers:
-        raise ConfigError(f"vessel {v.name!r} does not support maneuver {a.maneuver!r}; "
-                          f"expected one of {', '.join(v.maneuvers)}")
-    get_profile(a.profile)
+    data = None
     if a.data:
         path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
-        train = _read_table(str(path))
-    else:
-        plan = a.plan or ("rq2" if a.maneuver == "zigzag" else "rq1")
-        need = "zigzag" if plan == "rq2" else "waypoint"
-        if need != a.maneuver:
-            raise ConfigError(f"plan {plan!r} is a {need} plan; use --maneuver {need} or another --plan")
-        train = simulate(make_plan(plan, v.name, seed=a.seed).train)
-    twin = DigitalTwin(v.name, a.maneuver, profile=a.profile, future_controls=a.mode, seed=a.seed)
-    twin.fit(train, progress=_progress_bar(f"train {v.name}-{a.maneuver} ({a.profile})"))
-    out = twin.save(a.out)
-    print(f"saved twin to {out}: threshold {twin.threshold_:.4f}, "
+        data = _read_table(str(path))
+    twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
+                      data=data, progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})"))
+    print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
     return 0
 

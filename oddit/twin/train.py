@@ -1,0 +1,37 @@
+"""Train a twin on the normal training missions of its vessel's plan and save it (CLI and app)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import ConfigError
+from ..scenario import make_plan
+from ..simulate import simulate
+from ..vessels import get_vessel
+from .profiles import get_profile
+from .twin import DigitalTwin, Progress
+
+__all__ = ["train_twin"]
+
+
+def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quick", mode: str = "causal",
+               seed: int = 0, plan: str | None = None, data: pd.DataFrame | None = None,
+               progress: Progress = None) -> DigitalTwin:
+    """Fit a twin on ``data`` or on the training missions of ``plan`` (rq1 waypoint / rq2 zigzag,
+    seeded), then save it atomically to ``out``."""
+    v = get_vessel(vessel)
+    if maneuver not in v.maneuvers:
+        raise ConfigError(f"vessel {v.name!r} does not support maneuver {maneuver!r}; "
+                          f"expected one of {', '.join(v.maneuvers)}")
+    get_profile(profile)
+    if data is None:
+        plan = plan or ("rq2" if maneuver == "zigzag" else "rq1")
+        need = "zigzag" if plan == "rq2" else "waypoint"
+        if need != maneuver:
+            raise ConfigError(f"plan {plan!r} is a {need} plan; use maneuver {need!r} or another plan")
+        data = simulate(make_plan(plan, v.name, seed=seed).train)
+    twin = DigitalTwin(v.name, maneuver, profile=profile, future_controls=mode, seed=seed)
+    twin.fit(data, progress=progress)
+    twin.save(out)
+    return twin
