@@ -22,13 +22,19 @@ MAIN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "lead", "delay", "false_ala
 METHOD_PAIRS = (("oddit", "dtm-r"), ("oddit", "dtm-e"), ("dtm-r", "dtm-e"), ("oddit", "reactive"))
 
 
-def run_table(store: Store, experiment_id: int) -> pd.DataFrame:
-    """One row per run: grouping columns, zigzag delta [deg] and every metric (wide)."""
-    runs = store.runs(experiment_id=experiment_id)
+def run_table(store: Store, experiment_id: int | None) -> pd.DataFrame:
+    """One row per run: grouping columns, zigzag delta [deg] and every metric (wide).
+    ``experiment_id=None``: the runs saved from the live page (no experiment)."""
+    if experiment_id is None:
+        runs = store.runs()
+        runs = runs[runs["experiment_id"].isna()].reset_index(drop=True)
+        metrics = store.metrics(run_ids=runs["run_id"].tolist())
+    else:
+        runs = store.runs(experiment_id=experiment_id)
+        metrics = store.metrics(experiment_id=experiment_id)
     if runs.empty:
         return runs
-    m = store.metrics(experiment_id=experiment_id).pivot_table(index="run_id", columns="name", values="value",
-                                                               aggfunc="first", dropna=False)
+    m = metrics.pivot_table(index="run_id", columns="name", values="value", aggfunc="first", dropna=False)
     runs = runs.join(m, on="run_id")
     runs["delta_deg"] = [round(math.degrees(json.loads(s).get("zigzag_delta", 0.0))) for s in runs["scenario"]]
     return runs
