@@ -121,10 +121,10 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(desc: str):
+def _progress_bar(desc: str, unit: str = "mission"):
     from tqdm import tqdm
 
-    bar = tqdm(total=1, desc=desc, unit="epoch", file=sys.stderr)
+    bar = tqdm(total=1, desc=desc, unit=unit, file=sys.stderr)
 
     def update(done: int, total: int) -> None:
         bar.total = total
@@ -143,7 +143,7 @@ def cmd_train(a: argparse.Namespace) -> int:
         path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
         data = _read_table(str(path))
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
-                      data=data, progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})"))
+                      data=data, progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
     return 0
