@@ -99,6 +99,8 @@ def _pairs_between(df: pd.DataFrame, group: str, within: list[str]) -> pd.DataFr
 
 def _rq4(df: pd.DataFrame) -> pd.DataFrame:
     rows = []
+    if not {"n_correct", "n_rows"} <= set(df.columns):      # runs stored without decision counts
+        return pd.DataFrame(rows)
     for (dist, vessel, mode), g in df.groupby(["disturbance", "vessel", "mode"]):
         acc = g.groupby("detector")[["n_correct", "n_rows"]].sum()
         for a, b in METHOD_PAIRS:
