@@ -1,0 +1,176 @@
+"""A live digital twin: a mission played forward in simulated time, scored by the twin as it goes.
+
+The mission is simulated once up front (deterministic, ~0.1 s per simulated hour) and revealed one
+1 s sample at a time; the twin only ever scores windows that end at the present.  In ``causal`` mode
+it sees nothing after the present; in ``recorded`` mode it also reads the logged controls of the
+next H seconds, which is why the mission must exist beyond the present.  Scores, alarms and
+forecasts are identical to scoring the whole mission in one batch (``DigitalTwin.score``).
+
+The library side of the dashboard's *Live twin* page (no Streamlit here).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pandas as pd
+
+from . import metrics as M
+from .errors import TwinMismatchError
+from .scenario import Disturbance, Scenario
+from .simulate import simulate
+from .store import RunRecord
+from .twin import DigitalTwin
+
+__all__ = ["LiveSession", "LiveStatus"]
+
+
+@dataclass(frozen=True)
+class LiveStatus:
+    """What the twin says at the present: time [s], score, alarm, and the first horizon step [s]
+    whose forecast the autoencoder rejects (None without an alarm)."""
+
+    t: float
+    score: float | None
+    threshold: float
+    alarm: bool
+    ood_in: float | None
+    ood_now: bool
+
+
+class LiveSession:
+    """One scenario with one twin, advanced by ``advance(n)``; bounded by the mission's length.
+
+    Attributes: ``mission`` (the simulated frame), ``k`` (samples revealed), ``scores`` (a frame of
+    t, score, alarm, ood, step_errors, forecast, contrib for every scored present).
+    """
+
+    def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = ""):
+        if twin.vessel != scenario.vessel:
+            raise TwinMismatchError(f"the twin is for vessel {twin.vessel!r} but the scenario is for "
+                                    f"{scenario.vessel!r}; pick a {scenario.vessel} twin")
+        if twin.maneuver not in (None, scenario.maneuver):
+            raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
+                                    f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
+        self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
+        self.mission = simulate([scenario]).reset_index(drop=True)
+        self.mission.attrs["vessel"] = scenario.vessel
+        self.onset = scenario.onset()
+        self.end = self.onset + scenario.disturbance.duration
+        self.k = 0
+        self._parts: list[pd.DataFrame] = []
+        self._scores: pd.DataFrame | None = None
+
+    # ------------------------------------------------------------------ time
+    @property
+    def n(self) -> int:
+        """Samples in the mission (1 s each)."""
+        return len(self.mission)
+
+    @property
+    def done(self) -> bool:
+        return self.k >= self.n
+
+    @property
+    def t(self) -> float:
+        """Present simulated time [s] (the last revealed sample)."""
+        return float(self.mission["t"].iat[max(self.k - 1, 0)])
+
+    def advance(self, steps: int) -> int:
+        """Reveal up to ``steps`` more samples and score them; returns how many were revealed."""
+        k0, k1 = self.k, min(self.k + max(int(steps), 0), self.n)
+        if k1 == k0:
+            return 0
+        W, H = self.twin.window, self.twin.horizon
+        lo = max(0, k0 - W + 1)
+        hi = k1 if self.mode == "causal" else min(self.n, k1 + H)     # recorded: the logged next H controls
+        chunk = self.mission.iloc[lo:hi]
+        if len(chunk) >= W:
+            s = self.twin.score(chunk, mode=self.mode, with_forecast=True, with_contributions=True,
+                                with_step_errors=True)
+            t = self.mission["t"].to_numpy()
+            s = s[(s["t"] >= t[k0]) & (s["t"] <= t[k1 - 1])]
+            if len(s):
+                self._parts.append(s.drop(columns=["mission", "threshold", "mode"]))
+                self._scores = None
+        self.k = k1
+        return k1 - k0
+
+    def reset(self) -> None:
+        self.k, self._parts, self._scores = 0, [], None
+
+    # ------------------------------------------------------------------ what the page shows
+    @property
+    def scores(self) -> pd.DataFrame:
+        if self._scores is None:
+            cols = ["t", "score", "alarm", "ood", "forecast", "contrib", "step_errors"]
+            self._scores = pd.concat(self._parts, ignore_index=True) if self._parts else pd.DataFrame(columns=cols)
+        return self._scores
+
+    @property
+    def revealed(self) -> pd.DataFrame:
+        """The mission up to the present."""
+        return self.mission.iloc[: self.k]
+
+    def status(self) -> LiveStatus:
+        thr = float(self.twin.threshold_)
+        ood_now = bool(self.k and self.mission["ood"].iat[self.k - 1])
+        s = self.scores
+        if not len(s) or s["t"].iat[-1] != self.t:
+            return LiveStatus(self.t, None, thr, False, None, ood_now)
+        row = s.iloc[-1]
+        over = np.flatnonzero(np.asarray(row["step_errors"]) > thr)
+        return LiveStatus(self.t, float(row["score"]), thr, bool(row["alarm"]),
+                          float(over[0] + 1) if len(over) else None, ood_now)
+
+    def forecast(self) -> pd.DataFrame | None:
+        """The forecast made at the present: t+1..t+H [s] and the predicted states (original units)."""
+        s = self.scores
+        if not len(s) or s["t"].iat[-1] != self.t:
+            return None
+        fc = np.asarray(s["forecast"].iat[-1])
+        return pd.DataFrame(fc, columns=list(self.twin.state_features)).assign(
+            t=self.t + np.arange(1, self.twin.horizon + 1, dtype=float))
+
+    def contributions(self) -> pd.Series | None:
+        """Share of the present reconstruction error per feature (sums to 1)."""
+        s = self.scores
+        if not len(s):
+            return None
+        return pd.Series(np.asarray(s["contrib"].iat[-1]), index=list(self.twin.features))
+
+    def alarm_episodes(self) -> list[tuple[float, float]]:
+        """(start, end) [s] of every run of consecutive alarms so far."""
+        s = self.scores
+        if not len(s):
+            return []
+        a = s["alarm"].to_numpy().astype(int)
+        t = s["t"].to_numpy()
+        edges = np.diff(np.r_[0, a, 0])
+        return [(float(t[i]), float(t[j - 1])) for i, j in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+
+    def first_alarm(self) -> float | None:
+        """Time [s] of the first alarm at or after the onset, within the disturbance window."""
+        s = self.scores
+        if not len(s) or not np.isfinite(self.onset):
+            return None
+        fa = M.first_alarm(s["t"].to_numpy(), s["alarm"].to_numpy(), self.onset, self.end)
+        return None if fa is None or np.isnan(fa) else float(fa)
+
+    # ------------------------------------------------------------------ after the run
+    def result(self, thresholds: dict[tuple[str, str], float], detectors: tuple[str, ...]) -> list[RunRecord]:
+        """Metrics of the run so far for every detector (ODDIT first), as the store's RunRecords.
+
+        Scores the revealed part of the mission (and, for false alarms per hour, the same mission
+        without its disturbance) exactly as an experiment would; ``thresholds`` from
+        ``experiments.fit_thresholds`` for this twin and mode."""
+        from .experiments import score_mission
+
+        upto = self.t
+        clean = simulate([replace(self.scenario, disturbance=Disturbance())])
+        clean = clean[clean["t"] <= upto].reset_index(drop=True)
+        clean.attrs["vessel"] = self.scenario.vessel
+        mission = self.revealed.reset_index(drop=True)
+        mission.attrs["vessel"] = self.scenario.vessel
+        return score_mission(self.twin, self.scenario, mission, clean, detectors, (self.mode,), thresholds,
+                             twin_path=self.twin_path)

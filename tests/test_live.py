@@ -1,0 +1,84 @@
+"""LiveSession (the Live twin page's library side) against batch scoring, on a shipped twin."""
+import numpy as np
+import pytest
+
+from oddit.detectors import make_detector
+from oddit.errors import TwinMismatchError
+from oddit.live import LiveSession
+from oddit.scenario import Disturbance, Scenario, make_plan
+from oddit.simulate import simulate
+from oddit.twin import DigitalTwin
+from oddit.twin.installed import twins_dir
+
+SCENARIO = Scenario("otter", "waypoint", seed=3, duration=700.0,
+                    disturbance=Disturbance("current", 1.0, onset=300.0, duration=200.0))
+
+
+@pytest.fixture(scope="module")
+def twin():
+    path = twins_dir() / "otter-waypoint"
+    if not (path / "manifest.json").exists():
+        pytest.skip(f"shipped twin {path} missing (make twins)")
+    return DigitalTwin.load(path)
+
+
+@pytest.mark.parametrize("mode", ["causal", "recorded"])
+def test_streamed_scores_equal_batch_scores(twin, mode):
+    live = LiveSession(SCENARIO, twin, mode)
+    assert live.status().score is None and live.forecast() is None          # nothing revealed yet
+    for steps in (1, 7, 59, 3, 240, 1000):                                     # uneven ticks, then the rest
+        live.advance(steps)
+    assert live.done and live.advance(10) == 0
+    batch = twin.score(live.mission, mode=mode)
+    got = live.scores
+    assert np.array_equal(got["t"].to_numpy(), batch["t"].to_numpy())
+    np.testing.assert_allclose(got["score"].to_numpy(), batch["score"].to_numpy(), rtol=1e-5, atol=1e-7)
+    assert np.array_equal(got["alarm"].to_numpy(), batch["alarm"].to_numpy())
+    assert got["t"].iat[0] == twin.window - 1 and got["t"].is_monotonic_increasing
+
+
+def test_status_forecast_and_alarms(twin):
+    live = LiveSession(SCENARIO, twin, "causal")
+    live.advance(200)
+    s = live.status()
+    assert s.t == 199.0 and s.score is not None and not s.ood_now
+    fc = live.forecast()
+    assert list(fc["t"]) == [200.0 + i for i in range(twin.horizon)]
+    assert list(fc.columns[:-1]) == list(twin.state_features)
+    c = live.contributions()
+    assert list(c.index) == list(twin.features) and c.sum() == pytest.approx(1.0)
+    live.advance(10_000)
+    fa = live.first_alarm()
+    assert fa is not None and live.onset <= fa <= live.end, "the quick otter twin flags a 1 m/s current spike"
+    eps = live.alarm_episodes()
+    assert any(a <= fa <= b for a, b in eps)
+    assert all(a <= b for a, b in eps) and all(b1 < a2 for (_, b1), (a2, _) in zip(eps, eps[1:]))
+    alarms = live.scores.set_index("t")["alarm"]
+    assert all(alarms.loc[a] and alarms.loc[b] for a, b in eps)
+    live.reset()
+    assert live.k == 0 and live.scores.empty and live.first_alarm() is None
+
+
+def test_result_matches_experiment_metrics(twin):
+    train = simulate(make_plan("rq1", "otter", seed=0).train[:2])
+    thresholds = {(d, "causal"): make_detector(d, twin, "causal").fit(train).threshold_ for d in ("oddit", "reactive")}
+    live = LiveSession(SCENARIO, twin, "causal", twin_path="data/twins/otter-waypoint")
+    live.advance(450)                                       # paused inside the disturbance window
+    recs = live.result(thresholds, ("oddit", "reactive"))
+    assert [r.detector for r in recs] == ["oddit", "reactive"] and all(r.mode == "causal" for r in recs)
+    oddit, reactive = recs
+    assert oddit.trace is not None and oddit.trace["t"].max() == 449.0          # only what was revealed
+    assert oddit.metrics["n_rows"] == len(live.scores)
+    assert oddit.experiment_id is None and oddit.twin == "data/twins/otter-waypoint"
+    ev_o, ev_r = oddit.events[0], reactive.events[0]
+    if ev_o["detected"] and ev_r["detected"]:
+        assert oddit.metrics["lead"] == pytest.approx(ev_r["first_alarm"] - ev_o["first_alarm"])
+    assert np.isfinite(oddit.metrics["false_alarms_per_hour"]) and 0 <= oddit.metrics["auroc"] <= 1
+
+
+def test_twin_that_does_not_fit_the_scenario(twin):
+    with pytest.raises(TwinMismatchError, match="twin is for vessel 'otter'.*'remus100'.*pick a remus100 twin"):
+        LiveSession(Scenario("remus100", "waypoint", duration=300.0), twin)
+    twin_zz = DigitalTwin.load(twins_dir() / "remus100-zigzag")
+    with pytest.raises(TwinMismatchError, match="trained on 'zigzag' missions.*'waypoint' mission"):
+        LiveSession(Scenario("remus100", "waypoint", duration=300.0), twin_zz)
