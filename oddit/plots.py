@@ -5,7 +5,8 @@ import pandas as pd
 import plotly.express as px
 import plotly.graph_objects as go
 
-__all__ = ["metric_boxplot"]
+__all__ = ["metric_boxplot", "trajectory_figure", "states_figure", "score_figure", "contribution_figure",
+           "trace_overlay", "metric_bars"]
 
 
 def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitude",
@@ -18,4 +19,144 @@ def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitud
                  title=title or f"{metric} per test mission", labels={metric: metric + (" [%]" if metric in
                                                                                        ("auroc", "tnr_at_tpr95") else "")})
     fig.update_layout(boxmode="group", height=450)
+    return fig
+
+
+# ---------------------------------------------------------------- live twin
+OOD_FILL = dict(fillcolor="#f28e2b", opacity=0.18, line_width=0)
+ALARM_COLOR = "#d62728"
+UNITS = {"u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s", "phi": "rad",
+         "theta": "rad", "psi": "rad", "x": "m", "y": "m", "z": "m", "delta_r": "rad", "delta_s": "rad",
+         "n": "rpm", "n1": "rpm", "n2": "rpm", "Vc": "m/s", "U": "m/s"}
+
+
+def _ood_span(t: pd.Series, ood: pd.Series) -> tuple[float, float] | None:
+    on = t[ood.astype(bool)]
+    return (float(on.min()), float(on.max())) if len(on) else None
+
+
+def trajectory_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, three_d: bool = False,
+                      alarm_t: float | None = None) -> go.Figure:
+    """Track so far (north x up, east y right; or 3-D with depth z down), waypoints, the present
+    position and the disturbed segment; ``alarm_t`` marks where the first alarm fired."""
+    past = mission.iloc[:k]
+    bad = past[past["ood"] == 1]
+    wp = pd.DataFrame(waypoints or [], columns=["x", "y", "z"][: len(waypoints[0])] if waypoints else ["x", "y"])
+    if three_d:
+        sc = go.Scatter3d
+        xyz = lambda d: dict(x=d["y"], y=d["x"], z=d["z"])  # noqa: E731
+    else:
+        sc = go.Scattergl
+        xyz = lambda d: dict(x=d["y"], y=d["x"])  # noqa: E731
+    fig = go.Figure()
+    if len(wp):
+        fig.add_trace((go.Scatter3d if three_d else go.Scatter)(
+            **xyz(wp.reindex(columns=["x", "y", "z"], fill_value=0.0)), mode="markers+lines+text",
+            text=[str(i) for i in range(len(wp))], line=dict(color="#bbbbbb", dash="dot"),
+            marker=dict(size=6 if three_d else 9, symbol="diamond", color="#7f7f7f"), name="waypoints"))
+    fig.add_trace(sc(**xyz(past), mode="lines", line=dict(color="#1f77b4", width=3), name="track"))
+    if len(bad):
+        fig.add_trace(sc(**xyz(bad), mode="markers", marker=dict(color="#f28e2b", size=3 if three_d else 5),
+                         name="disturbed"))
+    if alarm_t is not None:
+        a = past[past["t"] == alarm_t]
+        if len(a):
+            fig.add_trace(sc(**xyz(a), mode="markers", marker=dict(color=ALARM_COLOR, size=8 if three_d else 14,
+                                                                     symbol="x"), name="first alarm"))
+    if k:
+        fig.add_trace(sc(**xyz(past.iloc[-1:]), mode="markers",
+                         marker=dict(color="#2ca02c", size=7 if three_d else 13, symbol="circle"), name="vessel"))
+    if three_d:
+        fig.update_layout(scene=dict(xaxis_title="East y [m]", yaxis_title="North x [m]", zaxis_title="Depth z [m]",
+                                     zaxis=dict(autorange="reversed"), aspectmode="data"))
+    else:
+        fig.update_layout(xaxis_title="East y [m]", yaxis_title="North x [m]", yaxis_scaleanchor="x")
+    fig.update_layout(height=420, margin=dict(l=10, r=10, t=30, b=10), uirevision="track",
+                      legend=dict(orientation="h", y=1.08), title="Trajectory")
+    return fig
+
+
+def states_figure(past: pd.DataFrame, forecast: pd.DataFrame | None, states: list[str]) -> go.Figure:
+    """Selected states against time, with the twin's forecast of the next H s drawn ahead of now."""
+    from plotly.subplots import make_subplots
+
+    fig = make_subplots(rows=len(states), cols=1, shared_xaxes=True, vertical_spacing=0.04)
+    for i, s in enumerate(states, start=1):
+        fig.add_trace(go.Scattergl(x=past["t"], y=past[s], mode="lines", line=dict(color="#1f77b4"),
+                                   name="measured", showlegend=i == 1, legendgroup="m"), row=i, col=1)
+        if forecast is not None and s in forecast:
+            fig.add_trace(go.Scatter(x=forecast["t"], y=forecast[s], mode="lines",
+                                     line=dict(color="#9467bd", dash="dash", width=2), name="forecast (next H s)",
+                                     showlegend=i == 1, legendgroup="f"), row=i, col=1)
+        fig.update_yaxes(title_text=f"{s} [{UNITS.get(s, '')}]", row=i, col=1)
+    if len(past):
+        fig.add_vline(x=float(past["t"].iat[-1]), line=dict(color="#2ca02c", width=1))
+        span = _ood_span(past["t"], past["ood"])
+        if span:
+            fig.add_vrect(x0=span[0], x1=span[1], **OOD_FILL)
+    fig.update_xaxes(title_text="t [s]", row=len(states), col=1)
+    fig.update_layout(height=150 + 130 * len(states), margin=dict(l=10, r=10, t=30, b=10), uirevision="states",
+                      legend=dict(orientation="h", y=1.05), title="States and the twin's forecast")
+    return fig
+
+
+def score_figure(scores: pd.DataFrame, threshold: float, ood_window: tuple[float, float] | None = None,
+                 episodes: list[tuple[float, float]] = (), title: str = "Twin score vs threshold") -> go.Figure:
+    """Reconstruction error of the forecast against the threshold; true OOD window shaded, alarm episodes marked."""
+    fig = go.Figure()
+    if ood_window:
+        fig.add_vrect(x0=ood_window[0], x1=ood_window[1], annotation_text="disturbance", annotation_position="top left",
+                      name="OOD window", **OOD_FILL)
+    for a, b in episodes:
+        fig.add_vrect(x0=a - 0.5, x1=b + 0.5, fillcolor=ALARM_COLOR, opacity=0.12, line_width=0, name="alarm episode")
+    fig.add_trace(go.Scattergl(x=scores["t"], y=scores["score"], mode="lines", line=dict(color="#1f77b4"),
+                               name="score"))
+    al = scores[scores["alarm"] == 1]
+    if len(al):
+        fig.add_trace(go.Scattergl(x=al["t"], y=al["score"], mode="markers", marker=dict(color=ALARM_COLOR, size=4),
+                                   name="alarm"))
+    fig.add_hline(y=threshold, line=dict(color=ALARM_COLOR, dash="dash"), annotation_text="threshold",
+                  name="threshold")
+    fig.update_layout(height=300, margin=dict(l=10, r=10, t=30, b=10), xaxis_title="t [s]",
+                      yaxis_title="reconstruction error", uirevision="score", title=title,
+                      legend=dict(orientation="h", y=1.12))
+    return fig
+
+
+def contribution_figure(contrib: pd.Series) -> go.Figure:
+    """Share of the present reconstruction error per feature."""
+    c = contrib.sort_values()
+    fig = go.Figure(go.Bar(x=100 * c.to_numpy(), y=c.index, orientation="h", marker_color="#9467bd"))
+    fig.update_layout(height=300, margin=dict(l=10, r=10, t=30, b=10), xaxis_title="share of the error [%]",
+                      title="What drives the error now", xaxis_range=[0, 100])
+    return fig
+
+
+# ---------------------------------------------------------------- comparing runs
+def trace_overlay(traces: dict[str, pd.DataFrame], onsets: dict[str, float], normalise: bool = True) -> go.Figure:
+    """Score traces of several runs on a common clock t - onset [s]; scores divided by each run's
+    threshold when ``normalise`` (1 = threshold), alarms as markers."""
+    fig = go.Figure()
+    for i, (label, tr) in enumerate(traces.items()):
+        color = px.colors.qualitative.Plotly[i % 10]
+        x = tr["t"] - (onsets.get(label) if onsets.get(label) is not None and pd.notna(onsets.get(label)) else 0.0)
+        y = tr["score"] / tr["threshold"] if normalise else tr["score"]
+        fig.add_trace(go.Scattergl(x=x, y=y, mode="lines", line=dict(color=color), name=label, legendgroup=label))
+        al = tr["alarm"] == 1
+        fig.add_trace(go.Scattergl(x=x[al], y=y[al], mode="markers", marker=dict(color=color, size=5, symbol="x"),
+                                   name=f"{label} alarms", legendgroup=label, showlegend=False))
+    fig.add_vline(x=0, line=dict(color="#f28e2b"), annotation_text="onset")
+    if normalise:
+        fig.add_hline(y=1.0, line=dict(color=ALARM_COLOR, dash="dash"), annotation_text="threshold")
+    fig.update_layout(height=400, xaxis_title="t - onset [s]",
+                      yaxis_title="score / threshold" if normalise else "score", title="Runs aligned on the onset")
+    return fig
+
+
+def metric_bars(df: pd.DataFrame, metric: str, x: str = "vessel", color: str = "detector",
+                title: str | None = None) -> go.Figure:
+    """Mean of a per-run metric by group (lead time, false alarms per hour ...)."""
+    g = df.dropna(subset=[metric]).groupby([x, color], as_index=False)[metric].mean()
+    fig = px.bar(g, x=x, y=metric, color=color, barmode="group", title=title or f"mean {metric}")
+    fig.update_layout(height=350)
     return fig
