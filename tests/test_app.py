@@ -1,24 +1,229 @@
-"""The placeholder simulator page renders and offers only valid disturbances."""
+"""AppTest of every page through app.py's st.navigation, each test on its own DuckDB file.
+
+AppTest has no clock, so the live scenario is advanced by calling the session's step function
+(``LiveSession.advance``, what the page's fragment calls every tick) and rerunning the script.
+"""
 import json
+import time
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+import pytest
 from streamlit.testing.v1 import AppTest
 
-APP = str(Path(__file__).resolve().parents[1] / "app.py")
+from oddit.scenario import valid_disturbances
+from oddit.store import RunRecord, Store
+from oddit.vessels import VESSELS
+
+ROOT = Path(__file__).resolve().parents[1]
+APP = str(ROOT / "app.py")
+PAGES = ["pages/home.py", "pages/live.py", "pages/experiments.py", "pages/compare.py", "pages/twins.py"]
+ALARM = "OOD predicted within the next"
 
 
-def test_app_simulates_each_vessel_without_errors():
-    at = AppTest.from_file(APP, default_timeout=180).run()
-    assert not at.exception and not at.error
-    for vessel in ("mariner", "otter"):
-        at.selectbox[0].set_value(vessel).run()
-        kinds = at.selectbox[2].options
-        assert ("current" in kinds) == (vessel == "otter")
-        at.selectbox[2].set_value(kinds[-1]).run()
-        assert not at.exception and not at.error
-        fig = json.loads(at.get("plotly_chart")[0].proto.spec)
-        names = [tr.get("name") for tr in fig["data"]]
-        assert "track" in names and "disturbed" in names
-        if len(at.get("plotly_chart")) > 1:          # a shipped twin exists for this pair
-            score = json.loads(at.get("plotly_chart")[1].proto.spec)
-            assert score["data"][0]["name"] == "twin score" and score["layout"]["shapes"]
+@pytest.fixture
+def db(tmp_path, monkeypatch):
+    path = tmp_path / "app.duckdb"
+    monkeypatch.setenv("ODDIT_DB", str(path))
+    monkeypatch.setenv("ODDIT_JOBS_WORKERS", "1")
+    return path
+
+
+def _page(page: str, params: dict | None = None) -> AppTest:
+    at = AppTest.from_file(APP, default_timeout=240)
+    for k, v in (params or {}).items():
+        at.query_params[k] = v
+    at.switch_page(page)
+    return at.run()
+
+
+def _ok(at: AppTest) -> None:
+    assert not at.exception, [e.message for e in at.exception]
+
+
+def _figure(at: AppTest, title: str) -> dict:
+    titles = []
+    for chart in at.get("plotly_chart"):
+        spec = json.loads(chart.proto.spec)
+        titles.append(spec.get("layout", {}).get("title", {}).get("text"))
+        if titles[-1] == title:
+            return spec
+    raise AssertionError(f"no plotly chart titled {title!r} on the page; there are {titles}")
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_every_page_renders(db, page):
+    at = _page(page)
+    _ok(at)
+    assert at.title and not at.error, [e.value for e in at.error]
+    assert db.exists() or page in ("pages/home.py", "pages/live.py", "pages/twins.py")
+
+
+def test_live_offers_only_valid_combinations(db):
+    at = _page("pages/live.py")
+    _ok(at)
+    for vessel in sorted(VESSELS):
+        at.selectbox(key="vessel").set_value(vessel).run()
+        _ok(at)
+        maneuvers = at.selectbox(key="maneuver").options
+        assert maneuvers == list(VESSELS[vessel].maneuvers)
+        for maneuver in maneuvers:
+            at.selectbox(key="maneuver").set_value(maneuver).run()
+            _ok(at)
+            offered = [o.split()[0].replace("ocean-current", "current") for o in at.selectbox(key="disturbance").options]
+            assert tuple(offered) == valid_disturbances(vessel, maneuver)
+            assert all(vessel in opt for opt in at.selectbox(key="twin").options)
+
+
+def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
+    at = _page("pages/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
+                                 "vc": "1.0", "random_onset": "false", "onset": "600", "seed": "3"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.scenario.disturbance.kind == "current" and live.onset == 600.0
+    assert "t = 0 s" in " ".join(m.value for m in at.markdown)
+    while live.first_alarm() is None and not live.done:        # the page's step function, a tick at a time
+        live.advance(20)
+    assert live.first_alarm() is not None, "no alarm in the disturbance window"
+    at.run()
+    _ok(at)
+    assert any(ALARM in e.value for e in at.error), "no alarm banner while the twin alarms"
+    shapes = _figure(at, "Twin score vs threshold")["layout"].get("shapes", [])
+    [threshold] = [s for s in shapes if s.get("name") == "threshold"]
+    assert threshold["y0"] == pytest.approx(live.twin.threshold_)
+    window = [s for s in shapes if s.get("name") == "OOD window"]
+    alarms = [s for s in shapes if s.get("name") == "alarm episode"]
+    assert window and alarms, shapes
+    fa = live.first_alarm()
+    assert window[0]["x0"] <= fa <= window[0]["x1"]
+    assert any(a["x0"] <= fa <= a["x1"] for a in alarms), "the first alarm in the window is not marked"
+    # paused: the run's metrics, then Save run writes all four detectors to this test's database
+    [save] = [b for b in at.button if b.label == "Save run"]
+    save.click().run()
+    _ok(at)
+    assert any("Saved as run" in s.value for s in at.success)
+    with Store(db) as st:
+        runs = st.runs()
+        assert len(runs) == 4 and runs["experiment_id"].isna().all()
+        assert set(runs.detector) == {"oddit", "dtm-r", "dtm-e", "reactive"} and set(runs["mode"]) == {"causal"}
+        oddit = int(runs.loc[runs.detector == "oddit", "run_id"].iloc[0])
+        assert len(st.trace(oddit)) > 0
+
+
+def test_live_bad_link_parameters_fall_back(db):
+    at = _page("pages/live.py", {"vessel": "submarine", "maneuver": "zigzag", "disturbance": "current",
+                                 "twin": "otter-waypoint", "speed": "1000x"})
+    _ok(at)
+    assert at.selectbox(key="vessel").value == "remus100"
+    assert at.session_state["live"].twin.vessel == "remus100"
+    at = _page("pages/live.py", {"vessel": "mariner", "disturbance": "current", "twin": "otter-waypoint"})
+    _ok(at)
+    assert at.selectbox(key="disturbance").value in valid_disturbances("mariner", at.selectbox(key="maneuver").value)
+    assert at.session_state["live"].twin.vessel == "mariner"
+
+
+def test_live_impossible_onset_is_explained(db):
+    at = _page("pages/live.py", {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
+                                 "random_onset": "false", "onset": "3000"})
+    _ok(at)
+    assert any("not possible" in e.value and "onset" in e.value for e in at.error), [e.value for e in at.error]
+
+
+def _record(experiment_id, mission, detector, n=120):
+    t = np.arange(n, dtype=float)
+    trace = pd.DataFrame({"t": t, "score": np.linspace(0, 2, n), "threshold": 1.0, "alarm": (t > 70).astype(int),
+                          "ood": (t >= 60).astype(int)})
+    return RunRecord(experiment_id, mission, "otter", "waypoint", "current", 1.0, detector, "causal",
+                     "data/twins/otter-waypoint", "quick", mission, {"vessel": "otter"},
+                     metrics={"auroc": 0.9, "tnr_at_tpr95": 0.5, "lead": 4.0, "delay": 11.0,
+                              "false_alarms_per_hour": 0.0, "detected": 1.0},
+                     events=[{"onset": 60.0, "end": 119.0, "first_alarm": 71.0, "delay": 11.0, "lead": 4.0,
+                              "detected": True}], trace=trace if detector == "oddit" else None)
+
+
+def test_compare_follows_the_link_and_explains_unknown_ids(db):
+    with Store(db) as st:
+        live_ids = st.save_runs([_record(None, 0, "oddit"), _record(None, 0, "reactive")])
+        exp = st.create_experiment("sweep from a test", "sweep", {})
+        st.save_runs([_record(exp, m, d) for m in range(3) for d in ("oddit", "reactive")])
+        st.finish_experiment(exp)
+    at = _page("pages/compare.py")                      # default: the live runs
+    _ok(at)
+    assert at.selectbox(key="experiment").value == 0
+    shown = at.dataframe[0].value
+    assert sorted(shown["run_id"]) == sorted(live_ids) and set(shown["detector"]) == {"oddit", "reactive"}
+    assert [b.label for b in at.get("download_button")][:1] == ["Download runs as CSV"]
+    at = _page("pages/compare.py", {"experiment": str(exp), "run": "3"})
+    _ok(at)
+    assert at.selectbox(key="experiment").value == exp and len(at.dataframe[0].value) == 6
+    titles = [json.loads(c.proto.spec)["layout"].get("title", {}).get("text", "") for c in at.get("plotly_chart")]
+    assert any("auroc per mission (causal" in t for t in titles), titles
+    at = _page("pages/compare.py", {"experiment": "42"})
+    _ok(at)
+    assert any("No stored experiment '42'" in w.value for w in at.warning)
+    assert at.selectbox(key="experiment").value == 0
+
+
+def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_path, monkeypatch):
+    at = _page("pages/twins.py")
+    _ok(at)
+    assert set(at.dataframe[0].value["twin"]) >= {"otter-waypoint", "remus100-zigzag"}
+    for vessel in sorted(VESSELS):
+        at.selectbox(key="train_vessel").set_value(vessel).run()
+        assert at.selectbox(key="train_maneuver").options == list(VESSELS[vessel].maneuvers)
+    at.selectbox(key="train_vessel").set_value("otter").run()
+    train = [b for b in at.button if b.label == "Train"][0]
+    at.text_input(key="train_name").set_value("Bad Name!")
+    train.click().run()
+    _ok(at)
+    assert any("lower-case letters" in e.value for e in at.error)
+    at.text_input(key="train_name").set_value("otter-waypoint")
+    [b for b in at.button if b.label == "Train"][0].click().run()
+    assert any("exists already" in e.value for e in at.error)
+    # a real (test-profile) training job into a temporary twins folder
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
+    at.selectbox(key="train_profile").set_value("test")
+    at.text_input(key="train_name").set_value("otter-try")
+    [b for b in at.button if b.label == "Train"][0].click().run()
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    from appkit import get_jobs
+    job = next(j for j in get_jobs().jobs() if j.kind == "train")
+    deadline = time.monotonic() + 300
+    while job.running and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert job.status == "done", job.error
+    assert (tmp_path / "twins" / "otter-try" / "manifest.json").exists()
+
+
+def _by_label(widgets, label):
+    return next(w for w in widgets if w.label == label)
+
+
+def test_experiments_page_runs_a_sweep_in_the_background(db):
+    at = _page("pages/experiments.py")
+    _ok(at)
+    assert any("No experiment started" in c.value for c in at.caption)
+    at.selectbox(key="plan").set_value("sweep").run()
+    _by_label(at.selectbox, "Vessel").set_value("otter").run()
+    assert _by_label(at.selectbox, "Disturbance").options == ["sensor", "current"]
+    _by_label(at.selectbox, "Disturbance").set_value("current").run()
+    _by_label(at.text_input, "Values (comma separated)").set_value("0.8, x").run()
+    _ok(at)
+    assert any("must be numbers" in e.value for e in at.error)
+    _by_label(at.text_input, "Values (comma separated)").set_value("0.8").run()
+    _by_label(at.number_input, "Paths per value").set_value(1)
+    _by_label(at.multiselect, "Detectors").set_value(["oddit", "reactive"])
+    _by_label(at.button, "Start").click().run()
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    from appkit import get_jobs
+    job = next(j for j in get_jobs().jobs() if j.kind == "experiment")
+    deadline = time.monotonic() + 300
+    while job.running and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert job.status == "done", job.error
+    with Store(db) as st:
+        runs = st.runs(experiment_id=job.result)
+        assert len(runs) == 2 and set(runs.detector) == {"oddit", "reactive"} and set(runs["mode"]) == {"causal"}

@@ -1,0 +1,116 @@
+"""Compare runs: stored experiments and live runs, filtered; the paper's tables beside ours; boxplots;
+score traces aligned on the disturbance onset; lead-time and false-alarm charts; CSV downloads."""
+from __future__ import annotations
+
+import streamlit as st
+
+import appkit
+from oddit.errors import OdditError
+from oddit.plots import metric_bars, metric_boxplot, trace_overlay
+from oddit.report import report_tables, run_table
+
+LIVE = 0        # the pseudo-experiment of runs saved from the live page
+FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin")
+SHOW = ["run_id", "mission", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "auroc",
+        "tnr_at_tpr95", "detected", "delay", "lead", "false_alarms_per_hour", "false_alarms_before_onset", "twin"]
+
+st.title("Compare runs")
+store = appkit.get_store()
+exps = store.experiments()
+options = [LIVE, *exps["experiment_id"].astype(int).tolist()[::-1]]
+names = {LIVE: "Live runs (saved from the Live twin page)",
+         **{int(r.experiment_id): f"#{r.experiment_id} {r.name} · {r.plan} · {r.status} · {r.n_runs} runs"
+            for r in exps.itertuples()}}
+# ?experiment=ID in the URL picks the experiment (links from Experiments); the choice is written back.
+if "experiment" not in st.session_state:
+    asked = st.query_params.get("experiment", str(LIVE))
+    if asked.isdigit() and int(asked) in options:
+        st.session_state["experiment"] = int(asked)
+    else:
+        st.warning(f"No stored experiment {asked!r}; showing the live runs.")
+        st.session_state["experiment"] = LIVE
+eid = st.selectbox("Experiment", options, format_func=names.get, key="experiment")
+st.query_params["experiment"] = str(eid)
+try:
+    runs = run_table(store, None if eid == LIVE else int(eid))
+except OdditError as e:
+    st.error(str(e))
+    st.stop()
+if runs.empty:
+    st.info("Nothing stored here yet: play a scenario on *Live twin* and press *Save run*, or start an experiment.")
+    st.stop()
+
+with st.expander("Filters", expanded=False):
+    cols = st.columns(4)
+    chosen = {}
+    for i, f in enumerate(FILTERS):
+        vals = sorted(runs[f].dropna().unique().tolist())
+        chosen[f] = cols[i % 4].multiselect(f, vals, default=vals, key=f"filter-{f}") if len(vals) > 1 else vals
+view = runs
+for f, vals in chosen.items():
+    if vals:
+        view = view[view[f].isin(vals)]
+st.caption(f"{len(view)} of {len(runs)} runs · every result names its future-controls mode")
+
+tabs = st.tabs(["Runs", "Paper tables", "Boxplots", "Traces on the onset", "Lead time & false alarms"])
+with tabs[0]:
+    st.dataframe(view[[c for c in SHOW if c in view]], hide_index=True, width="stretch",
+                 column_config={"auroc": st.column_config.NumberColumn(format="%.3f"),
+                                "tnr_at_tpr95": st.column_config.NumberColumn(format="%.3f")})
+    st.download_button("Download runs as CSV", view.drop(columns=["scenario"]).to_csv(index=False),
+                       file_name=f"oddit-runs-{eid}.csv", mime="text/csv")
+
+with tabs[1]:
+    if eid == LIVE:
+        st.caption("The paper's tables need an experiment; live runs are single missions.")
+    else:
+        tables = report_tables(store, int(eid))
+        for title, t in tables.items():
+            st.markdown(f"**{title}**")
+            st.dataframe(t, hide_index=True, width="stretch")
+        if tables:
+            import io
+
+            buf = io.StringIO()
+            for title, t in tables.items():
+                buf.write(f"# {title}\n")
+                t.to_csv(buf, index=False)
+                buf.write("\n")
+            st.download_button("Download the tables as CSV", buf.getvalue(), file_name=f"oddit-report-{eid}.csv",
+                               mime="text/csv")
+
+with tabs[2]:
+    c = st.columns(2)
+    metric = c[0].selectbox("Metric", ["auroc", "tnr_at_tpr95", "lead", "delay", "false_alarms_per_hour"])
+    x = c[1].selectbox("Group by", ["magnitude", "vessel", "detector", "mode"])
+    for mode, g in view.groupby("mode"):
+        if g[metric].notna().any():
+            st.plotly_chart(metric_boxplot(g, metric, x=x, color="vessel" if x != "vessel" else "detector",
+                                           title=f"{metric} per mission ({mode} future controls)"),
+                            key=f"box-{mode}")
+
+with tabs[3]:
+    with_trace = view[view.detector == "oddit"]
+    default = [int(st.query_params["run"])] if st.query_params.get("run", "").isdigit() else []
+    default = [r for r in default if r in set(with_trace.run_id)] or with_trace.run_id.head(3).astype(int).tolist()
+    picked = st.multiselect("Runs (ODDIT runs carry traces)", with_trace.run_id.astype(int).tolist(), default=default,
+                            format_func=lambda r: "run {} · {} {} {:g} · {}".format(
+                                r, *with_trace.set_index("run_id").loc[r, ["vessel", "disturbance", "magnitude",
+                                                                           "mode"]]))
+    if picked:
+        ev = store.events(picked).set_index("run_id")
+        traces = {f"run {r}": store.trace(r) for r in picked}
+        onsets = {f"run {r}": float(ev.loc[r, "onset"]) if r in ev.index else None for r in picked}
+        normalise = st.toggle("Scores divided by each run's threshold", value=True)
+        st.plotly_chart(trace_overlay(traces, onsets, normalise), key="overlay")
+
+with tabs[4]:
+    c = st.columns(2)
+    by = "vessel" if view.vessel.nunique() > 1 else "magnitude"
+    if view["lead"].notna().any() if "lead" in view else False:
+        c[0].plotly_chart(metric_bars(view, "lead", x=by, title="Lead over the reactive detector [s] (positive = earlier)"),
+                          key="lead")
+    else:
+        c[0].caption("No lead times (they need the reactive detector in the same run).")
+    c[1].plotly_chart(metric_bars(view, "false_alarms_per_hour", x=by, title="False alarms per hour (clean missions)"),
+                      key="fa")

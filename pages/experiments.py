@@ -1,0 +1,119 @@
+"""Experiments: start the paper's RQ1–RQ4 or a custom sweep in the background, watch it, cancel or resume it."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import streamlit as st
+
+import appkit
+from oddit.detectors import DETECTORS
+from oddit.errors import OdditError
+from oddit.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
+from oddit.scenario import valid_disturbances
+from oddit.twin.installed import installed_twins, twins_dir
+from oddit.vessels import VESSELS
+
+PLAN_LABEL = {"rq1": "RQ1 sensor noise (sigma 2..8 m)", "rq2": "RQ2 actuator fault (zigzag, 40/45/50 deg)",
+              "rq3": "RQ3 ocean-current spike", "rq4": "RQ4 ODDIT vs DTM-R vs DTM-E vs reactive (RQ1–RQ3 data)",
+              "sweep": "Custom sweep over one scenario parameter"}
+SWEEP_DEFAULTS = {"magnitude": "0.5, 1, 2, 4, 6, 8, 10", "onset": "200, 400, 600, 800", "Vc": "0.55, 0.65, 0.8, 1.0"}
+
+st.title("Experiments")
+st.caption("Runs go to a background worker: this page, and everyone else's, stays usable. Results land in the "
+           "results database and open in *Compare runs*.")
+
+plan = st.selectbox("Plan", list(PLAN_LABEL), format_func=PLAN_LABEL.get, key="plan")
+c = st.columns(3)
+name = c[0].text_input("Name", value=f"{plan} from the app", max_chars=80)
+profiles = sorted({m["profile"]["name"] for _, m in installed_twins() if m})
+profile = c[1].selectbox("Twin profile", profiles or ["quick"], help="the installed twins of this profile are used")
+seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
+c = st.columns(2)
+detectors = c[0].multiselect("Detectors", list(DETECTORS), default=list(DETECTORS))
+modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
+
+sweep = None
+if plan == "sweep":
+    c = st.columns(4)
+    vessel = c[0].selectbox("Vessel", sorted(VESSELS), format_func=lambda n: VESSELS[n].title)
+    maneuver = c[1].selectbox("Manoeuvre", VESSELS[vessel].maneuvers)
+    kinds = [k for k in valid_disturbances(vessel, maneuver) if k != "none"]
+    kind = c[2].selectbox("Disturbance", kinds)
+    params = [p for p in SWEEP_PARAMETERS if p != "Vc" or VESSELS[vessel].supports_current]
+    parameter = c[3].selectbox("Parameter", params, help="magnitude: sigma [m] / rudder angle [deg] / current [m/s]")
+    c = st.columns([3, 1])
+    text = c[0].text_input("Values (comma separated)", SWEEP_DEFAULTS[parameter])
+    n_paths = int(c[1].number_input("Paths per value", 1, 20, 3))
+    try:
+        values = [float(x) for x in text.replace(";", ",").split(",") if x.strip()]
+    except ValueError:
+        st.error(f"Values must be numbers separated by commas, like {SWEEP_DEFAULTS[parameter]}")
+        st.stop()
+    sweep = {"vessel": vessel, "maneuver": maneuver, "disturbance": kind, "parameter": parameter,
+             "values": values, "n_paths": n_paths}
+    vessels: tuple[str, ...] = (vessel,)
+    n_test, zz = 10, 3
+else:
+    ok = list(plan_vessels(plan))
+    vessels = tuple(st.multiselect("Vessels", ok, default=ok, format_func=lambda n: VESSELS[n].title))
+    c = st.columns(2)
+    n_test = int(c[0].number_input("Test paths per vessel (RQ1/RQ3)", 1, 50, 10))
+    zz = int(c[1].number_input("Fault runs per angle pair (RQ2)", 1, 10, 3))
+
+# The installed twins of the chosen profile (the spec names them, so a stored experiment says what it used).
+twins = {f"{m['vessel']}-{m['maneuver']}": str(twins_dir() / n) for n, m in installed_twins()
+         if m and m["profile"]["name"] == profile and m.get("future_controls") == "causal"}
+if st.button("Start", type="primary", disabled=not detectors or not modes or (plan != "sweep" and not vessels)):
+    try:
+        spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
+                              modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep)
+        missing = sorted({Path(t.twin).name for t in plan_tasks(spec) if not Path(t.twin, "manifest.json").exists()})
+        if missing:
+            raise OdditError(f"no installed {profile} twin for {', '.join(missing)}; train it on the Twins page")
+        job = appkit.get_jobs().start_experiment(spec)
+        st.toast(f"Started job {job.id}: {job.label}")
+    except OdditError as e:
+        st.error(f"Cannot start: {e}")
+
+
+@st.fragment(run_every=1.0)
+def job_list() -> None:
+    jobs = [j for j in appkit.get_jobs().jobs() if j.kind == "experiment"]
+    st.subheader("Jobs")
+    if not jobs:
+        st.caption("No experiment started in this app yet.")
+    for j in jobs:
+        with st.container(border=True):
+            c = st.columns([5, 1])
+            c[0].markdown(f"**{j.label}** · {j.status}")
+            if j.running:
+                c[0].progress(j.fraction, text=f"{j.done} / {j.total or '?'} missions")
+                c[1].button("Cancel", key=f"cancel-{j.id}", on_click=j.cancel)
+            elif j.error:
+                c[0].error(j.error)
+            elif j.result:
+                c[1].page_link("pages/compare.py", label="Compare", icon=":material/compare:",
+                               query_params={"experiment": str(j.result)})
+
+
+job_list()
+
+st.subheader("Stored experiments")
+exps = appkit.get_store().experiments()
+if exps.empty:
+    st.caption("None yet.")
+else:
+    st.dataframe(exps[["experiment_id", "name", "plan", "status", "n_runs", "created"]], hide_index=True,
+                 width="stretch")
+    unfinished = exps[exps.status.isin(["partial", "cancelled", "running"])]
+    running = {j.result for j in appkit.get_jobs().jobs() if j.running}
+    unfinished = unfinished[~unfinished.experiment_id.isin(running)]
+    if len(unfinished):
+        c = st.columns([3, 1])
+        rid = c[0].selectbox("Resume an unfinished experiment", unfinished.experiment_id.tolist(),
+                             format_func=lambda i: f"#{i} {exps.set_index('experiment_id').loc[i, 'name']}")
+        if c[1].button("Resume"):
+            try:
+                appkit.get_jobs().start_experiment(resume=int(rid))
+            except OdditError as e:
+                st.error(str(e))

@@ -1,0 +1,20 @@
+"""Home: what ODDIT is, and where to go."""
+import streamlit as st
+
+st.title("ODDIT")
+st.markdown(
+    "**Digital-twin out-of-distribution detection for autonomous vessels.**  \n"
+    "A digital twin of each vessel (a ReLiNet forecaster and an autoencoder on its forecasts) predicts the next "
+    "minute of the voyage and warns when that future leaves what the twin has seen: *before* the vessel gets there.  \n"
+    "Five simulated vessels (Mariner, Container, Remus 100, NPS AUV, Otter); sensor noise, rudder faults and "
+    "current spikes as disturbances; every experiment stored and comparable.")
+c = st.columns(4)
+c[0].page_link("pages/live.py", label="Live twin", icon=":material/sailing:",
+               help="Play a scenario and watch the twin warn before the disturbance")
+c[1].page_link("pages/experiments.py", label="Experiments", icon=":material/science:",
+               help="Run the paper's RQ1–RQ4 or a custom sweep in the background")
+c[2].page_link("pages/compare.py", label="Compare runs", icon=":material/compare:",
+               help="Tables beside the paper's, boxplots, traces aligned on the onset")
+c[3].page_link("pages/twins.py", label="Twins", icon=":material/model_training:",
+               help="Installed twins, their manifests and forecast quality; train a new one")
+st.caption("Start with *Live twin*: pick a vessel and a disturbance, press Run.")

@@ -1,0 +1,237 @@
+"""Live twin: play a scenario and watch the twin forecast, score and warn before the vessel goes OOD.
+
+Every scenario widget is bound to the URL's query parameters, so a link reproduces the scenario.
+The view is a fragment that reruns itself every TICK seconds while running (no loops).
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import pandas as pd
+import streamlit as st
+
+import appkit
+from oddit.detectors import DETECTORS
+from oddit.errors import OdditError
+from oddit.live import LiveSession
+from oddit.plots import contribution_figure, score_figure, states_figure, trajectory_figure
+from oddit.scenario import Disturbance, Scenario, valid_disturbances
+from oddit.vessels import VESSELS
+
+TICK = 0.5                      # wall seconds between updates while running
+MAX_STEPS = 240                 # samples per tick at the fastest playback
+STEP = 10                       # samples per press of Step
+SPEEDS = ["1x", "5x", "10x", "30x", "60x", "120x", "max"]
+KIND_LABEL = {"none": "none (normal mission)", "sensor": "sensor noise on the position fixes",
+              "actuator": "actuator fault (rudder stuck hard over)", "current": "ocean-current spike"}
+MAGNITUDE = {   # key, label, min, max, default, step (natural units; degrees converted below)
+    "sensor": ("sigma", "Noise sigma [m]", 0.5, 10.0, 5.0, 0.5),
+    "actuator": ("angle", "Faulty rudder angle [deg]", 36.0, 80.0, 45.0, 1.0),
+    "current": ("vc", "Current during the spike [m/s]", 0.55, 1.5, 0.65, 0.05),
+}
+DEFAULT_STATES = {"remus100": ["u", "theta", "psi"], "npsauv": ["u", "theta", "psi"], "otter": ["u", "r", "psi"]}
+ss = st.session_state
+
+
+def _keep_valid(key: str, options: list, default=None) -> None:
+    """A value from an old link or another vessel that is no longer offered falls back to the default."""
+    if key in ss and ss[key] not in options:
+        st.toast(f"{key} {ss[key]!r} is not available here; using {default if default is not None else options[0]!r}")
+        ss[key] = default if default is not None else options[0]
+
+
+# ---------------------------------------------------------------- scenario (sidebar, bound to the URL)
+with st.sidebar:
+    st.subheader("Scenario")
+    vessels = sorted(VESSELS)
+    _keep_valid("vessel", vessels, "remus100")
+    # bound selectboxes show their raw values: the URL carries exactly what the widget shows
+    vessel = st.selectbox("Vessel", vessels, index=vessels.index("remus100"), key="vessel", bind="query-params")
+    v = VESSELS[vessel]
+    st.caption(v.title)
+    maneuvers = list(v.maneuvers)
+    _keep_valid("maneuver", maneuvers)
+    maneuver = st.selectbox("Manoeuvre", maneuvers, key="maneuver", bind="query-params")
+    kinds = list(valid_disturbances(vessel, maneuver))
+    _keep_valid("disturbance", kinds, kinds[1] if len(kinds) > 1 else kinds[0])
+    kind = st.selectbox("Disturbance", kinds, index=1 if len(kinds) > 1 else 0, key="disturbance",
+                        bind="query-params", help="; ".join(f"{k}: {KIND_LABEL[k]}" for k in kinds))
+    st.caption(KIND_LABEL[kind])
+    magnitude = 0.0
+    if kind in MAGNITUDE:
+        key, label, lo, hi, default, step = MAGNITUDE[kind]
+        magnitude = st.number_input(label, lo, hi, default, step, key=key, bind="query-params")
+    random_onset = st.toggle("Random onset (from the seed)", value=True, key="random_onset", bind="query-params",
+                             disabled=kind == "none")
+    onset = None
+    if not random_onset and kind != "none":
+        onset = float(st.number_input("Onset [s]", 120, 3000, 600, 10, key="onset", bind="query-params"))
+    zz = None
+    if maneuver == "zigzag":
+        zz = st.select_slider("Zigzag rudder angle [deg]", [10, 15, 20, 30], 20, key="zigzag", bind="query-params")
+    seed = int(st.number_input("Seed", 0, 1_000_000, 0, 1, key="seed", bind="query-params"))
+    st.subheader("Twin")
+    mode = st.radio("Future controls", ["causal", "recorded"], key="mode", bind="query-params", horizontal=True,
+                    help="causal: the twin holds the last control over the horizon (deployable). "
+                         "recorded: it reads the logged next controls (the paper's set-up; sees the future).")
+    twins = appkit.twins_for(vessel, maneuver)
+    if not twins:
+        st.error(f"No twin is installed for {v.title} ({maneuver}). Train one on the Twins page "
+                 "or run `make twins`.")
+        st.stop()
+    names = [p.rstrip("/").split("/")[-1] for _, p in twins]
+    _keep_valid("twin", names)
+    twin_name = st.selectbox("Twin", names, key="twin", bind="query-params")
+    twin_path = dict(zip(names, (p for _, p in twins)))[twin_name]
+    st.caption(dict(zip(names, (lab for lab, _ in twins)))[twin_name])
+    speed = st.select_slider("Playback speed", SPEEDS, "60x", key="speed", bind="query-params",
+                             help="simulated seconds per wall second; max = as fast as this machine goes")
+
+# ---------------------------------------------------------------- the session
+mag_si = math.radians(magnitude) if kind == "actuator" else float(magnitude)
+try:
+    scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
+                        disturbance=Disturbance(kind, mag_si if kind != "none" else 0.0, onset=onset),
+                        **({"zigzag_delta": math.radians(zz)} if zz else {}))
+    if kind != "none" and scenario.onset() >= scenario.expected_duration():
+        raise OdditError(f"the onset {scenario.onset():.0f} s is after this mission ends "
+                         f"(about {scenario.expected_duration():.0f} s); choose an earlier onset")
+except OdditError as e:
+    st.error(f"This scenario is not possible: {e}")
+    st.stop()
+
+key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode)
+if ss.get("live_key") != key:
+    try:
+        with st.spinner("Simulating the mission…"):
+            ss.live = LiveSession(scenario, appkit.twin(twin_path), mode, twin_path=twin_path)
+    except OdditError as e:
+        st.error(str(e))
+        st.stop()
+    ss.live_key, ss.running, ss.saved, ss.result = key, False, None, None
+L: LiveSession = ss.live
+
+
+def advance(steps: int) -> None:
+    """Move the session on by ``steps`` samples (the page's step function; tests call it directly)."""
+    L.advance(steps)
+    ss.result = None
+
+
+def run():
+    if L.done:
+        L.reset()
+    ss.running, ss.last_tick, ss.carry, ss.saved = True, time.perf_counter(), 0.0, None
+
+
+def pause():
+    ss.running = False
+
+
+def reset():
+    L.reset()
+    ss.running, ss.saved, ss.result = False, None, None
+
+
+st.title("Live twin")
+st.caption(f"{v.title} · {maneuver} · {KIND_LABEL[kind]}"
+           + (f" · {magnitude:g} {MAGNITUDE[kind][1].split('[')[-1].rstrip(']')}" if kind in MAGNITUDE else "")
+           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls")
+b = st.columns([1, 1, 1, 1, 1, 3])
+b[0].button("Run", on_click=run, type="primary", disabled=ss.get("running", False), width="stretch")
+b[1].button("Pause", on_click=pause, disabled=not ss.get("running", False), width="stretch")
+b[2].button("Step", on_click=lambda: advance(STEP), disabled=ss.get("running", False) or L.done,
+            help=f"advance {STEP} s", width="stretch")
+b[3].button("Reset", on_click=reset, width="stretch")
+save_clicked = b[4].button("Save run", disabled=ss.get("running", False) or not len(L.scores), width="stretch",
+                           help="store this run (all four detectors) in the results database")
+
+
+def _steps_this_tick() -> int:
+    if speed == "max":
+        return MAX_STEPS
+    now = time.perf_counter()
+    ss.carry = ss.get("carry", 0.0) + float(speed.rstrip("x")) * (now - ss.get("last_tick", now))
+    ss.last_tick = now
+    n = int(ss.carry)
+    ss.carry -= n
+    return n
+
+
+def draw() -> None:
+    s = L.status()
+    fa = L.first_alarm()
+    c = st.columns([2, 2, 2, 3])
+    c[0].markdown(f"**t = {s.t:.0f} s** of {L.n - 1} s")
+    c[1].markdown(f"score **{s.score:.3f}** / threshold {s.threshold:.3f}" if s.score is not None
+                  else f"filling the twin's {L.twin.window} s window…")
+    if math.isfinite(L.onset):
+        if s.t < L.onset:
+            c[2].info(f"Disturbance scheduled in {L.onset - s.t:.0f} s", icon=":material/timer:")
+        elif s.t <= L.end:
+            c[2].warning(f"Disturbance active for {L.end - s.t:.0f} s more", icon=":material/warning:")
+        else:
+            c[2].markdown("disturbance over")
+    if fa is not None:
+        c[3].markdown(f"first alarm in the window at t = {fa:.0f} s ({fa - L.onset:+.0f} s after the onset)")
+    if s.alarm:
+        st.error(f"OOD predicted within the next {s.ood_in:.0f} s: the twin's forecast of t+{s.ood_in:.0f} s is "
+                 "outside what it saw in training", icon=":material/crisis_alert:")
+    else:
+        st.success("Twin: the forecast looks normal", icon=":material/check_circle:")
+    left, right = st.columns([1, 1])
+    three_d = "z" in L.mission.columns and vessel in ("remus100", "npsauv")
+    left.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, three_d, fa), key="fig_track")
+    window = (L.onset, L.end) if math.isfinite(L.onset) and L.onset <= s.t else None
+    right.plotly_chart(score_figure(L.scores, s.threshold, window, L.alarm_episodes()), key="fig_score")
+    cols = st.columns([3, 1])
+    feats = [f for f in ss.get("states") or DEFAULT_STATES.get(vessel, ["u", "r", "psi"]) if f in L.mission]
+    cols[0].plotly_chart(states_figure(L.revealed, L.forecast(), feats), key="fig_states")
+    contrib = L.contributions()
+    if contrib is not None:
+        cols[1].plotly_chart(contribution_figure(contrib), key="fig_contrib")
+
+
+@st.fragment(run_every=TICK if ss.get("running") else None)
+def live_view() -> None:
+    if ss.get("running"):
+        advance(_steps_this_tick())
+        if L.done:
+            ss.running = False
+            st.rerun()          # the whole page: stops the timer and shows the run's metrics
+    draw()
+
+
+live_view()
+st.multiselect("States to plot", list(L.twin.state_features),
+               default=[f for f in DEFAULT_STATES.get(vessel, ["u", "r", "psi"]) if f in L.twin.state_features],
+               key="states")
+
+# ---------------------------------------------------------------- after a run: metrics and saving
+if not ss.get("running") and len(L.scores) and L.k > 0:
+    st.subheader("This run" + (" (finished)" if L.done else f" so far (paused at t = {L.t:.0f} s)"))
+    if ss.get("result") is None:
+        with st.spinner("Scoring the run with every detector…"):
+            ss.result = L.result(appkit.twin_thresholds(twin_path, mode), DETECTORS)
+    recs = ss.result
+    table = pd.DataFrame([{"detector": r.detector, **r.metrics} for r in recs]).set_index("detector")
+    m = table.loc["oddit"]
+    k = st.columns(5)
+    k[0].metric("Detection delay", "missed" if pd.isna(m.get("delay")) else f"{m['delay']:.0f} s",
+                help="first alarm at or after the onset minus the onset")
+    k[1].metric("Lead over the reactive detector", "n/a" if pd.isna(m.get("lead", float("nan")))
+                else f"{m['lead']:+.0f} s", help="positive = the twin warned earlier")
+    k[2].metric("False alarms / h", f"{m['false_alarms_per_hour']:.1f}",
+                help="alarm episodes per hour on the same mission without its disturbance")
+    k[3].metric("False alarms before onset", f"{m['false_alarms_before_onset']:.0f}")
+    k[4].metric("AUROC of this run", "n/a" if pd.isna(m["auroc"]) else f"{100 * m['auroc']:.1f} %")
+    st.dataframe(table[["auroc", "tnr_at_tpr95", "detected", "delay", "lead", "false_alarms_per_hour",
+                        "false_alarms_before_onset"]].rename_axis(f"detector ({mode})"), width="stretch")
+    if save_clicked:
+        ss.saved = appkit.get_store().save_runs(recs)
+    if ss.get("saved"):
+        st.success(f"Saved as run {ss.saved[0]} (the baselines as runs {', '.join(map(str, ss.saved[1:]))}).")
+        st.page_link("pages/compare.py", label="Open it in Compare runs", icon=":material/compare:",
+                     query_params={"run": str(ss.saved[0])})

@@ -1,0 +1,98 @@
+"""Twins: the installed twins with their manifests and forecast quality; train a new one in the background."""
+from __future__ import annotations
+
+import re
+
+import pandas as pd
+import plotly.express as px
+import streamlit as st
+
+import appkit
+from oddit.twin import PROFILES
+from oddit.twin.installed import installed_twins, twins_dir
+from oddit.vessels import VESSELS
+
+NAME = re.compile(r"^[a-z0-9][a-z0-9_-]{0,63}$")
+
+st.title("Twins")
+st.caption(f"Installed in `{twins_dir()}`. A twin = ReLiNet forecaster + autoencoder on its forecasts + a threshold "
+           "(mean + 3 std of the training step errors).")
+rows, manifests = [], {}
+for name, man in installed_twins():
+    if man is None:
+        rows.append({"twin": name, "vessel": "unreadable manifest"})
+        continue
+    manifests[name] = man
+    m = man.get("metrics", {})
+    rows.append({"twin": name, "vessel": man["vessel"], "maneuver": man.get("maneuver"),
+                 "profile": man["profile"]["name"], "future controls": man["future_controls"],
+                 "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],
+                 "forecast NRMSE": m.get("forecast_nrmse_mean"), "train missions": m.get("train_missions"),
+                 "fit [s]": m.get("fit_seconds"), "seed": man["seed"]})
+table = pd.DataFrame(rows)
+if table.empty:
+    st.info("No twin installed: train one below or run `make twins`.")
+else:
+    st.dataframe(table, hide_index=True, width="stretch",
+                 column_config={"threshold": st.column_config.NumberColumn(format="%.4f"),
+                                "forecast NRMSE": st.column_config.NumberColumn(format="%.4f")})
+
+if manifests:
+    pick = st.selectbox("Details of", list(manifests), key="twin", bind="query-params")
+    man = manifests[pick]
+    c = st.columns(2)
+    rmse = man.get("metrics", {}).get("forecast_rmse", {})
+    if rmse:
+        c[0].plotly_chart(px.bar(x=list(rmse), y=list(rmse.values()), labels={"x": "state", "y": "RMSE (original units)"},
+                                 title="Forecast RMSE per state over the horizon (training missions)"), key="rmse")
+    hist = man.get("history", {})
+    if hist:
+        h = pd.concat([pd.DataFrame({"epoch": range(1, len(v) + 1), "loss": v, "phase": k}) for k, v in hist.items()
+                       if v])
+        c[1].plotly_chart(px.line(h, x="epoch", y="loss", color="phase", log_y=True,
+                                  title="Training loss per epoch (init, predictor, autoencoder)"), key="hist")
+    st.markdown(f"**Features** — states: `{', '.join(man['state_features'])}` · controls: "
+                f"`{', '.join(man['control_features'])}`")
+    with st.expander("Manifest"):
+        st.json({k: v for k, v in man.items() if k != "history"}, expanded=1)
+
+st.subheader("Train a new twin")
+c = st.columns(3)
+vessel = c[0].selectbox("Vessel", sorted(VESSELS), format_func=lambda n: VESSELS[n].title, key="train_vessel")
+maneuver = c[1].selectbox("Manoeuvre", VESSELS[vessel].maneuvers, key="train_maneuver",
+                          help="only the manoeuvres this vessel's guidance supports")
+profile = c[2].selectbox("Profile", [p for p in PROFILES if p != "paper"], key="train_profile",
+                         help="test: seconds, for trying; quick: a few minutes, the shipped twins' profile. "
+                              "paper: use `oddit train --profile paper` on a GPU machine")
+c = st.columns(3)
+mode = c[0].radio("Future controls", ["causal", "recorded"], horizontal=True, key="train_mode")
+seed = int(c[1].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
+name = c[2].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}", key="train_name")
+if st.button("Train", type="primary"):
+    name = (name or f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}").strip().lower()
+    if not NAME.match(name):
+        st.error("The name may use lower-case letters, digits, - and _ (at most 64), starting with a letter or digit")
+    elif (twins_dir() / name).exists():
+        st.error(f"A twin named {name!r} exists already; choose another name (installed twins are never overwritten here)")
+    else:
+        job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed)
+        st.toast(f"Training {name} in the background (job {job.id})")
+
+
+@st.fragment(run_every=1.0)
+def training_jobs() -> None:
+    jobs = [j for j in appkit.get_jobs().jobs() if j.kind == "train"]
+    for j in jobs:
+        with st.container(border=True):
+            c = st.columns([5, 1])
+            c[0].markdown(f"**{j.label}** · {j.status}")
+            if j.running:
+                c[0].progress(j.fraction, text=f"epoch {j.done} / {j.total or '?'}")
+                c[1].button("Cancel", key=f"cancel-train-{j.id}", on_click=j.cancel)
+            elif j.error:
+                c[0].error(j.error)
+            elif j.status == "done":
+                c[0].success(f"Saved to {j.result}; it is offered on *Live twin* now (refresh this page to list it).")
+
+
+training_jobs()
