@@ -34,10 +34,11 @@ def main() -> None:
     a = ap.parse_args()
     variant = "small" if a.small else "full"
     out = Path(a.out or ROOT / "bench" / "results" / f"reproduce{'-small' if a.small else ''}.json")
+    report = out.with_name(out.stem + "-report.md")      # the paper-style tables of this run, kept
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "bench.duckdb"
         cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", "quick", "--db", str(db),
-               "--out", str(Path(tmp) / "report.md"), *(["--small"] if a.small else []),
+               "--out", str(report), *(["--small"] if a.small else []),
                *(["--workers", str(a.workers)] if a.workers else [])]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
@@ -56,6 +57,7 @@ def main() -> None:
             "seconds_per_mission": round(wall / max(runs["mission"].nunique(), 1), 2),
             "oddit_mean_auroc": auroc,
         }
+        result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)
         store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
