@@ -1,4 +1,10 @@
-"""ODDIT dashboard: ``streamlit run app.py`` (``make run``).  Pages live in ``pages/``."""
+"""ODDIT dashboard: ``streamlit run app.py`` (``make run``).
+
+The page scripts live in ``views/``, deliberately not ``pages/``: Streamlit treats a ``pages/``
+folder beside the entry script as a legacy multipage app until some session has run
+``st.navigation``, so the first deep link on a fresh server (``/live?vessel=...``) would bypass
+this file (tests/e2e: ``test_deep_link_on_fresh_server``).
+"""
 import streamlit as st
 
 from appkit import ICON, LOGO
@@ -7,10 +13,10 @@ st.set_page_config(page_title="ODDIT", page_icon=str(ICON), layout="wide")
 st.logo(str(LOGO), icon_image=str(ICON), size="large")
 
 PAGES = [
-    st.Page("pages/home.py", title="Home", icon=":material/home:", default=True),
-    st.Page("pages/live.py", title="Live twin", icon=":material/sailing:", url_path="live"),
-    st.Page("pages/experiments.py", title="Experiments", icon=":material/science:", url_path="experiments"),
-    st.Page("pages/compare.py", title="Compare runs", icon=":material/compare:", url_path="compare"),
-    st.Page("pages/twins.py", title="Twins", icon=":material/model_training:", url_path="twins"),
+    st.Page("views/home.py", title="Home", icon=":material/home:", default=True),
+    st.Page("views/live.py", title="Live twin", icon=":material/sailing:", url_path="live"),
+    st.Page("views/experiments.py", title="Experiments", icon=":material/science:", url_path="experiments"),
+    st.Page("views/compare.py", title="Compare runs", icon=":material/compare:", url_path="compare"),
+    st.Page("views/twins.py", title="Twins", icon=":material/model_training:", url_path="twins"),
 ]
 st.navigation(PAGES).run()

@@ -18,7 +18,7 @@ from oddit.vessels import VESSELS
 
 ROOT = Path(__file__).resolve().parents[1]
 APP = str(ROOT / "app.py")
-PAGES = ["pages/home.py", "pages/live.py", "pages/experiments.py", "pages/compare.py", "pages/twins.py"]
+PAGES = ["views/home.py", "views/live.py", "views/experiments.py", "views/compare.py", "views/twins.py"]
 ALARM = "OOD predicted within the next"
 
 
@@ -57,11 +57,11 @@ def test_every_page_renders(db, page):
     at = _page(page)
     _ok(at)
     assert at.title and not at.error, [e.value for e in at.error]
-    assert db.exists() or page in ("pages/home.py", "pages/live.py", "pages/twins.py")
+    assert db.exists() or page in ("views/home.py", "views/live.py", "views/twins.py")
 
 
 def test_live_offers_only_valid_combinations(db):
-    at = _page("pages/live.py")
+    at = _page("views/live.py")
     _ok(at)
     for vessel in sorted(VESSELS):
         at.selectbox(key="vessel").set_value(vessel).run()
@@ -77,7 +77,7 @@ def test_live_offers_only_valid_combinations(db):
 
 
 def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
-    at = _page("pages/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
                                  "vc": "1.0", "random_onset": "false", "onset": "600", "seed": "3"})
     _ok(at)
     live = at.session_state["live"]
@@ -112,19 +112,19 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
 
 
 def test_live_bad_link_parameters_fall_back(db):
-    at = _page("pages/live.py", {"vessel": "submarine", "maneuver": "zigzag", "disturbance": "current",
+    at = _page("views/live.py", {"vessel": "submarine", "maneuver": "zigzag", "disturbance": "current",
                                  "twin": "otter-waypoint", "speed": "1000x"})
     _ok(at)
     assert at.selectbox(key="vessel").value == "remus100"
     assert at.session_state["live"].twin.vessel == "remus100"
-    at = _page("pages/live.py", {"vessel": "mariner", "disturbance": "current", "twin": "otter-waypoint"})
+    at = _page("views/live.py", {"vessel": "mariner", "disturbance": "current", "twin": "otter-waypoint"})
     _ok(at)
     assert at.selectbox(key="disturbance").value in valid_disturbances("mariner", at.selectbox(key="maneuver").value)
     assert at.session_state["live"].twin.vessel == "mariner"
 
 
 def test_live_impossible_onset_is_explained(db):
-    at = _page("pages/live.py", {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
+    at = _page("views/live.py", {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
                                  "random_onset": "false", "onset": "3000"})
     _ok(at)
     assert any("not possible" in e.value and "onset" in e.value for e in at.error), [e.value for e in at.error]
@@ -148,25 +148,25 @@ def test_compare_follows_the_link_and_explains_unknown_ids(db):
         exp = st.create_experiment("sweep from a test", "sweep", {})
         st.save_runs([_record(exp, m, d) for m in range(3) for d in ("oddit", "reactive")])
         st.finish_experiment(exp)
-    at = _page("pages/compare.py")                      # default: the live runs
+    at = _page("views/compare.py")                      # default: the live runs
     _ok(at)
     assert at.selectbox(key="experiment").value == 0
     shown = at.dataframe[0].value
     assert sorted(shown["run_id"]) == sorted(live_ids) and set(shown["detector"]) == {"oddit", "reactive"}
     assert [b.label for b in at.get("download_button")][:1] == ["Download runs as CSV"]
-    at = _page("pages/compare.py", {"experiment": str(exp), "run": "3"})
+    at = _page("views/compare.py", {"experiment": str(exp), "run": "3"})
     _ok(at)
     assert at.selectbox(key="experiment").value == exp and len(at.dataframe[0].value) == 6
     titles = [json.loads(c.proto.spec)["layout"].get("title", {}).get("text", "") for c in at.get("plotly_chart")]
     assert any("auroc per mission (causal" in t for t in titles), titles
-    at = _page("pages/compare.py", {"experiment": "42"})
+    at = _page("views/compare.py", {"experiment": "42"})
     _ok(at)
     assert any("No stored experiment '42'" in w.value for w in at.warning)
     assert at.selectbox(key="experiment").value == 0
 
 
 def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_path, monkeypatch):
-    at = _page("pages/twins.py")
+    at = _page("views/twins.py")
     _ok(at)
     assert set(at.dataframe[0].value["twin"]) >= {"otter-waypoint", "remus100-zigzag"}
     for vessel in sorted(VESSELS):
@@ -202,7 +202,7 @@ def _by_label(widgets, label):
 
 
 def test_experiments_page_runs_a_sweep_in_the_background(db):
-    at = _page("pages/experiments.py")
+    at = _page("views/experiments.py")
     _ok(at)
     assert any("No experiment started" in c.value for c in at.caption)
     at.selectbox(key="plan").set_value("sweep").run()

@@ -92,7 +92,7 @@ def job_list() -> None:
             elif j.error:
                 c[0].error(j.error)
             elif j.result:
-                c[1].page_link("pages/compare.py", label="Compare", icon=":material/compare:",
+                c[1].page_link("views/compare.py", label="Compare", icon=":material/compare:",
                                query_params={"experiment": str(j.result)})
 
 

@@ -9,12 +9,12 @@ st.markdown(
     "Five simulated vessels (Mariner, Container, Remus 100, NPS AUV, Otter); sensor noise, rudder faults and "
     "current spikes as disturbances; every experiment stored and comparable.")
 c = st.columns(4)
-c[0].page_link("pages/live.py", label="Live twin", icon=":material/sailing:",
+c[0].page_link("views/live.py", label="Live twin", icon=":material/sailing:",
                help="Play a scenario and watch the twin warn before the disturbance")
-c[1].page_link("pages/experiments.py", label="Experiments", icon=":material/science:",
+c[1].page_link("views/experiments.py", label="Experiments", icon=":material/science:",
                help="Run the paper's RQ1–RQ4 or a custom sweep in the background")
-c[2].page_link("pages/compare.py", label="Compare runs", icon=":material/compare:",
+c[2].page_link("views/compare.py", label="Compare runs", icon=":material/compare:",
                help="Tables beside the paper's, boxplots, traces aligned on the onset")
-c[3].page_link("pages/twins.py", label="Twins", icon=":material/model_training:",
+c[3].page_link("views/twins.py", label="Twins", icon=":material/model_training:",
                help="Installed twins, their manifests and forecast quality; train a new one")
 st.caption("Start with *Live twin*: pick a vessel and a disturbance, press Run.")

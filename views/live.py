@@ -21,7 +21,7 @@ from oddit.scenario import Disturbance, Scenario, valid_disturbances
 from oddit.vessels import VESSELS
 
 TICK = 0.5                      # wall seconds between updates while running
-MAX_STEPS = 240                 # samples per tick at the fastest playback
+MAX_STEPS = 600                 # samples per tick at the fastest playback
 STEP = 10                       # samples per press of Step
 SPEEDS = ["1x", "5x", "10x", "30x", "60x", "120x", "max"]
 KIND_LABEL = {"none": "none (normal mission)", "sensor": "sensor noise on the position fixes",
@@ -233,5 +233,5 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
         ss.saved = appkit.get_store().save_runs(recs)
     if ss.get("saved"):
         st.success(f"Saved as run {ss.saved[0]} (the baselines as runs {', '.join(map(str, ss.saved[1:]))}).")
-        st.page_link("pages/compare.py", label="Open it in Compare runs", icon=":material/compare:",
+        st.page_link("views/compare.py", label="Open it in Compare runs", icon=":material/compare:",
                      query_params={"run": str(ss.saved[0])})
