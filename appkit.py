@@ -8,7 +8,7 @@ from pathlib import Path
 
 import streamlit as st
 
-from oddit.experiments import fit_thresholds
+from oddit.experiments import stored_thresholds
 from oddit.jobs import JobManager
 from oddit.store import Store, default_path
 from oddit.twin import DigitalTwin
@@ -52,7 +52,8 @@ def twin(path: str | Path) -> DigitalTwin:
 @st.cache_resource(show_spinner="Fitting the baseline detectors' thresholds on the training missions…",
                    max_entries=32)
 def thresholds(path: str, mode: str, mtime: float) -> dict:
-    return fit_thresholds(twin(path), modes=(mode,))
+    """Every detector's threshold for this twin and mode (fitted once, kept in the twin's folder)."""
+    return stored_thresholds(twin(path), path, modes=(mode,))
 
 
 def twin_thresholds(path: str | Path, mode: str) -> dict:

@@ -174,6 +174,14 @@ def cmd_twins(a: argparse.Namespace) -> int:
     if not rows:
         print(f"no twins in {root}")
         return 0
+    if a.fit_thresholds:
+        from .experiments import stored_thresholds
+        from .twin import DigitalTwin
+
+        for name, _ in installed_twins(root):
+            stored_thresholds(DigitalTwin.load(root / name), root / name, ("causal", "recorded"))
+            print(f"{name}: every detector's thresholds (causal, recorded) in {root / name}/thresholds.json",
+                  file=sys.stderr)
     head = ("name", "vessel", "maneuver", "profile", "mode", "threshold")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     for r in [head, *rows]:
@@ -377,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("twins", help="list installed twins")
     w.add_argument("--dir", help="folder of twins (default data/twins or $ODDIT_TWINS)")
+    w.add_argument("--fit-thresholds", action="store_true",
+                   help="fit every detector's threshold (causal and recorded) on each twin's training plan and "
+                        "keep them beside it (thresholds.json), so the app need not")
     w.set_defaults(func=cmd_twins)
     return p
 

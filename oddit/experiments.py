@@ -8,13 +8,17 @@ one transaction per mission, so a killed sweep resumes without recomputing or lo
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
+import json
 import logging
 import math
 import multiprocessing as mp
+import os
 import threading
 from dataclasses import asdict, dataclass, field, replace
 from datetime import datetime, timezone
 from functools import lru_cache
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -31,7 +35,7 @@ from .twin.installed import default_twin_path
 from .twin.windows import FUTURE_CONTROLS
 from .vessels import get_vessel
 
-__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds",
+__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds", "stored_thresholds",
            "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
 
 log = logging.getLogger(__name__)
@@ -245,6 +249,41 @@ def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, mo
     train = simulate(make_plan(plan, twin.vessel, seed=seed).train)
     with twin.shared_forecasts():
         return {(d, m): make_detector(d, twin, m).fit(train).threshold_ for d in detectors for m in modes}
+
+
+THRESHOLDS_FILE = "thresholds.json"
+
+
+def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",),
+                      seed: int = 0) -> dict[tuple[str, str], float]:
+    """``fit_thresholds`` for every detector, kept beside the twin (``thresholds.json``).
+
+    Fitting means simulating and scoring the twin's whole training plan (seconds, and a few hundred
+    MB at its peak), so the app does it once per twin, not once per process.  The file is tied to
+    the twin's manifest (its SHA-256) and the seed; anything else is refitted.  A folder that
+    cannot be written only loses the saving."""
+    folder = Path(path)
+    sha = hashlib.sha256((folder / "manifest.json").read_bytes()).hexdigest()
+    try:
+        saved = json.loads((folder / THRESHOLDS_FILE).read_text())
+        if saved.get("manifest_sha256") != sha or saved.get("seed") != seed:
+            saved = {}
+    except (OSError, ValueError):
+        saved = {}
+    by_mode = saved.get("thresholds", {})
+    missing = tuple(m for m in modes if set(by_mode.get(m, {})) != set(DETECTORS))
+    if missing:
+        fitted = fit_thresholds(twin, DETECTORS, missing, seed)
+        for (d, m), v in fitted.items():
+            by_mode.setdefault(m, {})[d] = float(v)
+        tmp = folder / f".{THRESHOLDS_FILE}.{os.getpid()}.tmp"
+        try:
+            tmp.write_text(json.dumps({"manifest_sha256": sha, "seed": seed, "thresholds": by_mode}, indent=1))
+            os.replace(tmp, folder / THRESHOLDS_FILE)
+        except OSError as e:
+            log.info("thresholds of %s not saved: %s", folder, e)
+            tmp.unlink(missing_ok=True)
+    return {(d, m): by_mode[m][d] for m in modes for d in DETECTORS}
 
 
 # ---------------------------------------------------------------- driver

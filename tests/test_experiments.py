@@ -90,3 +90,33 @@ def test_cli_errors(tmp_path):
     r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "7", "--db",
                         str(tmp_path / "e.duckdb")], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "no experiment with experiment_id 7" in r.stderr
+
+
+def test_stored_thresholds_fit_once_per_twin(tmp_path, monkeypatch):
+    import shutil
+
+    import oddit.experiments as E
+    from oddit.twin import DigitalTwin
+    from oddit.twin.installed import twins_dir
+
+    folder = tmp_path / "otter-waypoint"
+    shutil.copytree(twins_dir() / "otter-waypoint", folder)
+    (folder / E.THRESHOLDS_FILE).unlink(missing_ok=True)
+    twin = DigitalTwin.load(folder)
+    first = E.stored_thresholds(twin, folder, ("causal",))
+    assert first == pytest.approx(E.fit_thresholds(twin, modes=("causal",)))
+    assert set(first) == {(d, "causal") for d in ("oddit", "dtm-r", "dtm-e", "reactive")}
+    assert first[("oddit", "causal")] == pytest.approx(twin.threshold_)
+
+    calls = []
+    monkeypatch.setattr(E, "fit_thresholds", lambda tw, dets, modes, seed: calls.append((modes, seed)) or
+                        {(d, m): 1.0 for d in dets for m in modes})
+    assert E.stored_thresholds(twin, folder, ("causal",)) == first and not calls      # read back, not refitted
+    E.stored_thresholds(twin, folder, ("causal", "recorded"))
+    assert calls == [(("recorded",), 0)]                                              # only the missing mode
+    E.stored_thresholds(twin, folder, ("causal",), seed=1)
+    assert calls[-1] == (("causal",), 1)                                              # another seed: refitted
+    man = folder / "manifest.json"
+    man.write_text(man.read_text().replace('"seed"', '"seed" ', 1))                   # another twin: refitted
+    E.stored_thresholds(twin, folder, ("causal",), seed=1)
+    assert len(calls) == 3
