@@ -42,8 +42,11 @@ class LiveSession:
     """One scenario with one twin, advanced by ``advance(n)``; bounded by the mission's length.
 
     Attributes: ``mission`` (the simulated frame), ``k`` (samples revealed), ``scores`` (a frame of
-    t, score, alarm, ood, step_errors, forecast, contrib for every scored present).
+    t, score, alarm, ood for every scored present; forecast, contrib and step_errors are kept for
+    the latest advance only).
     """
+
+    PRESENT_ONLY = ("forecast", "contrib", "step_errors")     # kept for the latest scored chunk only (memory)
 
     def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = ""):
         if twin.vessel != scenario.vessel:
@@ -91,6 +94,8 @@ class LiveSession:
             t = self.mission["t"].to_numpy()
             s = s[(s["t"] >= t[k0]) & (s["t"] <= t[k1 - 1])]
             if len(s):
+                if self._parts:         # only the present's forecast, contributions and step errors are shown
+                    self._parts[-1] = self._parts[-1].assign(**{c: None for c in self.PRESENT_ONLY})
                 self._parts.append(s.drop(columns=["mission", "threshold", "mode"]))
                 self._scores = None
         self.k = k1

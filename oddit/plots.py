@@ -68,7 +68,10 @@ def trajectory_figure(mission: pd.DataFrame, k: int, waypoints: list | None = No
                          marker=dict(color="#2ca02c", size=7 if three_d else 13, symbol="circle"), name="vessel"))
     if three_d:
         fig.update_layout(scene=dict(xaxis_title="East y [m]", yaxis_title="North x [m]", zaxis_title="Depth z [m]",
-                                     zaxis=dict(autorange="reversed"), aspectmode="data"))
+                                     zaxis=dict(autorange="reversed"),
+                                     # depth spans tens of metres, the track hundreds: a flat box reads better
+                                     aspectmode="manual", aspectratio=dict(x=1, y=1, z=0.35),
+                                     camera=dict(eye=dict(x=1.5, y=-1.5, z=0.9))))
     else:
         fig.update_layout(xaxis_title="East y [m]", yaxis_title="North x [m]", yaxis_scaleanchor="x")
     fig.update_layout(height=420, margin=dict(l=10, r=10, t=30, b=10), uirevision="track",
