@@ -1,0 +1,124 @@
+"""End-to-end: the real Streamlit server driven by headless Debian chromium through Playwright.
+
+Every page renders without an exception and with the sidebar navigation; a live scenario runs
+until the twin's alarm banner shows, is paused, saved, and found again on Compare runs.
+Full-page screenshots of every page visited go to ``$ODDIT_TEST_ARTIFACTS`` (``reports/e2e``).
+"""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from .conftest import exception_texts, open_page, screenshot, wait_for_app_run
+
+pytestmark = [
+    pytest.mark.e2e,
+    # pytest-playwright's fallback base_url fixture trips a pytest 9 deprecation; harmless.
+    pytest.mark.filterwarnings("ignore:Session-scoped fixtures defined as instance methods:"
+                               "pytest.PytestRemovedIn10Warning"),
+]
+
+# (url path, title of the page in the sidebar navigation)
+PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
+         ("compare", "Compare runs"), ("twins", "Twins")]
+SCENARIO = "vessel=remus100&maneuver=waypoint&disturbance=sensor&sigma=8&seed=0&speed=max"
+ALARM_TEXT = "OOD predicted within the next"
+CLOCK_RE = re.compile(r"\bt = (\d+) s of (\d+) s")
+RUN_TIMEOUT_MS = 120_000          # Run until the alarm (twin load + simulation + scoring on 2 cores)
+METRICS_TIMEOUT_MS = 150_000      # first metrics also fit the baseline thresholds (~30 s cold)
+
+
+def assert_no_exception(page, where: str) -> None:
+    exc = exception_texts(page)
+    assert not exc, f"{where}: the page shows {len(exc)} exception(s):\n" + "\n---\n".join(e[:2000] for e in exc)
+
+
+def assert_sidebar_nav(page) -> None:
+    nav = page.get_by_test_id("stSidebarNav")
+    nav.wait_for(state="visible")
+    links = nav.get_by_test_id("stSidebarNavLink")
+    texts = [t.strip() for t in links.all_inner_texts()]
+    for _, title in PAGES:
+        assert any(title in t for t in texts), f"sidebar navigation lacks {title!r}: {texts}"
+
+
+def clock(page) -> tuple[int, int]:
+    """The live page's simulated clock: (present t, mission end) in seconds."""
+    main = page.get_by_test_id("stMain")
+    m = CLOCK_RE.search(main.inner_text())
+    assert m, "no 't = … s of … s' clock on the live page"
+    return int(m.group(1)), int(m.group(2))
+
+
+def button(page, label: str):
+    return page.get_by_test_id("stMain").get_by_role("button", name=label, exact=True)
+
+
+def test_deep_link_on_fresh_server(oddit_page, streamlit_server):
+    """The first request after a start is a deep link (a shared URL): it must get the app's own
+    st.navigation pages, not Streamlit's automatic pages/ folder listing; an empty store renders."""
+    page = oddit_page
+    open_page(page, streamlit_server, "compare")
+    screenshot(page, "compare_empty")
+    assert_no_exception(page, "/compare (empty store, first request)")
+    assert_sidebar_nav(page)
+
+
+def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
+    page = oddit_page
+    open_page(page, streamlit_server, f"live?{SCENARIO}")
+    assert_no_exception(page, "/live before Run")
+    t0, t_end = clock(page)
+    assert t0 == 0 and t_end > 0
+
+    button(page, "Run").click()
+    alarm = page.get_by_text(ALARM_TEXT)
+    alarm.first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
+    screenshot(page, "live_alarm")
+    t1, _ = clock(page)
+    assert t1 > t0, "the clock did not move while running"
+    assert_no_exception(page, "/live while running")
+
+    # Pause (unless the mission already ended): the metrics of the run so far appear
+    pause = button(page, "Pause")
+    if pause.is_enabled():
+        pause.click()
+    page.get_by_text(re.compile(r"This run (\(finished\)|so far \(paused at t = \d+ s\))")).wait_for(
+        timeout=METRICS_TIMEOUT_MS)
+    page.get_by_test_id("stMetric").first.wait_for(timeout=METRICS_TIMEOUT_MS)
+    wait_for_app_run(page, METRICS_TIMEOUT_MS)
+    assert_no_exception(page, "/live after Pause")
+    assert button(page, "Run").is_enabled(), "Run is still disabled after Pause"
+    screenshot(page, "live_paused")
+
+    button(page, "Save run").click()
+    saved = page.get_by_text(re.compile(r"Saved as run \d+"))
+    saved.wait_for(timeout=60_000)
+    run_id = int(re.search(r"Saved as run (\d+)", saved.inner_text()).group(1))
+    wait_for_app_run(page)
+    assert_no_exception(page, "/live after Save run")
+    screenshot(page, "live_saved")
+
+    # the saved run is on Compare runs: follow the page's own link, which carries ?run=ID
+    page.get_by_text("Open it in Compare runs").click()
+    page.wait_for_url(re.compile(r"/compare\?.*run=%d" % run_id))
+    wait_for_app_run(page)
+    assert_no_exception(page, "/compare with a saved run")
+    main = page.get_by_test_id("stMain")
+    main.get_by_text("4 of 4 runs").wait_for()                   # ODDIT and the three baselines
+    main.get_by_role("tab", name="Traces on the onset").click()
+    picked = main.get_by_text(re.compile(rf"run {run_id} · remus100 sensor 8 · causal"))
+    picked.first.wait_for()
+    main.locator(".js-plotly-plot:visible").first.wait_for()
+    screenshot(page, "compare_after_save")
+
+
+@pytest.mark.parametrize("path,title", PAGES, ids=[t for _, t in PAGES])
+def test_page_renders(oddit_page, streamlit_server, path, title):
+    page = oddit_page
+    open_page(page, streamlit_server, path)
+    screenshot(page, path or "home")
+    assert_no_exception(page, f"/{path}")
+    assert_sidebar_nav(page)
+    assert page.get_by_test_id("stMain").locator("h1").count() >= 1, f"/{path} has no title"
