@@ -14,8 +14,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[test]"
 	touch $(STAMP)
 
+# MALLOC_ARENA_MAX=2: one malloc arena per script thread made the server's memory swing and creep
+# with several live sessions (bench/app.py); two keep it bounded.
 run: $(STAMP)
-	$(VENV)/bin/streamlit run app.py --server.address 127.0.0.1
+	MALLOC_ARENA_MAX=2 $(VENV)/bin/streamlit run app.py --server.address 127.0.0.1
 
 test: $(STAMP)
 	$(PY) -m pytest -q
@@ -24,9 +26,12 @@ bench: $(STAMP)
 	$(PY) bench/simulate.py --out bench/results/simulate.json
 	$(PY) bench/twin.py --out bench/results/twin.json
 	$(PY) bench/paper_profile.py --out bench/results/paper_profile.json
+	$(PY) bench/reproduce.py --small
+	$(PY) bench/reproduce.py
+	$(PY) bench/app.py --out bench/results/app.json
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache reports/e2e
 
 # The shipped default twins (quick profile, fixed seeds); about 2-4 min each on 2 cores.
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
@@ -34,3 +39,4 @@ twins: $(STAMP)
 	for tw in $(TWINS); do \
 	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --out data/twins/$$tw || exit 1; \
 	done
+	$(VENV)/bin/oddit twins --fit-thresholds

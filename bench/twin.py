@@ -17,19 +17,14 @@ import time
 from pathlib import Path
 
 import numpy as np
-from sklearn.metrics import roc_auc_score, roc_curve
 
+from oddit.metrics import auroc, tnr_at_tpr
 from oddit.scenario import make_plan
 from oddit.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.vessels import get_vessel
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def tnr_at_tpr95(y, s) -> float:
-    fpr, tpr, _ = roc_curve(y, s)
-    return float(1 - fpr[np.argmin(np.abs(tpr - 0.95))])
 
 
 def main() -> None:
@@ -63,7 +58,7 @@ def main() -> None:
                     "twin": d.parent.name, "vessel": twin.vessel, "maneuver": twin.maneuver,
                     "profile": twin.manifest()["profile"]["name"], "trained_mode": twin.future_controls,
                     "plan": plan, "mode": mode, "test_missions": int(test.mission.nunique()), "rows": len(s),
-                    "auroc": float(roc_auc_score(s.ood, s.score)), "tnr_at_tpr95": tnr_at_tpr95(s.ood, s.score),
+                    "auroc": auroc(s.ood, s.score), "tnr_at_tpr95": tnr_at_tpr(s.ood, s.score),
                     "alarm_rate_normal": float(s.alarm[s.ood == 0].mean()),
                     "alarm_rate_ood": float(s.alarm[s.ood == 1].mean()),
                     "forecast_rmse_normal": dict(zip(twin.state_features, np.sqrt(se.mean(axis=0)).round(5).tolist())),

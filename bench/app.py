@@ -1,0 +1,189 @@
+"""Dashboard benchmark with the real Streamlit server and headless Debian chromium (Playwright).
+
+    python bench/app.py [--sessions 5] [--minutes 5] [--out bench/results/app.json]
+
+Measures, on the Live twin page:
+  * time from pressing *Run* to the first plotted point (the clock moves past 0 s) and to the first
+    twin score on screen, at the default 60x and at the fastest playback;
+  * simulated seconds shown per wall second at the fastest playback (from the on-screen clock);
+  * server memory (RSS of the streamlit process, started as `make run` starts it) while
+    ``--sessions`` browser tabs each replay live scenarios at 60x for ``--minutes``, sampled every
+    2 s: peak, the growth from the first to the second half of the run, and the fitted slope.
+Targets: first plot <= 2 s; >= 60 simulated s per wall s; RSS <= 1.5 GB with 5 sessions, not growing.
+Writes JSON; not a test.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import re
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import psutil
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, stop_server, wait_for_app_run  # noqa: E402
+
+SCENARIO = "vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&speed={speed}"
+CLOCK = re.compile(r"^t = (\d+) s$")
+SCORE = re.compile(r"score \d+\.\d+ / threshold")
+TARGETS = {"first_plot_s": 2.0, "sim_seconds_per_wall_second": 60.0, "rss_mb": 1536.0}
+
+
+def clock(page) -> int:
+    el = page.locator("strong", has_text=CLOCK).first
+    return int(CLOCK.match(el.inner_text(timeout=30_000).strip()).group(1))
+
+
+def open_live(page, url: str, seed: int, speed: str) -> None:
+    page.goto(f"{url}/live?{SCENARIO.format(seed=seed, speed=speed)}", wait_until="domcontentloaded")
+    wait_for_app_run(page, 120_000)
+    page.locator("strong", has_text=CLOCK).first.wait_for(timeout=120_000)
+
+
+def run_button(page):
+    return page.get_by_test_id("stMain").get_by_role("button", name="Run", exact=True)
+
+
+def time_to_first_plot(page, url: str, speed: str, seed: int) -> dict:
+    """Seconds from the click on Run until the clock moves (the first new point of the track and the
+    states) and until the first twin score is printed beside the clock."""
+    open_live(page, url, seed, speed)
+    run_button(page).click()
+    t0 = time.perf_counter()
+    moved = scored = None
+    while time.perf_counter() - t0 < 60 and (moved is None or scored is None):
+        if moved is None and clock(page) > 0:
+            moved = time.perf_counter() - t0
+        if scored is None and page.get_by_text(SCORE).count():
+            scored = time.perf_counter() - t0
+        time.sleep(0.02)
+    return {"speed": speed, "first_plot_s": round(moved, 3) if moved else None,
+            "first_score_s": round(scored, 3) if scored else None}
+
+
+def fastest_rate(page, url: str) -> dict:
+    """Simulated seconds per wall second at 'max', from on-screen clock samples while running."""
+    open_live(page, url, seed=11, speed="max")
+    run_button(page).click()
+    samples = []
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < 120:
+        samples.append((time.perf_counter(), clock(page)))
+        if page.get_by_text(re.compile(r"This run \(finished\)")).count():
+            break
+        time.sleep(0.1)
+    moving = [(w, s) for w, s in samples if s > 0]
+    (w0, s0), (w1, s1) = moving[0], moving[-1]
+    return {"sim_seconds": s1 - s0, "wall_seconds": round(w1 - w0, 2),
+            "sim_seconds_per_wall_second": round((s1 - s0) / (w1 - w0), 1) if w1 > w0 else None}
+
+
+def rss_mb(proc: psutil.Process) -> float:
+    procs = [proc, *proc.children(recursive=True)]
+    return sum(p.memory_info().rss for p in procs if p.is_running()) / 2**20
+
+
+def memory_under_load(browser, url: str, server_pid: int, sessions: int, minutes: float) -> dict:
+    """``sessions`` tabs, each in its own browser context (its own Streamlit session), replaying
+    scenarios at 60x: Run, and when the mission ends Reset + Run again with the next seed."""
+    proc = psutil.Process(server_pid)
+    pages = []
+    for i in range(sessions):
+        page = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
+        open_live(page, url, seed=100 + i, speed="60x")
+        run_button(page).click()
+        pages.append(page)
+    samples, restarts = [], 0
+    t0 = time.perf_counter()
+    stop = threading.Event()
+
+    def sample() -> None:                          # a steady 2 s clock, whatever the browser is doing
+        while not stop.is_set():
+            samples.append((round(time.perf_counter() - t0, 1), round(rss_mb(proc), 1)))
+            stop.wait(2.0)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    while time.perf_counter() - t0 < 60 * minutes:
+        for page in pages:
+            if page.get_by_text(re.compile(r"This run \(finished\)")).count():
+                run_button(page).click()           # Run after the end starts the mission again
+                restarts += 1
+        time.sleep(2)
+    stop.set()
+    sampler.join()
+    for page in pages:
+        page.context.close()
+    # RSS swings as a sawtooth (allocations, then frees); compare halves of the run, each longer than
+    # a swing, and fit a line, rather than reading two single minutes
+    t = [s for s, _ in samples]
+    m = [v for _, v in samples]
+    half = t[-1] / 2
+    first = [v for s, v in samples if s < half]
+    second = [v for s, v in samples if s >= half]
+    tm, mm = sum(t) / len(t), sum(m) / len(m)
+    slope = sum((a - tm) * (b - mm) for a, b in zip(t, m)) / sum((a - tm) ** 2 for a in t) * 60
+    return {"sessions": sessions, "minutes": minutes, "restarts": restarts, "peak_rss_mb": max(m),
+            "min_rss_mb": min(m), "first_half_mean_mb": round(sum(first) / len(first), 1),
+            "second_half_mean_mb": round(sum(second) / len(second), 1),
+            "growth_mb": round(sum(second) / len(second) - sum(first) / len(first), 1),
+            "slope_mb_per_min": round(slope, 1), "samples": samples}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sessions", type=int, default=5)
+    ap.add_argument("--minutes", type=float, default=5.0)
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "app.json"))
+    a = ap.parse_args()
+    reason = ensure_chromium()
+    if reason:
+        sys.exit(f"bench/app.py needs chromium: {reason}")
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as tmp:
+        server = start_server(Path(tmp))
+        try:
+            with sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=str(ensure_chromium() or "/usr/bin/chromium"),
+                                             headless=True, chromium_sandbox=False, args=CHROMIUM_ARGS)
+                page = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
+                open_live(page, server.url, 0, "60x")            # warm-up: loads torch and the twin once
+                first = [time_to_first_plot(page, server.url, speed, seed)
+                         for speed, seed in (("60x", 1), ("max", 2), ("60x", 3), ("max", 4))]
+                rate = fastest_rate(page, server.url)
+                page.context.close()
+                idle_mb = rss_mb(psutil.Process(server.proc.pid))
+                mem = memory_under_load(browser, server.url, server.proc.pid, a.sessions, a.minutes)
+                browser.close()
+        finally:
+            stop_server(server)
+    worst_first = max(f["first_plot_s"] or float("inf") for f in first)
+    result = {
+        "benchmark": "app", "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+        "scenario": SCENARIO.format(seed="N", speed="S"), "targets": TARGETS,
+        "first_plot": first, "worst_first_plot_s": worst_first, "fastest": rate,
+        "server_rss_idle_mb": round(idle_mb, 1), "memory": mem,
+        "met": {"first_plot": worst_first <= TARGETS["first_plot_s"],
+                "rate": (rate["sim_seconds_per_wall_second"] or 0) >= TARGETS["sim_seconds_per_wall_second"],
+                "rss": mem["peak_rss_mb"] <= TARGETS["rss_mb"],
+                "not_growing": mem["growth_mb"] <= 0.1 * mem["first_half_mean_mb"]},
+    }
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(json.dumps(result, indent=1))
+    print(json.dumps({k: v for k, v in result.items() if k != "memory"} | {"memory": {
+        k: v for k, v in mem.items() if k != "samples"}}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
