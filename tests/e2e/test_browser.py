@@ -22,8 +22,11 @@ pytestmark = [
 # (url path, title of the page in the sidebar navigation)
 PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
          ("compare", "Compare runs"), ("twins", "Twins")]
-SCENARIO = "vessel=remus100&maneuver=waypoint&disturbance=sensor&sigma=8&seed=0&speed=max"
+# 60x: the onset (~977 s) comes after ~16 s of wall time, and each tick (0.5 s = 30 simulated s)
+# is short enough for the alarm banner to be on screen while the twin alarms
+SCENARIO = "vessel=remus100&maneuver=waypoint&disturbance=sensor&sigma=8&seed=0&speed=60x"
 ALARM_TEXT = "OOD predicted within the next"
+FIRST_ALARM = re.compile(r"first alarm in the window at t = \d+ s")
 CLOCK_RE = re.compile(r"\bt = (\d+) s of (\d+) s")
 RUN_TIMEOUT_MS = 120_000          # Run until the alarm (twin load + simulation + scoring on 2 cores)
 METRICS_TIMEOUT_MS = 150_000      # first metrics also fit the baseline thresholds (~30 s cold)
@@ -75,6 +78,7 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     button(page, "Run").click()
     alarm = page.get_by_text(ALARM_TEXT)
     alarm.first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
+    page.get_by_text(FIRST_ALARM).first.wait_for(timeout=10_000)      # the marker stays once it fired
     screenshot(page, "live_alarm")
     t1, _ = clock(page)
     assert t1 > t0, "the clock did not move while running"
