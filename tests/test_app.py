@@ -123,6 +123,14 @@ def test_live_bad_link_parameters_fall_back(db):
     assert at.session_state["live"].twin.vessel == "mariner"
 
 
+def test_live_out_of_range_link_numbers_are_refused(db):
+    at = _page("views/live.py", {"vessel": "otter", "disturbance": "sensor", "sigma": "99", "seed": "-5"})
+    _ok(at)
+    sigma = at.number_input(key="sigma").value
+    assert 0.5 <= sigma <= 10.0 and at.number_input(key="seed").value >= 0
+    assert at.session_state["live"].scenario.disturbance.magnitude == sigma
+
+
 def test_live_impossible_onset_is_explained(db):
     at = _page("views/live.py", {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
                                  "random_onset": "false", "onset": "3000"})
