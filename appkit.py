@@ -71,9 +71,3 @@ def twins_for(vessel: str, maneuver: str) -> list[tuple[str, str]]:
     default = f"{vessel}-{maneuver}"
     out.sort(key=lambda x: (not x[0].startswith(default + " "), x[0]))
     return out
-
-
-def page_header(title: str, caption: str | None = None) -> None:
-    st.title(title)
-    if caption:
-        st.caption(caption)

@@ -35,8 +35,8 @@ from .twin.installed import default_twin_path
 from .twin.windows import FUTURE_CONTROLS
 from .vessels import get_vessel
 
-__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds", "stored_thresholds",
-           "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
+__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds",
+           "stored_thresholds", "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
 
 log = logging.getLogger(__name__)
 EXPERIMENT_PLANS = (*PLANS, "rq4", "sweep")

@@ -77,9 +77,6 @@ class JobManager:
         with self._lock:
             return sorted(self._jobs.values(), key=lambda j: -j.id)
 
-    def get(self, job_id: int) -> Job | None:
-        return self._jobs.get(job_id)
-
     def _start(self, kind: str, label: str, target, result=None) -> Job:
         with self._lock:
             job = Job(next(self._ids), kind, label, result=result)

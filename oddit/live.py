@@ -146,21 +146,15 @@ class LiveSession:
 
     def alarm_episodes(self) -> list[tuple[float, float]]:
         """(start, end) [s] of every run of consecutive alarms so far."""
-        s = self.scores
-        if not len(s):
-            return []
-        a = s["alarm"].to_numpy().astype(int)
-        t = s["t"].to_numpy()
-        edges = np.diff(np.r_[0, a, 0])
-        return [(float(t[i]), float(t[j - 1])) for i, j in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+        return M.alarm_spans(self.scores["t"], self.scores["alarm"])
 
     def first_alarm(self) -> float | None:
         """Time [s] of the first alarm at or after the onset, within the disturbance window."""
         s = self.scores
         if not len(s) or not np.isfinite(self.onset):
             return None
-        fa = M.first_alarm(s["t"].to_numpy(), s["alarm"].to_numpy(), self.onset, self.end)
-        return None if fa is None or np.isnan(fa) else float(fa)
+        fa = M.first_alarm(s["t"], s["alarm"], self.onset, self.end)
+        return None if np.isnan(fa) else fa
 
     # ------------------------------------------------------------------ after the run
     def result(self, thresholds: dict[tuple[str, str], float], detectors: tuple[str, ...]) -> list[RunRecord]:

@@ -14,7 +14,7 @@ from sklearn.metrics import roc_auc_score, roc_curve
 from .errors import DataError
 
 __all__ = ["MetricUndefined", "auroc", "tnr_at_tpr", "first_alarm", "detection_delay", "lead_time",
-           "alarm_episodes", "false_alarms_per_hour", "event_metrics"]
+           "alarm_spans", "alarm_episodes", "false_alarms_per_hour", "event_metrics"]
 
 
 class MetricUndefined(DataError):
@@ -93,12 +93,17 @@ def lead_time(t, alarm, t_ref, alarm_ref, onset: float, end: float) -> float:
     return (end if math.isnan(ref) else ref) - ours
 
 
+def alarm_spans(t, alarm) -> list[tuple[float, float]]:
+    """Alarm episodes as (first, last) alarmed time [s]: maximal runs of consecutive alarmed samples
+    (per mission, sorted by t)."""
+    t = np.asarray(t, dtype=float)
+    edges = np.diff(np.r_[0, np.asarray(alarm).astype(int), 0])
+    return [(float(t[i]), float(t[j - 1])) for i, j in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+
+
 def alarm_episodes(t, alarm) -> int:
-    """Number of alarm episodes: maximal runs of consecutive alarmed samples (per mission, sorted by t)."""
-    a = np.asarray(alarm).astype(int)
-    if a.size == 0:
-        return 0
-    return int(a[0] + np.count_nonzero(np.diff(a) == 1))
+    """Number of alarm episodes (``alarm_spans``)."""
+    return len(alarm_spans(t, alarm))
 
 
 def false_alarms_per_hour(t, alarm) -> float:

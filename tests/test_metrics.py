@@ -58,6 +58,8 @@ def test_event_metrics_on_synthetic_alarms():
     assert M.lead_time(t, alarm, t, ref, 300, 500) == 20           # reactive fired 20 s later
     assert M.lead_time(t, alarm, t, np.zeros(600), 300, 420) == 20  # reference missed: lower bound to the end
     assert M.alarm_episodes(t, alarm) == 3
+    assert M.alarm_spans(t, alarm) == [(50.0, 52.0), (400.0, 401.0), (450.0, 450.0)]
+    assert M.alarm_spans([], []) == [] and M.alarm_episodes([0.0, 1.0], [1, 1]) == 1
     assert M.false_alarms_per_hour(t, alarm) == pytest.approx(3 / (600 / 3600))
     ev = M.event_metrics(t, alarm, 300, 420, t, ref)
     assert ev["detected"] and ev["delay"] == 100 and ev["false_alarms_before_onset"] == 1 and ev["lead"] == 20
