@@ -8,9 +8,9 @@ from pathlib import Path
 
 import streamlit as st
 
-from oddit.experiments import stored_thresholds
-from oddit.jobs import JobManager
-from oddit.store import Store, default_path
+from oddit.eval.experiments import stored_thresholds
+from oddit.app.jobs import JobManager
+from oddit.eval.store import Store, default_path
 from oddit.twin import DigitalTwin
 from oddit.twin.installed import installed_twins, twins_dir
 

@@ -15,8 +15,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from oddit.scenario import make_plan
-from oddit.simulate import simulate
+from oddit.sim.scenario import make_plan
+from oddit.sim.simulate import simulate
 from oddit.twin import PROFILES, DigitalTwin
 from oddit.twin.installed import default_twin_path
 

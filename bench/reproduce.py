@@ -19,8 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from oddit.report import run_table
-from oddit.store import Store
+from oddit.eval.report import run_table
+from oddit.eval.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = {"full": 2 * 3600}

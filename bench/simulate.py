@@ -11,7 +11,7 @@ Notes
   separately.  Unless NUMBA_CACHE_DIR is already set, the script points Numba at a fresh
   temporary cache so that the figure is a cold compile and does not depend on (or touch) the
   on-disk cache of the checkout; ``--use-cache`` keeps Numba's default cache location.
-* Wall times are end to end through ``oddit.simulate.simulate`` (packing, kernel, DataFrame).
+* Wall times are end to end through ``oddit.sim.simulate.simulate`` (packing, kernel, DataFrame).
 * Waypoint missions stop at the last waypoint, so they use a generated path with many more
   waypoints than the default (``PathSpec`` with ``n_waypoints`` raised); the simulated seconds
   actually run are measured from the output, never assumed, and every rate uses them.
@@ -117,9 +117,9 @@ def main(argv=None) -> int:
     import numpy as np
     import pandas as pd
 
-    from oddit.scenario import (EXTREME_ANGLES, PATH_DEFAULTS, SENSOR_SIGMAS, SPIKE_CURRENT, ZIGZAG_ANGLES,
+    from oddit.sim.scenario import (EXTREME_ANGLES, PATH_DEFAULTS, SENSOR_SIGMAS, SPIKE_CURRENT, ZIGZAG_ANGLES,
                                 Disturbance, Scenario, generate_waypoints)
-    from oddit.simulate import simulate
+    from oddit.sim.simulate import simulate
     from oddit.vessels import get_vessel
 
     def long_paths(vessel, n, seed):
@@ -179,7 +179,7 @@ def main(argv=None) -> int:
         return out, kinds
 
     report = {
-        "benchmark": "oddit.simulate", "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "benchmark": "oddit.sim.simulate", "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "settings": {"batch": args.batch, "repeats": args.repeats, "quick": args.quick, "mission_s": MISSION_S,
                      "warmup_s": WARMUP_S, "h": 0.05, "record_every": 1.0, "seed": args.seed,
                      "long_path_waypoints": LONG_PATH_WAYPOINTS, "batch_maneuver": BATCH_MANEUVER},

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from oddit.metrics import auroc, tnr_at_tpr
-from oddit.scenario import make_plan
-from oddit.simulate import simulate
+from oddit.eval.metrics import auroc, tnr_at_tpr
+from oddit.sim.scenario import make_plan
+from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.vessels import get_vessel
 

@@ -63,8 +63,8 @@ def _write_table(df, path: str) -> None:
 
 
 def cmd_simulate(a: argparse.Namespace) -> int:
-    from .scenario import Disturbance, Scenario
-    from .simulate import simulate, simulate_open_loop
+    from .sim.scenario import Disturbance, Scenario
+    from .sim.simulate import simulate, simulate_open_loop
     from .vessels import get_vessel
 
     v = get_vessel(a.vessel)
@@ -104,8 +104,8 @@ def cmd_simulate(a: argparse.Namespace) -> int:
 
 
 def cmd_dataset(a: argparse.Namespace) -> int:
-    from .scenario import make_plan
-    from .simulate import simulate
+    from .sim.scenario import make_plan
+    from .sim.simulate import simulate
 
     plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test)
     out = Path(a.out)
@@ -175,7 +175,7 @@ def cmd_twins(a: argparse.Namespace) -> int:
         print(f"no twins in {root}")
         return 0
     if a.fit_thresholds:
-        from .experiments import stored_thresholds
+        from .eval.experiments import stored_thresholds
         from .twin import DigitalTwin
 
         for name, _ in installed_twins(root):
@@ -194,9 +194,9 @@ def _csv(text: str | None) -> tuple[str, ...]:
 
 
 def cmd_experiment(a: argparse.Namespace) -> int:
-    from .detectors import DETECTORS
-    from .experiments import ExperimentSpec, run_experiment
-    from .store import Store
+    from .twin.detectors import DETECTORS
+    from .eval.experiments import ExperimentSpec, run_experiment
+    from .eval.store import Store
 
     store = Store(a.db) if a.db else Store()
     bar = _progress_bar("missions")
@@ -225,8 +225,8 @@ def cmd_experiment(a: argparse.Namespace) -> int:
 
 
 def cmd_report(a: argparse.Namespace) -> int:
-    from .report import render, report_tables
-    from .store import Store
+    from .eval.report import render, report_tables
+    from .eval.store import Store
 
     store = Store(a.db) if a.db else Store()
     store.experiment(a.experiment)
@@ -241,9 +241,9 @@ def cmd_report(a: argparse.Namespace) -> int:
 
 def cmd_reproduce(a: argparse.Namespace) -> int:
     """RQ1-RQ4 end to end with the shipped (quick) twins: one rq4 experiment over every vessel, then the report."""
-    from .experiments import ExperimentSpec, run_experiment
-    from .report import render, report_tables
-    from .store import Store
+    from .eval.experiments import ExperimentSpec, run_experiment
+    from .eval.report import render, report_tables
+    from .eval.store import Store
 
     if a.profile != "quick":
         raise ConfigError("reproduce uses the shipped quick twins; for another profile train twins with "
@@ -263,8 +263,8 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
 
 def write_figures(store, experiment_id: int, folder: Path) -> list[Path]:
     """The paper-style boxplots of an experiment as HTML (and PNG where kaleido is installed)."""
-    from .plots import metric_boxplot
-    from .report import run_table
+    from .eval.plots import metric_boxplot
+    from .eval.report import run_table
 
     runs = run_table(store, experiment_id)
     runs = runs[runs.detector == "oddit"]

@@ -12,8 +12,8 @@ import pandas as pd
 import pytest
 from streamlit.testing.v1 import AppTest
 
-from oddit.scenario import valid_disturbances
-from oddit.store import RunRecord, Store
+from oddit.sim.scenario import valid_disturbances
+from oddit.eval.store import RunRecord, Store
 from oddit.vessels import VESSELS
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from oddit.scenario import Scenario, make_plan
+from oddit.sim.scenario import Scenario, make_plan
 from oddit.vessels import VESSELS, get_vessel
 
 ROOT = Path(__file__).parents[1]

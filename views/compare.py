@@ -6,8 +6,8 @@ import streamlit as st
 
 import appkit
 from oddit.errors import OdditError
-from oddit.plots import metric_bars, metric_boxplot, trace_overlay
-from oddit.report import report_tables, run_table
+from oddit.eval.plots import metric_bars, metric_boxplot, trace_overlay
+from oddit.eval.report import report_tables, run_table
 
 LIVE = 0        # the pseudo-experiment of runs saved from the live page
 FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin")

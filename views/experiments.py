@@ -6,10 +6,10 @@ from pathlib import Path
 import streamlit as st
 
 import appkit
-from oddit.detectors import DETECTORS
+from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
-from oddit.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
-from oddit.scenario import valid_disturbances
+from oddit.eval.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
+from oddit.sim.scenario import valid_disturbances
 from oddit.twin.installed import installed_twins, twins_dir
 from oddit.vessels import VESSELS
 

@@ -13,11 +13,11 @@ import pandas as pd
 import streamlit as st
 
 import appkit
-from oddit.detectors import DETECTORS
+from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
-from oddit.live import LiveSession
-from oddit.plots import contribution_figure, score_figure, states_figure, trajectory_figure
-from oddit.scenario import Disturbance, Scenario, valid_disturbances
+from oddit.app.live import LiveSession
+from oddit.eval.plots import contribution_figure, score_figure, states_figure, trajectory_figure
+from oddit.sim.scenario import Disturbance, Scenario, valid_disturbances
 from oddit.vessels import VESSELS
 
 TICK = 0.5                      # wall seconds between updates while running

@@ -6,8 +6,8 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import ConfigError
-from ..scenario import make_plan
-from ..simulate import simulate
+from ..sim.scenario import make_plan
+from ..sim.simulate import simulate
 from ..vessels import get_vessel
 from .profiles import get_profile
 from .twin import DigitalTwin, Progress

@@ -25,7 +25,7 @@ ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag a
 ENV_SIZE = 3
 
 
-@njit(parallel=True)  # not cached: see oddit.simulate._run_batch
+@njit(parallel=True)  # not cached: see oddit.sim.simulate._run_batch
 def _batch_rhs(kernel, X, U, E):
     out = np.empty_like(X)
     for i in prange(X.shape[0]):

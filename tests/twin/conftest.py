@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from oddit.scenario import Disturbance, Scenario, make_plan
-from oddit.simulate import simulate
+from oddit.sim.scenario import Disturbance, Scenario, make_plan
+from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 
 

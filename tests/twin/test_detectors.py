@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from oddit.detectors import DETECTORS, make_detector
+from oddit.twin.detectors import DETECTORS, make_detector
 from oddit.errors import ConfigError, NotFittedError
 from oddit.twin import DigitalTwin
 

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from oddit.pilots import PILOTS
-from oddit.scenario import Scenario
-from oddit.simulate import simulate
+from oddit.sim.pilots import PILOTS
+from oddit.sim.scenario import Scenario
+from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.twin.installed import default_twin_path, installed_twins
 

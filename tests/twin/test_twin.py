@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from oddit.errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
-from oddit.scenario import Scenario
-from oddit.simulate import simulate
+from oddit.sim.scenario import Scenario
+from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.twin.relinet import ReLiNet, ReLiNetConfig
 from oddit.twin.twin import _epoch

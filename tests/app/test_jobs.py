@@ -4,9 +4,9 @@ import time
 import pytest
 
 from oddit.errors import DataError
-from oddit.experiments import ExperimentSpec
-from oddit.jobs import JobManager
-from oddit.store import Store
+from oddit.eval.experiments import ExperimentSpec
+from oddit.app.jobs import JobManager
+from oddit.eval.store import Store
 from oddit.twin import DigitalTwin
 
 SWEEP = {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "parameter": "magnitude",

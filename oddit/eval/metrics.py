@@ -11,7 +11,7 @@ import math
 import numpy as np
 from sklearn.metrics import roc_auc_score, roc_curve
 
-from .errors import DataError
+from ..errors import DataError
 
 __all__ = ["MetricUndefined", "auroc", "tnr_at_tpr", "first_alarm", "detection_delay", "lead_time",
            "alarm_spans", "alarm_episodes", "false_alarms_per_hour", "event_metrics"]

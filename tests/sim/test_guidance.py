@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from oddit import guidance as g
+from oddit.sim import guidance as g
 from oddit.errors import ConfigError
-from oddit.pilots import get_pilot
+from oddit.sim.pilots import get_pilot
 
 WPS = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [100.0, 100.0, 20.0]])
 

@@ -15,12 +15,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
-from . import metrics as M
-from .errors import TwinMismatchError
-from .scenario import Disturbance, Scenario
-from .simulate import simulate
-from .store import RunRecord
-from .twin import DigitalTwin
+from ..eval import metrics as M
+from ..errors import TwinMismatchError
+from ..sim.scenario import Disturbance, Scenario
+from ..sim.simulate import simulate
+from ..eval.store import RunRecord
+from ..twin import DigitalTwin
 
 __all__ = ["LiveSession", "LiveStatus"]
 
@@ -163,7 +163,7 @@ class LiveSession:
         Scores the revealed part of the mission (and, for false alarms per hour, the same mission
         without its disturbance) exactly as an experiment would; ``thresholds`` from
         ``experiments.fit_thresholds`` for this twin and mode."""
-        from .experiments import score_mission
+        from ..eval.experiments import score_mission
 
         upto = self.t
         clean = simulate([replace(self.scenario, disturbance=Disturbance())])

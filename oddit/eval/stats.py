@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from .errors import DataError
+from ..errors import DataError
 
 __all__ = ["kruskal_wallis", "dunn_bonferroni", "vargha_delaney_a12", "a12_magnitude", "spearman",
            "chi_square_decisions", "cohens_h", "h_magnitude", "ALPHA"]

@@ -25,15 +25,15 @@ import numpy as np
 import pandas as pd
 
 from . import metrics as M
-from .detectors import DETECTORS, make_detector
-from .errors import ConfigError
-from .scenario import PLANS, Disturbance, Scenario, make_plan
-from .simulate import simulate
+from ..twin.detectors import DETECTORS, make_detector
+from ..errors import ConfigError
+from ..sim.scenario import PLANS, Disturbance, Scenario, make_plan
+from ..sim.simulate import simulate
 from .store import RunRecord, Store
-from .twin import DigitalTwin
-from .twin.installed import default_twin_path
-from .twin.windows import FUTURE_CONTROLS
-from .vessels import get_vessel
+from ..twin import DigitalTwin
+from ..twin.installed import default_twin_path
+from ..twin.windows import FUTURE_CONTROLS
+from ..vessels import get_vessel
 
 __all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds",
            "stored_thresholds", "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
@@ -125,7 +125,7 @@ def _plans_for(vessel: str, plan: str) -> list[str]:
 
 def plan_vessels(plan: str) -> tuple[str, ...]:
     """Vessels a plan can run on (rq4: every vessel; it takes each one's rq1-rq3 that apply)."""
-    from .vessels import VESSELS
+    from ..vessels import VESSELS
 
     ok = []
     for name, v in sorted(VESSELS.items()):

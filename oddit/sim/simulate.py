@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 from numba import njit, prange
 
-from .errors import ConfigError, DataError
-from .vessels import get_vessel
-from .vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
+from ..errors import ConfigError, DataError
+from ..vessels import get_vessel
+from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
 
 __all__ = ["rk4_step", "simulate", "simulate_open_loop", "H_DEFAULT"]
 
@@ -197,7 +197,7 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     if not scenarios:
         raise ConfigError("simulate needs at least one scenario")
     if not all(isinstance(s, Scenario) for s in scenarios):
-        raise ConfigError("simulate takes Scenario objects (oddit.scenario.Scenario)")
+        raise ConfigError("simulate takes Scenario objects (oddit.sim.scenario.Scenario)")
     groups: dict[tuple[str, str], list[int]] = {}
     for i, sc in enumerate(scenarios):
         groups.setdefault((sc.vessel, sc.maneuver), []).append(i)

@@ -17,8 +17,8 @@ from typing import Any, Iterable
 import duckdb
 import pandas as pd
 
-from . import __version__
-from .errors import DataError
+from .. import __version__
+from ..errors import DataError
 
 __all__ = ["Store", "RunRecord", "SCHEMA_VERSION", "MIGRATIONS", "default_path"]
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from oddit import stats as S
+from oddit.eval import stats as S
 from oddit.errors import DataError
 
 A, B, C = [1, 2, 2, 3, 3, 4], [5, 6, 6, 7, 8, 8], [3, 4, 4, 5, 6, 9]

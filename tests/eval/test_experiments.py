@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 
 from oddit.errors import ConfigError
-from oddit.experiments import ExperimentSpec, plan_tasks, run_experiment
-from oddit.report import render, report_tables
-from oddit.store import Store
+from oddit.eval.experiments import ExperimentSpec, plan_tasks, run_experiment
+from oddit.eval.report import render, report_tables
+from oddit.eval.store import Store
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SWEEP = {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "parameter": "magnitude",
          "values": [0.6, 0.8, 1.0], "n_paths": 1}
 
@@ -95,7 +95,7 @@ def test_cli_errors(tmp_path):
 def test_stored_thresholds_fit_once_per_twin(tmp_path, monkeypatch):
     import shutil
 
-    import oddit.experiments as E
+    import oddit.eval.experiments as E
     from oddit.twin import DigitalTwin
     from oddit.twin.installed import twins_dir
 

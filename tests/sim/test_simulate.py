@@ -10,15 +10,15 @@ import pandas as pd
 import pytest
 
 from oddit.errors import ConfigError, DataError
-from oddit.scenario import ZIGZAG_RUDDER_LIMIT, Disturbance, Scenario, make_plan, valid_disturbances
-from oddit.simulate import simulate, simulate_open_loop
+from oddit.sim.scenario import ZIGZAG_RUDDER_LIMIT, Disturbance, Scenario, make_plan, valid_disturbances
+from oddit.sim.simulate import simulate, simulate_open_loop
 from oddit.vessels import VESSELS, get_vessel
 
 ONSET, WINDOW = 200.0, 120.0
 
 
 def _shared() -> Path:
-    return Path(os.environ.get("ODDIT_SHARED", Path(__file__).parents[2] / "shared"))
+    return Path(os.environ.get("ODDIT_SHARED", Path(__file__).parents[3] / "shared"))
 
 
 def _in_window(df: pd.DataFrame, onset: float, duration: float) -> np.ndarray:

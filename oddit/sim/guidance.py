@@ -2,7 +2,7 @@
 
 Pure Numba kernels with their state passed in and returned (MSS keeps it in
 ``persistent`` variables; here every mission owns its state vector, so runs
-never leak into each other).  ``oddit.pilots`` composes them per vessel.
+never leak into each other).  ``oddit.sim.pilots`` composes them per vessel.
 Angles in rad, rates in rad/s, positions in m (NED).
 """
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .vessels._kinematics import sat, ssa
+from ..vessels._kinematics import sat, ssa
 
 __all__ = ["los_observer", "ref_model", "path_2d", "path_3d", "alos_heading", "alos_3d",
            "los_course", "integral_smc_heading", "zigzag_command"]

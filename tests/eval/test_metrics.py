@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from sklearn.metrics import roc_auc_score, roc_curve
 
-from oddit import metrics as M
+from oddit.eval import metrics as M
 from oddit.errors import DataError
 
 

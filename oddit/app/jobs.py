@@ -15,9 +15,9 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import OdditError
-from .experiments import ExperimentSpec, run_experiment
-from .store import Store
+from ..errors import OdditError
+from ..eval.experiments import ExperimentSpec, run_experiment
+from ..eval.store import Store
 
 __all__ = ["Job", "JobManager", "Cancelled"]
 
@@ -121,7 +121,7 @@ class JobManager:
     def start_training(self, vessel: str, maneuver: str, out: str | Path, profile: str = "quick",
                        mode: str = "causal", seed: int = 0) -> Job:
         """Train and save a twin; the job's result is its folder.  Cancel stops it between epochs (nothing saved)."""
-        from .twin.train import train_twin
+        from ..twin.train import train_twin
 
         def target(job: Job):
             train_twin(vessel, maneuver, out, profile=profile, mode=mode, seed=seed, progress=job.progress)

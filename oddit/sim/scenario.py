@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
-from .vessels import get_vessel
+from ..errors import ConfigError
+from ..vessels import get_vessel
 
 __all__ = ["Disturbance", "Scenario", "PathSpec", "PATH_DEFAULTS", "generate_waypoints", "valid_disturbances",
            "DataPlan", "make_plan", "PLANS", "DISTURBANCES", "ZIGZAG_RUDDER_LIMIT"]
@@ -82,7 +82,7 @@ class Scenario:
     Vc, beta_c : current speed [m/s] and direction [rad]; Vc None = 0.5 for vessels that see a
         current, else 0.
     delta_max : normal rudder limit [rad]; None = the MSS limit, or max(MSS, 35 deg) for zigzag.
-    guidance : overrides of the pilot's settings (see ``oddit.pilots.GUIDANCE_DEFAULTS``).
+    guidance : overrides of the pilot's settings (see ``oddit.sim.pilots.GUIDANCE_DEFAULTS``).
     """
 
     vessel: str
@@ -115,7 +115,7 @@ class Scenario:
             object.__setattr__(self, "disturbance", d)
         d.validate()
         if d.kind not in valid_disturbances(self.vessel, self.maneuver):
-            from .vessels import VESSELS
+            from ..vessels import VESSELS
 
             if d.kind == "current":
                 ok = ", ".join(n for n, w in sorted(VESSELS.items()) if w.supports_current)

@@ -5,8 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from oddit.scenario import PATH_DEFAULTS, Scenario, generate_waypoints
-from oddit.simulate import simulate, simulate_open_loop
+from oddit.sim.scenario import PATH_DEFAULTS, Scenario, generate_waypoints
+from oddit.sim.simulate import simulate, simulate_open_loop
 from oddit.vessels import VESSELS, get_vessel
 from oddit.errors import ConfigError
 

@@ -1,4 +1,4 @@
-"""Closed-loop controllers per vessel and manoeuvre, composed from ``oddit.guidance``.
+"""Closed-loop controllers per vessel and manoeuvre, composed from ``oddit.sim.guidance``.
 
 Each pilot is a Numba kernel with one signature::
 
@@ -20,9 +20,9 @@ import numpy as np
 from numba import njit
 
 from . import guidance as g
-from .errors import ConfigError
-from .vessels import container, mariner, npsauv, otter, remus100
-from .vessels._kinematics import sat, ssa
+from ..errors import ConfigError
+from ..vessels import container, mariner, npsauv, otter, remus100
+from ..vessels._kinematics import sat, ssa
 
 __all__ = ["Pilot", "PILOTS", "get_pilot"]
 

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from oddit.errors import DataError
-from oddit.store import SCHEMA_VERSION, RunRecord, Store
+from oddit.eval.store import SCHEMA_VERSION, RunRecord, Store
 
 
 def _run(exp, mission=0, detector="oddit", n=50):

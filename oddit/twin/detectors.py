@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from .errors import ConfigError, NotFittedError
+from ..errors import ConfigError, NotFittedError
 from .twin import DigitalTwin
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "DETECTORS", "make_detector"]
