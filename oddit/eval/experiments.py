@@ -213,11 +213,11 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     records = []
     for mode in modes:
         scored = {}
-        with twin.shared_forecasts():
-            for name in detectors:
-                det = make_detector(name, twin, mode)
-                det.threshold_ = thresholds[(name, mode)]
-                scored[name] = (det.score(mission), det.score(clean))
+        shared = (twin.forecasts(mission, mode), twin.forecasts(clean, mode))   # one DTM pass per frame
+        for name in detectors:
+            det = make_detector(name, twin, mode)
+            det.threshold_ = thresholds[(name, mode)]
+            scored[name] = (det.score(mission, shared[0]), det.score(clean, shared[1]))
         ref = scored.get("reactive")
         for name, (s, c) in scored.items():
             y, score = s["ood"].to_numpy(), s["score"].to_numpy()
@@ -247,8 +247,11 @@ def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, mo
     """Every detector's threshold in every mode, fitted on the twin's normal training plan (``seed``)."""
     plan = "rq2" if twin.maneuver == "zigzag" else "rq1"
     train = simulate(make_plan(plan, twin.vessel, seed=seed).train)
-    with twin.shared_forecasts():
-        return {(d, m): make_detector(d, twin, m).fit(train).threshold_ for d in detectors for m in modes}
+    out = {}
+    for m in modes:
+        shared = twin.forecasts(train, m)      # one DTM pass, shared by the detectors of this mode
+        out.update({(d, m): make_detector(d, twin, m).fit(train, shared).threshold_ for d in detectors})
+    return out
 
 
 THRESHOLDS_FILE = "thresholds.json"

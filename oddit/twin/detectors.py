@@ -14,7 +14,7 @@ import pandas as pd
 import torch
 
 from ..errors import ConfigError, NotFittedError
-from .twin import DigitalTwin
+from .twin import DigitalTwin, Forecasts
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "DETECTORS", "make_detector"]
 
@@ -30,29 +30,36 @@ class BaseDetector:
         self.twin = twin
         self.mode = mode          # future controls; None = the twin's own mode
 
-    def _scores(self, missions: pd.DataFrame) -> pd.DataFrame:  # pragma: no cover - abstract
+    def _scores(self, missions: pd.DataFrame, forecasts: Forecasts | None) -> pd.DataFrame:  # pragma: no cover
         raise NotImplementedError
 
     def _ensure_twin(self, missions: pd.DataFrame) -> None:
         if not hasattr(self.twin, "threshold_"):
             self.twin.fit(missions)
 
-    def fit(self, missions: pd.DataFrame) -> "BaseDetector":
-        """Fit on normal missions (the twin is trained first if it is not fitted yet)."""
+    @property
+    def mode_(self) -> str:
+        """The future-controls mode this detector scores in."""
+        return self.mode or self.twin.future_controls
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "BaseDetector":
+        """Fit on normal missions (the twin is trained first if it is not fitted yet).
+        ``forecasts``: the twin's ``forecasts(missions, mode)``, to share them between detectors."""
         self._ensure_twin(missions)
-        s = self._scores(missions)["score"].to_numpy()
+        s = self._scores(missions, forecasts)["score"].to_numpy()
         self.train_scores_ = s
         self.threshold_ = float(s.mean() + 3 * s.std())
         return self
 
-    def score(self, missions: pd.DataFrame) -> pd.DataFrame:
+    def score(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> pd.DataFrame:
+        """Rows of mission, t, score, threshold, alarm, detector, mode (and ood); ``forecasts`` as in ``fit``."""
         if not hasattr(self, "threshold_"):
             raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(missions)")
-        df = self._scores(missions)
+        df = self._scores(missions, forecasts)
         df["threshold"] = self.threshold_
         df["alarm"] = (df["score"] > self.threshold_).astype(np.int8)
         df["detector"] = self.name
-        df["mode"] = self.mode or self.twin.future_controls
+        df["mode"] = self.mode_
         return df
 
     def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
@@ -75,7 +82,7 @@ class OdditDetector(BaseDetector):
 
     name = "oddit"
 
-    def fit(self, missions: pd.DataFrame) -> "OdditDetector":
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "OdditDetector":
         """The twin's threshold; in the other future-controls mode, mean + 3 std of that mode's training step errors."""
         self._ensure_twin(missions)
         if self.mode in (None, self.twin.future_controls):
@@ -83,14 +90,14 @@ class OdditDetector(BaseDetector):
             self.train_scores_ = getattr(self.twin, "train_errors_", None)
             return self
         err = np.concatenate([np.linalg.norm(resid, axis=-1).ravel()
-                              for *_, resid, _, _ in self.twin.iter_forecasts(missions, self.mode)])
+                              for *_, resid, _, _ in self.twin._forecasts_for(missions, self.mode_, forecasts)])
         self.train_scores_ = err
         self.threshold_ = float(err.mean() + 3 * err.std())
         return self
 
-    def _scores(self, missions):
+    def _scores(self, missions, forecasts):
         cols = ["mission", "t", "score", *(["ood"] if "ood" in missions else [])]
-        return self.twin.score(missions, mode=self.mode)[cols]
+        return self.twin.score(missions, mode=self.mode_, forecasts=forecasts)[cols]
 
 
 class ResidualDetector(BaseDetector):
@@ -104,12 +111,12 @@ class ResidualDetector(BaseDetector):
     def name(self):
         return {"rmse": "dtm-r", "euclid": "dtm-e"}.get(self.kind, self.kind)
 
-    def _scores(self, missions):
+    def _scores(self, missions, forecasts):
         if self.kind not in ("rmse", "euclid"):
             raise ConfigError(f"unknown residual kind {self.kind!r}; expected one of rmse, euclid")
         H = self.twin.horizon
         out = []
-        for m, g, idx, pred, _, Y, _ in self.twin.iter_forecasts(missions, self.mode):
+        for m, g, idx, pred, _, Y, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
             if len(idx) <= H:
                 continue
             # forecast made at idx[j] covers idx[j]+1..idx[j]+H; compare at t = idx[j] + H
@@ -128,7 +135,7 @@ class ReactiveDetector(BaseDetector):
     name = "reactive"
 
     @torch.no_grad()
-    def _scores(self, missions):
+    def _scores(self, missions, forecasts):  # forecasts unused: it reacts to the measured present
         out = []
         W = self.twin.window
         for m, g, Y, U in self.twin._arrays(self.twin._validate(missions)):

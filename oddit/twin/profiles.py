@@ -1,7 +1,7 @@
 """Training profiles: ``paper`` (the paper's settings), ``quick`` (shipped twins), ``test`` (CI)."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 from ..errors import ConfigError
 

@@ -8,32 +8,30 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import shutil
 import tempfile
 import time
 from collections import deque
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 import pandas as pd
 import torch
-from torch import nn
 
 from .. import __version__
 from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
 from ..vessels import VESSELS, get_vessel
 from .autoencoder import Autoencoder, reconstruction_error
+from .fitting import TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
 from .relinet import ReLiNet, ReLiNetConfig
 from .scaling import MinMaxScaler
 from .windows import FUTURE_CONTROLS, windows
 
-__all__ = ["DigitalTwin", "TwinStream", "StepResult", "FORMAT_VERSION"]
+__all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "TwinStream", "StepResult", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
 W_DEFAULT = H_DEFAULT = 60
@@ -127,12 +125,36 @@ class DigitalTwin:
 
     # ------------------------------------------------------------------ fit
     def fit(self, missions: pd.DataFrame, progress: Progress = None) -> "DigitalTwin":
-        """Train on normal missions only: scaler, DTM (two phases), DTC, threshold."""
+        """Train on normal missions only: prepare (scaler, windows), the DTM's two phases, the DTC,
+        then calibrate the threshold.  The steps are in ``oddit.twin.fitting``."""
         _check_choice("future_controls mode", self.future_controls, FUTURE_CONTROLS)
         _check_choice("reduce", self.reduce, REDUCE)
         get_vessel(self.vessel)
         prof = get_profile(self.profile)
         started = time.perf_counter()
+        data = self._prepare(missions, prof)
+        cfg = ReLiNetConfig(len(self.state_features), len(self.control_features), hidden=prof.hidden,
+                            layers=prof.layers, dropout=prof.dropout)
+        tick = _Ticker(progress, prof.epochs_init + prof.epochs_pred + prof.epochs_ae)
+        with torch.random.fork_rng(devices=[]):  # seeded without touching the caller's global RNG
+            torch.manual_seed(self.seed)
+            gen = torch.Generator().manual_seed(self.seed)
+            net = ReLiNet(cfg)
+            hist = {"init": train_initializer(net, data, prof, gen, tick),
+                    "pred": train_predictor(net, data, prof, gen, tick)}
+            net.eval()
+            ae = Autoencoder(data.rows.shape[1])
+            hist["ae"] = train_dtc(ae, data.rows, prof, gen, tick)
+            ae.eval()
+        self.relinet_, self.autoencoder_, self.history_ = net, ae, hist
+        self.relinet_config_ = cfg
+        self._calibrate(data)
+        self.metrics_["fit_seconds"] = round(time.perf_counter() - started, 1)
+        return self
+
+    def _prepare(self, missions: pd.DataFrame, prof: Profile) -> TrainingSet:
+        """Validate normal missions, fit the scaler (sets ``scaler_``, ``data_hash_``) and cut the
+        normalised training windows (every ``prof.stride``-th) and rows."""
         df = self._validate(missions)
         if "ood" in df.columns and df["ood"].any():
             raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
@@ -140,70 +162,32 @@ class DigitalTwin:
         self.scaler_ = MinMaxScaler().fit(X)
         self.data_hash_ = hashlib.sha256(np.ascontiguousarray(X).tobytes()).hexdigest()[:16]
         W, H = self.window, self.horizon
-        parts = [windows(Y, U, W, H, self.future_controls, prof.stride, with_targets=True)
-                 for _, _, Y, U in self._arrays(df)]
+        arrays = list(self._arrays(df))
+        parts = [windows(Y, U, W, H, self.future_controls, prof.stride, with_targets=True) for _, _, Y, U in arrays]
         parts = [p for p in parts if p[0].size]
         if not parts:
             raise DataError(f"training missions are shorter than window + horizon = {W + H} samples")
         yw, uw, uf, yf = (torch.from_numpy(np.concatenate([p[i] for p in parts])) for i in range(1, 5))
-        rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in self._arrays(df)]))
-        cfg = ReLiNetConfig(len(self.state_features), len(self.control_features), hidden=prof.hidden,
-                            layers=prof.layers, dropout=prof.dropout)
-        total = prof.epochs_init + prof.epochs_pred + prof.epochs_ae
-        done = 0
+        rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in arrays]))
+        return TrainingSet(yw, uw, uf, yf, rows, int(df["mission"].nunique()))
 
-        def tick():
-            nonlocal done
-            done += 1
-            if progress:
-                progress(done, total)
-
-        with torch.random.fork_rng(devices=[]):  # seeded without touching the caller's global RNG
-            torch.manual_seed(self.seed)
-            gen = torch.Generator().manual_seed(self.seed)
-            net = ReLiNet(cfg)
-            hist = {"init": [], "pred": [], "ae": []}
-            # phase 1: initializer, one step ahead over the window
-            opt = torch.optim.Adam(list(net.init_lstm.parameters()) + list(net.init_head.parameters()), lr=prof.lr)
-            for _ in range(prof.epochs_init):
-                hist["init"].append(_epoch(lambda b: nn.functional.mse_loss(net.initializer(yw[b], uw[b])[0],
-                                                                            yw[b][:, 1:]), len(yw), prof.batch, opt, gen))
-                tick()
-            # phase 2: predictor, multi-step MSE; the initializer is frozen
-            for p in list(net.init_lstm.parameters()) + list(net.init_head.parameters()):
-                p.requires_grad_(False)
-            opt = torch.optim.Adam([p for p in net.parameters() if p.requires_grad], lr=prof.lr)
-            for _ in range(prof.epochs_pred):
-                hist["pred"].append(_epoch(lambda b: nn.functional.mse_loss(net(yw[b], uw[b], uf[b]), yf[b]),
-                                           len(yw), prof.batch, opt, gen))
-                tick()
-            net.eval()
-            # DTC on normal [state, control] rows
-            ae = Autoencoder(rows.shape[1])
-            opt = torch.optim.Adam(ae.parameters(), lr=prof.lr_ae)
-            for _ in range(prof.epochs_ae):
-                hist["ae"].append(_epoch(lambda b: nn.functional.mse_loss(ae(rows[b]), rows[b]),
-                                         len(rows), prof.batch_ae, opt, gen))
-                tick()
-            ae.eval()
-        self.relinet_, self.autoencoder_, self.history_ = net, ae, hist
-        self.relinet_config_ = cfg
-        # threshold: mean + 3 std of the step errors of the *predicted* states on the training missions
+    def _calibrate(self, data: TrainingSet) -> None:
+        """Threshold (``threshold_``) = mean + 3 std of the step errors of the *predicted* states on
+        the training windows; forecast quality and loss summaries in ``metrics_``."""
+        ny = len(self.state_features)
         with torch.no_grad():
-            pred = self._predict_chunks(yw, uw, uf)
-            err = reconstruction_error(ae, torch.cat([pred, uf], dim=-1)).numpy().ravel()
-            rmse = torch.sqrt(((pred - yf) ** 2).mean(dim=(0, 1))).numpy() * self.scaler_.scale_[: cfg.n_outputs]
+            pred = self._predict_chunks(data.yw, data.uw, data.uf)
+            err = reconstruction_error(self.autoencoder_, torch.cat([pred, data.uf], dim=-1)).numpy().ravel()
+            rmse = torch.sqrt(((pred - data.yf) ** 2).mean(dim=(0, 1))).numpy() * self.scaler_.scale_[:ny]
         self.train_errors_ = err
         self.threshold_ = float(err.mean() + 3 * err.std())
         self.metrics_ = {
             "forecast_rmse": dict(zip(self.state_features, map(float, rmse))),
-            "forecast_nrmse_mean": float(np.mean(rmse / self.scaler_.scale_[: cfg.n_outputs])),
-            "train_windows": int(len(yw)), "train_missions": int(df["mission"].nunique()),
+            "forecast_nrmse_mean": float(np.mean(rmse / self.scaler_.scale_[:ny])),
+            "train_windows": int(len(data.yw)), "train_missions": data.n_missions,
             "step_error_mean": float(err.mean()), "step_error_std": float(err.std()),
-            "final_loss": {k: (v[-1] if v else None) for k, v in hist.items()},
-            "fit_seconds": round(time.perf_counter() - started, 1),
+            "final_loss": {k: (v[-1] if v else None) for k, v in self.history_.items()},
         }
-        return self
 
     def _check_fitted(self):
         if not hasattr(self, "threshold_"):
@@ -223,8 +207,8 @@ class DigitalTwin:
 
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
               with_forecast: bool = False, with_contributions: bool = False,
-              with_step_errors: bool = False) -> pd.DataFrame:
-        """One row per mission and time step with a full window.
+              with_step_errors: bool = False, forecasts: "Forecasts | None" = None) -> pd.DataFrame:
+        """One row per mission and time step with a full window (``forecasts``: see ``forecasts()``).
 
         Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
         optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
@@ -237,7 +221,7 @@ class DigitalTwin:
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
         _check_choice("reduce", reduce, REDUCE)
         out = []
-        for m, g, idx, pred, resid, _, _ in self.iter_forecasts(missions, mode):
+        for m, g, idx, pred, resid, _, _ in self._forecasts_for(missions, mode, forecasts):
             step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
             s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
             part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
@@ -260,43 +244,33 @@ class DigitalTwin:
             raise DataError(f"no mission is long enough for a full window of {self.window} samples")
         return pd.concat(out, ignore_index=True)
 
-    def iter_forecasts(self, missions: pd.DataFrame, mode: str | None = None):
-        """Per mission with a full window: (mission, frame, idx, forecast, residual, Y, U).
+    def forecasts(self, missions: pd.DataFrame, mode: str | None = None) -> "Forecasts":
+        """The DTM's forecasts of ``missions`` in future-controls ``mode``, computed now.
 
-        forecast (n, H, n_states) normalised; residual (n, H, n_features) = AE input minus
-        reconstruction; Y, U the mission's normalised states and controls; idx the rows of t.
+        Pass the result to ``score`` and to the detectors' ``score``/``fit`` (``forecasts=``) to
+        share one computation between ODDIT, DTM-R and DTM-E.  It belongs to the caller: the twin
+        keeps nothing, so sessions and threads sharing one twin never see each other's data.
         """
         self._check_fitted()
         mode = mode or self.future_controls
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
-        memo = getattr(self, "_memo", None)
-        if memo is not None:
-            key = (id(missions), mode)
-            if key not in memo:      # the frame is kept alive in the memo, so its id stays unique
-                memo[key] = (missions, list(self._forecasts(missions, mode)))
-            yield from memo[key][1]
-            return
-        yield from self._forecasts(missions, mode)
-
-    def _forecasts(self, missions, mode):
+        out = []
         for m, g, Y, U in self._arrays(self._validate(missions)):
             idx, yw, uw, uf = windows(Y, U, self.window, self.horizon, mode)
             if idx.size:
                 pred, resid = self._step_errors(yw, uw, uf)
-                yield m, g, idx, pred, resid, Y, U
+                out.append(MissionForecast(m, g, idx, pred, resid, Y, U))
+        return Forecasts(self, mode, len(missions), tuple(out))
 
-    @contextmanager
-    def shared_forecasts(self):
-        """Within this block, forecasts of the same (unmodified) frame and mode are computed once
-        and shared by every detector on this twin (ODDIT, DTM-R, DTM-E use the same DTM)."""
-        outer = getattr(self, "_memo", None)
-        if outer is None:
-            self._memo = {}
-        try:
-            yield self
-        finally:
-            if outer is None:
-                self._memo = None
+    def _forecasts_for(self, missions: pd.DataFrame, mode: str, forecasts: "Forecasts | None") -> "Forecasts":
+        """``forecasts`` after checking it was made by this twin, in ``mode``, of a frame this long."""
+        if forecasts is None:
+            return self.forecasts(missions, mode)
+        if forecasts.twin is not self or forecasts.mode != mode or forecasts.n_rows != len(missions):
+            raise ConfigError(f"forecasts made in {forecasts.mode!r} mode of {forecasts.n_rows} rows"
+                              f"{'' if forecasts.twin is self else ' by another twin'} cannot score "
+                              f"{len(missions)} rows in {mode!r} mode; pass the Forecasts of these missions")
+        return forecasts
 
     def forecast(self, missions: pd.DataFrame, mode: str | None = None) -> np.ndarray:
         """Forecasts (n, H, n_state_features) in original units, rows as in ``score``."""
@@ -385,19 +359,44 @@ class DigitalTwin:
         return twin
 
 
-def _epoch(loss_fn, n: int, batch: int, opt, gen) -> float:
-    """One epoch over shuffled mini-batches; returns the mean loss."""
-    perm = torch.randperm(n, generator=gen)
-    total, count = 0.0, 0
-    for i in range(0, n, batch):
-        b = perm[i:i + batch]
-        opt.zero_grad()
-        loss = loss_fn(b)
-        loss.backward()
-        opt.step()
-        total += loss.item() * len(b)
-        count += len(b)
-    return total / max(count, 1)
+class _Ticker:
+    """Calls ``progress(done, total)`` once per finished epoch of any phase."""
+
+    def __init__(self, progress: Progress, total: int):
+        self.progress, self.total, self.done = progress, total, 0
+
+    def __call__(self) -> None:
+        self.done += 1
+        if self.progress:
+            self.progress(self.done, self.total)
+
+
+class MissionForecast(NamedTuple):
+    """One mission's forecasts: frame g (its rows, sorted by t), idx (n,) the rows of the present t,
+    pred (n, H, n_states) normalised forecasts, resid (n, H, n_features) autoencoder input minus
+    reconstruction, Y and U the mission's normalised states and controls."""
+
+    mission: object
+    g: pd.DataFrame
+    idx: np.ndarray
+    pred: np.ndarray
+    resid: np.ndarray
+    Y: np.ndarray
+    U: np.ndarray
+
+
+@dataclass(frozen=True)
+class Forecasts:
+    """The forecasts of one missions frame in one future-controls mode, made by ``twin``
+    (``DigitalTwin.forecasts``); iterating gives one ``MissionForecast`` per mission with a full window."""
+
+    twin: DigitalTwin
+    mode: str
+    n_rows: int
+    missions: tuple[MissionForecast, ...]
+
+    def __iter__(self):
+        return iter(self.missions)
 
 
 @dataclass

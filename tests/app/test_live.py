@@ -68,12 +68,12 @@ def test_result_matches_experiment_metrics(twin):
     assert [r.detector for r in recs] == ["oddit", "reactive"] and all(r.mode == "causal" for r in recs)
     oddit, reactive = recs
     assert oddit.trace is not None and oddit.trace["t"].max() == 449.0          # only what was revealed
-    assert oddit.eval.metrics["n_rows"] == len(live.scores)
+    assert oddit.metrics["n_rows"] == len(live.scores)
     assert oddit.experiment_id is None and oddit.twin == "data/twins/otter-waypoint"
     ev_o, ev_r = oddit.events[0], reactive.events[0]
     if ev_o["detected"] and ev_r["detected"]:
-        assert oddit.eval.metrics["lead"] == pytest.approx(ev_r["first_alarm"] - ev_o["first_alarm"])
-    assert np.isfinite(oddit.eval.metrics["false_alarms_per_hour"]) and 0 <= oddit.eval.metrics["auroc"] <= 1
+        assert oddit.metrics["lead"] == pytest.approx(ev_r["first_alarm"] - ev_o["first_alarm"])
+    assert np.isfinite(oddit.metrics["false_alarms_per_hour"]) and 0 <= oddit.metrics["auroc"] <= 1
 
 
 def test_twin_that_does_not_fit_the_scenario(twin):

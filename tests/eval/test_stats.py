@@ -1,7 +1,6 @@
 """Statistics against known values (scipy, scikit-posthocs and hand computations)."""
 import math
 
-import numpy as np
 import pytest
 from scipy import stats as sps
 

@@ -11,7 +11,7 @@ from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.twin.relinet import ReLiNet, ReLiNetConfig
-from oddit.twin.twin import _epoch
+from oddit.twin.fitting import predictor_loss, run_epoch
 
 
 def test_threshold_is_mean_plus_three_std(twin):
@@ -134,7 +134,7 @@ def test_relinet_fits_a_linear_system():
         opt = torch.optim.Adam(net.parameters(), lr=0.01)
         gen = torch.Generator().manual_seed(0)
         for _ in range(150):
-            _epoch(lambda b: torch.nn.functional.mse_loss(net(yw[b], uw[b], uf[b]), yf[b]), len(yw), 64, opt, gen)
+            run_epoch(predictor_loss, net, (yw, uw, uf, yf), 64, opt, gen)
     with torch.no_grad():
         mse = torch.nn.functional.mse_loss(net(yw, uw, uf), yf).item()
         hold = torch.nn.functional.mse_loss(yw[:, -1:].expand_as(yf), yf).item()
