@@ -5,11 +5,12 @@ Everything here is thin: the work happens in the ``oddit`` library, which never 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 import streamlit as st
 
 from oddit.eval.experiments import stored_thresholds
-from oddit.app.jobs import JobManager
+from oddit.app.jobs import Job, JobManager
 from oddit.eval.store import Store, default_path
 from oddit.twin import DigitalTwin
 from oddit.twin.installed import installed_twins, twins_dir
@@ -71,3 +72,19 @@ def twins_for(vessel: str, maneuver: str) -> list[tuple[str, str]]:
     default = f"{vessel}-{maneuver}"
     out.sort(key=lambda x: (not x[0].startswith(default + " "), x[0]))
     return out
+
+
+def job_card(job: Job, progress_text: str, finished: Callable[[Job, st.delta_generator.DeltaGenerator], None]) -> None:
+    """One background job in a bordered card: its label and status; while it runs, a progress bar
+    (``progress_text`` formatted with ``done`` and ``total``) and Cancel; its error if it failed;
+    otherwise ``finished(job, column)`` draws what it produced."""
+    with st.container(border=True):
+        c = st.columns([5, 1])
+        c[0].markdown(f"**{job.label}** · {job.status}")
+        if job.running:
+            c[0].progress(job.fraction, text=progress_text.format(done=job.done, total=job.total or "?"))
+            c[1].button("Cancel", key=f"cancel-{job.kind}-{job.id}", on_click=job.cancel)
+        elif job.error:
+            c[0].error(job.error)
+        else:
+            finished(job, c)

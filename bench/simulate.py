@@ -103,80 +103,185 @@ def _threading_layer(numba):
         return None
 
 
+def _use_fresh_numba_cache(use_cache: bool) -> str | None:
+    """Point Numba at a fresh temporary cache (a cold compile) unless told otherwise; must run
+    before the first numba import.  Returns the cache folder in force (None = Numba's default)."""
+    if not use_cache and "NUMBA_CACHE_DIR" not in os.environ:
+        os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="oddit-bench-numba-")
+    return os.environ.get("NUMBA_CACHE_DIR")
+
+
+def _long_paths(vessel: str, n: int, seed: int):
+    from oddit.sim.scenario import PATH_DEFAULTS, generate_waypoints
+
+    spec = replace(PATH_DEFAULTS[vessel], n_waypoints=LONG_PATH_WAYPOINTS[vessel])
+    return generate_waypoints(vessel, n_paths=n, seed=seed, spec=spec)
+
+
+def _timed(scenarios) -> tuple[float, float, float]:
+    """(wall s, simulated s over all missions, simulated s of the shortest mission) of one simulate call."""
+    from oddit.sim.simulate import simulate
+
+    t0 = time.perf_counter()
+    df = simulate(scenarios)
+    wall = time.perf_counter() - t0
+    ends = df.groupby("mission")["t"].max()
+    return wall, float(ends.sum()), float(ends.min())
+
+
+def _one_mission(vessel: str, maneuver: str, duration: float, seed: int):
+    from oddit.sim.scenario import Scenario
+
+    if maneuver == "waypoint":
+        return Scenario(vessel, "waypoint", duration=duration, waypoints=_long_paths(vessel, 1, seed)[0], seed=seed)
+    return Scenario(vessel, "zigzag", duration=duration, seed=seed)
+
+
+def _disturbance(kind: str, rng):
+    from oddit.sim.scenario import EXTREME_ANGLES, SENSOR_SIGMAS, SPIKE_CURRENT, Disturbance
+
+    if kind == "sensor":
+        return Disturbance("sensor", float(rng.choice(SENSOR_SIGMAS)))
+    if kind == "actuator":
+        return Disturbance("actuator", float(rng.choice(EXTREME_ANGLES)))
+    if kind == "current":
+        return Disturbance("current", SPIKE_CURRENT)
+    return Disturbance()
+
+
+def _batch_scenarios(vessel: str, n: int, seed: int):
+    """n one-hour missions of the vessel's batch manoeuvre, cycling through the disturbances it can have."""
+    import numpy as np
+
+    from oddit.sim.scenario import ZIGZAG_ANGLES, Scenario, valid_disturbances
+    from oddit.vessels import get_vessel
+
+    maneuver = BATCH_MANEUVER[vessel]
+    kinds = list(valid_disturbances(vessel, maneuver))
+    rng = np.random.default_rng([seed, sum(map(ord, vessel))])   # stable across processes
+    paths = _long_paths(vessel, n, seed) if maneuver == "waypoint" else None
+    out = []
+    for i in range(n):
+        d = _disturbance(kinds[i % len(kinds)], rng)
+        s = int(rng.integers(2**31))
+        if maneuver == "waypoint":
+            out.append(Scenario(vessel, "waypoint", duration=MISSION_S, waypoints=paths[i], disturbance=d, seed=s))
+        else:
+            u0 = get_vessel(vessel).default_initial.get("u", 1.0)
+            out.append(Scenario(vessel, "zigzag", duration=MISSION_S, disturbance=d, seed=s,
+                                zigzag_delta=float(rng.choice(ZIGZAG_ANGLES)),
+                                initial={"u": round(float(u0 * (1 + 0.1 * rng.uniform(-1, 1))), 4)}))
+    return out, kinds
+
+
+def warm_up(seed: int) -> dict:
+    """Compile (or load from the cache) every (vessel, manoeuvre) kernel with one 60 s mission each."""
+    compile_s = {}
+    t_all = time.perf_counter()
+    for vessel, maneuver in PAIRS:
+        wall, _, _ = _timed([_one_mission(vessel, maneuver, WARMUP_S, seed)])
+        compile_s[f"{vessel}/{maneuver}"] = round(wall, 3)
+        print(f"  warm-up {vessel}/{maneuver}: {wall:.2f} s", flush=True)
+    return {"per_pair_s": compile_s, "total_s": round(time.perf_counter() - t_all, 3),
+            "note": "first 60 s mission of each pair: Numba compile (or cache load) + run"}
+
+
+def single_missions(seed: int, repeats: int) -> list[dict]:
+    """One one-hour mission per (vessel, manoeuvre), the median wall time of ``repeats`` runs."""
+    rows = []
+    for vessel, maneuver in PAIRS:
+        sc = _one_mission(vessel, maneuver, MISSION_S, seed)
+        runs = [_timed([sc]) for _ in range(repeats)]
+        wall = statistics.median(r[0] for r in runs)
+        sim = runs[0][1]
+        ratio, per_hour = sim / wall, wall * 3600.0 / sim
+        rows.append({"vessel": vessel, "maneuver": maneuver, "wall_s": round(wall, 4),
+                     "wall_s_all": [round(r[0], 4) for r in runs], "sim_s": sim,
+                     "x_realtime": round(ratio, 1), "wall_per_sim_hour_s": round(per_hour, 4),
+                     "pass_wall_per_hour": per_hour <= TARGETS["one_mission_wall_per_sim_hour_s_max"],
+                     "pass_x_realtime": ratio >= TARGETS["one_mission_x_realtime_min"]})
+        print(f"  single {vessel}/{maneuver}: {wall:.3f} s wall, {sim:.0f} s simulated, {ratio:.0f}x", flush=True)
+    return rows
+
+
+def _one_by_one(scs, batch_wall: float, batch_sim: float) -> dict:
+    """The same missions simulated one call each: the baseline the batch speed-up is measured against."""
+    from oddit.sim.simulate import simulate
+
+    t0 = time.perf_counter()
+    sim1 = sum(float(simulate([sc]).groupby("mission")["t"].max().sum()) for sc in scs)
+    wall1 = time.perf_counter() - t0
+    print(f"  baseline {BASELINE_VESSEL} one by one: {wall1:.2f} s wall -> batch speed-up {wall1 / batch_wall:.2f}x",
+          flush=True)
+    return {"vessel": BASELINE_VESSEL, "n_missions": len(scs), "one_by_one_wall_s": round(wall1, 3),
+            "one_by_one_sim_s": sim1, "one_by_one_x_realtime": round(sim1 / wall1, 1),
+            "batch_wall_s": round(batch_wall, 3), "batch_speedup": round(wall1 / batch_wall, 2),
+            "same_sim_s": abs(sim1 - batch_sim) < 1e-6}
+
+
+def batches(seed: int, n: int) -> tuple[list[dict], dict | None]:
+    """Per vessel, ``n`` missions in one simulate call; and the one-by-one baseline for BASELINE_VESSEL."""
+    rows, baseline = [], None
+    for vessel in ("mariner", "container", "remus100", "npsauv", "otter"):
+        scs, kinds = _batch_scenarios(vessel, n, seed)
+        wall, sim, sim_min = _timed(scs)
+        ratio = sim / wall
+        rows.append({"vessel": vessel, "maneuver": BATCH_MANEUVER[vessel], "n_missions": len(scs),
+                     "disturbances": {k: sum(s.disturbance.kind == k for s in scs) for k in kinds},
+                     "wall_s": round(wall, 3), "sim_s": sim, "sim_s_min_mission": sim_min,
+                     "x_realtime": round(ratio, 1), "missions_per_s": round(len(scs) / wall, 2),
+                     "pass_wall": wall <= TARGETS["batch_wall_s_max"],
+                     "pass_x_realtime": ratio >= TARGETS["batch_x_realtime_min"]})
+        print(f"  batch {vessel}/{BATCH_MANEUVER[vessel]} x{len(scs)}: {wall:.2f} s wall, {sim:.0f} s simulated, "
+              f"{ratio:.0f}x, {len(scs) / wall:.1f} missions/s", flush=True)
+        if vessel == BASELINE_VESSEL:
+            baseline = _one_by_one(scs, wall, sim)
+    return rows, baseline
+
+
+def peak_rss_mb() -> float:
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return round(rss / 1024.0 if sys.platform != "darwin" else rss / 2**20, 1)   # Linux KiB, macOS bytes
+
+
+def verdict(report: dict) -> dict:
+    singles, rows = report["single_mission"], report["batch"]
+    summary = {
+        "one_mission_wall_per_sim_hour": all(r["pass_wall_per_hour"] for r in singles),
+        "batch_wall": all(r["pass_wall"] for r in rows),
+        "peak_rss": report["peak_rss_mb"] <= TARGETS["peak_rss_mb_max"],
+        "one_mission_x_realtime": all(r["pass_x_realtime"] for r in singles),
+        "batch_x_realtime": all(r["pass_x_realtime"] for r in rows),
+    }
+    summary["all"] = all(summary.values())
+    return summary
+
+
+def print_summary(report: dict) -> None:
+    print(f"\n{'vessel/manoeuvre':22s} {'1-mission x':>11s} {'s/sim-h':>8s}  pass")
+    for r in report["single_mission"]:
+        ok = r["pass_wall_per_hour"] and r["pass_x_realtime"]
+        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['x_realtime']:11.0f} {r['wall_per_sim_hour_s']:8.3f}  "
+              f"{'PASS' if ok else 'FAIL'}")
+    print(f"\n{'vessel (batch)':22s} {'wall s':>8s} {'x real':>8s} {'miss/s':>8s}  pass")
+    for r in report["batch"]:
+        ok = r["pass_wall"] and r["pass_x_realtime"]
+        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['wall_s']:8.2f} {r['x_realtime']:8.0f} "
+              f"{r['missions_per_s']:8.2f}  {'PASS' if ok else 'FAIL'}")
+    if report["baseline_one_by_one"]:
+        print(f"\nbatch speed-up over one-by-one ({BASELINE_VESSEL}): {report['baseline_one_by_one']['batch_speedup']}x")
+    s = report["pass"]
+    print(f"peak RSS {report['peak_rss_mb']:.0f} MB ({'PASS' if s['peak_rss'] else 'FAIL'}); "
+          f"compile {report['compile']['total_s']:.1f} s; all targets: {'PASS' if s['all'] else 'FAIL'}")
+
+
 def main(argv=None) -> int:
     args = _parse(argv)
-    cache_dir = None
-    if not args.use_cache and "NUMBA_CACHE_DIR" not in os.environ:
-        cache_dir = tempfile.mkdtemp(prefix="oddit-bench-numba-")
-        os.environ["NUMBA_CACHE_DIR"] = cache_dir   # must precede the first numba import
-    elif "NUMBA_CACHE_DIR" in os.environ:
-        cache_dir = os.environ["NUMBA_CACHE_DIR"]
+    cache_dir = _use_fresh_numba_cache(args.use_cache)
     sys.path.insert(0, str(ROOT))
-
     import numba
     import numpy as np
     import pandas as pd
-
-    from oddit.sim.scenario import (EXTREME_ANGLES, PATH_DEFAULTS, SENSOR_SIGMAS, SPIKE_CURRENT, ZIGZAG_ANGLES,
-                                Disturbance, Scenario, generate_waypoints)
-    from oddit.sim.simulate import simulate
-    from oddit.vessels import get_vessel
-
-    def long_paths(vessel, n, seed):
-        spec = replace(PATH_DEFAULTS[vessel], n_waypoints=LONG_PATH_WAYPOINTS[vessel])
-        return generate_waypoints(vessel, n_paths=n, seed=seed, spec=spec)
-
-    def sim_seconds(df):
-        return float(df.groupby("mission")["t"].max().sum())
-
-    def timed(scenarios):
-        t0 = time.perf_counter()
-        df = simulate(scenarios)
-        wall = time.perf_counter() - t0
-        ends = df.groupby("mission")["t"].max()
-        return wall, float(ends.sum()), float(ends.min())
-
-    def one_mission(vessel, maneuver, duration, seed):
-        if maneuver == "waypoint":
-            return Scenario(vessel, "waypoint", duration=duration, waypoints=long_paths(vessel, 1, seed)[0], seed=seed)
-        return Scenario(vessel, "zigzag", duration=duration, seed=seed)
-
-    def allowed_kinds(vessel, maneuver):
-        v = get_vessel(vessel)
-        kinds = ["none"]
-        if maneuver == "waypoint":
-            kinds.append("sensor")
-        if "delta_r" in v.controls:
-            kinds.append("actuator")
-        if v.supports_current:
-            kinds.append("current")
-        return kinds
-
-    def batch_scenarios(vessel, n, seed):
-        maneuver = BATCH_MANEUVER[vessel]
-        kinds = allowed_kinds(vessel, maneuver)
-        rng = np.random.default_rng([seed, sum(map(ord, vessel))])   # stable across processes
-        paths = long_paths(vessel, n, seed) if maneuver == "waypoint" else None
-        out = []
-        for i in range(n):
-            kind = kinds[i % len(kinds)]
-            if kind == "sensor":
-                d = Disturbance("sensor", float(rng.choice(SENSOR_SIGMAS)))
-            elif kind == "actuator":
-                d = Disturbance("actuator", float(rng.choice(EXTREME_ANGLES)))
-            elif kind == "current":
-                d = Disturbance("current", SPIKE_CURRENT)
-            else:
-                d = Disturbance()
-            s = int(rng.integers(2**31))
-            if maneuver == "waypoint":
-                out.append(Scenario(vessel, "waypoint", duration=MISSION_S, waypoints=paths[i], disturbance=d, seed=s))
-            else:
-                u0 = get_vessel(vessel).default_initial.get("u", 1.0)
-                out.append(Scenario(vessel, "zigzag", duration=MISSION_S, disturbance=d, seed=s,
-                                    zigzag_delta=float(rng.choice(ZIGZAG_ANGLES)),
-                                    initial={"u": round(float(u0 * (1 + 0.1 * rng.uniform(-1, 1))), 4)}))
-        return out, kinds
 
     report = {
         "benchmark": "oddit.sim.simulate", "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -188,100 +293,15 @@ def main(argv=None) -> int:
     }
     print(f"oddit simulate benchmark: batch {args.batch}, repeats {args.repeats}, "
           f"{report['machine']['numba_threads']} numba threads, nproc {report['machine']['nproc']}", flush=True)
-
-    # ---- 1. warm-up: compile every (vessel, manoeuvre) kernel once
-    compile_s = {}
-    t_all = time.perf_counter()
-    for vessel, maneuver in PAIRS:
-        wall, _, _ = timed([one_mission(vessel, maneuver, WARMUP_S, args.seed)])
-        compile_s[f"{vessel}/{maneuver}"] = round(wall, 3)
-        print(f"  warm-up {vessel}/{maneuver}: {wall:.2f} s", flush=True)
-    report["compile"] = {"per_pair_s": compile_s, "total_s": round(time.perf_counter() - t_all, 3),
-                         "note": "first 60 s mission of each pair: Numba compile (or cache load) + run"}
-
-    # ---- 2. one one-hour mission per (vessel, manoeuvre), median of repeats
-    singles = []
-    for vessel, maneuver in PAIRS:
-        sc = one_mission(vessel, maneuver, MISSION_S, args.seed)
-        runs = [timed([sc]) for _ in range(args.repeats)]
-        wall = statistics.median(r[0] for r in runs)
-        sim = runs[0][1]
-        ratio = sim / wall
-        per_hour = wall * 3600.0 / sim
-        row = {"vessel": vessel, "maneuver": maneuver, "wall_s": round(wall, 4),
-               "wall_s_all": [round(r[0], 4) for r in runs], "sim_s": sim,
-               "x_realtime": round(ratio, 1), "wall_per_sim_hour_s": round(per_hour, 4),
-               "pass_wall_per_hour": per_hour <= TARGETS["one_mission_wall_per_sim_hour_s_max"],
-               "pass_x_realtime": ratio >= TARGETS["one_mission_x_realtime_min"]}
-        singles.append(row)
-        print(f"  single {vessel}/{maneuver}: {wall:.3f} s wall, {sim:.0f} s simulated, {ratio:.0f}x", flush=True)
-    report["single_mission"] = singles
-
-    # ---- 3. per-vessel batch in one simulate call (+ one-by-one baseline for one vessel)
-    batches = []
-    baseline = None
-    for vessel in ("mariner", "container", "remus100", "npsauv", "otter"):
-        scs, kinds = batch_scenarios(vessel, args.batch, args.seed)
-        wall, sim, sim_min = timed(scs)
-        ratio = sim / wall
-        row = {"vessel": vessel, "maneuver": BATCH_MANEUVER[vessel], "n_missions": len(scs),
-               "disturbances": {k: sum(s.disturbance.kind == k for s in scs) for k in kinds},
-               "wall_s": round(wall, 3), "sim_s": sim, "sim_s_min_mission": sim_min,
-               "x_realtime": round(ratio, 1), "missions_per_s": round(len(scs) / wall, 2),
-               "pass_wall": wall <= TARGETS["batch_wall_s_max"],
-               "pass_x_realtime": ratio >= TARGETS["batch_x_realtime_min"]}
-        batches.append(row)
-        print(f"  batch {vessel}/{BATCH_MANEUVER[vessel]} x{len(scs)}: {wall:.2f} s wall, {sim:.0f} s simulated, "
-              f"{ratio:.0f}x, {len(scs) / wall:.1f} missions/s", flush=True)
-        if vessel == BASELINE_VESSEL:
-            t0 = time.perf_counter()
-            per = [simulate([sc]) for sc in scs]
-            wall1 = time.perf_counter() - t0
-            sim1 = sum(sim_seconds(df) for df in per)
-            baseline = {"vessel": vessel, "n_missions": len(scs), "one_by_one_wall_s": round(wall1, 3),
-                        "one_by_one_sim_s": sim1, "one_by_one_x_realtime": round(sim1 / wall1, 1),
-                        "batch_wall_s": round(wall, 3), "batch_speedup": round(wall1 / wall, 2),
-                        "same_sim_s": abs(sim1 - sim) < 1e-6}
-            del per
-            print(f"  baseline {vessel} one by one: {wall1:.2f} s wall -> batch speed-up {wall1 / wall:.2f}x",
-                  flush=True)
-    report["batch"] = batches
-    report["baseline_one_by_one"] = baseline
-
-    # ---- 4. peak memory
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    rss_mb = rss / 1024.0 if sys.platform != "darwin" else rss / 2**20   # Linux KiB, macOS bytes
-    report["peak_rss_mb"] = round(rss_mb, 1)
-
-    # ---- 5. summary against the targets
-    summary = {
-        "one_mission_wall_per_sim_hour": all(r["pass_wall_per_hour"] for r in singles),
-        "batch_wall": all(r["pass_wall"] for r in batches),
-        "peak_rss": rss_mb <= TARGETS["peak_rss_mb_max"],
-        "one_mission_x_realtime": all(r["pass_x_realtime"] for r in singles),
-        "batch_x_realtime": all(r["pass_x_realtime"] for r in batches),
-    }
-    summary["all"] = all(summary.values())
-    report["pass"] = summary
-
+    report["compile"] = warm_up(args.seed)
+    report["single_mission"] = single_missions(args.seed, args.repeats)
+    report["batch"], report["baseline_one_by_one"] = batches(args.seed, args.batch)
+    report["peak_rss_mb"] = peak_rss_mb()
+    report["pass"] = verdict(report)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=2) + "\n")
-
-    print(f"\n{'vessel/manoeuvre':22s} {'1-mission x':>11s} {'s/sim-h':>8s}  pass")
-    for r in singles:
-        ok = r["pass_wall_per_hour"] and r["pass_x_realtime"]
-        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['x_realtime']:11.0f} {r['wall_per_sim_hour_s']:8.3f}  "
-              f"{'PASS' if ok else 'FAIL'}")
-    print(f"\n{'vessel (batch)':22s} {'wall s':>8s} {'x real':>8s} {'miss/s':>8s}  pass")
-    for r in batches:
-        ok = r["pass_wall"] and r["pass_x_realtime"]
-        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['wall_s']:8.2f} {r['x_realtime']:8.0f} "
-              f"{r['missions_per_s']:8.2f}  {'PASS' if ok else 'FAIL'}")
-    if baseline:
-        print(f"\nbatch speed-up over one-by-one ({baseline['vessel']}): {baseline['batch_speedup']}x")
-    print(f"peak RSS {rss_mb:.0f} MB ({'PASS' if summary['peak_rss'] else 'FAIL'}); "
-          f"compile {report['compile']['total_s']:.1f} s; all targets: {'PASS' if summary['all'] else 'FAIL'}")
+    print_summary(report)
     print(f"wrote {out}")
     return 0
 

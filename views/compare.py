@@ -7,7 +7,7 @@ import streamlit as st
 import appkit
 from oddit.errors import OdditError
 from oddit.eval.plots import metric_bars, metric_boxplot, trace_overlay
-from oddit.eval.report import report_tables, run_table
+from oddit.eval.report import render, report_tables, run_table
 
 LIVE = 0        # the pseudo-experiment of runs saved from the live page
 FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin")
@@ -69,14 +69,7 @@ with tabs[1]:
             st.markdown(f"**{title}**")
             st.dataframe(t, hide_index=True, width="stretch")
         if tables:
-            import io
-
-            buf = io.StringIO()
-            for title, t in tables.items():
-                buf.write(f"# {title}\n")
-                t.to_csv(buf, index=False)
-                buf.write("\n")
-            st.download_button("Download the tables as CSV", buf.getvalue(), file_name=f"oddit-report-{eid}.csv",
+            st.download_button("Download the tables as CSV", render(tables, "csv"), file_name=f"oddit-report-{eid}.csv",
                                mime="text/csv")
 
 with tabs[2]:

@@ -76,6 +76,12 @@ if st.button("Start", type="primary", disabled=not detectors or not modes or (pl
         st.error(f"Cannot start: {e}")
 
 
+def _open_in_compare(job, cols) -> None:
+    if job.result:
+        cols[1].page_link("views/compare.py", label="Compare", icon=":material/compare:",
+                          query_params={"experiment": str(job.result)})
+
+
 @st.fragment(run_every=1.0)
 def job_list() -> None:
     jobs = [j for j in appkit.get_jobs().jobs() if j.kind == "experiment"]
@@ -83,17 +89,7 @@ def job_list() -> None:
     if not jobs:
         st.caption("No experiment started in this app yet.")
     for j in jobs:
-        with st.container(border=True):
-            c = st.columns([5, 1])
-            c[0].markdown(f"**{j.label}** · {j.status}")
-            if j.running:
-                c[0].progress(j.fraction, text=f"{j.done} / {j.total or '?'} missions")
-                c[1].button("Cancel", key=f"cancel-{j.id}", on_click=j.cancel)
-            elif j.error:
-                c[0].error(j.error)
-            elif j.result:
-                c[1].page_link("views/compare.py", label="Compare", icon=":material/compare:",
-                               query_params={"experiment": str(j.result)})
+        appkit.job_card(j, "{done} / {total} missions", _open_in_compare)
 
 
 job_list()

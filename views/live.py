@@ -17,21 +17,15 @@ from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
 from oddit.app.live import LiveSession
 from oddit.eval.plots import contribution_figure, score_figure, states_figure, trajectory_figure
-from oddit.sim.scenario import Disturbance, Scenario, valid_disturbances
+from oddit.sim.scenario import KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.vessels import VESSELS
 
 TICK = 0.5                      # wall seconds between updates while running
 MAX_STEPS = 600                 # samples per tick at the fastest playback
 STEP = 10                       # samples per press of Step
 SPEEDS = ["1x", "5x", "10x", "30x", "60x", "120x", "max"]
-KIND_LABEL = {"none": "none (normal mission)", "sensor": "sensor noise on the position fixes",
-              "actuator": "actuator fault (rudder stuck hard over)", "current": "ocean-current spike"}
-MAGNITUDE = {   # key, label, min, max, default, step (natural units; degrees converted below)
-    "sensor": ("sigma", "Noise sigma [m]", 0.5, 10.0, 5.0, 0.5),
-    "actuator": ("angle", "Faulty rudder angle [deg]", 36.0, 80.0, 45.0, 1.0),
-    "current": ("vc", "Current during the spike [m/s]", 0.55, 1.5, 0.65, 0.05),
-}
-DEFAULT_STATES = {"remus100": ["u", "theta", "psi"], "npsauv": ["u", "theta", "psi"], "otter": ["u", "r", "psi"]}
+DEFAULT_VESSEL = "remus100"                                                  # what a fresh page shows
+MAGNITUDE_KEY = {"sensor": "sigma", "actuator": "angle", "current": "vc"}    # URL parameter of each magnitude
 ss = st.session_state
 
 
@@ -46,9 +40,9 @@ def _keep_valid(key: str, options: list, default=None) -> None:
 with st.sidebar:
     st.subheader("Scenario")
     vessels = sorted(VESSELS)
-    _keep_valid("vessel", vessels, "remus100")
+    _keep_valid("vessel", vessels, DEFAULT_VESSEL)
     # bound selectboxes show their raw values: the URL carries exactly what the widget shows
-    vessel = st.selectbox("Vessel", vessels, index=vessels.index("remus100"), key="vessel", bind="query-params")
+    vessel = st.selectbox("Vessel", vessels, index=vessels.index(DEFAULT_VESSEL), key="vessel", bind="query-params")
     v = VESSELS[vessel]
     st.caption(v.title)
     maneuvers = list(v.maneuvers)
@@ -57,12 +51,12 @@ with st.sidebar:
     kinds = list(valid_disturbances(vessel, maneuver))
     _keep_valid("disturbance", kinds, kinds[1] if len(kinds) > 1 else kinds[0])
     kind = st.selectbox("Disturbance", kinds, index=1 if len(kinds) > 1 else 0, key="disturbance",
-                        bind="query-params", help="; ".join(f"{k}: {KIND_LABEL[k]}" for k in kinds))
-    st.caption(KIND_LABEL[kind])
-    magnitude = 0.0
-    if kind in MAGNITUDE:
-        key, label, lo, hi, default, step = MAGNITUDE[kind]
-        magnitude = st.number_input(label, lo, hi, default, step, key=key, bind="query-params")
+                        bind="query-params", help="; ".join(f"{k}: {KINDS[k].label}" for k in kinds))
+    st.caption(KINDS[kind].label)
+    magnitude, mag = 0.0, KINDS[kind].magnitude
+    if mag is not None:
+        magnitude = st.number_input(f"{mag.label} [{mag.unit}]", mag.lo, mag.hi, mag.default, mag.step,
+                                    key=MAGNITUDE_KEY[kind], bind="query-params")
     random_onset = st.toggle("Random onset (from the seed)", value=True, key="random_onset", bind="query-params",
                              disabled=kind == "none")
     onset = None
@@ -70,7 +64,8 @@ with st.sidebar:
         onset = float(st.number_input("Onset [s]", 120, 3000, 600, 10, key="onset", bind="query-params"))
     zz = None
     if maneuver == "zigzag":
-        zz = st.select_slider("Zigzag rudder angle [deg]", [10, 15, 20, 30], 20, key="zigzag", bind="query-params")
+        zz = st.select_slider("Zigzag rudder angle [deg]", [round(math.degrees(a)) for a in ZIGZAG_ANGLES], 20,
+                              key="zigzag", bind="query-params")
     seed = int(st.number_input("Seed", 0, 1_000_000, 0, 1, key="seed", bind="query-params"))
     st.subheader("Twin")
     mode = st.radio("Future controls", ["causal", "recorded"], key="mode", bind="query-params", horizontal=True,
@@ -90,10 +85,10 @@ with st.sidebar:
                              help="simulated seconds per wall second; max = as fast as this machine goes")
 
 # ---------------------------------------------------------------- the session
-mag_si = math.radians(magnitude) if kind == "actuator" else float(magnitude)
+mag_si = mag.to_si(magnitude) if mag is not None else 0.0
 try:
     scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                        disturbance=Disturbance(kind, mag_si if kind != "none" else 0.0, onset=onset),
+                        disturbance=Disturbance(kind, mag_si, onset=onset),
                         **({"zigzag_delta": math.radians(zz)} if zz else {}))
     if kind != "none" and scenario.onset() >= scenario.expected_duration():
         raise OdditError(f"the onset {scenario.onset():.0f} s is after this mission ends "
@@ -136,8 +131,8 @@ def reset():
 
 
 st.title("Live twin")
-st.caption(f"{v.title} · {maneuver} · {KIND_LABEL[kind]}"
-           + (f" · {magnitude:g} {MAGNITUDE[kind][1].split('[')[-1].rstrip(']')}" if kind in MAGNITUDE else "")
+st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
+           + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
            + f" · seed {seed} · twin {twin_name} · **{mode}** future controls")
 b = st.columns([1, 1, 1, 1, 1, 3])
 b[0].button("Run", on_click=run, type="primary", disabled=ss.get("running", False), width="stretch")
@@ -182,12 +177,12 @@ def draw() -> None:
     else:
         st.success("Twin: the forecast looks normal", icon=":material/check_circle:")
     left, right = st.columns([1, 1])
-    three_d = "z" in L.mission.columns and vessel in ("remus100", "npsauv")
+    three_d = v.underwater and "z" in L.mission.columns
     left.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, three_d, fa), key="fig_track")
     window = (L.onset, L.end) if math.isfinite(L.onset) and L.onset <= s.t else None
     right.plotly_chart(score_figure(L.scores, s.threshold, window, L.alarm_episodes()), key="fig_score")
     cols = st.columns([3, 1])
-    feats = [f for f in ss.get("states") or DEFAULT_STATES.get(vessel, ["u", "r", "psi"]) if f in L.mission]
+    feats = [f for f in ss.get("states") or v.plot_states if f in L.mission]
     cols[0].plotly_chart(states_figure(L.revealed, L.forecast(), feats), key="fig_states")
     contrib = L.contributions()
     if contrib is not None:
@@ -206,8 +201,8 @@ def live_view() -> None:
 
 live_view()
 st.multiselect("States to plot", list(L.twin.state_features),
-               default=[f for f in DEFAULT_STATES.get(vessel, ["u", "r", "psi"]) if f in L.twin.state_features],
-               key="states")
+               default=[f for f in v.plot_states if f in L.twin.state_features],
+               format_func=v.describe, key="states")
 
 # ---------------------------------------------------------------- after a run: metrics and saving
 if not ss.get("running") and len(L.scores) and L.k > 0:

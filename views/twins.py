@@ -79,20 +79,16 @@ if st.button("Train", type="primary"):
         st.toast(f"Training {name} in the background (job {job.id})")
 
 
+def _saved(job, cols) -> None:
+    if job.status == "done":
+        cols[0].success(f"Saved to {job.result}; it is offered on *Live twin* now (refresh this page to list it).")
+
+
 @st.fragment(run_every=1.0)
 def training_jobs() -> None:
     jobs = [j for j in appkit.get_jobs().jobs() if j.kind == "train"]
     for j in jobs:
-        with st.container(border=True):
-            c = st.columns([5, 1])
-            c[0].markdown(f"**{j.label}** · {j.status}")
-            if j.running:
-                c[0].progress(j.fraction, text=f"epoch {j.done} / {j.total or '?'}")
-                c[1].button("Cancel", key=f"cancel-train-{j.id}", on_click=j.cancel)
-            elif j.error:
-                c[0].error(j.error)
-            elif j.status == "done":
-                c[0].success(f"Saved to {j.result}; it is offered on *Live twin* now (refresh this page to list it).")
+        appkit.job_card(j, "epoch {done} / {total}", _saved)
 
 
 training_jobs()

@@ -11,7 +11,6 @@ import concurrent.futures as cf
 import hashlib
 import json
 import logging
-import math
 import multiprocessing as mp
 import os
 import threading
@@ -27,7 +26,7 @@ import pandas as pd
 from . import metrics as M
 from ..twin.detectors import DETECTORS, make_detector
 from ..errors import ConfigError
-from ..sim.scenario import PLANS, Disturbance, Scenario, make_plan
+from ..sim.scenario import KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
 from .store import RunRecord, Store
 from ..twin import DigitalTwin
@@ -153,9 +152,9 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
         paths = base.test[:: len(base.test) // int(sw.get("n_paths", 3)) or 1][: int(sw.get("n_paths", 3))]
         for value in sw["values"]:
             for j, sc in enumerate(paths):
-                mag = float(sw.get("magnitude", value if sw["parameter"] == "magnitude" else
-                                   {"sensor": 5.0, "actuator": 45.0, "current": 0.65}[kind]))
-                mag_si = math.radians(mag) if kind == "actuator" else mag
+                spec_m = KINDS[kind].magnitude
+                mag = float(sw.get("magnitude", value if sw["parameter"] == "magnitude" else spec_m.default))
+                mag_si = spec_m.to_si(mag)
                 onset = float(value) if sw["parameter"] == "onset" else None
                 kw = {"Vc": float(value)} if sw["parameter"] == "Vc" else {}
                 s = replace(sc, disturbance=Disturbance(kind, mag_si, onset=onset), seed=sc.seed + j, **kw)
@@ -167,7 +166,7 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
             for sc in p.test:
                 d = sc.disturbance
-                mag = math.degrees(d.magnitude) if d.kind == "actuator" else d.magnitude
+                mag = KINDS[d.kind].magnitude.from_si(d.magnitude)
                 tasks.append(Task(len(tasks), plan, sc.to_dict(), _twin_for(spec, vessel, maneuver), round(mag, 6)))
     return tasks
 
@@ -207,7 +206,7 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     started = started or datetime.now(timezone.utc)
     if magnitude is None:
         d = sc.disturbance
-        magnitude = round(math.degrees(d.magnitude) if d.kind == "actuator" else d.magnitude, 6)
+        magnitude = round(KINDS[d.kind].magnitude.from_si(d.magnitude) if d.kind != "none" else 0.0, 6)
     onset = sc.onset()
     end = onset + sc.disturbance.duration
     records = []

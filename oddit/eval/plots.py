@@ -5,6 +5,8 @@ import pandas as pd
 import plotly.express as px
 import plotly.graph_objects as go
 
+from ..vessels import UNITS
+
 __all__ = ["metric_boxplot", "trajectory_figure", "states_figure", "score_figure", "contribution_figure",
            "trace_overlay", "metric_bars"]
 
@@ -25,9 +27,6 @@ def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitud
 # ---------------------------------------------------------------- live twin
 OOD_FILL = dict(fillcolor="#f28e2b", opacity=0.18, line_width=0)
 ALARM_COLOR = "#d62728"
-UNITS = {"u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s", "phi": "rad",
-         "theta": "rad", "psi": "rad", "x": "m", "y": "m", "z": "m", "delta_r": "rad", "delta_s": "rad",
-         "n": "rpm", "n1": "rpm", "n2": "rpm", "Vc": "m/s", "U": "m/s"}
 
 
 def _ood_span(t: pd.Series, ood: pd.Series) -> tuple[float, float] | None:

@@ -16,15 +16,57 @@ import numpy as np
 from ..errors import ConfigError
 from ..vessels import get_vessel
 
-__all__ = ["Disturbance", "Scenario", "PathSpec", "PATH_DEFAULTS", "generate_waypoints", "valid_disturbances",
-           "DataPlan", "make_plan", "PLANS", "DISTURBANCES", "ZIGZAG_RUDDER_LIMIT"]
-
-DISTURBANCES = ("none", "sensor", "actuator", "current")
+__all__ = ["Disturbance", "DisturbanceKind", "Magnitude", "KINDS", "Scenario", "PathSpec", "PATH_DEFAULTS",
+           "generate_waypoints", "valid_disturbances", "DataPlan", "make_plan", "PLANS", "DISTURBANCES",
+           "ZIGZAG_RUDDER_LIMIT"]
 ZIGZAG_RUDDER_LIMIT = math.radians(35.0)  # normal rudder limit in zigzag scenarios (deviation from MSS) [rad]
 NORMAL_CURRENT = 0.5                      # normal current speed for vessels that see one [m/s]
 SPIKE_CURRENT = 0.65                      # current during an RQ3 spike [m/s]
 DEFAULT_BETA_C = math.radians(30.0)       # current direction of the MSS examples [rad]
 W_PLUS_H = 120.0                          # twin window + horizon: earliest useful onset [s]
+
+
+@dataclass(frozen=True)
+class Magnitude:
+    """How a disturbance's magnitude is entered: its name, the unit a person types (m, deg, m/s),
+    the offered range, default and step in that unit; ``degrees`` = typed in deg, kept in rad."""
+
+    label: str
+    unit: str
+    lo: float
+    hi: float
+    default: float
+    step: float
+    degrees: bool = False
+
+    def to_si(self, value: float) -> float:
+        """Typed value -> the SI value ``Disturbance.magnitude`` holds (rad for an angle)."""
+        return math.radians(value) if self.degrees else float(value)
+
+    def from_si(self, value: float) -> float:
+        """``Disturbance.magnitude`` -> the value in the unit a person reads."""
+        return math.degrees(value) if self.degrees else float(value)
+
+
+@dataclass(frozen=True)
+class DisturbanceKind:
+    """One kind of disturbance: its name, what it is in words, and its magnitude (None for "none")."""
+
+    name: str
+    label: str
+    magnitude: Magnitude | None = None
+
+
+KINDS: dict[str, DisturbanceKind] = {k.name: k for k in (
+    DisturbanceKind("none", "none (normal mission)"),
+    DisturbanceKind("sensor", "sensor noise on the position fixes",
+                    Magnitude("Noise sigma", "m", 0.5, 10.0, 5.0, 0.5)),
+    # the fault drives the rudder past the normal zigzag limit (35 deg) and stays below 90 deg
+    DisturbanceKind("actuator", "actuator fault (rudder stuck hard over)",
+                    Magnitude("Faulty rudder angle", "deg", 36.0, 80.0, 45.0, 1.0, degrees=True)),
+    DisturbanceKind("current", "ocean-current spike", Magnitude("Current during the spike", "m/s", 0.55, 1.5, 0.65, 0.05)),
+)}
+DISTURBANCES = tuple(KINDS)
 
 
 @dataclass(frozen=True)

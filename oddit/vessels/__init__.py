@@ -2,14 +2,14 @@
 from __future__ import annotations
 
 from ..errors import ConfigError
-from .base import Vessel
+from .base import NAMES, UNITS, Vessel
 from .container import CONTAINER
 from .mariner import MARINER
 from .npsauv import NPSAUV
 from .otter import OTTER
 from .remus100 import REMUS100
 
-__all__ = ["Vessel", "VESSELS", "get_vessel"]
+__all__ = ["Vessel", "VESSELS", "get_vessel", "UNITS", "NAMES"]
 
 VESSELS: dict[str, Vessel] = {v.name: v for v in (CONTAINER, MARINER, NPSAUV, OTTER, REMUS100)}
 

@@ -17,12 +17,24 @@ from typing import Any, Callable
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_SIZE"]
+__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_SIZE", "UNITS", "NAMES"]
 
 ENV_VC = 0         # current speed Vc [m/s]
 ENV_BETA_C = 1     # current direction beta_c, the NED direction it flows toward [rad]
 ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag and faults)
 ENV_SIZE = 3
+
+# Every canonical column: its unit (SI, radians; propeller speeds in rpm) and its name in words.
+UNITS = {"t": "s", "x": "m", "y": "m", "z": "m", "u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s",
+         "r": "rad/s", "phi": "rad", "theta": "rad", "psi": "rad", "delta_r": "rad", "delta_s": "rad",
+         "delta_bp": "rad", "delta_bs": "rad", "n": "rpm", "n_left": "rpm", "n_right": "rpm", "Vc": "m/s",
+         "beta_c": "rad", "U": "m/s"}
+NAMES = {"t": "time", "x": "north position", "y": "east position", "z": "depth", "u": "surge speed",
+         "v": "sway speed", "w": "heave speed", "p": "roll rate", "q": "pitch rate", "r": "yaw rate",
+         "phi": "roll angle", "theta": "pitch angle", "psi": "heading", "delta_r": "rudder angle",
+         "delta_s": "stern-plane angle", "delta_bp": "port bow-plane angle", "delta_bs": "starboard bow-plane angle",
+         "n": "propeller speed", "n_left": "left propeller speed", "n_right": "right propeller speed",
+         "Vc": "current speed", "beta_c": "current direction", "U": "speed over ground"}
 
 
 @njit(parallel=True)  # not cached: see oddit.sim.simulate._run_batch
@@ -79,6 +91,12 @@ class Vessel:
         ``outputs(x, u, env, y)`` writes the canonical ``outputs`` of state x.
     x0 : callable
         ``x0(**canonical) -> ndarray (n_states,)``, canonical values to a model state.
+    default_initial : dict
+        Canonical initial values a scenario starts from unless it says otherwise.
+    underwater : bool
+        An AUV: it dives, so its track is drawn in 3-D (north, east, depth).
+    plot_states : tuple of str
+        The states a page shows first for this vessel.
     """
 
     name: str
@@ -98,6 +116,8 @@ class Vessel:
     output_kernel: Any = field(repr=False)
     x0: Callable[..., np.ndarray] = field(repr=False)
     default_initial: dict[str, float] = field(default_factory=dict)
+    underwater: bool = False
+    plot_states: tuple[str, ...] = ("u", "r", "psi")
 
     @property
     def n_states(self) -> int:
@@ -108,6 +128,12 @@ class Vessel:
         """All twin features: states, then controls (and Vc where the vessel sees a current)."""
         extra = ("Vc",) if self.supports_current else ()
         return self.feature_states + self.feature_controls + extra
+
+    @staticmethod
+    def describe(column: str) -> str:
+        """A canonical column in words with its unit, e.g. ``"surge speed u [m/s]"``."""
+        name, unit = NAMES.get(column), UNITS.get(column)
+        return f"{name + ' ' if name else ''}{column}{f' [{unit}]' if unit else ''}"
 
     def env(self, Vc: float = 0.0, beta_c: float = 0.0, delta_max: float | None = None) -> np.ndarray:
         """Environment vector for the kernels [m/s, rad, rad]."""

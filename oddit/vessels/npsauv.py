@@ -373,4 +373,6 @@ NPSAUV = Vessel(
     output_kernel=outputs,
     x0=x0,
     default_initial={"u": 1.0, "z": 20.0, "n": 1000.0},
+    underwater=True,
+    plot_states=("u", "theta", "psi"),
 )

@@ -252,4 +252,6 @@ REMUS100 = Vessel(
     output_kernel=outputs,
     x0=x0,
     default_initial={"u": 1.0, "z": 20.0},
+    underwater=True,
+    plot_states=("u", "theta", "psi"),
 )
