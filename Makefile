@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test bench clean twins
+.PHONY: run test bench clean twins digest
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ bench: $(STAMP)
 	$(PY) bench/reproduce.py --small
 	$(PY) bench/reproduce.py
 	$(PY) bench/app.py --out bench/results/app.json
+
+# Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
+# change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.
+digest: $(STAMP)
+	$(PY) bench/digest.py --out bench/results/digest.new.json --compare bench/results/digest.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache reports/e2e

@@ -1,0 +1,119 @@
+"""Behaviour digest: SHA-256 of simulated CSVs and of every detector's scores for fixed seeds.
+
+    python bench/digest.py --out bench/results/digest.json [--compare OLD.json]
+
+A refactor that must not change behaviour (the same seeds give the same CSVs and scores) is
+checked by running this before and after it and comparing the two files (``--compare`` exits 1
+and names every entry that differs).  It covers every vessel and manoeuvre with each disturbance
+it can have, the CLI's CSV writer, and the shipped twins' scores of all four detectors in both
+future-controls modes with their stored thresholds, and two twins trained with the ``test``
+profile (weights, threshold, loss history).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from oddit.eval.experiments import stored_thresholds  # noqa: E402
+from oddit.sim.scenario import Disturbance, Scenario, make_plan, valid_disturbances  # noqa: E402
+from oddit.sim.simulate import simulate  # noqa: E402
+from oddit.twin import DigitalTwin  # noqa: E402
+from oddit.twin.detectors import DETECTORS, make_detector  # noqa: E402
+from oddit.twin.installed import twins_dir  # noqa: E402
+from oddit.vessels import VESSELS  # noqa: E402
+
+MAGNITUDE = {"sensor": 5.0, "actuator": math.radians(45.0), "current": 0.65}   # SI
+DURATION = {"waypoint": 900.0, "zigzag": 600.0}
+MODES = ("causal", "recorded")
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:20]
+
+
+def _csv(df) -> bytes:
+    buf = io.StringIO()
+    df.to_csv(buf, index=False)
+    return buf.getvalue().encode()
+
+
+def scenarios():
+    """One scenario per vessel, manoeuvre and disturbance kind (onset 300 s), seed 7."""
+    for vessel in sorted(VESSELS):
+        for maneuver in VESSELS[vessel].maneuvers:
+            for kind in valid_disturbances(vessel, maneuver):
+                d = Disturbance(kind, MAGNITUDE.get(kind, 0.0), onset=300.0 if kind != "none" else None)
+                yield f"{vessel}-{maneuver}-{kind}", Scenario(vessel, maneuver, seed=7, duration=DURATION[maneuver],
+                                                              disturbance=d)
+
+
+def fitted_twins():
+    """Two small twins trained from scratch (test profile): a causal zigzag ship, a recorded-mode USV."""
+    zz = simulate(make_plan("rq2", "mariner", seed=0, duration=700.0, zigzag_runs=2).train)
+    yield "mariner-zigzag-causal", DigitalTwin("mariner", "zigzag", profile="test", seed=0).fit(zz)
+    wp = simulate(make_plan("rq1", "otter", seed=0).train[:2])
+    yield "otter-waypoint-recorded", DigitalTwin("otter", "waypoint", profile="test", future_controls="recorded",
+                                                 seed=1).fit(wp)
+
+
+def _fit_digest(twin) -> str:
+    parts = [v.numpy().tobytes() for net in (twin.relinet_, twin.autoencoder_) for v in net.state_dict().values()]
+    parts.append(json.dumps([twin.threshold_, twin.history_, twin.scaler_.to_dict()]).encode())
+    return _sha(b"".join(parts))
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", default=str(ROOT / "bench" / "results" / "digest.json"))
+    p.add_argument("--compare", help="an earlier digest; exit 1 if any entry differs")
+    a = p.parse_args(argv)
+    sims, frames = {}, {}
+    for name, sc in scenarios():
+        df = simulate([sc])
+        df.attrs["vessel"] = sc.vessel
+        sims[name] = _sha(_csv(df))
+        frames[name] = df
+    scores = {}
+    for folder in sorted(twins_dir().iterdir()):
+        if not (folder / "manifest.json").exists():
+            continue
+        twin = DigitalTwin.load(folder)
+        thresholds = stored_thresholds(twin, folder, modes=MODES)
+        for name, df in frames.items():
+            if not name.startswith(f"{twin.vessel}-{twin.maneuver}-"):
+                continue
+            for mode in MODES:
+                for det in DETECTORS:
+                    d = make_detector(det, twin, mode)
+                    d.threshold_ = thresholds[(det, mode)]
+                    s = d.score(df)
+                    scores[f"{folder.name}/{name}/{det}/{mode}"] = _sha(
+                        s[["t", "score", "alarm"]].to_numpy(dtype=float).tobytes())
+                s = twin.score(df, mode=mode, with_forecast=True)
+                scores[f"{folder.name}/{name}/forecast/{mode}"] = _sha(
+                    b"".join(f.astype(float).tobytes() for f in s["forecast"]))
+    fits = {name: _fit_digest(twin) for name, twin in fitted_twins()}
+    report = {"simulate_csv_sha256": sims, "scores_sha256": scores, "fit_sha256": fits}
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1) + "\n")
+    print(f"{len(sims)} simulated missions, {len(scores)} score digests, {len(fits)} fits -> {out}")
+    if a.compare:
+        old = json.loads(Path(a.compare).read_text())
+        diff = [f"{sec}/{k}" for sec in report for k in set(report[sec]) | set(old.get(sec, {}))
+                if report[sec].get(k) != old.get(sec, {}).get(k)]
+        print(f"compared with {a.compare}: {len(diff)} differ" + "".join(f"\n  {d}" for d in sorted(diff)))
+        return 1 if diff else 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
