@@ -78,7 +78,8 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     button(page, "Run").click()
     alarm = page.get_by_text(ALARM_TEXT)
     alarm.first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
-    page.get_by_text(FIRST_ALARM).first.wait_for(timeout=10_000)      # the marker stays once it fired
+    page.get_by_text(FIRST_ALARM).first.wait_for(timeout=RUN_TIMEOUT_MS)   # the marker stays once it fired (a loaded
+    # machine may draw it a few ticks later: a generous limit, never a tight one)
     screenshot(page, "live_alarm")
     t1, _ = clock(page)
     assert t1 > t0, "the clock did not move while running"
