@@ -16,10 +16,13 @@ $(STAMP): pyproject.toml
 
 # MALLOC_ARENA_MAX=2: one malloc arena per script thread made the server's memory swing and creep
 # with several live sessions (bench/app.py); two keep it bounded.
+# `oddit warmup` fills Numba's on-disk cache once (about a minute on a fresh machine, a second after).
 run: $(STAMP)
+	$(VENV)/bin/oddit warmup
 	MALLOC_ARENA_MAX=2 $(VENV)/bin/streamlit run app.py --server.address 127.0.0.1
 
 test: $(STAMP)
+	$(VENV)/bin/oddit warmup
 	$(PY) -m pytest -q
 
 bench: $(STAMP)

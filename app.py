@@ -7,10 +7,11 @@ this file (tests/e2e: ``test_deep_link_on_fresh_server``).
 """
 import streamlit as st
 
-from appkit import ICON, LOGO
+import appkit
 
-st.set_page_config(page_title="ODDIT", page_icon=str(ICON), layout="wide")
-st.logo(str(LOGO), icon_image=str(ICON), size="large")
+st.set_page_config(page_title="ODDIT", page_icon=str(appkit.ICON), layout="wide")
+st.logo(str(appkit.LOGO), icon_image=str(appkit.ICON), size="large")
+appkit.warmup()        # torch and the simulator's kernels load in the background from the first view on
 
 PAGES = [
     st.Page("views/home.py", title="Home", icon=":material/home:", default=True),

@@ -1,19 +1,24 @@
 """Streamlit glue shared by the pages: cached resources (store, twins, thresholds, jobs) and the look.
 
 Everything here is thin: the work happens in the ``oddit`` library, which never imports Streamlit.
+The library's heavy parts (torch, the simulator's kernels, DuckDB) are imported where a resource
+is first needed, so that the app's first view does not wait for them; ``warmup()`` loads them in
+the background meanwhile.
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import streamlit as st
 
-from oddit.eval.experiments import stored_thresholds
-from oddit.app.jobs import Job, JobManager
-from oddit.eval.store import Store, default_path
-from oddit.twin import DigitalTwin
+from oddit.app.warmup import WarmUp
 from oddit.twin.installed import installed_twins, twins_dir
+
+if TYPE_CHECKING:
+    from oddit.app.jobs import Job, JobManager
+    from oddit.eval.store import Store
+    from oddit.twin import DigitalTwin
 
 ROOT = Path(__file__).resolve().parent
 LOGO = ROOT / "assets" / "logo.svg"
@@ -23,25 +28,37 @@ ICON = ROOT / "assets" / "icon.svg"
 @st.cache_resource(show_spinner=False)
 def store(path: str | None = None) -> Store:
     """The app's one read-write connection to the results database (created on first use)."""
+    from oddit.eval.store import Store, default_path
+
     return Store(path or default_path())
 
 
+def _db_path() -> str:
+    from oddit.eval.store import default_path
+
+    return str(default_path())
+
+
 def get_store() -> Store:
-    return store(str(default_path()))
+    return store(_db_path())
 
 
 @st.cache_resource(show_spinner=False)
 def jobs(path: str) -> JobManager:
+    from oddit.app.jobs import JobManager
+
     return JobManager(store(path))
 
 
 def get_jobs() -> JobManager:
-    return jobs(str(default_path()))
+    return jobs(_db_path())
 
 
 @st.cache_resource(show_spinner="Loading the twin…", max_entries=16)
 def load_twin(path: str, mtime: float) -> DigitalTwin:
     """A twin in eval mode, shared read-only by all sessions (reloaded when its manifest changes)."""
+    from oddit.twin import DigitalTwin
+
     return DigitalTwin.load(path)
 
 
@@ -54,12 +71,30 @@ def twin(path: str | Path) -> DigitalTwin:
                    max_entries=32)
 def thresholds(path: str, mode: str, mtime: float) -> dict:
     """Every detector's threshold for this twin and mode (fitted once, kept in the twin's folder)."""
+    from oddit.eval.experiments import stored_thresholds
+
     return stored_thresholds(twin(path), path, modes=(mode,))
 
 
 def twin_thresholds(path: str | Path, mode: str) -> dict:
     p = Path(path)
     return thresholds(str(p), mode, (p / "manifest.json").stat().st_mtime)
+
+
+@st.cache_resource(show_spinner=False)
+def warmup() -> WarmUp:
+    """The server's one background warm-up (torch and every simulator kernel), started on first view."""
+    return WarmUp()
+
+
+def warmup_status() -> None:
+    """A progress bar while the background warm-up runs (nothing once it is done)."""
+    w = warmup()
+    if not w.done:
+        st.progress(w.fraction, text=f"Getting ready in the background: loading {w.current} "
+                                     f"({w.done_steps} of {w.total}); the first start on a machine compiles it")
+    elif w.error:
+        st.caption(f"Warm-up failed ({w.error}); pages will load what they need when they need it.")
 
 
 def twins_for(vessel: str, maneuver: str) -> list[tuple[str, str]]:

@@ -1,4 +1,4 @@
-"""Command-line interface: ``oddit simulate | dataset | train | score | twins | experiment | report | reproduce``.
+"""Command-line interface: ``oddit simulate | dataset | train | score | twins | experiment | report | reproduce | warmup``.
 
 Degrees appear only here (rudder angles, actuator-fault angles); everything
 is converted to SI and radians at this edge.  Bad input exits with code 2
@@ -287,8 +287,21 @@ def write_figures(store, experiment_id: int, folder: Path) -> list[Path]:
     return written
 
 
+def cmd_warmup(a: argparse.Namespace) -> int:
+    from .app.warmup import warm_up
+
+    def show(done: int, total: int, what: str) -> None:
+        if not a.quiet:
+            print(f"[{done}/{total}] {'loading ' + what if done < total else 'ready'}", flush=True)
+
+    seconds = warm_up(show)
+    if not a.quiet:
+        print(f"warm in {seconds:.1f} s: later processes load every kernel from Numba's cache")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    from .vessels import VESSELS
+    from .vessels import VESSEL_NAMES      # names only: no kernels are loaded for --help
 
     p = argparse.ArgumentParser(prog="oddit", description="Digital-twin OOD detection for autonomous vessels.")
     p.add_argument("--version", action="version", version=f"oddit {__version__}")
@@ -296,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("simulate", help="simulate one mission (closed loop, or open loop with --controls)",
                        description="Simulate one mission and write it as CSV or Parquet (SI units, rad, rpm).")
-    s.add_argument("--vessel", required=True, choices=sorted(VESSELS))
+    s.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
     s.add_argument("--maneuver", choices=["waypoint", "zigzag"], help="required unless --controls is given")
     s.add_argument("--rudder", type=float, metavar="DEG", help="zigzag rudder angle delta [deg] (default 20)")
     s.add_argument("--switch", type=float, metavar="DEG", help="zigzag switching heading psi [deg] (default = rudder)")
@@ -316,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("dataset", help="simulate a paper data plan (train and test missions)",
                        description="Write DIR/train.parquet, DIR/test.parquet and DIR/manifest.json.")
     d.add_argument("--plan", required=True, choices=["rq1", "rq2", "rq3"])
-    d.add_argument("--vessel", required=True, choices=sorted(VESSELS))
+    d.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--n-train", type=int, default=20, help="normal training paths (rq1/rq3, default 20)")
     d.add_argument("--n-test", type=int, default=10, help="test paths (rq1/rq3, default 10)")
@@ -325,7 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("train", help="train a digital twin on normal missions",
                        description="Train a twin (ReLiNet + autoencoder) and save it as a folder.")
-    t.add_argument("--vessel", required=True, choices=sorted(VESSELS))
+    t.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
     t.add_argument("--maneuver", required=True, choices=["waypoint", "zigzag"])
     t.add_argument("--plan", choices=["rq1", "rq2", "rq3"], help="simulate this plan's training missions "
                    "(default rq1 for waypoint, rq2 for zigzag)")
@@ -350,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Simulate test missions, score them with the twins and detectors, store runs.")
     e.add_argument("--plan", choices=["rq1", "rq2", "rq3", "rq4", "sweep"])
     e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
-    e.add_argument("--vessel", action="append", choices=sorted(VESSELS), help="repeatable; default all that fit")
+    e.add_argument("--vessel", action="append", choices=VESSEL_NAMES, help="repeatable; default all that fit")
     e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (default all)")
     e.add_argument("--modes", help="comma list of causal,recorded (default causal)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
@@ -389,6 +402,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fit every detector's threshold (causal and recorded) on each twin's training plan and "
                         "keep them beside it (thresholds.json), so the app need not")
     w.set_defaults(func=cmd_twins)
+
+    u = sub.add_parser("warmup", help="compile (first time) or load every simulator kernel and torch once",
+                       description="Compile every simulator kernel into Numba's on-disk cache (the first run on "
+                                   "a machine: about a minute) so that later commands start in about a second.")
+    u.add_argument("--quiet", action="store_true", help="print nothing")
+    u.set_defaults(func=cmd_warmup)
     return p
 
 

@@ -1,6 +1,8 @@
 """Home: what ODDIT is, and where to go."""
 import streamlit as st
 
+import appkit
+
 st.title("ODDIT")
 st.markdown(
     "**Digital-twin out-of-distribution detection for autonomous vessels.**  \n"
@@ -18,3 +20,14 @@ c[2].page_link("views/compare.py", label="Compare runs", icon=":material/compare
 c[3].page_link("views/twins.py", label="Twins", icon=":material/model_training:",
                help="Installed twins, their manifests and forecast quality; train a new one")
 st.caption("Start with *Live twin*: pick a vessel and a disturbance, press Run.")
+
+
+@st.fragment(run_every=None if appkit.warmup().done else 1.0)
+def readiness() -> None:
+    appkit.warmup_status()
+    if appkit.warmup().done and not st.session_state.get("warm_shown"):
+        st.session_state["warm_shown"] = True
+        st.rerun()               # the whole page: stops this fragment's timer
+
+
+readiness()

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from sklearn.metrics import roc_auc_score, roc_curve
 
 from ..errors import DataError
 
@@ -48,6 +47,8 @@ def auroc(y, scores, strict: bool = False) -> float:
     y, s = _check(y, scores)
     if not _two_classes(y, strict, "AUROC"):
         return math.nan
+    from sklearn.metrics import roc_auc_score   # imported here: it costs 0.7 s, and the app starts without it
+
     return float(roc_auc_score(y, s))
 
 
@@ -60,6 +61,8 @@ def tnr_at_tpr(y, scores, tpr: float = 0.95, strict: bool = False) -> float:
     y, s = _check(y, scores)
     if not _two_classes(y, strict, "TNR@TPR"):
         return math.nan
+    from sklearn.metrics import roc_curve
+
     fpr, tp, _ = roc_curve(y, s, drop_intermediate=False)
     d = np.abs(tp - tpr)
     i = int(np.flatnonzero(d == d.min())[0])

@@ -8,6 +8,9 @@ its own scenario, so a batch equals its missions run one by one.
 """
 from __future__ import annotations
 
+import functools
+import types
+
 import numpy as np
 import pandas as pd
 from numba import njit, prange
@@ -16,33 +19,38 @@ from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
 from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
 
-__all__ = ["rk4_step", "simulate", "simulate_open_loop", "H_DEFAULT"]
+__all__ = ["simulate", "simulate_open_loop", "batch_runner", "open_loop_runner", "H_DEFAULT"]
 
 H_DEFAULT = 0.05  # integration step [s]
 KIND_CODES = {"none": 0, "sensor": 1, "actuator": 2, "current": 3}
 
 
-@njit
-def rk4_step(rhs, x, u, env, h, work):
-    """Advance x in place by one classic RK4 step; ``work`` is scratch of shape (5, n)."""
+# The kernels below are templates: each (vessel, manoeuvre) gets its own copy with the vessel's and
+# pilot's kernels bound as globals (``_bind``).  Numba caches a function on disk only if it calls
+# other kernels by global name; a kernel passed as an argument made the runners uncacheable (a
+# second specialisation broke the cache), so every process paid their compilation.
+_rhs = _outputs = _pilot = _rk4 = _mission = None      # bound per vessel by _bind; never called as None
+
+
+def _rk4_step(x, u, env, h, work):
+    """Advance x in place by one classic RK4 step of ``_rhs``; ``work`` is scratch of shape (5, n)."""
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
     n = x.size
-    rhs(x, u, env, k1)
+    _rhs(x, u, env, k1)
     for i in range(n):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    rhs(xt, u, env, k2)
+    _rhs(xt, u, env, k2)
     for i in range(n):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    rhs(xt, u, env, k3)
+    _rhs(xt, u, env, k3)
     for i in range(n):
         xt[i] = x[i] + h * k3[i]
-    rhs(xt, u, env, k4)
+    _rhs(xt, u, env, k4)
     for i in range(n):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit
-def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
+def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
                  kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, rec):
     """One closed-loop mission; returns the number of rows written to ``rec``.
 
@@ -62,7 +70,7 @@ def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec
         active = (t >= t_on) and (t < t_off)
         env_k[ENV_VC] = magnitude if (active and kind == 3) else vc_normal
         env_k[ENV_DELTA_MAX] = dmax_normal
-        outk(x, u, env_k, y)
+        _outputs(x, u, env_k, y)
         pm[0] = y[0]
         pm[1] = y[1]
         pm[2] = y[2] if has_z else 0.0
@@ -71,14 +79,14 @@ def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec
             pm[0] += noise[j, 0]
             pm[1] += noise[j, 1]
             pm[2] += noise[j, 2]
-        pilot(t, y, pm, cs, cp, wps, n_wp, h, u)
+        _pilot(t, y, pm, cs, cp, wps, n_wp, h, u)
         if active and kind == 2:
             # actuator fault: the rudder goes hard over past the normal limit, sign of the command
             s = 1.0 if u[0] >= 0.0 else -1.0
             u[0] = s * magnitude
             env_k[ENV_DELTA_MAX] = magnitude
         if k % rec_every == 0:
-            outk(x, u, env_k, y)
+            _outputs(x, u, env_k, y)
             row = rec[n_rec]
             row[0] = t
             for i in range(n_out):
@@ -95,19 +103,44 @@ def _run_mission(rhs, outk, pilot, x, u, env, cs, cp, wps, n_wp, h, n_steps, rec
                 break
         if cs[1] > 0.5:
             stop_at_next_record = True
-        rk4_step(rhs, x, u, env_k, h, work)
+        _rk4(x, u, env_k, h, work)
     return n_rec
 
 
-@njit(parallel=True)  # not cached: Numba's cache breaks on several function-typed specialisations
-def _run_batch(rhs, outk, pilot, X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
+def _run_batch(X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
                KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, REC):
+    """Missions in parallel (one ``_mission`` each); the number of rows each wrote."""
     n_rec = np.zeros(X.shape[0], dtype=np.int64)
     for i in prange(X.shape[0]):
-        n_rec[i] = _run_mission(rhs, outk, pilot, X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
+        n_rec[i] = _mission(X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
                                 N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
                                 noise_rate, has_current, has_z, REC[i])
     return n_rec
+
+
+def _bind(template, name: str, **kernels):
+    """A copy of the template function under ``name`` whose globals also hold ``kernels``."""
+    scope = {**template.__globals__, **kernels}
+    fn = types.FunctionType(template.__code__, scope, name, template.__defaults__, template.__closure__)
+    fn.__qualname__, fn.__module__, fn.__doc__ = name, template.__module__, template.__doc__
+    return fn
+
+
+@functools.cache
+def _rk4_for(vessel: str):
+    """RK4 of this vessel's physics, compiled once and cached on disk."""
+    return njit(cache=True)(_bind(_rk4_step, f"_rk4_{vessel}", _rhs=get_vessel(vessel).rhs_kernel))
+
+
+@functools.cache
+def batch_runner(vessel: str, maneuver: str):
+    """The compiled closed-loop batch runner of one (vessel, manoeuvre), cached on disk by Numba."""
+    from .pilots import get_pilot
+
+    v, pilot, tag = get_vessel(vessel), get_pilot(vessel, maneuver), f"{vessel}_{maneuver}"
+    mission = njit(cache=True)(_bind(_run_mission, f"_mission_{tag}", _outputs=v.output_kernel,
+                                     _pilot=pilot.kernel, _rk4=_rk4_for(vessel)))
+    return njit(parallel=True, cache=True)(_bind(_run_batch, f"_batch_{tag}", _mission=mission))
 
 
 def _group_arrays(scenarios, h: float, record_every: float):
@@ -163,7 +196,7 @@ def _group_arrays(scenarios, h: float, record_every: float):
     n_rec = int(N_STEPS.max() // rec_every) + 2
     columns = ["t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ()), "ood", "wp"]
     REC = np.zeros((n, n_rec, len(columns)))
-    args = (v.rhs_kernel, v.output_kernel, pilot.kernel, X, U, ENV, CS, CP, WPS,
+    args = (X, U, ENV, CS, CP, WPS,
             np.asarray(n_wp, dtype=np.int64), h, N_STEPS, rec_every, KIND, T_ON, T_OFF, MAG, NOISE,
             noise_rate, v.supports_current, "z" in v.outputs, REC)
     return args, columns
@@ -204,7 +237,7 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     frames = [None] * len(scenarios)
     for idx in groups.values():
         args, columns = _group_arrays([scenarios[i] for i in idx], h, record_every)
-        n_rec = _run_batch(*args)
+        n_rec = batch_runner(scenarios[idx[0]].vessel, scenarios[idx[0]].maneuver)(*args)
         REC = args[-1]
         for j, i in enumerate(idx):
             df = pd.DataFrame(REC[j, :n_rec[j]], columns=columns)
@@ -220,8 +253,8 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     return out
 
 
-@njit
-def _open_loop(rhs, outk, x, env, T_CMD, CMD, h, n_steps, rec_every, rec):
+def _open_loop(x, env, T_CMD, CMD, h, n_steps, rec_every, rec):
+    """Commands held between their times (zero-order hold); the number of rows written."""
     y = np.zeros(rec.shape[1] - 1)
     work = np.zeros((5, x.size))
     u = CMD[0].copy()
@@ -234,12 +267,19 @@ def _open_loop(rhs, outk, x, env, T_CMD, CMD, h, n_steps, rec_every, rec):
         for i in range(u.size):
             u[i] = CMD[j, i]
         if k % rec_every == 0:
-            outk(x, u, env, y)
+            _outputs(x, u, env, y)
             rec[n_rec, 0] = t
             rec[n_rec, 1:] = y
             n_rec += 1
-        rk4_step(rhs, x, u, env, h, work)
+        _rk4(x, u, env, h, work)
     return n_rec
+
+
+@functools.cache
+def open_loop_runner(vessel: str):
+    """The compiled open-loop runner of one vessel, cached on disk by Numba."""
+    v = get_vessel(vessel)
+    return njit(cache=True)(_bind(_open_loop, f"_open_loop_{vessel}", _outputs=v.output_kernel, _rk4=_rk4_for(vessel)))
 
 
 def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str, float] | None = None,
@@ -282,7 +322,7 @@ def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str
     rec = np.zeros((n_steps // rec_every + 1, 1 + len(v.outputs)))
     x = v.x0(**init)
     env = v.env(Vc, beta_c, delta_max)
-    n_rec = _open_loop(v.rhs_kernel, v.output_kernel, x, env, data["t"].to_numpy(), CMD, h, n_steps, rec_every, rec)
+    n_rec = open_loop_runner(v.name)(x, env, data["t"].to_numpy(), CMD, h, n_steps, rec_every, rec)
     df = pd.DataFrame(rec[:n_rec], columns=["t", *v.outputs])
     if v.supports_current:
         df["Vc"] = Vc

@@ -9,12 +9,15 @@ Every detector's ``threshold_`` is mean + 3 std of its scores on the (normal) tr
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pandas as pd
-import torch
 
 from ..errors import ConfigError, NotFittedError
-from .twin import DigitalTwin, Forecasts
+
+if TYPE_CHECKING:          # torch is loaded with the twin, not with the names of the detectors
+    from .twin import DigitalTwin, Forecasts
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "DETECTORS", "make_detector"]
 
@@ -134,15 +137,17 @@ class ReactiveDetector(BaseDetector):
 
     name = "reactive"
 
-    @torch.no_grad()
     def _scores(self, missions, forecasts):  # forecasts unused: it reacts to the measured present
+        import torch
+
         out = []
         W = self.twin.window
         for m, g, Y, U in self.twin._arrays(self.twin._validate(missions)):
             if len(Y) < W:
                 continue
             z = torch.from_numpy(np.c_[Y, U])
-            err = torch.linalg.vector_norm(z - self.twin.autoencoder_(z), dim=-1).numpy()
+            with torch.no_grad():
+                err = torch.linalg.vector_norm(z - self.twin.autoencoder_(z), dim=-1).numpy()
             idx = np.arange(W - 1, len(Y))
             out.append(_frame(m, g, idx, err[idx]))
         return pd.concat(out, ignore_index=True)

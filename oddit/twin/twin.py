@@ -23,7 +23,7 @@ import torch
 
 from .. import __version__
 from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
-from ..vessels import VESSELS, get_vessel
+from ..vessels import UNITS, get_vessel
 from .autoencoder import Autoencoder, reconstruction_error
 from .fitting import TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
@@ -101,8 +101,8 @@ class DigitalTwin:
         if missing:
             raise TwinMismatchError(f"data lacks column(s) {', '.join(missing)} that the {self.vessel} twin needs "
                                     f"(features: {', '.join(self.features)})")
-        canonical = {c for vv in VESSELS.values() for c in vv.outputs} | {"Vc"}
-        extra = sorted((canonical & set(missions.columns)) - set(v.outputs) - {"Vc", "beta_c"})
+        # a canonical vessel column this vessel does not report (UNITS names every canonical column)
+        extra = sorted((set(UNITS) & set(missions.columns)) - set(v.outputs) - {"t", "U", "Vc", "beta_c"})
         if extra:
             raise TwinMismatchError(f"data has column(s) {', '.join(extra)} that a {self.vessel} does not have; "
                                     f"is it another vessel's? ({self.vessel} columns: {', '.join(v.outputs)})")

@@ -17,27 +17,17 @@ from typing import Any, Callable
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_SIZE", "UNITS", "NAMES"]
+from .columns import NAMES, UNITS
+
+__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_SIZE"]
 
 ENV_VC = 0         # current speed Vc [m/s]
 ENV_BETA_C = 1     # current direction beta_c, the NED direction it flows toward [rad]
 ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag and faults)
 ENV_SIZE = 3
 
-# Every canonical column: its unit (SI, radians; propeller speeds in rpm) and its name in words.
-UNITS = {"t": "s", "x": "m", "y": "m", "z": "m", "u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s",
-         "r": "rad/s", "phi": "rad", "theta": "rad", "psi": "rad", "delta_r": "rad", "delta_s": "rad",
-         "delta_bp": "rad", "delta_bs": "rad", "n": "rpm", "n_left": "rpm", "n_right": "rpm", "Vc": "m/s",
-         "beta_c": "rad", "U": "m/s"}
-NAMES = {"t": "time", "x": "north position", "y": "east position", "z": "depth", "u": "surge speed",
-         "v": "sway speed", "w": "heave speed", "p": "roll rate", "q": "pitch rate", "r": "yaw rate",
-         "phi": "roll angle", "theta": "pitch angle", "psi": "heading", "delta_r": "rudder angle",
-         "delta_s": "stern-plane angle", "delta_bp": "port bow-plane angle", "delta_bs": "starboard bow-plane angle",
-         "n": "propeller speed", "n_left": "left propeller speed", "n_right": "right propeller speed",
-         "Vc": "current speed", "beta_c": "current direction", "U": "speed over ground"}
 
-
-@njit(parallel=True)  # not cached: see oddit.sim.simulate._run_batch
+@njit(parallel=True)  # not cached (a kernel argument); only Vessel.rhs uses it, missions use oddit.sim.simulate
 def _batch_rhs(kernel, X, U, E):
     out = np.empty_like(X)
     for i in prange(X.shape[0]):

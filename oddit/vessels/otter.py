@@ -109,7 +109,7 @@ def _constant_matrices():
 
 
 M_TOTAL, R_G, I_G, M_MAT, MINV, MA_DIAG, G_MAT, GINV_TRIM, D_DIAG, DRAFT = _constant_matrices()
-CD_2D = hoerner(B_PONT, DRAFT)                             # Hoerner cross-flow Cd, 1.004 [-]
+CD_2D = hoerner.py_func(B_PONT, DRAFT)                           # Hoerner cross-flow Cd, 1.004 [-]
 W_PAYLOAD = M_PAYLOAD * G_ACC                              # payload weight [N]
 
 

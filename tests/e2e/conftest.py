@@ -107,7 +107,7 @@ class Server:
 
 
 def start_server(workdir: Path, *, app: str = "app.py", extra_env: dict | None = None,
-                 timeout_s: float = SERVER_START_TIMEOUT_S) -> Server:
+                 timeout_s: float = SERVER_START_TIMEOUT_S, poll_s: float = 0.5) -> Server:
     """Start ``streamlit run app.py`` from the repo root on a free loopback port with its own DB.
 
     ``workdir`` receives the DuckDB file (``oddit.duckdb``) and the server's log.  Returns once
@@ -141,7 +141,7 @@ def start_server(workdir: Path, *, app: str = "app.py", extra_env: dict | None =
                     return server
         except OSError as e:
             last = e
-        time.sleep(0.5)
+        time.sleep(poll_s)
     stop_server(server)
     raise RuntimeError(f"streamlit not healthy after {timeout_s:.0f} s ({last}):\n{server.log_tail()}")
 

@@ -165,3 +165,15 @@ def test_remus_coriolis_closed_form_equals_matrix_form():
         for i, j in ((4, 2), (4, 0), (5, 0), (5, 1)):
             CA[i, j] = CA[j, i] = 0.0
         np.testing.assert_allclose(rm._coriolis(nu, nu_r), (H.T @ crb_cg @ H + CA) @ nu_r, rtol=1e-12, atol=1e-12)
+
+
+def test_every_column_has_a_unit_and_a_name():
+    from oddit.vessels import NAMES, UNITS, VESSEL_NAMES, VESSELS
+
+    assert tuple(sorted(VESSELS)) == VESSEL_NAMES           # the light name list is the registry's
+    for v in VESSELS.values():
+        for c in (*v.outputs, *v.features):
+            assert c in UNITS and c in NAMES, f"{v.name}: column {c!r} has no unit or name"
+        assert set(v.plot_states) <= set(v.feature_states)
+    assert {n for n, v in VESSELS.items() if v.underwater} == {"remus100", "npsauv"}
+    assert VESSELS["otter"].describe("psi") == "heading psi [rad]"

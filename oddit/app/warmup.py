@@ -1,0 +1,86 @@
+"""Warm-up: load (or, on a fresh machine, compile) every simulator kernel and torch once, in the
+background, so that the first Live twin a person opens does not wait for Numba's compiler.
+
+``warm_up(progress)`` runs the steps in this process; ``WarmUp`` runs them in a thread and says
+how far it got (the dashboard shows that).  ``oddit warmup`` and ``make run``/``make test`` call
+``warm_up`` so that later processes load every kernel from Numba's on-disk cache.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Callable
+
+__all__ = ["STEPS", "warm_up", "WarmUp"]
+
+
+def _pairs() -> list[tuple[str, str]]:
+    from ..vessels import VESSEL_NAMES, get_vessel
+
+    return [(v, m) for v in VESSEL_NAMES for m in get_vessel(v).maneuvers]
+
+
+def _simulator(vessel: str, maneuver: str) -> None:
+    from ..sim.scenario import Scenario
+    from ..sim.simulate import simulate
+
+    simulate([Scenario(vessel, maneuver, duration=5.0)])      # loads or compiles the batch runner
+
+
+def _torch() -> None:
+    import torch  # noqa: F401 - the import is the work (about a second)
+
+
+def _steps() -> list[tuple[str, Callable[[], None]]]:
+    return [("the twin's neural networks (torch)", _torch)] + [
+        (f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
+
+
+STEPS = 8   # one torch import + seven (vessel, manoeuvre) simulators
+
+
+def warm_up(progress: Callable[[int, int, str], None] | None = None) -> float:
+    """Run every step; ``progress(done, total, what)`` before each.  Returns the wall seconds."""
+    t0 = time.perf_counter()
+    steps = _steps()
+    for i, (what, step) in enumerate(steps):
+        if progress:
+            progress(i, len(steps), what)
+        step()
+    if progress:
+        progress(len(steps), len(steps), "done")
+    return time.perf_counter() - t0
+
+
+class WarmUp:
+    """``warm_up`` in a daemon thread: ``done``, ``fraction``, ``current`` (what it is doing), ``error``."""
+
+    def __init__(self) -> None:
+        self.done_steps, self.total, self.current = 0, STEPS, "starting"
+        self.error: str | None = None
+        self.seconds: float | None = None
+        self._finished = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="oddit-warmup", daemon=True)
+        self._thread.start()
+
+    def _progress(self, done: int, total: int, what: str) -> None:
+        self.done_steps, self.total, self.current = done, total, what
+
+    def _run(self) -> None:
+        try:
+            self.seconds = warm_up(self._progress)
+        except Exception as e:  # noqa: BLE001 - shown on the page; the pages then compile on demand
+            self.error = f"{type(e).__name__}: {e}"
+        finally:
+            self._finished.set()
+
+    @property
+    def done(self) -> bool:
+        return self._finished.is_set()
+
+    @property
+    def fraction(self) -> float:
+        return 1.0 if self.done else self.done_steps / max(self.total, 1)
+
+    def wait(self, timeout: float | None = None) -> bool:
+        return self._finished.wait(timeout)

@@ -1,0 +1,57 @@
+"""Fast start: light imports for help and argument errors, and simulator kernels that later
+processes load from Numba's on-disk cache instead of compiling (counted, not timed)."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("numba", "torch", "pandas", "duckdb")
+
+
+def _modules_after(code: str, env=None) -> dict:
+    """Run ``code`` in a fresh interpreter; which heavy modules it imported (and its exit code)."""
+    probe = (f"import sys, json\ncode = 0\ntry:\n" + "".join(f"    {line}\n" for line in code.splitlines())
+             + "except SystemExit as e:\n    code = e.code\n"
+             f"print(json.dumps({{'heavy': [m for m in {HEAVY!r} if m in sys.modules], 'code': code}}))")
+    r = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, **(env or {})})
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["simulate", "--help"], ["score", "--help"],
+                                  ["simulate", "--vessel", "oter", "--out", "x.csv"], ["nonsense"]])
+def test_help_and_argument_errors_import_nothing_heavy(argv):
+    got = _modules_after(f"from oddit.cli import main\nmain({argv!r})")
+    assert got["code"] in (0, 2) and got["heavy"] == []
+
+
+def test_simulate_never_imports_torch_or_duckdb(tmp_path):
+    got = _modules_after(f"from oddit.cli import main\nmain(['simulate', '--vessel', 'otter', '--maneuver', "
+                         f"'waypoint', '--duration', '30', '--out', {str(tmp_path / 'o.csv')!r}])")
+    assert got["code"] == 0 and "torch" not in got["heavy"] and "duckdb" not in got["heavy"]
+    assert (tmp_path / "o.csv").exists()
+
+
+def test_the_app_shell_imports_no_torch():
+    got = _modules_after("import appkit\nfrom oddit.twin.detectors import DETECTORS\nfrom oddit.vessels import UNITS")
+    assert "torch" not in got["heavy"] and "duckdb" not in got["heavy"]
+
+
+def test_a_second_process_loads_the_runner_from_the_cache(tmp_path):
+    code = ("from oddit.sim.simulate import simulate, batch_runner\n"
+            "from oddit.sim.scenario import Scenario\n"
+            "simulate([Scenario('mariner', 'zigzag', duration=20.0)])\n"
+            "s = batch_runner('mariner', 'zigzag').stats\n"
+            "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    runs = [subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=900,
+                           env=env) for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), runs[0].stderr + runs[1].stderr
+    (hits1, miss1), (hits2, miss2) = (map(int, r.stdout.split()[-2:]) for r in runs)
+    assert miss1 == 1 and hits1 == 0          # the first process compiles it ...
+    assert hits2 == 1 and miss2 == 0          # ... and the second loads it
