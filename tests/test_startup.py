@@ -14,7 +14,7 @@ HEAVY = ("numba", "torch", "pandas", "duckdb")
 
 def _modules_after(code: str, env=None) -> dict:
     """Run ``code`` in a fresh interpreter; which heavy modules it imported (and its exit code)."""
-    probe = (f"import sys, json\ncode = 0\ntry:\n" + "".join(f"    {line}\n" for line in code.splitlines())
+    probe = ("import sys, json\ncode = 0\ntry:\n" + "".join(f"    {line}\n" for line in code.splitlines())
              + "except SystemExit as e:\n    code = e.code\n"
              f"print(json.dumps({{'heavy': [m for m in {HEAVY!r} if m in sys.modules], 'code': code}}))")
     r = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=600,

@@ -9,7 +9,9 @@ its own scenario, so a batch equals its missions run one by one.
 from __future__ import annotations
 
 import functools
+import hashlib
 import types
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -127,9 +129,19 @@ def _bind(template, name: str, **kernels):
 
 
 @functools.cache
+def _sources_tag() -> str:
+    """A digest of the simulator's and vessels' sources, part of every bound runner's name: Numba
+    checks only the file a cached function is written in, so without it an edited vessel or pilot
+    would still run the old compiled physics inside a runner cached earlier."""
+    root = Path(__file__).resolve().parents[1]
+    files = sorted([*(root / "sim").glob("*.py"), *(root / "vessels").glob("*.py")])
+    return hashlib.sha256(b"".join(f.read_bytes() for f in files)).hexdigest()[:10]
+
+
+@functools.cache
 def _rk4_for(vessel: str):
     """RK4 of this vessel's physics, compiled once and cached on disk."""
-    return njit(cache=True)(_bind(_rk4_step, f"_rk4_{vessel}", _rhs=get_vessel(vessel).rhs_kernel))
+    return njit(cache=True)(_bind(_rk4_step, f"_rk4_{vessel}_{_sources_tag()}", _rhs=get_vessel(vessel).rhs_kernel))
 
 
 @functools.cache
@@ -137,7 +149,7 @@ def batch_runner(vessel: str, maneuver: str):
     """The compiled closed-loop batch runner of one (vessel, manoeuvre), cached on disk by Numba."""
     from .pilots import get_pilot
 
-    v, pilot, tag = get_vessel(vessel), get_pilot(vessel, maneuver), f"{vessel}_{maneuver}"
+    v, pilot, tag = get_vessel(vessel), get_pilot(vessel, maneuver), f"{vessel}_{maneuver}_{_sources_tag()}"
     mission = njit(cache=True)(_bind(_run_mission, f"_mission_{tag}", _outputs=v.output_kernel,
                                      _pilot=pilot.kernel, _rk4=_rk4_for(vessel)))
     return njit(parallel=True, cache=True)(_bind(_run_batch, f"_batch_{tag}", _mission=mission))
@@ -279,7 +291,8 @@ def _open_loop(x, env, T_CMD, CMD, h, n_steps, rec_every, rec):
 def open_loop_runner(vessel: str):
     """The compiled open-loop runner of one vessel, cached on disk by Numba."""
     v = get_vessel(vessel)
-    return njit(cache=True)(_bind(_open_loop, f"_open_loop_{vessel}", _outputs=v.output_kernel, _rk4=_rk4_for(vessel)))
+    return njit(cache=True)(_bind(_open_loop, f"_open_loop_{vessel}_{_sources_tag()}", _outputs=v.output_kernel,
+                                  _rk4=_rk4_for(vessel)))
 
 
 def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str, float] | None = None,
