@@ -83,8 +83,9 @@ def twin_thresholds(path: str | Path, mode: str) -> dict:
 
 @st.cache_resource(show_spinner=False)
 def warmup() -> WarmUp:
-    """The server's one background warm-up (torch and every simulator kernel), started on first view."""
-    return WarmUp()
+    """The server's one background warm-up (torch and every simulator kernel), started 3 s after the
+    first view began, so that it does not slow that view."""
+    return WarmUp(delay_s=3.0)
 
 
 def warmup_status() -> None:

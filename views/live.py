@@ -15,9 +15,9 @@ import streamlit as st
 import appkit
 from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
-from oddit.app.live import LiveSession
 from oddit.eval.plots import contribution_figure, score_figure, states_figure, trajectory_figure
 from oddit.sim.scenario import KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
+from oddit.sim.simulate import simulate
 from oddit.vessels import VESSELS
 
 TICK = 0.5                      # wall seconds between updates while running
@@ -85,6 +85,10 @@ with st.sidebar:
                              help="simulated seconds per wall second; max = as fast as this machine goes")
 
 # ---------------------------------------------------------------- the session
+st.title("Live twin")
+st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
+           + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
+           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls")
 mag_si = mag.to_si(magnitude) if mag is not None else 0.0
 try:
     scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
@@ -101,12 +105,20 @@ key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode)
 if ss.get("live_key") != key:
     try:
         with st.spinner("Simulating the mission…"):
-            ss.live = LiveSession(scenario, appkit.twin(twin_path), mode, twin_path=twin_path)
+            mission = simulate([scenario])
+        preview = st.empty()      # the track at once; the twin (torch, its weights) loads meanwhile
+        preview.plotly_chart(trajectory_figure(mission, 0, scenario.waypoints, v.underwater and "z" in mission),
+                             key="fig_preview")
+        with st.spinner("Loading the twin…"):
+            from oddit.app.live import LiveSession
+
+            ss.live = LiveSession(scenario, appkit.twin(twin_path), mode, twin_path=twin_path, mission=mission)
+        preview.empty()
     except OdditError as e:
         st.error(str(e))
         st.stop()
     ss.live_key, ss.running, ss.saved, ss.result = key, False, None, None
-L: LiveSession = ss.live
+L = ss.live                     # an oddit.app.live.LiveSession
 
 
 def advance(steps: int) -> None:
@@ -130,10 +142,6 @@ def reset():
     ss.running, ss.saved, ss.result = False, None, None
 
 
-st.title("Live twin")
-st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
-           + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
-           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls")
 b = st.columns([1, 1, 1, 1, 1, 3])
 b[0].button("Run", on_click=run, type="primary", disabled=ss.get("running", False), width="stretch")
 b[1].button("Pause", on_click=pause, disabled=not ss.get("running", False), width="stretch")

@@ -48,7 +48,10 @@ class LiveSession:
 
     PRESENT_ONLY = ("forecast", "contrib", "step_errors")     # kept for the latest scored chunk only (memory)
 
-    def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = ""):
+    def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
+                 mission: pd.DataFrame | None = None):
+        """``mission``: ``simulate([scenario])`` if the caller has it already (the page draws its track
+        while the twin loads); otherwise it is simulated here."""
         if twin.vessel != scenario.vessel:
             raise TwinMismatchError(f"the twin is for vessel {twin.vessel!r} but the scenario is for "
                                     f"{scenario.vessel!r}; pick a {scenario.vessel} twin")
@@ -56,7 +59,7 @@ class LiveSession:
             raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
                                     f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
-        self.mission = simulate([scenario]).reset_index(drop=True)
+        self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
         self.mission.attrs["vessel"] = scenario.vessel
         self.onset = scenario.onset()
         self.end = self.onset + scenario.disturbance.duration

@@ -53,9 +53,13 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None) -> float:
 
 
 class WarmUp:
-    """``warm_up`` in a daemon thread: ``done``, ``fraction``, ``current`` (what it is doing), ``error``."""
+    """``warm_up`` in a daemon thread: ``done``, ``fraction``, ``current`` (what it is doing), ``error``.
 
-    def __init__(self) -> None:
+    ``delay_s``: seconds to wait first, so that the page a person opened (which loads what it needs
+    itself) is not slowed by a warm-up competing for the interpreter."""
+
+    def __init__(self, delay_s: float = 0.0) -> None:
+        self.delay_s = delay_s
         self.done_steps, self.total, self.current = 0, STEPS, "starting"
         self.error: str | None = None
         self.seconds: float | None = None
@@ -68,6 +72,7 @@ class WarmUp:
 
     def _run(self) -> None:
         try:
+            time.sleep(self.delay_s)
             self.seconds = warm_up(self._progress)
         except Exception as e:  # noqa: BLE001 - shown on the page; the pages then compile on demand
             self.error = f"{type(e).__name__}: {e}"

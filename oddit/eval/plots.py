@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import pandas as pd
-import plotly.express as px
+import plotly.colors
 import plotly.graph_objects as go
 
 from ..vessels import UNITS
@@ -17,6 +17,8 @@ def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitud
     df = runs.dropna(subset=[metric]).copy()
     if metric in ("auroc", "tnr_at_tpr95"):
         df[metric] = 100 * df[metric]
+    import plotly.express as px   # here, not at import: it costs 0.4 s that the Live twin does not need
+
     fig = px.box(df, x=x, y=metric, color=color, points="all",
                  title=title or f"{metric} per test mission", labels={metric: metric + (" [%]" if metric in
                                                                                        ("auroc", "tnr_at_tpr95") else "")})
@@ -140,7 +142,7 @@ def trace_overlay(traces: dict[str, pd.DataFrame], onsets: dict[str, float], nor
     threshold when ``normalise`` (1 = threshold), alarms as markers."""
     fig = go.Figure()
     for i, (label, tr) in enumerate(traces.items()):
-        color = px.colors.qualitative.Plotly[i % 10]
+        color = plotly.colors.qualitative.Plotly[i % 10]
         x = tr["t"] - (onsets.get(label) if onsets.get(label) is not None and pd.notna(onsets.get(label)) else 0.0)
         y = tr["score"] / tr["threshold"] if normalise else tr["score"]
         fig.add_trace(go.Scattergl(x=x, y=y, mode="lines", line=dict(color=color), name=label, legendgroup=label))
@@ -159,6 +161,8 @@ def metric_bars(df: pd.DataFrame, metric: str, x: str = "vessel", color: str = "
                 title: str | None = None) -> go.Figure:
     """Mean of a per-run metric by group (lead time, false alarms per hour ...)."""
     g = df.dropna(subset=[metric]).groupby([x, color], as_index=False)[metric].mean()
+    import plotly.express as px
+
     fig = px.bar(g, x=x, y=metric, color=color, barmode="group", title=title or f"mean {metric}")
     fig.update_layout(height=350)
     return fig
