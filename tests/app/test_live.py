@@ -1,6 +1,7 @@
 """LiveSession (the Live twin page's library side) against batch scoring, on a shipped twin."""
 import numpy as np
 import pytest
+from sklearn.metrics import roc_auc_score
 
 from oddit.twin.detectors import make_detector
 from oddit.errors import TwinMismatchError
@@ -70,10 +71,19 @@ def test_result_matches_experiment_metrics(twin):
     assert oddit.trace is not None and oddit.trace["t"].max() == 449.0          # only what was revealed
     assert oddit.metrics["n_rows"] == len(live.scores)
     assert oddit.experiment_id is None and oddit.twin == "data/twins/otter-waypoint"
+    # expectations computed here from the scores themselves, not by the code under test
+    s = live.scores
+    first_o = s.loc[(s.t >= live.onset) & (s.alarm == 1), "t"].min()
+    react = make_detector("reactive", twin, "causal")
+    react.threshold_ = thresholds[("reactive", "causal")]
+    rs = react.score(live.revealed)
+    first_r = rs.loc[(rs.t >= live.onset) & (rs.alarm == 1), "t"].min()
     ev_o, ev_r = oddit.events[0], reactive.events[0]
-    if ev_o["detected"] and ev_r["detected"]:
-        assert oddit.metrics["lead"] == pytest.approx(ev_r["first_alarm"] - ev_o["first_alarm"])
-    assert np.isfinite(oddit.metrics["false_alarms_per_hour"]) and 0 <= oddit.metrics["auroc"] <= 1
+    assert ev_o["detected"] and ev_r["detected"]                 # a 1 m/s current spike: both see it
+    assert (ev_o["first_alarm"], ev_r["first_alarm"]) == (first_o, first_r)
+    assert oddit.metrics["lead"] == first_r - first_o and oddit.metrics["delay"] == first_o - live.onset
+    assert oddit.metrics["auroc"] == pytest.approx(roc_auc_score(s["ood"], s["score"]))
+    assert np.isfinite(oddit.metrics["false_alarms_per_hour"])
 
 
 def test_twin_that_does_not_fit_the_scenario(twin):

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from sklearn.metrics import roc_auc_score, roc_curve
+from sklearn.metrics import roc_auc_score
 
 from oddit.eval import metrics as M
 from oddit.errors import DataError
@@ -24,12 +24,16 @@ def test_auroc_perfect_inverted_constant():
 
 
 def test_tnr_at_tpr95():
-    rng = np.random.default_rng(1)
-    y = rng.integers(0, 2, 400)
-    s = rng.normal(size=400) + 2 * y
-    fpr, tpr, _ = roc_curve(y, s, drop_intermediate=False)
-    i = np.argmin(np.abs(tpr - 0.95))
-    assert M.tnr_at_tpr(y, s) == pytest.approx(1 - fpr[i])
+    # by hand: 20 positives (1 at 0.5, 19 at 0.9), 20 negatives (16 at 0.1, 4 at 0.95). The ROC point
+    # at threshold 0.9 has TPR 19/20 = 0.95 exactly and FPR 4/20, so TNR@TPR95 = 0.8.
+    y = [1] * 20 + [0] * 20
+    s = [0.5] + [0.9] * 19 + [0.1] * 16 + [0.95] * 4
+    assert M.tnr_at_tpr(y, s) == pytest.approx(0.8)
+    # ties: at tpr = 0.5 the points (TPR 0.25, FPR 0.25), (0.25, 0.5) and (0.75, 0.5) are all 0.25 away;
+    # the rule takes the lowest FPR, so TNR = 0.75 (another tie-break would give 0.5)
+    y = [1, 1, 1, 1, 0, 0, 0, 0]
+    s = [0.9, 0.6, 0.6, 0.3, 0.95, 0.7, 0.1, 0.1]
+    assert M.tnr_at_tpr(y, s, tpr=0.5) == pytest.approx(0.75)
     assert M.tnr_at_tpr([0, 0, 1, 1], [0.1, 0.2, 0.8, 0.9]) == 1.0
     assert M.tnr_at_tpr([0, 0, 1, 1], [0.9, 0.8, 0.2, 0.1]) == 0.0
 

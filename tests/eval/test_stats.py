@@ -1,5 +1,4 @@
 """Statistics against known values (scipy, scikit-posthocs and hand computations)."""
-import math
 
 import pytest
 from scipy import stats as sps
@@ -45,7 +44,9 @@ def test_spearman_chi_square_cohens_h():
     ref = sps.chi2_contingency([[90, 10], [70, 30]])
     assert chi2 == pytest.approx(ref[0]) and p == pytest.approx(ref[1])
     assert S.chi_square_decisions(100, 100, 100, 100) == (0.0, 1.0)
-    assert S.cohens_h(0.9, 0.7) == pytest.approx(2 * math.asin(math.sqrt(0.9)) - 2 * math.asin(math.sqrt(0.7)))
+    # by hand: 2 asin(sqrt 0.9) = 2.49809, 2 asin(sqrt 0.7) = 1.98231 (Cohen 1988, table 6.2.2: h = 0.52)
+    assert S.cohens_h(0.9, 0.7) == pytest.approx(0.51578, abs=5e-5)
+    assert S.cohens_h(0.7, 0.9) == pytest.approx(-0.51578, abs=5e-5)
     assert S.h_magnitude(S.cohens_h(0.9, 0.7)) == "medium"      # h = 0.516
     assert S.h_magnitude(S.cohens_h(0.5, 0.45)) == "negligible"
     with pytest.raises(DataError):

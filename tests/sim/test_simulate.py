@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -13,12 +11,9 @@ from oddit.errors import ConfigError, DataError
 from oddit.sim.scenario import ZIGZAG_RUDDER_LIMIT, Disturbance, Scenario, make_plan, valid_disturbances
 from oddit.sim.simulate import simulate, simulate_open_loop
 from oddit.vessels import VESSELS, get_vessel
+from tests.conftest import MSS_DATA
 
 ONSET, WINDOW = 200.0, 120.0
-
-
-def _shared() -> Path:
-    return Path(os.environ.get("ODDIT_SHARED", Path(__file__).parents[3] / "shared"))
 
 
 def _in_window(df: pd.DataFrame, onset: float, duration: float) -> np.ndarray:
@@ -231,9 +226,8 @@ def test_bad_controls_raise_data_error(controls, pattern):
 
 # ---------------------------------------------------------------- 5. open loop vs MSS
 def _reference(name: str) -> pd.DataFrame:
-    path = _shared() / "reference" / "validation" / name
-    if not path.is_file():
-        pytest.skip(f"MSS reference {path} not found (set ODDIT_SHARED to the shared/ folder)")
+    path = MSS_DATA / name
+    assert path.is_file(), f"MSS reference {path} is missing (it is part of the tests' data)"
     return pd.read_csv(path)
 
 

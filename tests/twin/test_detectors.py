@@ -25,9 +25,12 @@ def test_contract(fitted, zigzag_data):
     assert fitted.threshold_ > 0
 
 
-def test_threshold_rule(fitted):
-    if fitted.name != "oddit":
-        assert fitted.threshold_ == pytest.approx(fitted.train_scores_.mean() + 3 * fitted.train_scores_.std())
+def test_threshold_rule(fitted, twin):
+    """Every detector, ODDIT included: mean + 3 std of its own training scores (ODDIT's are the
+    twin's training step errors, so its threshold is the twin's)."""
+    s = np.asarray(fitted.train_scores_, dtype=float)
+    assert s.size > 100 and fitted.threshold_ == pytest.approx(s.mean() + 3 * s.std())
+    assert (fitted.name != "oddit") or fitted.threshold_ == twin.threshold_
 
 
 def test_disturbed_scores_higher(fitted, zigzag_data):
