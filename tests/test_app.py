@@ -135,7 +135,19 @@ def test_live_impossible_onset_is_explained(db):
     at = _page("views/live.py", {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
                                  "random_onset": "false", "onset": "3000"})
     _ok(at)
-    assert any("not possible" in e.value and "onset" in e.value for e in at.error), [e.value for e in at.error]
+    assert any("not possible" in e.value and "valid onsets are 0 to 1080 s" in e.value for e in at.error), \
+        [e.value for e in at.error]
+
+
+def test_live_accepts_an_onset_past_the_estimated_end(db):
+    """Otter seed 0 reaches its last waypoint at about 1560 s; an onset of 1000 s is valid (it was refused
+    as 'after about 920 s' by a length estimate), and the window is in the mission."""
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
+                                 "vc": "1.0", "random_onset": "false", "onset": "1000", "seed": "0"})
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    live = at.session_state["live"]
+    assert live.onset == 1000.0 and live.mission.loc[live.mission["ood"] == 1, "t"].min() == 1000.0
 
 
 def _record(experiment_id, mission, detector, n=120):

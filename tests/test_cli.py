@@ -91,7 +91,11 @@ BAD = {
     "onset after the end": (
         ["--vessel", "otter", "--maneuver", "waypoint", "--duration", "100", "--disturbance", "sensor",
          "--onset", "500"],
-        ["onset 500", "after the end", "100"]),
+        ["500 s + 120 s", "time limit of 100 s", "valid onsets are 0 to -20 s"]),
+    "window past the time limit": (
+        ["--vessel", "remus100", "--maneuver", "zigzag", "--duration", "600", "--disturbance", "actuator",
+         "--magnitude", "45", "--onset", "500"],
+        ["500 s + 120 s", "time limit of 600 s", "valid onsets are 0 to 480 s"]),
     "controls without t": (
         ["--vessel", "remus100", "--controls", "{dir}/no_t.csv"],
         ["'t'", "delta_r, delta_s, n"]),
@@ -185,3 +189,22 @@ def test_interrupted_training_leaves_no_twin(tmp_path):
     proc.wait(timeout=60)
     assert proc.returncode != 0
     assert not out.exists() and not list(tmp_path.glob(".half.*"))
+
+
+def test_onset_after_the_last_waypoint_keeps_the_mission_going(tmp_path):
+    """The issue's example: the last waypoint comes at about 874 s, the onset is 911 s. The mission
+    keeps sailing its last leg until the window has passed; before, it ended at 874 s without any
+    disturbance (exit 0)."""
+    out = tmp_path / "late.csv"
+    r = oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--disturbance", "current",
+             "--magnitude", "0.65", "--onset", "911", "--duration", "2400", "--seed", "90417", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(out)
+    ood_t = df.loc[df["ood"] == 1, "t"]
+    assert len(ood_t) == 120 and ood_t.min() == 911.0 and ood_t.max() == 1030.0
+    assert df["t"].max() >= 1031.0 and df["t"].max() < 2400.0          # stops once the window is over
+    assert (df.loc[df["ood"] == 1, "Vc"] == 0.65).all()
+    clean = tmp_path / "clean.csv"
+    assert oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--duration", "2400", "--seed",
+                "90417", "--out", str(clean)).returncode == 0
+    assert pd.read_csv(clean)["t"].max() < 911.0                        # a clean mission still ends at its last waypoint

@@ -94,10 +94,7 @@ try:
     scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
                         disturbance=Disturbance(kind, mag_si, onset=onset),
                         **({"zigzag_delta": math.radians(zz)} if zz else {}))
-    if kind != "none" and scenario.onset() >= scenario.expected_duration():
-        raise OdditError(f"the onset {scenario.onset():.0f} s is after this mission ends "
-                         f"(about {scenario.expected_duration():.0f} s); choose an earlier onset")
-except OdditError as e:
+except OdditError as e:         # e.g. an onset whose window does not fit the time limit (names the valid range)
     st.error(f"This scenario is not possible: {e}")
     st.stop()
 

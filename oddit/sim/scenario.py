@@ -168,8 +168,11 @@ class Scenario:
                 raise ConfigError(f"vessel {self.vessel!r} has no rudder; the actuator disturbance needs one of {ok}")
             raise ConfigError("sensor noise acts on the positions the waypoint guidance sees; "
                               f"use maneuver 'waypoint' (got {self.maneuver!r})")
-        if d.kind != "none" and d.onset is not None and d.onset >= self.duration:
-            raise ConfigError(f"disturbance onset {d.onset} s is after the end of the mission ({self.duration} s)")
+        if d.kind != "none" and d.onset is not None and d.onset + d.duration > self.duration:
+            raise ConfigError(f"the disturbance window ({d.onset:g} s + {d.duration:g} s) must end within the "
+                              f"mission's time limit of {self.duration:g} s: valid onsets are 0 to "
+                              f"{self.duration - d.duration:g} s, or give a longer duration (a waypoint mission "
+                              "keeps sailing its last leg until the window has passed)")
         unknown = set(self.initial) - set(v.outputs)
         if unknown:
             raise ConfigError(f"unknown initial value(s) {sorted(unknown)} for {self.vessel}; "

@@ -103,7 +103,7 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
             n_rec += 1
             if stop_at_next_record or k == n_steps:
                 break
-        if cs[1] > 0.5:
+        if cs[1] > 0.5 and (kind == 0 or t >= t_off):   # the last waypoint, once no disturbance is to come
             stop_at_next_record = True
         _rk4(x, u, env_k, h, work)
     return n_rec
