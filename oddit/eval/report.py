@@ -98,11 +98,17 @@ def _pairs_between(df: pd.DataFrame, group: str, within: list[str]) -> pd.DataFr
 
 
 def _rq4(df: pd.DataFrame) -> pd.DataFrame:
+    """Pairs of methods per disturbance, vessel and mode: the paper's chi-square on the pooled per-second
+    decisions with Cohen's h, and beside it a paired Wilcoxon test on the per-mission accuracy (the
+    seconds of one mission are autocorrelated, so the mission is the observation) with Vargha-Delaney
+    A12. A verdict says better/worse only when its test is significant and its effect is not negligible."""
     rows = []
     if not {"n_correct", "n_rows"} <= set(df.columns):      # runs stored without decision counts
         return pd.DataFrame(rows)
     for (dist, vessel, mode), g in df.groupby(["disturbance", "vessel", "mode"]):
         acc = g.groupby("detector")[["n_correct", "n_rows"]].sum()
+        per_mission = (g.assign(accuracy=g["n_correct"] / g["n_rows"])
+                       .pivot_table(index="mission", columns="detector", values="accuracy", aggfunc="first"))
         for a, b in METHOD_PAIRS:
             if a not in acc.index or b not in acc.index:
                 continue
@@ -110,11 +116,17 @@ def _rq4(df: pd.DataFrame) -> pd.DataFrame:
             cb, nb = acc.loc[b]
             chi2, p = S.chi_square_decisions(int(ca), int(na), int(cb), int(nb))
             h = S.cohens_h(ca / na, cb / nb)
+            pair = per_mission[[a, b]].dropna()
+            w, p_w = S.wilcoxon_paired(pair[a], pair[b]) if len(pair) else (math.nan, math.nan)
+            a12 = S.vargha_delaney_a12(pair[a], pair[b]) if len(pair) else math.nan
+            a12_mag = S.a12_magnitude(a12) if len(pair) else "n/a"
             pv = P.rq4_lookup(dist, vessel, a, b)
             rows.append({"disturbance": dist, "vessel": vessel, "mode": mode, "a": a, "b": b,
                          "accuracy_a": 100 * ca / na, "accuracy_b": 100 * cb / nb, "chi2": chi2, "p": p,
                          "cohens_h": h, "magnitude": S.h_magnitude(h),
-                         "comparison": "better" if h > 0 else "worse" if h < 0 else "equal",
+                         "comparison": S.verdict(p, S.h_magnitude(h), h),
+                         "missions": len(pair), "wilcoxon_p": p_w, "a12": a12, "a12_magnitude": a12_mag,
+                         "per_mission": S.verdict(p_w, a12_mag, a12 - 0.5) if len(pair) else "n/a",
                          "paper": "" if not pv else f"{pv['comparison']}, p {pv['chi2_p']}, h {pv['cohens_h']} "
                                                     f"({pv['magnitude']})"})
     return pd.DataFrame(rows)
@@ -147,7 +159,7 @@ def report_tables(store: Store, experiment_id: int, detector: str = "oddit") -> 
         t["RQ3 ocean current (vessel)"] = _main(cur, ["mode", "vessel"], P.RQ3_CURRENT, lambda i: i[1])
         t["RQ3 appendix: vessels compared"] = _pairs_between(cur, "vessel", ["mode"])
     if runs.detector.nunique() > 1:
-        t["RQ4 methods compared (chi-square on decisions, Cohen's h)"] = _rq4(runs)
+        t["RQ4 methods compared (pooled chi-square with Cohen's h; per-mission Wilcoxon with A12)"] = _rq4(runs)
         t["Detectors side by side"] = _main(runs, ["mode", "disturbance", "vessel", "detector"], None, None)
     return {k: v for k, v in t.items() if v is not None and len(v)}
 

@@ -102,6 +102,27 @@ def cohens_h(p1: float, p2: float) -> float:
     return float(2 * math.asin(math.sqrt(p1)) - 2 * math.asin(math.sqrt(p2)))
 
 
+def wilcoxon_paired(a, b) -> tuple[float, float]:
+    """Paired Wilcoxon signed-rank test of two methods' metrics on the same missions (two-sided):
+    (statistic, p). Pairs that tie are dropped (zero method "wilcox"); all tied gives (0.0, 1.0)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or a.size == 0:
+        raise DataError(f"a paired test needs two samples of the same non-zero length; got {a.size} and {b.size}")
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok], b[ok]
+    if a.size == 0 or np.all(a == b):
+        return 0.0, 1.0
+    res = sps.wilcoxon(a, b, zero_method="wilcox", alternative="two-sided")
+    return float(res.statistic), float(res.pvalue)
+
+
+def verdict(p: float, magnitude: str, sign: float, alpha: float = 0.05) -> str:
+    """"better"/"worse" only when the test is significant and the effect is not negligible; else "no difference"."""
+    if not (p < alpha) or magnitude == "negligible" or sign == 0:
+        return "no difference"
+    return "better" if sign > 0 else "worse"
+
+
 def h_magnitude(h: float) -> str:
     """Cohen's conventions: negligible < 0.2 <= small < 0.5 <= medium < 0.8 <= large."""
     h = abs(h)

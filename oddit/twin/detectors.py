@@ -1,11 +1,14 @@
 """One scoring interface for ODDIT and its baselines (PyOD-style: higher score = more OOD).
 
 - ``OdditDetector``: the digital twin (autoencoder on the *forecast* states).
-- ``ResidualDetector(kind="rmse")`` = DTM-R, ``kind="euclid"`` = DTM-E: distance between the
-  forecast made at t-H and the actual states over (t-H, t] (normalised), same DTM.
+- ``ResidualDetector(kind="rmse")`` = DTM-R: the RMSE between the forecast made at t-H and the
+  actual states over (t-H, t] (normalised), one number per forecast; ``kind="euclid"`` = DTM-E: the
+  Euclidean distance of each predicted state from the true state over the state features, decided
+  per state like the DTC (threshold on the per-state distances, alarm on their largest). Same DTM.
 - ``ReactiveDetector``: the twin's autoencoder on the actual measured [state, control] at t.
 
-Every detector's ``threshold_`` is mean + 3 std of its scores on the (normal) training missions.
+Every detector's ``threshold_`` is mean + 3 std of its training statistic on the (normal) training
+missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the per-state values.
 """
 from __future__ import annotations
 
@@ -114,11 +117,11 @@ class ResidualDetector(BaseDetector):
     def name(self):
         return {"rmse": "dtm-r", "euclid": "dtm-e"}.get(self.kind, self.kind)
 
-    def _scores(self, missions, forecasts):
+    def _residuals(self, missions, forecasts):
+        """Per mission: (mission, frame, rows t, squared errors (n - H, H, Y)) of the forecast made at t - H."""
         if self.kind not in ("rmse", "euclid"):
             raise ConfigError(f"unknown residual kind {self.kind!r}; expected one of rmse, euclid")
         H = self.twin.horizon
-        out = []
         for m, g, idx, pred, _, Y, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
             if len(idx) <= H:
                 continue
@@ -126,10 +129,25 @@ class ResidualDetector(BaseDetector):
             past = pred[:-H]                                      # (n - H, H, Y)
             rows = idx[H:]
             actual = np.stack([Y[t - H + 1:t + 1] for t in rows])  # (n - H, H, Y)
-            d2 = ((past - actual) ** 2).reshape(len(rows), -1)
-            s = np.sqrt(d2.mean(axis=1)) if self.kind == "rmse" else np.sqrt(d2.sum(axis=1))
+            yield m, g, rows, (past - actual) ** 2
+
+    def _scores(self, missions, forecasts):
+        out = []
+        for m, g, rows, e2 in self._residuals(missions, forecasts):
+            s = np.sqrt(e2.reshape(len(rows), -1).mean(axis=1)) if self.kind == "rmse" else \
+                np.sqrt(e2.sum(axis=2)).max(axis=1)               # DTM-E: the farthest predicted state
             out.append(_frame(m, g, rows, s))
         return pd.concat(out, ignore_index=True)
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "ResidualDetector":
+        """DTM-R: mean + 3 std of its training scores. DTM-E: of the per-state distances (decided per state)."""
+        if self.kind != "euclid":
+            return super().fit(missions, forecasts)
+        self._ensure_twin(missions)
+        d = np.concatenate([np.sqrt(e2.sum(axis=2)).ravel() for *_, e2 in self._residuals(missions, forecasts)])
+        self.train_scores_ = d
+        self.threshold_ = float(d.mean() + 3 * d.std())
+        return self
 
 
 class ReactiveDetector(BaseDetector):

@@ -51,3 +51,37 @@ def test_spearman_chi_square_cohens_h():
     assert S.h_magnitude(S.cohens_h(0.5, 0.45)) == "negligible"
     with pytest.raises(DataError):
         S.cohens_h(1.2, 0.5)
+
+
+def test_wilcoxon_paired_and_verdicts():
+    # by hand: 6 pairs, every difference positive and distinct, so W = 0 and the exact two-sided
+    # p = 2 / 2**6 = 0.03125
+    a = [0.91, 0.82, 0.73, 0.95, 0.88, 0.64]
+    b = [0.90, 0.80, 0.70, 0.91, 0.83, 0.58]
+    w, p = S.wilcoxon_paired(a, b)
+    assert w == 0.0 and p == pytest.approx(0.03125)
+    assert S.wilcoxon_paired([0.5, 0.6], [0.5, 0.6]) == (0.0, 1.0)          # identical: no evidence
+    with pytest.raises(DataError, match="same non-zero length"):
+        S.wilcoxon_paired([1.0, 2.0], [1.0])
+    assert S.verdict(0.01, "medium", +0.3) == "better" and S.verdict(0.01, "large", -1) == "worse"
+    assert S.verdict(0.01, "negligible", +0.3) == "no difference"           # significant but negligible
+    assert S.verdict(0.20, "large", +0.3) == "no difference"                # large but not significant
+
+
+def test_rq4_says_better_only_when_significant_and_not_negligible():
+    import pandas as pd
+
+    from oddit.eval.report import _rq4
+
+    rows = []
+    for m in range(8):
+        for det, correct in (("oddit", 950 - m), ("dtm-r", 700 + m), ("dtm-e", 950 - m + (1 if m % 2 else -1))):
+            rows.append({"disturbance": "sensor", "vessel": "otter", "mode": "causal", "mission": m,
+                         "detector": det, "n_correct": correct, "n_rows": 1000})
+    t = _rq4(pd.DataFrame(rows)).set_index(["a", "b"])
+    big = t.loc[("oddit", "dtm-r")]
+    assert big["comparison"] == "better" and big["per_mission"] == "better" and big["missions"] == 8
+    assert big["wilcoxon_p"] == pytest.approx(2 / 2**8)            # 8 pairs, all in favour of oddit
+    tiny = t.loc[("oddit", "dtm-e")]                                # 0.1 % apart, either way
+    assert tiny["magnitude"] == "negligible" and tiny["comparison"] == "no difference"
+    assert tiny["wilcoxon_p"] > 0.05 and tiny["per_mission"] == "no difference"

@@ -55,3 +55,19 @@ def test_recorded_mode_gets_its_own_threshold(twin, zigzag_data):
     assert det.threshold_ == pytest.approx(det.train_scores_.mean() + 3 * det.train_scores_.std())
     s = det.score(zigzag_data[1])
     assert (s["mode"] == "recorded").all()
+
+
+def test_dtm_e_decides_per_state_and_is_no_multiple_of_dtm_r(twin, zigzag_data):
+    """DTM-E = largest Euclidean distance of a predicted state from the true one (threshold on the
+    per-state distances); DTM-R = RMSE over the whole forecast. Before, DTM-E was sqrt(H n) DTM-R."""
+    r = make_detector("dtm-r", twin).fit(zigzag_data[0])
+    e = make_detector("dtm-e", twin).fit(zigzag_data[0])
+    sr, se = r.score(zigzag_data[1]), e.score(zigzag_data[1])
+    assert np.array_equal(sr["t"], se["t"])
+    ratio = se["score"].to_numpy() / sr["score"].to_numpy()
+    assert ratio.std() > 0.01 * ratio.mean()                          # not a constant multiple any more
+    # the largest per-state distance is at least the RMSE over states and steps ...
+    assert (se["score"].to_numpy() >= sr["score"].to_numpy() * np.sqrt(len(twin.state_features)) - 1e-9).all()
+    # ... and its threshold comes from one value per predicted state: H per scored window
+    rows = len(make_detector("dtm-r", twin).fit(zigzag_data[0]).train_scores_)
+    assert len(e.train_scores_) == rows * twin.horizon
