@@ -254,6 +254,7 @@ def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, mo
 
 
 THRESHOLDS_FILE = "thresholds.json"
+THRESHOLD_RULES_VERSION = 2     # bump when a detector's threshold rule changes (2: DTM-E decided per state)
 
 
 def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",),
@@ -262,13 +263,14 @@ def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...
 
     Fitting means simulating and scoring the twin's whole training plan (seconds, and a few hundred
     MB at its peak), so the app does it once per twin, not once per process.  The file is tied to
-    the twin's manifest (its SHA-256) and the seed; anything else is refitted.  A folder that
+    the twin's manifest (its SHA-256), the seed and THRESHOLD_RULES_VERSION; anything else is refitted.  A folder that
     cannot be written only loses the saving."""
     folder = Path(path)
     sha = hashlib.sha256((folder / "manifest.json").read_bytes()).hexdigest()
     try:
         saved = json.loads((folder / THRESHOLDS_FILE).read_text())
-        if saved.get("manifest_sha256") != sha or saved.get("seed") != seed:
+        if (saved.get("manifest_sha256") != sha or saved.get("seed") != seed
+                or saved.get("rules_version") != THRESHOLD_RULES_VERSION):
             saved = {}
     except (OSError, ValueError):
         saved = {}
@@ -280,7 +282,8 @@ def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...
             by_mode.setdefault(m, {})[d] = float(v)
         tmp = folder / f".{THRESHOLDS_FILE}.{os.getpid()}.tmp"
         try:
-            tmp.write_text(json.dumps({"manifest_sha256": sha, "seed": seed, "thresholds": by_mode}, indent=1))
+            tmp.write_text(json.dumps({"manifest_sha256": sha, "seed": seed, "rules_version": THRESHOLD_RULES_VERSION,
+                                       "thresholds": by_mode}, indent=1))
             os.replace(tmp, folder / THRESHOLDS_FILE)
         except OSError as e:
             log.info("thresholds of %s not saved: %s", folder, e)
