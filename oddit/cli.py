@@ -149,12 +149,24 @@ def cmd_train(a: argparse.Namespace) -> int:
     return 0
 
 
+def _alarm_logic(a: argparse.Namespace):
+    from .twin.alarms import AlarmLogic
+
+    k, sep, n = a.on_delay.partition("/")
+    try:
+        k, n = int(k), int(n if sep else k)
+    except ValueError:
+        raise ConfigError(f"--on-delay expects K/N, K of the last N seconds (e.g. 3/5); got {a.on_delay!r}") from None
+    return AlarmLogic(k, n, a.off_delay, a.min_gap).validate()
+
+
 def cmd_score(a: argparse.Namespace) -> int:
     from .twin import DigitalTwin
     from .twin.installed import resolve_twin
 
+    logic = _alarm_logic(a)
     twin = DigitalTwin.load(resolve_twin(a.twin))
-    df = twin.score(_read_table(a.input), mode=a.mode)
+    df = twin.score(_read_table(a.input), mode=a.mode, alarm_logic=logic)
     _write_table(df, a.out)
     print(f"scored {len(df)} rows ({a.mode} mode): {int(df['alarm'].sum())} alarms; wrote {a.out}")
     return 0
@@ -356,6 +368,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a twin folder or an installed twin's name, e.g. remus100-waypoint (see `oddit twins`)")
     c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
+    c.add_argument("--on-delay", default="1/1", metavar="K/N",
+                   help="alarm when K of the last N seconds exceed the threshold (default 1/1: every exceedance)")
+    c.add_argument("--off-delay", type=int, default=0, metavar="S",
+                   help="seconds without an exceedance before the alarm clears (default 0)")
+    c.add_argument("--min-gap", type=int, default=0, metavar="S",
+                   help="an alarm within S seconds of the last one's end joins it (default 0)")
     c.add_argument("--out", required=True, metavar="FILE")
     c.set_defaults(func=cmd_score)
 

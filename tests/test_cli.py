@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -208,3 +209,25 @@ def test_onset_after_the_last_waypoint_keeps_the_mission_going(tmp_path):
     assert oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--duration", "2400", "--seed",
                 "90417", "--out", str(clean)).returncode == 0
     assert pd.read_csv(clean)["t"].max() < 911.0                        # a clean mission still ends at its last waypoint
+
+
+def test_score_writes_the_alarm_after_its_logic(tmp_path):
+    mission = tmp_path / "fault.csv"
+    assert oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--rudder", "20", "--duration", "700",
+                 "--disturbance", "actuator", "--magnitude", "45", "--onset", "300", "--seed", "5",
+                 "--out", mission).returncode == 0
+    plain, held = tmp_path / "plain.csv", tmp_path / "held.csv"
+    assert oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--out", plain).returncode == 0
+    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--on-delay", "3/3", "--out", held)
+    assert r.returncode == 0, r.stderr
+    a, b = pd.read_csv(plain), pd.read_csv(held)
+    assert (a["score"] == b["score"]).all()                            # raw scores are untouched
+    exceed = (b["score"] > b["threshold"]).to_numpy()
+    assert (a["alarm"].to_numpy() == exceed).all() and exceed.sum() > 10
+    # 3 of 3: an alarm second ends a run of at least 3 exceeding seconds (run lengths counted here)
+    run = np.zeros(len(exceed), dtype=int)
+    for i, e in enumerate(exceed):
+        run[i] = (run[i - 1] + 1 if i else 1) if e else 0
+    assert (b["alarm"].to_numpy() == (run >= 3)).all() and b["alarm"].sum() < a["alarm"].sum()
+    bad = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--on-delay", "4/3", "--out", held)
+    assert bad.returncode == 2 and "k <= n" in bad.stderr and "Traceback" not in bad.stderr

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError, NotFittedError
+from .alarms import AlarmLogic
 
 if TYPE_CHECKING:          # torch is loaded with the twin, not with the names of the detectors
     from .twin import DigitalTwin, Forecasts
@@ -32,9 +33,10 @@ class BaseDetector:
     name = "base"
     threshold_rule = "mean+3std"
 
-    def __init__(self, twin: DigitalTwin, mode: str | None = None):
+    def __init__(self, twin: DigitalTwin, mode: str | None = None, alarm_logic: AlarmLogic | None = None):
         self.twin = twin
         self.mode = mode          # future controls; None = the twin's own mode
+        self.alarm_logic = alarm_logic    # None = every exceedance is an alarm (the paper's decision)
 
     def _scores(self, missions: pd.DataFrame, forecasts: Forecasts | None) -> pd.DataFrame:  # pragma: no cover
         raise NotImplementedError
@@ -63,7 +65,7 @@ class BaseDetector:
             raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(missions)")
         df = self._scores(missions, forecasts)
         df["threshold"] = self.threshold_
-        df["alarm"] = (df["score"] > self.threshold_).astype(np.int8)
+        df["alarm"] = (self.alarm_logic or AlarmLogic()).validate().apply_frame(df, self.threshold_)
         df["detector"] = self.name
         df["mode"] = self.mode_
         return df
@@ -109,8 +111,9 @@ class OdditDetector(BaseDetector):
 class ResidualDetector(BaseDetector):
     """DTM-R (kind="rmse") or DTM-E (kind="euclid") on forecast residuals; rows from t = W - 1 + H."""
 
-    def __init__(self, twin: DigitalTwin, kind: str = "rmse", mode: str | None = None):
-        super().__init__(twin, mode)
+    def __init__(self, twin: DigitalTwin, kind: str = "rmse", mode: str | None = None,
+                 alarm_logic: AlarmLogic | None = None):
+        super().__init__(twin, mode, alarm_logic)
         self.kind = kind
 
     @property
@@ -174,14 +177,15 @@ class ReactiveDetector(BaseDetector):
 DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")
 
 
-def make_detector(name: str, twin: DigitalTwin, mode: str | None = None) -> BaseDetector:
+def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
+                  alarm_logic: AlarmLogic | None = None) -> BaseDetector:
     """A detector by name on a (fitted or unfitted) twin, scoring with future controls ``mode``."""
     if name == "oddit":
-        return OdditDetector(twin, mode)
+        return OdditDetector(twin, mode, alarm_logic)
     if name == "dtm-r":
-        return ResidualDetector(twin, "rmse", mode)
+        return ResidualDetector(twin, "rmse", mode, alarm_logic)
     if name == "dtm-e":
-        return ResidualDetector(twin, "euclid", mode)
+        return ResidualDetector(twin, "euclid", mode, alarm_logic)
     if name == "reactive":
-        return ReactiveDetector(twin, mode)
+        return ReactiveDetector(twin, mode, alarm_logic)
     raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS)}")

@@ -24,6 +24,7 @@ import torch
 from .. import __version__
 from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
 from ..vessels import UNITS, get_vessel
+from .alarms import AlarmLogic
 from .autoencoder import Autoencoder, reconstruction_error
 from .fitting import TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
@@ -207,8 +208,12 @@ class DigitalTwin:
 
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
               with_forecast: bool = False, with_contributions: bool = False,
-              with_step_errors: bool = False, forecasts: "Forecasts | None" = None) -> pd.DataFrame:
+              with_step_errors: bool = False, forecasts: "Forecasts | None" = None,
+              alarm_logic: AlarmLogic | None = None) -> pd.DataFrame:
         """One row per mission and time step with a full window (``forecasts``: see ``forecasts()``).
+
+        ``alarm`` is the score above ``threshold`` shaped by ``alarm_logic`` (on-delay, off-delay,
+        minimum gap; default: every exceedance is an alarm, as the paper decides); ``score`` is raw.
 
         Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
         optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
@@ -220,12 +225,13 @@ class DigitalTwin:
         reduce = reduce or self.reduce
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
         _check_choice("reduce", reduce, REDUCE)
+        logic = (alarm_logic or AlarmLogic()).validate()
         out = []
         for m, g, idx, pred, resid, _, _ in self._forecasts_for(missions, mode, forecasts):
             step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
             s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
             part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
-                                 "threshold": self.threshold_, "alarm": (s > self.threshold_).astype(np.int8),
+                                 "threshold": self.threshold_, "alarm": logic.apply(s > self.threshold_),
                                  "mode": mode})
             if "ood" in g.columns:
                 part["ood"] = g["ood"].to_numpy()[idx]
