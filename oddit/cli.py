@@ -107,17 +107,18 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     from .sim.scenario import make_plan
     from .sim.simulate import simulate
 
-    plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test)
+    plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test, n_val=a.n_val)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    for part, scs in (("train", plan.train), ("test", plan.test)):
+    parts = (("train", plan.train), ("validation", plan.validation), ("test", plan.test))
+    for part, scs in parts:
         df = simulate(scs)
         _write_table(df, str(out / f"{part}.parquet"))
         print(f"{part}: {len(scs)} missions, {len(df)} rows")
-    manifest = {"format": 1, "plan": plan.name, "vessel": plan.vessel, "seed": a.seed, "oddit": __version__,
-                "train": [s.to_dict() for s in plan.train], "test": [s.to_dict() for s in plan.test]}
+    manifest = {"format": 2, "plan": plan.name, "vessel": plan.vessel, "seed": a.seed, "oddit": __version__,
+                **{part: [s.to_dict() for s in scs] for part, scs in parts}}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
-    print(f"wrote {out}/train.parquet, test.parquet, manifest.json")
+    print(f"wrote {out}/train.parquet, validation.parquet, test.parquet, manifest.json")
     return 0
 
 
@@ -339,12 +340,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_simulate)
 
     d = sub.add_parser("dataset", help="simulate a paper data plan (train and test missions)",
-                       description="Write DIR/train.parquet, DIR/test.parquet and DIR/manifest.json.")
+                       description="Write DIR/train.parquet, DIR/validation.parquet, DIR/test.parquet and "
+                                   "DIR/manifest.json (validation: normal and disturbed missions of their own).")
     d.add_argument("--plan", required=True, choices=["rq1", "rq2", "rq3"])
     d.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--n-train", type=int, default=20, help="normal training paths (rq1/rq3, default 20)")
     d.add_argument("--n-test", type=int, default=10, help="test paths (rq1/rq3, default 10)")
+    d.add_argument("--n-val", type=int, default=7, help="validation paths, each flown normal and disturbed "
+                   "(rq1/rq3, default 7)")
     d.add_argument("--out", required=True, metavar="DIR")
     d.set_defaults(func=cmd_dataset)
 

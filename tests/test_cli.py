@@ -125,17 +125,20 @@ def test_bad_request_exits_2_with_message(case, tmp_path):
 # ---------------------------------------------------------------- dataset
 def test_dataset_rq1_otter(tmp_path):
     out = tmp_path / "ds"
-    r = oddit("dataset", "--plan", "rq1", "--vessel", "otter", "--n-train", "1", "--n-test", "1", "--seed", "3",
-              "--out", out)
+    r = oddit("dataset", "--plan", "rq1", "--vessel", "otter", "--n-train", "1", "--n-test", "1", "--n-val", "2",
+              "--seed", "3", "--out", out)
     assert r.returncode == 0, r.stderr
     train, test = pd.read_parquet(out / "train.parquet"), pd.read_parquet(out / "test.parquet")
     manifest = json.loads((out / "manifest.json").read_text())
     assert (manifest["plan"], manifest["vessel"], manifest["seed"]) == ("rq1", "otter", 3)
     assert len(manifest["train"]) == 1 and len(manifest["test"]) == 7
 
-    plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1)
+    plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1, n_val=2)
     assert [Scenario.from_dict(d) for d in manifest["train"]] == plan.train
     assert [Scenario.from_dict(d) for d in manifest["test"]] == plan.test
+    assert [Scenario.from_dict(d) for d in manifest["validation"]] == plan.validation
+    val = pd.read_parquet(out / "validation.parquet")
+    assert sorted(val.groupby("mission")["disturbance"].first()) == ["none", "none", "sensor", "sensor"]
 
     for df in (train, test):
         assert list(df.columns) == canonical_columns("otter")

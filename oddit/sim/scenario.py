@@ -348,12 +348,26 @@ def generate_waypoints(vessel: str, n_paths: int = 1, seed: int = 0, spec: PathS
 # ---------------------------------------------------------------- data plans
 @dataclass(frozen=True)
 class DataPlan:
-    """Training (normal) and test scenarios of one recipe for one vessel."""
+    """Training (normal), test and validation scenarios of one recipe for one vessel.
+
+    The three sets are disjoint: validation missions run on paths and seeds of their own (normal
+    ones, and disturbed ones with their own random onsets). Thresholds, alarm logic and tuning may
+    see train + validation; test is only ever reported.
+    """
 
     name: str
     vessel: str
     train: list[Scenario]
     test: list[Scenario]
+    validation: list[Scenario] = field(default_factory=list)
+
+    @property
+    def validation_normal(self) -> list[Scenario]:
+        return [s for s in self.validation if s.disturbance.kind == "none"]
+
+    @property
+    def validation_disturbed(self) -> list[Scenario]:
+        return [s for s in self.validation if s.disturbance.kind != "none"]
 
 
 SENSOR_SIGMAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)          # [m]
@@ -367,13 +381,18 @@ def _sub_seed(seed: int, *key: int) -> int:
 
 
 def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: int = 10,
-              duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3) -> DataPlan:
-    """The paper's data recipes (paper section 4.3), seeded.
+              duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3,
+              n_val: int = 7, zigzag_val: int = 2) -> DataPlan:
+    """The paper's data recipes (paper section 4.3), seeded, with a validation split of our own.
 
     rq1: ``n_train`` normal waypoint paths; ``n_test`` other paths, each once per sigma in 2..8 m.
     rq2: zigzag at delta in {10, 15, 20, 30} deg, ``zigzag_runs`` normal runs each (initial speed
          varied by up to 10 %); tests add a 120 s fault at {40, 45, 50} deg, ``zigzag_tests`` each.
     rq3: the rq1 paths at Vc = 0.5 m/s; tests raise Vc to 0.65 m/s for 120 s.
+    Validation: ``n_val`` further paths (their own path seed), each flown once normal and once
+    disturbed (rq1: sigma cycling through 2..8 m; rq3: the spike); rq2: ``zigzag_val`` normal runs
+    per delta and one fault run per (delta, extreme angle). Every validation mission has its own
+    seed (so its own onset); train and test are exactly as without it.
     """
     v = get_vessel(vessel)
     if name not in PLANS:
@@ -401,7 +420,13 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
             else:
                 test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j),
                                      disturbance=Disturbance("current", SPIKE_CURRENT), **kw))
-        return DataPlan(name, vessel, train, test)
+        val = []
+        for j, p in enumerate(generate_waypoints(vessel, n_val, seed=_sub_seed(seed, 2)) if n_val else []):
+            d = (Disturbance("sensor", SENSOR_SIGMAS[j % len(SENSOR_SIGMAS)]) if name == "rq1"
+                 else Disturbance("current", SPIKE_CURRENT))
+            val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 2, j), **kw))
+            val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 3, j), disturbance=d, **kw))
+        return DataPlan(name, vessel, train, test, val)
     dur = 1200.0 if duration is None else duration
     u0 = v.default_initial.get("u", 1.0)
     train, test = [], []
@@ -418,4 +443,16 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
                 test.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta,
                                      initial={"u": round(float(u), 4)}, seed=s,
                                      disturbance=Disturbance("actuator", extreme)))
-    return DataPlan(name, vessel, train, test)
+    val = []
+    for a, delta in enumerate(ZIGZAG_ANGLES):
+        for i in range(zigzag_val):
+            s = _sub_seed(seed, 2, a, i)
+            u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1))
+            val.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, initial={"u": round(float(u), 4)},
+                                seed=s))
+        for e, extreme in enumerate(EXTREME_ANGLES if zigzag_val else ()):
+            s = _sub_seed(seed, 3, a, e)
+            u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1))
+            val.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, initial={"u": round(float(u), 4)},
+                                seed=s, disturbance=Disturbance("actuator", extreme)))
+    return DataPlan(name, vessel, train, test, val)

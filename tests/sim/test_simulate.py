@@ -1,6 +1,7 @@
 """Closed-loop and open-loop simulation: disturbances, seeds, batches, scenarios, plans, bad input."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -274,3 +275,27 @@ def test_valid_disturbances_agree_with_scenario_validation(vessel, maneuver, kin
         else:
             with pytest.raises(ConfigError):
                 make()
+
+
+@pytest.mark.parametrize("plan, vessel", [("rq1", "otter"), ("rq2", "mariner"), ("rq3", "remus100")])
+def test_plans_have_three_disjoint_sets(plan, vessel):
+    p = make_plan(plan, vessel, seed=4)
+    assert p.validation_normal and p.validation_disturbed
+    assert all(s.disturbance.kind == "none" for s in p.train)
+    seeds = {name: {s.seed for s in scs} for name, scs in (("train", p.train), ("val", p.validation),
+                                                              ("test", p.test))}
+    assert not (seeds["train"] & seeds["val"]) and not (seeds["val"] & seeds["test"]) and not (seeds["train"] & seeds["test"])
+    if plan != "rq2":            # waypoint plans: validation flies paths of its own
+        paths = {name: {json.dumps(s.waypoints) for s in scs} for name, scs in (("train", p.train),
+                                                                                 ("val", p.validation), ("test", p.test))}
+        assert not (paths["val"] & paths["train"]) and not (paths["val"] & paths["test"])
+        assert len(p.validation_normal) == len(p.validation_disturbed) == 7
+    else:
+        assert len(p.validation_normal) == 8 and len(p.validation_disturbed) == 12
+    onsets = [s.onset() for s in p.validation_disturbed]
+    assert len(set(onsets)) > 1                                    # their own random onsets
+    again = make_plan(plan, vessel, seed=4)
+    assert again.validation == p.validation and again.train == p.train and again.test == p.test
+    # the split leaves train and test as they were without it
+    bare = make_plan(plan, vessel, seed=4, n_val=0, zigzag_val=0)
+    assert bare.train == p.train and bare.test == p.test and bare.validation == []
