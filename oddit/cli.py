@@ -165,11 +165,20 @@ def cmd_score(a: argparse.Namespace) -> int:
     from .twin import DigitalTwin
     from .twin.installed import resolve_twin
 
+    from .eval.experiments import stored_thresholds
+
     logic = _alarm_logic(a)
-    twin = DigitalTwin.load(resolve_twin(a.twin))
-    df = twin.score(_read_table(a.input), mode=a.mode, alarm_logic=logic)
+    folder = resolve_twin(a.twin)
+    twin = DigitalTwin.load(folder)
+    data = _read_table(a.input)
+    if a.rule == "paper" and a.mode == twin.future_controls:
+        thr = twin.threshold_                 # the paper rule in the twin's own mode is the twin's threshold
+    else:                                     # fitted once for this mode and rule, kept beside the twin
+        thr = stored_thresholds(twin, folder, modes=(a.mode,), rule=a.rule, per_hour=a.per_hour)[("oddit", a.mode)]
+    df = twin.score(data, mode=a.mode, alarm_logic=logic, threshold=thr).assign(threshold_rule=a.rule)
     _write_table(df, a.out)
-    print(f"scored {len(df)} rows ({a.mode} mode): {int(df['alarm'].sum())} alarms; wrote {a.out}")
+    print(f"scored {len(df)} rows ({a.mode} mode, {a.rule} threshold {thr:.4g}): {int(df['alarm'].sum())} alarm "
+          f"seconds; wrote {a.out}")
     return 0
 
 
@@ -192,9 +201,11 @@ def cmd_twins(a: argparse.Namespace) -> int:
         from .twin import DigitalTwin
 
         for name, _ in installed_twins(root):
-            stored_thresholds(DigitalTwin.load(root / name), root / name, ("causal", "recorded"))
-            print(f"{name}: every detector's thresholds (causal, recorded) in {root / name}/thresholds.json",
-                  file=sys.stderr)
+            twin = DigitalTwin.load(root / name)
+            for rule in ("paper", "calibrated"):
+                stored_thresholds(twin, root / name, ("causal", "recorded"), rule=rule)
+            print(f"{name}: every detector's thresholds (causal, recorded; paper and calibrated at 1 false alarm "
+                  f"per hour) in {root / name}/thresholds.json", file=sys.stderr)
     head = ("name", "vessel", "maneuver", "profile", "mode", "threshold")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     for r in [head, *rows]:
@@ -372,6 +383,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a twin folder or an installed twin's name, e.g. remus100-waypoint (see `oddit twins`)")
     c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
+    c.add_argument("--rule", default="paper", choices=["paper", "calibrated"],
+                   help="threshold rule: paper = mean + 3 std of the training step errors; calibrated = fitted on "
+                        "the validation normal missions for --per-hour false alarms (both kept beside the twin)")
+    c.add_argument("--per-hour", type=float, default=1.0, metavar="N",
+                   help="false-alarm episodes per hour the calibrated rule allows (default 1)")
     c.add_argument("--on-delay", default="1/1", metavar="K/N",
                    help="alarm when K of the last N seconds exceed the threshold (default 1/1: every exceedance)")
     c.add_argument("--off-delay", type=int, default=0, metavar="S",
@@ -421,8 +437,9 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("twins", help="list installed twins")
     w.add_argument("--dir", help="folder of twins (default data/twins or $ODDIT_TWINS)")
     w.add_argument("--fit-thresholds", action="store_true",
-                   help="fit every detector's threshold (causal and recorded) on each twin's training plan and "
-                        "keep them beside it (thresholds.json), so the app need not")
+                   help="fit every detector's thresholds (causal and recorded; the paper rule on each twin's "
+                        "training plan, the calibrated one on its validation normal missions) and keep them "
+                        "beside it (thresholds.json), so the app need not")
     w.set_defaults(func=cmd_twins)
 
     u = sub.add_parser("warmup", help="compile (first time) or load every simulator kernel and torch once",

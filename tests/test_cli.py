@@ -234,3 +234,26 @@ def test_score_writes_the_alarm_after_its_logic(tmp_path):
     assert (b["alarm"].to_numpy() == (run >= 3)).all() and b["alarm"].sum() < a["alarm"].sum()
     bad = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--on-delay", "4/3", "--out", held)
     assert bad.returncode == 2 and "k <= n" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
+    """Recorded mode gets recorded mode's threshold (not the causal twin's), and a calibrated threshold
+    comes from validation missions; the rule is named in the output."""
+    mission = tmp_path / "m.csv"
+    assert oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--duration", "400", "--seed", "2",
+                 "--out", mission).returncode == 0
+    stored = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "thresholds.json").read_text())
+    manifest = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "manifest.json").read_text())
+    out = {}
+    for mode, rule in (("causal", "paper"), ("recorded", "paper"), ("causal", "calibrated")):
+        f = tmp_path / f"{mode}-{rule}.csv"
+        r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--mode", mode, "--rule", rule, "--out", f)
+        assert r.returncode == 0, r.stderr
+        out[(mode, rule)] = pd.read_csv(f)
+        assert (out[(mode, rule)]["threshold_rule"] == rule).all() and (out[(mode, rule)]["mode"] == mode).all()
+    assert out[("causal", "paper")]["threshold"].iat[0] == pytest.approx(manifest["threshold"])
+    assert out[("recorded", "paper")]["threshold"].iat[0] == pytest.approx(stored["thresholds"]["recorded"]["oddit"])
+    assert out[("recorded", "paper")]["threshold"].iat[0] != pytest.approx(manifest["threshold"])
+    calibrated = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "thresholds.json").read_text())
+    assert out[("causal", "calibrated")]["threshold"].iat[0] == pytest.approx(
+        calibrated["calibrated_1_per_hour"]["causal"]["oddit"])

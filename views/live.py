@@ -109,7 +109,8 @@ if ss.get("live_key") != key:
         with st.spinner("Loading the twin…"):
             from oddit.app.live import LiveSession
 
-            ss.live = LiveSession(scenario, appkit.twin(twin_path), mode, twin_path=twin_path, mission=mission)
+            ss.live = LiveSession(scenario, appkit.twin(twin_path), mode, twin_path=twin_path, mission=mission,
+                                  threshold=appkit.twin_thresholds(twin_path, mode)[("oddit", mode)])
         preview.empty()
     except OdditError as e:
         st.error(str(e))

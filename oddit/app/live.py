@@ -49,9 +49,10 @@ class LiveSession:
     PRESENT_ONLY = ("forecast", "contrib", "step_errors")     # kept for the latest scored chunk only (memory)
 
     def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
-                 mission: pd.DataFrame | None = None):
+                 mission: pd.DataFrame | None = None, threshold: float | None = None):
         """``mission``: ``simulate([scenario])`` if the caller has it already (the page draws its track
-        while the twin loads); otherwise it is simulated here."""
+        while the twin loads); otherwise it is simulated here.  ``threshold``: the twin's alarm
+        threshold in ``mode`` (``stored_thresholds``); default the twin's own, right for its own mode."""
         if twin.vessel != scenario.vessel:
             raise TwinMismatchError(f"the twin is for vessel {twin.vessel!r} but the scenario is for "
                                     f"{scenario.vessel!r}; pick a {scenario.vessel} twin")
@@ -59,6 +60,7 @@ class LiveSession:
             raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
                                     f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
+        self.threshold = float(twin.threshold_ if threshold is None else threshold)
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
         self.mission.attrs["vessel"] = scenario.vessel
         self.onset = scenario.onset()
@@ -93,7 +95,7 @@ class LiveSession:
         chunk = self.mission.iloc[lo:hi]
         if len(chunk) >= W:
             s = self.twin.score(chunk, mode=self.mode, with_forecast=True, with_contributions=True,
-                                with_step_errors=True)
+                                with_step_errors=True, threshold=self.threshold)
             t = self.mission["t"].to_numpy()
             s = s[(s["t"] >= t[k0]) & (s["t"] <= t[k1 - 1])]
             if len(s):
@@ -121,7 +123,7 @@ class LiveSession:
         return self.mission.iloc[: self.k]
 
     def status(self) -> LiveStatus:
-        thr = float(self.twin.threshold_)
+        thr = self.threshold
         ood_now = bool(self.k and self.mission["ood"].iat[self.k - 1])
         s = self.scores
         if not len(s) or s["t"].iat[-1] != self.t:

@@ -31,6 +31,7 @@ from ..sim.simulate import simulate
 from .store import RunRecord, Store
 from ..twin import DigitalTwin
 from ..twin.installed import default_twin_path
+from ..twin.thresholds import RULES, calibrated_threshold
 from ..twin.windows import FUTURE_CONTROLS
 from ..vessels import get_vessel
 
@@ -242,14 +243,21 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
 
 
 def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
-                   seed: int = 0) -> dict[tuple[str, str], float]:
-    """Every detector's threshold in every mode, fitted on the twin's normal training plan (``seed``)."""
-    plan = "rq2" if twin.maneuver == "zigzag" else "rq1"
-    train = simulate(make_plan(plan, twin.vessel, seed=seed).train)
+                   seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], float]:
+    """Every detector's threshold in every mode under ``rule`` (``oddit.twin.thresholds``): ``paper`` on
+    the twin's normal training plan (``seed``), ``calibrated`` on that plan's validation normal missions
+    for ``per_hour`` false-alarm episodes per hour, on each detector's own alarm statistic."""
+    if rule not in RULES:
+        raise ConfigError(f"unknown threshold rule {rule!r}; expected one of {', '.join(RULES)}")
+    plan = make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed)
+    data = simulate(plan.train if rule == "paper" else plan.validation_normal)
     out = {}
     for m in modes:
-        shared = twin.forecasts(train, m)      # one DTM pass, shared by the detectors of this mode
-        out.update({(d, m): make_detector(d, twin, m).fit(train, shared).threshold_ for d in detectors})
+        shared = twin.forecasts(data, m)       # one DTM pass, shared by the detectors of this mode
+        for d in detectors:
+            det = make_detector(d, twin, m)
+            out[(d, m)] = (det.fit(data, shared).threshold_ if rule == "paper"
+                           else calibrated_threshold(det.raw_scores(data, shared), per_hour))
     return out
 
 
@@ -258,8 +266,9 @@ THRESHOLD_RULES_VERSION = 2     # bump when a detector's threshold rule changes 
 
 
 def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",),
-                      seed: int = 0) -> dict[tuple[str, str], float]:
-    """``fit_thresholds`` for every detector, kept beside the twin (``thresholds.json``).
+                      seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], float]:
+    """``fit_thresholds`` for every detector under ``rule``, kept beside the twin (``thresholds.json``:
+    the paper rule under "thresholds", each calibrated budget under its own key).
 
     Fitting means simulating and scoring the twin's whole training plan (seconds, and a few hundred
     MB at its peak), so the app does it once per twin, not once per process.  The file is tied to
@@ -269,21 +278,23 @@ def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...
     sha = hashlib.sha256((folder / "manifest.json").read_bytes()).hexdigest()
     try:
         saved = json.loads((folder / THRESHOLDS_FILE).read_text())
+        saved = saved if isinstance(saved, dict) else {}
         if (saved.get("manifest_sha256") != sha or saved.get("seed") != seed
                 or saved.get("rules_version") != THRESHOLD_RULES_VERSION):
             saved = {}
     except (OSError, ValueError):
         saved = {}
-    by_mode = saved.get("thresholds", {})
+    key = "thresholds" if rule == "paper" else f"calibrated_{per_hour:g}_per_hour"
+    by_mode = saved.setdefault(key, {})
     missing = tuple(m for m in modes if set(by_mode.get(m, {})) != set(DETECTORS))
     if missing:
-        fitted = fit_thresholds(twin, DETECTORS, missing, seed)
+        fitted = fit_thresholds(twin, DETECTORS, missing, seed, rule, per_hour)
         for (d, m), v in fitted.items():
             by_mode.setdefault(m, {})[d] = float(v)
         tmp = folder / f".{THRESHOLDS_FILE}.{os.getpid()}.tmp"
         try:
-            tmp.write_text(json.dumps({"manifest_sha256": sha, "seed": seed, "rules_version": THRESHOLD_RULES_VERSION,
-                                       "thresholds": by_mode}, indent=1))
+            tmp.write_text(json.dumps({**saved, "manifest_sha256": sha, "seed": seed,
+                                       "rules_version": THRESHOLD_RULES_VERSION}, indent=1))
             os.replace(tmp, folder / THRESHOLDS_FILE)
         except OSError as e:
             log.info("thresholds of %s not saved: %s", folder, e)

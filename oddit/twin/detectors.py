@@ -70,6 +70,11 @@ class BaseDetector:
         df["mode"] = self.mode_
         return df
 
+    def raw_scores(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> pd.DataFrame:
+        """mission, t, score (higher = more OOD) and ood if given: the statistic it alarms on, no threshold."""
+        self._ensure_twin(missions)
+        return self._scores(missions, forecasts)
+
     def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
         """Scores (n_rows,), higher = more OOD, rows as in ``score``."""
         return self.score(missions)["score"].to_numpy()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -209,11 +210,13 @@ class DigitalTwin:
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
               with_forecast: bool = False, with_contributions: bool = False,
               with_step_errors: bool = False, forecasts: "Forecasts | None" = None,
-              alarm_logic: AlarmLogic | None = None) -> pd.DataFrame:
+              alarm_logic: AlarmLogic | None = None, threshold: float | None = None) -> pd.DataFrame:
         """One row per mission and time step with a full window (``forecasts``: see ``forecasts()``).
 
         ``alarm`` is the score above ``threshold`` shaped by ``alarm_logic`` (on-delay, off-delay,
         minimum gap; default: every exceedance is an alarm, as the paper decides); ``score`` is raw.
+        ``threshold``: the one to alarm on (e.g. ``mode``'s own, or a calibrated one from
+        ``oddit.eval.experiments.stored_thresholds``); default the twin's, fitted in its own mode.
 
         Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
         optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
@@ -226,12 +229,15 @@ class DigitalTwin:
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
         _check_choice("reduce", reduce, REDUCE)
         logic = (alarm_logic or AlarmLogic()).validate()
+        thr = self.threshold_ if threshold is None else float(threshold)
+        if not math.isfinite(thr):
+            raise ConfigError(f"the alarm threshold must be a finite number; got {threshold!r}")
         out = []
         for m, g, idx, pred, resid, _, _ in self._forecasts_for(missions, mode, forecasts):
             step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
             s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
             part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
-                                 "threshold": self.threshold_, "alarm": logic.apply(s > self.threshold_),
+                                 "threshold": thr, "alarm": logic.apply(s > thr),
                                  "mode": mode})
             if "ood" in g.columns:
                 part["ood"] = g["ood"].to_numpy()[idx]

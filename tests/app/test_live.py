@@ -92,3 +92,12 @@ def test_twin_that_does_not_fit_the_scenario(twin):
     twin_zz = DigitalTwin.load(twins_dir() / "remus100-zigzag")
     with pytest.raises(TwinMismatchError, match="trained on 'zigzag' missions.*'waypoint' mission"):
         LiveSession(Scenario("remus100", "waypoint", duration=300.0), twin_zz)
+
+
+def test_a_recorded_session_alarms_on_its_own_threshold(twin):
+    """The page passes the mode's stored threshold: plot, banner and alarms all use it."""
+    live = LiveSession(SCENARIO, twin, "recorded", threshold=0.123)
+    live.advance(200)
+    s = live.scores
+    assert live.status().threshold == 0.123
+    assert (s["alarm"].to_numpy() == (s["score"].to_numpy() > 0.123)).all()

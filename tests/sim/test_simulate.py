@@ -201,7 +201,7 @@ def test_invalid_plan_vessel_combination(plan, vessel, valid, invalid):
      r"'mariner' has no ocean current.*npsauv, otter, remus100"),
     (lambda: Scenario("otter", "waypoint", duration=-10.0), r"duration must be a positive.*-10"),
     (lambda: Scenario("otter", "waypoint", duration=300.0, disturbance=Disturbance("sensor", 5.0, onset=400.0)),
-     r"onset 400.0 s is after the end of the mission \(300.0 s\)"),
+     r"window \(400 s \+ 120 s\) must end within the mission.s time limit of 300 s: valid onsets are 0 to 180 s"),
     (lambda: Scenario("remus100", "zigzag", initial={"speed": 1.0}), r"unknown initial value.*'speed'.*u, v, w"),
 ])
 def test_bad_scenario_raises_config_error(make, pattern):
