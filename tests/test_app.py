@@ -247,3 +247,14 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
     with Store(db) as st:
         runs = st.runs(experiment_id=job.result)
         assert len(runs) == 2 and set(runs.detector) == {"oddit", "reactive"} and set(runs["mode"]) == {"causal"}
+
+
+def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
+    """Before, a recorded session plotted the causal twin's threshold and tabled another."""
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+                                 "mode": "recorded", "seed": "1"})
+    _ok(at)
+    stored = json.loads((ROOT / "data" / "twins" / "otter-waypoint" / "thresholds.json").read_text())
+    live = at.session_state["live"]
+    assert live.mode == "recorded" and live.threshold == stored["thresholds"]["recorded"]["oddit"]
+    assert live.threshold != live.twin.threshold_

@@ -109,8 +109,9 @@ if ss.get("live_key") != key:
         with st.spinner("Loading the twin…"):
             from oddit.app.live import LiveSession
 
-            ss.live = LiveSession(scenario, appkit.twin(twin_path), mode, twin_path=twin_path, mission=mission,
-                                  threshold=appkit.twin_thresholds(twin_path, mode)[("oddit", mode)])
+            tw = appkit.twin(twin_path)     # in another mode than its own, the twin alarms on that mode's threshold
+            thr = None if mode == tw.future_controls else appkit.twin_thresholds(twin_path, mode)[("oddit", mode)]
+            ss.live = LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission, threshold=thr)
         preview.empty()
     except OdditError as e:
         st.error(str(e))
