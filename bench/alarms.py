@@ -79,7 +79,9 @@ def _at(threshold: float, disturbed: pd.DataFrame, onsets: dict, clean: pd.DataF
     fa = sum(M.alarm_episodes(g["t"], (g["score"] > threshold).astype(int)) for _, g in clean.groupby("mission"))
     return {"threshold": round(threshold, 5), "recall": round(float(np.mean(detected)), 4),
             "median_delay_s": float(np.median(delays)) if delays else None,
-            "false_alarms_per_hour": round(fa / normal_hours(clean), 3)}
+            "false_alarms_per_hour": round(fa / normal_hours(clean), 3),
+            # episodes alone hide an alarm that stays on: the share of clean seconds in alarm beside them
+            "clean_time_in_alarm": round(float((clean["score"] > threshold).mean()), 4)}
 
 
 def measure(name: str, twin, plan_name: str, n_test: int, clean_h: float) -> dict:

@@ -262,7 +262,7 @@ def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, mo
 
 
 THRESHOLDS_FILE = "thresholds.json"
-THRESHOLD_RULES_VERSION = 2     # bump when a detector's threshold rule changes (2: DTM-E decided per state)
+THRESHOLD_RULES_VERSION = 3     # bump when a threshold rule changes (2: DTM-E per state; 3: calibrated from above)
 
 
 def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",),
@@ -293,8 +293,8 @@ def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...
             by_mode.setdefault(m, {})[d] = float(v)
         tmp = folder / f".{THRESHOLDS_FILE}.{os.getpid()}.tmp"
         try:
-            tmp.write_text(json.dumps({**saved, "manifest_sha256": sha, "seed": seed,
-                                       "rules_version": THRESHOLD_RULES_VERSION}, indent=1))
+            head = {"manifest_sha256": sha, "seed": seed, "rules_version": THRESHOLD_RULES_VERSION}
+            tmp.write_text(json.dumps({**head, **{k: v for k, v in saved.items() if k not in head}}, indent=1))
             os.replace(tmp, folder / THRESHOLDS_FILE)
         except OSError as e:
             log.info("thresholds of %s not saved: %s", folder, e)

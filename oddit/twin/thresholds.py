@@ -5,11 +5,14 @@
 - ``calibrated``: fitted on *validation* normal missions, on the exact statistic that raises the
   alarm (after the alarm logic), for a budget of false-alarm episodes per hour (default 1/h).
 
-The calibrated rule is empirical: the lowest threshold, found by bisection over the validation
-scores, at which the alarm episodes on those normal hours stay within the budget (episodes fall,
-nearly monotonically, as the threshold rises; the returned threshold always meets the budget on
-the validation data). With fewer validation hours than one budgeted episode needs, no episode is
-allowed and the threshold is the largest validation score.
+The calibrated rule is empirical. Coming down from the largest validation score, it takes the
+last threshold before the alarm episodes on those normal hours first exceed the budget (steps that
+double, then bisection between the last threshold inside the budget and the first outside). It
+comes from above on purpose: far down, exceedances merge into few long episodes, and an alarm that
+is always on would "meet" any budget of episodes. For the same reason the budget also bounds the
+time in alarm: each budgeted false alarm may last at most ``FALSE_ALARM_S`` (a disturbance window),
+so at most per_hour x 120 s of every normal hour. With fewer validation hours than one budgeted
+episode needs, no episode is allowed and the threshold is the largest validation score.
 """
 from __future__ import annotations
 
@@ -24,6 +27,7 @@ from .alarms import AlarmLogic
 __all__ = ["RULES", "mean_plus_3std", "normal_hours", "episodes_per_hour", "calibrated_threshold"]
 
 RULES = ("paper", "calibrated")
+FALSE_ALARM_S = 120.0     # the longest a budgeted false alarm may last [s] (a disturbance window)
 
 
 def mean_plus_3std(values) -> float:
@@ -39,8 +43,8 @@ def normal_hours(scores: pd.DataFrame) -> float:
     return float(scores.groupby("mission")["t"].size().sum()) / 3600.0
 
 
-def _episodes(scores: pd.DataFrame, threshold: float, logic: AlarmLogic) -> int:
-    alarm = logic.apply_frame(scores, threshold)
+def _episodes(scores: pd.DataFrame, threshold: float, logic: AlarmLogic, alarm=None) -> int:
+    alarm = logic.apply_frame(scores, threshold) if alarm is None else alarm
     starts = 0
     for _, pos in scores.groupby("mission", sort=False).indices.items():
         a = alarm[pos]
@@ -61,17 +65,31 @@ def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: Ala
     if scores.empty:
         raise DataError("the calibrated threshold needs validation normal missions with scores")
     logic = (logic or AlarmLogic()).validate()
-    allowed = math.floor(per_hour * normal_hours(scores) + 1e-9)
+    hours = normal_hours(scores)
+    allowed = math.floor(per_hour * hours + 1e-9)
+    max_alarm_s = per_hour * hours * FALSE_ALARM_S
     s = np.unique(scores["score"].to_numpy(dtype=float))
     if not np.isfinite(s).all():
         raise DataError("validation scores contain NaN or infinite values")
-    lo, hi = 0, len(s) - 1            # s[hi] (the largest score) raises no alarm at all
-    if _episodes(scores, float(s[lo]), logic) <= allowed:
-        return float(s[lo])
-    while hi - lo > 1:                # invariant: s[lo] exceeds the budget, s[hi] meets it
-        mid = (lo + hi) // 2
-        if _episodes(scores, float(s[mid]), logic) <= allowed:
-            hi = mid
+
+    def fits(threshold: float) -> bool:
+        alarm = logic.apply_frame(scores, threshold)
+        return int(alarm.sum()) <= max_alarm_s and _episodes(scores, threshold, logic, alarm) <= allowed
+
+    desc = s[::-1]                    # desc[0], the largest score, raises no alarm at all
+    good, step = 0, 1
+    while True:                       # from the top: double the step until the budget is exceeded
+        probe = min(good + step, len(desc) - 1)
+        if probe == good:
+            return float(desc[good])  # every candidate fits the budget
+        if not fits(float(desc[probe])):
+            bad = probe
+            break
+        good, step = probe, step * 2
+    while bad - good > 1:             # invariant: desc[good] meets the budget, desc[bad] does not
+        mid = (good + bad) // 2
+        if fits(float(desc[mid])):
+            good = mid
         else:
-            lo = mid
-    return float(s[hi])
+            bad = mid
+    return float(desc[good])

@@ -47,3 +47,17 @@ def test_bad_inputs():
     with pytest.raises(DataError, match="validation normal missions"):
         calibrated_threshold(pd.DataFrame(columns=["mission", "t", "score"]))
     assert mean_plus_3std([1.0, 2.0, 3.0]) == pytest.approx(2.0 + 3 * np.sqrt(2 / 3))
+
+
+def test_an_always_on_alarm_does_not_meet_the_budget():
+    """One hour at 0.3 with ten isolated 0.5 spikes and one dip to 0.1. Above 0.1 the alarm is on for
+    all but one second: 2 episodes, "within" 2 per hour; above 0.3 the spikes give 10. Coming down from
+    the top, the rule stops before that: 0.5 (no alarm), never the always-on 0.1; with 10 per hour
+    the 10 one-second spikes fit, but 3599 s in alarm exceed 10 x 120 s."""
+    score = np.full(3600, 0.3)
+    score[100:1001:100] = 0.5
+    score[2000] = 0.1
+    s = pd.DataFrame({"mission": 0, "t": np.arange(3600.0), "score": score})
+    assert episodes_per_hour(s, 0.1) == 2.0 and episodes_per_hour(s, 0.3) == 10.0
+    assert calibrated_threshold(s, per_hour=2.0) == 0.5
+    assert calibrated_threshold(s, per_hour=10.0) == 0.3
