@@ -9,6 +9,9 @@ For every shipped twin, causal mode, ODDIT's statistic (the largest step error o
   * on the plan's *test* missions (never used for any threshold): event recall (an alarm inside the
     120 s window), median detection delay, AUROC of the raw score against the ood label, and false
     alarm episodes per hour on at least ``--clean-hours`` of clean missions flown on test paths;
+  * OOD arrival (``oddit.twin.envelope``): per event, when the true state first leaves its normal
+    envelope; the share of events where it does, the share of those the alarm warned of at or
+    before the arrival, and the median lead before arrival (arrival - first alarm);
   * the curve of recall against false alarms per hour over the budgets.
 Waypoint twins are measured on rq1 (sensor noise) and, where the vessel sees a current, rq3; zigzag
 twins on rq2. Writes JSON; a benchmark, not a test.
@@ -36,6 +39,7 @@ from oddit.eval.experiments import stored_thresholds  # noqa: E402
 from oddit.sim.scenario import Disturbance, make_plan  # noqa: E402
 from oddit.sim.simulate import simulate  # noqa: E402
 from oddit.twin import DigitalTwin  # noqa: E402
+from oddit.twin.envelope import StateEnvelope, arrival_time, lead_before_arrival  # noqa: E402
 from oddit.twin.installed import installed_twins, twins_dir  # noqa: E402
 from oddit.twin.thresholds import calibrated_threshold, normal_hours  # noqa: E402
 from oddit.vessels import get_vessel  # noqa: E402
@@ -68,18 +72,24 @@ def _clean_hours(twin, plan_name: str, hours: float) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def _at(threshold: float, disturbed: pd.DataFrame, onsets: dict, clean: pd.DataFrame) -> dict:
-    detected, delays = [], []
+def _at(threshold: float, disturbed: pd.DataFrame, onsets: dict, arrivals: dict, clean: pd.DataFrame) -> dict:
+    detected, delays, leads, warned = [], [], [], []
     for m, g in disturbed.groupby("mission"):
         onset = onsets[m]
         ev = M.event_metrics(g["t"], (g["score"] > threshold).astype(int), onset, onset + 120.0)
         detected.append(ev["detected"])
         if ev["detected"]:
             delays.append(ev["delay"])
+        if math.isfinite(arrivals[m]):     # the state left its envelope: did the alarm come first?
+            warned.append(ev["detected"] and ev["first_alarm"] <= arrivals[m])
+            if ev["detected"]:
+                leads.append(lead_before_arrival(ev["first_alarm"], arrivals[m]))
     fa = sum(M.alarm_episodes(g["t"], (g["score"] > threshold).astype(int)) for _, g in clean.groupby("mission"))
     return {"threshold": round(threshold, 5), "recall": round(float(np.mean(detected)), 4),
             "median_delay_s": float(np.median(delays)) if delays else None,
             "false_alarms_per_hour": round(fa / normal_hours(clean), 3),
+            "warned_before_arrival": round(float(np.mean(warned)), 4) if warned else None,
+            "median_lead_before_arrival_s": float(np.median(leads)) if leads else None,
             # episodes alone hide an alarm that stays on: the share of clean seconds in alarm beside them
             "clean_time_in_alarm": round(float((clean["score"] > threshold).mean()), 4)}
 
@@ -92,14 +102,19 @@ def measure(name: str, twin, plan_name: str, n_test: int, clean_h: float) -> dic
     test = simulate(plan.test)
     disturbed = _scores(twin, test)
     onsets = {i: s.onset() for i, s in enumerate(plan.test)}
+    envelope = StateEnvelope(twin.vessel).fit(simulate(plan.train))
+    out = envelope.outside(test)
+    arrivals = {i: arrival_time(g["t"], out[g.index], onsets[i], onsets[i] + 120.0) for i, g in test.groupby("mission")}
     clean = _clean_hours(twin, plan_name, clean_h)
     paper = float(stored_thresholds(twin, twins_dir() / name, ("causal",))[("oddit", "causal")])
-    rows = {"paper": _at(paper, disturbed, onsets, clean)}
+    rows = {"paper": _at(paper, disturbed, onsets, arrivals, clean)}
     for b in BUDGETS:
-        rows[f"calibrated_{b:g}_per_hour"] = _at(calibrated_threshold(val, b), disturbed, onsets, clean)
+        rows[f"calibrated_{b:g}_per_hour"] = _at(calibrated_threshold(val, b), disturbed, onsets, arrivals, clean)
     return {"twin": name, "plan": plan_name, "mode": "causal", "test_missions": len(plan.test),
             "validation_normal_hours": round(normal_hours(val), 2), "clean_test_hours": round(normal_hours(clean), 2),
-            "auroc": round(M.auroc(disturbed["ood"], disturbed["score"]), 4), "rules": rows,
+            "auroc": round(M.auroc(disturbed["ood"], disturbed["score"]), 4),
+            "events_state_left_envelope": round(float(np.mean([math.isfinite(a) for a in arrivals.values()])), 4),
+            "rules": rows,
             "seconds": round(time.perf_counter() - t0, 1)}
 
 
