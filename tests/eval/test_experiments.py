@@ -1,4 +1,5 @@
 """Experiments end to end into temporary DuckDB files: tasks, cancel/resume, kill/resume, Dask, report, CLI."""
+import json
 import signal
 import subprocess
 import sys
@@ -109,8 +110,8 @@ def test_stored_thresholds_fit_once_per_twin(tmp_path, monkeypatch):
     assert first[("oddit", "causal")] == pytest.approx(twin.threshold_)
 
     calls = []
-    monkeypatch.setattr(E, "fit_thresholds", lambda tw, dets, modes, seed: calls.append((modes, seed)) or
-                        {(d, m): 1.0 for d in dets for m in modes})
+    monkeypatch.setattr(E, "fit_thresholds", lambda tw, dets, modes, seed, rule, per_hour:
+                        calls.append((modes, seed)) or {(d, m): 1.0 for d in dets for m in modes})
     assert E.stored_thresholds(twin, folder, ("causal",)) == first and not calls      # read back, not refitted
     E.stored_thresholds(twin, folder, ("causal", "recorded"))
     assert calls == [(("recorded",), 0)]                                              # only the missing mode
@@ -120,3 +121,7 @@ def test_stored_thresholds_fit_once_per_twin(tmp_path, monkeypatch):
     man.write_text(man.read_text().replace('"seed"', '"seed" ', 1))                   # another twin: refitted
     E.stored_thresholds(twin, folder, ("causal",), seed=1)
     assert len(calls) == 3
+    # the calibrated rule is kept beside the paper one, under its budget, and fitted once too
+    calibrated = E.stored_thresholds(twin, folder, ("causal",), seed=1, rule="calibrated")
+    assert len(calls) == 4 and E.stored_thresholds(twin, folder, ("causal",), seed=1, rule="calibrated") == calibrated
+    assert len(calls) == 4 and "calibrated_1_per_hour" in json.loads((folder / E.THRESHOLDS_FILE).read_text())
