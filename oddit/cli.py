@@ -168,6 +168,8 @@ def cmd_score(a: argparse.Namespace) -> int:
     from .eval.experiments import stored_thresholds
 
     logic = _alarm_logic(a)
+    if not (math.isfinite(a.per_hour) and a.per_hour >= 0):
+        raise ConfigError(f"--per-hour is a number of false-alarm episodes per hour >= 0; got {a.per_hour!r}")
     folder = resolve_twin(a.twin)
     twin = DigitalTwin.load(folder)
     data = _read_table(a.input)
