@@ -80,14 +80,16 @@ def test_library_never_imports_streamlit_or_pages():
 def test_readme_layout_matches_the_tree():
     readme = (ROOT / "README.md").read_text()
     block = re.search(r"## Layout\n.*?```\n(.*?)```", readme, re.S).group(1)
-    for d in sorted(p for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists()):
+    folders = sorted(p for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists())
+    modules = [f for d in folders for f in sorted(d.glob("*.py")) if not f.name.startswith("_")]
+    top = [f for f in sorted(PKG.glob("*.py")) if not f.name.startswith("_")]
+    assert len(folders) == 5 and len(modules) > 30 and top            # the checks below are not vacuous
+    for d in folders:
         assert f"oddit/{d.name}/" in block, f"README layout lacks oddit/{d.name}/"
-        for f in sorted(d.glob("*.py")):
-            if f.name != "__init__.py" and not f.name.startswith("_"):
-                assert re.search(rf"\b{re.escape(f.stem)}\.py", block), f"README layout lacks {d.name}/{f.name}"
-    for f in sorted(PKG.glob("*.py")):
-        if not f.name.startswith("_"):
-            assert f"oddit/{f.name}" in block, f"README layout lacks oddit/{f.name}"
+    for f in modules:
+        assert re.search(rf"\b{re.escape(f.stem)}\.py", block), f"README layout lacks {f.parent.name}/{f.name}"
+    for f in top:
+        assert f"oddit/{f.name}" in block, f"README layout lacks oddit/{f.name}"
     named = set(re.findall(r"oddit/(\w+)/", block))
     assert named <= {p.name for p in PKG.iterdir() if p.is_dir()}, f"README names folders that do not exist: {named}"
 

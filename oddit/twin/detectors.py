@@ -19,6 +19,7 @@ import pandas as pd
 
 from ..errors import ConfigError, NotFittedError
 from .alarms import AlarmLogic
+from .thresholds import mean_plus_3std
 
 if TYPE_CHECKING:          # torch is loaded with the twin, not with the names of the detectors
     from .twin import DigitalTwin, Forecasts
@@ -56,7 +57,7 @@ class BaseDetector:
         self._ensure_twin(missions)
         s = self._scores(missions, forecasts)["score"].to_numpy()
         self.train_scores_ = s
-        self.threshold_ = float(s.mean() + 3 * s.std())
+        self.threshold_ = mean_plus_3std(s)
         return self
 
     def score(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> pd.DataFrame:
@@ -105,7 +106,7 @@ class OdditDetector(BaseDetector):
         err = np.concatenate([np.linalg.norm(resid, axis=-1).ravel()
                               for *_, resid, _, _ in self.twin._forecasts_for(missions, self.mode_, forecasts)])
         self.train_scores_ = err
-        self.threshold_ = float(err.mean() + 3 * err.std())
+        self.threshold_ = mean_plus_3std(err)
         return self
 
     def _scores(self, missions, forecasts):
@@ -154,7 +155,7 @@ class ResidualDetector(BaseDetector):
         self._ensure_twin(missions)
         d = np.concatenate([np.sqrt(e2.sum(axis=2)).ravel() for *_, e2 in self._residuals(missions, forecasts)])
         self.train_scores_ = d
-        self.threshold_ = float(d.mean() + 3 * d.std())
+        self.threshold_ = mean_plus_3std(d)
         return self
 
 

@@ -31,8 +31,8 @@ FALSE_ALARM_S = 120.0     # the longest a budgeted false alarm may last [s] (a d
 
 
 def mean_plus_3std(values) -> float:
-    """The paper's rule on training values."""
-    v = np.asarray(values, dtype=float)
+    """The paper's rule on training values (computed in their own precision, as the twin always has)."""
+    v = np.asarray(values)
     if v.size == 0 or not np.isfinite(v).all():
         raise DataError("the paper's threshold needs finite training values")
     return float(v.mean() + 3 * v.std())

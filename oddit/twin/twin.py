@@ -31,6 +31,7 @@ from .fitting import TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
 from .relinet import ReLiNet, ReLiNetConfig
 from .scaling import MinMaxScaler
+from .thresholds import mean_plus_3std
 from .windows import FUTURE_CONTROLS, windows
 
 __all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "TwinStream", "StepResult", "FORMAT_VERSION"]
@@ -182,7 +183,7 @@ class DigitalTwin:
             err = reconstruction_error(self.autoencoder_, torch.cat([pred, data.uf], dim=-1)).numpy().ravel()
             rmse = torch.sqrt(((pred - data.yf) ** 2).mean(dim=(0, 1))).numpy() * self.scaler_.scale_[:ny]
         self.train_errors_ = err
-        self.threshold_ = float(err.mean() + 3 * err.std())
+        self.threshold_ = mean_plus_3std(err)
         self.metrics_ = {
             "forecast_rmse": dict(zip(self.state_features, map(float, rmse))),
             "forecast_nrmse_mean": float(np.mean(rmse / self.scaler_.scale_[:ny])),

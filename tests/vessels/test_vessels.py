@@ -103,10 +103,11 @@ def test_one_hour_is_finite_and_bounded(vessel, maneuver):
     vals = df.drop(columns=["disturbance"]).to_numpy(dtype=float)
     assert np.isfinite(vals).all()
     assert df["u"].abs().max() < 12.0
-    for c in ("phi", "theta"):
-        if c in df:
-            assert df[c].abs().max() < math.radians(45), c
-    if "z" in df and vessel != "otter":
+    angles = [c for c in ("phi", "theta") if c in VESSELS[vessel].outputs]   # what this vessel reports
+    assert len(angles) == {3: 0, 4: 1, 6: 2}[VESSELS[vessel].dof]
+    for c in angles:
+        assert df[c].abs().max() < math.radians(45), c
+    if VESSELS[vessel].underwater:
         assert -5 < df["z"].min() and df["z"].max() < 200
 
 
