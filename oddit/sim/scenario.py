@@ -22,6 +22,7 @@ __all__ = ["Disturbance", "DisturbanceKind", "Magnitude", "KINDS", "Scenario", "
 ZIGZAG_RUDDER_LIMIT = math.radians(35.0)  # normal rudder limit in zigzag scenarios (deviation from MSS) [rad]
 NORMAL_CURRENT = 0.5                      # normal current speed for vessels that see one [m/s]
 SPIKE_CURRENT = 0.65                      # current during an RQ3 spike [m/s]
+VC_NOISE = 0.004                          # std of the measured current speed (the paper's rows: 0.5005, 0.4974, 0.5050) [m/s]
 DEFAULT_BETA_C = math.radians(30.0)       # current direction of the MSS examples [rad]
 W_PLUS_H = 120.0                          # twin window + horizon: earliest useful onset [s]
 
@@ -78,21 +79,24 @@ class Disturbance:
         current: current speed during the window [m/s].
     onset : start of the window [s]; None draws it from the scenario seed.
     duration : length of the window [s].
-    rate_hz : sensor-noise sample rate (GNSS-like fixes, held in between) [Hz].
+    rate_hz : sensor noise: None (default, the paper) draws a fresh sample at every integration
+        step; a number draws GNSS-like fixes at that rate [Hz], each held until the next.
     """
 
     kind: str = "none"
     magnitude: float = 0.0
     onset: float | None = None
     duration: float = 120.0
-    rate_hz: float = 1.0
+    rate_hz: float | None = None
 
     def validate(self) -> None:
         if self.kind not in DISTURBANCES:
             raise ConfigError(f"unknown disturbance {self.kind!r}; expected one of {', '.join(DISTURBANCES)}")
         if self.kind == "none":
             return
-        for name, value in (("magnitude", self.magnitude), ("duration", self.duration), ("rate_hz", self.rate_hz)):
+        checks = (("magnitude", self.magnitude), ("duration", self.duration),
+                  *((("rate_hz", self.rate_hz),) if self.rate_hz is not None else ()))
+        for name, value in checks:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"disturbance {name} must be a positive number; got {value!r}")
         if self.onset is not None and not (math.isfinite(self.onset) and self.onset >= 0):
@@ -123,6 +127,8 @@ class Scenario:
         and a waypoint mission heads for its second waypoint unless psi is given.
     Vc, beta_c : current speed [m/s] and direction [rad]; Vc None = 0.5 for vessels that see a
         current, else 0.
+    vc_noise : std of the noise on the *measured* current speed in the ``Vc`` column [m/s] (the
+        physics sees the true current); 0 records it exactly. Only for vessels that see a current.
     delta_max : normal rudder limit [rad]; None = the MSS limit, or max(MSS, 35 deg) for zigzag.
     guidance : overrides of the pilot's settings (see ``oddit.sim.pilots.GUIDANCE_DEFAULTS``).
     """
@@ -138,6 +144,7 @@ class Scenario:
     initial: dict[str, float] = field(default_factory=dict)
     Vc: float | None = None
     beta_c: float = DEFAULT_BETA_C
+    vc_noise: float = VC_NOISE
     delta_max: float | None = None
     guidance: dict[str, float] = field(default_factory=dict)
     disturbance: Disturbance = field(default_factory=Disturbance)
@@ -151,6 +158,8 @@ class Scenario:
         get_pilot(self.vessel, self.maneuver)
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
             raise ConfigError(f"duration must be a positive number of seconds; got {self.duration!r}")
+        if not (isinstance(self.vc_noise, (int, float)) and math.isfinite(self.vc_noise) and self.vc_noise >= 0):
+            raise ConfigError(f"vc_noise is the std of the measured current [m/s], a number >= 0; got {self.vc_noise!r}")
         d = self.disturbance
         if isinstance(d, dict):
             d = Disturbance(**d)
@@ -246,7 +255,7 @@ class Scenario:
         return min(self.duration, self.path_length() / PATH_DEFAULTS[self.vessel].cruise_speed)
 
     def rng(self, stream: int) -> np.random.Generator:
-        """Independent random stream ``stream`` of this scenario (0: onset, 1: noise)."""
+        """Independent random stream ``stream`` of this scenario (0: onset, 1: sensor noise, 2: measured current)."""
         return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(stream,)))
 
     def onset(self) -> float:
@@ -382,17 +391,25 @@ def _sub_seed(seed: int, *key: int) -> int:
 
 def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: int = 10,
               duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3,
-              n_val: int = 7, zigzag_val: int = 2) -> DataPlan:
+              n_val: int = 7, zigzag_val: int = 8, n_val_normal: int = 30, noise_rate_hz: float | None = None,
+              vc_noise: float = VC_NOISE) -> DataPlan:
     """The paper's data recipes (paper section 4.3), seeded, with a validation split of our own.
 
     rq1: ``n_train`` normal waypoint paths; ``n_test`` other paths, each once per sigma in 2..8 m.
-    rq2: zigzag at delta in {10, 15, 20, 30} deg, ``zigzag_runs`` normal runs each (initial speed
-         varied by up to 10 %); tests add a 120 s fault at {40, 45, 50} deg, ``zigzag_tests`` each.
+    rq2: zigzag at delta in {10, 15, 20, 30} deg, ``zigzag_runs`` normal runs each: the first the
+         paper's (switching heading = delta, from heading 0), the others from their seed with initial
+         speed within 10 % (the paper), initial heading anywhere and switching heading 0.75..1.25 x delta
+         (ours: so that test runs are not near copies of training runs); tests add a 120 s fault at
+         {40, 45, 50} deg, ``zigzag_tests`` each, every run varied from its own seed.
     rq3: the rq1 paths at Vc = 0.5 m/s; tests raise Vc to 0.65 m/s for 120 s.
-    Validation: ``n_val`` further paths (their own path seed), each flown once normal and once
-    disturbed (rq1: sigma cycling through 2..8 m; rq3: the spike); rq2: ``zigzag_val`` normal runs
-    per delta and one fault run per (delta, extreme angle). Every validation mission has its own
-    seed (so its own onset); train and test are exactly as without it.
+    Validation: ``n_val_normal`` further paths (their own path seed) flown normal, the first
+    ``n_val`` of them also disturbed (rq1: sigma cycling through 2..8 m; rq3: the spike); rq2:
+    ``zigzag_val`` normal runs per delta and one fault run per (delta, extreme angle). The normal
+    ones are many (about 10 normal hours per vessel) because a false-alarm budget of 1 per hour
+    can only be calibrated on hours of normal sailing. Every validation mission has its own seed
+    (so its own onset); train and test are exactly as without it.
+    Noise: ``noise_rate_hz`` None draws sensor noise at every integration step (the paper's), a
+    number holds fixes at that rate; ``vc_noise`` is the std of the measured current [m/s].
     """
     v = get_vessel(vessel)
     if name not in PLANS:
@@ -406,9 +423,10 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     if name == "rq3" and not v.supports_current:
         raise ConfigError(f"plan 'rq3' needs an ocean current, which {vessel!r} does not have; "
                           "expected one of npsauv, otter, remus100")
+    kw = {"vc_noise": vc_noise} if v.supports_current else {}
     if name in ("rq1", "rq3"):
         paths = generate_waypoints(vessel, n_train + n_test, seed=seed)
-        kw = {} if duration is None else {"duration": duration}
+        kw |= {} if duration is None else {"duration": duration}
         train = [Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 0, i), **kw)
                  for i, p in enumerate(paths[:n_train])]
         test = []
@@ -416,43 +434,40 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
             if name == "rq1":
                 for sigma in SENSOR_SIGMAS:
                     test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j, int(sigma)),
-                                         disturbance=Disturbance("sensor", sigma), **kw))
+                                         disturbance=Disturbance("sensor", sigma, rate_hz=noise_rate_hz), **kw))
             else:
                 test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j),
                                      disturbance=Disturbance("current", SPIKE_CURRENT), **kw))
         val = []
-        for j, p in enumerate(generate_waypoints(vessel, n_val, seed=_sub_seed(seed, 2)) if n_val else []):
-            d = (Disturbance("sensor", SENSOR_SIGMAS[j % len(SENSOR_SIGMAS)]) if name == "rq1"
-                 else Disturbance("current", SPIKE_CURRENT))
-            val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 2, j), **kw))
-            val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 3, j), disturbance=d, **kw))
+        n_paths = max(n_val, n_val_normal)
+        for j, p in enumerate(generate_waypoints(vessel, n_paths, seed=_sub_seed(seed, 2)) if n_paths else []):
+            if j < n_val_normal:
+                val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 2, j), **kw))
+            if j < n_val:
+                d = (Disturbance("sensor", SENSOR_SIGMAS[j % len(SENSOR_SIGMAS)], rate_hz=noise_rate_hz) if name == "rq1"
+                     else Disturbance("current", SPIKE_CURRENT))
+                val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 3, j), disturbance=d, **kw))
         return DataPlan(name, vessel, train, test, val)
     dur = 1200.0 if duration is None else duration
     u0 = v.default_initial.get("u", 1.0)
-    train, test = [], []
+    cur = kw
+
+    def run(delta: float, s: int, paper: bool = False, **kw) -> Scenario:
+        """A zigzag run of seed s: the paper's (psi_sw = delta, heading 0, speed u0) or varied from s:
+        initial speed within 10 %, initial heading anywhere, switching heading delta x 0.75..1.25."""
+        if paper:
+            return Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, initial={"u": u0}, seed=s, **kw, **cur)
+        rng = np.random.default_rng(s)
+        u, psi0, k = u0 * (1 + 0.1 * rng.uniform(-1, 1)), rng.uniform(-math.pi, math.pi), rng.uniform(0.75, 1.25)
+        return Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, zigzag_psi_sw=round(float(k * delta), 6),
+                        initial={"u": round(float(u), 4), "psi": round(float(psi0), 6)}, seed=s, **kw, **cur)
+
+    train, test, val = [], [], []
     for a, delta in enumerate(ZIGZAG_ANGLES):
-        for i in range(zigzag_runs):
-            s = _sub_seed(seed, 0, a, i)
-            u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1)) if i else u0
-            train.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta,
-                                  initial={"u": round(float(u), 4)}, seed=s))
-        for e, extreme in enumerate(EXTREME_ANGLES):
-            for i in range(zigzag_tests):
-                s = _sub_seed(seed, 1, a, e, i)
-                u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1))
-                test.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta,
-                                     initial={"u": round(float(u), 4)}, seed=s,
-                                     disturbance=Disturbance("actuator", extreme)))
-    val = []
-    for a, delta in enumerate(ZIGZAG_ANGLES):
-        for i in range(zigzag_val):
-            s = _sub_seed(seed, 2, a, i)
-            u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1))
-            val.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, initial={"u": round(float(u), 4)},
-                                seed=s))
-        for e, extreme in enumerate(EXTREME_ANGLES if zigzag_val else ()):
-            s = _sub_seed(seed, 3, a, e)
-            u = u0 * (1 + 0.1 * np.random.default_rng(s).uniform(-1, 1))
-            val.append(Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, initial={"u": round(float(u), 4)},
-                                seed=s, disturbance=Disturbance("actuator", extreme)))
+        train += [run(delta, _sub_seed(seed, 0, a, i), paper=i == 0) for i in range(zigzag_runs)]
+        test += [run(delta, _sub_seed(seed, 1, a, e, i), disturbance=Disturbance("actuator", extreme))
+                 for e, extreme in enumerate(EXTREME_ANGLES) for i in range(zigzag_tests)]
+        val += [run(delta, _sub_seed(seed, 2, a, i)) for i in range(zigzag_val)]
+        val += [run(delta, _sub_seed(seed, 3, a, e), disturbance=Disturbance("actuator", extreme))
+                for e, extreme in enumerate(EXTREME_ANGLES if zigzag_val else ())]
     return DataPlan(name, vessel, train, test, val)

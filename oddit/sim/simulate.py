@@ -77,7 +77,7 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
         pm[1] = y[1]
         pm[2] = y[2] if has_z else 0.0
         if active and kind == 1:
-            j = min(int((t - t_on) * noise_rate), noise.shape[0] - 1)
+            j = min(int((t - t_on) * noise_rate + 1e-6), noise.shape[0] - 1)
             pm[0] += noise[j, 0]
             pm[1] += noise[j, 1]
             pm[2] += noise[j, 2]
@@ -179,7 +179,13 @@ def _group_arrays(scenarios, h: float, record_every: float):
     T_ON = np.full(n, np.inf)
     T_OFF = np.full(n, np.inf)
     MAG = np.zeros(n)
-    noise_rate = max((sc.disturbance.rate_hz for sc in scenarios if sc.disturbance.kind == "sensor"), default=1.0)
+    # sensor noise: a fresh sample every step (rate None, the paper's), or fixes held at rate_hz
+    rates = {sc.disturbance.rate_hz for sc in scenarios if sc.disturbance.kind == "sensor"}
+    if len(rates) > 1:
+        raise ConfigError("all sensor disturbances of one batch must share rate_hz; "
+                          f"got {', '.join(sorted('every step' if r is None else f'{r:g} Hz' for r in rates))}")
+    rate = rates.pop() if rates else 1.0
+    noise_rate = 1.0 / h if rate is None else float(rate)
     n_noise = max(1, int(np.ceil(max((sc.disturbance.duration for sc in scenarios), default=1.0) * noise_rate)) + 1)
     NOISE = np.zeros((n, n_noise, 3))
     for i, sc in enumerate(scenarios):
@@ -196,8 +202,6 @@ def _group_arrays(scenarios, h: float, record_every: float):
         d = sc.disturbance
         KIND[i] = KIND_CODES[d.kind]
         if d.kind != "none":
-            if d.kind == "sensor" and d.rate_hz != noise_rate:
-                raise ConfigError("all sensor disturbances of one batch must share rate_hz")
             T_ON[i] = sc.onset()
             T_OFF[i] = T_ON[i] + d.duration
             MAG[i] = d.magnitude
@@ -230,8 +234,8 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     Returns
     -------
     DataFrame with columns ``mission`` (index in ``scenarios``), ``t`` [s], the vessel's
-    canonical outputs (SI, rad, rpm; actuators as applied), ``Vc``, ``beta_c`` where the vessel
-    sees a current, ``ood`` (1 while the disturbance is active), ``disturbance`` (its kind) and
+    canonical outputs (SI, rad, rpm; actuators as applied), ``Vc`` (as measured: the true current
+    plus the scenario's ``vc_noise``) and ``beta_c`` where the vessel sees a current, ``ood`` (1 while the disturbance is active), ``disturbance`` (its kind) and
     ``wp`` (the active leg: steering from waypoint wp to wp + 1).
     """
     from .scenario import Scenario
@@ -257,6 +261,9 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
             df["wp"] = df["wp"].astype(np.int16)
             df.insert(0, "mission", i)
             df["disturbance"] = scenarios[i].disturbance.kind
+            sc = scenarios[i]
+            if "Vc" in df and sc.vc_noise > 0:     # the current as measured: the physics saw the true one
+                df["Vc"] += sc.vc_noise * sc.rng(2).standard_normal(len(df))
             frames[i] = df
     out = pd.concat(frames, ignore_index=True)
     vessels = {sc.vessel for sc in scenarios}

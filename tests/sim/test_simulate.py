@@ -1,6 +1,7 @@
 """Closed-loop and open-loop simulation: disturbances, seeds, batches, scenarios, plans, bad input."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -289,13 +290,68 @@ def test_plans_have_three_disjoint_sets(plan, vessel):
         paths = {name: {json.dumps(s.waypoints) for s in scs} for name, scs in (("train", p.train),
                                                                                  ("val", p.validation), ("test", p.test))}
         assert not (paths["val"] & paths["train"]) and not (paths["val"] & paths["test"])
-        assert len(p.validation_normal) == len(p.validation_disturbed) == 7
+        assert len(p.validation_normal) == 30 and len(p.validation_disturbed) == 7
+        hours = sum(len(simulate(s)) for s in p.validation_normal[:3]) / 3 * 30 / 3600
+        assert hours > 7.0                          # hours of normal sailing for a budget of 1 false alarm/h
     else:
-        assert len(p.validation_normal) == 8 and len(p.validation_disturbed) == 12
+        assert len(p.validation_normal) == 32 and len(p.validation_disturbed) == 12
     onsets = [s.onset() for s in p.validation_disturbed]
     assert len(set(onsets)) > 1                                    # their own random onsets
     again = make_plan(plan, vessel, seed=4)
     assert again.validation == p.validation and again.train == p.train and again.test == p.test
     # the split leaves train and test as they were without it
-    bare = make_plan(plan, vessel, seed=4, n_val=0, zigzag_val=0)
+    bare = make_plan(plan, vessel, seed=4, n_val=0, zigzag_val=0, n_val_normal=0)
     assert bare.train == p.train and bare.test == p.test and bare.validation == []
+
+
+def test_zigzag_test_runs_are_not_copies_of_training_runs():
+    """Test and validation zigzags start at other headings and speeds and switch at other headings
+    (psi_sw != delta); each delta keeps one paper run (heading 0, psi_sw = delta) in training."""
+    p = make_plan("rq2", "container", seed=0)
+    paper = [s for s in p.train if s.zigzag_psi_sw is None]
+    assert len(paper) == 4 and all(s.initial_state().get("psi", 0.0) == 0.0 for s in paper)
+    for part in (p.test, p.validation):
+        psi0 = np.array([s.initial_state().get("psi", 0.0) for s in part])
+        ratio = np.array([s.psi_sw / s.zigzag_delta for s in part])
+        assert np.ptp(psi0) > math.pi and (np.abs(psi0) <= math.pi).all()
+        assert (ratio >= 0.75).all() and (ratio <= 1.25).all() and (np.abs(ratio - 1) > 0.01).mean() > 0.9
+    train_keys = {(s.zigzag_delta, s.psi_sw, s.initial["u"], s.initial_state().get("psi", 0.0)) for s in p.train}
+    assert not train_keys & {(s.zigzag_delta, s.psi_sw, s.initial["u"], s.initial_state().get("psi", 0.0)) for s in p.test}
+    # a zigzag from another heading is the same manoeuvre turned: rudder and yaw rate as from heading 0
+    a = simulate(Scenario("container", "zigzag", duration=300.0))
+    b = simulate(Scenario("container", "zigzag", duration=300.0, initial={"psi": 2.0}))
+    np.testing.assert_allclose(b["delta_r"], a["delta_r"], atol=1e-9)
+    np.testing.assert_allclose(b["psi"] - 2.0, a["psi"], atol=1e-9)
+
+
+def test_sensor_noise_every_step_by_default_or_held_fixes():
+    """The paper draws position noise at every integration step (the default); 1 Hz fixes held in
+    between (GNSS-like) are an option. Averaged by the vessel's inertia, per-step noise moves the
+    vessel less than held fixes of the same sigma do."""
+    base = dict(vessel="otter", maneuver="waypoint", duration=500.0, seed=3)
+    clean = simulate(Scenario(**base))
+    dev = {}
+    for rate in (None, 1.0):
+        d = Disturbance("sensor", 8.0, onset=200.0, rate_hz=rate)
+        df = simulate(Scenario(**base, disturbance=d))
+        assert df.equals(simulate(Scenario(**base, disturbance=d)))                 # seeded
+        n = min(len(df), len(clean))
+        dev[rate] = np.hypot(df["x"][:n] - clean["x"][:n], df["y"][:n] - clean["y"][:n]).max()
+    assert Disturbance("sensor", 8.0).rate_hz is None
+    assert 0.05 < dev[None] < dev[1.0]
+    with pytest.raises(ConfigError, match="rate_hz must be a positive number"):
+        Scenario(**base, disturbance=Disturbance("sensor", 8.0, rate_hz=0.0))
+    with pytest.raises(ConfigError, match="share rate_hz; got 1 Hz, every step"):
+        simulate([Scenario(**base, disturbance=Disturbance("sensor", 8.0)),
+                  Scenario(**base, disturbance=Disturbance("sensor", 8.0, rate_hz=1.0))])
+
+
+def test_measured_current_is_noisy_and_the_physics_sees_the_true_one():
+    sc = Scenario("remus100", "waypoint", duration=900.0, seed=2)
+    noisy, exact = simulate(sc), simulate(dataclasses.replace(sc, vc_noise=0.0))
+    assert (exact["Vc"] == 0.5).all()
+    e = noisy["Vc"] - 0.5
+    assert abs(e.std() - 0.004) < 0.0004 and abs(e.mean()) < 0.0004 and e.nunique() == len(e)
+    pd.testing.assert_frame_equal(noisy.drop(columns="Vc"), exact.drop(columns="Vc"))   # the motion is the same
+    with pytest.raises(ConfigError, match="vc_noise is the std of the measured current"):
+        Scenario("remus100", "waypoint", vc_noise=float("nan"))
