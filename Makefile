@@ -44,9 +44,15 @@ clean:
 	rm -rf $(VENV) .pytest_cache reports/e2e
 
 # The shipped default twins (quick profile, fixed seeds); about 2-4 min each on 2 cores.
+# The *-waypoint-unobserved twins of the vessels that see a current have no Vc input (RQ3's second variant).
+UNOBSERVED := remus100 npsauv otter
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
 	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --out data/twins/$$tw || exit 1; \
+	done
+	for v in $(UNOBSERVED); do \
+	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
+	    --out data/twins/$$v-waypoint-unobserved || exit 1; \
 	done
 	$(VENV)/bin/oddit twins --fit-thresholds

@@ -25,9 +25,10 @@ def installed_twins(root: Path | None = None) -> list[tuple[str, dict | None]]:
     return out
 
 
-def default_twin_path(vessel: str, maneuver: str) -> Path:
-    """The shipped twin of a (vessel, manoeuvre) pair (it may not exist)."""
-    return twins_dir() / f"{vessel}-{maneuver}"
+def default_twin_path(vessel: str, maneuver: str, current: str = "observed") -> Path:
+    """The shipped twin of a (vessel, manoeuvre) pair (it may not exist); ``current="unobserved"``:
+    its variant without the measured current as an input."""
+    return twins_dir() / f"{vessel}-{maneuver}{'' if current == 'observed' else '-' + current}"
 
 
 def resolve_twin(name_or_dir: str) -> Path:

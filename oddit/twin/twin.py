@@ -65,11 +65,16 @@ class DigitalTwin:
     window, horizon : int
         W and H [samples of 1 s].
     seed : int
+    current : "observed" | "unobserved"
+        For vessels that see a current: is the measured current speed Vc a twin input (the
+        paper's), or must the twin notice the current from the motion alone?
     """
 
     def __init__(self, vessel: str, maneuver: str | None = None, profile: str | Profile = "quick",
                  future_controls: str = "causal", reduce: str = "max", window: int = W_DEFAULT,
-                 horizon: int = H_DEFAULT, seed: int = 0):
+                 horizon: int = H_DEFAULT, seed: int = 0, current: str = "observed"):
+        get_vessel(vessel).twin_controls(current)      # a clear error for an unknown vessel or option
+        self.current = current
         self.vessel = vessel
         self.maneuver = maneuver
         self.profile = profile
@@ -86,8 +91,7 @@ class DigitalTwin:
 
     @property
     def control_features(self) -> tuple[str, ...]:
-        v = get_vessel(self.vessel)
-        return v.feature_controls + (("Vc",) if v.supports_current else ())
+        return get_vessel(self.vessel).twin_controls(self.current)
 
     @property
     def features(self) -> tuple[str, ...]:
@@ -217,7 +221,7 @@ class DigitalTwin:
         ``alarm`` is the score above ``threshold`` shaped by ``alarm_logic`` (on-delay, off-delay,
         minimum gap; default: every exceedance is an alarm, as the paper decides); ``score`` is raw.
         ``threshold``: the one to alarm on (e.g. ``mode``'s own, or a calibrated one from
-        ``oddit.eval.experiments.stored_thresholds``); default the twin's, fitted in its own mode.
+        ``oddit.eval.calibration.stored_decisions``); default the twin's, fitted in its own mode.
 
         Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
         optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
@@ -308,7 +312,7 @@ class DigitalTwin:
             "format_version": FORMAT_VERSION, "oddit_version": __version__,
             "vessel": self.vessel, "maneuver": self.maneuver, "profile": prof.to_dict(),
             "future_controls": self.future_controls, "reduce": self.reduce,
-            "window": self.window, "horizon": self.horizon, "seed": self.seed,
+            "window": self.window, "horizon": self.horizon, "seed": self.seed, "current": self.current,
             "state_features": list(self.state_features), "control_features": list(self.control_features),
             "scaler": self.scaler_.to_dict(), "threshold": self.threshold_, "threshold_rule": "mean+3std",
             "relinet": self.relinet_config_.to_dict(), "data_hash": self.data_hash_,
@@ -347,7 +351,7 @@ class DigitalTwin:
         try:
             prof = man["profile"]
             twin = cls(man["vessel"], man.get("maneuver"), Profile(**prof), man["future_controls"], man["reduce"],
-                       man["window"], man["horizon"], man["seed"])
+                       man["window"], man["horizon"], man["seed"], man.get("current", "observed"))
             if list(twin.features) != man["state_features"] + man["control_features"]:
                 raise TwinFormatError(f"twin in {d} lists features that do not match vessel {man['vessel']}")
             state = torch.load(d / "weights.pt", weights_only=True)

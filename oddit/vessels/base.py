@@ -17,14 +17,16 @@ from typing import Any, Callable
 import numpy as np
 from numba import njit, prange
 
+from ..errors import ConfigError
 from .columns import NAMES, UNITS
 
-__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_SIZE"]
+__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_SIZE", "CURRENT_OBSERVATION"]
 
 ENV_VC = 0         # current speed Vc [m/s]
 ENV_BETA_C = 1     # current direction beta_c, the NED direction it flows toward [rad]
 ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag and faults)
 ENV_SIZE = 3
+CURRENT_OBSERVATION = ("observed", "unobserved")   # does a twin get the measured current Vc as an input?
 
 
 @njit(parallel=True)  # not cached (a kernel argument); only Vessel.rhs uses it, missions use oddit.sim.simulate
@@ -116,8 +118,16 @@ class Vessel:
     @property
     def features(self) -> tuple[str, ...]:
         """All twin features: states, then controls (and Vc where the vessel sees a current)."""
-        extra = ("Vc",) if self.supports_current else ()
-        return self.feature_states + self.feature_controls + extra
+        return self.feature_states + self.twin_controls()
+
+    def twin_controls(self, current: str = "observed") -> tuple[str, ...]:
+        """The twin's control-side inputs: the controls, then the measured current speed Vc where the
+        vessel sees a current and the twin is told it (``current="observed"``); ``"unobserved"``
+        leaves Vc out, so a twin must notice the current from the motion."""
+        if current not in CURRENT_OBSERVATION:
+            raise ConfigError(f"unknown current observation {current!r}; expected one of "
+                              f"{', '.join(CURRENT_OBSERVATION)}")
+        return self.feature_controls + (("Vc",) if self.supports_current and current == "observed" else ())
 
     @staticmethod
     def describe(column: str) -> str:

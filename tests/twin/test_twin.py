@@ -157,3 +157,23 @@ def test_stream_rejects_bad_samples(twin):
     with pytest.raises(DataError, match="NaN"):
         st.push({"t": 0.0, "u": float("nan"), "v": 0.0, "r": 0.0, "psi": 0.0, "delta_r": 0.0})
     assert st.push({"t": 0.0, "u": 7.0, "v": 0.0, "r": 0.0, "psi": 0.0, "delta_r": 0.0}) is None
+
+
+def test_a_twin_without_the_measured_current(tmp_path):
+    """RQ3's second variant: Vc is not an input, so the twin scores missions without a Vc column and
+    must notice a current from the motion; the choice is saved with the twin."""
+    data = simulate([Scenario("otter", "waypoint", duration=300.0, seed=s) for s in range(2)])
+    observed = DigitalTwin("otter", "waypoint", profile="test")
+    blind = DigitalTwin("otter", "waypoint", profile="test", current="unobserved")
+    assert observed.control_features[-1] == "Vc" and "Vc" not in blind.features
+    assert blind.features == observed.features[:-1]
+    blind.fit(data)
+    scored = blind.score(data.drop(columns=["Vc", "beta_c"]))
+    assert len(scored) and np.isfinite(scored["score"]).all()
+    again = DigitalTwin.load(blind.save(tmp_path / "blind"))
+    assert again.current == "unobserved" and again.features == blind.features
+    assert json.loads((tmp_path / "blind" / "manifest.json").read_text())["current"] == "unobserved"
+    with pytest.raises(ConfigError, match="observed, unobserved"):
+        DigitalTwin("otter", "waypoint", current="guessed")
+    with pytest.raises(TwinMismatchError, match="Vc"):
+        observed.fit(data).score(data.drop(columns=["Vc"]))
