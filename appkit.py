@@ -1,4 +1,4 @@
-"""Streamlit glue shared by the pages: cached resources (store, twins, thresholds, jobs) and the look.
+"""Streamlit glue shared by the pages: cached resources (store, twins, calibrations, jobs) and the look.
 
 Everything here is thin: the work happens in the ``oddit`` library, which never imports Streamlit.
 The library's heavy parts (torch, the simulator's kernels, DuckDB) are imported where a resource
@@ -67,18 +67,20 @@ def twin(path: str | Path) -> DigitalTwin:
     return load_twin(str(p), (p / "manifest.json").stat().st_mtime if (p / "manifest.json").exists() else 0.0)
 
 
-@st.cache_resource(show_spinner="Fitting the baseline detectors' thresholds on the training missions…",
-                   max_entries=32)
-def thresholds(path: str, mode: str, mtime: float) -> dict:
-    """Every detector's threshold for this twin and mode (fitted once, kept in the twin's folder)."""
-    from oddit.eval.experiments import stored_thresholds
+@st.cache_resource(show_spinner="Calibrating this twin's alarms on its validation missions (once per twin and "
+                                "mode; a minute or two)…", max_entries=32)
+def calibration(path: str, mode: str, mtime: float):
+    """Every detector's decisions under both rules for this twin and mode, and its state envelope
+    (fitted once, kept in the twin's folder)."""
+    from oddit.eval.experiments import twin_calibration
 
-    return stored_thresholds(twin(path), path, modes=(mode,))
+    return twin_calibration(twin(path), path, modes=(mode,))
 
 
-def twin_thresholds(path: str | Path, mode: str) -> dict:
+def twin_calibration(path: str | Path, mode: str):
+    """``oddit.eval.experiments.Calibration`` of the twin folder ``path`` in ``mode``."""
     p = Path(path)
-    return thresholds(str(p), mode, (p / "manifest.json").stat().st_mtime)
+    return calibration(str(p), mode, (p / "manifest.json").stat().st_mtime)
 
 
 @st.cache_resource(show_spinner=False)
@@ -104,7 +106,8 @@ def twins_for(vessel: str, maneuver: str) -> list[tuple[str, str]]:
     for name, man in installed_twins():
         if man and man.get("vessel") == vessel and man.get("maneuver") == maneuver:
             prof = man.get("profile", {}).get("name", "?")
-            out.append((f"{name} ({prof}, {man.get('future_controls', '?')})", str(twins_dir() / name)))
+            current = ", current unobserved" if man.get("current") == "unobserved" else ""
+            out.append((f"{name} ({prof}, {man.get('future_controls', '?')}{current})", str(twins_dir() / name)))
     default = f"{vessel}-{maneuver}"
     out.sort(key=lambda x: (not x[0].startswith(default + " "), x[0]))
     return out

@@ -4,8 +4,10 @@ threshold has seen.
     python bench/alarms.py [--clean-hours 20] [--out bench/results/alarms.json] [--quick]
 
 For every shipped twin, causal mode, ODDIT's statistic (the largest step error over the horizon):
-  * the ``paper`` threshold (mean + 3 std of the training step errors) and ``calibrated`` thresholds
-    fitted on the plan's *validation* normal missions for budgets of 0.25 .. 8 false alarms per hour;
+  * the ``paper`` decision (mean + 3 std of the training step errors, every exceedance an alarm) and
+    the ``calibrated`` one (threshold and alarm logic fitted on the plan's *validation* missions,
+    ``oddit.twin.thresholds``) for budgets of 0.25 .. 8 false alarms per hour; the 1/h one is the
+    twin's stored decision (checked here against a refit);
   * on the plan's *test* missions (never used for any threshold): event recall (an alarm inside the
     120 s window), median detection delay, AUROC of the raw score against the ood label, and false
     alarm episodes per hour on at least ``--clean-hours`` of clean missions flown on test paths;
@@ -13,15 +15,19 @@ For every shipped twin, causal mode, ODDIT's statistic (the largest step error o
     envelope; the share of events where it does, the share of those the alarm warned of at or
     before the arrival, and the median lead before arrival (arrival - first alarm);
   * the curve of recall against false alarms per hour over the budgets.
-Waypoint twins are measured on rq1 (sensor noise) and, where the vessel sees a current, rq3; zigzag
-twins on rq2. Writes JSON; a benchmark, not a test.
+Waypoint twins are measured on rq1 (sensor noise, a fresh sample every integration step: the
+paper's) and, where the vessel sees a current, rq3 (measured Vc with 0.004 m/s noise; the
+``-unobserved`` twins without Vc as an input); zigzag twins on rq2. Writes JSON; a benchmark, not
+a test.
 """
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
 import datetime as dt
 import json
 import math
+import multiprocessing as mp
 import os
 import platform
 import sys
@@ -35,13 +41,13 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from oddit.eval import metrics as M  # noqa: E402
-from oddit.eval.experiments import stored_thresholds  # noqa: E402
+from oddit.eval.calibration import stored_decisions, stored_envelope, validation_events  # noqa: E402
 from oddit.sim.scenario import Disturbance, make_plan  # noqa: E402
 from oddit.sim.simulate import simulate  # noqa: E402
 from oddit.twin import DigitalTwin  # noqa: E402
-from oddit.twin.envelope import StateEnvelope, arrival_time, lead_before_arrival  # noqa: E402
+from oddit.twin.envelope import arrival_time, lead_before_arrival  # noqa: E402
 from oddit.twin.installed import installed_twins, twins_dir  # noqa: E402
-from oddit.twin.thresholds import calibrated_threshold, normal_hours  # noqa: E402
+from oddit.twin.thresholds import normal_hours, tune_calibrated  # noqa: E402
 from oddit.vessels import get_vessel  # noqa: E402
 
 BUDGETS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)     # false-alarm episodes per hour for the calibrated rule
@@ -55,7 +61,7 @@ def _scores(twin, frame):
 def _clean_hours(twin, plan_name: str, hours: float) -> pd.DataFrame:
     """Clean missions no threshold has seen, until ``hours`` are scored: waypoint plans fly the test
     paths and further unseen paths (the generator's sequence after the training paths), zigzag plans
-    repeat the test runs with new seeds (so new initial speeds)."""
+    repeat the test runs with new seeds (so new initial speeds, headings and switching headings)."""
     frames, got, k = [], 0.0, 0
     while got < hours and k < 10:
         if plan_name == "rq2":
@@ -72,11 +78,13 @@ def _clean_hours(twin, plan_name: str, hours: float) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def _at(threshold: float, disturbed: pd.DataFrame, onsets: dict, arrivals: dict, clean: pd.DataFrame) -> dict:
+def _at(dec, disturbed: pd.DataFrame, onsets: dict, arrivals: dict, clean: pd.DataFrame) -> dict:
+    alarm = pd.Series(dec.alarm(disturbed), index=disturbed.index)
+    clean_alarm = pd.Series(dec.alarm(clean), index=clean.index)
     detected, delays, leads, warned = [], [], [], []
     for m, g in disturbed.groupby("mission"):
         onset = onsets[m]
-        ev = M.event_metrics(g["t"], (g["score"] > threshold).astype(int), onset, onset + 120.0)
+        ev = M.event_metrics(g["t"], alarm[g.index], onset, onset + 120.0)
         detected.append(ev["detected"])
         if ev["detected"]:
             delays.append(ev["delay"])
@@ -84,38 +92,75 @@ def _at(threshold: float, disturbed: pd.DataFrame, onsets: dict, arrivals: dict,
             warned.append(ev["detected"] and ev["first_alarm"] <= arrivals[m])
             if ev["detected"]:
                 leads.append(lead_before_arrival(ev["first_alarm"], arrivals[m]))
-    fa = sum(M.alarm_episodes(g["t"], (g["score"] > threshold).astype(int)) for _, g in clean.groupby("mission"))
-    return {"threshold": round(threshold, 5), "recall": round(float(np.mean(detected)), 4),
+    fa = sum(M.alarm_episodes(g["t"], clean_alarm[g.index]) for _, g in clean.groupby("mission"))
+    return {"threshold": round(dec.threshold, 5), "alarm_logic": dec.logic.describe(),
+            "recall": round(float(np.mean(detected)), 4),
             "median_delay_s": float(np.median(delays)) if delays else None,
             "false_alarms_per_hour": round(fa / normal_hours(clean), 3),
             "warned_before_arrival": round(float(np.mean(warned)), 4) if warned else None,
             "median_lead_before_arrival_s": float(np.median(leads)) if leads else None,
             # episodes alone hide an alarm that stays on: the share of clean seconds in alarm beside them
-            "clean_time_in_alarm": round(float((clean["score"] > threshold).mean()), 4)}
+            "clean_time_in_alarm": round(float(clean_alarm.mean()), 4)}
 
 
-def measure(name: str, twin, plan_name: str, n_test: int, clean_h: float) -> dict:
-    t0 = time.perf_counter()
-    zz = plan_name == "rq2"
-    plan = make_plan(plan_name, twin.vessel, seed=0, n_test=n_test, zigzag_tests=5 if zz else 3)
-    val = _scores(twin, simulate(plan.validation_normal))
+def _arrivals(name, twin, plan) -> tuple[pd.DataFrame, dict, dict]:
     test = simulate(plan.test)
-    disturbed = _scores(twin, test)
     onsets = {i: s.onset() for i, s in enumerate(plan.test)}
-    envelope = StateEnvelope(twin.vessel).fit(simulate(plan.train))
-    out = envelope.outside(test)
+    out = stored_envelope(twin, twins_dir() / name).outside(test)
     arrivals = {i: arrival_time(g["t"], out[g.index], onsets[i], onsets[i] + 120.0) for i, g in test.groupby("mission")}
-    clean = _clean_hours(twin, plan_name, clean_h)
-    paper = float(stored_thresholds(twin, twins_dir() / name, ("causal",))[("oddit", "causal")])
-    rows = {"paper": _at(paper, disturbed, onsets, arrivals, clean)}
-    for b in BUDGETS:
-        rows[f"calibrated_{b:g}_per_hour"] = _at(calibrated_threshold(val, b), disturbed, onsets, arrivals, clean)
-    return {"twin": name, "plan": plan_name, "mode": "causal", "test_missions": len(plan.test),
-            "validation_normal_hours": round(normal_hours(val), 2), "clean_test_hours": round(normal_hours(clean), 2),
-            "auroc": round(M.auroc(disturbed["ood"], disturbed["score"]), 4),
-            "events_state_left_envelope": round(float(np.mean([math.isfinite(a) for a in arrivals.values()])), 4),
-            "rules": rows,
-            "seconds": round(time.perf_counter() - t0, 1)}
+    return _scores(twin, test), onsets, arrivals
+
+
+def measure_twin(name: str, n_test: int, clean_h: float) -> list[dict]:
+    """Every plan of one twin; its validation and clean hours are scored once and shared by its plans
+    (the clean missions of rq1 and rq3 are the same normal missions)."""
+    import torch
+
+    torch.set_num_threads(1)            # two twins in parallel on the two cores
+    t0 = time.perf_counter()
+    twin = DigitalTwin.load(twins_dir() / name)
+    if twin.current == "unobserved":
+        plans = ["rq3"]                                   # the variant exists for the current spike
+    else:
+        plans = ["rq2"] if twin.maneuver == "zigzag" else ["rq1"] + (["rq3"] if get_vessel(twin.vessel).supports_current else [])
+    base = make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=0)   # what it was calibrated on
+    val = _scores(twin, simulate(base.validation_normal))
+    events = validation_events(twin, 0)
+    val_d = _scores(twin, simulate(events))
+    windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
+    clean = _clean_hours(twin, plans[0], clean_h)
+    folder = twins_dir() / name
+    paper = stored_decisions(twin, folder, ("causal",), rule="paper")[("oddit", "causal")]
+    stored = stored_decisions(twin, folder, ("causal",), rule="calibrated")[("oddit", "causal")]
+    decisions = {f"calibrated_{b:g}_per_hour": tune_calibrated(val, val_d, windows, b) for b in BUDGETS}
+    if decisions["calibrated_1_per_hour"] != stored:
+        raise SystemExit(f"{name}: the stored calibrated decision {stored} is not what its validation gives: "
+                         f"{decisions['calibrated_1_per_hour']}")
+    results = []
+    for plan_name in plans:
+        zz = plan_name == "rq2"
+        plan = make_plan(plan_name, twin.vessel, seed=0, n_test=n_test, zigzag_tests=5 if zz else 3)
+        disturbed, onsets, arrivals = _arrivals(name, twin, plan)
+        rows = {"paper": _at(paper, disturbed, onsets, arrivals, clean)}
+        rows.update({k: _at(dec, disturbed, onsets, arrivals, clean) for k, dec in decisions.items()})
+        r = {"twin": name, "plan": plan_name, "mode": "causal", "current": twin.current,
+             "test_missions": len(plan.test), "validation_normal_hours": round(normal_hours(val), 2),
+             "clean_test_hours": round(normal_hours(clean), 2),
+             "auroc": round(M.auroc(disturbed["ood"], disturbed["score"]), 4),
+             "events_state_left_envelope": round(float(np.mean([math.isfinite(a) for a in arrivals.values()])), 4),
+             "rules": rows}
+        if plan_name == "rq1":          # the 1 Hz held-fix noise model beside the per-step one (half the paths)
+            held = make_plan("rq1", twin.vessel, seed=0, n_test=max(n_test // 2, 1))
+            held = replace(held, test=[replace(s, disturbance=replace(s.disturbance, rate_hz=1.0)) for s in held.test])
+            d1, o1, a1 = _arrivals(name, twin, held)
+            r["sensor_noise_1hz"] = {"test_missions": len(held.test),
+                                     "auroc": round(M.auroc(d1["ood"], d1["score"]), 4),
+                                     "calibrated_1_per_hour": _at(stored, d1, o1, a1, clean),
+                                     "paper": _at(paper, d1, o1, a1, clean)}
+        results.append(r)
+    for r in results:
+        r["seconds_for_twin"] = round(time.perf_counter() - t0, 1)
+    return results
 
 
 def main() -> None:
@@ -123,27 +168,33 @@ def main() -> None:
     ap.add_argument("--clean-hours", type=float, default=20.0)
     ap.add_argument("--n-test", type=int, default=10, help="test paths per waypoint plan (default 10, the paper's)")
     ap.add_argument("--quick", action="store_true", help="two twins, 2 test paths, 2 clean hours (a smoke run)")
+    ap.add_argument("--workers", type=int, default=2, help="twins measured in parallel (one torch thread each)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "alarms.json"))
     a = ap.parse_args()
     if a.quick:
         a.clean_hours, a.n_test = 2.0, 2
+    names = [n for n, man in installed_twins() if man and man.get("future_controls") == "causal"
+             and (not a.quick or n in ("otter-waypoint", "mariner-zigzag"))]
     results = []
-    for name, man in installed_twins():
-        if not man or man.get("future_controls") != "causal" or (a.quick and name not in ("otter-waypoint", "mariner-zigzag")):
-            continue
-        twin = DigitalTwin.load(twins_dir() / name)
-        plans = ["rq2"] if twin.maneuver == "zigzag" else ["rq1"] + (["rq3"] if get_vessel(twin.vessel).supports_current else [])
-        for plan_name in plans:
-            r = measure(name, twin, plan_name, a.n_test, a.clean_hours)
-            results.append(r)
-            print(name, plan_name, json.dumps({k: (v["recall"], v["false_alarms_per_hour"]) for k, v in r["rules"].items()}),
-                  flush=True)
-    at1 = [r["rules"]["calibrated_1_per_hour"]["false_alarms_per_hour"] for r in results]
-    summary = {"calibrated_1_per_hour": {"max_false_alarms_per_hour": max(at1), "median_false_alarms_per_hour":
-                                         float(np.median(at1)),
+    ctx = mp.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=a.workers, mp_context=ctx) as pool:
+        futures = {pool.submit(measure_twin, n, a.n_test, a.clean_hours): n for n in names}
+        for fut in cf.as_completed(futures):
+            for r in fut.result():
+                results.append(r)
+                print(r["twin"], r["plan"], json.dumps({k: (v["recall"], v["false_alarms_per_hour"])
+                                                        for k, v in r["rules"].items()}), flush=True)
+    results.sort(key=lambda r: (r["twin"], r["plan"]))
+    per_twin = {r["twin"]: r["rules"] for r in results}       # false alarms are the twin's: one value each
+    at1 = [rules["calibrated_1_per_hour"]["false_alarms_per_hour"] for rules in per_twin.values()]
+    summary = {"calibrated_1_per_hour": {"max_false_alarms_per_hour": max(at1),
+                                         "median_false_alarms_per_hour": float(np.median(at1)),
                                          "mean_recall": round(float(np.mean([r["rules"]["calibrated_1_per_hour"]["recall"]
                                                                              for r in results])), 4)},
-               "paper": {"max_false_alarms_per_hour": max(r["rules"]["paper"]["false_alarms_per_hour"] for r in results),
+               "paper": {"max_false_alarms_per_hour": max(rules["paper"]["false_alarms_per_hour"]
+                                                          for rules in per_twin.values()),
+                         "median_false_alarms_per_hour": float(np.median([rules["paper"]["false_alarms_per_hour"]
+                                                                          for rules in per_twin.values()])),
                          "mean_recall": round(float(np.mean([r["rules"]["paper"]["recall"] for r in results])), 4)}}
     summary["met"] = {"max": summary["calibrated_1_per_hour"]["max_false_alarms_per_hour"] <= TARGET["false_alarms_per_hour_max"],
                       "median": summary["calibrated_1_per_hour"]["median_false_alarms_per_hour"]
@@ -151,7 +202,12 @@ def main() -> None:
     out = {"benchmark": "alarms", "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
            "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
            "settings": {"clean_hours_min": a.clean_hours, "n_test": a.n_test, "budgets": BUDGETS, "seed": 0,
-                        "statistic": "ODDIT, max step error over the 60 s horizon, causal future controls"},
+                        "statistic": "ODDIT, max step error over the 60 s horizon, causal future controls",
+                        "sensor_noise": "a fresh sample every integration step (the paper's); rq1 also at 1 Hz held "
+                                        "fixes on half the test paths (sensor_noise_1hz)",
+                        "measured_current_noise_m_s": 0.004,
+                        "calibrated_rule": "threshold for the budget at 95 % Poisson confidence on the validation "
+                                           "normal hours, alarm logic chosen by validation recall"},
            "targets": TARGET, "summary": summary, "results": results}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1, default=lambda x: None if isinstance(x, float) and math.isnan(x) else x) + "\n")

@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from oddit.eval.experiments import stored_thresholds  # noqa: E402
+from oddit.eval.calibration import stored_decisions  # noqa: E402
 from oddit.sim.scenario import Disturbance, Scenario, make_plan, valid_disturbances  # noqa: E402
 from oddit.sim.simulate import simulate  # noqa: E402
 from oddit.twin import DigitalTwin  # noqa: E402
@@ -86,14 +86,14 @@ def main(argv=None) -> int:
         if not (folder / "manifest.json").exists():
             continue
         twin = DigitalTwin.load(folder)
-        thresholds = stored_thresholds(twin, folder, modes=MODES)
+        decisions = stored_decisions(twin, folder, modes=MODES, rule="paper")
         for name, df in frames.items():
             if not name.startswith(f"{twin.vessel}-{twin.maneuver}-"):
                 continue
             for mode in MODES:
                 for det in DETECTORS:
                     d = make_detector(det, twin, mode)
-                    d.threshold_ = thresholds[(det, mode)]
+                    d.threshold_ = decisions[(det, mode)].threshold
                     s = d.score(df)
                     scores[f"{folder.name}/{name}/{det}/{mode}"] = _sha(
                         s[["t", "score", "alarm"]].to_numpy(dtype=float).tobytes())

@@ -85,7 +85,10 @@ def cmd_simulate(a: argparse.Namespace) -> int:
             mag = {"sensor": 5.0, "actuator": 45.0, "current": 0.65}[a.disturbance]
         if a.disturbance == "actuator":
             mag = math.radians(mag)
-        dist = Disturbance(a.disturbance, mag or 0.0, onset=a.onset)
+        if a.noise_rate is not None and a.disturbance != "sensor":
+            raise ConfigError("--noise-rate sets how sensor noise is drawn; use it with --disturbance sensor")
+        dist = Disturbance(a.disturbance, mag or 0.0, onset=a.onset,
+                           **({"rate_hz": a.noise_rate} if a.noise_rate is not None else {}))
         kw = {}
         if a.rudder is not None:
             kw["zigzag_delta"] = math.radians(a.rudder)
@@ -95,6 +98,8 @@ def cmd_simulate(a: argparse.Namespace) -> int:
             raise ConfigError("--rudder/--switch set a zigzag; use --maneuver zigzag")
         if a.current is not None:
             kw["Vc"] = a.current
+        if a.vc_noise is not None:
+            kw["vc_noise"] = a.vc_noise
         sc = Scenario(v.name, a.maneuver, duration=a.duration or 3600.0, initial=initial,
                       beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, **kw)
         df = simulate([sc])
@@ -107,7 +112,8 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     from .sim.scenario import make_plan
     from .sim.simulate import simulate
 
-    plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test, n_val=a.n_val)
+    plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test, n_val=a.n_val,
+                     n_val_normal=a.n_val_normal)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     parts = (("train", plan.train), ("validation", plan.validation), ("test", plan.test))
@@ -144,43 +150,54 @@ def cmd_train(a: argparse.Namespace) -> int:
         path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
         data = _read_table(str(path))
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
-                      data=data, progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
+                      data=data, current=a.current, progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
     return 0
 
 
-def _alarm_logic(a: argparse.Namespace):
-    from .twin.alarms import AlarmLogic
+def _alarm_logic(a: argparse.Namespace, default):
+    """The alarm logic of the chosen rule, with whatever --on-delay, --off-delay, --min-gap override."""
+    from dataclasses import replace
 
-    k, sep, n = a.on_delay.partition("/")
-    try:
-        k, n = int(k), int(n if sep else k)
-    except ValueError:
-        raise ConfigError(f"--on-delay expects K/N, K of the last N seconds (e.g. 3/5); got {a.on_delay!r}") from None
-    return AlarmLogic(k, n, a.off_delay, a.min_gap).validate()
+    logic = default
+    if a.on_delay is not None:
+        k, sep, n = a.on_delay.partition("/")
+        try:
+            k, n = int(k), int(n if sep else k)
+        except ValueError:
+            raise ConfigError(f"--on-delay expects K/N, K of the last N seconds (e.g. 3/5); got {a.on_delay!r}") from None
+        logic = replace(logic, k=k, n=n)
+    if a.off_delay is not None:
+        logic = replace(logic, off_delay=a.off_delay)
+    if a.min_gap is not None:
+        logic = replace(logic, min_gap=a.min_gap)
+    return logic.validate()
 
 
 def cmd_score(a: argparse.Namespace) -> int:
     from .twin import DigitalTwin
+    from .twin.alarms import AlarmLogic
     from .twin.installed import resolve_twin
 
-    from .eval.experiments import stored_thresholds
+    from .eval.calibration import stored_decisions
 
-    logic = _alarm_logic(a)
+    _alarm_logic(a, AlarmLogic())             # bad alarm settings fail before any work
     if not (math.isfinite(a.per_hour) and a.per_hour >= 0):
         raise ConfigError(f"--per-hour is a number of false-alarm episodes per hour >= 0; got {a.per_hour!r}")
     folder = resolve_twin(a.twin)
     twin = DigitalTwin.load(folder)
     data = _read_table(a.input)
     if a.rule == "paper" and a.mode == twin.future_controls:
-        thr = twin.threshold_                 # the paper rule in the twin's own mode is the twin's threshold
+        thr, logic = twin.threshold_, AlarmLogic()   # the paper rule in the twin's own mode is the twin's threshold
     else:                                     # fitted once for this mode and rule, kept beside the twin
-        thr = stored_thresholds(twin, folder, modes=(a.mode,), rule=a.rule, per_hour=a.per_hour)[("oddit", a.mode)]
+        dec = stored_decisions(twin, folder, modes=(a.mode,), rule=a.rule, per_hour=a.per_hour)[("oddit", a.mode)]
+        thr, logic = dec.threshold, dec.logic
+    logic = _alarm_logic(a, logic)
     df = twin.score(data, mode=a.mode, alarm_logic=logic, threshold=thr).assign(threshold_rule=a.rule)
     _write_table(df, a.out)
-    print(f"scored {len(df)} rows ({a.mode} mode, {a.rule} threshold {thr:.4g}): {int(df['alarm'].sum())} alarm "
-          f"seconds; wrote {a.out}")
+    print(f"scored {len(df)} rows ({a.mode} mode, {a.rule} threshold {thr:.4g}, alarm: {logic.describe()}): "
+          f"{int(df['alarm'].sum())} alarm seconds; wrote {a.out}")
     return 0
 
 
@@ -199,15 +216,16 @@ def cmd_twins(a: argparse.Namespace) -> int:
         print(f"no twins in {root}")
         return 0
     if a.fit_thresholds:
-        from .eval.experiments import stored_thresholds
+        from .eval.calibration import CALIBRATION_FILE, stored_decisions, stored_envelope
         from .twin import DigitalTwin
 
         for name, _ in installed_twins(root):
             twin = DigitalTwin.load(root / name)
             for rule in ("paper", "calibrated"):
-                stored_thresholds(twin, root / name, ("causal", "recorded"), rule=rule)
-            print(f"{name}: every detector's thresholds (causal, recorded; paper and calibrated at 1 false alarm "
-                  f"per hour) in {root / name}/thresholds.json", file=sys.stderr)
+                stored_decisions(twin, root / name, ("causal", "recorded"), rule=rule)
+            stored_envelope(twin, root / name)
+            print(f"{name}: every detector's decisions (causal, recorded; paper, and calibrated at 1 false alarm "
+                  f"per hour) and the state envelope in {root / name}/{CALIBRATION_FILE}", file=sys.stderr)
     head = ("name", "vessel", "maneuver", "profile", "mode", "threshold")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     for r in [head, *rows]:
@@ -243,7 +261,9 @@ def cmd_experiment(a: argparse.Namespace) -> int:
                      "parameter": a.sweep_parameter, "values": values, "n_paths": a.n_test}
         spec = ExperimentSpec(a.name or f"{a.plan} {' '.join(a.vessel or ['all'])}", a.plan, tuple(a.vessel or ()),
                               _csv(a.detectors) or DETECTORS, _csv(a.modes) or ("causal",), a.seed,
-                              a.n_test, a.zigzag_tests, sweep=sweep)
+                              a.n_test, a.zigzag_tests, sweep=sweep, rules=_csv(a.rules) or ("calibrated", "paper"),
+                              per_hour=a.per_hour, currents=_csv(a.currents) or ("observed", "unobserved"),
+                              noise_rate_hz=a.noise_rate)
         eid = run_experiment(spec, store, workers=a.workers, cluster=a.cluster, progress=bar)
     exp = store.experiment(eid)
     print(f"experiment {eid} ({exp['status']}): {len(store.done_missions(eid))} missions stored in {store.path}")
@@ -344,6 +364,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--onset", type=float, metavar="S", help="disturbance onset [s] (default: drawn from --seed)")
     s.add_argument("--current", type=float, metavar="M_S", help="normal current speed [m/s] (default 0.5 where supported)")
     s.add_argument("--current-dir", type=float, default=30.0, metavar="DEG", help="current direction [deg] (default 30)")
+    s.add_argument("--vc-noise", type=float, metavar="M_S",
+                   help="std of the measured current in the Vc column [m/s] (default 0.004; 0 = exact)")
+    s.add_argument("--noise-rate", type=float, metavar="HZ",
+                   help="sensor noise as GNSS-like fixes at HZ, held in between (default: a fresh sample at every "
+                        "integration step, the paper's)")
     s.add_argument("--controls", metavar="FILE", help="open loop: CSV/Parquet with t [s] and the vessel's control "
                    "columns (rad, rpm), held between rows")
     s.add_argument("--initial", metavar="K=V,...", help="initial values, e.g. u=1.5,z=10 (SI, rad)")
@@ -360,8 +385,10 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--n-train", type=int, default=20, help="normal training paths (rq1/rq3, default 20)")
     d.add_argument("--n-test", type=int, default=10, help="test paths (rq1/rq3, default 10)")
-    d.add_argument("--n-val", type=int, default=7, help="validation paths, each flown normal and disturbed "
+    d.add_argument("--n-val", type=int, default=7, help="disturbed validation missions, one per path "
                    "(rq1/rq3, default 7)")
+    d.add_argument("--n-val-normal", type=int, default=30, help="normal validation paths, the first --n-val of "
+                   "them the disturbed missions' paths (rq1/rq3, default 30: about 10 normal hours)")
     d.add_argument("--out", required=True, metavar="DIR")
     d.set_defaults(func=cmd_dataset)
 
@@ -376,6 +403,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--mode", default="causal", choices=["causal", "recorded"],
                    help="future controls of the forecaster (default causal)")
     t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
+                   help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "
+                        "unobserved = it is not, the twin must notice the current from the motion")
     t.add_argument("--out", required=True, metavar="DIR")
     t.set_defaults(func=cmd_train)
 
@@ -385,17 +415,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a twin folder or an installed twin's name, e.g. remus100-waypoint (see `oddit twins`)")
     c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
-    c.add_argument("--rule", default="paper", choices=["paper", "calibrated"],
-                   help="threshold rule: paper = mean + 3 std of the training step errors; calibrated = fitted on "
-                        "the validation normal missions for --per-hour false alarms (both kept beside the twin)")
+    c.add_argument("--rule", default="calibrated", choices=["calibrated", "paper"],
+                   help="threshold rule: calibrated (default) = threshold and alarm logic fitted on the validation "
+                        "missions for --per-hour false alarms; paper = mean + 3 std of the training step errors, "
+                        "every exceedance an alarm (both kept beside the twin)")
     c.add_argument("--per-hour", type=float, default=1.0, metavar="N",
                    help="false-alarm episodes per hour the calibrated rule allows (default 1)")
-    c.add_argument("--on-delay", default="1/1", metavar="K/N",
-                   help="alarm when K of the last N seconds exceed the threshold (default 1/1: every exceedance)")
-    c.add_argument("--off-delay", type=int, default=0, metavar="S",
-                   help="seconds without an exceedance before the alarm clears (default 0)")
-    c.add_argument("--min-gap", type=int, default=0, metavar="S",
-                   help="an alarm within S seconds of the last one's end joins it (default 0)")
+    c.add_argument("--on-delay", metavar="K/N",
+                   help="alarm when K of the last N seconds exceed the threshold (default: the rule's; paper 1/1)")
+    c.add_argument("--off-delay", type=int, metavar="S",
+                   help="seconds without an exceedance before the alarm clears (default: the rule's; paper 0)")
+    c.add_argument("--min-gap", type=int, metavar="S",
+                   help="an alarm within S seconds of the last one's end joins it (default: the rule's; paper 0)")
     c.add_argument("--out", required=True, metavar="FILE")
     c.set_defaults(func=cmd_score)
 
@@ -413,6 +444,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--sweep-parameter", choices=["magnitude", "onset", "Vc"])
     e.add_argument("--values", help="sweep values, comma separated (sensor sigma m, angle deg, Vc m/s, onset s)")
     e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--rules", help="comma list of calibrated,paper: the threshold rules every run is decided under "
+                                   "(default both, the calibrated one the headline)")
+    e.add_argument("--per-hour", type=float, default=1.0, metavar="N",
+                   help="false-alarm episodes per hour the calibrated rule allows (default 1)")
+    e.add_argument("--currents", help="rq3 twin variants, comma list of observed,unobserved (default both)")
+    e.add_argument("--noise-rate", type=float, metavar="HZ",
+                   help="rq1 sensor noise as fixes at HZ, held in between (default: every integration step, the paper's)")
     e.add_argument("--name")
     e.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 1 = in process)")
     e.add_argument("--cluster", metavar="ADDRESS", help="run on an existing Dask scheduler instead")
@@ -439,9 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("twins", help="list installed twins")
     w.add_argument("--dir", help="folder of twins (default data/twins or $ODDIT_TWINS)")
     w.add_argument("--fit-thresholds", action="store_true",
-                   help="fit every detector's thresholds (causal and recorded; the paper rule on each twin's "
-                        "training plan, the calibrated one on its validation normal missions) and keep them "
-                        "beside it (thresholds.json), so the app need not")
+                   help="fit every detector's decisions (causal and recorded; the paper rule on each twin's "
+                        "training plan, the calibrated one on its validation missions) and its state envelope, "
+                        "and keep them beside it (calibration.json), so the app need not")
     w.set_defaults(func=cmd_twins)
 
     u = sub.add_parser("warmup", help="compile (first time) or load every simulator kernel and torch once",

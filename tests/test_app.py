@@ -91,7 +91,7 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     assert any(ALARM in e.value for e in at.error), "no alarm banner while the twin alarms"
     shapes = _figure(at, "Twin score vs threshold")["layout"].get("shapes", [])
     [threshold] = [s for s in shapes if s.get("name") == "threshold"]
-    assert threshold["y0"] == pytest.approx(live.twin.threshold_)
+    assert threshold["y0"] == pytest.approx(live.threshold) and live.decision.rule == "calibrated"
     window = [s for s in shapes if s.get("name") == "OOD window"]
     alarms = [s for s in shapes if s.get("name") == "alarm episode"]
     assert window and alarms, shapes
@@ -105,8 +105,9 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     assert any("Saved as run" in s.value for s in at.success)
     with Store(db) as st:
         runs = st.runs()
-        assert len(runs) == 4 and runs["experiment_id"].isna().all()
+        assert len(runs) == 8 and runs["experiment_id"].isna().all()              # 4 detectors x 2 rules
         assert set(runs.detector) == {"oddit", "dtm-r", "dtm-e", "reactive"} and set(runs["mode"]) == {"causal"}
+        assert set(runs["rule"]) == {"calibrated", "paper"}
         oddit = int(runs.loc[runs.detector == "oddit", "run_id"].iloc[0])
         assert len(st.trace(oddit)) > 0
 
@@ -246,7 +247,8 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
     assert job.status == "done", job.error
     with Store(db) as st:
         runs = st.runs(experiment_id=job.result)
-        assert len(runs) == 2 and set(runs.detector) == {"oddit", "reactive"} and set(runs["mode"]) == {"causal"}
+        assert len(runs) == 4 and set(runs.detector) == {"oddit", "reactive"} and set(runs["mode"]) == {"causal"}
+        assert set(runs["rule"]) == {"calibrated", "paper"}                 # both rules by default
 
 
 def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
@@ -254,7 +256,14 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
                                  "mode": "recorded", "seed": "1"})
     _ok(at)
-    stored = json.loads((ROOT / "data" / "twins" / "otter-waypoint" / "thresholds.json").read_text())
+    stored = json.loads((ROOT / "data" / "twins" / "otter-waypoint" / "calibration.json").read_text())
     live = at.session_state["live"]
-    assert live.mode == "recorded" and live.threshold == stored["thresholds"]["recorded"]["oddit"]
+    cal = stored["calibrated_1_per_hour"]["recorded"]["oddit"]       # the default rule: calibrated
+    assert live.mode == "recorded" and live.threshold == cal["threshold"] and live.decision.rule == "calibrated"
+    assert live.decision.logic.to_dict() == cal["logic"]
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+                                 "mode": "recorded", "seed": "1", "rule": "paper"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.threshold == stored["paper"]["recorded"]["oddit"]["threshold"]
     assert live.threshold != live.twin.threshold_

@@ -207,7 +207,7 @@ def test_onset_after_the_last_waypoint_keeps_the_mission_going(tmp_path):
     ood_t = df.loc[df["ood"] == 1, "t"]
     assert len(ood_t) == 120 and ood_t.min() == 911.0 and ood_t.max() == 1030.0
     assert df["t"].max() >= 1031.0 and df["t"].max() < 2400.0          # stops once the window is over
-    assert (df.loc[df["ood"] == 1, "Vc"] == 0.65).all()
+    assert (abs(df.loc[df["ood"] == 1, "Vc"] - 0.65) < 0.03).all()          # as measured: 0.004 m/s noise
     clean = tmp_path / "clean.csv"
     assert oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--duration", "2400", "--seed",
                 "90417", "--out", str(clean)).returncode == 0
@@ -220,8 +220,9 @@ def test_score_writes_the_alarm_after_its_logic(tmp_path):
                  "--disturbance", "actuator", "--magnitude", "45", "--onset", "300", "--seed", "5",
                  "--out", mission).returncode == 0
     plain, held = tmp_path / "plain.csv", tmp_path / "held.csv"
-    assert oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--out", plain).returncode == 0
-    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--on-delay", "3/3", "--out", held)
+    assert oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--rule", "paper", "--out", plain).returncode == 0
+    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--rule", "paper", "--on-delay", "3/3",
+              "--out", held)
     assert r.returncode == 0, r.stderr
     a, b = pd.read_csv(plain), pd.read_csv(held)
     assert (a["score"] == b["score"]).all()                            # raw scores are untouched
@@ -242,7 +243,7 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
     mission = tmp_path / "m.csv"
     assert oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--duration", "400", "--seed", "2",
                  "--out", mission).returncode == 0
-    stored = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "thresholds.json").read_text())
+    stored = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "calibration.json").read_text())
     manifest = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "manifest.json").read_text())
     out = {}
     for mode, rule in (("causal", "paper"), ("recorded", "paper"), ("causal", "calibrated")):
@@ -252,8 +253,15 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
         out[(mode, rule)] = pd.read_csv(f)
         assert (out[(mode, rule)]["threshold_rule"] == rule).all() and (out[(mode, rule)]["mode"] == mode).all()
     assert out[("causal", "paper")]["threshold"].iat[0] == pytest.approx(manifest["threshold"])
-    assert out[("recorded", "paper")]["threshold"].iat[0] == pytest.approx(stored["thresholds"]["recorded"]["oddit"])
+    assert out[("recorded", "paper")]["threshold"].iat[0] == pytest.approx(
+        stored["paper"]["recorded"]["oddit"]["threshold"])
     assert out[("recorded", "paper")]["threshold"].iat[0] != pytest.approx(manifest["threshold"])
-    calibrated = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "thresholds.json").read_text())
-    assert out[("causal", "calibrated")]["threshold"].iat[0] == pytest.approx(
-        calibrated["calibrated_1_per_hour"]["causal"]["oddit"])
+    cal = stored["calibrated_1_per_hour"]["causal"]["oddit"]
+    got = out[("causal", "calibrated")]
+    assert got["threshold"].iat[0] == pytest.approx(cal["threshold"])
+    # the calibrated alarm follows its stored logic: no alarm second without k of the last n above
+    k, n = cal["logic"]["k"], cal["logic"]["n"]
+    above = (got["score"] > got["threshold"]).astype(int).to_numpy()
+    count = np.convolve(above, np.ones(n, dtype=int))[: len(above)]
+    first = np.flatnonzero(got["alarm"].to_numpy())
+    assert not len(first) or count[first[0]] >= k

@@ -10,9 +10,15 @@ from oddit.eval.plots import metric_bars, metric_boxplot, trace_overlay
 from oddit.eval.report import render, report_tables, run_table
 
 LIVE = 0        # the pseudo-experiment of runs saved from the live page
-FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin")
-SHOW = ["run_id", "mission", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "auroc",
-        "tnr_at_tpr95", "detected", "delay", "lead", "false_alarms_per_hour", "false_alarms_before_onset", "twin"]
+FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "rule", "current", "twin")
+SHOW = ["run_id", "mission", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "rule", "auroc",
+        "tnr_at_tpr95", "detected", "delay", "lead", "left_envelope", "lead_before_arrival", "false_alarms_per_hour",
+        "false_alarms_before_onset", "threshold", "current", "twin"]
+EXPLAIN = ("**rule**: calibrated = threshold and alarm logic fitted on validation missions for 1 false alarm per "
+           "hour; paper = mean + 3 std of the training errors. **lead**: over the reactive detector [s]. "
+           "**left_envelope**: did the vessel's true state leave its normal envelope? **lead_before_arrival**: "
+           "that moment minus the first alarm [s] (positive = warned before the vessel got there). "
+           "**current**: observed = the twin reads the measured current, unobserved = it does not.")
 
 st.title("Compare runs")
 store = appkit.get_store()
@@ -50,10 +56,11 @@ view = runs
 for f, vals in chosen.items():
     if vals:
         view = view[view[f].isin(vals)]
-st.caption(f"{len(view)} of {len(runs)} runs · every result names its future-controls mode")
+st.caption(f"{len(view)} of {len(runs)} runs · every result names its future-controls mode and threshold rule")
 
 tabs = st.tabs(["Runs", "Paper tables", "Boxplots", "Traces on the onset", "Lead time & false alarms"])
 with tabs[0]:
+    st.caption(EXPLAIN)
     st.dataframe(view[[c for c in SHOW if c in view]], hide_index=True, width="stretch",
                  column_config={"auroc": st.column_config.NumberColumn(format="%.3f"),
                                 "tnr_at_tpr95": st.column_config.NumberColumn(format="%.3f")})
@@ -74,22 +81,23 @@ with tabs[1]:
 
 with tabs[2]:
     c = st.columns(2)
-    metric = c[0].selectbox("Metric", ["auroc", "tnr_at_tpr95", "lead", "delay", "false_alarms_per_hour"])
-    x = c[1].selectbox("Group by", ["magnitude", "vessel", "detector", "mode"])
-    for mode, g in view.groupby("mode"):
-        if g[metric].notna().any():
+    metric = c[0].selectbox("Metric", ["auroc", "tnr_at_tpr95", "lead", "lead_before_arrival", "delay",
+                                       "false_alarms_per_hour"])
+    x = c[1].selectbox("Group by", ["magnitude", "vessel", "detector", "mode", "rule"])
+    for (mode, rule), g in view.groupby(["mode", "rule"]):
+        if metric in g and g[metric].notna().any():
             st.plotly_chart(metric_boxplot(g, metric, x=x, color="vessel" if x != "vessel" else "detector",
-                                           title=f"{metric} per mission ({mode} future controls)"),
-                            key=f"box-{mode}")
+                                           title=f"{metric} per mission ({mode} future controls, {rule} rule)"),
+                            key=f"box-{mode}-{rule}")
 
 with tabs[3]:
     with_trace = view[view.detector == "oddit"]
     default = [int(st.query_params["run"])] if st.query_params.get("run", "").isdigit() else []
     default = [r for r in default if r in set(with_trace.run_id)] or with_trace.run_id.head(3).astype(int).tolist()
     picked = st.multiselect("Runs (ODDIT runs carry traces)", with_trace.run_id.astype(int).tolist(), default=default,
-                            format_func=lambda r: "run {} · {} {} {:g} · {}".format(
+                            format_func=lambda r: "run {} · {} {} {:g} · {} · {}".format(
                                 r, *with_trace.set_index("run_id").loc[r, ["vessel", "disturbance", "magnitude",
-                                                                           "mode"]]))
+                                                                           "mode", "rule"]]))
     if picked:
         ev = store.events(picked).set_index("run_id")
         traces = {f"run {r}": store.trace(r) for r in picked}
@@ -99,11 +107,19 @@ with tabs[3]:
 
 with tabs[4]:
     c = st.columns(2)
+    view = view.assign(method=view["detector"] + " · " + view["rule"].astype(str))      # each bar: detector and rule
     by = "vessel" if view.vessel.nunique() > 1 else "magnitude"
     if view["lead"].notna().any() if "lead" in view else False:
-        c[0].plotly_chart(metric_bars(view, "lead", x=by, title="Lead over the reactive detector [s] (positive = earlier)"),
+        c[0].plotly_chart(metric_bars(view, "lead", x=by, color="method", title="Lead over the reactive detector [s] (positive = earlier)"),
                           key="lead")
     else:
         c[0].caption("No lead times (they need the reactive detector in the same run).")
-    c[1].plotly_chart(metric_bars(view, "false_alarms_per_hour", x=by, title="False alarms per hour (clean missions)"),
+    c[1].plotly_chart(metric_bars(view, "false_alarms_per_hour", x=by, color="method", title="False alarms per hour (clean missions)"),
                       key="fa")
+    if "lead_before_arrival" in view and view["lead_before_arrival"].notna().any():
+        st.plotly_chart(metric_bars(view, "lead_before_arrival", x=by, color="method",
+                                    title="Lead before OOD arrival [s] (the state left its normal envelope; "
+                                          "positive = warned before)"), key="arrival")
+    else:
+        st.caption("No OOD arrivals here: in these runs the vessel's true state never left its normal envelope "
+                   "(e.g. sensor noise, which the vessel's state does not show), or the runs predate the measure.")

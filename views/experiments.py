@@ -7,6 +7,7 @@ import streamlit as st
 
 import appkit
 from oddit.twin.detectors import DETECTORS
+from oddit.twin.thresholds import RULES
 from oddit.errors import OdditError
 from oddit.eval.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
 from oddit.sim.scenario import valid_disturbances
@@ -28,9 +29,12 @@ name = c[0].text_input("Name", value=f"{plan} from the app", max_chars=80)
 profiles = sorted({m["profile"]["name"] for _, m in installed_twins() if m})
 profile = c[1].selectbox("Twin profile", profiles or ["quick"], help="the installed twins of this profile are used")
 seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
-c = st.columns(2)
+c = st.columns(3)
 detectors = c[0].multiselect("Detectors", list(DETECTORS), default=list(DETECTORS))
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
+rules = c[2].multiselect("Threshold rules", list(RULES), default=list(RULES),
+                         help="calibrated: threshold and alarm logic fitted on validation missions for 1 false alarm "
+                              "per hour (the headline); paper: mean + 3 std of the training errors")
 
 sweep = None
 if plan == "sweep":
@@ -61,12 +65,16 @@ else:
     zz = int(c[1].number_input("Fault runs per angle pair (RQ2)", 1, 10, 3))
 
 # The installed twins of the chosen profile (the spec names them, so a stored experiment says what it used).
-twins = {f"{m['vessel']}-{m['maneuver']}": str(twins_dir() / n) for n, m in installed_twins()
+# RQ3 runs both current variants: the twin that reads the measured current and the one that does not.
+twins = {f"{m['vessel']}-{m['maneuver']}" + ("" if m.get("current", "observed") == "observed" else f"-{m['current']}"):
+         str(twins_dir() / n) for n, m in installed_twins()
          if m and m["profile"]["name"] == profile and m.get("future_controls") == "causal"}
-if st.button("Start", type="primary", disabled=not detectors or not modes or (plan != "sweep" and not vessels)):
+if st.button("Start", type="primary",
+             disabled=not detectors or not modes or not rules or (plan != "sweep" and not vessels)):
     try:
         spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
-                              modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep)
+                              modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
+                              rules=tuple(r for r in RULES if r in rules))
         missing = sorted({Path(t.twin).name for t in plan_tasks(spec) if not Path(t.twin, "manifest.json").exists()})
         if missing:
             raise OdditError(f"no installed {profile} twin for {', '.join(missing)}; train it on the Twins page")

@@ -18,6 +18,7 @@ from oddit.errors import OdditError
 from oddit.eval.plots import contribution_figure, score_figure, states_figure, trajectory_figure
 from oddit.sim.scenario import KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.sim.simulate import simulate
+from oddit.twin.thresholds import RULES
 from oddit.vessels import VESSELS
 
 TICK = 0.5                      # wall seconds between updates while running
@@ -57,6 +58,12 @@ with st.sidebar:
     if mag is not None:
         magnitude = st.number_input(f"{mag.label} [{mag.unit}]", mag.lo, mag.hi, mag.default, mag.step,
                                     key=MAGNITUDE_KEY[kind], bind="query-params")
+    rate = None
+    if kind == "sensor":
+        held = st.toggle("GNSS-like fixes at 1 Hz", value=False, key="fixes_1hz", bind="query-params",
+                         help="off (the paper's): a fresh noise sample at every 0.05 s step; on: one fix per "
+                              "second, held in between (moves the vessel more, easier to detect)")
+        rate = 1.0 if held else None
     random_onset = st.toggle("Random onset (from the seed)", value=True, key="random_onset", bind="query-params",
                              disabled=kind == "none")
     onset = None
@@ -81,6 +88,10 @@ with st.sidebar:
     twin_name = st.selectbox("Twin", names, key="twin", bind="query-params")
     twin_path = dict(zip(names, (p for _, p in twins)))[twin_name]
     st.caption(dict(zip(names, (lab for lab, _ in twins)))[twin_name])
+    rule = st.radio("Alarm rule", list(RULES), key="rule", bind="query-params", horizontal=True,
+                    help="calibrated: threshold and alarm logic fitted on validation missions for at most 1 false "
+                         "alarm per hour. paper: mean + 3 std of the training errors, every exceedance an alarm "
+                         "(the paper's rule; far more false alarms). The run's table shows both.")
     speed = st.select_slider("Playback speed", SPEEDS, "60x", key="speed", bind="query-params",
                              help="simulated seconds per wall second; max = as fast as this machine goes")
 
@@ -88,17 +99,17 @@ with st.sidebar:
 st.title("Live twin")
 st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
            + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
-           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls")
+           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule")
 mag_si = mag.to_si(magnitude) if mag is not None else 0.0
 try:
     scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                        disturbance=Disturbance(kind, mag_si, onset=onset),
+                        disturbance=Disturbance(kind, mag_si, onset=onset, rate_hz=rate),
                         **({"zigzag_delta": math.radians(zz)} if zz else {}))
 except OdditError as e:         # e.g. an onset whose window does not fit the time limit (names the valid range)
     st.error(f"This scenario is not possible: {e}")
     st.stop()
 
-key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode)
+key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode, rule)
 if ss.get("live_key") != key:
     try:
         with st.spinner("Simulating the mission…"):
@@ -109,9 +120,10 @@ if ss.get("live_key") != key:
         with st.spinner("Loading the twin…"):
             from oddit.app.live import LiveSession
 
-            tw = appkit.twin(twin_path)     # in another mode than its own, the twin alarms on that mode's threshold
-            thr = None if mode == tw.future_controls else appkit.twin_thresholds(twin_path, mode)[("oddit", mode)]
-            ss.live = LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission, threshold=thr)
+            tw = appkit.twin(twin_path)
+            cal = appkit.twin_calibration(twin_path, mode)     # this mode's decisions, both rules
+            ss.live = LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission,
+                                  decision=cal.decisions[(rule, "oddit", mode)], envelope=cal.envelope(vessel))
         preview.empty()
     except OdditError as e:
         st.error(str(e))
@@ -176,8 +188,16 @@ def draw() -> None:
             c[2].warning(f"Disturbance active for {L.end - s.t:.0f} s more", icon=":material/warning:")
         else:
             c[2].markdown("disturbance over")
+    notes = []
     if fa is not None:
-        c[3].markdown(f"first alarm in the window at t = {fa:.0f} s ({fa - L.onset:+.0f} s after the onset)")
+        notes.append(f"first alarm in the window at t = {fa:.0f} s ({fa - L.onset:+.0f} s after the onset)")
+    arrival = L.arrival_so_far()
+    if arrival is not None:
+        lead = "" if fa is None else (f", {arrival - fa:.0f} s after the twin's alarm" if fa <= arrival
+                                      else f", {fa - arrival:.0f} s before the twin's alarm")
+        notes.append(f"the vessel's state left its normal envelope at t = {arrival:.0f} s{lead}")
+    if notes:
+        c[3].markdown("; ".join(notes))
     if s.alarm:
         st.error(f"OOD predicted within the next {s.ood_in:.0f} s: the twin's forecast of t+{s.ood_in:.0f} s is "
                  "outside what it saw in training", icon=":material/crisis_alert:")
@@ -216,11 +236,12 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
     st.subheader("This run" + (" (finished)" if L.done else f" so far (paused at t = {L.t:.0f} s)"))
     if ss.get("result") is None:
         with st.spinner("Scoring the run with every detector…"):
-            ss.result = L.result(appkit.twin_thresholds(twin_path, mode), DETECTORS)
+            ss.result = L.result(appkit.twin_calibration(twin_path, mode), DETECTORS)
     recs = ss.result
-    table = pd.DataFrame([{"detector": r.detector, **r.metrics} for r in recs]).set_index("detector")
+    every = pd.DataFrame([{"detector": r.detector, "rule": r.rule, **r.metrics} for r in recs])
+    table = every[every["rule"] == rule].set_index("detector")
     m = table.loc["oddit"]
-    k = st.columns(5)
+    k = st.columns(6)
     k[0].metric("Detection delay", "missed" if pd.isna(m.get("delay")) else f"{m['delay']:.0f} s",
                 help="first alarm at or after the onset minus the onset")
     k[1].metric("Lead over the reactive detector", "n/a" if pd.isna(m.get("lead", float("nan")))
@@ -228,9 +249,16 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
     k[2].metric("False alarms / h", f"{m['false_alarms_per_hour']:.1f}",
                 help="alarm episodes per hour on the same mission without its disturbance")
     k[3].metric("False alarms before onset", f"{m['false_alarms_before_onset']:.0f}")
-    k[4].metric("AUROC of this run", "n/a" if pd.isna(m["auroc"]) else f"{100 * m['auroc']:.1f} %")
-    st.dataframe(table[["auroc", "tnr_at_tpr95", "detected", "delay", "lead", "false_alarms_per_hour",
-                        "false_alarms_before_onset"]].rename_axis(f"detector ({mode})"), width="stretch")
+    k[4].metric("Lead before OOD arrival", "no arrival" if pd.isna(m.get("lead_before_arrival", float("nan")))
+                else f"{m['lead_before_arrival']:+.0f} s",
+                help="when the vessel's true state left its normal envelope minus the first alarm "
+                     "(positive = warned before the vessel got there; 'no arrival': the state never left it)")
+    k[5].metric("AUROC of this run", "n/a" if pd.isna(m["auroc"]) else f"{100 * m['auroc']:.1f} %")
+    cols = [c for c in ("rule", "auroc", "tnr_at_tpr95", "detected", "delay", "lead", "lead_before_arrival",
+                        "false_alarms_per_hour", "false_alarms_before_onset", "threshold") if c in every]
+    st.dataframe(every.sort_values(["rule", "detector"], key=lambda c: c.map({rule: 0}).fillna(1) if c.name == "rule"
+                                   else c).set_index("detector")[cols].rename_axis(f"detector ({mode})"),
+                 width="stretch")
     if save_clicked:
         ss.saved = appkit.get_store().save_runs(recs)
     if ss.get("saved"):

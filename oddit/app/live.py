@@ -21,6 +21,8 @@ from ..sim.scenario import Disturbance, Scenario
 from ..sim.simulate import simulate
 from ..eval.store import RunRecord
 from ..twin import DigitalTwin
+from ..twin.envelope import StateEnvelope, arrival_time
+from ..twin.thresholds import Decision
 
 __all__ = ["LiveSession", "LiveStatus"]
 
@@ -49,10 +51,13 @@ class LiveSession:
     PRESENT_ONLY = ("forecast", "contrib", "step_errors")     # kept for the latest scored chunk only (memory)
 
     def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
-                 mission: pd.DataFrame | None = None, threshold: float | None = None):
+                 mission: pd.DataFrame | None = None, decision: Decision | None = None,
+                 envelope: StateEnvelope | None = None):
         """``mission``: ``simulate([scenario])`` if the caller has it already (the page draws its track
-        while the twin loads); otherwise it is simulated here.  ``threshold``: the twin's alarm
-        threshold in ``mode`` (``stored_thresholds``); default the twin's own, right for its own mode."""
+        while the twin loads); otherwise it is simulated here.  ``decision``: how ODDIT's score becomes
+        an alarm in ``mode`` (threshold and alarm logic of a rule, ``oddit.eval.calibration``); default
+        the paper rule with the twin's own threshold, right for its own mode.  ``envelope``: the
+        vessel's normal state envelope, to date the OOD arrival (None: not shown)."""
         if twin.vessel != scenario.vessel:
             raise TwinMismatchError(f"the twin is for vessel {twin.vessel!r} but the scenario is for "
                                     f"{scenario.vessel!r}; pick a {scenario.vessel} twin")
@@ -60,11 +65,14 @@ class LiveSession:
             raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
                                     f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
-        self.threshold = float(twin.threshold_ if threshold is None else threshold)
+        self.decision = decision or Decision("paper", float(twin.threshold_))
+        self.threshold = self.decision.threshold
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
         self.mission.attrs["vessel"] = scenario.vessel
         self.onset = scenario.onset()
         self.end = self.onset + scenario.disturbance.duration
+        self.arrival = (arrival_time(self.mission["t"], envelope.outside(self.mission), self.onset, self.end)
+                        if envelope is not None and np.isfinite(self.onset) else np.nan)
         self.k = 0
         self._parts: list[pd.DataFrame] = []
         self._scores: pd.DataFrame | None = None
@@ -112,10 +120,19 @@ class LiveSession:
     # ------------------------------------------------------------------ what the page shows
     @property
     def scores(self) -> pd.DataFrame:
+        """Every scored present so far; ``alarm`` by the decision's logic over the whole run (an
+        on-delay looks back, and a minimum gap joins an alarm to the last one)."""
         if self._scores is None:
             cols = ["t", "score", "alarm", "ood", "forecast", "contrib", "step_errors"]
-            self._scores = pd.concat(self._parts, ignore_index=True) if self._parts else pd.DataFrame(columns=cols)
+            s = pd.concat(self._parts, ignore_index=True) if self._parts else pd.DataFrame(columns=cols)
+            if len(s):
+                s["alarm"] = self.decision.logic.apply(s["score"].to_numpy() > self.threshold)
+            self._scores = s
         return self._scores
+
+    def arrival_so_far(self) -> float | None:
+        """When the true state left its normal envelope [s], once the present has reached it."""
+        return float(self.arrival) if np.isfinite(self.arrival) and self.arrival <= self.t else None
 
     @property
     def revealed(self) -> pd.DataFrame:
@@ -162,12 +179,12 @@ class LiveSession:
         return None if np.isnan(fa) else fa
 
     # ------------------------------------------------------------------ after the run
-    def result(self, thresholds: dict[tuple[str, str], float], detectors: tuple[str, ...]) -> list[RunRecord]:
-        """Metrics of the run so far for every detector (ODDIT first), as the store's RunRecords.
+    def result(self, calibration, detectors: tuple[str, ...]) -> list[RunRecord]:
+        """Metrics of the run so far for every detector (ODDIT first) under every rule of
+        ``calibration`` (``experiments.twin_calibration`` for this twin and mode), as RunRecords.
 
         Scores the revealed part of the mission (and, for false alarms per hour, the same mission
-        without its disturbance) exactly as an experiment would; ``thresholds`` from
-        ``experiments.fit_thresholds`` for this twin and mode."""
+        without its disturbance) exactly as an experiment would."""
         from ..eval.experiments import score_mission
 
         upto = self.t
@@ -176,5 +193,5 @@ class LiveSession:
         clean.attrs["vessel"] = self.scenario.vessel
         mission = self.revealed.reset_index(drop=True)
         mission.attrs["vessel"] = self.scenario.vessel
-        return score_mission(self.twin, self.scenario, mission, clean, detectors, (self.mode,), thresholds,
+        return score_mission(self.twin, self.scenario, mission, clean, detectors, (self.mode,), calibration,
                              twin_path=self.twin_path)

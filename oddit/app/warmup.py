@@ -30,9 +30,13 @@ def _simulator(vessel: str, maneuver: str) -> None:
 def _torch() -> None:
     import torch  # noqa: F401 - the import is the work (about a second)
 
+    from ..twin.alarms import AlarmLogic
+
+    AlarmLogic(2, 3).apply([True, True])     # the alarm logic's compiled state machine
+
 
 def _steps() -> list[tuple[str, Callable[[], None]]]:
-    return [("the twin's neural networks (torch)", _torch)] + [
+    return [("the twin's neural networks (torch) and alarm logic", _torch)] + [
         (f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
 
 

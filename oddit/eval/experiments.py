@@ -8,11 +8,9 @@ one transaction per mission, so a killed sweep resumes without recomputing or lo
 from __future__ import annotations
 
 import concurrent.futures as cf
-import hashlib
-import json
 import logging
+import math
 import multiprocessing as mp
-import os
 import threading
 from dataclasses import asdict, dataclass, field, replace
 from datetime import datetime, timezone
@@ -23,20 +21,23 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from . import metrics as M
-from ..twin.detectors import DETECTORS, make_detector
 from ..errors import ConfigError
 from ..sim.scenario import KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
-from .store import RunRecord, Store
 from ..twin import DigitalTwin
+from ..twin.detectors import DETECTORS, make_detector
+from ..twin.envelope import StateEnvelope, arrival_time, lead_before_arrival
 from ..twin.installed import default_twin_path
-from ..twin.thresholds import RULES, calibrated_threshold
+from ..twin.thresholds import RULES, Decision
 from ..twin.windows import FUTURE_CONTROLS
 from ..vessels import get_vessel
+from ..vessels.base import CURRENT_OBSERVATION
+from . import metrics as M
+from .calibration import stored_decisions, stored_envelope
+from .store import RunRecord, Store
 
-__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "fit_thresholds",
-           "stored_thresholds", "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
+__all__ = ["ExperimentSpec", "Task", "Calibration", "plan_tasks", "run_experiment", "run_task", "score_mission",
+           "twin_calibration", "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
 
 log = logging.getLogger(__name__)
 EXPERIMENT_PLANS = (*PLANS, "rq4", "sweep")
@@ -52,9 +53,15 @@ class ExperimentSpec:
     vessels : vessels (default: every vessel the plan supports)
     detectors, modes : detector names and future-controls modes to score with
     n_test, zigzag_tests : test paths per vessel (rq1/rq3) and fault runs per (delta, extreme) (rq2)
-    twins : "vessel-maneuver" -> twin folder (default: the shipped twins)
+    twins : "vessel-maneuver" (or "vessel-waypoint-unobserved") -> twin folder (default: the shipped twins)
     sweep : {"vessel", "maneuver", "disturbance", "parameter" (magnitude|onset|Vc), "values", "n_paths",
              "magnitude" (when the parameter is not the magnitude)}
+    rules : threshold rules every run is decided under (``oddit.twin.thresholds``); the first is the
+        headline, the paper's is reported beside it
+    per_hour : the calibrated rule's false-alarm budget [episodes per hour]
+    currents : RQ3 twin variants: "observed" (Vc a twin input, the paper) and/or "unobserved"
+    noise_rate_hz : RQ1 sensor noise: None = a fresh sample every integration step (the paper's),
+        a number = GNSS-like fixes at that rate, held in between
     """
 
     name: str
@@ -67,6 +74,10 @@ class ExperimentSpec:
     zigzag_tests: int = 3
     twins: dict[str, str] = field(default_factory=dict)
     sweep: dict | None = None
+    rules: tuple[str, ...] = ("calibrated", "paper")
+    per_hour: float = 1.0
+    currents: tuple[str, ...] = ("observed", "unobserved")
+    noise_rate_hz: float | None = None
 
     def validate(self) -> None:
         if self.plan not in EXPERIMENT_PLANS:
@@ -79,6 +90,19 @@ class ExperimentSpec:
                 raise ConfigError(f"unknown future-controls mode {m!r}; expected one of {', '.join(FUTURE_CONTROLS)}")
         for v in self.vessels:
             get_vessel(v)
+        for r in self.rules:
+            if r not in RULES:
+                raise ConfigError(f"unknown threshold rule {r!r}; expected one of {', '.join(RULES)}")
+        if not self.rules:
+            raise ConfigError(f"an experiment needs at least one threshold rule of {', '.join(RULES)}")
+        if not (isinstance(self.per_hour, (int, float)) and math.isfinite(self.per_hour) and self.per_hour >= 0):
+            raise ConfigError(f"per_hour is a false-alarm budget in episodes per hour >= 0; got {self.per_hour!r}")
+        r = self.noise_rate_hz
+        if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
+            raise ConfigError(f"noise_rate_hz is a rate of sensor fixes [Hz] > 0, or None for every step; got {r!r}")
+        for c in self.currents:
+            if c not in CURRENT_OBSERVATION:
+                raise ConfigError(f"unknown current variant {c!r}; expected one of {', '.join(CURRENT_OBSERVATION)}")
         if self.plan == "sweep":
             sw = self.sweep or {}
             if sw.get("parameter") not in SWEEP_PARAMETERS:
@@ -93,8 +117,11 @@ class ExperimentSpec:
     @classmethod
     def from_dict(cls, d: dict) -> "ExperimentSpec":
         d = dict(d)
-        for k in ("vessels", "detectors", "modes"):
-            d[k] = tuple(d.get(k, ()))
+        for k in ("vessels", "detectors", "modes", "rules", "currents"):
+            if k in d:
+                d[k] = tuple(d[k])
+        d.setdefault("rules", ("paper",))          # stored before the calibrated rule: the paper's only
+        d.setdefault("currents", ("observed",))
         return cls(**d)
 
 
@@ -107,6 +134,7 @@ class Task:
     scenario: dict
     twin: str
     magnitude: float        # the group value in natural units: sigma [m], angle [deg], Vc [m/s], sweep value
+    current: str = "observed"   # does the twin get the measured current (RQ3's two variants)?
 
 
 def _plans_for(vessel: str, plan: str) -> list[str]:
@@ -136,9 +164,9 @@ def plan_vessels(plan: str) -> tuple[str, ...]:
     return tuple(ok)
 
 
-def _twin_for(spec: ExperimentSpec, vessel: str, maneuver: str) -> str:
-    key = f"{vessel}-{maneuver}"
-    return spec.twins.get(key) or str(default_twin_path(vessel, maneuver))
+def _twin_for(spec: ExperimentSpec, vessel: str, maneuver: str, current: str = "observed") -> str:
+    key = f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}")
+    return spec.twins.get(key) or str(default_twin_path(vessel, maneuver, current))
 
 
 def plan_tasks(spec: ExperimentSpec) -> list[Task]:
@@ -163,12 +191,16 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
         return tasks
     for vessel in spec.vessels or plan_vessels(spec.plan):
         for plan in _plans_for(vessel, spec.plan):
-            p = make_plan(plan, vessel, seed=spec.seed, n_test=spec.n_test, zigzag_tests=spec.zigzag_tests)
+            p = make_plan(plan, vessel, seed=spec.seed, n_test=spec.n_test, zigzag_tests=spec.zigzag_tests,
+                          noise_rate_hz=spec.noise_rate_hz)
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
-            for sc in p.test:
-                d = sc.disturbance
-                mag = KINDS[d.kind].magnitude.from_si(d.magnitude)
-                tasks.append(Task(len(tasks), plan, sc.to_dict(), _twin_for(spec, vessel, maneuver), round(mag, 6)))
+            currents = spec.currents if plan == "rq3" else ("observed",)
+            for current in currents:
+                for sc in p.test:
+                    d = sc.disturbance
+                    mag = KINDS[d.kind].magnitude.from_si(d.magnitude)
+                    tasks.append(Task(len(tasks), plan, sc.to_dict(), _twin_for(spec, vessel, maneuver, current),
+                                      round(mag, 6), current))
     return tasks
 
 
@@ -185,127 +217,114 @@ def _load_twin(path: str) -> DigitalTwin:
     return DigitalTwin.load(path)
 
 
-def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...],
-             thresholds: dict[tuple[str, str], float]) -> list[RunRecord]:
-    """Simulate one mission (and its clean version), score it with every detector and mode."""
+def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...], calibration: "Calibration") -> list[RunRecord]:
+    """Simulate one mission (and its clean version), score it with every detector, mode and rule."""
     started = datetime.now(timezone.utc)
     sc = Scenario.from_dict(task.scenario)
     data = simulate([sc, replace(sc, disturbance=Disturbance())])
     mission = data[data.mission == 0].reset_index(drop=True)
     clean = data[data.mission == 1].assign(mission=0).reset_index(drop=True)
     mission.attrs["vessel"] = clean.attrs["vessel"] = sc.vessel
-    return score_mission(_load_twin(task.twin), sc, mission, clean, detectors, modes, thresholds,
+    return score_mission(_load_twin(task.twin), sc, mission, clean, detectors, modes, calibration,
                          twin_path=task.twin, mission_index=task.index, magnitude=task.magnitude, started=started)
 
 
+@dataclass(frozen=True)
+class Calibration:
+    """What a twin's runs are decided with: (rule, detector, mode) -> Decision, and the state
+    envelope (its bands) that dates OOD arrival. Small and picklable, for the workers."""
+
+    decisions: dict[tuple[str, str, str], Decision]
+    envelope_lower: tuple[float, ...] = ()
+    envelope_upper: tuple[float, ...] = ()
+
+    @property
+    def rules(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(r for r, _, _ in self.decisions))
+
+    def envelope(self, vessel: str) -> StateEnvelope | None:
+        if not self.envelope_lower:
+            return None
+        env = StateEnvelope(vessel)
+        env.lower_, env.upper_ = np.asarray(self.envelope_lower), np.asarray(self.envelope_upper)
+        return env
+
+
+def twin_calibration(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...], rules: tuple[str, ...] = RULES,
+                     per_hour: float = 1.0, seed: int = 0) -> Calibration:
+    """The twin's stored decisions for ``rules`` and ``modes`` and its state envelope (``oddit.eval.calibration``)."""
+    decisions = {}
+    for rule in rules:
+        for (d, m), dec in stored_decisions(twin, path, modes, seed, rule, per_hour).items():
+            decisions[(rule, d, m)] = dec
+    env = stored_envelope(twin, path, seed)
+    return Calibration(decisions, tuple(env.lower_.tolist()), tuple(env.upper_.tolist()))
+
+
+def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, arrival: float) -> dict:
+    ev = M.event_metrics(s["t"], alarm, onset, end, *((ref[0]["t"], ref[1]) if ref is not None else (None, None)))
+    ev["arrival"] = arrival
+    ev["lead_before_arrival"] = lead_before_arrival(ev["first_alarm"], arrival)
+    return ev
+
+
 def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean: pd.DataFrame,
-                  detectors: tuple[str, ...], modes: tuple[str, ...], thresholds: dict[tuple[str, str], float], *,
+                  detectors: tuple[str, ...], modes: tuple[str, ...], calibration: Calibration, *,
                   twin_path: str, mission_index: int = 0, magnitude: float | None = None,
                   started: datetime | None = None) -> list[RunRecord]:
     """Score a simulated mission (and its undisturbed twin ``clean``, for false alarms per hour) with
-    every detector in every mode; one RunRecord each with metrics, the event and (ODDIT) the trace."""
+    every detector in every mode under every rule of ``calibration``; one RunRecord each with metrics,
+    the event (with OOD arrival: when the true state left its normal envelope) and (ODDIT) the trace."""
     started = started or datetime.now(timezone.utc)
     if magnitude is None:
         d = sc.disturbance
         magnitude = round(KINDS[d.kind].magnitude.from_si(d.magnitude) if d.kind != "none" else 0.0, 6)
     onset = sc.onset()
     end = onset + sc.disturbance.duration
+    env = calibration.envelope(sc.vessel)
+    arrival = arrival_time(mission["t"], env.outside(mission), onset, end) if env is not None else math.nan
+    current = getattr(twin, "current", "observed") if get_vessel(sc.vessel).supports_current else "observed"
     records = []
     for mode in modes:
-        scored = {}
         shared = (twin.forecasts(mission, mode), twin.forecasts(clean, mode))   # one DTM pass per frame
-        for name in detectors:
-            det = make_detector(name, twin, mode)
-            det.threshold_ = thresholds[(name, mode)]
-            scored[name] = (det.score(mission, shared[0]), det.score(clean, shared[1]))
-        ref = scored.get("reactive")
-        for name, (s, c) in scored.items():
-            y, score = s["ood"].to_numpy(), s["score"].to_numpy()
-            ev = M.event_metrics(s["t"], s["alarm"], onset, end,
-                                 *((ref[0]["t"], ref[0]["alarm"]) if ref is not None else (None, None)))
-            metrics = {"auroc": M.auroc(y, score), "tnr_at_tpr95": M.tnr_at_tpr(y, score),
-                       "n_rows": len(s), "n_correct": int((s["alarm"].to_numpy() == y).sum()),
-                       "n_ood": int(y.sum()), "detected": float(ev["detected"]), "delay": ev["delay"],
-                       "false_alarms_per_hour": M.false_alarms_per_hour(c["t"], c["alarm"]),
-                       "false_alarms_before_onset": ev["false_alarms_before_onset"]}
-            if "lead" in ev:
-                metrics["lead"] = ev["lead"]
-            trace = None
-            if name == "oddit":
-                pos = mission.set_index("t").reindex(s["t"])
-                trace = s[["t", "score", "threshold", "alarm", "ood"]].assign(
-                    **{c: pos[c].to_numpy() if c in pos else np.nan for c in ("x", "y", "z", "psi")})
-            records.append(RunRecord(
-                None, mission_index, sc.vessel, sc.maneuver, sc.disturbance.kind, magnitude, name, mode,
-                twin_path, twin.manifest()["profile"]["name"], sc.seed, sc.to_dict(), metrics,
-                [ev], trace, started, datetime.now(timezone.utc)))
+        raw = {name: (make_detector(name, twin, mode).raw_scores(mission, shared[0]),
+                      make_detector(name, twin, mode).raw_scores(clean, shared[1])) for name in detectors}
+        for rule in calibration.rules:
+            dec = {name: calibration.decisions[(rule, name, mode)] for name in detectors}
+            alarms = {name: (dec[name].alarm(s), dec[name].alarm(c)) for name, (s, c) in raw.items()}
+            ref = (raw["reactive"][0], alarms["reactive"][0]) if "reactive" in raw else None
+            for name, (s, c) in raw.items():
+                a, a_clean = alarms[name]
+                y, score = s["ood"].to_numpy(), s["score"].to_numpy()
+                ev = _event(s, a, onset, end, ref, arrival)
+                metrics = {"auroc": M.auroc(y, score), "tnr_at_tpr95": M.tnr_at_tpr(y, score),
+                           "n_rows": len(s), "n_correct": int((a == y).sum()),
+                           "n_ood": int(y.sum()), "detected": float(ev["detected"]), "delay": ev["delay"],
+                           "false_alarms_per_hour": M.false_alarms_per_hour(c["t"], a_clean),
+                           "false_alarms_before_onset": ev["false_alarms_before_onset"],
+                           "threshold": dec[name].threshold, "left_envelope": float(math.isfinite(arrival))}
+                if math.isfinite(arrival):
+                    metrics["warned_before_arrival"] = float(ev["detected"] and ev["first_alarm"] <= arrival)
+                    metrics["lead_before_arrival"] = ev["lead_before_arrival"]
+                if "lead" in ev:
+                    metrics["lead"] = ev["lead"]
+                trace = None
+                if name == "oddit":
+                    pos = mission.set_index("t").reindex(s["t"])
+                    trace = s[["t", "score", "ood"]].assign(
+                        threshold=dec[name].threshold, alarm=a,
+                        **{col: pos[col].to_numpy() if col in pos else np.nan for col in ("x", "y", "z", "psi")})
+                records.append(RunRecord(
+                    None, mission_index, sc.vessel, sc.maneuver, sc.disturbance.kind, magnitude, name, mode,
+                    twin_path, twin.manifest()["profile"]["name"], sc.seed, sc.to_dict(), metrics,
+                    [ev], trace, started, datetime.now(timezone.utc), rule=rule, current=current))
     return records
 
 
-def fit_thresholds(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
-                   seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], float]:
-    """Every detector's threshold in every mode under ``rule`` (``oddit.twin.thresholds``): ``paper`` on
-    the twin's normal training plan (``seed``), ``calibrated`` on that plan's validation normal missions
-    for ``per_hour`` false-alarm episodes per hour, on each detector's own alarm statistic."""
-    if rule not in RULES:
-        raise ConfigError(f"unknown threshold rule {rule!r}; expected one of {', '.join(RULES)}")
-    plan = make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed)
-    data = simulate(plan.train if rule == "paper" else plan.validation_normal)
-    out = {}
-    for m in modes:
-        shared = twin.forecasts(data, m)       # one DTM pass, shared by the detectors of this mode
-        for d in detectors:
-            det = make_detector(d, twin, m)
-            out[(d, m)] = (det.fit(data, shared).threshold_ if rule == "paper"
-                           else calibrated_threshold(det.raw_scores(data, shared), per_hour))
-    return out
-
-
-THRESHOLDS_FILE = "thresholds.json"
-THRESHOLD_RULES_VERSION = 3     # bump when a threshold rule changes (2: DTM-E per state; 3: calibrated from above)
-
-
-def stored_thresholds(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",),
-                      seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], float]:
-    """``fit_thresholds`` for every detector under ``rule``, kept beside the twin (``thresholds.json``:
-    the paper rule under "thresholds", each calibrated budget under its own key).
-
-    Fitting means simulating and scoring the twin's whole training plan (seconds, and a few hundred
-    MB at its peak), so the app does it once per twin, not once per process.  The file is tied to
-    the twin's manifest (its SHA-256), the seed and THRESHOLD_RULES_VERSION; anything else is refitted.  A folder that
-    cannot be written only loses the saving."""
-    folder = Path(path)
-    sha = hashlib.sha256((folder / "manifest.json").read_bytes()).hexdigest()
-    try:
-        saved = json.loads((folder / THRESHOLDS_FILE).read_text())
-        saved = saved if isinstance(saved, dict) else {}
-        if (saved.get("manifest_sha256") != sha or saved.get("seed") != seed
-                or saved.get("rules_version") != THRESHOLD_RULES_VERSION):
-            saved = {}
-    except (OSError, ValueError):
-        saved = {}
-    key = "thresholds" if rule == "paper" else f"calibrated_{per_hour:g}_per_hour"
-    by_mode = saved.setdefault(key, {})
-    missing = tuple(m for m in modes if set(by_mode.get(m, {})) != set(DETECTORS))
-    if missing:
-        fitted = fit_thresholds(twin, DETECTORS, missing, seed, rule, per_hour)
-        for (d, m), v in fitted.items():
-            by_mode.setdefault(m, {})[d] = float(v)
-        tmp = folder / f".{THRESHOLDS_FILE}.{os.getpid()}.tmp"
-        try:
-            head = {"manifest_sha256": sha, "seed": seed, "rules_version": THRESHOLD_RULES_VERSION}
-            tmp.write_text(json.dumps({**head, **{k: v for k, v in saved.items() if k not in head}}, indent=1))
-            os.replace(tmp, folder / THRESHOLDS_FILE)
-        except OSError as e:
-            log.info("thresholds of %s not saved: %s", folder, e)
-            tmp.unlink(missing_ok=True)
-    return {(d, m): by_mode[m][d] for m in modes for d in DETECTORS}
-
-
 # ---------------------------------------------------------------- driver
-def _thresholds(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, dict[tuple[str, str], float]]:
-    """Per twin of the tasks: every detector's threshold in every mode."""
-    return {tw: fit_thresholds(_load_twin(tw), spec.detectors, spec.modes, spec.seed)
+def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibration]:
+    """Per twin of the tasks: its decisions under the spec's rules and modes, and its envelope."""
+    return {tw: twin_calibration(_load_twin(tw), tw, spec.modes, spec.rules, spec.per_hour, spec.seed)
             for tw in sorted({t.twin for t in tasks})}
 
 
@@ -337,7 +356,7 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
     if not todo:
         store.finish_experiment(experiment_id)
         return experiment_id
-    thr = _thresholds(spec, todo)
+    cal = _calibrations(spec, todo)
     n_done = len(done)
 
     def store_result(records: list[RunRecord]) -> None:
@@ -347,7 +366,7 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
         if progress:
             progress(n_done, len(tasks))
 
-    args = [(t, spec.detectors, spec.modes, thr[t.twin]) for t in todo]
+    args = [(t, spec.detectors, spec.modes, cal[t.twin]) for t in todo]
     if cluster:
         from dask.distributed import Client, as_completed
 

@@ -1,7 +1,9 @@
 """Paper-style tables from a stored experiment, with the paper's values beside ours.
 
-Every table names the future-controls mode; lead time, detection rate and false alarms per hour
-(which the paper lacks) are columns of every main table.
+Every table names the future-controls mode and the threshold rule (the calibrated rule first, the
+paper's beside it); detection rate, delay, false alarms per hour, lead over the reactive baseline and
+lead before OOD arrival (which the paper lacks) are columns of every main table. AUROC and TNR@TPR95
+are threshold-free, so the statistics on them (Spearman, Kruskal-Wallis) are computed once.
 """
 from __future__ import annotations
 
@@ -18,7 +20,9 @@ from .store import Store
 
 __all__ = ["run_table", "report_tables", "render"]
 
-MAIN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "lead", "delay", "false_alarms_per_hour")
+MAIN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "delay", "false_alarms_per_hour", "lead",
+                "left_envelope", "warned_before_arrival", "lead_before_arrival")
+PERCENT = ("auroc", "tnr_at_tpr95", "detected", "left_envelope", "warned_before_arrival")
 METHOD_PAIRS = (("oddit", "dtm-r"), ("oddit", "dtm-e"), ("dtm-r", "dtm-e"), ("oddit", "reactive"))
 
 
@@ -46,9 +50,9 @@ def _paper(table: dict, key, metric: str):
 
 
 def _main(df: pd.DataFrame, by: list[str], paper: dict | None, key) -> pd.DataFrame:
-    g = df.groupby(by, dropna=False)
-    out = df.groupby(by, dropna=False)[[c for c in MAIN_METRICS if c in df]].mean()
-    for c in ("auroc", "tnr_at_tpr95", "detected"):
+    g = df.groupby(by, dropna=False, observed=True)
+    out = df.groupby(by, dropna=False, observed=True)[[c for c in MAIN_METRICS if c in df]].mean()
+    for c in PERCENT:
         if c in out:
             out[c] *= 100
     out.insert(0, "missions", g.size())
@@ -84,9 +88,9 @@ def _pairs_between(df: pd.DataFrame, group: str, within: list[str]) -> pd.DataFr
             if len(groups) < 2:
                 continue
             try:
-                h, p_kw = S.kruskal_wallis(groups)
+                _, p_kw = S.kruskal_wallis(groups)
             except ValueError:
-                h, p_kw = math.nan, math.nan
+                p_kw = math.nan
             dunn = S.dunn_bonferroni(groups).set_index(["a", "b"])["p_adj"]
             for a, b in itertools.combinations(groups, 2):
                 a12 = S.vargha_delaney_a12(groups[a], groups[b])
@@ -105,7 +109,7 @@ def _rq4(df: pd.DataFrame) -> pd.DataFrame:
     rows = []
     if not {"n_correct", "n_rows"} <= set(df.columns):      # runs stored without decision counts
         return pd.DataFrame(rows)
-    for (dist, vessel, mode), g in df.groupby(["disturbance", "vessel", "mode"]):
+    for (dist, vessel, mode, rule), g in df.groupby(["disturbance", "vessel", "mode", "rule"], observed=True):
         acc = g.groupby("detector")[["n_correct", "n_rows"]].sum()
         per_mission = (g.assign(accuracy=g["n_correct"] / g["n_rows"])
                        .pivot_table(index="mission", columns="detector", values="accuracy", aggfunc="first"))
@@ -121,7 +125,7 @@ def _rq4(df: pd.DataFrame) -> pd.DataFrame:
             a12 = S.vargha_delaney_a12(pair[a], pair[b]) if len(pair) else math.nan
             a12_mag = S.a12_magnitude(a12) if len(pair) else "n/a"
             pv = P.rq4_lookup(dist, vessel, a, b)
-            rows.append({"disturbance": dist, "vessel": vessel, "mode": mode, "a": a, "b": b,
+            rows.append({"disturbance": dist, "vessel": vessel, "mode": mode, "rule": rule, "a": a, "b": b,
                          "accuracy_a": 100 * ca / na, "accuracy_b": 100 * cb / nb, "chi2": chi2, "p": p,
                          "cohens_h": h, "magnitude": S.h_magnitude(h),
                          "comparison": S.verdict(p, S.h_magnitude(h), h),
@@ -137,30 +141,34 @@ def report_tables(store: Store, experiment_id: int, detector: str = "oddit") -> 
     runs = run_table(store, experiment_id)
     if runs.empty:
         return {}
+    runs["rule"] = pd.Categorical(runs["rule"], [r for r in ("calibrated", "paper") if r in set(runs["rule"])]
+                                  + sorted(set(runs["rule"]) - {"calibrated", "paper"}))
     own = runs[runs.detector == detector]
+    once = own[own.rule == own.rule.cat.categories[0]]     # threshold-free statistics: one rule's runs
     t: dict[str, pd.DataFrame] = {}
-    sensor = own[own.disturbance == "sensor"]
+    sensor, sensor1 = own[own.disturbance == "sensor"], once[once.disturbance == "sensor"]
     if len(sensor):
-        t["RQ1 sensor noise (vessel x sigma [m])"] = _main(sensor, ["mode", "vessel", "magnitude"], P.RQ1_SENSOR,
-                                                           lambda i: (i[1], int(round(i[2]))))
-        t["RQ1 Spearman (sigma vs metric)"] = _spearman(sensor, "magnitude")
-        t["RQ1 appendix: vessels compared"] = _pairs_between(sensor, "vessel", ["mode"])
-        t["RQ1 appendix: magnitudes compared"] = _pairs_between(sensor, "magnitude", ["mode", "vessel"])
-    act = own[own.disturbance == "actuator"]
+        t["RQ1 sensor noise (vessel x sigma [m])"] = _main(sensor, ["mode", "rule", "vessel", "magnitude"],
+                                                           P.RQ1_SENSOR, lambda i: (i[2], int(round(i[3]))))
+        t["RQ1 Spearman (sigma vs metric)"] = _spearman(sensor1, "magnitude")
+        t["RQ1 appendix: vessels compared"] = _pairs_between(sensor1, "vessel", ["mode"])
+        t["RQ1 appendix: magnitudes compared"] = _pairs_between(sensor1, "magnitude", ["mode", "vessel"])
+    act, act1 = own[own.disturbance == "actuator"], once[once.disturbance == "actuator"]
     if len(act):
-        t["RQ2 actuator fault (vessel x normal delta [deg])"] = _main(act, ["mode", "vessel", "delta_deg"],
-                                                                      P.RQ2_NORMAL_ANGLE, lambda i: (i[1], int(i[2])))
+        t["RQ2 actuator fault (vessel x normal delta [deg])"] = _main(
+            act, ["mode", "rule", "vessel", "delta_deg"], P.RQ2_NORMAL_ANGLE, lambda i: (i[2], int(i[3])))
         t["RQ2 actuator fault (vessel x extreme angle [deg])"] = _main(
-            act, ["mode", "vessel", "magnitude"], P.RQ2_EXTREME_ANGLE, lambda i: (i[1], int(round(i[2]))))
-        t["RQ2 Spearman (extreme angle vs metric)"] = _spearman(act, "magnitude")
-        t["RQ2 appendix: vessels compared per extreme angle"] = _pairs_between(act, "vessel", ["mode", "magnitude"])
-    cur = own[own.disturbance == "current"]
+            act, ["mode", "rule", "vessel", "magnitude"], P.RQ2_EXTREME_ANGLE, lambda i: (i[2], int(round(i[3]))))
+        t["RQ2 Spearman (extreme angle vs metric)"] = _spearman(act1, "magnitude")
+        t["RQ2 appendix: vessels compared per extreme angle"] = _pairs_between(act1, "vessel", ["mode", "magnitude"])
+    cur, cur1 = own[own.disturbance == "current"], once[once.disturbance == "current"]
     if len(cur):
-        t["RQ3 ocean current (vessel)"] = _main(cur, ["mode", "vessel"], P.RQ3_CURRENT, lambda i: i[1])
-        t["RQ3 appendix: vessels compared"] = _pairs_between(cur, "vessel", ["mode"])
+        t["RQ3 ocean current (vessel; current observed = Vc a twin input, unobserved = not)"] = _main(
+            cur, ["mode", "rule", "current", "vessel"], P.RQ3_CURRENT, lambda i: i[3])
+        t["RQ3 appendix: vessels compared"] = _pairs_between(cur1, "vessel", ["mode", "current"])
     if runs.detector.nunique() > 1:
         t["RQ4 methods compared (pooled chi-square with Cohen's h; per-mission Wilcoxon with A12)"] = _rq4(runs)
-        t["Detectors side by side"] = _main(runs, ["mode", "disturbance", "vessel", "detector"], None, None)
+        t["Detectors side by side"] = _main(runs, ["mode", "rule", "disturbance", "vessel", "detector"], None, None)
     return {k: v for k, v in t.items() if v is not None and len(v)}
 
 

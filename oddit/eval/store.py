@@ -48,11 +48,17 @@ MIGRATIONS: list[tuple[int, list[str]]] = [
         "ALTER TABLE runs ADD COLUMN note TEXT DEFAULT NULL",
         "CREATE INDEX IF NOT EXISTS runs_by_experiment ON runs (experiment_id)",
     ]),
+    (3, [   # threshold rules side by side, RQ3's current variants, OOD arrival per event
+        "ALTER TABLE runs ADD COLUMN rule TEXT DEFAULT 'paper'",
+        "ALTER TABLE runs ADD COLUMN current TEXT DEFAULT 'observed'",
+        "ALTER TABLE events ADD COLUMN arrival DOUBLE DEFAULT NULL",
+        "ALTER TABLE events ADD COLUMN lead_before_arrival DOUBLE DEFAULT NULL",
+    ]),
 ]
 SCHEMA_VERSION = MIGRATIONS[-1][0]
 TRACE_COLUMNS = ("t", "score", "threshold", "alarm", "ood", "x", "y", "z", "psi")
 RUN_FILTERS = ("experiment_id", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin",
-               "profile")
+               "profile", "rule", "current")
 
 
 def default_path() -> Path:
@@ -84,6 +90,8 @@ class RunRecord:
     trace: pd.DataFrame | None = None
     started: datetime | None = None
     finished: datetime | None = None
+    rule: str = "paper"            # the threshold rule its alarms were decided under
+    current: str = "observed"      # did the twin get the measured current? (vessels that see one)
 
 
 class Store:
@@ -188,17 +196,19 @@ class Store:
         trace = None if run.trace is None else run.trace.reindex(columns=list(TRACE_COLUMNS))
         run_id = self.con.execute(
             "INSERT INTO runs (experiment_id, mission, vessel, maneuver, disturbance, magnitude, detector, mode,"
-            " twin, profile, seed, scenario, code_version, started, finished)"
-            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
+            " twin, profile, seed, scenario, code_version, started, finished, rule, current)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
             [run.experiment_id, run.mission, run.vessel, run.maneuver, run.disturbance, run.magnitude,
              run.detector, run.mode, run.twin, run.profile, run.seed, json.dumps(run.scenario), __version__,
-             run.started or _now(), run.finished or _now()]).fetchall()[0][0]
+             run.started or _now(), run.finished or _now(), run.rule, run.current]).fetchall()[0][0]
         for name, value in run.metrics.items():
             self.con.execute("INSERT INTO metrics VALUES (?, ?, ?)", [run_id, name, _float(value)])
         for ev in run.events:
-            self.con.execute("INSERT INTO events VALUES (?, ?, ?, ?, ?, ?, ?)",
+            self.con.execute("INSERT INTO events (run_id, onset, window_end, first_alarm, delay, lead, detected,"
+                             " arrival, lead_before_arrival) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
                              [run_id, ev.get("onset"), ev.get("end"), _float(ev.get("first_alarm")),
-                              _float(ev.get("delay")), _float(ev.get("lead")), bool(ev.get("detected"))])
+                              _float(ev.get("delay")), _float(ev.get("lead")), bool(ev.get("detected")),
+                              _float(ev.get("arrival")), _float(ev.get("lead_before_arrival"))])
         if trace is not None and len(trace):
             frame = trace.assign(run_id=run_id)[["run_id", *TRACE_COLUMNS]]
             self.con.register("_trace_in", frame)
@@ -232,7 +242,7 @@ class Store:
             " FROM experiments e ORDER BY experiment_id").df()
 
     def runs(self, **filters: Any) -> pd.DataFrame:
-        """Runs filtered by any of experiment_id, vessel, maneuver, disturbance, magnitude, detector, mode, twin, profile."""
+        """Runs filtered by any of RUN_FILTERS (experiment_id, vessel, ..., rule, current)."""
         bad = set(filters) - set(RUN_FILTERS)
         if bad:
             raise DataError(f"unknown run filter(s) {sorted(bad)}; expected among {', '.join(RUN_FILTERS)}")
@@ -249,7 +259,7 @@ class Store:
     def metrics(self, run_ids: Iterable[int] | None = None, experiment_id: int | None = None) -> pd.DataFrame:
         """Long table run_id, name, value joined with the run's grouping columns."""
         sql = ("SELECT m.run_id, m.name, m.value, r.experiment_id, r.vessel, r.maneuver, r.disturbance, r.magnitude,"
-               " r.detector, r.mode, r.mission FROM metrics m JOIN runs r USING (run_id)")
+               " r.detector, r.mode, r.rule, r.current, r.mission FROM metrics m JOIN runs r USING (run_id)")
         where, args = [], []
         if experiment_id is not None:
             self._require("experiments", "experiment_id", experiment_id)

@@ -15,10 +15,32 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import ConfigError
 
 __all__ = ["AlarmLogic"]
+
+
+@njit(cache=True)
+def _episodes(x, rise, off_delay, min_gap, out):
+    """The alarm state machine over one mission's seconds (compiled: calibration runs it often)."""
+    on, quiet, since_end = False, 0, -1          # since_end -1: no episode has ended yet
+    for i in range(x.size):
+        if not on:
+            if since_end >= 0:
+                since_end += 1
+            if rise[i]:
+                if 0 <= since_end <= min_gap:
+                    out[i - since_end:i] = 1     # too soon after the last one: one episode
+                on, quiet = True, 0
+        elif x[i]:
+            quiet = 0
+        else:
+            quiet += 1
+            if quiet > off_delay:
+                on, since_end = False, 0
+        out[i] = 1 if on else 0
 
 
 @dataclass(frozen=True)
@@ -54,22 +76,7 @@ class AlarmLogic:
         idx = np.arange(1, x.size + 1)
         rise = (c[idx] - c[np.maximum(idx - self.n, 0)]) >= self.k
         out = np.zeros(x.size, dtype=np.int8)
-        on, quiet, since_end = False, 0, None
-        for i in range(x.size):
-            if not on:
-                if since_end is not None:
-                    since_end += 1
-                if rise[i]:
-                    if since_end is not None and since_end <= self.min_gap:
-                        out[i - since_end:i] = 1          # too soon after the last one: one episode
-                    on, quiet = True, 0
-            elif x[i]:
-                quiet = 0
-            else:
-                quiet += 1
-                if quiet > self.off_delay:
-                    on, since_end = False, 0
-            out[i] = on
+        _episodes(x, rise, self.off_delay, self.min_gap, out)
         return out
 
     def apply_frame(self, scores, threshold: float):
@@ -79,6 +86,15 @@ class AlarmLogic:
         for _, pos in scores.groupby("mission", sort=False).indices.items():
             out[pos] = self.apply(above[pos])
         return out
+
+    def describe(self) -> str:
+        """In words, e.g. "3 of 5 s above, joined within 60 s"."""
+        parts = ["every second above" if self.k == 1 else f"{self.k} of {self.n} s above"]
+        if self.off_delay:
+            parts.append(f"held {self.off_delay} s")
+        if self.min_gap:
+            parts.append(f"joined within {self.min_gap} s")
+        return ", ".join(parts)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -1,22 +1,30 @@
 """Threshold rules, both kept (SPEC section 4), applied by every detector to its own statistic.
 
 - ``paper``: mean + 3 std of the training values (the paper; for the per-state deciders, ODDIT and
-  DTM-E, of the per-state values), decided per predicted state as the paper does;
-- ``calibrated``: fitted on *validation* normal missions, on the exact statistic that raises the
-  alarm (after the alarm logic), for a budget of false-alarm episodes per hour (default 1/h).
+  DTM-E, of the per-state values), decided per predicted state as the paper does, every
+  exceedance an alarm;
+- ``calibrated``: threshold *and* alarm logic fitted on *validation* missions, on the exact
+  statistic that raises the alarm (after the alarm logic), for a budget of false-alarm episodes
+  per hour (default 1/h). ``Decision`` holds either.
 
-The calibrated rule is empirical. Coming down from the largest validation score, it takes the
-last threshold before the alarm episodes on those normal hours first exceed the budget (steps that
-double, then bisection between the last threshold inside the budget and the first outside). It
-comes from above on purpose: far down, exceedances merge into few long episodes, and an alarm that
-is always on would "meet" any budget of episodes. For the same reason the budget also bounds the
-time in alarm: each budgeted false alarm may last at most ``FALSE_ALARM_S`` (a disturbance window),
-so at most per_hour x 120 s of every normal hour. With fewer validation hours than one budgeted
-episode needs, no episode is allowed and the threshold is the largest validation score.
+The calibrated threshold is empirical, with a margin for the hours validation did not see: the
+validation normal hours may show at most as many episodes as keep the Poisson 95 % upper bound on
+the rate within the budget (``allowed_episodes``: 4 episodes in 10 h for 1/h; none in under 3 h).
+Coming down from the largest validation score, it takes the last threshold before the episodes
+first exceed that count (steps that double, then bisection between the last threshold inside and
+the first outside). It comes from above on purpose: far down, exceedances merge into few long
+episodes, and an alarm that is always on would "meet" any budget of episodes. For the same reason
+the budget also bounds the time in alarm: each budgeted false alarm may last at most
+``FALSE_ALARM_S`` (a disturbance window), so at most per_hour x 120 s of every normal hour.
+
+The alarm logic is chosen among ``LOGIC_CANDIDATES`` (at once, or k of n seconds; episodes within
+60 s joined or not): each gets its own threshold for the budget, and the one that detects most of
+the disturbed validation events (then the shortest median delay, then the simpler) is kept.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -24,10 +32,49 @@ import pandas as pd
 from ..errors import DataError
 from .alarms import AlarmLogic
 
-__all__ = ["RULES", "mean_plus_3std", "normal_hours", "episodes_per_hour", "calibrated_threshold"]
+__all__ = ["RULES", "Decision", "LOGIC_CANDIDATES", "mean_plus_3std", "normal_hours", "episodes_per_hour",
+           "allowed_episodes", "calibrated_threshold", "tune_calibrated"]
 
-RULES = ("paper", "calibrated")
+RULES = ("calibrated", "paper")      # the first is the headline (the app's and the tables' default)
 FALSE_ALARM_S = 120.0     # the longest a budgeted false alarm may last [s] (a disturbance window)
+CONFIDENCE = 0.95         # the calibrated budget holds with this confidence on the validation hours
+# The alarm logics the calibrated rule chooses among (on validation): at once, or k of n seconds, and
+# episodes closer than 60 s joined into one (one situation, one alarm). The first is the paper's.
+LOGIC_CANDIDATES = tuple(AlarmLogic(k, n, 0, gap) for gap in (0, 60) for k, n in ((1, 1), (2, 3), (3, 5), (5, 10)))
+
+
+@dataclass(frozen=True)
+class Decision:
+    """How one detector's statistic becomes an alarm: a rule's threshold and alarm logic.
+
+    rule : "paper" (mean + 3 std of the training values, every exceedance an alarm) or
+        "calibrated" (threshold and logic fitted on validation missions for ``per_hour``).
+    """
+
+    rule: str
+    threshold: float
+    logic: AlarmLogic = AlarmLogic()
+    per_hour: float | None = None
+
+    def alarm(self, scores: pd.DataFrame) -> np.ndarray:
+        """The 0/1 alarm column of ``scores`` (mission, t, score sorted by t in each mission)."""
+        return self.logic.apply_frame(scores, self.threshold)
+
+    def describe(self) -> str:
+        if self.rule == "paper":
+            return "paper rule (mean + 3 std of the training errors)"
+        return f"calibrated for {self.per_hour:g} false alarm/h on validation ({self.logic.describe()})"
+
+    def to_dict(self) -> dict:
+        return {"threshold": float(self.threshold), "logic": self.logic.to_dict(),
+                **({"per_hour": self.per_hour} if self.per_hour is not None else {})}
+
+    @classmethod
+    def from_dict(cls, rule: str, d: dict) -> "Decision":
+        thr = d["threshold"]
+        if isinstance(thr, bool) or not isinstance(thr, (int, float)) or not math.isfinite(thr):
+            raise DataError(f"stored {rule} threshold must be a finite number; got {thr!r}")
+        return cls(rule, float(thr), AlarmLogic(**d.get("logic", {})).validate(), d.get("per_hour"))
 
 
 def mean_plus_3std(values) -> float:
@@ -57,16 +104,33 @@ def episodes_per_hour(scores: pd.DataFrame, threshold: float, logic: AlarmLogic 
     return _episodes(scores, threshold, logic or AlarmLogic()) / max(normal_hours(scores), 1e-12)
 
 
-def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogic | None = None) -> float:
+def allowed_episodes(hours: float, per_hour: float, confidence: float = CONFIDENCE) -> int:
+    """The most false-alarm episodes ``hours`` of validation may show for the budget to hold on
+    unseen hours: the largest k whose Poisson upper confidence bound on the rate, chi2(confidence;
+    2k + 2) / 2 / hours, is within ``per_hour``; ``confidence`` 0: simply floor(per_hour x hours).
+    -1 when not even 0 episodes would be enough evidence (too few hours)."""
+    if not confidence:
+        return math.floor(per_hour * hours + 1e-9)
+    from scipy.stats import chi2
+
+    k = -1
+    while chi2.ppf(confidence, 2 * (k + 2)) / 2 <= per_hour * hours + 1e-9:
+        k += 1
+    return k
+
+
+def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogic | None = None,
+                         confidence: float = CONFIDENCE) -> float:
     """The calibrated rule on validation normal ``scores`` (columns mission, t, score; sorted by t in
-    each mission): the lowest threshold whose alarm episodes stay within ``per_hour`` per hour."""
+    each mission): the lowest threshold whose alarm episodes on them are few enough that the rate of
+    ``per_hour`` per hour holds with ``confidence`` (``allowed_episodes``; 0: at most per_hour x hours)."""
     if not (isinstance(per_hour, (int, float)) and math.isfinite(per_hour) and per_hour >= 0):
         raise DataError(f"the false-alarm budget must be a number of episodes per hour >= 0; got {per_hour!r}")
     if scores.empty:
         raise DataError("the calibrated threshold needs validation normal missions with scores")
     logic = (logic or AlarmLogic()).validate()
     hours = normal_hours(scores)
-    allowed = math.floor(per_hour * hours + 1e-9)
+    allowed = max(allowed_episodes(hours, per_hour, confidence), 0)
     max_alarm_s = per_hour * hours * FALSE_ALARM_S
     s = np.unique(scores["score"].to_numpy(dtype=float))
     if not np.isfinite(s).all():
@@ -93,3 +157,36 @@ def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: Ala
         else:
             bad = mid
     return float(desc[good])
+
+
+def _recall_and_delay(scores: pd.DataFrame, windows: dict, threshold: float, logic: AlarmLogic) -> tuple[float, float]:
+    """Share of events with an alarm inside their window, and the median delay of those detected [s]."""
+    alarm = logic.apply_frame(scores, threshold)
+    t = scores["t"].to_numpy()
+    hits, delays = 0, []
+    for m, pos in scores.groupby("mission", sort=False).indices.items():
+        onset, end = windows[m]
+        inside = pos[(t[pos] >= onset) & (t[pos] < end) & (alarm[pos] == 1)]
+        if inside.size:
+            hits += 1
+            delays.append(t[inside[0]] - onset)
+    return hits / max(len(windows), 1), float(np.median(delays)) if delays else math.inf
+
+
+def tune_calibrated(normal: pd.DataFrame, disturbed: pd.DataFrame, windows: dict, per_hour: float = 1.0,
+                    candidates: tuple[AlarmLogic, ...] = LOGIC_CANDIDATES, confidence: float = CONFIDENCE) -> Decision:
+    """The calibrated rule, fitted on validation only: for every candidate alarm logic, the threshold
+    that meets ``per_hour`` on the ``normal`` scores; of those, the one that detects most of the
+    ``disturbed`` validation events (``windows``: mission -> (onset, end) [s]), then the shortest
+    median delay, then the earlier candidate (the simpler)."""
+    if disturbed.empty or not windows:
+        thr = calibrated_threshold(normal, per_hour, candidates[0], confidence)
+        return Decision("calibrated", thr, candidates[0], per_hour)
+    best = None
+    for i, logic in enumerate(candidates):
+        thr = calibrated_threshold(normal, per_hour, logic, confidence)
+        recall, delay = _recall_and_delay(disturbed, windows, thr, logic)
+        key = (-recall, delay, i)
+        if best is None or key < best[0]:
+            best = (key, Decision("calibrated", thr, logic, per_hour))
+    return best[1]

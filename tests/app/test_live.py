@@ -9,7 +9,11 @@ from oddit.app.live import LiveSession
 from oddit.sim.scenario import Disturbance, Scenario, make_plan
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
+from oddit.twin.alarms import AlarmLogic
+from oddit.twin.envelope import StateEnvelope
 from oddit.twin.installed import twins_dir
+from oddit.twin.thresholds import Decision
+from oddit.eval.experiments import Calibration
 
 SCENARIO = Scenario("otter", "waypoint", seed=3, duration=700.0,
                     disturbance=Disturbance("current", 1.0, onset=300.0, duration=200.0))
@@ -63,9 +67,12 @@ def test_status_forecast_and_alarms(twin):
 def test_result_matches_experiment_metrics(twin):
     train = simulate(make_plan("rq1", "otter", seed=0).train[:2])
     thresholds = {(d, "causal"): make_detector(d, twin, "causal").fit(train).threshold_ for d in ("oddit", "reactive")}
-    live = LiveSession(SCENARIO, twin, "causal", twin_path="data/twins/otter-waypoint")
+    env = StateEnvelope("otter").fit(train)
+    cal = Calibration({("paper", d, m): Decision("paper", v) for (d, m), v in thresholds.items()},
+                      tuple(env.lower_), tuple(env.upper_))
+    live = LiveSession(SCENARIO, twin, "causal", twin_path="data/twins/otter-waypoint", envelope=env)
     live.advance(450)                                       # paused inside the disturbance window
-    recs = live.result(thresholds, ("oddit", "reactive"))
+    recs = live.result(cal, ("oddit", "reactive"))
     assert [r.detector for r in recs] == ["oddit", "reactive"] and all(r.mode == "causal" for r in recs)
     oddit, reactive = recs
     assert oddit.trace is not None and oddit.trace["t"].max() == 449.0          # only what was revealed
@@ -84,6 +91,13 @@ def test_result_matches_experiment_metrics(twin):
     assert oddit.metrics["lead"] == first_r - first_o and oddit.metrics["delay"] == first_o - live.onset
     assert oddit.metrics["auroc"] == pytest.approx(roc_auc_score(s["ood"], s["score"]))
     assert np.isfinite(oddit.metrics["false_alarms_per_hour"])
+    # OOD arrival: the first revealed second at or after the onset whose state is outside the bands
+    X = live.revealed[list(env.features)].to_numpy()
+    out = ((X < env.lower_) | (X > env.upper_)).any(axis=1) & (live.revealed["t"].to_numpy() >= live.onset)
+    arrival = live.revealed["t"].to_numpy()[out][0]
+    assert ev_o["arrival"] == arrival == live.arrival and ev_o["lead_before_arrival"] == arrival - first_o
+    assert oddit.metrics["left_envelope"] == 1.0 and oddit.metrics["lead_before_arrival"] == arrival - first_o
+    assert oddit.rule == "paper" and oddit.metrics["threshold"] == thresholds[("oddit", "causal")]
 
 
 def test_twin_that_does_not_fit_the_scenario(twin):
@@ -96,8 +110,27 @@ def test_twin_that_does_not_fit_the_scenario(twin):
 
 def test_a_recorded_session_alarms_on_its_own_threshold(twin):
     """The page passes the mode's stored threshold: plot, banner and alarms all use it."""
-    live = LiveSession(SCENARIO, twin, "recorded", threshold=0.123)
+    live = LiveSession(SCENARIO, twin, "recorded", decision=Decision("paper", 0.123))
     live.advance(200)
     s = live.scores
     assert live.status().threshold == 0.123
     assert (s["alarm"].to_numpy() == (s["score"].to_numpy() > 0.123)).all()
+
+
+def test_streamed_alarms_follow_the_decisions_logic(twin):
+    """A calibrated decision's on-delay looks back over earlier ticks: streamed in uneven pieces, the
+    alarm equals the logic applied to the whole run's exceedances (3 of 5, worked out here)."""
+    thr = float(twin.score(simulate([SCENARIO]))["score"].quantile(0.9))
+    live = LiveSession(SCENARIO, twin, "causal", decision=Decision("calibrated", thr, AlarmLogic(3, 5), 1.0))
+    for steps in (61, 2, 3, 5, 150, 1000):
+        live.advance(steps)
+    s = live.scores
+    above = (s["score"].to_numpy() > thr).astype(int)
+    count = np.convolve(above, np.ones(5, dtype=int))[: len(above)]        # exceedances in the last 5 s
+    rises = count >= 3
+    assert above.sum() > 20 and rises.any()
+    expected, on = np.zeros(len(above), dtype=int), False
+    for i in range(len(above)):        # no off-delay, no gap: an alarm rises at 3 of 5, holds while above
+        on = bool(above[i]) if on else bool(rises[i])
+        expected[i] = on
+    assert np.array_equal(s["alarm"].to_numpy(), expected) and expected.sum() < above.sum()

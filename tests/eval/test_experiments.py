@@ -1,5 +1,4 @@
 """Experiments end to end into temporary DuckDB files: tasks, cancel/resume, kill/resume, Dask, report, CLI."""
-import json
 import signal
 import subprocess
 import sys
@@ -46,11 +45,18 @@ def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
     run_experiment(store=store, resume=eid, workers=1)
     runs = store.runs(experiment_id=eid)
     assert store.experiment(eid)["status"] == "done"
-    assert sorted(runs.mission.unique()) == [0, 1, 2] and len(runs) == 3 * 2          # 2 detectors per mission
+    assert sorted(runs.mission.unique()) == [0, 1, 2] and len(runs) == 3 * 2 * 2      # 2 detectors x 2 rules
+    assert set(runs["rule"]) == {"calibrated", "paper"}
     assert runs.merge(first, on="run_id")["started_x"].equals(runs.merge(first, on="run_id")["started_y"])
     tables = report_tables(store, eid)
-    assert "RQ3 ocean current (vessel)" in tables and "lead" in tables["RQ3 ocean current (vessel)"]
-    assert "| mode |" in render(tables)
+    rq3 = next(t for name, t in tables.items() if name.startswith("RQ3 ocean current"))
+    assert {"lead", "lead_before_arrival", "warned_before_arrival", "rule", "current"} <= set(rq3.columns)
+    assert list(rq3["rule"].astype(str)) == ["calibrated", "paper"]                   # the headline first
+    assert "| mode | rule |" in render(tables)
+    # the rules differ only in their decisions: the same raw scores, so the same AUROC
+    wide = runs.pivot_table(index=["mission", "detector"], columns="rule", values="run_id", aggfunc="first")
+    m = store.metrics(experiment_id=eid).pivot_table(index="run_id", columns="name", values="value")
+    assert (m.loc[wide["calibrated"], "auroc"].to_numpy() == m.loc[wide["paper"], "auroc"].to_numpy()).all()
     from oddit.cli import write_figures
     figs = write_figures(store, eid, tmp_path / "figs")
     assert any(f.name == "current-auroc-causal.html" for f in figs)
@@ -73,7 +79,7 @@ def test_killed_sweep_resumes(tmp_path):
     done = store.done_missions(1)
     assert 1 <= len(done) < 3
     run_experiment(store=store, resume=1, workers=1)
-    assert store.done_missions(1) == {0, 1, 2} and len(store.runs(experiment_id=1)) == 6
+    assert store.done_missions(1) == {0, 1, 2} and len(store.runs(experiment_id=1)) == 12     # x 2 rules
 
 
 def test_dask_local_cluster(tmp_path):
@@ -91,37 +97,3 @@ def test_cli_errors(tmp_path):
     r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "7", "--db",
                         str(tmp_path / "e.duckdb")], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "no experiment with experiment_id 7" in r.stderr
-
-
-def test_stored_thresholds_fit_once_per_twin(tmp_path, monkeypatch):
-    import shutil
-
-    import oddit.eval.experiments as E
-    from oddit.twin import DigitalTwin
-    from oddit.twin.installed import twins_dir
-
-    folder = tmp_path / "otter-waypoint"
-    shutil.copytree(twins_dir() / "otter-waypoint", folder)
-    (folder / E.THRESHOLDS_FILE).unlink(missing_ok=True)
-    twin = DigitalTwin.load(folder)
-    first = E.stored_thresholds(twin, folder, ("causal",))
-    assert first == pytest.approx(E.fit_thresholds(twin, modes=("causal",)))
-    assert set(first) == {(d, "causal") for d in ("oddit", "dtm-r", "dtm-e", "reactive")}
-    assert first[("oddit", "causal")] == pytest.approx(twin.threshold_)
-
-    calls = []
-    monkeypatch.setattr(E, "fit_thresholds", lambda tw, dets, modes, seed, rule, per_hour:
-                        calls.append((modes, seed)) or {(d, m): 1.0 for d in dets for m in modes})
-    assert E.stored_thresholds(twin, folder, ("causal",)) == first and not calls      # read back, not refitted
-    E.stored_thresholds(twin, folder, ("causal", "recorded"))
-    assert calls == [(("recorded",), 0)]                                              # only the missing mode
-    E.stored_thresholds(twin, folder, ("causal",), seed=1)
-    assert calls[-1] == (("causal",), 1)                                              # another seed: refitted
-    man = folder / "manifest.json"
-    man.write_text(man.read_text().replace('"seed"', '"seed" ', 1))                   # another twin: refitted
-    E.stored_thresholds(twin, folder, ("causal",), seed=1)
-    assert len(calls) == 3
-    # the calibrated rule is kept beside the paper one, under its budget, and fitted once too
-    calibrated = E.stored_thresholds(twin, folder, ("causal",), seed=1, rule="calibrated")
-    assert len(calls) == 4 and E.stored_thresholds(twin, folder, ("causal",), seed=1, rule="calibrated") == calibrated
-    assert len(calls) == 4 and "calibrated_1_per_hour" in json.loads((folder / E.THRESHOLDS_FILE).read_text())

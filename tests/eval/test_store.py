@@ -46,6 +46,9 @@ def test_migrates_from_empty_and_from_previous_version(tmp_path):
         assert st.schema_version() == SCHEMA_VERSION
         runs = st.runs()
         assert runs.loc[0, "vessel"] == "mariner" and "note" in runs.columns
+        # runs stored before the calibrated rule were decided by the paper's, with the current observed
+        assert runs.loc[0, "rule"] == "paper" and runs.loc[0, "current"] == "observed"
+        assert {"arrival", "lead_before_arrival"} <= set(st.con.execute("SELECT * FROM events").df().columns)
 
 
 def test_aborted_run_leaves_nothing(tmp_path):

@@ -5,7 +5,8 @@ import pytest
 
 from oddit.errors import DataError
 from oddit.twin.alarms import AlarmLogic
-from oddit.twin.thresholds import calibrated_threshold, episodes_per_hour, mean_plus_3std, normal_hours
+from oddit.twin.thresholds import (Decision, allowed_episodes, calibrated_threshold, episodes_per_hour, mean_plus_3std, normal_hours,
+                                   tune_calibrated)
 
 
 def _hour_of_normal_scores():
@@ -22,12 +23,12 @@ def test_calibrated_threshold_meets_the_budget_by_hand():
     s = _hour_of_normal_scores()
     assert normal_hours(s) == 1.0
     # above 0.7 only the 0.9 and 0.95 spikes alarm: 2 episodes; above 0.9 only the 0.95 one: 1
-    assert calibrated_threshold(s, per_hour=1.0) == 0.9
-    assert calibrated_threshold(s, per_hour=2.0) == 0.7
-    assert calibrated_threshold(s, per_hour=4.0) == 0.1              # all 4 spikes fit the budget
-    assert calibrated_threshold(s, per_hour=0.0) == 0.95             # none allowed: the largest score
+    assert calibrated_threshold(s, per_hour=1.0, confidence=0) == 0.9
+    assert calibrated_threshold(s, per_hour=2.0, confidence=0) == 0.7
+    assert calibrated_threshold(s, per_hour=4.0, confidence=0) == 0.1              # all 4 spikes fit the budget
+    assert calibrated_threshold(s, per_hour=0.0, confidence=0) == 0.95             # none allowed: the largest score
     # with a 2-of-2 on-delay the single-second spikes never alarm, so any threshold up to 0.9 meets 1/h
-    assert calibrated_threshold(s, per_hour=1.0, logic=AlarmLogic(k=2, n=2)) == 0.1
+    assert calibrated_threshold(s, per_hour=1.0, logic=AlarmLogic(k=2, n=2), confidence=0) == 0.1
     assert episodes_per_hour(s, 0.9) == 1.0 and episodes_per_hour(s, 0.1) == 4.0
 
 
@@ -35,10 +36,26 @@ def test_calibrated_threshold_on_random_scores_is_the_lowest_that_fits():
     rng = np.random.default_rng(0)
     s = pd.DataFrame({"mission": np.repeat([0, 1, 2], 2400), "t": np.tile(np.arange(2400.0), 3),
                       "score": rng.gamma(2.0, 1.0, 7200)})
-    thr = calibrated_threshold(s, per_hour=1.0)                      # 2 hours: at most 2 episodes
+    thr = calibrated_threshold(s, per_hour=1.0, confidence=0)                      # 2 hours: at most 2 episodes
     assert episodes_per_hour(s, thr) * 2 <= 2
     lower = np.unique(s["score"])[np.unique(s["score"]) < thr]
     assert episodes_per_hour(s, lower[-1]) * 2 > 2                   # the next lower candidate does not fit
+
+
+def test_allowed_episodes_are_the_poisson_upper_bound():
+    """Garwood's one-sided 95 % upper limits for a Poisson count k: 2.996, 4.744, 6.296, 7.754, 9.154,
+    10.513 (k = 0..5), so in 10 h at 1/h at most 4 episodes keep the bound within the budget; under
+    2.996 h not even none does; without a margin it is floor(per_hour x hours)."""
+    assert allowed_episodes(10.0, 1.0) == 4 and allowed_episodes(10.6, 1.0) == 5
+    assert allowed_episodes(3.0, 1.0) == 0 and allowed_episodes(2.9, 1.0) == -1
+    assert allowed_episodes(20.0, 0.5) == 4 and allowed_episodes(2.5, 2.0) == 1
+    assert allowed_episodes(10.0, 1.0, confidence=0) == 10
+    # 20 one-second spikes in 10 h (0.2, one of them 0.9): with the margin only the 4 highest may alarm
+    score = np.full(36000, 0.1)
+    score[np.arange(20) * 1800 + 900] = np.r_[np.linspace(0.2, 0.8, 19), 0.9]
+    s = pd.DataFrame({"mission": np.repeat(np.arange(10), 3600), "t": np.tile(np.arange(3600.0), 10), "score": score})
+    assert calibrated_threshold(s, 1.0) == pytest.approx(np.linspace(0.2, 0.8, 19)[-4])   # 0.8, 0.767, 0.733, 0.9 alarm
+    assert calibrated_threshold(s, 1.0, confidence=0) == pytest.approx(np.linspace(0.2, 0.8, 19)[-10])
 
 
 def test_bad_inputs():
@@ -59,5 +76,27 @@ def test_an_always_on_alarm_does_not_meet_the_budget():
     score[2000] = 0.1
     s = pd.DataFrame({"mission": 0, "t": np.arange(3600.0), "score": score})
     assert episodes_per_hour(s, 0.1) == 2.0 and episodes_per_hour(s, 0.3) == 10.0
-    assert calibrated_threshold(s, per_hour=2.0) == 0.5
-    assert calibrated_threshold(s, per_hour=10.0) == 0.3
+    assert calibrated_threshold(s, per_hour=2.0, confidence=0) == 0.5
+    assert calibrated_threshold(s, per_hour=10.0, confidence=0) == 0.3
+
+
+def test_tune_calibrated_chooses_the_logic_that_detects_on_validation():
+    """Normal hour: floor 0.1 with ten one-second spikes of 0.8. Disturbed validation mission: floor
+    0.1, and 0.5 for t = 110..119 inside its window [100, 220). At once (1 of 1) the budget of 1/h
+    forces the threshold up to 0.8 (ten episodes above anything lower): the event is missed. With 2 of
+    3 or 3 of 5 a lone spike never alarms, so 0.1 meets the budget and the event is caught, after 1 s
+    (2 of 3: t = 111) or 2 s (3 of 5: t = 112); the shorter delay wins."""
+    normal = np.full(3600, 0.1)
+    normal[100:1001:100] = 0.8
+    normal = pd.DataFrame({"mission": 0, "t": np.arange(3600.0), "score": normal})
+    dist = np.full(400, 0.1)
+    dist[110:120] = 0.5
+    disturbed = pd.DataFrame({"mission": 7, "t": np.arange(400.0), "score": dist})
+    dec = tune_calibrated(normal, disturbed, {7: (100.0, 220.0)}, per_hour=1.0,
+                          candidates=(AlarmLogic(), AlarmLogic(3, 5), AlarmLogic(2, 3)))
+    assert dec == Decision("calibrated", 0.1, AlarmLogic(2, 3), 1.0)
+    only_at_once = tune_calibrated(normal, disturbed, {7: (100.0, 220.0)}, 1.0, (AlarmLogic(),))
+    assert only_at_once.threshold == 0.8 and only_at_once.logic == AlarmLogic()
+    # without disturbed validation missions there is nothing to choose by: the first candidate
+    assert tune_calibrated(normal, disturbed.iloc[:0], {}, 1.0).logic == AlarmLogic()
+    assert "2 of 3 s" in dec.describe() and Decision.from_dict("calibrated", dec.to_dict()) == dec

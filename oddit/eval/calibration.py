@@ -1,0 +1,146 @@
+"""A twin's calibration: every detector's alarm decision under each threshold rule, in each
+future-controls mode, and the state envelope that dates OOD arrival; kept beside the twin.
+
+- ``paper``: mean + 3 std on the twin's normal *training* plan (``oddit.twin.thresholds``);
+- ``calibrated``: threshold and alarm logic on that plan's *validation* missions (normal ones for
+  the false-alarm budget, disturbed ones to choose the logic: sensor noise or faults, and current
+  spikes where the vessel sees a current); test missions are never used.
+
+Fitting simulates and scores the plan (tens of seconds to minutes), so the result is written to
+``calibration.json`` in the twin's folder, tied to the twin's manifest (its SHA-256), the seed and
+``CALIBRATION_VERSION``; anything else is refitted. A folder that cannot be written only loses the
+saving.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..sim.scenario import make_plan
+from ..sim.simulate import simulate
+from ..twin import DigitalTwin
+from ..twin.detectors import DETECTORS, make_detector
+from ..twin.envelope import StateEnvelope
+from ..twin.thresholds import RULES, Decision, tune_calibrated
+from ..vessels import get_vessel
+
+__all__ = ["fit_decisions", "validation_events", "stored_decisions", "stored_envelope", "CALIBRATION_FILE", "CALIBRATION_VERSION"]
+
+log = logging.getLogger(__name__)
+CALIBRATION_FILE = "calibration.json"
+CALIBRATION_VERSION = 5   # bump when a rule changes (4: logic tuned on validation, 10 normal h; 5: measured Vc)
+
+
+def _plan(twin: DigitalTwin, seed: int):
+    return make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed)
+
+
+def validation_events(twin: DigitalTwin, seed: int) -> list:
+    """The disturbed validation missions the alarm logic is chosen on: the plan's, and for a waypoint
+    twin of a vessel that sees a current also RQ3's current spikes (the same normal validation paths)."""
+    out = list(_plan(twin, seed).validation_disturbed)
+    if twin.maneuver != "zigzag" and get_vessel(twin.vessel).supports_current:
+        out += make_plan("rq3", twin.vessel, seed=seed).validation_disturbed
+    return out
+
+
+def _check_rule(rule: str, per_hour: float) -> None:
+    if rule not in RULES:
+        raise ConfigError(f"unknown threshold rule {rule!r}; expected one of {', '.join(RULES)}")
+    if not (isinstance(per_hour, (int, float)) and math.isfinite(per_hour) and per_hour >= 0):
+        raise ConfigError(f"the false-alarm budget must be a number of episodes per hour >= 0; got {per_hour!r}")
+
+
+def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
+                  seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], Decision]:
+    """Every detector's ``Decision`` in every mode under ``rule``, each on its own alarm statistic."""
+    _check_rule(rule, per_hour)
+    plan = _plan(twin, seed)
+    if rule == "paper":
+        data = simulate(plan.train)
+    else:
+        events = validation_events(twin, seed)
+        normal, disturbed = simulate(plan.validation_normal), simulate(events)
+        windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
+    out = {}
+    for m in modes:
+        if rule == "paper":
+            shared = twin.forecasts(data, m)       # one DTM pass, shared by the detectors of this mode
+            for d in detectors:
+                out[(d, m)] = Decision("paper", make_detector(d, twin, m).fit(data, shared).threshold_)
+            continue
+        fn, fd = twin.forecasts(normal, m), twin.forecasts(disturbed, m)
+        for d in detectors:
+            det = make_detector(d, twin, m)
+            out[(d, m)] = tune_calibrated(det.raw_scores(normal, fn), det.raw_scores(disturbed, fd), windows, per_hour)
+    return out
+
+
+def _key(rule: str, per_hour: float) -> str:
+    return "paper" if rule == "paper" else f"calibrated_{per_hour:g}_per_hour"
+
+
+def _read(folder: Path, sha: str, seed: int) -> dict:
+    try:
+        saved = json.loads((folder / CALIBRATION_FILE).read_text())
+    except (OSError, ValueError):
+        return {}
+    if (not isinstance(saved, dict) or saved.get("manifest_sha256") != sha or saved.get("seed") != seed
+            or saved.get("version") != CALIBRATION_VERSION):
+        return {}
+    return saved
+
+
+def _write(folder: Path, saved: dict) -> None:
+    tmp = folder / f".{CALIBRATION_FILE}.{os.getpid()}.tmp"
+    try:
+        tmp.write_text(json.dumps(saved, indent=1))
+        os.replace(tmp, folder / CALIBRATION_FILE)
+    except OSError as e:
+        log.info("calibration of %s not saved: %s", folder, e)
+        tmp.unlink(missing_ok=True)
+
+
+def _open(twin: DigitalTwin, path: str | Path, seed: int) -> tuple[Path, dict]:
+    folder = Path(path)
+    sha = hashlib.sha256((folder / "manifest.json").read_bytes()).hexdigest()
+    saved = _read(folder, sha, seed)
+    head = {"manifest_sha256": sha, "seed": seed, "version": CALIBRATION_VERSION}
+    return folder, {**head, **{k: v for k, v in saved.items() if k not in head}}
+
+
+def stored_decisions(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",), seed: int = 0,
+                     rule: str = "calibrated", per_hour: float = 1.0) -> dict[tuple[str, str], Decision]:
+    """``fit_decisions`` for every detector, read from (or fitted once into) the twin folder ``path``."""
+    _check_rule(rule, per_hour)
+    folder, saved = _open(twin, path, seed)
+    by_mode = saved.setdefault(_key(rule, per_hour), {})
+    missing = tuple(m for m in modes if set(by_mode.get(m, {})) != set(DETECTORS))
+    if missing:
+        for (d, m), dec in fit_decisions(twin, DETECTORS, missing, seed, rule, per_hour).items():
+            by_mode.setdefault(m, {})[d] = dec.to_dict()
+        _write(folder, saved)
+    return {(d, m): Decision.from_dict(rule, by_mode[m][d]) for m in modes for d in DETECTORS}
+
+
+def stored_envelope(twin: DigitalTwin, path: str | Path, seed: int = 0) -> StateEnvelope:
+    """The vessel's normal state envelope (``oddit.twin.envelope``) on the twin's training plan, kept
+    in the same file."""
+    folder, saved = _open(twin, path, seed)
+    env = StateEnvelope(twin.vessel)
+    got = saved.get("envelope")
+    if isinstance(got, dict) and got.get("features") == list(env.features):
+        env.lower_, env.upper_ = np.asarray(got["lower"], dtype=float), np.asarray(got["upper"], dtype=float)
+        return env
+    env.fit(simulate(_plan(twin, seed).train))
+    saved["envelope"] = {"features": list(env.features), "q": env.q, "margin": env.margin,
+                         "lower": env.lower_.tolist(), "upper": env.upper_.tolist()}
+    _write(folder, saved)
+    return env
