@@ -92,7 +92,7 @@ def _at(dec, disturbed: pd.DataFrame, onsets: dict, arrivals: dict, clean: pd.Da
             warned.append(ev["detected"] and ev["first_alarm"] <= arrivals[m])
             if ev["detected"]:
                 leads.append(lead_before_arrival(ev["first_alarm"], arrivals[m]))
-    fa = sum(M.alarm_episodes(g["t"], clean_alarm[g.index]) for _, g in clean.groupby("mission"))
+    fa = sum(M.alarm_episodes(g["t"], clean_alarm[g.index], dec.logic.min_gap) for _, g in clean.groupby("mission"))
     return {"threshold": round(dec.threshold, 5), "alarm_logic": dec.logic.describe(),
             "recall": round(float(np.mean(detected)), 4),
             "median_delay_s": float(np.median(delays)) if delays else None,

@@ -46,8 +46,12 @@ def main() -> None:
         store = Store(db)
         eid = int(store.experiments()["experiment_id"].max())
         runs = run_table(store, eid)
-        auroc = (runs[runs.detector == "oddit"].groupby(["disturbance", "mode"])["auroc"].mean()
-                 .round(4).reset_index().to_dict(orient="records"))
+        own = runs[runs.detector == "oddit"]
+        auroc = own.groupby(["disturbance", "mode"])["auroc"].mean().round(4).reset_index().to_dict(orient="records")
+        cols = [c for c in ("detected", "delay", "false_alarms_per_hour", "left_envelope", "warned_before_arrival",
+                            "lead_before_arrival") if c in own]
+        by_rule = (own.groupby(["disturbance", "mode", "rule", "current"])[cols].mean().round(4).reset_index()
+                   .to_dict(orient="records"))
         result = {
             "benchmark": "reproduce", "variant": variant, "profile": "quick",
             "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
@@ -56,6 +60,7 @@ def main() -> None:
             "runs": int(len(runs)), "detectors": sorted(runs.detector.unique()), "modes": sorted(runs["mode"].unique()),
             "seconds_per_mission": round(wall / max(runs["mission"].nunique(), 1), 2),
             "oddit_mean_auroc": auroc,
+            "oddit_by_rule": by_rule,     # detected, delay [s], false alarms/h, arrival shares, lead before arrival [s]
         }
         result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)
         store.close()

@@ -74,6 +74,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     if a.controls:
         if a.disturbance != "none":
             raise ConfigError("--controls (open loop) cannot be combined with --disturbance; drop one")
+        if a.vc_noise is not None or a.noise_rate is not None:
+            raise ConfigError("--vc-noise and --noise-rate are closed-loop settings; an open-loop run (--controls) "
+                              "records the current you give exactly")
         df = simulate_open_loop(v.name, _read_table(a.controls), initial=initial, duration=a.duration,
                                 Vc=a.current or 0.0, beta_c=math.radians(a.current_dir))
     else:
@@ -314,6 +317,11 @@ def write_figures(store, experiment_id: int, folder: Path) -> list[Path]:
 
     runs = run_table(store, experiment_id)
     runs = runs[runs.detector == "oddit"]
+    rules = list(dict.fromkeys(r for r in ("calibrated", "paper", *runs["rule"]) if r in set(runs["rule"])))
+    runs = runs[runs["rule"] == rules[0]] if rules else runs     # the headline rule (AUROC is the same under both)
+    if "current" in runs and runs["current"].nunique() > 1:       # RQ3's variants apart
+        runs = runs.assign(disturbance=runs["disturbance"].where(runs["current"] == "observed",
+                                                                 runs["disturbance"] + "-" + runs["current"]))
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for dist, g in runs.groupby("disturbance"):
@@ -321,7 +329,8 @@ def write_figures(store, experiment_id: int, folder: Path) -> list[Path]:
             if metric not in g or g[metric].isna().all():
                 continue
             for mode, gm in g.groupby("mode"):
-                fig = metric_boxplot(gm, metric, title=f"{dist}: {metric} per test mission ({mode} future controls)")
+                fig = metric_boxplot(gm, metric, title=f"{dist}: {metric} per test mission ({mode} future controls"
+                                                       + (f", {rules[0]} rule)" if rules else ")"))
                 path = folder / f"{dist}-{metric}-{mode}.html"
                 fig.write_html(path, include_plotlyjs="cdn")
                 written.append(path)

@@ -205,6 +205,7 @@ def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_
     # a real (test-profile) training job into a temporary twins folder
     monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
     at.selectbox(key="train_profile").set_value("test")
+    at.radio(key="train_current").set_value("unobserved")
     at.text_input(key="train_name").set_value("otter-try")
     [b for b in at.button if b.label == "Train"][0].click().run()
     _ok(at)
@@ -215,7 +216,8 @@ def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_
     while job.running and time.monotonic() < deadline:
         time.sleep(0.5)
     assert job.status == "done", job.error
-    assert (tmp_path / "twins" / "otter-try" / "manifest.json").exists()
+    manifest = json.loads((tmp_path / "twins" / "otter-try" / "manifest.json").read_text())
+    assert manifest["current"] == "unobserved" and "Vc" not in manifest["control_features"]
 
 
 def _by_label(widgets, label):

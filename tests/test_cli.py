@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from oddit.sim.scenario import Scenario, make_plan
+from oddit.twin.alarms import AlarmLogic
 from oddit.vessels import VESSELS, get_vessel
 
 ROOT = Path(__file__).parents[1]
@@ -260,8 +261,9 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
     got = out[("causal", "calibrated")]
     assert got["threshold"].iat[0] == pytest.approx(cal["threshold"])
     # the calibrated alarm follows its stored logic: no alarm second without k of the last n above
-    k, n = cal["logic"]["k"], cal["logic"]["n"]
-    above = (got["score"] > got["threshold"]).astype(int).to_numpy()
-    count = np.convolve(above, np.ones(n, dtype=int))[: len(above)]
-    first = np.flatnonzero(got["alarm"].to_numpy())
-    assert not len(first) or count[first[0]] >= k
+    # the alarm is the stored logic applied to the exceedances of the stored threshold (the logic itself is
+    # checked by hand in tests/twin/test_alarms.py); the paper rule's alarm is the bare exceedance
+    above = (got["score"] > cal["threshold"]).to_numpy()
+    assert np.array_equal(got["alarm"].to_numpy(), AlarmLogic(**cal["logic"]).apply(above))
+    paper = out[("causal", "paper")]
+    assert np.array_equal(paper["alarm"].to_numpy(), (paper["score"] > paper["threshold"]).to_numpy())

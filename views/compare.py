@@ -14,8 +14,8 @@ FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode",
 SHOW = ["run_id", "mission", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "rule", "auroc",
         "tnr_at_tpr95", "detected", "delay", "lead", "left_envelope", "lead_before_arrival", "false_alarms_per_hour",
         "false_alarms_before_onset", "threshold", "current", "twin"]
-EXPLAIN = ("**rule**: calibrated = threshold and alarm logic fitted on validation missions for 1 false alarm per "
-           "hour; paper = mean + 3 std of the training errors. **lead**: over the reactive detector [s]. "
+EXPLAIN = ("**rule**: calibrated = threshold and alarm logic fitted on validation missions for a budget of false "
+           "alarms per hour (1 unless the experiment set another); paper = mean + 3 std of the training errors. **lead**: over the reactive detector [s]. "
            "**left_envelope**: did the vessel's true state leave its normal envelope? **lead_before_arrival**: "
            "that moment minus the first alarm [s] (positive = warned before the vessel got there). "
            "**current**: observed = the twin reads the measured current, unobserved = it does not.")

@@ -56,13 +56,17 @@ if plan == "sweep":
     sweep = {"vessel": vessel, "maneuver": maneuver, "disturbance": kind, "parameter": parameter,
              "values": values, "n_paths": n_paths}
     vessels: tuple[str, ...] = (vessel,)
-    n_test, zz = 10, 3
+    n_test, zz, currents = 10, 3, ["observed"]
 else:
     ok = list(plan_vessels(plan))
     vessels = tuple(st.multiselect("Vessels", ok, default=ok, format_func=lambda n: VESSELS[n].title))
-    c = st.columns(2)
+    c = st.columns(3)
     n_test = int(c[0].number_input("Test paths per vessel (RQ1/RQ3)", 1, 50, 10))
     zz = int(c[1].number_input("Fault runs per angle pair (RQ2)", 1, 10, 3))
+    currents = c[2].multiselect("RQ3 twins", ["observed", "unobserved"], default=["observed", "unobserved"],
+                                disabled=plan not in ("rq3", "rq4"),
+                                help="observed: the twin reads the measured current Vc (the paper's); unobserved: "
+                                     "the <vessel>-waypoint-unobserved twin, which must notice the current itself")
 
 # The installed twins of the chosen profile (the spec names them, so a stored experiment says what it used).
 # RQ3 runs both current variants: the twin that reads the measured current and the one that does not.
@@ -74,10 +78,13 @@ if st.button("Start", type="primary",
     try:
         spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
                               modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
-                              rules=tuple(r for r in RULES if r in rules))
+                              rules=tuple(r for r in RULES if r in rules),
+                              currents=tuple(c for c in ("observed", "unobserved") if c in currents) or ("observed",))
         missing = sorted({Path(t.twin).name for t in plan_tasks(spec) if not Path(t.twin, "manifest.json").exists()})
         if missing:
-            raise OdditError(f"no installed {profile} twin for {', '.join(missing)}; train it on the Twins page")
+            raise OdditError(f"no installed {profile} twin for {', '.join(missing)}; train it on the Twins page "
+                             "(the -unobserved ones with 'Measured current Vc: unobserved'), or leave out that RQ3 "
+                             "variant")
         job = appkit.get_jobs().start_experiment(spec)
         st.toast(f"Started job {job.id}: {job.label}")
     except OdditError as e:

@@ -249,16 +249,16 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
     k[2].metric("False alarms / h", f"{m['false_alarms_per_hour']:.1f}",
                 help="alarm episodes per hour on the same mission without its disturbance")
     k[3].metric("False alarms before onset", f"{m['false_alarms_before_onset']:.0f}")
-    k[4].metric("Lead before OOD arrival", "no arrival" if pd.isna(m.get("lead_before_arrival", float("nan")))
+    left = m.get("left_envelope", 0.0) == 1.0
+    k[4].metric("Lead before OOD arrival", "no arrival" if not left else "missed" if pd.isna(m["lead_before_arrival"])
                 else f"{m['lead_before_arrival']:+.0f} s",
                 help="when the vessel's true state left its normal envelope minus the first alarm "
                      "(positive = warned before the vessel got there; 'no arrival': the state never left it)")
     k[5].metric("AUROC of this run", "n/a" if pd.isna(m["auroc"]) else f"{100 * m['auroc']:.1f} %")
     cols = [c for c in ("rule", "auroc", "tnr_at_tpr95", "detected", "delay", "lead", "lead_before_arrival",
                         "false_alarms_per_hour", "false_alarms_before_onset", "threshold") if c in every]
-    st.dataframe(every.sort_values(["rule", "detector"], key=lambda c: c.map({rule: 0}).fillna(1) if c.name == "rule"
-                                   else c).set_index("detector")[cols].rename_axis(f"detector ({mode})"),
-                 width="stretch")
+    chosen_first = every.assign(other=every["rule"] != rule).sort_values(["other", "detector"], kind="stable")
+    st.dataframe(chosen_first.set_index("detector")[cols].rename_axis(f"detector ({mode})"), width="stretch")
     if save_clicked:
         ss.saved = appkit.get_store().save_runs(recs)
     if ss.get("saved"):

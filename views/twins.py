@@ -64,18 +64,22 @@ maneuver = c[1].selectbox("Manoeuvre", VESSELS[vessel].maneuvers, key="train_man
 profile = c[2].selectbox("Profile", [p for p in PROFILES if p != "paper"], key="train_profile",
                          help="test: seconds, for trying; quick: a few minutes, the shipped twins' profile. "
                               "paper: use `oddit train --profile paper` on a GPU machine")
-c = st.columns(3)
+c = st.columns(4)
 mode = c[0].radio("Future controls", ["causal", "recorded"], horizontal=True, key="train_mode")
-seed = int(c[1].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
-name = c[2].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}", key="train_name")
+current = c[1].radio("Measured current Vc", ["observed", "unobserved"], horizontal=True, key="train_current",
+                     help="observed: Vc is a twin input (the paper's); unobserved: the twin must notice a current "
+                          "from the motion (RQ3's second variant)") if VESSELS[vessel].supports_current else "observed"
+seed = int(c[2].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
+suffix = "" if current == "observed" else "-unobserved"
+name = c[3].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}", key="train_name")
 if st.button("Train", type="primary"):
-    name = (name or f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}").strip().lower()
+    name = (name or f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}").strip().lower()
     if not NAME.match(name):
         st.error("The name may use lower-case letters, digits, - and _ (at most 64), starting with a letter or digit")
     elif (twins_dir() / name).exists():
         st.error(f"A twin named {name!r} exists already; choose another name (installed twins are never overwritten here)")
     else:
-        job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed)
+        job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed, current)
         st.toast(f"Training {name} in the background (job {job.id})")
 
 

@@ -35,7 +35,7 @@ __all__ = ["fit_decisions", "validation_events", "stored_decisions", "stored_env
 
 log = logging.getLogger(__name__)
 CALIBRATION_FILE = "calibration.json"
-CALIBRATION_VERSION = 5   # bump when a rule changes (4: logic tuned on validation, 10 normal h; 5: measured Vc)
+CALIBRATION_VERSION = 6   # bump when a rule changes (5: logic tuned on validation; 6: causal alarm logic)
 
 
 def _plan(twin: DigitalTwin, seed: int):

@@ -120,8 +120,6 @@ class ExperimentSpec:
         for k in ("vessels", "detectors", "modes", "rules", "currents"):
             if k in d:
                 d[k] = tuple(d[k])
-        d.setdefault("rules", ("paper",))          # stored before the calibrated rule: the paper's only
-        d.setdefault("currents", ("observed",))
         return cls(**d)
 
 
@@ -261,8 +259,9 @@ def twin_calibration(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...]
     return Calibration(decisions, tuple(env.lower_.tolist()), tuple(env.upper_.tolist()))
 
 
-def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, arrival: float) -> dict:
-    ev = M.event_metrics(s["t"], alarm, onset, end, *((ref[0]["t"], ref[1]) if ref is not None else (None, None)))
+def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, arrival: float, join_s: int) -> dict:
+    ev = M.event_metrics(s["t"], alarm, onset, end, *((ref[0]["t"], ref[1]) if ref is not None else (None, None)),
+                         join_s=join_s)
     ev["arrival"] = arrival
     ev["lead_before_arrival"] = lead_before_arrival(ev["first_alarm"], arrival)
     return ev
@@ -296,11 +295,11 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
             for name, (s, c) in raw.items():
                 a, a_clean = alarms[name]
                 y, score = s["ood"].to_numpy(), s["score"].to_numpy()
-                ev = _event(s, a, onset, end, ref, arrival)
+                ev = _event(s, a, onset, end, ref, arrival, dec[name].logic.min_gap)
                 metrics = {"auroc": M.auroc(y, score), "tnr_at_tpr95": M.tnr_at_tpr(y, score),
                            "n_rows": len(s), "n_correct": int((a == y).sum()),
                            "n_ood": int(y.sum()), "detected": float(ev["detected"]), "delay": ev["delay"],
-                           "false_alarms_per_hour": M.false_alarms_per_hour(c["t"], a_clean),
+                           "false_alarms_per_hour": M.false_alarms_per_hour(c["t"], a_clean, dec[name].logic.min_gap),
                            "false_alarms_before_onset": ev["false_alarms_before_onset"],
                            "threshold": dec[name].threshold, "left_envelope": float(math.isfinite(arrival))}
                 if math.isfinite(arrival):
@@ -340,6 +339,10 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
     store = store or Store()
     if resume is not None:
         exp = store.experiment(resume)
+        if "rules" not in exp["config"]:
+            raise ConfigError(f"experiment {resume} was started by an older oddit (before the threshold rules, the "
+                              "per-step sensor noise and the new zigzag and validation plans): its remaining missions "
+                              "would not be the ones it started with. Start a new experiment instead")
         spec = ExperimentSpec.from_dict(exp["config"])
         experiment_id = resume
     else:

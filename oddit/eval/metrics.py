@@ -104,28 +104,36 @@ def alarm_spans(t, alarm) -> list[tuple[float, float]]:
     return [(float(t[i]), float(t[j - 1])) for i, j in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
 
 
-def alarm_episodes(t, alarm) -> int:
-    """Number of alarm episodes (``alarm_spans``)."""
-    return len(alarm_spans(t, alarm))
+def alarm_episodes(t, alarm, join_s: float = 0.0) -> int:
+    """Number of alarm episodes (``alarm_spans``); an alarm that rises at most ``join_s`` seconds of
+    quiet after the last one is the same episode (the alarm logic's ``min_gap``)."""
+    spans = alarm_spans(t, alarm)
+    if len(spans) < 2 or not join_s:
+        return len(spans)
+    t = np.asarray(t, dtype=float)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    quiet = np.array([b[0] - a[1] - dt for a, b in zip(spans, spans[1:])])    # quiet seconds between episodes
+    return 1 + int((quiet > join_s + 1e-9).sum())
 
 
-def false_alarms_per_hour(t, alarm) -> float:
+def false_alarms_per_hour(t, alarm, join_s: float = 0.0) -> float:
     """Alarm episodes per hour of a clean (normal) mission; t in s, one mission sorted by t."""
     t = np.asarray(t, dtype=float)
     if t.size < 2:
         raise DataError("need at least two samples to measure a duration")
     hours = (t[-1] - t[0] + (t[1] - t[0])) / 3600.0
-    return alarm_episodes(t, alarm) / hours
+    return alarm_episodes(t, alarm, join_s) / hours
 
 
-def event_metrics(t, alarm, onset: float, end: float, t_ref=None, alarm_ref=None) -> dict:
+def event_metrics(t, alarm, onset: float, end: float, t_ref=None, alarm_ref=None, join_s: float = 0.0) -> dict:
     """Per-event summary: detected, delay [s], lead over the reference [s] and false-alarm episodes before onset."""
     t = np.asarray(t, dtype=float)
     a = np.asarray(alarm).astype(int)
     delay = detection_delay(t, a, onset, end)
     before = t < onset
     out = {"onset": onset, "end": end, "first_alarm": first_alarm(t, a, onset, end), "delay": delay,
-           "detected": not math.isnan(delay), "false_alarms_before_onset": alarm_episodes(t[before], a[before])}
+           "detected": not math.isnan(delay),
+           "false_alarms_before_onset": alarm_episodes(t[before], a[before], join_s)}
     if t_ref is not None:
         out["lead"] = lead_time(t, a, t_ref, alarm_ref, onset, end)
     return out

@@ -109,7 +109,9 @@ def _rq4(df: pd.DataFrame) -> pd.DataFrame:
     rows = []
     if not {"n_correct", "n_rows"} <= set(df.columns):      # runs stored without decision counts
         return pd.DataFrame(rows)
-    for (dist, vessel, mode, rule), g in df.groupby(["disturbance", "vessel", "mode", "rule"], observed=True):
+    df = df.assign(**{c: df[c] if c in df else default for c, default in (("rule", "paper"), ("current", "observed"))})
+    for (dist, vessel, mode, rule, current), g in df.groupby(["disturbance", "vessel", "mode", "rule", "current"],
+                                                             observed=True):
         acc = g.groupby("detector")[["n_correct", "n_rows"]].sum()
         per_mission = (g.assign(accuracy=g["n_correct"] / g["n_rows"])
                        .pivot_table(index="mission", columns="detector", values="accuracy", aggfunc="first"))
@@ -125,7 +127,8 @@ def _rq4(df: pd.DataFrame) -> pd.DataFrame:
             a12 = S.vargha_delaney_a12(pair[a], pair[b]) if len(pair) else math.nan
             a12_mag = S.a12_magnitude(a12) if len(pair) else "n/a"
             pv = P.rq4_lookup(dist, vessel, a, b)
-            rows.append({"disturbance": dist, "vessel": vessel, "mode": mode, "rule": rule, "a": a, "b": b,
+            rows.append({"disturbance": dist, "vessel": vessel, "mode": mode, "rule": rule, "current": current,
+                         "a": a, "b": b,
                          "accuracy_a": 100 * ca / na, "accuracy_b": 100 * cb / nb, "chi2": chi2, "p": p,
                          "cohens_h": h, "magnitude": S.h_magnitude(h),
                          "comparison": S.verdict(p, S.h_magnitude(h), h),
@@ -168,7 +171,8 @@ def report_tables(store: Store, experiment_id: int, detector: str = "oddit") -> 
         t["RQ3 appendix: vessels compared"] = _pairs_between(cur1, "vessel", ["mode", "current"])
     if runs.detector.nunique() > 1:
         t["RQ4 methods compared (pooled chi-square with Cohen's h; per-mission Wilcoxon with A12)"] = _rq4(runs)
-        t["Detectors side by side"] = _main(runs, ["mode", "rule", "disturbance", "vessel", "detector"], None, None)
+        t["Detectors side by side"] = _main(runs, ["mode", "rule", "disturbance", "current", "vessel", "detector"],
+                                            None, None)
     return {k: v for k, v in t.items() if v is not None and len(v)}
 
 

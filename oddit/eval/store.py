@@ -282,7 +282,8 @@ class Store:
         self._require("runs", "run_id", run_id)
         return self.con.execute("SELECT * FROM traces WHERE run_id = ? ORDER BY t", [run_id]).df()
 
-    def aggregate(self, experiment_id: int, by: Iterable[str] = ("vessel", "detector", "mode")) -> pd.DataFrame:
+    def aggregate(self, experiment_id: int, by: Iterable[str] = ("vessel", "detector", "mode", "rule", "current")
+                  ) -> pd.DataFrame:
         """Mean, median, std and count of every metric per group of the experiment."""
         by = list(by)
         bad = set(by) - set(RUN_FILTERS) - {"mission"}

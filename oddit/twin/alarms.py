@@ -1,12 +1,14 @@
 """Alarm logic: per-second exceedances of a threshold -> alarm episodes, as a bridge alarm raises them.
 
 Three settings, all in samples of 1 s:
-- on-delay ``k`` of ``n``: the alarm rises at the first second where at least k of the last n
-  seconds (this one included) exceeded the threshold (k = n = 1: at once);
+- on-delay ``k`` of ``n``: the alarm rises at an exceeding second when at least k of the last n
+  seconds (this one included) exceeded the threshold (k = n = 1: at once). Only exceedances since
+  the last alarm ended count: an alarm that has just cleared does not rise again on its own tail;
 - ``off_delay``: once raised, it clears only after ``off_delay`` seconds in a row without an
   exceedance (hysteresis; 0: it clears with the first quiet second);
-- ``min_gap``: an alarm that would rise within ``min_gap`` seconds of the last one's end joins it,
-  so one situation is one episode.
+- ``min_gap``: when alarm *episodes* are counted (false alarms per hour), an alarm that rises
+  within ``min_gap`` seconds of the last one's end is the same episode: one situation, one alarm.
+  It never changes the 0/1 alarm column, which stays causal (nothing is filled in after the fact).
 The raw scores stay untouched (AUROC is computed on them); this only shapes the 0/1 ``alarm``.
 The default ``AlarmLogic()`` is the identity: alarm = exceedance, as the paper decides.
 """
@@ -23,24 +25,39 @@ __all__ = ["AlarmLogic"]
 
 
 @njit(cache=True)
-def _episodes(x, rise, off_delay, min_gap, out):
+def _alarm(x, k, n, off_delay, out):
     """The alarm state machine over one mission's seconds (compiled: calibration runs it often)."""
-    on, quiet, since_end = False, 0, -1          # since_end -1: no episode has ended yet
+    on, quiet, count, since = False, 0, 0, 0      # count: exceedances among the last n since the last end
     for i in range(x.size):
+        if x[i]:
+            count += 1
+        if since >= n and x[i - n]:                # the exceedance leaving the window of n
+            count -= 1
+        since += 1
         if not on:
-            if since_end >= 0:
-                since_end += 1
-            if rise[i]:
-                if 0 <= since_end <= min_gap:
-                    out[i - since_end:i] = 1     # too soon after the last one: one episode
+            if x[i] and count >= k:
                 on, quiet = True, 0
         elif x[i]:
             quiet = 0
         else:
             quiet += 1
             if quiet > off_delay:
-                on, since_end = False, 0
+                on, count, since = False, 0, 0     # later alarms need fresh evidence
         out[i] = 1 if on else 0
+
+
+@njit(cache=True)
+def _count_episodes(alarm, min_gap):
+    """Rises of ``alarm`` (0/1), a rise within ``min_gap`` samples of the last episode's end joined to it."""
+    n, gap, seen = 0, 0, False
+    for i in range(alarm.size):
+        if alarm[i]:
+            if not (i > 0 and alarm[i - 1]) and not (seen and gap <= min_gap):
+                n += 1
+            seen, gap = True, 0
+        else:
+            gap += 1
+    return n
 
 
 @dataclass(frozen=True)
@@ -61,23 +78,19 @@ class AlarmLogic:
             raise ConfigError(f"alarm logic needs k <= n (k of the last n seconds); got k={self.k}, n={self.n}")
         return self
 
-    @property
-    def is_identity(self) -> bool:
-        return self.k == 1 and self.off_delay == 0 and self.min_gap == 0
-
     def apply(self, exceed) -> np.ndarray:
         """Alarm (0/1, int8) for one mission's exceedances, a sequence of bools one per second."""
         self.validate()
         x = np.asarray(exceed, dtype=bool)
-        if self.is_identity:
+        if self.k == 1 and self.off_delay == 0:
             return x.astype(np.int8)
-        # on-delay: k of the last n (a running count over a window of n)
-        c = np.concatenate([[0], np.cumsum(x)])
-        idx = np.arange(1, x.size + 1)
-        rise = (c[idx] - c[np.maximum(idx - self.n, 0)]) >= self.k
         out = np.zeros(x.size, dtype=np.int8)
-        _episodes(x, rise, self.off_delay, self.min_gap, out)
+        _alarm(x, self.k, self.n, self.off_delay, out)
         return out
+
+    def episodes(self, alarm) -> int:
+        """Alarm episodes in one mission's 0/1 ``alarm`` column, joining rises within ``min_gap`` s."""
+        return int(_count_episodes(np.asarray(alarm, dtype=np.int8), self.min_gap))
 
     def apply_frame(self, scores, threshold: float):
         """``scores`` (a DataFrame of mission, t, score sorted by mission and t) -> its 0/1 alarm column."""

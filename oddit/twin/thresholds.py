@@ -63,7 +63,8 @@ class Decision:
     def describe(self) -> str:
         if self.rule == "paper":
             return "paper rule (mean + 3 std of the training errors)"
-        return f"calibrated for {self.per_hour:g} false alarm/h on validation ({self.logic.describe()})"
+        budget = "a false-alarm budget" if self.per_hour is None else f"{self.per_hour:g} false alarm/h"
+        return f"calibrated for {budget} on validation ({self.logic.describe()})"
 
     def to_dict(self) -> dict:
         return {"threshold": float(self.threshold), "logic": self.logic.to_dict(),
@@ -92,11 +93,7 @@ def normal_hours(scores: pd.DataFrame) -> float:
 
 def _episodes(scores: pd.DataFrame, threshold: float, logic: AlarmLogic, alarm=None) -> int:
     alarm = logic.apply_frame(scores, threshold) if alarm is None else alarm
-    starts = 0
-    for _, pos in scores.groupby("mission", sort=False).indices.items():
-        a = alarm[pos]
-        starts += int(a[0] == 1) + int(((a[1:] == 1) & (a[:-1] == 0)).sum())
-    return starts
+    return sum(logic.episodes(alarm[pos]) for pos in scores.groupby("mission", sort=False).indices.values())
 
 
 def episodes_per_hour(scores: pd.DataFrame, threshold: float, logic: AlarmLogic | None = None) -> float:

@@ -126,11 +126,13 @@ def test_streamed_alarms_follow_the_decisions_logic(twin):
         live.advance(steps)
     s = live.scores
     above = (s["score"].to_numpy() > thr).astype(int)
-    count = np.convolve(above, np.ones(5, dtype=int))[: len(above)]        # exceedances in the last 5 s
-    rises = count >= 3
-    assert above.sum() > 20 and rises.any()
-    expected, on = np.zeros(len(above), dtype=int), False
-    for i in range(len(above)):        # no off-delay, no gap: an alarm rises at 3 of 5, holds while above
-        on = bool(above[i]) if on else bool(rises[i])
+    assert above.sum() > 20
+    expected, on, since_end = np.zeros(len(above), dtype=int), False, 0
+    for i in range(len(above)):        # no off-delay: rises at an exceedance with 3 of the last 5 since the
+        if on:                         # last alarm ended, holds while above
+            on = bool(above[i])
+            since_end = i + 1 if not on else since_end
+        else:
+            on = bool(above[i]) and above[max(i - 4, since_end):i + 1].sum() >= 3
         expected[i] = on
     assert np.array_equal(s["alarm"].to_numpy(), expected) and expected.sum() < above.sum()

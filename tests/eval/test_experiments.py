@@ -27,7 +27,9 @@ def test_plan_tasks_are_deterministic_and_complete():
     assert len(a) == 14 and a == plan_tasks(ExperimentSpec("a", "rq1", vessels=("otter",), n_test=2))
     assert sorted({t.magnitude for t in a}) == [2, 3, 4, 5, 6, 7, 8]
     rq4 = plan_tasks(ExperimentSpec("b", "rq4", vessels=("remus100",), n_test=1, zigzag_tests=1))
-    assert {t.plan for t in rq4} == {"rq1", "rq2", "rq3"} and len(rq4) == 7 + 12 + 1
+    assert {t.plan for t in rq4} == {"rq1", "rq2", "rq3"} and len(rq4) == 7 + 12 + 2      # rq3 per current variant
+    assert {(t.current, t.twin.split("/")[-1]) for t in rq4 if t.plan == "rq3"} == {
+        ("observed", "remus100-waypoint"), ("unobserved", "remus100-waypoint-unobserved")}
     assert [t.magnitude for t in plan_tasks(_spec())] == [0.6, 0.8, 1.0]
     with pytest.raises(ConfigError, match="oddit, dtm-r, dtm-e, reactive"):
         plan_tasks(ExperimentSpec("c", "rq1", detectors=("lof",)))

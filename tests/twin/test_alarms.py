@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from oddit.errors import ConfigError
-from oddit.eval.metrics import alarm_spans
+from oddit.eval.metrics import alarm_episodes, alarm_spans
 from oddit.twin.alarms import AlarmLogic
 
 
@@ -23,16 +23,27 @@ def test_k_of_n_on_delay():
     assert _on(AlarmLogic(k=3, n=3), [1, 1, 0, 1, 1, 0]) == [0, 0, 0, 0, 0, 0]     # never 3 in a row
 
 
+def test_a_cleared_alarm_needs_fresh_evidence():
+    """The seconds that raised an alarm do not raise it again once it cleared, and it never rises
+    on a quiet second: one burst is one alarm."""
+    assert _on(AlarmLogic(k=5, n=10), [1] * 6 + [0] * 12) == [0, 0, 0, 0, 1, 1] + [0] * 12
+    assert _on(AlarmLogic(k=3, n=5), [1, 1, 1, 0, 0]) == [0, 0, 1, 0, 0]
+    assert _on(AlarmLogic(k=3, n=5), [1, 1, 1, 0, 1, 1, 1]) == [0, 0, 1, 0, 0, 0, 1]   # three new ones
+
+
 def test_off_delay_holds_the_alarm():
     assert _on(AlarmLogic(off_delay=2), [1, 0, 0, 0, 1, 0]) == [1, 1, 1, 0, 1, 1]
 
 
-def test_min_gap_joins_episodes():
+def test_min_gap_joins_episodes_when_counting_and_never_rewrites_the_past():
     x = [1, 0, 0, 1, 0, 0, 0, 1]
-    out = _on(AlarmLogic(min_gap=2), x)
-    assert out == [1, 1, 1, 1, 0, 0, 0, 1]                 # a gap of 2 s is joined, one of 3 s is not
+    logic = AlarmLogic(min_gap=2)
+    assert _on(logic, x) == x                               # the alarm column stays causal
+    assert logic.episodes(np.array(x)) == 2                 # a gap of 2 s is joined, one of 3 s is not
+    assert AlarmLogic().episodes(np.array(x)) == 3
     t = np.arange(len(x), dtype=float)
-    assert len(alarm_spans(t, np.array(x))) == 3 and len(alarm_spans(t, np.array(out))) == 2
+    assert len(alarm_spans(t, np.array(x))) == 3
+    assert alarm_episodes(t, np.array(x), join_s=2) == 2 and alarm_episodes(t, np.array(x)) == 3
 
 
 def test_frame_applies_per_mission():
