@@ -97,7 +97,7 @@ def main(argv=None) -> int:
                     s = d.score(df)
                     scores[f"{folder.name}/{name}/{det}/{mode}"] = _sha(
                         s[["t", "score", "alarm"]].to_numpy(dtype=float).tobytes())
-                s = twin.score(df, mode=mode, with_forecast=True)
+                s = twin.score(df, mode=mode, with_forecast=True, threshold=decisions[("oddit", mode)].threshold)
                 scores[f"{folder.name}/{name}/forecast/{mode}"] = _sha(
                     b"".join(f.astype(float).tobytes() for f in s["forecast"]))
     fits = {name: _fit_digest(twin) for name, twin in fitted_twins()}

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from oddit.eval.calibration import stored_decisions
 from oddit.eval.metrics import auroc, tnr_at_tpr
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
@@ -41,7 +42,8 @@ def main() -> None:
             test = simulate(make_plan(plan, twin.vessel, seed=a.seed).test)
             for mode in ("causal", "recorded"):
                 t0 = time.perf_counter()
-                s = twin.score(test, mode=mode, with_forecast=True)
+                thr = stored_decisions(twin, d.parent, (mode,), rule="paper")[("oddit", mode)].threshold
+                s = twin.score(test, mode=mode, with_forecast=True, threshold=thr)   # that mode's paper threshold
                 elapsed = time.perf_counter() - t0
                 normal = s[s.ood == 0]
                 rmse = {}

@@ -262,6 +262,7 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
     if save_clicked:
         ss.saved = appkit.get_store().save_runs(recs)
     if ss.get("saved"):
-        st.success(f"Saved as run {ss.saved[0]} (the baselines as runs {', '.join(map(str, ss.saved[1:]))}).")
+        st.success(f"Saved as run {ss.saved[0]} (ODDIT, {recs[0].rule} rule); with the baselines and the other "
+                   f"rule, runs {ss.saved[0]} to {ss.saved[-1]}.")
         st.page_link("views/compare.py", label="Open it in Compare runs", icon=":material/compare:",
                      query_params={"run": str(ss.saved[0])})

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from ..eval import metrics as M
-from ..errors import TwinMismatchError
+from ..errors import ConfigError, TwinMismatchError
 from ..sim.scenario import Disturbance, Scenario
 from ..sim.simulate import simulate
 from ..eval.store import RunRecord
@@ -65,6 +65,9 @@ class LiveSession:
             raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
                                     f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
+        if decision is None and mode != twin.future_controls:
+            raise ConfigError(f"the twin's own threshold belongs to its {twin.future_controls!r} mode; a session in "
+                              f"{mode!r} mode needs that mode's decision (oddit.eval.calibration.stored_decisions)")
         self.decision = decision or Decision("paper", float(twin.threshold_))
         self.threshold = self.decision.threshold
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)

@@ -111,7 +111,8 @@ class OdditDetector(BaseDetector):
 
     def _scores(self, missions, forecasts):
         cols = ["mission", "t", "score", *(["ood"] if "ood" in missions else [])]
-        return self.twin.score(missions, mode=self.mode_, forecasts=forecasts)[cols]
+        # raw scores only (each detector decides on its own threshold_), so no threshold of the twin's
+        return self.twin.score(missions, mode=self.mode_, forecasts=forecasts, threshold=np.inf)[cols]
 
 
 class ResidualDetector(BaseDetector):

@@ -221,7 +221,8 @@ class DigitalTwin:
         ``alarm`` is the score above ``threshold`` shaped by ``alarm_logic`` (on-delay, off-delay,
         minimum gap; default: every exceedance is an alarm, as the paper decides); ``score`` is raw.
         ``threshold``: the one to alarm on (e.g. ``mode``'s own, or a calibrated one from
-        ``oddit.eval.calibration.stored_decisions``); default the twin's, fitted in its own mode.
+        ``oddit.eval.calibration.stored_decisions``); default the twin's, which belongs to its own
+        mode: in the other mode a threshold must be given (ConfigError otherwise).
 
         Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
         optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
@@ -234,9 +235,15 @@ class DigitalTwin:
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
         _check_choice("reduce", reduce, REDUCE)
         logic = (alarm_logic or AlarmLogic()).validate()
+        if threshold is None and mode != self.future_controls:
+            raise ConfigError(f"this twin's threshold ({self.threshold_:.4g}) belongs to its own {self.future_controls!r} "
+                              f"mode; to alarm in {mode!r} mode pass threshold= (that mode's, e.g. from "
+                              f"oddit.eval.calibration.stored_decisions(twin, folder, modes=({mode!r},)), as `oddit "
+                              f"score --mode {mode}` does)")
         thr = self.threshold_ if threshold is None else float(threshold)
-        if not math.isfinite(thr):
-            raise ConfigError(f"the alarm threshold must be a finite number; got {threshold!r}")
+        if not (math.isfinite(thr) or thr == math.inf):
+            raise ConfigError(f"the alarm threshold must be a finite number (or inf: raw scores, no alarm); "
+                              f"got {threshold!r}")
         out = []
         for m, g, idx, pred, resid, _, _ in self._forecasts_for(missions, mode, forecasts):
             step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
@@ -291,7 +298,7 @@ class DigitalTwin:
 
     def forecast(self, missions: pd.DataFrame, mode: str | None = None) -> np.ndarray:
         """Forecasts (n, H, n_state_features) in original units, rows as in ``score``."""
-        return np.stack(self.score(missions, mode=mode, with_forecast=True)["forecast"].to_numpy())
+        return np.stack(self.score(missions, mode=mode, with_forecast=True, threshold=math.inf)["forecast"].to_numpy())
 
     def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
         """Alarm scores (n_rows,), higher = more OOD, rows as in ``score``."""

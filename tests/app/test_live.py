@@ -4,7 +4,7 @@ import pytest
 from sklearn.metrics import roc_auc_score
 
 from oddit.twin.detectors import make_detector
-from oddit.errors import TwinMismatchError
+from oddit.errors import ConfigError, TwinMismatchError
 from oddit.app.live import LiveSession
 from oddit.sim.scenario import Disturbance, Scenario, make_plan
 from oddit.sim.simulate import simulate
@@ -29,12 +29,13 @@ def twin():
 
 @pytest.mark.parametrize("mode", ["causal", "recorded"])
 def test_streamed_scores_equal_batch_scores(twin, mode):
-    live = LiveSession(SCENARIO, twin, mode)
+    thr = 0.4                                       # any threshold: in recorded mode the twin's is not valid
+    live = LiveSession(SCENARIO, twin, mode, decision=Decision("paper", thr))
     assert live.status().score is None and live.forecast() is None          # nothing revealed yet
     for steps in (1, 7, 59, 3, 240, 1000):                                     # uneven ticks, then the rest
         live.advance(steps)
     assert live.done and live.advance(10) == 0
-    batch = twin.score(live.mission, mode=mode)
+    batch = twin.score(live.mission, mode=mode, threshold=thr)
     got = live.scores
     assert np.array_equal(got["t"].to_numpy(), batch["t"].to_numpy())
     np.testing.assert_allclose(got["score"].to_numpy(), batch["score"].to_numpy(), rtol=1e-5, atol=1e-7)
@@ -110,6 +111,8 @@ def test_twin_that_does_not_fit_the_scenario(twin):
 
 def test_a_recorded_session_alarms_on_its_own_threshold(twin):
     """The page passes the mode's stored threshold: plot, banner and alarms all use it."""
+    with pytest.raises(ConfigError, match="needs that mode's decision"):
+        LiveSession(SCENARIO, twin, "recorded")          # the causal twin's own threshold is not recorded mode's
     live = LiveSession(SCENARIO, twin, "recorded", decision=Decision("paper", 0.123))
     live.advance(200)
     s = live.scores

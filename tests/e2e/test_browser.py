@@ -22,9 +22,11 @@ pytestmark = [
 # (url path, title of the page in the sidebar navigation)
 PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
          ("compare", "Compare runs"), ("twins", "Twins")]
-# 60x: the onset (~977 s) comes after ~16 s of wall time, and each tick (0.5 s = 30 simulated s)
-# is short enough for the alarm banner to be on screen while the twin alarms
-SCENARIO = "vessel=remus100&maneuver=waypoint&disturbance=sensor&sigma=8&seed=0&speed=60x"
+# 60x: the onset (300 s) comes after ~5 s of wall time; under the default (calibrated) rule a 1 m/s
+# current spike keeps the Otter twin in alarm for the whole 120 s window, 4 ticks of 0.5 s (30
+# simulated s each), so the alarm banner is on screen for at least one of them
+SCENARIO = ("vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&random_onset=false&onset=300&seed=3"
+            "&speed=60x")
 ALARM_TEXT = "OOD predicted within the next"
 FIRST_ALARM = re.compile(r"first alarm in the window at t = \d+ s")
 CLOCK_RE = re.compile(r"\bt = (\d+) s of (\d+) s")
@@ -111,9 +113,9 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     wait_for_app_run(page)
     assert_no_exception(page, "/compare with a saved run")
     main = page.get_by_test_id("stMain")
-    main.get_by_text("4 of 4 runs").wait_for()                   # ODDIT and the three baselines
+    main.get_by_text("8 of 8 runs").wait_for()                   # ODDIT and the three baselines, both rules
     main.get_by_role("tab", name="Traces on the onset").click()
-    picked = main.get_by_text(re.compile(rf"run {run_id} · remus100 sensor 8 · causal"))
+    picked = main.get_by_text(re.compile(rf"run {run_id} · otter current 1 · causal · calibrated"))
     picked.first.wait_for()
     main.locator(".js-plotly-plot:visible").first.wait_for()
     screenshot(page, "compare_after_save")

@@ -45,7 +45,7 @@ def test_causal_scoring_never_reads_the_future(twin, zigzag_data):
     a, b = twin.score(clean), twin.score(future)
     upto = a.t <= t0
     np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
-    ra, rb = twin.score(clean, mode="recorded"), twin.score(future, mode="recorded")
+    ra, rb = twin.score(clean, mode="recorded", threshold=1.0), twin.score(future, mode="recorded", threshold=1.0)
     assert not np.array_equal(ra.loc[upto, "score"], rb.loc[upto, "score"])   # recorded mode does look ahead
 
 
@@ -93,6 +93,8 @@ def test_mismatch_and_bad_input(twin, zigzag_data, tmp_path):
         DigitalTwin("mariner").score(zigzag_data[1])
     with pytest.raises(ConfigError, match="causal, recorded"):
         twin.score(zigzag_data[1], mode="future")
+    with pytest.raises(ConfigError, match="belongs to its own 'causal' mode; to alarm in 'recorded' mode pass threshold="):
+        twin.score(zigzag_data[1], mode="recorded")         # the other mode's threshold is not the twin's
     with pytest.raises(DataError, match="normal"):
         DigitalTwin("mariner", profile="test").fit(zigzag_data[1])
     with pytest.raises(ConfigError, match="paper, quick, test"):
