@@ -45,7 +45,7 @@ clean:
 
 # The shipped default twins (quick profile, fixed seeds); about 2-4 min each on 2 cores.
 # The *-waypoint-unobserved twins of the vessels that see a current have no Vc input (RQ3's second variant).
-UNOBSERVED := remus100 npsauv otter
+UNOBSERVED := remus100 otter
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \

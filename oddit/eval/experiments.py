@@ -59,7 +59,8 @@ class ExperimentSpec:
     rules : threshold rules every run is decided under (``oddit.twin.thresholds``); the first is the
         headline, the paper's is reported beside it
     per_hour : the calibrated rule's false-alarm budget [episodes per hour]
-    currents : RQ3 twin variants: "observed" (Vc a twin input, the paper) and/or "unobserved"
+    currents : RQ3 twin variants: "observed" (Vc a twin input, the paper) and/or "unobserved" (left
+        out, with a logged warning, for a vessel without an installed unobserved twin)
     noise_rate_hz : RQ1 sensor noise: None = a fresh sample every integration step (the paper's),
         a number = GNSS-like fixes at that rate, held in between
     """
@@ -194,11 +195,15 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
             currents = spec.currents if plan == "rq3" else ("observed",)
             for current in currents:
+                twin = _twin_for(spec, vessel, maneuver, current)
+                if current != "observed" and not Path(twin, "manifest.json").exists():
+                    log.warning("no %s-current twin for %s (%s): its RQ3 variant is left out; train one with "
+                                "`oddit train --current %s`", current, vessel, twin, current)
+                    continue
                 for sc in p.test:
                     d = sc.disturbance
                     mag = KINDS[d.kind].magnitude.from_si(d.magnitude)
-                    tasks.append(Task(len(tasks), plan, sc.to_dict(), _twin_for(spec, vessel, maneuver, current),
-                                      round(mag, 6), current))
+                    tasks.append(Task(len(tasks), plan, sc.to_dict(), twin, round(mag, 6), current))
     return tasks
 
 

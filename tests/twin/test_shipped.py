@@ -19,3 +19,21 @@ def test_shipped_twin(vessel, maneuver):
     s = twin.score(simulate([Scenario(vessel, maneuver, duration=240.0, seed=123)]))
     assert len(s) == 241 - 59 and np.isfinite(s["score"]).all()
     assert path.name in [n for n, _ in installed_twins()]
+
+
+@pytest.mark.parametrize("name", [n for n, _ in installed_twins()])
+def test_shipped_twin_carries_its_calibration(name, monkeypatch):
+    """Every shipped twin (the -unobserved variants too) brings both rules' decisions in both modes
+    and its envelope, valid for its manifest: a fresh clone never refits them."""
+    import oddit.eval.calibration as C
+    from oddit.twin.installed import twins_dir
+
+    monkeypatch.setattr(C, "fit_decisions", lambda *a, **k: pytest.fail(f"{name}: calibration.json is stale"))
+    monkeypatch.setattr(C, "simulate", lambda *a, **k: pytest.fail(f"{name}: the envelope is missing"))
+    twin = DigitalTwin.load(twins_dir() / name)
+    for rule in ("calibrated", "paper"):
+        got = C.stored_decisions(twin, twins_dir() / name, ("causal", "recorded"), rule=rule)
+        assert len(got) == 8 and all(np.isfinite(d.threshold) for d in got.values())
+    assert got[("oddit", "causal")].threshold == pytest.approx(twin.threshold_)        # paper, own mode
+    env = C.stored_envelope(twin, twins_dir() / name)
+    assert (env.lower_ < env.upper_).all()
