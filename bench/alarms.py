@@ -169,13 +169,23 @@ def main() -> None:
     ap.add_argument("--n-test", type=int, default=10, help="test paths per waypoint plan (default 10, the paper's)")
     ap.add_argument("--quick", action="store_true", help="two twins, 2 test paths, 2 clean hours (a smoke run)")
     ap.add_argument("--workers", type=int, default=2, help="twins measured in parallel (one torch thread each)")
+    ap.add_argument("--twins", help="comma list of installed twins to measure (default all); their results replace "
+                                    "those of the same twins in --out, the others are kept")
+    ap.add_argument("--merge", nargs="+", metavar="JSON",
+                    help="measure nothing: join the results of these earlier runs (one per twin) into --out")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "alarms.json"))
     a = ap.parse_args()
     if a.quick:
         a.clean_hours, a.n_test = 2.0, 2
+    only = set(a.twins.split(",")) if a.twins else None
     names = [n for n, man in installed_twins() if man and man.get("future_controls") == "causal"
-             and (not a.quick or n in ("otter-waypoint", "mariner-zigzag"))]
+             and (not a.quick or n in ("otter-waypoint", "mariner-zigzag")) and (only is None or n in only)]
     results = []
+    if only is not None and Path(a.out).exists():          # keep the other twins' results of an earlier run
+        results = [r for r in json.loads(Path(a.out).read_text())["results"] if r["twin"] not in only]
+    if a.merge:
+        joined = {(r["twin"], r["plan"]): r for f in a.merge for r in json.loads(Path(f).read_text())["results"]}
+        names, results = [], list(joined.values())
     ctx = mp.get_context("spawn")
     with cf.ProcessPoolExecutor(max_workers=a.workers, mp_context=ctx) as pool:
         futures = {pool.submit(measure_twin, n, a.n_test, a.clean_hours): n for n in names}
