@@ -35,7 +35,7 @@ def test_experiment_job_runs_in_background_then_resumes_after_cancel(tmp_path):
     again = jm.start_experiment(resume=job.result)
     _wait(again)
     assert again.status == "done" and again.fraction == 1.0 and again.result == job.result
-    assert store.done_missions(job.result) == {0, 1} and len(store.runs(experiment_id=job.result)) == 4
+    assert store.done_missions(job.result) == {0, 1} and len(store.runs(experiment_id=job.result)) == 8   # x 2 rules
     assert [j.id for j in jm.jobs()] == [again.id, job.id]          # newest first
     with pytest.raises(DataError, match="no experiment with experiment_id 99"):
         jm.start_experiment(resume=99)

@@ -68,7 +68,8 @@ def test_status_forecast_and_alarms(twin):
 def test_result_matches_experiment_metrics(twin):
     train = simulate(make_plan("rq1", "otter", seed=0).train[:2])
     thresholds = {(d, "causal"): make_detector(d, twin, "causal").fit(train).threshold_ for d in ("oddit", "reactive")}
-    env = StateEnvelope("otter").fit(train)
+    before = simulate([SCENARIO])
+    env = StateEnvelope("otter", margin=0.0).fit(before[before.t < 300].drop(columns="ood"))   # this mission's normal part
     cal = Calibration({("paper", d, m): Decision("paper", v) for (d, m), v in thresholds.items()},
                       tuple(env.lower_), tuple(env.upper_))
     live = LiveSession(SCENARIO, twin, "causal", twin_path="data/twins/otter-waypoint", envelope=env)

@@ -92,8 +92,9 @@ def test_actuator_fault_exceeds_zigzag_limit_only_in_window(remus_fault):
 def test_current_spike_only_in_window(otter_spike):
     df = otter_spike
     win = _in_window(df, ONSET, WINDOW)
-    np.testing.assert_array_equal(df.loc[win, "Vc"].unique(), [0.65])
-    np.testing.assert_array_equal(df.loc[~win, "Vc"].unique(), [0.5])
+    # the measured current: the true 0.65 / 0.5 m/s plus 0.004 m/s noise (never more than 6 sigma off)
+    assert (abs(df.loc[win, "Vc"] - 0.65) < 0.024).all() and (abs(df.loc[~win, "Vc"] - 0.5) < 0.024).all()
+    assert abs(df.loc[win, "Vc"].mean() - 0.65) < 0.002 and abs(df.loc[~win, "Vc"].mean() - 0.5) < 0.001
 
 
 # ---------------------------------------------------------------- 2. seeds and batches
