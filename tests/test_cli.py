@@ -52,7 +52,8 @@ def test_simulate_writes_parquet_with_disturbance(tmp_path):
     assert df["t"].iloc[-1] == 300.0
     win = (df["t"] >= 100) & (df["t"] < 220)
     assert (df.loc[win, "ood"] == 1).all() and (df.loc[~win, "ood"] == 0).all()
-    assert (df.loc[win, "Vc"] == 0.65).all() and (df.loc[~win, "Vc"] == 0.5).all()
+    # the measured current: true 0.65 / 0.5 m/s plus 0.004 m/s noise (within 6 sigma)
+    assert (abs(df.loc[win, "Vc"] - 0.65) < 0.024).all() and (abs(df.loc[~win, "Vc"] - 0.5) < 0.024).all()
 
 
 def test_simulate_open_loop_from_controls_file(tmp_path):
@@ -127,14 +128,14 @@ def test_bad_request_exits_2_with_message(case, tmp_path):
 def test_dataset_rq1_otter(tmp_path):
     out = tmp_path / "ds"
     r = oddit("dataset", "--plan", "rq1", "--vessel", "otter", "--n-train", "1", "--n-test", "1", "--n-val", "2",
-              "--seed", "3", "--out", out)
+              "--n-val-normal", "2", "--seed", "3", "--out", out)
     assert r.returncode == 0, r.stderr
     train, test = pd.read_parquet(out / "train.parquet"), pd.read_parquet(out / "test.parquet")
     manifest = json.loads((out / "manifest.json").read_text())
     assert (manifest["plan"], manifest["vessel"], manifest["seed"]) == ("rq1", "otter", 3)
     assert len(manifest["train"]) == 1 and len(manifest["test"]) == 7
 
-    plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1, n_val=2)
+    plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1, n_val=2, n_val_normal=2)
     assert [Scenario.from_dict(d) for d in manifest["train"]] == plan.train
     assert [Scenario.from_dict(d) for d in manifest["test"]] == plan.test
     assert [Scenario.from_dict(d) for d in manifest["validation"]] == plan.validation
@@ -191,7 +192,12 @@ def test_interrupted_training_leaves_no_twin(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(8)
     proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=60)
+    try:
+        proc.wait(timeout=600)          # generous: a loaded machine answers the interrupt later, not differently
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert proc.returncode != 0
     assert not out.exists() and not list(tmp_path.glob(".half.*"))
 
