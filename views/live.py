@@ -166,8 +166,11 @@ save_clicked = b[4].button("Save run", disabled=ss.get("running", False) or not 
 def _steps_this_tick() -> int:
     if speed == "max":
         return MAX_STEPS
+    # at most two ticks' worth per update: on a loaded machine playback slows down rather than jumps
+    # (a jump of minutes would skip what the trainees should see, an alarm among them)
+    rate = float(speed.rstrip("x"))
     now = time.perf_counter()
-    ss.carry = ss.get("carry", 0.0) + float(speed.rstrip("x")) * (now - ss.get("last_tick", now))
+    ss.carry = min(ss.get("carry", 0.0) + rate * (now - ss.get("last_tick", now)), 2 * rate * TICK)
     ss.last_tick = now
     n = int(ss.carry)
     ss.carry -= n

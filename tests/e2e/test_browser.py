@@ -23,8 +23,8 @@ pytestmark = [
 PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
          ("compare", "Compare runs"), ("twins", "Twins")]
 # 60x: the onset (300 s) comes after ~5 s of wall time; under the default (calibrated) rule a 1 m/s
-# current spike keeps the Otter twin in alarm for the whole 120 s window, 4 ticks of 0.5 s (30
-# simulated s each), so the alarm banner is on screen for at least one of them
+# current spike keeps the Otter twin in alarm for the whole 120 s window. A tick advances at most two
+# ticks' worth (60 simulated s) however slow the machine, so the banner is drawn at least twice in it
 SCENARIO = ("vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&random_onset=false&onset=300&seed=3"
             "&speed=60x")
 ALARM_TEXT = "OOD predicted within the next"
