@@ -160,12 +160,14 @@ def zigzag_command(t: float, psi_rel: float, r: float, command: float,
 
 @njit(cache=True)
 def course_ekf(xh, P, x_meas: float, y_meas: float, update: bool, h: float,
-               q: float, r: float, alpha_1: float, alpha_2: float) -> None:
+               q: float, r: float, alpha_1: float, alpha_2: float, x_hat) -> None:
     """5-state EKF for course estimation from positions (MSS EKF_5states, NED frame), in place.
 
-    xh = [x, y, U, chi, omega_chi] (m, m, m/s, rad, rad/s), P (5, 5); ``update`` applies the
-    position measurement (MSS updates every Z-th step); q, r: process/measurement variances
-    (Qd = q I2, Rd = r I2); alpha_1, alpha_2: Gauss-Markov rates of U and omega_chi [1/s].
+    xh = [x, y, U, chi, omega_chi] (m, m, m/s, rad, rad/s), the prediction for this step on entry
+    and for the next step on return; P (5, 5) likewise; ``update`` applies the position measurement
+    (MSS updates every Z-th step); q, r: process/measurement variances (Qd = q I2, Rd = r I2);
+    alpha_1, alpha_2: Gauss-Markov rates of U and omega_chi [1/s]. ``x_hat`` (5,) receives the
+    corrected estimate of this step, what MSS's EKF_5states returns.
     """
     if update:
         # K = P C^T (C P C^T + R)^-1 with C = [I2 0]
@@ -185,6 +187,7 @@ def course_ekf(xh, P, x_meas: float, y_meas: float, update: bool, h: float,
             IKC[i, 1] -= K[i, 1]
         P_new = IKC @ P @ IKC.T + r * (K @ K.T)
         P[:, :] = P_new
+    x_hat[:] = xh
     U, chi, w = xh[2], xh[3], xh[4]
     Ad = np.eye(5)
     Ad[0, 2] = h * np.cos(chi)

@@ -18,13 +18,19 @@ from ..vessels import get_vessel
 
 __all__ = ["Disturbance", "DisturbanceKind", "Magnitude", "KINDS", "Scenario", "PathSpec", "PATH_DEFAULTS",
            "generate_waypoints", "valid_disturbances", "DataPlan", "make_plan", "PLANS", "DISTURBANCES",
-           "ZIGZAG_RUDDER_LIMIT"]
+           "ZIGZAG_RUDDER_LIMIT", "FIDELITIES", "MSS_R_SWITCH", "MSS_W_C", "check_vertical_current"]
 ZIGZAG_RUDDER_LIMIT = math.radians(35.0)  # normal rudder limit in zigzag scenarios (deviation from MSS) [rad]
 NORMAL_CURRENT = 0.5                      # normal current speed for vessels that see one [m/s]
 SPIKE_CURRENT = 0.65                      # current during an RQ3 spike [m/s]
 VC_NOISE = 0.004                          # std of the measured current speed (the paper's rows: 0.5005, 0.4974, 0.5050) [m/s]
 DEFAULT_BETA_C = math.radians(30.0)       # current direction of the MSS examples [rad]
 W_PLUS_H = 120.0                          # twin window + horizon: earliest useful onset [s]
+# Closed-loop fidelity: "robust" (the project's choices, default) or "mss" (every closed-loop choice as
+# the MSS SIM scripts make it); docs/simulator.md lists each difference
+FIDELITIES = ("robust", "mss")
+MSS_R_SWITCH = {"mariner": 400.0, "remus100": 5.0, "npsauv": 5.0, "otter": 5.0}  # SIM scripts' R_switch [m]
+MSS_W_C = {"remus100": 0.1, "npsauv": 0.1}  # SIM scripts' vertical current [m/s]
+W_C_MAX = 1.0                             # largest vertical current accepted [m/s]
 
 
 @dataclass(frozen=True)
@@ -114,6 +120,17 @@ def valid_disturbances(vessel: str, maneuver: str) -> tuple[str, ...]:
             *(("actuator",) if "delta_r" in v.controls else ()), *(("current",) if v.supports_current else ()))
 
 
+def check_vertical_current(vessel: str, w_c: float) -> float:
+    """``w_c`` [m/s] if it is a vertical current the vessel can have, else ConfigError naming what is valid."""
+    if not (isinstance(w_c, (int, float)) and not isinstance(w_c, bool) and math.isfinite(w_c)
+            and abs(w_c) <= W_C_MAX):
+        raise ConfigError(f"w_c is a vertical current in m/s within +-{W_C_MAX:g}; got {w_c!r}")
+    if w_c != 0 and not get_vessel(vessel).underwater:
+        raise ConfigError(f"vessel {vessel!r} sails on the surface; a vertical current w_c needs an AUV "
+                          "(npsauv, remus100)")
+    return float(w_c)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One mission: vessel, manoeuvre, environment, disturbance and seed.
@@ -131,6 +148,13 @@ class Scenario:
         physics sees the true current); 0 records it exactly. Only for vessels that see a current.
     delta_max : normal rudder limit [rad]; None = the MSS limit, or max(MSS, 35 deg) for zigzag.
     guidance : overrides of the pilot's settings (see ``oddit.sim.pilots.GUIDANCE_DEFAULTS``).
+    fidelity : closed-loop choices, ``"robust"`` (ours: heading anti-windup, R_switch 10 m for the
+        AUVs, propellers at speed from the start) or ``"mss"`` (the MSS SIM scripts'); see
+        docs/simulator.md.
+    w_c : vertical current in BODY heave [m/s] (AUVs only); None = 0 (robust) or the SIM scripts'
+        0.1 m/s (mss).
+    stop_at_last_waypoint : end a waypoint mission at its last waypoint (once no disturbance is to
+        come); False sails on along the last bearing until ``duration``, as the SIM scripts do.
     """
 
     vessel: str
@@ -149,6 +173,9 @@ class Scenario:
     guidance: dict[str, float] = field(default_factory=dict)
     disturbance: Disturbance = field(default_factory=Disturbance)
     seed: int = 0
+    fidelity: str = "robust"
+    w_c: float | None = None
+    stop_at_last_waypoint: bool = True
 
     # ---- derived values (pure functions of the fields) ----
     def __post_init__(self) -> None:
@@ -158,6 +185,12 @@ class Scenario:
         get_pilot(self.vessel, self.maneuver)
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
             raise ConfigError(f"duration must be a positive number of seconds; got {self.duration!r}")
+        if self.fidelity not in FIDELITIES:
+            raise ConfigError(f"unknown fidelity {self.fidelity!r}; expected one of {', '.join(FIDELITIES)}")
+        if self.w_c is not None:
+            check_vertical_current(self.vessel, self.w_c)
+        if not isinstance(self.stop_at_last_waypoint, bool):
+            raise ConfigError(f"stop_at_last_waypoint must be true or false; got {self.stop_at_last_waypoint!r}")
         if not (isinstance(self.vc_noise, (int, float)) and math.isfinite(self.vc_noise) and self.vc_noise >= 0):
             raise ConfigError(f"vc_noise is the std of the measured current [m/s], a number >= 0; got {self.vc_noise!r}")
         d = self.disturbance
@@ -203,7 +236,8 @@ class Scenario:
             legs = np.linalg.norm(np.diff(arr, axis=0), axis=1)
             object.__setattr__(self, "waypoints", arr.tolist())
             if self.R_switch is None:
-                object.__setattr__(self, "R_switch", PATH_DEFAULTS[self.vessel].R_switch)
+                object.__setattr__(self, "R_switch", MSS_R_SWITCH[self.vessel] if self.fidelity == "mss"
+                                   else PATH_DEFAULTS[self.vessel].R_switch)
             if not self.R_switch > 0 or legs.min() <= self.R_switch:
                 raise ConfigError(f"R_switch must be positive and shorter than the shortest leg "
                                   f"({legs.min():.1f} m); got {self.R_switch!r}")
@@ -236,6 +270,12 @@ class Scenario:
         if self.Vc is not None:
             return float(self.Vc)
         return NORMAL_CURRENT if get_vessel(self.vessel).supports_current else 0.0
+
+    def vertical_current(self) -> float:
+        """Vertical current w_c of the mission [m/s] (BODY heave; 0 for surface vessels)."""
+        if self.w_c is not None:
+            return float(self.w_c)
+        return MSS_W_C.get(self.vessel, 0.0) if self.fidelity == "mss" else 0.0
 
     def rudder_limit(self) -> float:
         """Normal rudder limit in force [rad]."""
@@ -392,7 +432,7 @@ def _sub_seed(seed: int, *key: int) -> int:
 def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: int = 10,
               duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3,
               n_val: int = 7, zigzag_val: int = 8, n_val_normal: int = 30, noise_rate_hz: float | None = None,
-              vc_noise: float = VC_NOISE) -> DataPlan:
+              vc_noise: float = VC_NOISE, fidelity: str = "robust") -> DataPlan:
     """The paper's data recipes (paper section 4.3), seeded, with a validation split of our own.
 
     rq1: ``n_train`` normal waypoint paths; ``n_test`` other paths, each once per sigma in 2..8 m.
@@ -410,6 +450,7 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     (so its own onset); train and test are exactly as without it.
     Noise: ``noise_rate_hz`` None draws sensor noise at every integration step (the paper's), a
     number holds fixes at that rate; ``vc_noise`` is the std of the measured current [m/s].
+    ``fidelity``: the closed-loop choices of every mission (``Scenario.fidelity``).
     """
     v = get_vessel(vessel)
     if name not in PLANS:
@@ -423,7 +464,10 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     if name == "rq3" and not v.supports_current:
         raise ConfigError(f"plan 'rq3' needs an ocean current, which {vessel!r} does not have; "
                           "expected one of npsauv, otter, remus100")
+    if fidelity not in FIDELITIES:
+        raise ConfigError(f"unknown fidelity {fidelity!r}; expected one of {', '.join(FIDELITIES)}")
     kw = {"vc_noise": vc_noise} if v.supports_current else {}
+    kw["fidelity"] = fidelity
     if name in ("rq1", "rq3"):
         paths = generate_waypoints(vessel, n_train + n_test, seed=seed)
         kw |= {} if duration is None else {"duration": duration}

@@ -53,7 +53,7 @@ def _rk4_step(x, u, env, h, work):
 
 
 def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
-                 kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, rec):
+                 kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, stop_at_last, rec):
     """One closed-loop mission; returns the number of rows written to ``rec``.
 
     rec row: [t, outputs..., (Vc, beta_c,) ood, leg]
@@ -103,20 +103,20 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
             n_rec += 1
             if stop_at_next_record or k == n_steps:
                 break
-        if cs[1] > 0.5 and (kind == 0 or t >= t_off):   # the last waypoint, once no disturbance is to come
+        if stop_at_last and cs[1] > 0.5 and (kind == 0 or t >= t_off):   # the last waypoint, once no disturbance is to come
             stop_at_next_record = True
         _rk4(x, u, env_k, h, work)
     return n_rec
 
 
 def _run_batch(X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
-               KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, REC):
+               KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, STOP, REC):
     """Missions in parallel (one ``_mission`` each); the number of rows each wrote."""
     n_rec = np.zeros(X.shape[0], dtype=np.int64)
     for i in prange(X.shape[0]):
         n_rec[i] = _mission(X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
                                 N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
-                                noise_rate, has_current, has_z, REC[i])
+                                noise_rate, has_current, has_z, STOP[i], REC[i])
     return n_rec
 
 
@@ -193,7 +193,7 @@ def _group_arrays(scenarios, h: float, record_every: float):
         X[i] = v.x0(**init)
         for j, c in enumerate(v.controls):
             U[i, j] = init.get(c, 0.0)
-        ENV[i] = v.env(sc.current(), sc.beta_c, sc.rudder_limit())
+        ENV[i] = v.env(sc.current(), sc.beta_c, sc.rudder_limit(), sc.vertical_current())
         CS[i] = pilot.init_state(sc, init)
         CP[i, :len(params[i])] = params[i]
         if sc.waypoints:
@@ -214,7 +214,8 @@ def _group_arrays(scenarios, h: float, record_every: float):
     REC = np.zeros((n, n_rec, len(columns)))
     args = (X, U, ENV, CS, CP, WPS,
             np.asarray(n_wp, dtype=np.int64), h, N_STEPS, rec_every, KIND, T_ON, T_OFF, MAG, NOISE,
-            noise_rate, v.supports_current, "z" in v.outputs, REC)
+            noise_rate, v.supports_current, "z" in v.outputs,
+            np.array([sc.stop_at_last_waypoint for sc in scenarios], dtype=np.bool_), REC)
     return args, columns
 
 
@@ -304,15 +305,18 @@ def open_loop_runner(vessel: str):
 
 def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str, float] | None = None,
                        duration: float | None = None, Vc: float = 0.0, beta_c: float = 0.0,
-                       delta_max: float | None = None, h: float = H_DEFAULT,
+                       delta_max: float | None = None, w_c: float = 0.0, h: float = H_DEFAULT,
                        record_every: float = 1.0) -> pd.DataFrame:
     """Drive a vessel with a time series of actuator commands (zero-order hold).
 
     ``controls`` has a ``t`` column [s] and the vessel's control columns (rad, rpm; missing
-    controls hold their initial value).  Returns ``t``, the canonical outputs and, where the
-    vessel sees a current, ``Vc`` and ``beta_c``.
+    controls hold their initial value); ``w_c`` is a vertical current [m/s] (AUVs).  Returns ``t``,
+    the canonical outputs and, where the vessel sees a current, ``Vc`` and ``beta_c``.
     """
+    from .scenario import check_vertical_current
+
     v = get_vessel(vessel)
+    w_c = check_vertical_current(v.name, w_c)
     if not isinstance(controls, pd.DataFrame) or "t" not in controls.columns:
         raise DataError(f"controls must be a table with a 't' column and some of {', '.join(v.controls)}")
     present = [c for c in v.controls if c in controls.columns]
@@ -341,7 +345,7 @@ def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str
     n_steps = int(round(duration / h))
     rec = np.zeros((n_steps // rec_every + 1, 1 + len(v.outputs)))
     x = v.x0(**init)
-    env = v.env(Vc, beta_c, delta_max)
+    env = v.env(Vc, beta_c, delta_max, w_c)
     n_rec = open_loop_runner(v.name)(x, env, data["t"].to_numpy(), CMD, h, n_steps, rec_every, rec)
     df = pd.DataFrame(rec[:n_rec], columns=["t", *v.outputs])
     if v.supports_current:

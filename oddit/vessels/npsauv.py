@@ -20,7 +20,8 @@ The propeller model keeps MSS's form ``prop = 0.012 n_p / (u + 1e-10)``
 meaningful for u > 0 (steady ground surge ~ 0.012 n_p).  The HEAD
 cross-flow drag is used: the heave term enters as -Cz (2025-06-05 fix) and
 the pitch integral keeps MSS's ``(w_r + xL q)`` local velocity as shipped.
-Current: u_c, v_c from (Vc, beta_c) rotated by psi, w_c = 0.
+Current: u_c, v_c from (Vc, beta_c) rotated by psi; the vertical current w_c from
+``env[ENV_WC]`` (BODY heave, as MSS; 0 unless a scenario sets it).
 
 Deviations: the rudder clip uses ``env[ENV_DELTA_MAX]`` instead of MSS's
 fixed 20 deg; ``Ct + 1`` is clamped at 0 inside the square root where MSS
@@ -32,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import Rzyx, Tzyx, gvect, pose_outputs_6dof, sat, state_from_canonical
-from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, Vessel
+from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, ENV_WC, Vessel
 
 __all__ = ["NPSAUV", "rhs", "outputs", "B_DELTA", "M_DIAG"]
 
@@ -229,7 +230,7 @@ def rhs(x, u, env, xdot):
     v_c = Vc * np.sin(beta_c - psi)
     u_r = uu - u_c
     v_r = v - v_c
-    w_r = w
+    w_r = w - env[ENV_WC]
 
     # propulsion (ground surge in the advance ratio, as in MSS: needs u > 0)
     prop = K_PROP * n_p / (uu + EPS_PROP)

@@ -60,15 +60,15 @@ N_MAX_RPM = N_MAX * RAD2RPM   # max propeller speed [rpm]
 N_MIN_RPM = N_MIN * RAD2RPM   # min propeller speed [rpm]
 
 
-def _constant_matrices():
-    """Mass, inertia, hydrostatics and damping of the loaded Otter (all constant)."""
+def _constant_matrices(r_payload: np.ndarray = R_PAYLOAD):
+    """Mass, inertia, hydrostatics and damping of the Otter loaded with M_PAYLOAD at ``r_payload`` [m]."""
     m, mp = M_HULL, M_PAYLOAD
     m_tot = m + mp
     nabla = m_tot / RHO                                    # displaced volume [m^3]
     draft = nabla / (2 * CB_PONT * B_PONT * L_OTTER)       # [m]
-    r_g = (m * R_G_HULL + mp * R_PAYLOAD) / m_tot          # total CG w.r.t. CO [m]
+    r_g = (m * R_G_HULL + mp * r_payload) / m_tot          # total CG w.r.t. CO [m]
     S_hull = Smtrx(R_G_HULL - r_g)
-    S_pay = Smtrx(R_PAYLOAD - r_g)
+    S_pay = Smtrx(r_payload - r_g)
     Ig = m * np.diag([R44**2, R55**2, R66**2]) - m * S_hull @ S_hull - mp * S_pay @ S_pay
 
     H = Hmtrx(r_g)
@@ -109,6 +109,9 @@ def _constant_matrices():
 
 
 M_TOTAL, R_G, I_G, M_MAT, MINV, MA_DIAG, G_MAT, GINV_TRIM, D_DIAG, DRAFT = _constant_matrices()
+# The mass matrix MSS's otter() returns when called without arguments (the payload at the CO, rp = 0);
+# SIMotter.m designs its heading autopilot on it (oddit.sim.pilots, fidelity "mss")
+M_MAT_PAYLOAD_AT_CO = _constant_matrices(np.zeros(3))[3]
 CD_2D = hoerner.py_func(B_PONT, DRAFT)                           # Hoerner cross-flow Cd, 1.004 [-]
 W_PAYLOAD = M_PAYLOAD * G_ACC                              # payload weight [N]
 

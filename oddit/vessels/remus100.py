@@ -7,6 +7,8 @@ L = 1.6 m, D = 0.19 m, 31.9 kg; 2.5 m/s at 1525 rpm.  States
 1525 rpm) and applied at once.
 
 Signs (as in MSS): +delta_r gives +r; +delta_s gives a nose-down moment.
+Current: u_c, v_c from (Vc, beta_c) rotated by psi; the vertical current w_c from
+``env[ENV_WC]`` (BODY heave, as MSS; 0 unless a scenario sets it).
 
 Current MSS physics is used (spheroid semi-axes scaled by 1.0096, gravity
 at 63.45 deg latitude, surge damping scaled by exp(-3 U_g) with MSS's
@@ -22,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import Rzyx, Tzyx, cross_flow_drag, cylinder_drag, gRvect, gravity, pose_outputs_6dof, sat, state_from_canonical
-from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, Vessel
+from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, ENV_WC, Vessel
 
 __all__ = ["REMUS100", "rhs", "outputs"]
 
@@ -152,6 +154,7 @@ def rhs(x, u, env, xdot):
     nu_r = nu.copy()
     nu_r[0] -= u_c
     nu_r[1] -= v_c
+    nu_r[2] -= env[ENV_WC]                             # vertical current w_c, BODY heave (MSS)
     alpha = np.arctan2(nu_r[2], nu_r[0])              # angle of attack [rad]
     U_r = np.sqrt(nu_r[0] ** 2 + nu_r[1] ** 2 + nu_r[2] ** 2)
     U = np.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2)

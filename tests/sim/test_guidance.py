@@ -65,7 +65,11 @@ def test_course_ekf_tracks_a_straight_run():
     h, U, chi = 0.05, 7.0, 0.6
     xh = np.array([0.0, 0.0, 5.0, 0.0, 0.0])
     P = np.eye(5)
+    x_hat = np.zeros(5)
     for k in range(20 * 600):
         t = k * h
-        g.course_ekf(xh, P, U * t * math.cos(chi), U * t * math.sin(chi), k % 2 == 0, h, 10.0, 1000.0, 1e-5, 1e-5)
+        g.course_ekf(xh, P, U * t * math.cos(chi), U * t * math.sin(chi), k % 2 == 0, h, 10.0, 1000.0, 1e-5, 1e-5,
+                     x_hat)
     assert xh[2] == pytest.approx(U, rel=0.02) and xh[3] == pytest.approx(chi, abs=0.01) and abs(xh[4]) < 1e-3
+    # the corrected estimate of the last step, propagated one step, is the prediction (MSS's x_prd)
+    assert x_hat[0] + h * x_hat[2] * math.cos(x_hat[3]) == pytest.approx(xh[0], abs=1e-9)
