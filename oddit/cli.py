@@ -74,11 +74,12 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     if a.controls:
         if a.disturbance != "none":
             raise ConfigError("--controls (open loop) cannot be combined with --disturbance; drop one")
-        if a.vc_noise is not None or a.noise_rate is not None:
-            raise ConfigError("--vc-noise and --noise-rate are closed-loop settings; an open-loop run (--controls) "
-                              "records the current you give exactly")
+        if a.vc_noise is not None or a.noise_rate is not None or a.fidelity != "robust" or a.sail_on:
+            raise ConfigError("--vc-noise, --noise-rate, --fidelity and --sail-on are closed-loop settings; an "
+                              "open-loop run (--controls) records the current you give exactly and has no autopilot")
         df = simulate_open_loop(v.name, _read_table(a.controls), initial=initial, duration=a.duration,
-                                Vc=a.current or 0.0, beta_c=math.radians(a.current_dir))
+                                Vc=a.current or 0.0, beta_c=math.radians(a.current_dir),
+                                w_c=a.vertical_current or 0.0)
     else:
         if a.maneuver is None:
             raise ConfigError(f"--maneuver is required without --controls; {v.name} supports "
@@ -103,8 +104,11 @@ def cmd_simulate(a: argparse.Namespace) -> int:
             kw["Vc"] = a.current
         if a.vc_noise is not None:
             kw["vc_noise"] = a.vc_noise
+        if a.sail_on and a.maneuver != "waypoint":
+            raise ConfigError("--sail-on is for waypoint missions; a zigzag always runs until --duration")
         sc = Scenario(v.name, a.maneuver, duration=a.duration or 3600.0, initial=initial,
-                      beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, **kw)
+                      beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, fidelity=a.fidelity,
+                      w_c=a.vertical_current, stop_at_last_waypoint=not a.sail_on, **kw)
         df = simulate([sc])
     _write_table(df, a.out)
     print(f"wrote {len(df)} rows ({df['t'].iloc[-1]:.0f} s) to {a.out}")
@@ -116,7 +120,7 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     from .sim.simulate import simulate
 
     plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test, n_val=a.n_val,
-                     n_val_normal=a.n_val_normal)
+                     n_val_normal=a.n_val_normal, fidelity=a.fidelity)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     parts = (("train", plan.train), ("validation", plan.validation), ("test", plan.test))
@@ -125,6 +129,7 @@ def cmd_dataset(a: argparse.Namespace) -> int:
         _write_table(df, str(out / f"{part}.parquet"))
         print(f"{part}: {len(scs)} missions, {len(df)} rows")
     manifest = {"format": 2, "plan": plan.name, "vessel": plan.vessel, "seed": a.seed, "oddit": __version__,
+                "fidelity": a.fidelity,
                 **{part: [s.to_dict() for s in scs] for part, scs in parts}}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
     print(f"wrote {out}/train.parquet, validation.parquet, test.parquet, manifest.json")
@@ -145,15 +150,33 @@ def _progress_bar(desc: str, unit: str = "mission"):
     return update
 
 
+def _dataset_fidelity(manifest: Path) -> str | None:
+    """The fidelity an `oddit dataset` manifest names ("robust" for those written before the setting); None
+    where there is no readable dataset manifest."""
+    try:
+        man = json.loads(manifest.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(man, dict) or "plan" not in man:
+        return None
+    return man.get("fidelity", "robust")
+
+
 def cmd_train(a: argparse.Namespace) -> int:
     from .twin.train import train_twin
 
-    data = None
+    data, fidelity = None, a.fidelity
     if a.data:
         path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
         data = _read_table(str(path))
+        named = _dataset_fidelity(path.parent / "manifest.json")
+        if named is not None and fidelity is not None and named != fidelity:
+            raise ConfigError(f"--fidelity {fidelity} but the dataset's manifest.json says its missions were "
+                              f"simulated with fidelity {named!r}; drop --fidelity or give {named}")
+        fidelity = fidelity or named
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
-                      data=data, current=a.current, progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
+                      data=data, current=a.current, fidelity=fidelity or "robust",
+                      progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
     return 0
@@ -266,7 +289,7 @@ def cmd_experiment(a: argparse.Namespace) -> int:
                               _csv(a.detectors) or DETECTORS, _csv(a.modes) or ("causal",), a.seed,
                               a.n_test, a.zigzag_tests, sweep=sweep, rules=_csv(a.rules) or ("calibrated", "paper"),
                               per_hour=a.per_hour, currents=_csv(a.currents) or ("observed", "unobserved"),
-                              noise_rate_hz=a.noise_rate)
+                              noise_rate_hz=a.noise_rate, fidelity=a.fidelity)
         eid = run_experiment(spec, store, workers=a.workers, cluster=a.cluster, progress=bar)
     exp = store.experiment(eid)
     print(f"experiment {eid} ({exp['status']}): {len(store.done_missions(eid))} missions stored in {store.path}")
@@ -355,6 +378,10 @@ def cmd_warmup(a: argparse.Namespace) -> int:
     return 0
 
 
+FIDELITY_HELP = ("closed-loop choices: robust (default: heading anti-windup, R_switch 10 m for the AUVs, propellers "
+                 "at speed from the start) or mss (every choice as the MSS SIM scripts; docs/simulator.md)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .vessels import VESSEL_NAMES      # names only: no kernels are loaded for --help
 
@@ -378,6 +405,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--noise-rate", type=float, metavar="HZ",
                    help="sensor noise as GNSS-like fixes at HZ, held in between (default: a fresh sample at every "
                         "integration step, the paper's)")
+    s.add_argument("--fidelity", default="robust", choices=["robust", "mss"], help=FIDELITY_HELP)
+    s.add_argument("--vertical-current", type=float, metavar="M_S",
+                   help="AUVs: vertical current w_c in BODY heave [m/s] (default 0, or MSS's 0.1 with --fidelity mss)")
+    s.add_argument("--sail-on", action="store_true",
+                   help="waypoint: sail on along the last bearing until --duration instead of stopping at the last "
+                        "waypoint (as the MSS SIM scripts do)")
     s.add_argument("--controls", metavar="FILE", help="open loop: CSV/Parquet with t [s] and the vessel's control "
                    "columns (rad, rpm), held between rows")
     s.add_argument("--initial", metavar="K=V,...", help="initial values, e.g. u=1.5,z=10 (SI, rad)")
@@ -398,6 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(rq1/rq3, default 7)")
     d.add_argument("--n-val-normal", type=int, default=30, help="normal validation paths, the first --n-val of "
                    "them the disturbed missions' paths (rq1/rq3, default 30: about 10 normal hours)")
+    d.add_argument("--fidelity", default="robust", choices=["robust", "mss"], help=FIDELITY_HELP)
     d.add_argument("--out", required=True, metavar="DIR")
     d.set_defaults(func=cmd_dataset)
 
@@ -415,6 +449,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
                    help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "
                         "unobserved = it is not, the twin must notice the current from the motion")
+    t.add_argument("--fidelity", choices=["robust", "mss"],
+                   help="closed-loop setting of the training missions (default robust; with --data, the one its "
+                        "manifest.json names), recorded in the twin's manifest")
     t.add_argument("--out", required=True, metavar="DIR")
     t.set_defaults(func=cmd_train)
 
@@ -460,6 +497,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--currents", help="rq3 twin variants, comma list of observed,unobserved (default both)")
     e.add_argument("--noise-rate", type=float, metavar="HZ",
                    help="rq1 sensor noise as fixes at HZ, held in between (default: every integration step, the paper's)")
+    e.add_argument("--fidelity", default="robust", choices=["robust", "mss"],
+                   help="closed-loop setting of the test missions; the twins must have been trained on it "
+                        "(default robust, as the shipped twins)")
     e.add_argument("--name")
     e.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 1 = in process)")
     e.add_argument("--cluster", metavar="ADDRESS", help="run on an existing Dask scheduler instead")

@@ -151,6 +151,21 @@ def test_live_accepts_an_onset_past_the_estimated_end(db):
     assert live.onset == 1000.0 and live.mission.loc[live.mission["ood"] == 1, "t"].min() == 1000.0
 
 
+def test_live_mss_closed_loop_from_a_link(db):
+    """?fidelity=mss runs the MSS closed loop (the scenario says so) and warns that the shipped twin was
+    trained on the robust one."""
+    at = _page("views/live.py", {"vessel": "npsauv", "maneuver": "waypoint", "disturbance": "sensor",
+                                 "fidelity": "mss", "seed": "2"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.scenario.fidelity == "mss" and live.scenario.vertical_current() == 0.1
+    assert any("trained on missions of the robust closed loop" in w.value for w in at.warning), \
+        [w.value for w in at.warning]
+    robust = _page("views/live.py", {"vessel": "npsauv", "maneuver": "waypoint", "disturbance": "sensor", "seed": "2"})
+    assert robust.session_state["live"].scenario.fidelity == "robust"
+    assert not any("closed loop" in w.value for w in robust.warning)
+
+
 def _record(experiment_id, mission, detector, n=120):
     t = np.arange(n, dtype=float)
     trace = pd.DataFrame({"t": t, "score": np.linspace(0, 2, n), "threshold": 1.0, "alarm": (t > 70).astype(int),

@@ -105,7 +105,31 @@ BAD = {
     "controls not numeric": (
         ["--vessel", "remus100", "--controls", "{dir}/text.csv"],
         ["delta_r", "numeric"]),
+    "vertical current on a surface vessel": (
+        ["--vessel", "otter", "--maneuver", "waypoint", "--vertical-current", "0.1"],
+        ["sails on the surface", "npsauv, remus100"]),
+    "vertical current out of range": (
+        ["--vessel", "remus100", "--maneuver", "waypoint", "--vertical-current", "3"],
+        ["vertical current in m/s within +-1"]),
+    "fidelity in open loop": (
+        ["--vessel", "remus100", "--controls", "{dir}/no_t.csv", "--fidelity", "mss"],
+        ["closed-loop settings", "no autopilot"]),
+    "sail on a zigzag": (
+        ["--vessel", "remus100", "--maneuver", "zigzag", "--sail-on"],
+        ["--sail-on is for waypoint missions"]),
 }
+
+
+def test_simulate_mss_fidelity_sails_on(tmp_path):
+    out, robust = tmp_path / "mss.csv", tmp_path / "robust.csv"
+    r = oddit("simulate", "--vessel", "npsauv", "--maneuver", "waypoint", "--fidelity", "mss", "--sail-on",
+              "--duration", "80", "--out", out)
+    assert r.returncode == 0, r.stderr
+    oddit("simulate", "--vessel", "npsauv", "--maneuver", "waypoint", "--duration", "80", "--out", robust)
+    mss, rob = pd.read_csv(out), pd.read_csv(robust)
+    assert len(mss) == 81
+    # MSS's propeller start: the actual shaft speed + 1 rpm reaches 1300 only after about 38 s
+    assert mss.loc[mss.t == 20, "n"].item() < 1200 < rob.loc[rob.t == 20, "n"].item()
 
 
 @pytest.mark.parametrize("case", list(BAD))
@@ -132,7 +156,7 @@ def test_dataset_rq1_otter(tmp_path):
     assert r.returncode == 0, r.stderr
     train, test = pd.read_parquet(out / "train.parquet"), pd.read_parquet(out / "test.parquet")
     manifest = json.loads((out / "manifest.json").read_text())
-    assert (manifest["plan"], manifest["vessel"], manifest["seed"]) == ("rq1", "otter", 3)
+    assert (manifest["plan"], manifest["vessel"], manifest["seed"], manifest["fidelity"]) == ("rq1", "otter", 3, "robust")
     assert len(manifest["train"]) == 1 and len(manifest["test"]) == 7
 
     plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1, n_val=2, n_val_normal=2)
@@ -158,6 +182,7 @@ def test_train_score_and_twins(tmp_path):
                         "--profile", "test", "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert (out / "manifest.json").is_file() and (out / "weights.pt").is_file()
+    assert json.loads((out / "manifest.json").read_text())["fidelity"] == "robust"
     r = subprocess.run([sys.executable, "-m", "oddit", "twins", "--dir", str(out.parent)], cwd=ROOT,
                        capture_output=True, text=True)
     assert "mariner" in r.stdout and "test" in r.stdout

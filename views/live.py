@@ -16,7 +16,7 @@ import appkit
 from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
 from oddit.eval.plots import contribution_figure, score_figure, states_figure, trajectory_figure
-from oddit.sim.scenario import KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
+from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.sim.simulate import simulate
 from oddit.twin.thresholds import RULES
 from oddit.vessels import VESSELS
@@ -74,6 +74,10 @@ with st.sidebar:
         zz = st.select_slider("Zigzag rudder angle [deg]", [round(math.degrees(a)) for a in ZIGZAG_ANGLES], 20,
                               key="zigzag", bind="query-params")
     seed = int(st.number_input("Seed", 0, 1_000_000, 0, 1, key="seed", bind="query-params"))
+    fidelity = st.radio("Closed loop", list(FIDELITIES), key="fidelity", bind="query-params", horizontal=True,
+                        help="robust (ours, the default): heading anti-windup, 10 m switching radius for the AUVs, "
+                             "propellers at speed from the start. mss: every closed-loop choice as the MSS SIM "
+                             "scripts (vertical current 0.1 m/s for the AUVs); see docs/simulator.md")
     st.subheader("Twin")
     mode = st.radio("Future controls", ["causal", "recorded"], key="mode", bind="query-params", horizontal=True,
                     help="causal: the twin holds the last control over the horizon (deployable). "
@@ -99,11 +103,12 @@ with st.sidebar:
 st.title("Live twin")
 st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
            + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
-           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule")
+           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule"
+           + (" · MSS closed loop" if fidelity == "mss" else ""))
 mag_si = mag.to_si(magnitude) if mag is not None else 0.0
 try:
     scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                        disturbance=Disturbance(kind, mag_si, onset=onset, rate_hz=rate),
+                        disturbance=Disturbance(kind, mag_si, onset=onset, rate_hz=rate), fidelity=fidelity,
                         **({"zigzag_delta": math.radians(zz)} if zz else {}))
 except OdditError as e:         # e.g. an onset whose window does not fit the time limit (names the valid range)
     st.error(f"This scenario is not possible: {e}")
@@ -130,6 +135,9 @@ if ss.get("live_key") != key:
         st.stop()
     ss.live_key, ss.running, ss.saved, ss.result = key, False, None, None
 L = ss.live                     # an oddit.app.live.LiveSession
+if L.twin.fidelity != fidelity:
+    st.warning(f"Twin {twin_name} was trained on missions of the {L.twin.fidelity} closed loop; this one runs the "
+               f"{fidelity} closed loop, so the twin's alarms were not calibrated for it.", icon=":material/info:")
 
 
 def advance(steps: int) -> None:

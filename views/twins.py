@@ -8,6 +8,7 @@ import plotly.express as px
 import streamlit as st
 
 import appkit
+from oddit.sim.scenario import FIDELITIES
 from oddit.twin import PROFILES
 from oddit.twin.installed import installed_twins, twins_dir
 from oddit.vessels import VESSELS
@@ -26,6 +27,7 @@ for name, man in installed_twins():
     m = man.get("metrics", {})
     rows.append({"twin": name, "vessel": man["vessel"], "maneuver": man.get("maneuver"),
                  "profile": man["profile"]["name"], "future controls": man["future_controls"],
+                 "current": man.get("current", "observed"), "closed loop": man.get("fidelity", "robust"),
                  "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],
                  "forecast NRMSE": m.get("forecast_nrmse_mean"), "train missions": m.get("train_missions"),
                  "fit [s]": m.get("fit_seconds"), "seed": man["seed"]})
@@ -64,14 +66,17 @@ maneuver = c[1].selectbox("Manoeuvre", VESSELS[vessel].maneuvers, key="train_man
 profile = c[2].selectbox("Profile", [p for p in PROFILES if p != "paper"], key="train_profile",
                          help="test: seconds, for trying; quick: a few minutes, the shipped twins' profile. "
                               "paper: use `oddit train --profile paper` on a GPU machine")
-c = st.columns(4)
+c = st.columns(5)
 mode = c[0].radio("Future controls", ["causal", "recorded"], horizontal=True, key="train_mode")
 current = c[1].radio("Measured current Vc", ["observed", "unobserved"], horizontal=True, key="train_current",
                      help="observed: Vc is a twin input (the paper's); unobserved: the twin must notice a current "
                           "from the motion (RQ3's second variant)") if VESSELS[vessel].supports_current else "observed"
-seed = int(c[2].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
-suffix = "" if current == "observed" else "-unobserved"
-name = c[3].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}", key="train_name")
+fidelity = c[2].radio("Closed loop", list(FIDELITIES), horizontal=True, key="train_fidelity",
+                      help="the training missions' closed-loop choices: robust (ours, the shipped twins') or mss "
+                           "(the MSS SIM scripts'); see docs/simulator.md")
+seed = int(c[3].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
+suffix = ("" if current == "observed" else "-unobserved") + ("" if fidelity == "robust" else f"-{fidelity}")
+name = c[4].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}", key="train_name")
 if st.button("Train", type="primary"):
     name = (name or f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}").strip().lower()
     if not NAME.match(name):
@@ -79,7 +84,8 @@ if st.button("Train", type="primary"):
     elif (twins_dir() / name).exists():
         st.error(f"A twin named {name!r} exists already; choose another name (installed twins are never overwritten here)")
     else:
-        job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed, current)
+        job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed, current,
+                                               fidelity)
         st.toast(f"Training {name} in the background (job {job.id})")
 
 

@@ -119,14 +119,16 @@ class JobManager:
         return job
 
     def start_training(self, vessel: str, maneuver: str, out: str | Path, profile: str = "quick",
-                       mode: str = "causal", seed: int = 0, current: str = "observed") -> Job:
+                       mode: str = "causal", seed: int = 0, current: str = "observed",
+                       fidelity: str = "robust") -> Job:
         """Train and save a twin; the job's result is its folder.  Cancel stops it between epochs (nothing saved)."""
         from ..twin.train import train_twin
 
         def target(job: Job):
             train_twin(vessel, maneuver, out, profile=profile, mode=mode, seed=seed, progress=job.progress,
-                       current=current)
+                       current=current, fidelity=fidelity)
             return str(out)
 
-        extra = "" if current == "observed" else f", current {current}"
+        extra = ("" if current == "observed" else f", current {current}") + \
+            ("" if fidelity == "robust" else f", {fidelity} closed loop")
         return self._start("train", f"train {vessel}-{maneuver} ({profile}, {mode}, seed {seed}{extra})", target)

@@ -39,7 +39,9 @@ CALIBRATION_VERSION = 6   # bump when a rule changes (5: logic tuned on validati
 
 
 def _plan(twin: DigitalTwin, seed: int):
-    return make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed)
+    """The twin's own plan, simulated with the closed-loop fidelity it was trained on."""
+    return make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed,
+                     fidelity=getattr(twin, "fidelity", "robust"))
 
 
 def validation_events(twin: DigitalTwin, seed: int) -> list:
@@ -47,7 +49,7 @@ def validation_events(twin: DigitalTwin, seed: int) -> list:
     twin of a vessel that sees a current also RQ3's current spikes (the same normal validation paths)."""
     out = list(_plan(twin, seed).validation_disturbed)
     if twin.maneuver != "zigzag" and get_vessel(twin.vessel).supports_current:
-        out += make_plan("rq3", twin.vessel, seed=seed).validation_disturbed
+        out += make_plan("rq3", twin.vessel, seed=seed, fidelity=getattr(twin, "fidelity", "robust")).validation_disturbed
     return out
 
 

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError
-from ..sim.scenario import KINDS, PLANS, Disturbance, Scenario, make_plan
+from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
 from ..twin.detectors import DETECTORS, make_detector
@@ -63,6 +63,8 @@ class ExperimentSpec:
         out, with a logged warning, for a vessel without an installed unobserved twin)
     noise_rate_hz : RQ1 sensor noise: None = a fresh sample every integration step (the paper's),
         a number = GNSS-like fixes at that rate, held in between
+    fidelity : closed-loop setting of the test missions (``Scenario.fidelity``); every twin must have
+        been trained on missions of the same setting
     """
 
     name: str
@@ -79,6 +81,7 @@ class ExperimentSpec:
     per_hour: float = 1.0
     currents: tuple[str, ...] = ("observed", "unobserved")
     noise_rate_hz: float | None = None
+    fidelity: str = "robust"
 
     def validate(self) -> None:
         if self.plan not in EXPERIMENT_PLANS:
@@ -101,6 +104,8 @@ class ExperimentSpec:
         r = self.noise_rate_hz
         if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
             raise ConfigError(f"noise_rate_hz is a rate of sensor fixes [Hz] > 0, or None for every step; got {r!r}")
+        if self.fidelity not in FIDELITIES:
+            raise ConfigError(f"unknown fidelity {self.fidelity!r}; expected one of {', '.join(FIDELITIES)}")
         for c in self.currents:
             if c not in CURRENT_OBSERVATION:
                 raise ConfigError(f"unknown current variant {c!r}; expected one of {', '.join(CURRENT_OBSERVATION)}")
@@ -176,7 +181,7 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
         sw = spec.sweep
         vessel, maneuver, kind = sw["vessel"], sw.get("maneuver", "waypoint"), sw.get("disturbance", "sensor")
         base = make_plan("rq2" if maneuver == "zigzag" else "rq1", vessel, seed=spec.seed,
-                         n_test=int(sw.get("n_paths", 3)), zigzag_tests=1)
+                         n_test=int(sw.get("n_paths", 3)), zigzag_tests=1, fidelity=spec.fidelity)
         paths = base.test[:: len(base.test) // int(sw.get("n_paths", 3)) or 1][: int(sw.get("n_paths", 3))]
         for value in sw["values"]:
             for j, sc in enumerate(paths):
@@ -191,7 +196,7 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
     for vessel in spec.vessels or plan_vessels(spec.plan):
         for plan in _plans_for(vessel, spec.plan):
             p = make_plan(plan, vessel, seed=spec.seed, n_test=spec.n_test, zigzag_tests=spec.zigzag_tests,
-                          noise_rate_hz=spec.noise_rate_hz)
+                          noise_rate_hz=spec.noise_rate_hz, fidelity=spec.fidelity)
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
             currents = spec.currents if plan == "rq3" else ("observed",)
             for current in currents:
@@ -332,6 +337,23 @@ def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibrat
             for tw in sorted({t.twin for t in tasks})}
 
 
+def _check_twin_fidelity(spec: ExperimentSpec, tasks: list[Task]) -> None:
+    """A twin trained on missions of another closed-loop fidelity than the experiment's is refused
+    (read from the manifests, before anything is stored or computed)."""
+    import json
+
+    for tw in sorted({t.twin for t in tasks}):
+        try:
+            man = json.loads(Path(tw, "manifest.json").read_text())
+        except (OSError, ValueError):
+            continue                    # a missing or broken twin fails with its own message on load
+        fid = man.get("fidelity", "robust") if isinstance(man, dict) else "robust"
+        if fid != spec.fidelity:
+            raise ConfigError(f"twin {tw} was trained on {fid!r}-fidelity missions but the experiment runs "
+                              f"{spec.fidelity!r} ones; train one with `oddit train --fidelity {spec.fidelity}` and give "
+                              f"it in the spec's twins, or run the experiment with fidelity {fid!r}")
+
+
 def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = None, *, resume: int | None = None,
                    workers: int | None = None, cluster: str | None = None, progress: Progress = None,
                    cancel: threading.Event | None = None) -> int:
@@ -354,6 +376,7 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
         if spec is None:
             raise ConfigError("run_experiment needs a spec or resume=EXPERIMENT_ID")
         spec.validate()
+        _check_twin_fidelity(spec, plan_tasks(spec))
         experiment_id = store.create_experiment(spec.name, spec.plan, spec.to_dict())
     tasks = plan_tasks(spec)
     done = store.done_missions(experiment_id)

@@ -68,13 +68,21 @@ class DigitalTwin:
     current : "observed" | "unobserved"
         For vessels that see a current: is the measured current speed Vc a twin input (the
         paper's), or must the twin notice the current from the motion alone?
+    fidelity : "robust" | "mss"
+        The simulator's closed-loop setting of the training missions (``Scenario.fidelity``),
+        recorded in the manifest; twins saved before the setting existed read as "robust".
     """
 
     def __init__(self, vessel: str, maneuver: str | None = None, profile: str | Profile = "quick",
                  future_controls: str = "causal", reduce: str = "max", window: int = W_DEFAULT,
-                 horizon: int = H_DEFAULT, seed: int = 0, current: str = "observed"):
+                 horizon: int = H_DEFAULT, seed: int = 0, current: str = "observed", fidelity: str = "robust"):
+        from ..sim.scenario import FIDELITIES
+
         get_vessel(vessel).twin_controls(current)      # a clear error for an unknown vessel or option
+        if fidelity not in FIDELITIES:
+            raise ConfigError(f"unknown fidelity {fidelity!r}; expected one of {', '.join(FIDELITIES)}")
         self.current = current
+        self.fidelity = fidelity
         self.vessel = vessel
         self.maneuver = maneuver
         self.profile = profile
@@ -320,6 +328,7 @@ class DigitalTwin:
             "vessel": self.vessel, "maneuver": self.maneuver, "profile": prof.to_dict(),
             "future_controls": self.future_controls, "reduce": self.reduce,
             "window": self.window, "horizon": self.horizon, "seed": self.seed, "current": self.current,
+            "fidelity": self.fidelity,
             "state_features": list(self.state_features), "control_features": list(self.control_features),
             "scaler": self.scaler_.to_dict(), "threshold": self.threshold_, "threshold_rule": "mean+3std",
             "relinet": self.relinet_config_.to_dict(), "data_hash": self.data_hash_,
@@ -358,7 +367,8 @@ class DigitalTwin:
         try:
             prof = man["profile"]
             twin = cls(man["vessel"], man.get("maneuver"), Profile(**prof), man["future_controls"], man["reduce"],
-                       man["window"], man["horizon"], man["seed"], man.get("current", "observed"))
+                       man["window"], man["horizon"], man["seed"], man.get("current", "observed"),
+                       man.get("fidelity", "robust"))
             if list(twin.features) != man["state_features"] + man["control_features"]:
                 raise TwinFormatError(f"twin in {d} lists features that do not match vessel {man['vessel']}")
             state = torch.load(d / "weights.pt", weights_only=True)

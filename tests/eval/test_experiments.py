@@ -99,3 +99,15 @@ def test_cli_errors(tmp_path):
     r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "7", "--db",
                         str(tmp_path / "e.duckdb")], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "no experiment with experiment_id 7" in r.stderr
+
+
+def test_a_twin_of_the_other_fidelity_is_refused_before_anything_is_stored(tmp_path):
+    store = Store(tmp_path / "f.duckdb")
+    spec = _spec(fidelity="mss")             # the shipped otter twin was trained on robust missions
+    assert {Path(t.twin).name for t in plan_tasks(spec)} == {"otter-waypoint"}
+    assert all(t.scenario["fidelity"] == "mss" for t in plan_tasks(spec))
+    with pytest.raises(ConfigError, match="trained on 'robust'-fidelity missions.*--fidelity mss"):
+        run_experiment(spec, store, workers=1)
+    assert store.experiments().empty
+    with pytest.raises(ConfigError, match="expected one of robust, mss"):
+        plan_tasks(_spec(fidelity="octave"))

@@ -66,6 +66,13 @@ def test_save_load_identical(twin, zigzag_data, tmp_path):
     pd.testing.assert_frame_equal(twin.score(zigzag_data[1]), back.score(zigzag_data[1]))
     man = json.loads((tmp_path / "tw" / "manifest.json").read_text())
     assert man["format_version"] == 1 and man["future_controls"] == "causal" and man["data_hash"]
+    assert man["fidelity"] == "robust" and back.fidelity == "robust"
+    # a twin saved before the fidelity setting was trained on robust missions, and reads so
+    del man["fidelity"]
+    (tmp_path / "tw" / "manifest.json").write_text(json.dumps(man))
+    assert DigitalTwin.load(tmp_path / "tw").fidelity == "robust"
+    with pytest.raises(ConfigError, match="expected one of robust, mss"):
+        DigitalTwin("mariner", fidelity="simulink")
 
 
 def test_same_seed_same_twin(zigzag_data):
