@@ -27,7 +27,8 @@ ICON = ROOT / "assets" / "icon.svg"
 
 @st.cache_resource(show_spinner=False)
 def store(path: str | None = None) -> Store:
-    """The app's one read-write connection to the results database (created on first use)."""
+    """The app's results database (created on first use; each operation opens and closes the file, so a
+    sweep writing from a terminal and this app take turns)."""
     from oddit.eval.store import Store, default_path
 
     return Store(path or default_path())
@@ -127,3 +128,4 @@ def job_card(job: Job, progress_text: str, finished: Callable[[Job, st.delta_gen
             c[0].error(job.error)
         else:
             finished(job, c)
+

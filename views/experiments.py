@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
 import streamlit as st
 
 import appkit
@@ -110,13 +111,31 @@ def job_list() -> None:
 job_list()
 
 st.subheader("Stored experiments")
+
+
+@st.fragment(run_every=3.0)
+def stored_table() -> None:
+    """From the store itself, so a sweep started elsewhere (`oddit experiment` in a terminal) shows its
+    progress here too; refreshed every few seconds."""
+    try:
+        exps = appkit.get_store().experiments()
+    except OdditError as e:
+        st.error(str(e))
+        return
+    if exps.empty:
+        st.caption("None yet.")
+        return
+    st.dataframe(exps[["experiment_id", "name", "plan", "status", "n_missions", "n_runs", "last_stored", "created"]],
+                 hide_index=True, width="stretch")
+    for r in exps[exps.status == "running"].itertuples():
+        st.caption(f"#{r.experiment_id} {r.name}: being written, {r.n_missions} missions stored so far"
+                   + (f", the last at {pd.Timestamp(r.last_stored):%H:%M:%S}" if pd.notna(r.last_stored) else ""))
+
+
+stored_table()
 exps = appkit.get_store().experiments()
-if exps.empty:
-    st.caption("None yet.")
-else:
-    st.dataframe(exps[["experiment_id", "name", "plan", "status", "n_runs", "created"]], hide_index=True,
-                 width="stretch")
-    unfinished = exps[exps.status.isin(["partial", "cancelled", "running"])]
+if not exps.empty:
+    unfinished = exps[exps.status.isin(["partial", "cancelled", "running", "failed"])]
     running = {j.result for j in appkit.get_jobs().jobs() if j.running}
     unfinished = unfinished[~unfinished.experiment_id.isin(running)]
     if len(unfinished):

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from oddit.errors import DataError
-from oddit.eval.store import SCHEMA_VERSION, RunRecord, Store
+from oddit.eval.store import DUCKDB_CONFIG, SCHEMA_VERSION, RunRecord, Store
 
 
 def _run(exp, mission=0, detector="oddit", n=50):
@@ -41,14 +41,16 @@ def test_migrates_from_empty_and_from_previous_version(tmp_path):
     with Store(path, migrate_to=1) as st:
         assert st.schema_version() == 1
         exp = st.create_experiment("old")
-        st.con.execute("INSERT INTO runs (experiment_id, vessel) VALUES (?, ?)", [exp, "mariner"])
+        with st.session() as con:
+            con.execute("INSERT INTO runs (experiment_id, vessel) VALUES (?, ?)", [exp, "mariner"])
     with Store(path) as st:                       # reopening upgrades and keeps the data
         assert st.schema_version() == SCHEMA_VERSION
         runs = st.runs()
         assert runs.loc[0, "vessel"] == "mariner" and "note" in runs.columns
         # runs stored before the calibrated rule were decided by the paper's, with the current observed
         assert runs.loc[0, "rule"] == "paper" and runs.loc[0, "current"] == "observed"
-        assert {"arrival", "lead_before_arrival"} <= set(st.con.execute("SELECT * FROM events").df().columns)
+        with st.session() as con:
+            assert {"arrival", "lead_before_arrival"} <= set(con.execute("SELECT * FROM events").df().columns)
 
 
 def test_aborted_run_leaves_nothing(tmp_path):
@@ -58,8 +60,9 @@ def test_aborted_run_leaves_nothing(tmp_path):
         bad.trace = bad.trace.assign(score="not a number")        # fails inside the transaction
         with pytest.raises(Exception):
             st.save_run(bad)
-        for table in ("runs", "metrics", "events", "traces"):
-            assert st.con.execute(f"SELECT count(*) FROM {table}").fetchall()[0][0] == 0, table
+        with st.session() as con:
+            for table in ("runs", "metrics", "events", "traces"):
+                assert con.execute(f"SELECT count(*) FROM {table}").fetchall()[0][0] == 0, table
         st.save_run(_run(exp))                                    # the store still works
         assert len(st.runs()) == 1
 
@@ -72,7 +75,7 @@ def test_readers_never_see_half_a_run(tmp_path):
     done = threading.Event()
 
     def reader():
-        con = duckdb.connect(str(path))
+        con = duckdb.connect(str(path), config=DUCKDB_CONFIG)     # the store's own settings: one instance
         while not done.is_set():
             rows = con.execute("SELECT r.run_id, (SELECT count(*) FROM traces t WHERE t.run_id = r.run_id),"
                                " (SELECT count(*) FROM metrics m WHERE m.run_id = r.run_id) FROM runs r").fetchall()
