@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(PY) bench/app.py --out bench/results/app.json
 	$(PY) bench/alarms.py --out bench/results/alarms.json
 	$(PY) bench/startup.py --out bench/results/startup.json
+	$(PY) bench/score_memory.py --out bench/results/score_memory.json
 
 # Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
 # change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.

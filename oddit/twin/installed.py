@@ -1,7 +1,6 @@
 """Where installed twins live: ``$ODDIT_TWINS`` or the checkout's ``data/twins`` (the shipped defaults)."""
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -14,14 +13,20 @@ def twins_dir() -> Path:
     return Path(os.environ.get("ODDIT_TWINS", Path(__file__).resolve().parents[2] / "data" / "twins"))
 
 
-def installed_twins(root: Path | None = None) -> list[tuple[str, dict | None]]:
-    """(name, manifest or None if unreadable) of every twin folder under ``root``."""
+def installed_twins(root: Path | None = None, errors: dict[str, str] | None = None) -> list[tuple[str, dict | None]]:
+    """(name, manifest or None if it is not a valid twin manifest) of every twin folder under ``root``;
+    ``errors`` (if given) receives name -> why for the invalid ones."""
+    from ..errors import TwinFormatError
+    from .manifest import read_manifest
+
     out = []
     for man in sorted((root or twins_dir()).glob("*/manifest.json")):
         try:
-            out.append((man.parent.name, json.loads(man.read_text())))
-        except (OSError, ValueError):
+            out.append((man.parent.name, read_manifest(man.parent)))
+        except TwinFormatError as e:
             out.append((man.parent.name, None))
+            if errors is not None:
+                errors[man.parent.name] = str(e)
     return out
 
 

@@ -27,20 +27,21 @@ from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, Tw
 from ..vessels import UNITS, get_vessel
 from .alarms import AlarmLogic
 from .autoencoder import Autoencoder, reconstruction_error
+from .manifest import FORMAT_VERSION, read_manifest
 from .fitting import TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
 from .relinet import ReLiNet, ReLiNetConfig
 from .scaling import MinMaxScaler
 from .thresholds import mean_plus_3std
-from .windows import FUTURE_CONTROLS, windows
+from .windows import FUTURE_CONTROLS, window_index, windows
 
 __all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "TwinStream", "StepResult", "FORMAT_VERSION"]
 
-FORMAT_VERSION = 1
 W_DEFAULT = H_DEFAULT = 60
 REDUCE = ("max", "mean")
 Progress = Callable[[int, int], None] | None
 _CHUNK = 2048  # windows per forward pass when scoring
+_STREAM = _CHUNK  # windows in memory at once when only the scores are asked for: memory independent of the log
 
 
 def _check_choice(name, value, valid):
@@ -128,7 +129,10 @@ class DigitalTwin:
             raise DataError(f"feature columns must be numeric: {', '.join(self.features)}") from None
         bad = [c for c, ok in zip(self.features, np.isfinite(vals).all(axis=0)) if not ok]
         if bad:
-            raise DataError(f"NaN or infinite values in column(s) {', '.join(bad)}")
+            first = int(np.flatnonzero(~np.isfinite(vals).all(axis=1))[0])
+            raise DataError(f"NaN or infinite values in column(s) {', '.join(bad)} (first at row {first}); "
+                            "every feature must be a finite number (no gap policy: drop or fill such rows first)")
+        _check_time(df)
         return df.sort_values(["mission", "t"], kind="stable")
 
     def _arrays(self, df: pd.DataFrame):
@@ -215,9 +219,11 @@ class DigitalTwin:
     # ------------------------------------------------------------------ scoring
     @torch.no_grad()
     def _step_errors(self, yw, uw, uf):
+        """Forecasts and autoencoder residuals, both computed in the same _CHUNK slices, so a mission
+        scored whole and one scored chunk by chunk (``_streamed_scores``) give identical numbers."""
         pred = self._predict_chunks(torch.from_numpy(yw), torch.from_numpy(uw), torch.from_numpy(uf))
         z = torch.cat([pred, torch.from_numpy(uf)], dim=-1)
-        rec = self.autoencoder_(z)
+        rec = torch.cat([self.autoencoder_(z[i:i + _CHUNK]) for i in range(0, len(z), _CHUNK)]) if len(z) else z
         return pred.numpy(), (z - rec).numpy()
 
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
@@ -253,9 +259,11 @@ class DigitalTwin:
             raise ConfigError(f"the alarm threshold must be a finite number (or inf: raw scores, no alarm); "
                               f"got {threshold!r}")
         out = []
-        for m, g, idx, pred, resid, _, _ in self._forecasts_for(missions, mode, forecasts):
-            step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
-            s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
+        if forecasts is None and not (with_forecast or with_contributions or with_step_errors):
+            parts = self._streamed_scores(missions, mode, reduce)      # memory independent of the log's length
+        else:
+            parts = self._scores_of(self._forecasts_for(missions, mode, forecasts), reduce)
+        for m, g, idx, s, pred, resid, step_err in parts:
             part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
                                  "threshold": thr, "alarm": logic.apply(s > thr),
                                  "mode": mode})
@@ -275,6 +283,29 @@ class DigitalTwin:
         if not out:
             raise DataError(f"no mission is long enough for a full window of {self.window} samples")
         return pd.concat(out, ignore_index=True)
+
+    @staticmethod
+    def _scores_of(forecasts: "Forecasts", reduce: str):
+        for m, g, idx, pred, resid, _, _ in forecasts:
+            step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
+            s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
+            yield m, g, idx, s, pred, resid, step_err
+
+    def _streamed_scores(self, missions: pd.DataFrame, mode: str, reduce: str):
+        """Scores only, window chunk by window chunk (_STREAM at a time, aligned with the forward passes,
+        so the numbers are those of one pass over the whole mission)."""
+        for m, g, Y, U in self._arrays(self._validate(missions)):
+            idx = window_index(len(Y), self.window, self.horizon)
+            if not idx.size:
+                continue
+            s = np.empty(len(idx))
+            for a in range(0, len(idx), _STREAM):
+                chunk = idx[a:a + _STREAM]
+                _, yw, uw, uf = windows(Y, U, self.window, self.horizon, mode, idx=chunk)
+                _, resid = self._step_errors(yw, uw, uf)
+                step_err = np.linalg.norm(resid, axis=-1)
+                s[a:a + len(chunk)] = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
+            yield m, g, idx, s, None, None, None
 
     def forecasts(self, missions: pd.DataFrame, mode: str | None = None) -> "Forecasts":
         """The DTM's forecasts of ``missions`` in future-controls ``mode``, computed now.
@@ -355,15 +386,7 @@ class DigitalTwin:
     @classmethod
     def load(cls, directory: str | os.PathLike) -> "DigitalTwin":
         d = Path(directory)
-        try:
-            man = json.loads((d / "manifest.json").read_text())
-        except FileNotFoundError:
-            raise TwinFormatError(f"no twin at {d}: manifest.json is missing") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise TwinFormatError(f"corrupted manifest.json in {d}: {e}") from None
-        if man.get("format_version") != FORMAT_VERSION:
-            raise TwinFormatError(f"twin format version {man.get('format_version')!r} in {d}; "
-                                  f"this oddit reads version {FORMAT_VERSION}")
+        man = read_manifest(d)              # every field checked, with the file and field named
         try:
             prof = man["profile"]
             twin = cls(man["vessel"], man.get("maneuver"), Profile(**prof), man["future_controls"], man["reduce"],
@@ -403,6 +426,31 @@ class _Ticker:
         self.done += 1
         if self.progress:
             self.progress(self.done, self.total)
+
+
+def _check_time(df: pd.DataFrame) -> None:
+    """t [s] must be finite and strictly increasing within each mission; names the first bad row."""
+    try:
+        t = df["t"].to_numpy(dtype=float)
+    except (TypeError, ValueError):
+        raise DataError("column t must hold numbers (seconds)") from None
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise DataError(f"column t has a NaN or infinite time at row {int(bad[0])}; t must be finite seconds, "
+                        "strictly increasing within each mission")
+    mission = df["mission"].to_numpy()
+    same = mission[1:] == mission[:-1]
+    step = np.diff(t)
+    wrong = np.flatnonzero(same & (step <= 0))
+    if wrong.size:
+        i = int(wrong[0]) + 1
+        what = "repeats" if step[i - 1] == 0 else "goes back from"
+        raise DataError(f"t {what} {t[i - 1]:g} s at row {i} (t = {t[i]:g} s, mission {mission[i]!r}); t must be "
+                        "strictly increasing within each mission: drop duplicate rows and sort by time")
+    # a mission whose rows are not contiguous would be sorted together silently: refuse it too
+    starts = mission[np.r_[True, ~same]]
+    if len(starts) != len(pd.unique(starts)):
+        raise DataError("the rows of a mission must be contiguous (sorted by mission, then t)")
 
 
 class MissionForecast(NamedTuple):

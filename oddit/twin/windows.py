@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-__all__ = ["FUTURE_CONTROLS", "future_controls", "windows"]
+__all__ = ["FUTURE_CONTROLS", "future_controls", "windows", "window_index"]
 
 FUTURE_CONTROLS = ("causal", "recorded")
 
@@ -22,16 +22,22 @@ def future_controls(U: np.ndarray, idx: np.ndarray, H: int, mode: str) -> np.nda
     return fut[idx + 1]
 
 
+def window_index(T: int, W: int, H: int, stride: int = 1, with_targets: bool = False) -> np.ndarray:
+    """Rows t of a mission of T samples that have a full window (and, with targets, t + H inside)."""
+    last = T - 1 - (H if with_targets else 0)
+    return np.arange(W - 1, last + 1, stride)
+
+
 def windows(Y: np.ndarray, U: np.ndarray, W: int, H: int, mode: str, stride: int = 1,
-            with_targets: bool = False):
+            with_targets: bool = False, idx: np.ndarray | None = None):
     """Samples of one mission (rows already sorted by t, normalised).
 
     Returns idx (n,) of the present sample t, y_win (n, W, Y), u_win (n, W, U),
     u_fut (n, H, U) and, with targets, y_fut (n, H, Y) (then only t + H inside the mission).
+    ``idx``: only these present samples (a slice of ``window_index``), for scoring in chunks.
     """
-    T = len(Y)
-    last = T - 1 - (H if with_targets else 0)
-    idx = np.arange(W - 1, last + 1, stride)
+    if idx is None:
+        idx = window_index(len(Y), W, H, stride, with_targets)
     if idx.size == 0:
         empty = np.zeros((0,))
         return (idx, empty, empty, empty) + ((empty,) if with_targets else ())

@@ -1,0 +1,119 @@
+"""Scoring benchmark: peak memory and wall time of ``oddit score`` on long logs, as whole processes.
+
+    python bench/score_memory.py [--out bench/results/score_memory.json] [--big-rows 2000000 | --big-rows 0]
+
+Cases (Remus 100 waypoint missions sailed on past the last waypoint, scored with the shipped
+``remus100-waypoint`` twin, causal mode, calibrated rule):
+  * a 24 h log at 1 Hz (86,400 rows): ``oddit score`` as shipped (windows scored in chunks), and the
+    baseline of holding every window's forecasts at once (``DigitalTwin.forecasts`` then ``score``,
+    what ``oddit score`` did before), in the same run, so the ratio is like for like;
+  * a file of ``--big-rows`` rows (several 24 h missions), which must finish without running out of
+    memory (skipped with 0).
+Peak memory is each child process's own maximum resident set size. Targets are the issue's; this is a
+benchmark, not a test: it never fails on a missed target.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+TARGETS = {"day_peak_gb": 1.5, "day_wall_s": 60.0}
+TWIN = "remus100-waypoint"
+DAY = 86_400.0
+
+BASELINE = """
+import sys, pandas as pd
+from oddit.twin import DigitalTwin
+from oddit.twin.installed import resolve_twin
+df = pd.read_parquet(sys.argv[1])
+tw = DigitalTwin.load(resolve_twin(sys.argv[2]))
+f = tw.forecasts(df)                          # every window's forecasts held at once (the old way)
+tw.score(df, forecasts=f, threshold=float(sys.argv[3])).to_parquet(sys.argv[4], index=False)
+"""
+
+
+PEAK = ("import atexit, resource, sys\n"
+        "atexit.register(lambda: print('PEAK_KB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr))\n")
+
+
+def child(code: str, *args: str) -> dict:
+    """Wall time and peak resident memory of one process running ``code`` with ``args`` (it must succeed)."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", PEAK + code, *args], cwd=ROOT, capture_output=True, text=True,
+                       timeout=7200)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise RuntimeError(f"{args[:3]} failed (rc {r.returncode}): {r.stderr[-800:]}")
+    kb = int(r.stderr.rsplit("PEAK_KB", 1)[1].split()[0])
+    return {"wall_s": round(wall, 2), "peak_gb": round(kb / 1024**2, 3)}
+
+
+ODDIT = "import sys\nfrom oddit.cli import main\nsys.argv = ['oddit', *sys.argv[1:]]\nsys.exit(main())\n"
+
+
+def log_file(path: Path, n_missions: int) -> int:
+    from oddit.sim.scenario import Scenario
+    from oddit.sim.simulate import simulate
+
+    scs = [Scenario("remus100", "waypoint", duration=DAY, stop_at_last_waypoint=False, seed=100 + i, vc_noise=0.004)
+           for i in range(n_missions)]
+    df = simulate(scs)
+    df.to_parquet(path, index=False)
+    return len(df)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "score_memory.json"))
+    ap.add_argument("--big-rows", type=int, default=2_000_000, help="rows of the big file (0 = skip it)")
+    a = ap.parse_args()
+    from oddit.eval.calibration import stored_decisions
+    from oddit.twin import DigitalTwin
+    from oddit.twin.installed import resolve_twin
+
+    tw = DigitalTwin.load(resolve_twin(TWIN))
+    thr = stored_decisions(tw, resolve_twin(TWIN), ("causal",), rule="calibrated")[("oddit", "causal")].threshold
+    oddit = ["score", "--twin", TWIN]
+    with tempfile.TemporaryDirectory(prefix="oddit-score-bench-") as tmp:
+        tmp = Path(tmp)
+        rows = log_file(tmp / "day.parquet", 1)
+        results = {"day": {"rows": rows, "streamed": child(ODDIT, *oddit, "--input", str(tmp / "day.parquet"),
+                                                           "--out", str(tmp / "s.parquet"))}}
+        results["day"]["baseline_all_windows"] = child(BASELINE, str(tmp / "day.parquet"), TWIN, str(thr),
+                                                       str(tmp / "b.parquet"))
+        import pandas as pd
+
+        diff = (pd.read_parquet(tmp / "s.parquet")["score"] - pd.read_parquet(tmp / "b.parquet")["score"]).abs()
+        results["day"]["scores_max_abs_difference"] = float(diff.max())
+        results["day"]["peak_ratio_baseline_over_streamed"] = round(
+            results["day"]["baseline_all_windows"]["peak_gb"] / results["day"]["streamed"]["peak_gb"], 2)
+        if a.big_rows:
+            n = max(1, math.ceil(a.big_rows / (DAY + 1)))
+            big_rows = log_file(tmp / "big.parquet", n)
+            results["big"] = {"rows": big_rows, "missions": n,
+                              "streamed": child(ODDIT, *oddit, "--input", str(tmp / "big.parquet"), "--out",
+                                                str(tmp / "sb.parquet"))}
+    day = results["day"]["streamed"]
+    out = {"benchmark": "score_memory", "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+           "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+           "twin": TWIN, "mode": "causal", "rule": "calibrated", "targets": TARGETS, "results": results,
+           "met": {"day_peak": day["peak_gb"] <= TARGETS["day_peak_gb"], "day_wall": day["wall_s"] <= TARGETS["day_wall_s"],
+                   "big_finished": "big" in results}}
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
