@@ -10,6 +10,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -22,6 +23,17 @@ MAGNITUDE_HELP = ("disturbance magnitude: sensor noise sigma [m] (paper 2..8), a
                   "[deg] (paper 40/45/50), current speed in the window [m/s] (paper 0.65)")
 
 
+def _number(text: str) -> float:
+    """argparse type: a finite number (NaN and inf are refused where the option is named)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number; got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number; got {text!r}")
+    return v
+
+
 def _parse_initial(text: str | None) -> dict[str, float]:
     if not text:
         return {}
@@ -32,8 +44,11 @@ def _parse_initial(text: str | None) -> dict[str, float]:
             if not sep:
                 raise ValueError
             out[name.strip()] = float(value)
+            if not math.isfinite(out[name.strip()]):
+                raise ValueError
         except ValueError:
-            raise ConfigError(f"--initial expects name=value pairs like u=1.5,z=10 (SI, rad); got {item!r}") from None
+            raise ConfigError(f"--initial expects name=value pairs of finite numbers like u=1.5,z=10 (SI, rad); "
+                              f"got {item!r}") from None
     return out
 
 
@@ -49,17 +64,38 @@ def _read_table(path: str):
         raise DataError(f"cannot read {path}: {e}") from None
 
 
-def _write_table(df, path: str) -> None:
+def _check_out(path: str, suffixes: tuple[str, ...] = (".csv", ".parquet")) -> Path:
+    """An --out file that can be written, checked before any work is done."""
     p = Path(path)
-    if p.suffix not in (".csv", ".parquet"):
-        raise ConfigError(f"--out must end in .csv or .parquet; got {path!r}")
-    p.parent.mkdir(parents=True, exist_ok=True)
+    if suffixes and p.suffix not in suffixes:
+        raise ConfigError(f"--out must end in {' or '.join(suffixes)}; got {path!r}")
+    if p.is_dir():
+        raise ConfigError(f"--out {path} is a folder; give a file name ending in {' or '.join(suffixes)}")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"--out {path}: cannot create the folder {p.parent} ({e.strerror or e})") from None
+    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ConfigError(f"--out {path} is not writable; give a path in a folder you can write to")
+    return p
+
+
+def _write_table(df, path: str) -> None:
+    """Write atomically (a .part file renamed into place); a failed write leaves nothing behind."""
+    p = _check_out(path)
     tmp = p.with_name(p.name + ".part")
-    if p.suffix == ".parquet":
-        df.to_parquet(tmp, index=False)
-    else:
-        df.to_csv(tmp, index=False)
-    tmp.replace(p)
+    try:
+        if p.suffix == ".parquet":
+            df.to_parquet(tmp, index=False)
+        else:
+            df.to_csv(tmp, index=False)
+        tmp.replace(p)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise ConfigError(f"cannot write --out {path}: {e.strerror or e}") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def cmd_simulate(a: argparse.Namespace) -> int:
@@ -67,10 +103,16 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     from .sim.simulate import simulate, simulate_open_loop
     from .vessels import get_vessel
 
+    from . import validate as V
+
     v = get_vessel(a.vessel)
+    _check_out(a.out)
     initial = _parse_initial(a.initial)
-    if a.duration is not None and not a.duration > 0:
-        raise ConfigError(f"--duration must be positive seconds; got {a.duration}")
+    if a.duration is not None:
+        V.duration(a.duration, "--duration")
+    V.seed(a.seed, "--seed")
+    if a.current is not None:
+        V.finite("--current", a.current, 0.0, 5.0, "m/s")
     if a.controls:
         if a.disturbance != "none":
             raise ConfigError("--controls (open loop) cannot be combined with --disturbance; drop one")
@@ -87,7 +129,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         mag = a.magnitude
         if a.disturbance != "none" and mag is None:
             mag = {"sensor": 5.0, "actuator": 45.0, "current": 0.65}[a.disturbance]
-        if a.disturbance == "actuator":
+        if a.disturbance == "actuator":          # typed in degrees: checked in degrees, kept in radians
+            V.finite("--magnitude of an actuator fault (rudder angle)", mag, 0.0, 90.0, "deg", lo_open=True,
+                     hi_open=True)
             mag = math.radians(mag)
         if a.noise_rate is not None and a.disturbance != "sensor":
             raise ConfigError("--noise-rate sets how sensor noise is drawn; use it with --disturbance sensor")
@@ -95,9 +139,10 @@ def cmd_simulate(a: argparse.Namespace) -> int:
                            **({"rate_hz": a.noise_rate} if a.noise_rate is not None else {}))
         kw = {}
         if a.rudder is not None:
-            kw["zigzag_delta"] = math.radians(a.rudder)
+            kw["zigzag_delta"] = math.radians(V.finite("--rudder", a.rudder, 0.0, 90.0, "deg", lo_open=True,
+                                                       hi_open=True))
         if a.switch is not None:
-            kw["zigzag_psi_sw"] = math.radians(a.switch)
+            kw["zigzag_psi_sw"] = math.radians(V.finite("--switch", a.switch, 0.0, 180.0, "deg", lo_open=True))
         if (a.rudder is not None or a.switch is not None) and a.maneuver != "zigzag":
             raise ConfigError("--rudder/--switch set a zigzag; use --maneuver zigzag")
         if a.current is not None:
@@ -122,7 +167,15 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test, n_val=a.n_val,
                      n_val_normal=a.n_val_normal, fidelity=a.fidelity)
     out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {a.out} is a file; the dataset is a folder (train/validation/test.parquet, "
+                          "manifest.json): give a folder path")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"--out {a.out}: cannot create the folder ({e.strerror or e})") from None
+    if not os.access(out, os.W_OK):
+        raise ConfigError(f"--out {a.out} is not writable; give a folder you can write to")
     parts = (("train", plan.train), ("validation", plan.validation), ("test", plan.test))
     for part, scs in parts:
         df = simulate(scs)
@@ -211,6 +264,7 @@ def cmd_score(a: argparse.Namespace) -> int:
     _alarm_logic(a, AlarmLogic())             # bad alarm settings fail before any work
     if not (math.isfinite(a.per_hour) and a.per_hour >= 0):
         raise ConfigError(f"--per-hour is a number of false-alarm episodes per hour >= 0; got {a.per_hour!r}")
+    _check_out(a.out)
     folder = resolve_twin(a.twin)
     twin = DigitalTwin.load(folder)
     data = _read_table(a.input)
@@ -231,13 +285,16 @@ def cmd_twins(a: argparse.Namespace) -> int:
     from .twin.installed import installed_twins, twins_dir
 
     root = Path(a.dir) if a.dir else twins_dir()
-    rows = []
-    for name, m in installed_twins(root):
-        try:
-            rows.append((name, m["vessel"], m.get("maneuver") or "-", m["profile"]["name"],
-                         m["future_controls"], f"{m['threshold']:.4f}"))
-        except (KeyError, TypeError):
+    if not root.is_dir():
+        raise ConfigError(f"--dir {root} is not a folder of twins")
+    rows, why = [], {}
+    for name, m in installed_twins(root, why):
+        if m is None:
             rows.append((name, "?", "?", "?", "?", "unreadable manifest"))
+            print(f"{name}: {why[name]}", file=sys.stderr)
+        else:
+            rows.append((name, m["vessel"], m.get("maneuver") or "-", str(m["profile"].get("name", "?")),
+                         m["future_controls"], f"{m['threshold']:.4f}"))
     if not rows:
         print(f"no twins in {root}")
         return 0
@@ -245,7 +302,9 @@ def cmd_twins(a: argparse.Namespace) -> int:
         from .eval.calibration import CALIBRATION_FILE, stored_decisions, stored_envelope
         from .twin import DigitalTwin
 
-        for name, _ in installed_twins(root):
+        for name, m in installed_twins(root):
+            if m is None:
+                continue
             twin = DigitalTwin.load(root / name)
             for rule in ("paper", "calibrated"):
                 stored_decisions(twin, root / name, ("causal", "recorded"), rule=rule)
@@ -264,15 +323,15 @@ def _csv(text: str | None) -> tuple[str, ...]:
 
 
 def cmd_experiment(a: argparse.Namespace) -> int:
-    from .twin.detectors import DETECTORS
+    from . import validate as V
     from .eval.experiments import ExperimentSpec, run_experiment
     from .eval.store import Store
+    from .twin.detectors import DETECTORS
 
-    store = Store(a.db) if a.db else Store()
-    bar = _progress_bar("missions")
-    if a.resume is not None:
-        eid = run_experiment(store=store, resume=a.resume, workers=a.workers, cluster=a.cluster, progress=bar)
-    else:
+    if a.workers is not None:
+        V.integer("--workers", a.workers, 1, 256)
+    spec = None
+    if a.resume is None:                 # the whole request is checked before the database is opened
         if not a.plan:
             raise ConfigError("give --plan (rq1, rq2, rq3, rq4, sweep) or --resume EXPERIMENT_ID")
         sweep = None
@@ -290,6 +349,12 @@ def cmd_experiment(a: argparse.Namespace) -> int:
                               a.n_test, a.zigzag_tests, sweep=sweep, rules=_csv(a.rules) or ("calibrated", "paper"),
                               per_hour=a.per_hour, currents=_csv(a.currents) or ("observed", "unobserved"),
                               noise_rate_hz=a.noise_rate, fidelity=a.fidelity)
+        spec.validate()
+    store = Store(a.db) if a.db else Store()
+    bar = _progress_bar("missions")
+    if spec is None:
+        eid = run_experiment(store=store, resume=a.resume, workers=a.workers, cluster=a.cluster, progress=bar)
+    else:
         eid = run_experiment(spec, store, workers=a.workers, cluster=a.cluster, progress=bar)
     exp = store.experiment(eid)
     print(f"experiment {eid} ({exp['status']}): {len(store.done_missions(eid))} missions stored in {store.path}")
@@ -300,8 +365,11 @@ def cmd_report(a: argparse.Namespace) -> int:
     from .eval.report import render, report_tables
     from .eval.store import Store
 
-    store = Store(a.db) if a.db else Store()
-    store.experiment(a.experiment)
+    store = Store(a.db, read_only=True) if a.db else Store(read_only=True)
+    exp = store.experiment(a.experiment)
+    if not store.done_missions(a.experiment):
+        raise DataError(f"experiment {a.experiment} ({exp['name']}, {exp['status']}) has no stored runs yet; "
+                        "nothing to report (a sweep that is writing shows its first mission within seconds)")
     text = render(report_tables(store, a.experiment, a.detector), a.format)
     if a.out:
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
@@ -393,20 +461,20 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Simulate one mission and write it as CSV or Parquet (SI units, rad, rpm).")
     s.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
     s.add_argument("--maneuver", choices=["waypoint", "zigzag"], help="required unless --controls is given")
-    s.add_argument("--rudder", type=float, metavar="DEG", help="zigzag rudder angle delta [deg] (default 20)")
-    s.add_argument("--switch", type=float, metavar="DEG", help="zigzag switching heading psi [deg] (default = rudder)")
+    s.add_argument("--rudder", type=_number, metavar="DEG", help="zigzag rudder angle delta [deg] (default 20)")
+    s.add_argument("--switch", type=_number, metavar="DEG", help="zigzag switching heading psi [deg] (default = rudder)")
     s.add_argument("--disturbance", default="none", choices=["none", "sensor", "actuator", "current"])
-    s.add_argument("--magnitude", type=float, help=MAGNITUDE_HELP)
-    s.add_argument("--onset", type=float, metavar="S", help="disturbance onset [s] (default: drawn from --seed)")
-    s.add_argument("--current", type=float, metavar="M_S", help="normal current speed [m/s] (default 0.5 where supported)")
-    s.add_argument("--current-dir", type=float, default=30.0, metavar="DEG", help="current direction [deg] (default 30)")
-    s.add_argument("--vc-noise", type=float, metavar="M_S",
+    s.add_argument("--magnitude", type=_number, help=MAGNITUDE_HELP)
+    s.add_argument("--onset", type=_number, metavar="S", help="disturbance onset [s] (default: drawn from --seed)")
+    s.add_argument("--current", type=_number, metavar="M_S", help="normal current speed [m/s] (default 0.5 where supported)")
+    s.add_argument("--current-dir", type=_number, default=30.0, metavar="DEG", help="current direction [deg] (default 30)")
+    s.add_argument("--vc-noise", type=_number, metavar="M_S",
                    help="std of the measured current in the Vc column [m/s] (default 0.004; 0 = exact)")
-    s.add_argument("--noise-rate", type=float, metavar="HZ",
+    s.add_argument("--noise-rate", type=_number, metavar="HZ",
                    help="sensor noise as GNSS-like fixes at HZ, held in between (default: a fresh sample at every "
                         "integration step, the paper's)")
     s.add_argument("--fidelity", default="robust", choices=["robust", "mss"], help=FIDELITY_HELP)
-    s.add_argument("--vertical-current", type=float, metavar="M_S",
+    s.add_argument("--vertical-current", type=_number, metavar="M_S",
                    help="AUVs: vertical current w_c in BODY heave [m/s] (default 0, or MSS's 0.1 with --fidelity mss)")
     s.add_argument("--sail-on", action="store_true",
                    help="waypoint: sail on along the last bearing until --duration instead of stopping at the last "
@@ -414,7 +482,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controls", metavar="FILE", help="open loop: CSV/Parquet with t [s] and the vessel's control "
                    "columns (rad, rpm), held between rows")
     s.add_argument("--initial", metavar="K=V,...", help="initial values, e.g. u=1.5,z=10 (SI, rad)")
-    s.add_argument("--duration", type=float, metavar="S", help="time limit [s] (default 3600; open loop: end of file)")
+    s.add_argument("--duration", type=_number, metavar="S", help="time limit [s] (default 3600; open loop: end of file)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True, metavar="FILE", help="output .csv or .parquet")
     s.set_defaults(func=cmd_simulate)
@@ -465,7 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="threshold rule: calibrated (default) = threshold and alarm logic fitted on the validation "
                         "missions for --per-hour false alarms; paper = mean + 3 std of the training step errors, "
                         "every exceedance an alarm (both kept beside the twin)")
-    c.add_argument("--per-hour", type=float, default=1.0, metavar="N",
+    c.add_argument("--per-hour", type=_number, default=1.0, metavar="N",
                    help="false-alarm episodes per hour the calibrated rule allows (default 1)")
     c.add_argument("--on-delay", metavar="K/N",
                    help="alarm when K of the last N seconds exceed the threshold (default: the rule's; paper 1/1)")
@@ -492,10 +560,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--rules", help="comma list of calibrated,paper: the threshold rules every run is decided under "
                                    "(default both, the calibrated one the headline)")
-    e.add_argument("--per-hour", type=float, default=1.0, metavar="N",
+    e.add_argument("--per-hour", type=_number, default=1.0, metavar="N",
                    help="false-alarm episodes per hour the calibrated rule allows (default 1)")
     e.add_argument("--currents", help="rq3 twin variants, comma list of observed,unobserved (default both)")
-    e.add_argument("--noise-rate", type=float, metavar="HZ",
+    e.add_argument("--noise-rate", type=_number, metavar="HZ",
                    help="rq1 sensor noise as fixes at HZ, held in between (default: every integration step, the paper's)")
     e.add_argument("--fidelity", default="robust", choices=["robust", "mss"],
                    help="closed-loop setting of the test missions; the twins must have been trained on it "

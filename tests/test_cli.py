@@ -90,7 +90,7 @@ BAD = {
         ["--vessel", "'oter'", *[f"'{v}'" for v in sorted(VESSELS)]]),
     "negative duration": (
         ["--vessel", "otter", "--maneuver", "waypoint", "--duration", "-5"],
-        ["--duration", "positive", "-5"]),
+        ["--duration must be in (0, 86400] s", "-5"]),
     "onset after the end": (
         ["--vessel", "otter", "--maneuver", "waypoint", "--duration", "100", "--disturbance", "sensor",
          "--onset", "500"],

@@ -38,6 +38,9 @@ def _keep_valid(key: str, options: list, default=None) -> None:
 
 
 # ---------------------------------------------------------------- scenario (sidebar, bound to the URL)
+# seed and onset are whole numbers held by float widgets: Streamlit's int widgets raise on a link with
+# seed=1e400 (OverflowError in its URL binding); a float widget clamps such a value into its range
+SEED_MAX, ONSET_RANGE = 1_000_000.0, (120.0, 3000.0)
 with st.sidebar:
     st.subheader("Scenario")
     vessels = sorted(VESSELS)
@@ -68,12 +71,13 @@ with st.sidebar:
                              disabled=kind == "none")
     onset = None
     if not random_onset and kind != "none":
-        onset = float(st.number_input("Onset [s]", 120, 3000, 600, 10, key="onset", bind="query-params"))
+        onset = float(round(st.number_input("Onset [s]", *ONSET_RANGE, 600.0, 10.0, format="%.0f", key="onset",
+                                            bind="query-params")))
     zz = None
     if maneuver == "zigzag":
         zz = st.select_slider("Zigzag rudder angle [deg]", [round(math.degrees(a)) for a in ZIGZAG_ANGLES], 20,
                               key="zigzag", bind="query-params")
-    seed = int(st.number_input("Seed", 0, 1_000_000, 0, 1, key="seed", bind="query-params"))
+    seed = int(round(st.number_input("Seed", 0.0, SEED_MAX, 0.0, 1.0, format="%.0f", key="seed", bind="query-params")))
     fidelity = st.radio("Closed loop", list(FIDELITIES), key="fidelity", bind="query-params", horizontal=True,
                         help="robust (ours, the default): heading anti-windup, 10 m switching radius for the AUVs, "
                              "propellers at speed from the start. mss: every closed-loop choice as the MSS SIM "

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError
+from .. import validate as V
 from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
@@ -42,6 +43,7 @@ __all__ = ["ExperimentSpec", "Task", "Calibration", "plan_tasks", "run_experimen
 log = logging.getLogger(__name__)
 EXPERIMENT_PLANS = (*PLANS, "rq4", "sweep")
 SWEEP_PARAMETERS = ("magnitude", "onset", "Vc")
+DASK_TIMEOUT_S = 15          # how long to try reaching a --cluster scheduler before a clear error [s]
 Progress = Callable[[int, int], None] | None
 
 
@@ -94,6 +96,12 @@ class ExperimentSpec:
                 raise ConfigError(f"unknown future-controls mode {m!r}; expected one of {', '.join(FUTURE_CONTROLS)}")
         for v in self.vessels:
             get_vessel(v)
+        V.seed(self.seed)
+        V.count("n_test (test paths per vessel)", self.n_test, 1)
+        V.count("zigzag_tests (fault runs per rudder angle and extreme angle)", self.zigzag_tests, 1, 100)
+        if not self.modes or not self.detectors:
+            raise ConfigError(f"an experiment needs at least one detector of {', '.join(DETECTORS)} and one mode of "
+                              f"{', '.join(FUTURE_CONTROLS)}")
         for r in self.rules:
             if r not in RULES:
                 raise ConfigError(f"unknown threshold rule {r!r}; expected one of {', '.join(RULES)}")
@@ -116,6 +124,11 @@ class ExperimentSpec:
                                   f"got {sw.get('parameter')!r}")
             if not sw.get("values"):
                 raise ConfigError("a sweep needs a non-empty list of values")
+            if len(sw["values"]) > V.MAX_PATHS:
+                raise ConfigError(f"a sweep takes at most {V.MAX_PATHS} values; got {len(sw['values'])}")
+            for x in sw["values"]:
+                V.finite(f"sweep value of {sw['parameter']}", x)
+            V.count("sweep n_paths (paths per value)", sw.get("n_paths", 3), 1, 100)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -363,6 +376,10 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
     scheduler (dask.distributed), used instead of the local pool.  ``cancel`` stops submitting and
     returns once running missions are stored; finished missions are never lost.
     """
+    if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= 256):
+        raise ConfigError(f"workers is a number of local processes from 1 to 256 (None = one per CPU); got {workers!r}")
+    if cluster is not None and not (isinstance(cluster, str) and cluster.strip()):
+        raise ConfigError(f"cluster is the address of a Dask scheduler, e.g. tcp://127.0.0.1:8786; got {cluster!r}")
     store = store or Store()
     if resume is not None:
         exp = store.experiment(resume)
@@ -387,6 +404,19 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
     if not todo:
         store.finish_experiment(experiment_id)
         return experiment_id
+    try:
+        return _run_tasks(spec, store, experiment_id, tasks, done, todo, workers, cluster, progress, cancel)
+    except KeyboardInterrupt:
+        store.finish_experiment(experiment_id, "cancelled")
+        raise
+    except BaseException:
+        store.finish_experiment(experiment_id, "failed")          # never left 'running' by an error
+        raise
+
+
+def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: list[Task], done: set[int],
+               todo: list[Task], workers: int | None, cluster: str | None, progress: Progress,
+               cancel: threading.Event | None) -> int:
     cal = _calibrations(spec, todo)
     n_done = len(done)
 
@@ -401,7 +431,13 @@ def run_experiment(spec: ExperimentSpec | None = None, store: Store | None = Non
     if cluster:
         from dask.distributed import Client, as_completed
 
-        with Client(cluster) as client:
+        try:
+            client = Client(cluster, timeout=f"{DASK_TIMEOUT_S}s")
+        except (OSError, TimeoutError, ValueError) as e:
+            raise ConfigError(f"cannot reach the Dask scheduler at {cluster!r} ({type(e).__name__}: "
+                              f"{str(e).splitlines()[0][:160] if str(e) else 'no answer'}); start one with "
+                              "`dask scheduler` or drop --cluster to run on local processes") from None
+        with client:
             futures = [client.submit(run_task, *a, pure=False) for a in args]
             for fut in as_completed(futures):
                 store_result(fut.result())

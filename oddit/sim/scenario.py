@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validate as V
 from ..errors import ConfigError
 from ..vessels import get_vessel
 
@@ -100,15 +101,19 @@ class Disturbance:
             raise ConfigError(f"unknown disturbance {self.kind!r}; expected one of {', '.join(DISTURBANCES)}")
         if self.kind == "none":
             return
-        checks = (("magnitude", self.magnitude), ("duration", self.duration),
-                  *((("rate_hz", self.rate_hz),) if self.rate_hz is not None else ()))
-        for name, value in checks:
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"disturbance {name} must be a positive number; got {value!r}")
-        if self.onset is not None and not (math.isfinite(self.onset) and self.onset >= 0):
-            raise ConfigError(f"disturbance onset must be >= 0 s; got {self.onset!r}")
-        if self.kind == "actuator" and not (0 < self.magnitude < math.pi / 2):
-            raise ConfigError(f"actuator magnitude is a rudder angle in rad in (0, pi/2); got {self.magnitude!r}")
+        if self.kind == "actuator":
+            m = self.magnitude
+            if isinstance(m, bool) or not isinstance(m, (int, float)) or not (0 < m < math.pi / 2):
+                shown = f"{math.degrees(m):g} deg ({m:g} rad)" if isinstance(m, (int, float)) else repr(m)
+                raise ConfigError(f"an actuator fault's magnitude is a rudder angle in (0, 90) deg; got {shown}")
+        else:
+            hi, unit = {"sensor": (1000.0, "m"), "current": (5.0, "m/s")}[self.kind]
+            V.finite(f"the {self.kind} disturbance's magnitude", self.magnitude, 0.0, hi, unit, lo_open=True)
+        V.finite("disturbance duration", self.duration, 0.0, V.MAX_DURATION_S, "s", lo_open=True)
+        if self.rate_hz is not None:
+            V.finite("sensor noise rate_hz", self.rate_hz, 0.0, 1000.0, "Hz", lo_open=True)
+        if self.onset is not None:
+            V.finite("disturbance onset", self.onset, 0.0, V.MAX_DURATION_S, "s")
 
 
 def valid_disturbances(vessel: str, maneuver: str) -> tuple[str, ...]:
@@ -183,8 +188,23 @@ class Scenario:
 
         v = get_vessel(self.vessel)
         get_pilot(self.vessel, self.maneuver)
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
-            raise ConfigError(f"duration must be a positive number of seconds; got {self.duration!r}")
+        V.duration(self.duration)
+        V.seed(self.seed)
+        V.finite("zigzag_delta (rudder angle, rad)", self.zigzag_delta, 0.0, math.pi / 2, lo_open=True, hi_open=True)
+        if self.zigzag_psi_sw is not None:
+            V.finite("zigzag_psi_sw (switching heading, rad)", self.zigzag_psi_sw, 0.0, math.pi, lo_open=True)
+        V.finite("zigzag_t_exec", self.zigzag_t_exec, 0.0, V.MAX_DURATION_S, "s")
+        if self.Vc is not None:
+            V.finite("current speed Vc", self.Vc, 0.0, 5.0, "m/s")
+        V.finite("current direction beta_c (rad)", self.beta_c, -4 * math.pi, 4 * math.pi)
+        if self.delta_max is not None:
+            V.finite("rudder limit delta_max (rad)", self.delta_max, 0.0, math.pi / 2, lo_open=True, hi_open=True)
+        if self.R_switch is not None:
+            V.finite("R_switch", self.R_switch, 0.0, None, "m", lo_open=True)
+        if not isinstance(self.initial, dict) or not isinstance(self.guidance, dict):
+            raise ConfigError("initial and guidance are mappings of name -> number")
+        for k, x in {**self.initial, **self.guidance}.items():
+            V.finite(f"{k!r} (initial value or guidance setting)", x)
         if self.fidelity not in FIDELITIES:
             raise ConfigError(f"unknown fidelity {self.fidelity!r}; expected one of {', '.join(FIDELITIES)}")
         if self.w_c is not None:
@@ -455,6 +475,16 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     v = get_vessel(vessel)
     if name not in PLANS:
         raise ConfigError(f"unknown plan {name!r}; expected one of {', '.join(PLANS)}")
+    V.seed(seed)
+    V.count("n_train (normal training paths)", n_train, 1)
+    V.count("n_test (test paths)", n_test)
+    V.count("n_val (disturbed validation missions)", n_val)
+    V.count("n_val_normal (normal validation paths)", n_val_normal)
+    V.count("zigzag_runs (normal runs per rudder angle)", zigzag_runs, 1, 100)
+    V.count("zigzag_tests (fault runs per rudder angle and extreme angle)", zigzag_tests, 0, 100)
+    V.count("zigzag_val (validation runs per rudder angle)", zigzag_val, 0, 100)
+    if duration is not None:
+        V.duration(duration)
     need = {"rq1": "waypoint", "rq2": "zigzag", "rq3": "waypoint"}[name]
     if need not in v.maneuvers:
         ok = [n for n in ("container", "mariner", "npsauv", "otter", "remus100")

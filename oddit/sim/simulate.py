@@ -327,6 +327,9 @@ def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str
         data = controls[["t", *present]].astype(float)
     except (TypeError, ValueError):
         raise DataError(f"controls columns t, {', '.join(present)} must be numeric") from None
+    if data.empty:
+        raise DataError(f"the controls file has a header but no rows; give at least one row of t and "
+                        f"{', '.join(present)}")
     if not np.isfinite(data.to_numpy()).all():
         raise DataError("controls contain NaN or infinite values")
     if not data["t"].is_monotonic_increasing:
@@ -338,9 +341,10 @@ def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str
     CMD = np.zeros((len(data), len(v.controls)))
     for j, c in enumerate(v.controls):
         CMD[:, j] = data[c].to_numpy() if c in present else init.get(c, 0.0)
-    duration = float(data["t"].iloc[-1]) if duration is None else float(duration)
-    if not duration > 0:
-        raise ConfigError(f"duration must be positive; got {duration!r}")
+    from .. import validate as V
+
+    duration = V.duration(float(data["t"].iloc[-1]) if duration is None else duration,
+                          "duration (the controls' last t unless given)")
     rec_every = int(round(record_every / h))
     n_steps = int(round(duration / h))
     rec = np.zeros((n_steps // rec_every + 1, 1 + len(v.outputs)))

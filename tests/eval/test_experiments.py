@@ -98,6 +98,10 @@ def test_cli_errors(tmp_path):
     assert r.returncode == 2 and "--plan" in r.stderr and "Traceback" not in r.stderr
     r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "7", "--db",
                         str(tmp_path / "e.duckdb")], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2 and "no results database at" in r.stderr and not (tmp_path / "e.duckdb").exists()
+    Store(tmp_path / "e.duckdb").create_experiment("one")
+    r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "7", "--db",
+                        str(tmp_path / "e.duckdb")], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "no experiment with experiment_id 7" in r.stderr
 
 
@@ -111,3 +115,58 @@ def test_a_twin_of_the_other_fidelity_is_refused_before_anything_is_stored(tmp_p
     assert store.experiments().empty
     with pytest.raises(ConfigError, match="expected one of robust, mss"):
         plan_tasks(_spec(fidelity="octave"))
+
+
+def test_readers_take_turns_with_a_sweep_writing_in_another_process(tmp_path):
+    """While `oddit experiment` writes, a read-only Store (what `oddit report` opens) still opens and
+    reads the experiment's progress: the writer holds the file only per operation, readers wait."""
+    from oddit.errors import DataError
+
+    db = tmp_path / "w.duckdb"
+    cmd = [sys.executable, "-m", "oddit", "experiment", "--plan", "sweep", "--vessel", "otter", "--disturbance",
+           "current", "--sweep-parameter", "magnitude", "--values", "0.6,0.8,1.0", "--n-test", "1",
+           "--detectors", "oddit,reactive", "--workers", "1", "--db", str(db)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    seen, deadline = [], time.time() + 600
+    try:
+        while proc.poll() is None and time.time() < deadline:
+            if db.exists():
+                try:
+                    exps = Store(db, read_only=True).experiments()
+                except DataError as e:                  # only before the writer's first commit
+                    assert "empty DuckDB file" in str(e) or "schema version 0" in str(e), e
+                    continue
+                if len(exps):
+                    seen.append((int(exps["n_missions"].iloc[0]), exps["status"].iloc[0]))
+            time.sleep(0.2)
+        assert proc.wait(timeout=600) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert seen, "no read succeeded while the sweep was writing"
+    assert [n for n, _ in seen] == sorted(n for n, _ in seen) and {s for _, s in seen} <= {"running", "done"}
+    r = subprocess.run([sys.executable, "-m", "oddit", "report", "--experiment", "1", "--db", str(db)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "| auroc" in r.stdout, r.stderr
+
+
+def test_an_experiment_that_fails_is_marked_failed(tmp_path):
+    broken = tmp_path / "twin"
+    broken.mkdir()
+    (broken / "manifest.json").write_text("{ not json")
+    store = Store(tmp_path / "f.duckdb")
+    with pytest.raises(Exception, match="corrupted manifest.json"):
+        run_experiment(_spec(twins={"otter-waypoint": str(broken)}), store, workers=1)
+    assert store.experiments()["status"].tolist() == ["failed"]
+
+
+def test_a_dead_cluster_address_is_a_clear_error_and_a_failed_experiment(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import oddit.eval.experiments as E
+
+    monkeypatch.setattr(E, "DASK_TIMEOUT_S", 2)
+    store = Store(tmp_path / "c.duckdb")
+    with pytest.raises(ConfigError, match="cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'.*drop --cluster"):
+        run_experiment(_spec(), store, cluster="tcp://127.0.0.1:9")
+    assert store.experiments()["status"].tolist() == ["failed"]

@@ -201,7 +201,7 @@ def test_invalid_plan_vessel_combination(plan, vessel, valid, invalid):
     (lambda: Scenario("otter", "zigzag"), r"'otter' does not support maneuver 'zigzag'; expected one of waypoint"),
     (lambda: Scenario("mariner", "zigzag", disturbance=Disturbance("current", 0.65)),
      r"'mariner' has no ocean current.*npsauv, otter, remus100"),
-    (lambda: Scenario("otter", "waypoint", duration=-10.0), r"duration must be a positive.*-10"),
+    (lambda: Scenario("otter", "waypoint", duration=-10.0), r"duration must be in \(0, 86400\] s; got -10 s"),
     (lambda: Scenario("otter", "waypoint", duration=300.0, disturbance=Disturbance("sensor", 5.0, onset=400.0)),
      r"window \(400 s \+ 120 s\) must end within the mission.s time limit of 300 s: valid onsets are 0 to 180 s"),
     (lambda: Scenario("remus100", "zigzag", initial={"speed": 1.0}), r"unknown initial value.*'speed'.*u, v, w"),
@@ -340,7 +340,7 @@ def test_sensor_noise_every_step_by_default_or_held_fixes():
         dev[rate] = np.hypot(df["x"][:n] - clean["x"][:n], df["y"][:n] - clean["y"][:n]).max()
     assert Disturbance("sensor", 8.0).rate_hz is None
     assert 0.05 < dev[None] < dev[1.0]
-    with pytest.raises(ConfigError, match="rate_hz must be a positive number"):
+    with pytest.raises(ConfigError, match=r"rate_hz must be in \(0, 1000\] Hz; got 0 Hz"):
         Scenario(**base, disturbance=Disturbance("sensor", 8.0, rate_hz=0.0))
     with pytest.raises(ConfigError, match="share rate_hz; got 1 Hz, every step"):
         simulate([Scenario(**base, disturbance=Disturbance("sensor", 8.0)),
