@@ -110,6 +110,33 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
         assert set(runs["rule"]) == {"calibrated", "paper"}
         oddit = int(runs.loc[runs.detector == "oddit", "run_id"].iloc[0])
         assert len(st.trace(oddit)) > 0
+        m = st.metrics(run_ids=[oddit]).set_index("name")["value"]
+        assert m["partial"] == 1.0 and m["run_end_t"] == live.t            # saved while paused, with its end
+    # Save is idempotent: the button is off for this instant (the page also refuses a second save of it)
+    [save] = [b for b in at.button if b.label == "Save run"]
+    assert save.disabled and any("Saved as run" in s.value and "paused" in s.value for s in at.success)
+    at.run()
+    assert len(Store(db).runs()) == 8
+    # Compare, opened by the page's link ?run=N: that run first, named, with seed and onset; no server paths
+    cmp = _page("views/compare.py", {"run": str(oddit)})
+    _ok(cmp)
+    assert any(f"Run {oddit} (from the link" in i.value and "seed 3" in i.value for i in cmp.info), \
+        [i.value for i in cmp.info]
+    table = cmp.dataframe[0].value
+    assert int(table["run_id"].iloc[0]) == oddit and bool(table["linked"].iloc[0])
+    assert {"seed", "onset", "saved"} <= set(table.columns) and table["onset"].iloc[0] == 600.0
+    assert not table["twin"].astype(str).str.contains("/").any()
+
+
+def test_live_bad_link_values_are_named(db):
+    at = _page("views/live.py", {"vessel": "mariner", "maneuver": "waypoint", "disturbance": "current",
+                                 "sigma": "99", "seed": "-5"})
+    _ok(at)
+    [note] = [c.value for c in at.caption if c.value.startswith("From the link")]
+    assert "disturbance=current is not possible here; showing disturbance=sensor" in note
+    assert "sigma=99" in note and "seed=-5 is not possible here; showing seed=0" in note
+    good = _page("views/live.py", {"vessel": "otter", "disturbance": "current", "vc": "1.0", "seed": "3"})
+    assert not [c for c in good.caption if c.value.startswith("From the link")]
 
 
 def test_live_bad_link_parameters_fall_back(db):

@@ -2,6 +2,7 @@
 score traces aligned on the disturbance onset; lead-time and false-alarm charts; CSV downloads."""
 from __future__ import annotations
 
+import pandas as pd
 import streamlit as st
 
 import appkit
@@ -11,9 +12,10 @@ from oddit.eval.report import render, report_tables, run_table
 
 LIVE = 0        # the pseudo-experiment of runs saved from the live page
 FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "rule", "current", "twin")
-SHOW = ["run_id", "mission", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "rule", "auroc",
-        "tnr_at_tpr95", "detected", "delay", "lead", "left_envelope", "lead_before_arrival", "false_alarms_per_hour",
-        "false_alarms_before_onset", "threshold", "current", "twin"]
+SHOW = ["linked", "run_id", "mission", "vessel", "maneuver", "disturbance", "magnitude", "seed", "onset", "n_rows",
+        "run_end_t", "partial", "saved", "detector", "mode", "rule", "auroc", "tnr_at_tpr95", "detected", "delay", "lead",
+        "left_envelope", "lead_before_arrival", "false_alarms_per_hour", "false_alarms_before_onset", "threshold",
+        "current", "twin"]
 EXPLAIN = ("**rule**: calibrated = threshold and alarm logic fitted on validation missions for a budget of false "
            "alarms per hour (1 unless the experiment set another); paper = mean + 3 std of the training errors. **lead**: over the reactive detector [s]. "
            "**left_envelope**: did the vessel's true state leave its normal envelope? **lead_before_arrival**: "
@@ -61,9 +63,25 @@ st.caption(f"{len(view)} of {len(runs)} runs · every result names its future-co
 tabs = st.tabs(["Runs", "Paper tables", "Boxplots", "Traces on the onset", "Lead time & false alarms"])
 with tabs[0]:
     st.caption(EXPLAIN)
-    st.dataframe(view[[c for c in SHOW if c in view]], hide_index=True, width="stretch",
+    linked = int(st.query_params["run"]) if st.query_params.get("run", "").isdigit() else None
+    shown = view.assign(linked=view["run_id"] == linked).sort_values(["linked", "run_id"], ascending=[False, True])
+    if "partial" in shown:
+        shown["partial"] = shown["partial"].eq(1.0)
+    if linked is not None and shown["linked"].any():
+        r = shown.iloc[0]
+        st.info(f"Run {linked} (from the link, first below): {r.vessel} {r.maneuver}, {r.disturbance} {r.magnitude:g}, "
+                f"seed {r.seed}, {r.detector} · {r['mode']} · {r.rule}, saved {pd.Timestamp(r.saved):%Y-%m-%d %H:%M}.",
+                icon=":material/link:")
+    elif linked is not None:
+        st.warning(f"Run {linked} from the link is not among these runs (another experiment, or filtered out).")
+    st.dataframe(shown[[c for c in SHOW if c in shown]], hide_index=True, width="stretch",
                  column_config={"auroc": st.column_config.NumberColumn(format="%.3f"),
-                                "tnr_at_tpr95": st.column_config.NumberColumn(format="%.3f")})
+                                "tnr_at_tpr95": st.column_config.NumberColumn(format="%.3f"),
+                                "linked": st.column_config.CheckboxColumn("linked", help="the run ?run= names"),
+                                "n_rows": st.column_config.NumberColumn("scored s", help="seconds scored"),
+                                "run_end_t": st.column_config.NumberColumn("end t [s]", format="%.0f"),
+                                "partial": st.column_config.CheckboxColumn("partial", help="saved while paused"),
+                                "saved": st.column_config.DatetimeColumn("saved", format="YYYY-MM-DD HH:mm")})
     st.download_button("Download runs as CSV", view.drop(columns=["scenario"]).to_csv(index=False),
                        file_name=f"oddit-runs-{eid}.csv", mime="text/csv")
 
@@ -74,7 +92,9 @@ with tabs[1]:
         tables = report_tables(store, int(eid))
         for title, t in tables.items():
             st.markdown(f"**{title}**")
-            st.dataframe(t, hide_index=True, width="stretch")
+            st.dataframe(t, hide_index=True, width="stretch",      # p-values as 9.1e-233, not 0.0000…
+                         column_config={c: st.column_config.NumberColumn(format="%.2e") for c in t.columns
+                                        if c == "p" or c.endswith("_p")})
         if tables:
             st.download_button("Download the tables as CSV", render(tables, "csv"), file_name=f"oddit-report-{eid}.csv",
                                mime="text/csv")

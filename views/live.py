@@ -37,7 +37,28 @@ def _keep_valid(key: str, options: list, default=None) -> None:
         ss[key] = default if default is not None else options[0]
 
 
+def _link_notices(asked: dict[str, str]) -> list[str]:
+    """What a shared link asked for that the page could not show (an option this vessel lacks, a number
+    out of range), compared with what the widgets hold now: one line per replaced value."""
+    out = []
+    for key, want in asked.items():
+        if key not in ss:
+            continue
+        have = ss[key]
+        try:
+            same = (float(want) == float(have)) if isinstance(have, (int, float)) and not isinstance(have, bool) \
+                else (str(want).lower() == str(have).lower())
+        except ValueError:
+            same = False
+        if not same:
+            shown = int(have) if isinstance(have, float) and have.is_integer() else have
+            out.append(f"{key}={want} is not possible here; showing {key}={shown}")
+    return out
+
+
 # ---------------------------------------------------------------- scenario (sidebar, bound to the URL)
+if "link_asked" not in ss:          # the link this session was opened with, checked once below
+    ss.link_asked = {k: st.query_params.get(k) for k in st.query_params}
 # seed and onset are whole numbers held by float widgets: Streamlit's int widgets raise on a link with
 # seed=1e400 (OverflowError in its URL binding); a float widget clamps such a value into its range
 SEED_MAX, ONSET_RANGE = 1_000_000.0, (120.0, 3000.0)
@@ -105,6 +126,14 @@ with st.sidebar:
 
 # ---------------------------------------------------------------- the session
 st.title("Live twin")
+if ss.link_asked:                   # once per session: what the link asked for that was replaced, and why
+    ss.link_notes = _link_notices(ss.link_asked)
+    for note in ss.link_notes:
+        st.toast(f"Link: {note}", icon=":material/link_off:")
+    ss.link_asked = {}
+if ss.get("link_notes"):
+    st.caption("From the link: " + "; ".join(ss.link_notes) + " (the sidebar lists what this vessel and "
+               "manoeuvre offer).")
 st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
            + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
            + f" · seed {seed} · twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule"
@@ -120,6 +149,9 @@ except OdditError as e:         # e.g. an onset whose window does not fit the ti
 
 key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode, rule)
 if ss.get("live_key") != key:
+    if "live" in ss and ss.live.k > 0:
+        st.toast(f"The scenario changed, so the run starts again at t = 0 (the last one stopped at t = "
+                 f"{ss.live.t:.0f} s{'; it was saved' if ss.get('saved') else ', unsaved'})", icon=":material/restart_alt:")
     try:
         with st.spinner("Simulating the mission…"):
             mission = simulate([scenario])
@@ -171,8 +203,10 @@ b[1].button("Pause", on_click=pause, disabled=not ss.get("running", False), widt
 b[2].button("Step", on_click=lambda: advance(STEP), disabled=ss.get("running", False) or L.done,
             help=f"advance {STEP} s", width="stretch")
 b[3].button("Reset", on_click=reset, width="stretch")
-save_clicked = b[4].button("Save run", disabled=ss.get("running", False) or not len(L.scores), width="stretch",
-                           help="store this run (all four detectors) in the results database")
+saved_here = bool(ss.get("saved")) and ss.get("saved_at") == L.k          # this instant is stored already
+save_clicked = b[4].button("Save run", disabled=ss.get("running", False) or not len(L.scores) or saved_here,
+                           width="stretch", help="store this run (all four detectors) in the results database; "
+                                                 "once per instant (a paused run is stored with its end time)")
 
 
 def _steps_this_tick() -> int:
@@ -274,10 +308,12 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
                         "false_alarms_per_hour", "false_alarms_before_onset", "threshold") if c in every]
     chosen_first = every.assign(other=every["rule"] != rule).sort_values(["other", "detector"], kind="stable")
     st.dataframe(chosen_first.set_index("detector")[cols].rename_axis(f"detector ({mode})"), width="stretch")
-    if save_clicked:
-        ss.saved = appkit.get_store().save_runs(recs)
+    if save_clicked and not (ss.get("saved") and ss.get("saved_at") == L.k):    # idempotent: one save per instant
+        ss.saved, ss.saved_at = appkit.get_store().save_runs(recs), L.k
+        st.rerun()                  # redraw with the button off for this instant and the message below
     if ss.get("saved"):
-        st.success(f"Saved as run {ss.saved[0]} (ODDIT, {recs[0].rule} rule); with the baselines and the other "
-                   f"rule, runs {ss.saved[0]} to {ss.saved[-1]}.")
+        upto = "the whole mission" if L.done else f"the mission up to t = {L.t:.0f} s (paused)"
+        st.success(f"Saved as run {ss.saved[0]} (ODDIT, {recs[0].rule} rule) with {upto}; with the baselines and "
+                   f"the other rule, runs {ss.saved[0]} to {ss.saved[-1]}.")
         st.page_link("views/compare.py", label="Open it in Compare runs", icon=":material/compare:",
                      query_params={"run": str(ss.saved[0])})

@@ -196,5 +196,9 @@ class LiveSession:
         clean.attrs["vessel"] = self.scenario.vessel
         mission = self.revealed.reset_index(drop=True)
         mission.attrs["vessel"] = self.scenario.vessel
-        return score_mission(self.twin, self.scenario, mission, clean, detectors, (self.mode,), calibration,
-                             twin_path=self.twin_path)
+        records = score_mission(self.twin, self.scenario, mission, clean, detectors, (self.mode,), calibration,
+                                twin_path=self.twin_path)
+        for r in records:           # a run saved while paused says how far it went
+            r.metrics["run_end_t"] = float(upto)
+            r.metrics["partial"] = 0.0 if self.done else 1.0
+        return records

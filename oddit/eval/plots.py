@@ -11,15 +11,34 @@ __all__ = ["metric_boxplot", "trajectory_figure", "states_figure", "score_figure
            "trace_overlay", "metric_bars"]
 
 
+# one colour per detector in every chart (a "detector · rule" method takes its detector's)
+DETECTOR_COLORS = {"oddit": "#1f77b4", "dtm-r": "#2ca02c", "dtm-e": "#9467bd", "reactive": "#7f7f7f"}
+
+
+def _color_map(df: pd.DataFrame, color: str) -> dict | None:
+    """The fixed detector colours when the colour key names detectors (or detector · rule methods)."""
+    if color not in df or df.empty:
+        return None
+    values = df[color].astype(str).unique()
+    base = {v: v.split(" · ")[0] for v in values}
+    if not all(b in DETECTOR_COLORS for b in base.values()):
+        return None
+    return {v: DETECTOR_COLORS[b] for v, b in base.items()}
+
+
 def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitude",
                    color: str = "vessel", title: str | None = None) -> go.Figure:
-    """Boxplots of a per-mission metric (one observation = one test mission), like the paper's figures."""
+    """Boxplots of a per-mission metric (one observation = one test mission), like the paper's figures.
+    Detectors are never pooled into one box: with several, and colour not the detector, one panel each."""
     df = runs.dropna(subset=[metric]).copy()
     if metric in ("auroc", "tnr_at_tpr95"):
         df[metric] = 100 * df[metric]
     import plotly.express as px   # here, not at import: it costs 0.4 s that the Live twin does not need
 
-    fig = px.box(df, x=x, y=metric, color=color, points="all",
+    facet = "detector" if "detector" in df and df["detector"].nunique() > 1 and "detector" not in (x, color) else None
+    fig = px.box(df, x=x, y=metric, color=color, points="all", facet_col=facet,
+                 color_discrete_map=_color_map(df, color),
+                 category_orders={"detector": [d for d in DETECTOR_COLORS if d in set(df.get("detector", []))]},
                  title=title or f"{metric} per test mission", labels={metric: metric + (" [%]" if metric in
                                                                                        ("auroc", "tnr_at_tpr95") else "")})
     fig.update_layout(boxmode="group", height=450)
@@ -163,6 +182,7 @@ def metric_bars(df: pd.DataFrame, metric: str, x: str = "vessel", color: str = "
     g = df.dropna(subset=[metric]).groupby([x, color], as_index=False)[metric].mean()
     import plotly.express as px
 
-    fig = px.bar(g, x=x, y=metric, color=color, barmode="group", title=title or f"mean {metric}")
+    fig = px.bar(g, x=x, y=metric, color=color, barmode="group", title=title or f"mean {metric}",
+                 color_discrete_map=_color_map(g, color))
     fig.update_layout(height=350)
     return fig

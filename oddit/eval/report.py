@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -41,6 +42,11 @@ def run_table(store: Store, experiment_id: int | None) -> pd.DataFrame:
     m = metrics.pivot_table(index="run_id", columns="name", values="value", aggfunc="first", dropna=False)
     runs = runs.join(m, on="run_id")
     runs["delta_deg"] = [round(math.degrees(json.loads(s).get("zigzag_delta", 0.0))) for s in runs["scenario"]]
+    ev = store.events(runs["run_id"].tolist())
+    onset = ev.groupby("run_id")["onset"].first() if not ev.empty else pd.Series(dtype=float)
+    runs["onset"] = runs["run_id"].map(onset)
+    runs["saved"] = runs["finished"]
+    runs["twin"] = [Path(str(t)).name for t in runs["twin"]]      # the twin's name, never a server path
     return runs
 
 
