@@ -247,11 +247,11 @@ def draw() -> None:
         notes.append(f"the vessel's state left its normal envelope at t = {arrival:.0f} s{lead}")
     if notes:
         c[3].markdown("; ".join(notes))
-    if s.alarm:
-        st.error(f"OOD predicted within the next {s.ood_in:.0f} s: the twin's forecast of t+{s.ood_in:.0f} s is "
-                 "outside what it saw in training", icon=":material/crisis_alert:")
-    else:
-        st.success("Twin: the forecast looks normal", icon=":material/check_circle:")
+    say = L.banner()
+    {"alarm": lambda m: st.error(m, icon=":material/crisis_alert:"),
+     "caution": lambda m: st.warning(m, icon=":material/history:"),
+     "warming": lambda m: st.info(m, icon=":material/hourglass_top:"),
+     "ok": lambda m: st.success(m, icon=":material/check_circle:")}[say.level](say.text)
     left, right = st.columns([1, 1])
     three_d = v.underwater and "z" in L.mission.columns
     left.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, three_d, fa), key="fig_track")

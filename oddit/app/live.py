@@ -24,7 +24,7 @@ from ..twin import DigitalTwin
 from ..twin.envelope import StateEnvelope, arrival_time
 from ..twin.thresholds import Decision
 
-__all__ = ["LiveSession", "LiveStatus"]
+__all__ = ["LiveSession", "LiveStatus", "Banner"]
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,14 @@ class LiveStatus:
     alarm: bool
     ood_in: float | None
     ood_now: bool
+
+
+@dataclass(frozen=True)
+class Banner:
+    """What the page says about the twin right now: level ok | warming | alarm | caution, and the words."""
+
+    level: str
+    text: str
 
 
 class LiveSession:
@@ -168,6 +176,36 @@ class LiveSession:
         if not len(s):
             return None
         return pd.Series(np.asarray(s["contrib"].iat[-1]), index=list(self.twin.features))
+
+    def banner(self) -> Banner:
+        """The twin's message at the present, in plain words: warming up while its window fills; an alarm
+        says since when and whether a disturbance has started (before it: a false alarm) and whether the
+        vessel's state has left its normal envelope yet (not yet: the warning is ahead of the vessel);
+        once an alarm has ended, what happened stays said (caution) instead of reading 'normal'."""
+        st, W, H = self.status(), self.twin.window, self.twin.horizon
+        if st.score is None:
+            left = max(W - self.k, 0)
+            return Banner("warming", f"Twin warming up: its first forecast comes in {left} s (it needs {W} s of "
+                                     "the vessel's recent motion)")
+        spans = self.alarm_episodes()
+        if st.alarm:
+            since = spans[-1][0] if spans else st.t
+            text = (f"OOD predicted within the next {H} s: the twin's forecast leaves what it saw in training "
+                    f"(from t+{st.ood_in:.0f} s; alarm since t = {since:.0f} s)" if st.ood_in is not None else
+                    f"OOD predicted within the next {H} s (alarm since t = {since:.0f} s)")
+            if not np.isfinite(self.onset) or st.t < self.onset:
+                text += ". No disturbance has started: a false alarm"
+            else:
+                arrived = self.arrival_so_far()
+                text += (". The vessel's state is still inside its normal envelope: the warning is ahead of it"
+                         if arrived is None else f". The vessel's state left its normal envelope at t = {arrived:.0f} s")
+            return Banner("alarm", text)
+        if spans:
+            a, b = spans[-1]
+            n = len(spans)
+            return Banner("caution", f"Twin: the forecast is normal again; the last alarm ran from t = {a:.0f} to "
+                                     f"{b:.0f} s ({n} alarm episode{'s' if n > 1 else ''} so far)")
+        return Banner("ok", "Twin: the forecast looks normal")
 
     def alarm_episodes(self) -> list[tuple[float, float]]:
         """(start, end) [s] of every run of consecutive alarms so far."""

@@ -140,3 +140,28 @@ def test_streamed_alarms_follow_the_decisions_logic(twin):
             on = bool(above[i]) and above[max(i - 4, since_end):i + 1].sum() >= 3
         expected[i] = on
     assert np.array_equal(s["alarm"].to_numpy(), expected) and expected.sum() < above.sum()
+
+
+def test_banner_says_what_the_twin_knows_in_plain_words(twin):
+    """Warming up while the window fills; an alarm says whether a disturbance has started (a threshold
+    of 0 makes every second an alarm, so the one before the onset is a false alarm); after an alarm
+    the message keeps what happened instead of reading 'normal'."""
+    live = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 0.0))
+    live.advance(20)
+    b = live.banner()
+    assert b.level == "warming" and f"in {twin.window - 20} s" in b.text
+    live.advance(200)                                   # t = 219 s, before the onset at 300 s
+    b = live.banner()
+    assert b.level == "alarm" and "OOD predicted within the next 60 s" in b.text and "a false alarm" in b.text
+    live.advance(150)                                   # inside the disturbance window
+    b = live.banner()
+    assert b.level == "alarm" and "false alarm" not in b.text and "envelope" in b.text
+    quiet = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 1e9))
+    quiet.advance(300)
+    assert quiet.banner().level == "ok"
+    after = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 0.0))
+    after.advance(100)
+    after.scores["alarm"] = 0                           # the alarm stopped: what happened stays said
+    after.scores.loc[after.scores.index[:5], "alarm"] = 1
+    b = after.banner()
+    assert b.level == "caution" and "the last alarm ran from t = 59 to 63 s (1 alarm episode so far)" in b.text
