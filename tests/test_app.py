@@ -128,6 +128,30 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     assert not table["twin"].astype(str).str.contains("/").any()
 
 
+def test_live_step_moves_on_without_scoring_every_detector(db):
+    """Step redraws the twin's own scores only; the run's metrics (all detectors, both rules) come on
+    request, on Pause or at the end."""
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+                                 "random_onset": "false", "onset": "300", "seed": "3"})
+    at.session_state["live"].advance(100)
+    [step] = [b for b in at.button if b.label == "Step"]
+    step.click().run()
+    _ok(at)
+    assert at.session_state["live"].k == 110 and at.session_state["result"] is None and not at.metric
+    [score] = [b for b in at.button if b.label == "Score the run so far"]
+    score.click().run()                  # 110 s: too short for the residual detectors, and the page says so
+    _ok(at)
+    assert any("cannot be scored yet" in i.value and "W + H = 120 s" in i.value for i in at.info)
+    at.session_state["live"].advance(100)
+    [step] = [b for b in at.button if b.label == "Step"]
+    step.click().run()
+    [score] = [b for b in at.button if b.label == "Score the run so far"]
+    score.click().run()
+    _ok(at)
+    assert at.session_state["result"] is not None and {m.label for m in at.metric} >= {"Detection delay",
+                                                                                        "False alarms / h"}
+
+
 def test_live_bad_link_values_are_named(db):
     at = _page("views/live.py", {"vessel": "mariner", "maneuver": "waypoint", "disturbance": "current",
                                  "sigma": "99", "seed": "-5"})

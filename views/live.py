@@ -189,7 +189,14 @@ def run():
 
 
 def pause():
-    ss.running = False
+    ss.running, ss.score_now = False, True      # paused on purpose: the run so far is scored
+
+
+def step():
+    """Step moves on without scoring every detector (seconds of work per press): only the twin's own
+    scores, which the plots show; the run's metrics come on Pause, at the end, or on request."""
+    advance(STEP)
+    ss.score_now = False
 
 
 def reset():
@@ -200,8 +207,8 @@ def reset():
 b = st.columns([1, 1, 1, 1, 1, 3])
 b[0].button("Run", on_click=run, type="primary", disabled=ss.get("running", False), width="stretch")
 b[1].button("Pause", on_click=pause, disabled=not ss.get("running", False), width="stretch")
-b[2].button("Step", on_click=lambda: advance(STEP), disabled=ss.get("running", False) or L.done,
-            help=f"advance {STEP} s", width="stretch")
+b[2].button("Step", on_click=step, disabled=ss.get("running", False) or L.done,
+            help=f"advance {STEP} s (the run's metrics: press Score the run so far, or Pause)", width="stretch")
 b[3].button("Reset", on_click=reset, width="stretch")
 saved_here = bool(ss.get("saved")) and ss.get("saved_at") == L.k          # this instant is stored already
 save_clicked = b[4].button("Save run", disabled=ss.get("running", False) or not len(L.scores) or saved_here,
@@ -283,9 +290,19 @@ st.multiselect("States to plot", list(L.twin.state_features),
 # ---------------------------------------------------------------- after a run: metrics and saving
 if not ss.get("running") and len(L.scores) and L.k > 0:
     st.subheader("This run" + (" (finished)" if L.done else f" so far (paused at t = {L.t:.0f} s)"))
+    if ss.get("result") is None and not (L.done or ss.get("score_now") or save_clicked):
+        if st.button("Score the run so far", help="every detector under both rules, as an experiment would "
+                                                  "(a few seconds)"):
+            ss.score_now = True
+            st.rerun()
+        st.stop()
     if ss.get("result") is None:
         with st.spinner("Scoring the run with every detector…"):
-            ss.result = L.result(appkit.twin_calibration(twin_path, mode), DETECTORS)
+            try:
+                ss.result = L.result(appkit.twin_calibration(twin_path, mode), DETECTORS)
+            except OdditError as e:     # e.g. paused before the residual detectors have a full horizon
+                st.info(f"The run so far cannot be scored yet: {e}.")
+                st.stop()
     recs = ss.result
     every = pd.DataFrame([{"detector": r.detector, "rule": r.rule, **r.metrics} for r in recs])
     table = every[every["rule"] == rule].set_index("detector")

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError, NotFittedError
+from ..errors import ConfigError, DataError, NotFittedError
 from .alarms import AlarmLogic
 from .thresholds import mean_plus_3std
 
@@ -147,6 +147,10 @@ class ResidualDetector(BaseDetector):
             s = np.sqrt(e2.reshape(len(rows), -1).mean(axis=1)) if self.kind == "rmse" else \
                 np.sqrt(e2.sum(axis=2)).max(axis=1)               # DTM-E: the farthest predicted state
             out.append(_frame(m, g, rows, s))
+        if not out:
+            W, H = self.twin.window, self.twin.horizon
+            raise DataError(f"no mission is long enough for {self.name}: it compares a forecast with what then "
+                            f"happened, so it needs more than W + H = {W + H} s of data")
         return pd.concat(out, ignore_index=True)
 
     def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "ResidualDetector":
