@@ -252,6 +252,27 @@ def test_compare_follows_the_link_and_explains_unknown_ids(db):
     assert at.selectbox(key="experiment").value == 0
 
 
+def test_twins_page_lists_a_twin_the_moment_its_training_ends(db, tmp_path, monkeypatch):
+    import shutil
+
+    from appkit import get_jobs
+    from oddit.app.jobs import Job
+
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
+    (tmp_path / "twins").mkdir()
+    at = _page("views/twins.py")
+    _ok(at)
+    assert at.session_state["trained_seen"] == set()
+    shutil.copytree(ROOT / "data" / "twins" / "otter-waypoint", tmp_path / "twins" / "otter-new")
+    get_jobs()._jobs[999] = Job(999, "train", "train otter-waypoint (test)", status="done",
+                                result=str(tmp_path / "twins" / "otter-new"))
+    at.run()                             # the jobs fragment sees the finished job and redraws the whole page
+    _ok(at)
+    assert 999 in at.session_state["trained_seen"]
+    assert "otter-new" in set(at.dataframe[0].value["twin"])
+    assert any("it is listed above" in s.value for s in at.success)
+
+
 def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_path, monkeypatch):
     at = _page("views/twins.py")
     _ok(at)
@@ -302,7 +323,11 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
     _ok(at)
     assert any("must be numbers" in e.value for e in at.error)
     _by_label(at.text_input, "Values (comma separated)").set_value("0.8").run()
-    _by_label(at.number_input, "Paths per value").set_value(1)
+    _by_label(at.number_input, "Paths per value").set_value(1).run()
+    # the cost before Start: the mission count, and minutes from the measured seconds per mission
+    spm = json.loads((ROOT / "bench" / "results" / "reproduce.json").read_text())["seconds_per_mission"]
+    assert any(c.value.startswith("1 mission; about 1 min") and f"{spm:.2f} s per mission" in c.value
+               for c in at.caption), [c.value for c in at.caption]
     _by_label(at.multiselect, "Detectors").set_value(["oddit", "reactive"])
     _by_label(at.button, "Start").click().run()
     _ok(at)

@@ -74,6 +74,20 @@ else:
 twins = {f"{m['vessel']}-{m['maneuver']}" + ("" if m.get("current", "observed") == "observed" else f"-{m['current']}"):
          str(twins_dir() / n) for n, m in installed_twins()
          if m and m["profile"]["name"] == profile and m.get("future_controls") == "causal"}
+SECONDS_PER_MISSION = appkit.measured_seconds_per_mission()   # bench/results/reproduce.json, 2 modes, 2 rules
+try:
+    n_missions = len(plan_tasks(ExperimentSpec(name.strip() or plan, plan, vessels=vessels,
+                                               detectors=tuple(detectors) or ("oddit",), modes=tuple(modes) or ("causal",),
+                                               seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
+                                               currents=tuple(currents) or ("observed",))))
+except OdditError:
+    n_missions = None               # the Start button below says what is wrong
+if n_missions:
+    est = "" if SECONDS_PER_MISSION is None else (
+        f"; about {max(1, round(n_missions * SECONDS_PER_MISSION * max(len(modes), 1) / 2 / 60))} min on this machine "
+        f"({SECONDS_PER_MISSION:.2f} s per mission measured for the full reproduction with 2 modes, scaled to "
+        f"{max(len(modes), 1)} mode{'s' if len(modes) > 1 else ''})")
+    st.caption(f"{n_missions} mission{'s' if n_missions != 1 else ''}{est}.")
 if st.button("Start", type="primary",
              disabled=not detectors or not modes or not rules or (plan != "sweep" and not vessels)):
     try:

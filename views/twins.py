@@ -64,8 +64,10 @@ vessel = c[0].selectbox("Vessel", sorted(VESSELS), format_func=lambda n: VESSELS
 maneuver = c[1].selectbox("Manoeuvre", VESSELS[vessel].maneuvers, key="train_maneuver",
                           help="only the manoeuvres this vessel's guidance supports")
 profile = c[2].selectbox("Profile", [p for p in PROFILES if p != "paper"], key="train_profile",
-                         help="test: seconds, for trying; quick: a few minutes, the shipped twins' profile. "
-                              "paper: use `oddit train --profile paper` on a GPU machine")
+                         help="test: a tiny network for trying the workflow (its alarms mean little; the training "
+                              "missions are simulated first, so it still takes a minute or more); quick: the shipped "
+                              "twins' profile, a few minutes on 2 cores. paper: use `oddit train --profile paper` "
+                              "on a GPU machine")
 c = st.columns(5)
 mode = c[0].radio("Future controls", ["causal", "recorded"], horizontal=True, key="train_mode")
 current = c[1].radio("Measured current Vc", ["observed", "unobserved"], horizontal=True, key="train_current",
@@ -91,7 +93,12 @@ if st.button("Train", type="primary"):
 
 def _saved(job, cols) -> None:
     if job.status == "done":
-        cols[0].success(f"Saved to {job.result}; it is offered on *Live twin* now (refresh this page to list it).")
+        cols[0].success(f"Saved to {job.result}; it is listed above and offered on *Live twin* now.")
+
+
+# training jobs already finished when this session opened the page are listed already
+st.session_state.setdefault("trained_seen", {j.id for j in appkit.get_jobs().jobs() if j.kind == "train"
+                                             and j.status == "done"})
 
 
 @st.fragment(run_every=1.0)
@@ -99,6 +106,11 @@ def training_jobs() -> None:
     jobs = [j for j in appkit.get_jobs().jobs() if j.kind == "train"]
     for j in jobs:
         appkit.job_card(j, "epoch {done} / {total}", _saved)
+    seen = st.session_state["trained_seen"]
+    fresh = {j.id for j in jobs if j.status == "done"} - seen
+    if fresh:                       # a twin just finished: list it above without a page refresh
+        seen |= fresh
+        st.rerun(scope="app")
 
 
 training_jobs()
