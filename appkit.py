@@ -130,7 +130,6 @@ def job_card(job: Job, progress_text: str, finished: Callable[[Job, st.delta_gen
             finished(job, c)
 
 
-
 def measured_seconds_per_mission() -> float | None:
     """Seconds per mission of the last full reproduction on this checkout's machine (bench/results/reproduce.json),
     the basis of the Experiments page's cost estimate; None when it was never measured."""
