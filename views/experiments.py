@@ -75,14 +75,17 @@ twins = {f"{m['vessel']}-{m['maneuver']}" + ("" if m.get("current", "observed") 
          str(twins_dir() / n) for n, m in installed_twins()
          if m and m["profile"]["name"] == profile and m.get("future_controls") == "causal"}
 SECONDS_PER_MISSION = appkit.measured_seconds_per_mission()   # bench/results/reproduce.json, 2 modes, 2 rules
+spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
+                      modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
+                      rules=tuple(r for r in RULES if r in rules),
+                      currents=tuple(c for c in ("observed", "unobserved") if c in currents) or ("observed",))
+problem = OdditError("this choice makes no missions (no installed twin for any of them)")
 try:
-    n_missions = len(plan_tasks(ExperimentSpec(name.strip() or plan, plan, vessels=vessels,
-                                               detectors=tuple(detectors) or ("oddit",), modes=tuple(modes) or ("causal",),
-                                               seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
-                                               currents=tuple(currents) or ("observed",))))
-except OdditError:
-    n_missions = None               # the Start button below says what is wrong
-if n_missions:
+    tasks = plan_tasks(spec)
+except OdditError as e:
+    tasks, problem = [], e          # Start below says what is wrong
+if tasks:
+    n_missions = len(tasks)
     est = "" if SECONDS_PER_MISSION is None else (
         f"; about {max(1, round(n_missions * SECONDS_PER_MISSION * max(len(modes), 1) / 2 / 60))} min on this machine "
         f"({SECONDS_PER_MISSION:.2f} s per mission measured for the full reproduction with 2 modes, scaled to "
@@ -91,11 +94,9 @@ if n_missions:
 if st.button("Start", type="primary",
              disabled=not detectors or not modes or not rules or (plan != "sweep" and not vessels)):
     try:
-        spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
-                              modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
-                              rules=tuple(r for r in RULES if r in rules),
-                              currents=tuple(c for c in ("observed", "unobserved") if c in currents) or ("observed",))
-        missing = sorted({Path(t.twin).name for t in plan_tasks(spec) if not Path(t.twin, "manifest.json").exists()})
+        if not tasks:
+            raise problem
+        missing = sorted({Path(t.twin).name for t in tasks if not Path(t.twin, "manifest.json").exists()})
         if missing:
             raise OdditError(f"no installed {profile} twin for {', '.join(missing)}; train it on the Twins page "
                              "(the -unobserved ones with 'Measured current Vc: unobserved'), or leave out that RQ3 "

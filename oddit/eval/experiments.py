@@ -353,14 +353,14 @@ def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibrat
 def _check_twin_fidelity(spec: ExperimentSpec, tasks: list[Task]) -> None:
     """A twin trained on missions of another closed-loop fidelity than the experiment's is refused
     (read from the manifests, before anything is stored or computed)."""
-    import json
+    from ..errors import TwinFormatError
+    from ..twin.manifest import read_manifest
 
     for tw in sorted({t.twin for t in tasks}):
         try:
-            man = json.loads(Path(tw, "manifest.json").read_text())
-        except (OSError, ValueError):
+            fid = read_manifest(tw).get("fidelity", "robust")
+        except TwinFormatError:
             continue                    # a missing or broken twin fails with its own message on load
-        fid = man.get("fidelity", "robust") if isinstance(man, dict) else "robust"
         if fid != spec.fidelity:
             raise ConfigError(f"twin {tw} was trained on {fid!r}-fidelity missions but the experiment runs "
                               f"{spec.fidelity!r} ones; train one with `oddit train --fidelity {spec.fidelity}` and give "

@@ -205,10 +205,13 @@ class Store:
         return con
 
     # ------------------------------------------------------------------ schema
+    def _tables(self) -> set[str]:
+        return {r[0] for r in self.con.execute(
+            "SELECT table_name FROM information_schema.tables WHERE table_schema = 'main'").fetchall()}
+
     def _check_oddit_store(self) -> None:
         """Refuse another program's database: tables but no oddit schema_version (nothing is written)."""
-        tables = {r[0] for r in self.con.execute(
-            "SELECT table_name FROM information_schema.tables WHERE table_schema = 'main'").fetchall()}
+        tables = self._tables()
         if tables and "schema_version" not in tables:
             raise DataError(f"{self.path} is not an oddit results database: it holds tables "
                             f"{', '.join(sorted(tables)[:6])} but no oddit schema_version; give another --db FILE "
@@ -218,8 +221,7 @@ class Store:
 
     @_op
     def schema_version(self) -> int:
-        tables = {r[0] for r in self.con.execute(
-            "SELECT table_name FROM information_schema.tables WHERE table_schema = 'main'").fetchall()}
+        tables = self._tables()
         if "schema_version" not in tables:
             return 0
         try:
