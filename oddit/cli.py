@@ -229,6 +229,7 @@ def cmd_train(a: argparse.Namespace) -> int:
         fidelity = fidelity or named
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
                       data=data, current=a.current, fidelity=fidelity or "robust",
+                      checkpoint_every=a.checkpoint_every, resume=a.resume, device=a.device,
                       progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
@@ -278,6 +279,36 @@ def cmd_score(a: argparse.Namespace) -> int:
     _write_table(df, a.out)
     print(f"scored {len(df)} rows ({a.mode} mode, {a.rule} threshold {thr:.4g}, alarm: {logic.describe()}): "
           f"{int(df['alarm'].sum())} alarm seconds; wrote {a.out}")
+    return 0
+
+
+def cmd_tune(a: argparse.Namespace) -> int:
+    from .twin.tune import search, trials_table, write_standard
+
+    if a.trials < 1:
+        raise ConfigError(f"--trials must be at least 1; got {a.trials}")
+    if a.budget <= 0 or (a.timeout is not None and a.timeout <= 0):
+        raise ConfigError("--budget and --timeout are minutes > 0")
+    twin = f"{a.vessel}-{a.maneuver}" + ("" if a.current == "observed" else f"-{a.current}")
+    study_path = Path(a.study or Path("out") / "tune" / f"{twin}-{a.mode}.journal")
+    study = search(a.vessel, a.maneuver, study_path, mode=a.mode, current=a.current, trials=a.trials,
+                   timeout_s=None if a.timeout is None else a.timeout * 60, seed=a.seed, budget_s=a.budget * 60,
+                   progress=_progress_bar(f"tune {twin} ({a.mode})", "trial"))
+    rows = trials_table(study)
+    for r in rows:
+        value = "" if r["value"] is None else f"{r['value']:.4f}"
+        params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()
+                           if k not in ("number", "state", "value", "fit_seconds"))
+        print(f"trial {r['number']:3d} {r['state']:<8} AUROC {value:<7} fit {r['fit_seconds'] or 0:6.0f} s  {params}")
+    done = [r for r in rows if r["value"] is not None]
+    if not done:
+        print(f"no finished trial yet in {study_path}; run again to continue")
+        return 0
+    best = study.best_trial
+    print(f"best: trial {best.number}, validation AUROC {best.value:.4f} ({len(rows)} trials in {study_path})")
+    if a.write_profile:
+        write_standard(twin, study)
+        print(f"recorded as the standard profile of {twin}; train it with `oddit train --profile standard`")
     return 0
 
 
@@ -388,10 +419,11 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     if a.profile != "quick":
         raise ConfigError("reproduce uses the shipped quick twins; for another profile train twins with "
                           "`oddit train --profile ...` and run `oddit experiment --plan rq4`")
-    store = Store(a.db) if a.db else Store()
     small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
-    spec = ExperimentSpec("reproduce" + (" (small)" if a.small else ""), "rq4", modes=("causal", "recorded"),
+    spec = ExperimentSpec("reproduce" + (" (small)" if a.small else ""), "rq4", modes=_csv(a.modes),
                           seed=a.seed, **small)
+    spec.validate()                           # a bad --modes fails before the database is opened
+    store = Store(a.db) if a.db else Store()
     eid = run_experiment(spec, store, workers=a.workers, progress=_progress_bar("missions"))
     out = Path(a.out or f"reports/reproduce-{eid}.md")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -510,9 +542,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--plan", choices=["rq1", "rq2", "rq3"], help="simulate this plan's training missions "
                    "(default rq1 for waypoint, rq2 for zigzag)")
     t.add_argument("--data", metavar="DIR", help="train on DIR/train.parquet (from `oddit dataset`) or a file")
-    t.add_argument("--profile", default="quick", choices=["paper", "quick", "test"])
-    t.add_argument("--mode", default="causal", choices=["causal", "recorded"],
-                   help="future controls of the forecaster (default causal)")
+    t.add_argument("--profile", default="quick", choices=["paper", "standard", "quick", "test"],
+                   help="training hyper-parameters (default quick); standard = this twin's, chosen by `oddit tune`")
+    t.add_argument("--mode", default="causal", choices=["causal", "recorded", "plan"],
+                   help="future controls of the forecaster (default causal); plan = the vessel's own pilot run on "
+                        "the forecast (trained on the logged controls; Mariner, container and Otter pilots; needs --plan "
+                        "missions, not --data)"),
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
                    help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "
@@ -520,6 +555,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--fidelity", choices=["robust", "mss"],
                    help="closed-loop setting of the training missions (default robust; with --data, the one its "
                         "manifest.json names), recorded in the twin's manifest")
+    t.add_argument("--checkpoint-every", type=int, metavar="N",
+                   help="save the fit's state every N epochs to OUT.checkpoint.pt (removed once the twin is saved)")
+    t.add_argument("--resume", action="store_true",
+                   help="continue the interrupted fit in OUT.checkpoint.pt (same data and options); it ends with "
+                        "the weights an uninterrupted fit would have")
+    t.add_argument("--device", default="cpu", help="cpu (default), or cuda / cuda:N where torch sees a GPU")
     t.add_argument("--out", required=True, metavar="DIR")
     t.set_defaults(func=cmd_train)
 
@@ -550,7 +591,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
     e.add_argument("--vessel", action="append", choices=VESSEL_NAMES, help="repeatable; default all that fit")
     e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (default all)")
-    e.add_argument("--modes", help="comma list of causal,recorded (default causal)")
+    e.add_argument("--modes", help="comma list of causal,recorded,plan (default causal; plan: the Mariner, "
+                   "container and Otter pilots)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
     e.add_argument("--zigzag-tests", type=int, default=3, help="rq2 fault runs per (delta, extreme angle)")
     e.add_argument("--maneuver", default="waypoint", choices=["waypoint", "zigzag"], help="sweep manoeuvre")
@@ -585,11 +627,32 @@ def build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("reproduce", help="RQ1-RQ4 end to end with the shipped twins, stored and reported")
     q.add_argument("--profile", default="quick", choices=["quick", "test", "paper"])
     q.add_argument("--small", action="store_true", help="2 test paths per vessel and 1 fault run per angle pair")
+    q.add_argument("--modes", default="causal,recorded",
+                   help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "
+                        "and Otter twins, the others in the other modes)")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--workers", type=int)
     q.add_argument("--out", metavar="FILE", help="report file (default reports/reproduce-ID.md)")
     q.add_argument("--db", metavar="FILE")
     q.set_defaults(func=cmd_reproduce)
+
+    u = sub.add_parser("tune", help="search a twin's standard profile with Optuna (validation split only)",
+                       description="Train twins with sampled hyper-parameters and keep the one with the best ODDIT "
+                                   "AUROC on the plan's validation missions (never the test missions). The study is "
+                                   "a journal file: run the command again to resume it; every trial is recorded.")
+    u.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
+    u.add_argument("--maneuver", required=True, choices=["waypoint", "zigzag"])
+    u.add_argument("--mode", default="causal", choices=["causal", "plan"], help="future controls (default causal)")
+    u.add_argument("--current", default="observed", choices=["observed", "unobserved"])
+    u.add_argument("--trials", type=int, default=20, help="trials the study should have (finished ones count; default 20)")
+    u.add_argument("--timeout", type=_number, metavar="MIN", help="stop starting new trials after MIN minutes")
+    u.add_argument("--budget", type=_number, default=30.0, metavar="MIN",
+                   help="prune a trial whose training would take longer (default 30 min, the standard profile's limit)")
+    u.add_argument("--study", metavar="FILE", help="the Optuna journal (default out/tune/<twin>-<mode>.journal)")
+    u.add_argument("--seed", type=int, default=0)
+    u.add_argument("--write-profile", action="store_true",
+                   help="record the best trial as the twin's standard profile (oddit/twin/standard_profiles.json)")
+    u.set_defaults(func=cmd_tune)
 
     w = sub.add_parser("twins", help="list installed twins")
     w.add_argument("--dir", help="folder of twins (default data/twins or $ODDIT_TWINS)")

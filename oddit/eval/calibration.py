@@ -74,11 +74,11 @@ def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, mod
     out = {}
     for m in modes:
         if rule == "paper":
-            shared = twin.forecasts(data, m)       # one DTM pass, shared by the detectors of this mode
+            shared = twin.forecasts(data, m, plan.train)   # one DTM pass, shared by the detectors of this mode
             for d in detectors:
                 out[(d, m)] = Decision("paper", make_detector(d, twin, m).fit(data, shared).threshold_)
             continue
-        fn, fd = twin.forecasts(normal, m), twin.forecasts(disturbed, m)
+        fn, fd = twin.forecasts(normal, m, plan.validation_normal), twin.forecasts(disturbed, m, events)
         for d in detectors:
             det = make_detector(d, twin, m)
             out[(d, m)] = tune_calibrated(det.raw_scores(normal, fn), det.raw_scores(disturbed, fd), windows, per_hour)

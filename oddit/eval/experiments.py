@@ -187,8 +187,30 @@ def _twin_for(spec: ExperimentSpec, vessel: str, maneuver: str, current: str = "
 
 
 def plan_tasks(spec: ExperimentSpec) -> list[Task]:
-    """The experiment's missions in a fixed order (the same spec always gives the same tasks)."""
+    """The experiment's missions in a fixed order (the same spec always gives the same tasks); plan
+    mode is checked against every pilot the missions fly before anything runs."""
     spec.validate()
+    tasks = _tasks(spec)
+    if "plan" in spec.modes:
+        pairs = sorted({(t.scenario["vessel"], t.scenario["maneuver"]) for t in tasks})
+        left = [f"{v} {m}" for v, m in pairs if "plan" not in modes_for(spec.modes, v, m)]
+        if left and len(left) == len(pairs):
+            from ..twin.plan import check_plan_pilot
+            check_plan_pilot(*pairs[0])                 # nothing could be scored in plan mode: say why
+        if left:
+            log.warning("plan mode runs the Mariner, container and Otter pilots; the %s runs are scored in the "
+                        "other modes only", ", ".join(left))
+    return tasks
+
+
+def modes_for(modes: tuple[str, ...], vessel: str, maneuver: str) -> tuple[str, ...]:
+    """The experiment's modes that apply to a vessel's pilot (plan mode: ``oddit.twin.plan.PLAN_PILOTS``)."""
+    from ..twin.plan import PLAN_PILOTS
+
+    return tuple(m for m in modes if m != "plan" or (vessel, maneuver) in PLAN_PILOTS)
+
+
+def _tasks(spec: ExperimentSpec) -> list[Task]:
     tasks: list[Task] = []
     if spec.plan == "sweep":
         sw = spec.sweep
@@ -308,7 +330,8 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     current = getattr(twin, "current", "observed") if get_vessel(sc.vessel).supports_current else "observed"
     records = []
     for mode in modes:
-        shared = (twin.forecasts(mission, mode), twin.forecasts(clean, mode))   # one DTM pass per frame
+        plans = ([sc], [replace(sc, disturbance=Disturbance())]) if mode == "plan" else (None, None)
+        shared = (twin.forecasts(mission, mode, plans[0]), twin.forecasts(clean, mode, plans[1]))  # one DTM pass per frame
         raw = {name: (make_detector(name, twin, mode).raw_scores(mission, shared[0]),
                       make_detector(name, twin, mode).raw_scores(clean, shared[1])) for name in detectors}
         for rule in calibration.rules:
@@ -346,8 +369,12 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
 # ---------------------------------------------------------------- driver
 def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibration]:
     """Per twin of the tasks: its decisions under the spec's rules and modes, and its envelope."""
-    return {tw: twin_calibration(_load_twin(tw), tw, spec.modes, spec.rules, spec.per_hour, spec.seed)
-            for tw in sorted({t.twin for t in tasks})}
+    out = {}
+    for tw in sorted({t.twin for t in tasks}):
+        twin = _load_twin(tw)
+        out[tw] = twin_calibration(twin, tw, modes_for(spec.modes, twin.vessel, twin.maneuver), spec.rules,
+                                   spec.per_hour, spec.seed)
+    return out
 
 
 def _check_twin_fidelity(spec: ExperimentSpec, tasks: list[Task]) -> None:
@@ -427,7 +454,8 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
         if progress:
             progress(n_done, len(tasks))
 
-    args = [(t, spec.detectors, spec.modes, cal[t.twin]) for t in todo]
+    args = [(t, spec.detectors, modes_for(spec.modes, t.scenario["vessel"], t.scenario["maneuver"]), cal[t.twin])
+            for t in todo]
     if cluster:
         from dask.distributed import Client, as_completed
 

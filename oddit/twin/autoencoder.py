@@ -10,15 +10,17 @@ WIDTHS = (64, 32, 16, 8)
 
 
 class Autoencoder(nn.Module):
-    """Encoder 64-32-16-8, decoder 8-16-32-64, RReLU inside, Sigmoid output (inputs in [0, 1])."""
+    """Encoder 64-32-16-8, decoder 8-16-32-64 (the paper's; ``widths`` for another layout), RReLU
+    inside, Sigmoid output (inputs in [0, 1])."""
 
-    def __init__(self, n_features: int):
+    def __init__(self, n_features: int, widths: tuple[int, ...] = WIDTHS):
         super().__init__()
+        widths = tuple(int(w) for w in widths)
         layers: list[nn.Module] = []
-        dims = (n_features, *WIDTHS)
+        dims = (n_features, *widths)
         for a, b in zip(dims[:-1], dims[1:]):
             layers += [nn.Linear(a, b), nn.RReLU()]
-        dec = (*WIDTHS[::-1], n_features)
+        dec = (*widths[::-1], n_features)
         for a, b in zip(dec[:-2], dec[1:-1]):
             layers += [nn.Linear(a, b), nn.RReLU()]
         layers += [nn.Linear(dec[-2], dec[-1]), nn.Sigmoid()]

@@ -7,6 +7,16 @@
   per state like the DTC (threshold on the per-state distances, alarm on their largest). Same DTM.
 - ``ReactiveDetector``: the twin's autoencoder on the actual measured [state, control] at t.
 
+Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation, ``bench/scorers.py``):
+- ``StepNormalizedDetector`` ("oddit-norm"): ODDIT's step errors, each divided by that horizon
+  step's normal spread (z = (e_k - mean_k) / std_k on the training forecasts), so the far steps'
+  larger normal errors no longer set the threshold alone; alarm on the largest z over the horizon.
+- ``InnovationDetector`` ("innovation"): the one-step innovation e_t = y_t - y^_{t|t-1} (the state at
+  t against the forecast made at t - 1), its chi-square statistic e' S^-1 e / n on the covariance S
+  of normal innovations, accumulated by a one-sided CUSUM g_t = max(0, g_{t-1} + chi2_t - k) with
+  k = mean + 0.5 std of the normal chi-square: small persistent shifts (a current) add up.
+  It compares with the present state, so it reacts and never anticipates.
+
 Every detector's ``threshold_`` is mean + 3 std of its training statistic on the (normal) training
 missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the per-state values.
 """
@@ -24,7 +34,8 @@ from .thresholds import mean_plus_3std
 if TYPE_CHECKING:          # torch is loaded with the twin, not with the names of the detectors
     from .twin import DigitalTwin, Forecasts
 
-__all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "DETECTORS", "make_detector"]
+__all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "StepNormalizedDetector",
+           "InnovationDetector", "DETECTORS", "SCORERS", "make_detector"]
 
 
 class BaseDetector:
@@ -185,7 +196,86 @@ class ReactiveDetector(BaseDetector):
         return pd.concat(out, ignore_index=True)
 
 
-DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")
+class StepNormalizedDetector(BaseDetector):
+    """ODDIT's step errors normalised per horizon step by their normal mean and spread (see the module
+    docstring); ``fit`` on normal missions sets ``step_mean_``, ``step_std_`` (H,) and the threshold
+    (mean + 3 std of the per-state z values, decided per state like ODDIT)."""
+
+    name = "oddit-norm"
+
+    def _step_errors(self, missions, forecasts):
+        for m, g, idx, _, resid, _, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
+            yield m, g, idx, np.linalg.norm(resid, axis=-1)          # (n, H)
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "StepNormalizedDetector":
+        self._ensure_twin(missions)
+        e = np.concatenate([err for *_, err in self._step_errors(missions, forecasts)])
+        self.step_mean_, self.step_std_ = e.mean(axis=0), np.maximum(e.std(axis=0), 1e-12)
+        z = (e - self.step_mean_) / self.step_std_
+        self.train_scores_ = z.max(axis=1)
+        self.threshold_ = mean_plus_3std(z.ravel())
+        return self
+
+    def _scores(self, missions, forecasts):
+        if not hasattr(self, "step_mean_"):
+            raise NotFittedError("oddit-norm normalises by the normal step errors: fit(normal missions) first")
+        out = [_frame(m, g, idx, ((err - self.step_mean_) / self.step_std_).max(axis=1))
+               for m, g, idx, err in self._step_errors(missions, forecasts)]
+        if not out:
+            raise DataError(f"no mission is long enough for a full window of {self.twin.window} samples")
+        return pd.concat(out, ignore_index=True)
+
+
+class InnovationDetector(BaseDetector):
+    """Chi-square of the one-step innovation with a one-sided CUSUM (see the module docstring);
+    ``fit`` on normal missions sets ``mean_``, ``precision_`` (S^-1), the allowance ``k_`` and the
+    threshold (mean + 3 std of the normal CUSUM)."""
+
+    name = "innovation"
+
+    def _innovations(self, missions, forecasts):
+        for m, g, idx, pred, _, Y, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
+            keep = idx + 1 < len(Y)
+            rows = idx[keep] + 1                                     # the forecast made at t - 1 is checked at t
+            yield m, g, rows, Y[rows] - pred[keep, 0]
+
+    def _chi2(self, e):
+        d = e - self.mean_
+        return np.einsum("ni,ij,nj->n", d, self.precision_, d) / e.shape[1]
+
+    @staticmethod
+    def _cusum(x, k):
+        g, out = 0.0, np.empty(len(x))
+        for i, v in enumerate(x):
+            g = max(0.0, g + v - k)
+            out[i] = g
+        return out
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "InnovationDetector":
+        self._ensure_twin(missions)
+        parts = list(self._innovations(missions, forecasts))
+        e = np.concatenate([p[3] for p in parts]).astype(float)
+        self.mean_ = e.mean(axis=0)
+        cov = np.cov(e, rowvar=False).reshape(e.shape[1], e.shape[1])
+        self.precision_ = np.linalg.pinv(cov + 1e-9 * np.eye(len(cov)))
+        chi = self._chi2(e)
+        self.k_ = float(chi.mean() + 0.5 * chi.std())
+        self.train_scores_ = self._scores(missions, forecasts)["score"].to_numpy()
+        self.threshold_ = mean_plus_3std(self.train_scores_)
+        return self
+
+    def _scores(self, missions, forecasts):
+        if not hasattr(self, "precision_"):
+            raise NotFittedError("innovation needs the normal innovations' covariance: fit(normal missions) first")
+        out = [_frame(m, g, rows, self._cusum(self._chi2(e.astype(float)), self.k_))
+               for m, g, rows, e in self._innovations(missions, forecasts) if len(rows)]
+        if not out:
+            raise DataError(f"no mission is long enough for a full window of {self.twin.window} samples and one more")
+        return pd.concat(out, ignore_index=True)
+
+
+DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
+SCORERS = ("oddit-norm", "innovation")                 # ours (library and bench/scorers.py; not yet in experiments)
 
 
 def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
@@ -199,4 +289,8 @@ def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
         return ResidualDetector(twin, "euclid", mode, alarm_logic)
     if name == "reactive":
         return ReactiveDetector(twin, mode, alarm_logic)
-    raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS)}")
+    if name == "oddit-norm":
+        return StepNormalizedDetector(twin, mode, alarm_logic)
+    if name == "innovation":
+        return InnovationDetector(twin, mode, alarm_logic)
+    raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS + SCORERS)}")

@@ -12,7 +12,7 @@ mean loss per epoch, so a fit's history is the concatenation of the steps' retur
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import torch
 from torch import nn
@@ -21,7 +21,7 @@ from .autoencoder import Autoencoder
 from .profiles import Profile
 from .relinet import ReLiNet
 
-__all__ = ["TrainingSet", "initializer_loss", "predictor_loss", "reconstruction_loss", "run_epoch",
+__all__ = ["TrainingSet", "Resume", "initializer_loss", "predictor_loss", "reconstruction_loss", "run_epoch",
            "train_initializer", "train_predictor", "train_dtc"]
 
 Tick = Callable[[], None]
@@ -81,40 +81,57 @@ def _no_tick() -> None:
     pass
 
 
+class Resume(NamedTuple):
+    """Where a phase picks up from a checkpoint: epochs already done, the optimiser's state, the history."""
+
+    epoch: int
+    opt_state: dict
+    history: list[float]
+
+
+OnEpoch = Callable[[int, torch.optim.Optimizer, list], None] | None
+
+
+def _phase(loss, model: nn.Module, tensors: tuple, params: list, lr: float, batch: int, epochs: int,
+           gen: torch.Generator, tick: Tick, resume: Resume | None, on_epoch: OnEpoch) -> list[float]:
+    """``epochs`` epochs of Adam at ``lr`` on ``params``, from ``resume`` if given; ``on_epoch(epoch,
+    opt, history)`` after each (the checkpoint hook)."""
+    opt = torch.optim.Adam(params, lr=lr)
+    history, first = [], 0
+    if resume is not None:
+        opt.load_state_dict(resume.opt_state)
+        history, first = list(resume.history), resume.epoch
+    for epoch in range(first, epochs):
+        history.append(run_epoch(loss, model, tensors, batch, opt, gen))
+        tick()
+        if on_epoch is not None:
+            on_epoch(epoch + 1, opt, history)
+    return history
+
+
 def _initializer_parameters(net: ReLiNet) -> list[nn.Parameter]:
     return list(net.init_lstm.parameters()) + list(net.init_head.parameters())
 
 
 def train_initializer(net: ReLiNet, data: TrainingSet, prof: Profile, gen: torch.Generator,
-                      tick: Tick = _no_tick) -> list[float]:
+                      tick: Tick = _no_tick, resume: Resume | None = None, on_epoch: OnEpoch = None) -> list[float]:
     """Phase 1: the initializer LSTM and its head, ``prof.epochs_init`` epochs of Adam at ``prof.lr``."""
-    opt = torch.optim.Adam(_initializer_parameters(net), lr=prof.lr)
-    history = []
-    for _ in range(prof.epochs_init):
-        history.append(run_epoch(initializer_loss, net, (data.yw, data.uw), prof.batch, opt, gen))
-        tick()
-    return history
+    return _phase(initializer_loss, net, (data.yw, data.uw), _initializer_parameters(net), prof.lr, prof.batch,
+                  prof.epochs_init, gen, tick, resume, on_epoch)
 
 
 def train_predictor(net: ReLiNet, data: TrainingSet, prof: Profile, gen: torch.Generator,
-                    tick: Tick = _no_tick) -> list[float]:
+                    tick: Tick = _no_tick, resume: Resume | None = None, on_epoch: OnEpoch = None) -> list[float]:
     """Phase 2: the predictor on the multi-step MSE; the initializer is frozen (no gradient)."""
     for p in _initializer_parameters(net):
         p.requires_grad_(False)
-    opt = torch.optim.Adam([p for p in net.parameters() if p.requires_grad], lr=prof.lr)
-    history = []
-    for _ in range(prof.epochs_pred):
-        history.append(run_epoch(predictor_loss, net, (data.yw, data.uw, data.uf, data.yf), prof.batch, opt, gen))
-        tick()
-    return history
+    return _phase(predictor_loss, net, (data.yw, data.uw, data.uf, data.yf),
+                  [p for p in net.parameters() if p.requires_grad], prof.lr, prof.batch, prof.epochs_pred, gen,
+                  tick, resume, on_epoch)
 
 
 def train_dtc(ae: Autoencoder, rows: torch.Tensor, prof: Profile, gen: torch.Generator,
-              tick: Tick = _no_tick) -> list[float]:
+              tick: Tick = _no_tick, resume: Resume | None = None, on_epoch: OnEpoch = None) -> list[float]:
     """The DTC: ``prof.epochs_ae`` epochs of Adam at ``prof.lr_ae`` on normal [state, control] rows."""
-    opt = torch.optim.Adam(ae.parameters(), lr=prof.lr_ae)
-    history = []
-    for _ in range(prof.epochs_ae):
-        history.append(run_epoch(reconstruction_loss, ae, (rows,), prof.batch_ae, opt, gen))
-        tick()
-    return history
+    return _phase(reconstruction_loss, ae, (rows,), list(ae.parameters()), prof.lr_ae, prof.batch_ae,
+                  prof.epochs_ae, gen, tick, resume, on_epoch)

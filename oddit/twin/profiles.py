@@ -1,11 +1,17 @@
-"""Training profiles: ``paper`` (the paper's settings), ``quick`` (shipped twins), ``test`` (CI)."""
+"""Training profiles: ``paper`` (the paper's settings), ``quick`` (shipped twins), ``test`` (CI), and
+``standard``: per twin, the hyper-parameters an Optuna search chose on the validation split
+(``oddit tune``, ``oddit.twin.tune``), kept in ``standard_profiles.json`` beside this module."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import json
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["Profile", "PROFILES", "get_profile"]
+__all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE"]
+
+STANDARD_FILE = Path(__file__).with_name("standard_profiles.json")
 
 
 @dataclass(frozen=True)
@@ -14,6 +20,7 @@ class Profile:
 
     stride : step between training windows [samples of 1 s].
     epochs_init, epochs_pred : initializer and predictor epochs; epochs_ae : autoencoder epochs.
+    ae_widths : the autoencoder's encoder widths (the decoder mirrors them); the paper's 64-32-16-8.
     """
 
     name: str
@@ -28,6 +35,10 @@ class Profile:
     lr_ae: float
     batch_ae: int
     dropout: float = 0.0
+    ae_widths: tuple[int, ...] = (64, 32, 16, 8)
+
+    def __post_init__(self):
+        object.__setattr__(self, "ae_widths", tuple(int(w) for w in self.ae_widths))   # JSON gives a list
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -43,10 +54,27 @@ PROFILES = {
 }
 
 
-def get_profile(profile: str | Profile) -> Profile:
+def standard_profiles(path: Path | None = None) -> dict[str, Profile]:
+    """The searched ``standard`` profiles by twin name (e.g. ``mariner-waypoint``)."""
+    path = path or STANDARD_FILE
+    if not path.exists():
+        return {}
+    names = {f.name for f in fields(Profile)}
+    return {twin: Profile(**{k: v for k, v in entry["profile"].items() if k in names})
+            for twin, entry in json.loads(path.read_text()).items()}
+
+
+def get_profile(profile: str | Profile, twin: str | None = None) -> Profile:
+    """A profile by name; ``standard`` is per twin (``twin``: its name, e.g. ``mariner-waypoint``)."""
     if isinstance(profile, Profile):
         return profile
+    if profile == "standard":
+        found = standard_profiles()
+        if twin not in found:
+            raise ConfigError(f"no standard profile has been searched for {twin} yet (searched: "
+                              f"{', '.join(sorted(found)) or 'none'}); run `oddit tune` for it, or train with quick")
+        return found[twin]
     try:
         return PROFILES[profile]
     except (KeyError, TypeError):
-        raise ConfigError(f"unknown profile {profile!r}; expected one of {', '.join(PROFILES)}") from None
+        raise ConfigError(f"unknown profile {profile!r}; expected one of {', '.join([*PROFILES, 'standard'])}") from None

@@ -102,3 +102,24 @@ class ReLiNet(nn.Module):
             x = (A[:, t] @ x.unsqueeze(-1)).squeeze(-1) + (B[:, t] @ u_future[:, t].unsqueeze(-1)).squeeze(-1)
             ys.append(self.C(x) if self.C is not None else x[:, : self.cfg.n_outputs])
         return torch.stack(ys, dim=1)
+
+    def rollout(self, y_win: torch.Tensor, u_win: torch.Tensor, horizon: int, next_controls) -> tuple:
+        """Forecast (N, H, Y) in closed loop: before each step k = 0..H-1 the horizon's control
+        u_{k+1} (N, U) comes from ``next_controls(k, y_k)``, y_k the forecast of the step before
+        (the last window state at k = 0), e.g. the vessel's pilot run on the forecast (plan mode).
+        Returns the forecast and the controls used (N, H, U).  With the recorded controls it is
+        ``forward`` computed step by step."""
+        _, hc = self.initializer(y_win, u_win)
+        N = y_win.shape[0]
+        x = torch.zeros(N, self.cfg.n_state, dtype=y_win.dtype, device=y_win.device)
+        x[:, : self.cfg.n_outputs] = y_win[:, -1]
+        y, ys, us = y_win[:, -1], [], []
+        for k in range(horizon):
+            u = next_controls(k, y)
+            h, hc = self.pred_lstm(u.unsqueeze(1), hc)
+            A, B = self.matrices(h)
+            x = (A[:, 0] @ x.unsqueeze(-1)).squeeze(-1) + (B[:, 0] @ u.unsqueeze(-1)).squeeze(-1)
+            y = self.C(x) if self.C is not None else x[:, : self.cfg.n_outputs]
+            ys.append(y)
+            us.append(u)
+        return torch.stack(ys, dim=1), torch.stack(us, dim=1)

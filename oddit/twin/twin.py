@@ -6,6 +6,7 @@ reconstruction error over that horizon; alarm when a_t > ``threshold_``.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -28,7 +29,8 @@ from ..vessels import UNITS, get_vessel
 from .alarms import AlarmLogic
 from .autoencoder import Autoencoder, reconstruction_error
 from .manifest import FORMAT_VERSION, read_manifest
-from .fitting import TrainingSet, train_dtc, train_initializer, train_predictor
+from .checkpoint import PHASES, Checkpointer
+from .fitting import Resume, TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
 from .relinet import ReLiNet, ReLiNetConfig
 from .scaling import MinMaxScaler
@@ -58,9 +60,13 @@ class DigitalTwin:
     maneuver : str or None
         Informative: what the training data was (shown in listings).
     profile : "paper" | "quick" | "test" or Profile
-    future_controls : "causal" | "recorded"
+    future_controls : "causal" | "recorded" | "plan"
         Controls fed to the forecaster over the horizon (and used in training):
-        causal = last control held (only what is known at t); recorded = logged future.
+        causal = last control held (only what is known at t); recorded = logged future;
+        plan = the vessel's own pilot run on the forecast (``oddit.twin.plan``: known at t, so causal
+        too).  A plan twin is trained on the logged controls (the forecaster learns the vessel's
+        response to its controls) and its threshold comes from plan forecasts of the training
+        missions; fitting and scoring in plan mode need each mission's Scenario (``scenarios=``).
     reduce : "max" | "mean"
         How step errors over the horizon become the alarm score.
     window, horizon : int
@@ -94,6 +100,11 @@ class DigitalTwin:
         self.seed = seed
 
     # ------------------------------------------------------------------ features and data
+    @property
+    def name(self) -> str:
+        """The twin's conventional name, as the shipped folders: ``vessel-maneuver[-unobserved]``."""
+        return f"{self.vessel}-{self.maneuver}" + ("" if self.current == "observed" else f"-{self.current}")
+
     @property
     def state_features(self) -> tuple[str, ...]:
         return get_vessel(self.vessel).feature_states
@@ -143,31 +154,78 @@ class DigitalTwin:
             yield m, g, Z[:, :ny], Z[:, ny:]
 
     # ------------------------------------------------------------------ fit
-    def fit(self, missions: pd.DataFrame, progress: Progress = None) -> "DigitalTwin":
+    def fit(self, missions: pd.DataFrame, progress: Progress = None, scenarios=None,
+            checkpoint: str | os.PathLike | None = None, checkpoint_every: int = 5, resume: bool = False,
+            device: str = "cpu") -> "DigitalTwin":
         """Train on normal missions only: prepare (scaler, windows), the DTM's two phases, the DTC,
-        then calibrate the threshold.  The steps are in ``oddit.twin.fitting``."""
+        then calibrate the threshold.  The steps are in ``oddit.twin.fitting``.  ``scenarios``: each
+        mission's Scenario by mission id, needed by a plan twin (its threshold is on plan forecasts).
+
+        ``checkpoint``: a file the fit's state is saved to every ``checkpoint_every`` epochs (and at
+        each phase's end); with ``resume`` the fit continues from it and ends with the weights an
+        uninterrupted fit would have (``oddit.twin.checkpoint``).  ``device``: where torch trains
+        ("cpu", or "cuda" where torch sees a GPU); the fitted twin lives on the CPU."""
         _check_choice("future_controls mode", self.future_controls, FUTURE_CONTROLS)
         _check_choice("reduce", self.reduce, REDUCE)
         get_vessel(self.vessel)
-        prof = get_profile(self.profile)
+        prof = get_profile(self.profile, self.name)
+        self.profile = prof                        # the resolved hyper-parameters (standard: this twin's)
         started = time.perf_counter()
+        if self.future_controls == "plan":        # every mission's plan, before the minutes of training
+            from .plan import mission_scenario
+            for m in self._validate(missions)["mission"].unique():
+                mission_scenario(scenarios, m, self.vessel, self.maneuver)
+        dev = _device(device)
         data = self._prepare(missions, prof)
         cfg = ReLiNetConfig(len(self.state_features), len(self.control_features), hidden=prof.hidden,
                             layers=prof.layers, dropout=prof.dropout)
-        tick = _Ticker(progress, prof.epochs_init + prof.epochs_pred + prof.epochs_ae)
+        epochs = {"init": prof.epochs_init, "pred": prof.epochs_pred, "ae": prof.epochs_ae}
+        tick = _Ticker(progress, sum(epochs.values()))
+        ck = None if checkpoint is None else Checkpointer(checkpoint, checkpoint_every, {
+            "data_hash": self.data_hash_, "profile": json.dumps(prof.to_dict(), sort_keys=True), "vessel": self.vessel,
+            "future_controls": self.future_controls, "seed": self.seed, "window": self.window,
+            "horizon": self.horizon, "current": self.current, "device": dev})
+        state = ck.load() if ck is not None and resume else None
+        at = PHASES.index(state["phase"]) if state else -1
+        data = dataclasses.replace(data, **{f: getattr(data, f).to(dev) for f in ("yw", "uw", "uf", "yf", "rows")})
         with torch.random.fork_rng(devices=[]):  # seeded without touching the caller's global RNG
             torch.manual_seed(self.seed)
             gen = torch.Generator().manual_seed(self.seed)
-            net = ReLiNet(cfg)
-            hist = {"init": train_initializer(net, data, prof, gen, tick),
-                    "pred": train_predictor(net, data, prof, gen, tick)}
+            net, ae, hist = ReLiNet(cfg).to(dev), None, {}
+
+            def run(i, name, step, model, *args):
+                """Phase ``name``: skipped if the checkpoint is past it, resumed if it is in it."""
+                if i < at:
+                    hist[name] = list(state["history"][name])
+                    tick.done += epochs[name]
+                    return
+                res = None
+                if i == at:
+                    model.load_state_dict(state[name == "ae" and "ae" or "net"])
+                    gen.set_state(state["gen"])
+                    torch.set_rng_state(state["rng"])
+                    res = Resume(state["epoch"], state["opt"], state["history"].get(name, []))
+                    hist.update({k: list(v) for k, v in state["history"].items() if k != name})
+                    tick.done += state["epoch"]
+
+                def save(epoch, opt, history):
+                    if ck is not None and ck.due(epoch, epochs[name]):
+                        ck.save(name, epoch, net, ae, opt, gen, {**hist, name: history})
+
+                hist[name] = step(model, *args, prof, gen, tick, res, save)
+
+            if at > 1:                                       # the checkpoint is in the autoencoder phase
+                net.load_state_dict(state["net"])
+            run(0, "init", train_initializer, net, data)
+            run(1, "pred", train_predictor, net, data)
             net.eval()
-            ae = Autoencoder(data.rows.shape[1])
-            hist["ae"] = train_dtc(ae, data.rows, prof, gen, tick)
+            ae = Autoencoder(data.rows.shape[1], prof.ae_widths).to(dev)
+            run(2, "ae", train_dtc, ae, data.rows)
             ae.eval()
+        net, ae = net.cpu(), ae.cpu()
         self.relinet_, self.autoencoder_, self.history_ = net, ae, hist
         self.relinet_config_ = cfg
-        self._calibrate(data)
+        self._calibrate(data, missions if self.future_controls == "plan" else None, scenarios, prof.stride)
         self.metrics_["fit_seconds"] = round(time.perf_counter() - started, 1)
         return self
 
@@ -182,7 +240,8 @@ class DigitalTwin:
         self.data_hash_ = hashlib.sha256(np.ascontiguousarray(X).tobytes()).hexdigest()[:16]
         W, H = self.window, self.horizon
         arrays = list(self._arrays(df))
-        parts = [windows(Y, U, W, H, self.future_controls, prof.stride, with_targets=True) for _, _, Y, U in arrays]
+        mode = "recorded" if self.future_controls == "plan" else self.future_controls   # plan: learn the response
+        parts = [windows(Y, U, W, H, mode, prof.stride, with_targets=True) for _, _, Y, U in arrays]
         parts = [p for p in parts if p[0].size]
         if not parts:
             raise DataError(f"training missions are shorter than window + horizon = {W + H} samples")
@@ -190,13 +249,24 @@ class DigitalTwin:
         rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in arrays]))
         return TrainingSet(yw, uw, uf, yf, rows, int(df["mission"].nunique()))
 
-    def _calibrate(self, data: TrainingSet) -> None:
+    def _calibrate(self, data: TrainingSet, plan_missions: pd.DataFrame | None = None, scenarios=None,
+                   stride: int = 1) -> None:
         """Threshold (``threshold_``) = mean + 3 std of the step errors of the *predicted* states on
-        the training windows; forecast quality and loss summaries in ``metrics_``."""
+        the training windows (a plan twin's: of its plan forecasts of ``plan_missions``, the same
+        windows); forecast quality and loss summaries in ``metrics_``."""
         ny = len(self.state_features)
         with torch.no_grad():
-            pred = self._predict_chunks(data.yw, data.uw, data.uf)
-            err = reconstruction_error(self.autoencoder_, torch.cat([pred, data.uf], dim=-1)).numpy().ravel()
+            if plan_missions is None:
+                pred, uf = self._predict_chunks(data.yw, data.uw, data.uf), data.uf
+            else:
+                parts = []
+                for m, g, Y, U in self._arrays(self._validate(plan_missions)):
+                    idx = window_index(len(Y), self.window, self.horizon, stride, with_targets=True)
+                    if idx.size:
+                        p, _, u = self._forecast_errors(g, Y, U, idx, "plan", self._plan_of(m, g, scenarios))
+                        parts.append((p, u))
+                pred, uf = (torch.from_numpy(np.concatenate([q[i] for q in parts])) for i in (0, 1))
+            err = reconstruction_error(self.autoencoder_, torch.cat([pred, uf], dim=-1)).numpy().ravel()
             rmse = torch.sqrt(((pred - data.yf) ** 2).mean(dim=(0, 1))).numpy() * self.scaler_.scale_[:ny]
         self.train_errors_ = err
         self.threshold_ = mean_plus_3std(err)
@@ -217,6 +287,45 @@ class DigitalTwin:
         return torch.cat(out) if out else torch.zeros(0, self.horizon, len(self.state_features))
 
     # ------------------------------------------------------------------ scoring
+    def _plan_of(self, m, g: pd.DataFrame, scenarios):
+        """The mission's pilot, replayed along its log (plan mode)."""
+        from .plan import PlanRollout, mission_scenario
+        return PlanRollout(mission_scenario(scenarios, m, self.vessel, self.maneuver), g)
+
+    @torch.no_grad()
+    def _forecast_errors(self, g: pd.DataFrame, Y, U, idx, mode: str, plan=None):
+        """Forecasts, autoencoder residuals and the horizon controls fed (normalised) of the windows
+        at rows ``idx`` of one mission, in future-controls ``mode`` (``plan``: a ``PlanRollout``)."""
+        _, yw, uw, uf = windows(Y, U, self.window, self.horizon, "causal" if mode == "plan" else mode, idx=idx)
+        if mode == "plan":
+            uf = self._plan_controls(yw, uw, idx, U, plan)
+        pred, resid = self._step_errors(yw, uw, uf)
+        return pred, resid, uf
+
+    def _plan_controls(self, yw, uw, idx, U, plan) -> np.ndarray:
+        """The horizon's controls (n, H, n_controls, normalised) from the vessel's pilot run on the
+        forecast, in the _CHUNK slices of the forward passes."""
+        v, ny = get_vessel(self.vessel), len(self.state_features)
+        lo, sc = self.scaler_.data_min_, self.scaler_.scale_
+        cols = [v.controls.index(c) if c in v.controls else -1 for c in self.control_features]
+        out = []
+        for a in range(0, len(idx), _CHUNK):
+            sl = slice(a, a + _CHUNK)
+            batch = plan.start(idx[sl])
+            held = torch.from_numpy(U[idx[sl]])                    # Vc and any non-actuator input: held at t
+
+            def next_controls(k, y, batch=batch, held=held):
+                applied = batch.advance(y.numpy().astype(float) * sc[:ny] + lo[:ny], self.state_features)
+                u = held.clone()
+                for j, c in enumerate(cols):
+                    if c >= 0:
+                        u[:, j] = torch.from_numpy((applied[:, c] - lo[ny + j]) / sc[ny + j])
+                return u
+
+            _, u = self.relinet_.rollout(torch.from_numpy(yw[sl]), torch.from_numpy(uw[sl]), self.horizon, next_controls)
+            out.append(u.numpy())
+        return np.concatenate(out) if out else np.zeros((0, self.horizon, len(self.control_features)), np.float32)
+
     @torch.no_grad()
     def _step_errors(self, yw, uw, uf):
         """Forecasts and autoencoder residuals, both computed in the same _CHUNK slices, so a mission
@@ -229,8 +338,10 @@ class DigitalTwin:
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
               with_forecast: bool = False, with_contributions: bool = False,
               with_step_errors: bool = False, forecasts: "Forecasts | None" = None,
-              alarm_logic: AlarmLogic | None = None, threshold: float | None = None) -> pd.DataFrame:
+              alarm_logic: AlarmLogic | None = None, threshold: float | None = None,
+              scenarios=None) -> pd.DataFrame:
         """One row per mission and time step with a full window (``forecasts``: see ``forecasts()``).
+        ``scenarios``: each mission's Scenario by mission id (plan mode runs its pilot).
 
         ``alarm`` is the score above ``threshold`` shaped by ``alarm_logic`` (on-delay, off-delay,
         minimum gap; default: every exceedance is an alarm, as the paper decides); ``score`` is raw.
@@ -260,9 +371,9 @@ class DigitalTwin:
                               f"got {threshold!r}")
         out = []
         if forecasts is None and not (with_forecast or with_contributions or with_step_errors):
-            parts = self._streamed_scores(missions, mode, reduce)      # memory independent of the log's length
+            parts = self._streamed_scores(missions, mode, reduce, scenarios)   # memory independent of the log's length
         else:
-            parts = self._scores_of(self._forecasts_for(missions, mode, forecasts), reduce)
+            parts = self._scores_of(self._forecasts_for(missions, mode, forecasts, scenarios), reduce)
         for m, g, idx, s, pred, resid, step_err in parts:
             part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
                                  "threshold": thr, "alarm": logic.apply(s > thr),
@@ -291,7 +402,7 @@ class DigitalTwin:
             s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
             yield m, g, idx, s, pred, resid, step_err
 
-    def _streamed_scores(self, missions: pd.DataFrame, mode: str, reduce: str):
+    def _streamed_scores(self, missions: pd.DataFrame, mode: str, reduce: str, scenarios=None):
         """Scores only, window chunk by window chunk (_STREAM at a time, aligned with the forward passes,
         so the numbers are those of one pass over the whole mission)."""
         for m, g, Y, U in self._arrays(self._validate(missions)):
@@ -299,15 +410,15 @@ class DigitalTwin:
             if not idx.size:
                 continue
             s = np.empty(len(idx))
+            plan = self._plan_of(m, g, scenarios) if mode == "plan" else None
             for a in range(0, len(idx), _STREAM):
                 chunk = idx[a:a + _STREAM]
-                _, yw, uw, uf = windows(Y, U, self.window, self.horizon, mode, idx=chunk)
-                _, resid = self._step_errors(yw, uw, uf)
+                _, resid, _ = self._forecast_errors(g, Y, U, chunk, mode, plan)
                 step_err = np.linalg.norm(resid, axis=-1)
                 s[a:a + len(chunk)] = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
             yield m, g, idx, s, None, None, None
 
-    def forecasts(self, missions: pd.DataFrame, mode: str | None = None) -> "Forecasts":
+    def forecasts(self, missions: pd.DataFrame, mode: str | None = None, scenarios=None) -> "Forecasts":
         """The DTM's forecasts of ``missions`` in future-controls ``mode``, computed now.
 
         Pass the result to ``score`` and to the detectors' ``score``/``fit`` (``forecasts=``) to
@@ -319,16 +430,18 @@ class DigitalTwin:
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
         out = []
         for m, g, Y, U in self._arrays(self._validate(missions)):
-            idx, yw, uw, uf = windows(Y, U, self.window, self.horizon, mode)
+            idx = window_index(len(Y), self.window, self.horizon)
             if idx.size:
-                pred, resid = self._step_errors(yw, uw, uf)
+                plan = self._plan_of(m, g, scenarios) if mode == "plan" else None
+                pred, resid, _ = self._forecast_errors(g, Y, U, idx, mode, plan)
                 out.append(MissionForecast(m, g, idx, pred, resid, Y, U))
         return Forecasts(self, mode, len(missions), tuple(out))
 
-    def _forecasts_for(self, missions: pd.DataFrame, mode: str, forecasts: "Forecasts | None") -> "Forecasts":
+    def _forecasts_for(self, missions: pd.DataFrame, mode: str, forecasts: "Forecasts | None",
+                       scenarios=None) -> "Forecasts":
         """``forecasts`` after checking it was made by this twin, in ``mode``, of a frame this long."""
         if forecasts is None:
-            return self.forecasts(missions, mode)
+            return self.forecasts(missions, mode, scenarios)
         if forecasts.twin is not self or forecasts.mode != mode or forecasts.n_rows != len(missions):
             raise ConfigError(f"forecasts made in {forecasts.mode!r} mode of {forecasts.n_rows} rows"
                               f"{'' if forecasts.twin is self else ' by another twin'} cannot score "
@@ -398,7 +511,7 @@ class DigitalTwin:
             cfg = ReLiNetConfig(**man["relinet"])
             net = ReLiNet(cfg)
             net.load_state_dict(state["relinet"])
-            ae = Autoencoder(cfg.n_outputs + cfg.n_controls)
+            ae = Autoencoder(cfg.n_outputs + cfg.n_controls, twin.profile.ae_widths)
             ae.load_state_dict(state["autoencoder"])
         except TwinFormatError:
             raise
@@ -426,6 +539,21 @@ class _Ticker:
         self.done += 1
         if self.progress:
             self.progress(self.done, self.total)
+
+
+def _device(device: str) -> str:
+    """The torch device to train on: "cpu", or "cuda[:N]" where torch sees that GPU (ConfigError otherwise)."""
+    if device == "cpu":
+        return device
+    if isinstance(device, str) and (device == "cuda" or device.startswith("cuda:")):
+        if not torch.cuda.is_available():
+            raise ConfigError(f"device {device!r}: torch sees no GPU on this machine; train with device 'cpu'")
+        try:
+            torch.device(device)
+        except RuntimeError:
+            raise ConfigError(f"unknown device {device!r}; expected cpu, cuda or cuda:N") from None
+        return device
+    raise ConfigError(f"unknown device {device!r}; expected cpu, cuda or cuda:N")
 
 
 def _check_time(df: pd.DataFrame) -> None:

@@ -6,7 +6,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 __all__ = ["FUTURE_CONTROLS", "future_controls", "windows", "window_index"]
 
-FUTURE_CONTROLS = ("causal", "recorded")
+FUTURE_CONTROLS = ("causal", "recorded", "plan")   # plan: the vessel's pilot on the forecast (oddit.twin.plan)
 
 
 def future_controls(U: np.ndarray, idx: np.ndarray, H: int, mode: str) -> np.ndarray:
@@ -14,7 +14,10 @@ def future_controls(U: np.ndarray, idx: np.ndarray, H: int, mode: str) -> np.nda
 
     causal   : the last control u_t held over the horizon (only what is known at t).
     recorded : the logged u_{t+1..t+H}; past the mission's end the last logged control is held.
+    (plan needs the forecast itself; ``DigitalTwin`` computes it with ``oddit.twin.plan``.)
     """
+    if mode not in ("causal", "recorded"):
+        raise ValueError(f"future_controls computes the causal and recorded controls; got {mode!r}")
     if mode == "causal":
         return np.repeat(U[idx][:, None, :], H, axis=1)
     pad = np.concatenate([U, np.repeat(U[-1:], H, axis=0)])

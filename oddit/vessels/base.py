@@ -82,6 +82,10 @@ class Vessel:
         ``rhs(x, u, env, xdot)``, x of shape (n_states,).
     output_kernel : numba dispatcher
         ``outputs(x, u, env, y)`` writes the canonical ``outputs`` of state x.
+    actuator_kernel : numba dispatcher
+        ``actuators(a, u, env, h, applied)``: one step h [s] of the actuator laws of ``rhs`` on the
+        actuator state a (in ``controls`` order), the applied values written to ``applied``; the
+        twin's plan mode runs the vessel's autopilot through it on its forecast.
     x0 : callable
         ``x0(**canonical) -> ndarray (n_states,)``, canonical values to a model state.
     default_initial : dict
@@ -107,6 +111,7 @@ class Vessel:
     rates: dict[str, str]
     rhs_kernel: Any = field(repr=False)
     output_kernel: Any = field(repr=False)
+    actuator_kernel: Any = field(repr=False)
     x0: Callable[..., np.ndarray] = field(repr=False)
     default_initial: dict[str, float] = field(default_factory=dict)
     underwater: bool = False

@@ -200,6 +200,19 @@ def outputs(x, u, env, y):
     y[8] = x[8]; y[9] = x[9]
 
 
+@njit(cache=True)
+def actuators(a, u, env, h, applied):
+    """One step h [s] of the actuator laws of ``rhs`` on a = [delta_r [rad], n [rpm]]: the rudder
+    servo (T = 1 s, rate <= 5 deg/s) and the shaft's first-order lag Tm; applied values to ``applied``.
+    The twin's plan mode runs it on its forecast (the simulator integrates the same laws in ``rhs``)."""
+    a[0] += h * sat(sat(u[0], env[ENV_DELTA_MAX]) - a[0], DDELTA_MAX)
+    n = a[1] / 60.0
+    Tm = 5.65 / n if n > 0.3 else 18.83
+    a[1] += h * (sat(u[1] / 60.0, N_MAX / 60.0) - n) * 60.0 / Tm
+    applied[0] = a[0]
+    applied[1] = a[1]
+
+
 _STATES = ("u", "v", "r", "x", "y", "psi", "p", "phi", "delta_r", "n")
 
 
@@ -225,6 +238,7 @@ CONTAINER = Vessel(
            "n": "first order, Tm = 5.65/n s (n > 0.3 rps) else 18.83 s"},
     rhs_kernel=rhs,
     output_kernel=outputs,
+    actuator_kernel=actuators,
     x0=x0,
     default_initial={"u": 7.0, "n": 70.0},
 )

@@ -142,6 +142,15 @@ def outputs(x, u, env, y):
     y[6] = x[6]
 
 
+@njit(cache=True)
+def actuators(a, u, env, h, applied):
+    """One step h [s] of the rudder servo of ``rhs`` (first order, T = 1 s, rate <= 5 deg/s) on the
+    actuator state a (delta_r [rad]); the applied values go to ``applied``.  The twin's plan mode
+    runs it on its forecast (the simulator integrates the same law inside ``rhs``)."""
+    a[0] += h * sat(sat(u[0], env[ENV_DELTA_MAX]) - a[0], DDELTA_MAX)
+    applied[0] = a[0]
+
+
 _STATES = ("u", "v", "r", "x", "y", "psi", "delta_r")
 
 
@@ -166,6 +175,7 @@ MARINER = Vessel(
     rates={"delta_r": "first order, T = 1 s, |rate| <= 5 deg/s"},
     rhs_kernel=rhs,
     output_kernel=outputs,
+    actuator_kernel=actuators,
     x0=x0,
     default_initial={"u": U0},
 )

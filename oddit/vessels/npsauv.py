@@ -343,6 +343,19 @@ def outputs(x, u, env, y):
     y[16] = sat(x[16], N_MAX)
 
 
+@njit(cache=True)
+def actuators(a, u, env, h, applied):
+    """One step h [s] of the first-order actuators of ``rhs`` (T_ACT = 0.1 s on the raw command) on
+    a = [delta_r, delta_s, delta_bp, delta_bs, n]; the clipped values of ``outputs`` go to
+    ``applied``.  For the twin's plan mode (the simulator integrates the same law in ``rhs``)."""
+    for i in range(5):
+        a[i] += h * (u[i] - a[i]) / T_ACT
+    applied[0] = sat(a[0], env[ENV_DELTA_MAX])
+    for i in range(1, 4):
+        applied[i] = sat(a[i], DELTA_MAX)
+    applied[4] = sat(a[4], N_MAX)
+
+
 _STATES = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi",
            "delta_r", "delta_s", "delta_bp", "delta_bs", "n")
 
@@ -372,6 +385,7 @@ NPSAUV = Vessel(
            "n": "first-order lag, T = 0.1 s"},
     rhs_kernel=rhs,
     output_kernel=outputs,
+    actuator_kernel=actuators,
     x0=x0,
     default_initial={"u": 1.0, "z": 20.0, "n": 1000.0},
     underwater=True,

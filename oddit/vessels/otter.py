@@ -233,6 +233,14 @@ def outputs(x, u, env, y):
     y[13] = min(max(u[1] * RPM2RAD, N_MIN), N_MAX) * RAD2RPM
 
 
+@njit(cache=True)
+def actuators(a, u, env, h, applied):
+    """Applied propeller speeds [rpm]: the commands within the propeller limits, as ``outputs``
+    (the pilot models the propeller lag itself, so ``a`` and ``h`` are unused).  For the twin's plan mode."""
+    for i in range(2):
+        applied[i] = min(max(u[i] * RPM2RAD, N_MIN), N_MAX) * RAD2RPM
+
+
 _STATES = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
 
 
@@ -258,6 +266,7 @@ OTTER = Vessel(
            "n_right": f"none in the model; reverse limit {N_MIN_RPM:.2f} rpm"},
     rhs_kernel=rhs,
     output_kernel=outputs,
+    actuator_kernel=actuators,
     x0=x0,
     default_initial={},
 )

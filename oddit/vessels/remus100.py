@@ -229,6 +229,15 @@ def outputs(x, u, env, y):
     y[14] = sat(u[2], N_MAX)
 
 
+@njit(cache=True)
+def actuators(a, u, env, h, applied):
+    """Applied fins and propeller [rad, rad, rpm]: the saturated commands, as ``outputs`` (MSS has no
+    actuator dynamics, so ``a`` and ``h`` are unused).  For the twin's plan mode."""
+    applied[0] = sat(u[0], env[ENV_DELTA_MAX])
+    applied[1] = sat(u[1], DELTA_MAX)
+    applied[2] = sat(u[2], N_MAX)
+
+
 _STATES = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
 
 
@@ -253,6 +262,7 @@ REMUS100 = Vessel(
     rates={"delta_r": "none (MSS applies the command at once)", "delta_s": "none", "n": "none"},
     rhs_kernel=rhs,
     output_kernel=outputs,
+    actuator_kernel=actuators,
     x0=x0,
     default_initial={"u": 1.0, "z": 20.0},
     underwater=True,

@@ -170,3 +170,17 @@ def test_a_dead_cluster_address_is_a_clear_error_and_a_failed_experiment(tmp_pat
     with pytest.raises(ConfigError, match="cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'.*drop --cluster"):
         run_experiment(_spec(), store, cluster="tcp://127.0.0.1:9")
     assert store.experiments()["status"].tolist() == ["failed"]
+
+
+def test_plan_mode_applies_to_the_pilots_that_run_it(caplog):
+    from oddit.errors import ConfigError
+    from oddit.eval.experiments import ExperimentSpec, modes_for, plan_tasks
+
+    assert modes_for(("causal", "plan"), "otter", "waypoint") == ("causal", "plan")
+    assert modes_for(("causal", "plan"), "remus100", "waypoint") == ("causal",)
+    with pytest.raises(ConfigError, match="plan mode is not available for the remus100 waypoint pilot"):
+        plan_tasks(ExperimentSpec("x", "rq1", ("remus100",), modes=("plan",), n_test=1))
+    with caplog.at_level("WARNING"):
+        tasks = plan_tasks(ExperimentSpec("x", "rq1", ("otter", "remus100"), modes=("causal", "plan"), n_test=1))
+    assert {t.scenario["vessel"] for t in tasks} == {"otter", "remus100"}
+    assert "remus100 waypoint runs are scored in the other modes only" in caplog.text

@@ -71,3 +71,58 @@ def test_dtm_e_decides_per_state_and_is_no_multiple_of_dtm_r(twin, zigzag_data):
     # ... and its threshold comes from one value per predicted state: H per scored window
     rows = len(make_detector("dtm-r", twin).fit(zigzag_data[0]).train_scores_)
     assert len(e.train_scores_) == rows * twin.horizon
+
+
+# ---------------------------------------------------------------- our scorers (SCORERS)
+def test_step_normalized_scores_are_odditys_step_errors_in_z_units(twin, zigzag_data):
+    from oddit.twin.detectors import make_detector
+
+    train, fault, _ = zigzag_data
+    det = make_detector("oddit-norm", twin).fit(train)
+    e_train = np.stack(twin.score(train, with_step_errors=True, threshold=np.inf)["step_errors"].to_numpy())
+    mu, sd = e_train.mean(axis=0), e_train.std(axis=0)      # per horizon step, by hand
+    np.testing.assert_allclose(det.step_mean_, mu, rtol=1e-6)
+    e = np.stack(twin.score(fault, with_step_errors=True, threshold=np.inf)["step_errors"].to_numpy())
+    np.testing.assert_allclose(det.score(fault)["score"].to_numpy(), ((e - mu) / sd).max(axis=1), rtol=1e-5, atol=1e-6)
+    z = (e_train - mu) / sd
+    assert det.threshold_ == pytest.approx(z.mean() + 3 * z.std(), rel=1e-6)
+
+
+def test_innovation_cusum_by_hand():
+    from oddit.twin.detectors import InnovationDetector
+
+    np.testing.assert_array_equal(InnovationDetector._cusum(np.array([0.5, 2.0, 2.0, 0.0, 0.0, 3.0]), 1.0),
+                                  [0.0, 1.0, 2.0, 1.0, 0.0, 2.0])
+    det = InnovationDetector.__new__(InnovationDetector)
+    det.mean_, det.precision_ = np.zeros(2), np.diag([1.0, 4.0])
+    np.testing.assert_allclose(det._chi2(np.array([[1.0, 1.0], [2.0, 0.0]])), [(1 + 4) / 2, 4 / 2])
+
+
+def test_innovation_scores_the_one_step_forecast_against_the_next_state(twin, zigzag_data):
+    from oddit.twin.detectors import make_detector
+
+    train, fault, clean = zigzag_data
+    det = make_detector("innovation", twin).fit(train)
+    fc = twin.forecasts(fault)
+    (mf,) = fc.missions
+    e = mf.Y[mf.idx[:-1] + 1] - mf.pred[:-1, 0]              # the forecast made at t - 1 against the state at t
+    d = e - det.mean_
+    chi = np.einsum("ni,ij,nj->n", d, det.precision_, d) / e.shape[1]
+    g, want = 0.0, []
+    for v in chi:
+        g = max(0.0, g + v - det.k_)
+        want.append(g)
+    got = det.score(fault, fc)
+    np.testing.assert_allclose(got["score"].to_numpy(), want, rtol=1e-6, atol=1e-9)
+    assert got["t"].iloc[0] == fault["t"].iloc[mf.idx[0] + 1]
+    # a fault makes the innovations large: the CUSUM climbs far above anything seen on the clean run
+    assert got.loc[got.t.between(300, 420), "score"].max() > 3 * det.score(clean)["score"].max()
+
+
+def test_scorers_refuse_to_score_before_fit(twin, zigzag_data):
+    from oddit.errors import NotFittedError
+    from oddit.twin.detectors import make_detector
+
+    for name in ("oddit-norm", "innovation"):
+        with pytest.raises(NotFittedError, match="fit\\(normal missions\\) first"):
+            make_detector(name, twin).raw_scores(zigzag_data[1])

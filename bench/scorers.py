@@ -1,0 +1,107 @@
+"""Scorers beyond the paper, chosen per twin on validation and then measured on test missions.
+
+    python bench/scorers.py [--twins NAME ...] [--workers 2] [--out bench/results/scorers.json]
+
+For every shipped twin, causal mode: ODDIT (the paper's, the faithful row), ``oddit-norm`` (step
+errors normalised per horizon step) and ``innovation`` (one-step chi-square with CUSUM), see
+``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
+missions; the calibrated 1/h decision (threshold and alarm logic) on the plan's validation missions.
+The scorer *chosen* for a twin is the one with the best validation AUROC (then validation recall);
+the test missions (never seen before) are only reported.  Per scorer and plan: AUROC and
+TNR@TPR95 on the test missions, event recall and median delay at 1/h, false-alarm episodes per
+hour on clean copies of the test missions.  Writes JSON; a benchmark, not a test.
+"""
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import datetime as dt
+import json
+import multiprocessing as mp
+import os
+import platform
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SCORED = ("oddit", "oddit-norm", "innovation")
+TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
+         "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
+         "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
+
+
+def run_one(name: str, mode: str = "causal") -> dict:
+    import torch
+
+    torch.set_num_threads(1)
+    from bench.plan import _measure
+    from oddit.eval import metrics as M
+    from oddit.eval.calibration import validation_events
+    from oddit.sim.scenario import Disturbance, make_plan
+    from oddit.sim.simulate import simulate
+    from oddit.twin import DigitalTwin
+    from oddit.twin.detectors import make_detector
+    from oddit.twin.installed import twins_dir
+    from oddit.twin.thresholds import tune_calibrated
+
+    twin = DigitalTwin.load(twins_dir() / name)
+    own = make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=0)
+    train = simulate(own.train)
+    events = validation_events(twin, 0)
+    normal, disturbed = simulate(own.validation_normal), simulate(events)
+    windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
+    f_train, f_norm, f_dist = (twin.forecasts(d, mode) for d in (train, normal, disturbed))
+    dets, val = {}, {}
+    for d in SCORED:
+        det = make_detector(d, twin, mode).fit(train, f_train)
+        rn, rd = det.raw_scores(normal, f_norm), det.raw_scores(disturbed, f_dist)
+        dec = tune_calibrated(rn, rd, windows, 1.0)
+        allv = np.r_[rd["score"].to_numpy(), rn["score"].to_numpy()]
+        y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
+        hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), dec.alarm(g), *windows[m]))
+                   for m, g in rd.groupby("mission"))
+        val[d] = {"auroc": M.auroc(y, allv), "recall": hits / len(windows), "threshold": dec.threshold}
+        dets[d] = (det, dec)
+    chosen = max(SCORED, key=lambda d: (round(val[d]["auroc"], 3), val[d]["recall"]))
+    result = {"twin": name, "mode": mode, "validation": val, "chosen": chosen, "plans": {}}
+    for plan_name in TWINS[name]:
+        test = make_plan(plan_name, twin.vessel, seed=0).test
+        clean_sc = [replace(s, disturbance=Disturbance()) for s in test]
+        data, clean = simulate(test), simulate(clean_sc)
+        w = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(test)}
+        fd, fc = twin.forecasts(data, mode), twin.forecasts(clean, mode)
+        rows = {}
+        for d, (det, dec) in dets.items():
+            rows[d] = _measure(det.raw_scores(data, fd), dec, det.raw_scores(clean, fc), w)
+        result["plans"][plan_name] = {"events": len(test), "scorers": rows}
+    return result
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "scorers.json"))
+    a = ap.parse_args(argv)
+    started = time.perf_counter()
+    results = []
+    with cf.ProcessPoolExecutor(a.workers, mp_context=mp.get_context("spawn")) as ex:
+        for r in ex.map(run_one, a.twins):
+            results.append(r)
+            print(json.dumps(r), flush=True)
+    out = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+           "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+           "threshold_rule": "calibrated, 1 false-alarm episode per hour, fitted on validation",
+           "mode": "causal", "seconds": round(time.perf_counter() - started, 1), "results": results}
+    Path(a.out).write_text(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,49 @@
+"""The standard profile's Optuna search: resumable, recorded, validation only."""
+import json
+
+import pytest
+
+from oddit.errors import ConfigError
+from oddit.twin import profiles
+from oddit.twin.profiles import get_profile
+from oddit.twin.tune import search, trials_table, write_standard
+
+
+def tiny(trial):
+    """A search space of seconds per trial (the real one trains for minutes)."""
+    return {"hidden": trial.suggest_categorical("hidden", [8, 16]), "layers": 1,
+            "lr": trial.suggest_float("lr", 1e-3, 1e-2, log=True), "epochs_init": 1, "epochs_pred": 2,
+            "stride": 30, "epochs_ae": 2, "ae_layout": trial.suggest_categorical("ae_layout", ["32-16-8", "64-32-16-8"])}
+
+
+def test_a_search_is_recorded_resumes_and_gives_the_standard_profile(tmp_path, monkeypatch):
+    journal = tmp_path / "study.journal"
+    seen = []
+    study = search("mariner", "zigzag", journal, trials=1, space=tiny, progress=lambda d, t: seen.append((d, t)))
+    rows = trials_table(study)
+    assert [r["state"] for r in rows] == ["COMPLETE"] and seen[-1] == (1, 1)
+    assert 0.0 <= rows[0]["value"] <= 1.0 and rows[0]["fit_seconds"] > 0
+    first = study.trials[0].params
+    again = search("mariner", "zigzag", journal, trials=2, space=tiny)      # resumed from the file: one more trial
+    assert len(again.trials) == 2 and again.trials[0].params == first
+    monkeypatch.setattr(profiles, "STANDARD_FILE", tmp_path / "standard_profiles.json")
+    entry = write_standard("mariner-zigzag", again)
+    saved = json.loads((tmp_path / "standard_profiles.json").read_text())
+    assert saved["mariner-zigzag"]["validation_auroc"] == again.best_value == entry["validation_auroc"]
+    prof = get_profile("standard", "mariner-zigzag")
+    assert prof.name == "standard" and prof.hidden == again.best_params["hidden"] and prof.epochs_pred == 2
+    assert prof.ae_widths == {"32-16-8": (32, 16, 8), "64-32-16-8": (64, 32, 16, 8)}[again.best_params["ae_layout"]]
+    with pytest.raises(ConfigError, match="no standard profile has been searched for otter-waypoint yet"):
+        get_profile("standard", "otter-waypoint")
+
+
+def test_a_trial_over_the_time_budget_is_pruned(tmp_path):
+    study = search("mariner", "zigzag", tmp_path / "s.journal", trials=1, space=tiny, budget_s=1e-6)
+    assert [r["state"] for r in trials_table(study)] == ["PRUNED"]
+
+
+def test_bad_search_requests_are_refused(tmp_path):
+    with pytest.raises(ConfigError, match="does not support maneuver 'zigzag'"):
+        search("otter", "zigzag", tmp_path / "s.journal", trials=1, space=tiny)
+    with pytest.raises(ConfigError, match="plan mode is not available for the npsauv waypoint pilot"):
+        search("npsauv", "waypoint", tmp_path / "s.journal", mode="plan", trials=1, space=tiny)
