@@ -283,7 +283,7 @@ def cmd_score(a: argparse.Namespace) -> int:
 
 
 def cmd_tune(a: argparse.Namespace) -> int:
-    from .twin.tune import search, trials_table, write_standard
+    from .eval.tune import search, trials_table, write_standard
 
     if a.trials < 1:
         raise ConfigError(f"--trials must be at least 1; got {a.trials}")

@@ -1,6 +1,6 @@
 """Training profiles: ``paper`` (the paper's settings), ``quick`` (shipped twins), ``test`` (CI), and
 ``standard``: per twin, the hyper-parameters an Optuna search chose on the validation split
-(``oddit tune``, ``oddit.twin.tune``), kept in ``standard_profiles.json`` beside this module."""
+(``oddit tune``, ``oddit.eval.tune``), kept in ``standard_profiles.json`` beside this module."""
 from __future__ import annotations
 
 import json

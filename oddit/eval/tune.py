@@ -21,8 +21,8 @@ from typing import Callable
 import numpy as np
 
 from ..errors import ConfigError
-from . import profiles as _profiles
-from .profiles import Profile
+from ..twin import profiles as _profiles
+from ..twin.profiles import Profile
 
 __all__ = ["search", "profile_from", "write_standard", "BUDGET_S", "AE_LAYOUTS"]
 
@@ -56,10 +56,10 @@ def _suggest(trial) -> dict:
 
 def _data(vessel: str, maneuver: str, current: str, seed: int):
     """Training and validation missions of the twin's plan (with their scenarios, for plan mode)."""
-    from ..eval.calibration import validation_events
+    from .calibration import validation_events
     from ..sim.scenario import make_plan
     from ..sim.simulate import simulate
-    from .twin import DigitalTwin
+    from ..twin import DigitalTwin
 
     plan = make_plan("rq2" if maneuver == "zigzag" else "rq1", vessel, seed=seed)
     probe = DigitalTwin(vessel, maneuver, current=current)
@@ -71,8 +71,8 @@ def _data(vessel: str, maneuver: str, current: str, seed: int):
 def _objective(trial, vessel, maneuver, mode, current, seed, data, budget_s, space):
     import optuna
 
-    from ..eval import metrics as M
-    from .twin import DigitalTwin
+    from . import metrics as M
+    from ..twin import DigitalTwin
 
     params = space(trial)
     (train, train_sc), (normal, normal_sc), (dist, dist_sc) = data
@@ -118,7 +118,7 @@ def search(vessel: str, maneuver: str, study_path: str | Path, *, mode: str = "c
         raise ConfigError(f"vessel {vessel!r} does not support maneuver {maneuver!r}; expected one of "
                           f"{', '.join(v.maneuvers)}")
     if mode == "plan":
-        from .plan import check_plan_pilot
+        from ..twin.plan import check_plan_pilot
         check_plan_pilot(vessel, maneuver)
     name = f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}") + f"-{mode}"
     Path(study_path).parent.mkdir(parents=True, exist_ok=True)

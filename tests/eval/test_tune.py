@@ -6,7 +6,7 @@ import pytest
 from oddit.errors import ConfigError
 from oddit.twin import profiles
 from oddit.twin.profiles import get_profile
-from oddit.twin.tune import search, trials_table, write_standard
+from oddit.eval.tune import search, trials_table, write_standard
 
 
 def tiny(trial):
