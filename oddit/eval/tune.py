@@ -75,6 +75,7 @@ def _objective(trial, vessel, maneuver, mode, current, seed, data, budget_s, spa
     from ..twin import DigitalTwin
 
     params = space(trial)
+    trial.set_user_attr("params", params)          # every hyper-parameter, the fixed ones too
     (train, train_sc), (normal, normal_sc), (dist, dist_sc) = data
     started = time.perf_counter()
 
@@ -146,7 +147,7 @@ def write_standard(twin: str, study, path: Path | None = None, baseline: float |
     """Record the study's best trial as ``twin``'s standard profile (with what it was chosen on)."""
     path = path or _profiles.STANDARD_FILE
     best = study.best_trial
-    entry = {"profile": asdict(profile_from(best.params)), "validation_auroc": best.value,
+    entry = {"profile": asdict(profile_from(best.user_attrs.get("params", best.params))), "validation_auroc": best.value,
              "quick_validation_auroc": baseline, "fit_seconds": best.user_attrs.get("fit_seconds"),
              "study": study.study_name, "trials": len(study.trials),
              "searched": datetime.now(timezone.utc).isoformat(timespec="seconds")}
