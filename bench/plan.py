@@ -110,18 +110,24 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", default="quick", help="the plan twins' training profile (the shipped twins are quick)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "plan.json"))
     a = ap.parse_args(argv)
+    run_all(run_one, a.twins, a.workers, a.out, {"detector": "oddit"}, [a.profile] * len(a.twins))
+    return 0
+
+
+def run_all(fn, twins: list[str], workers: int, out: str, about: dict, *more) -> None:
+    """``fn(twin, *more)`` per twin in spawned worker processes, each result printed as it comes;
+    the JSON (date, machine, the calibrated rule, ``about``, wall time, results) written to ``out``."""
     started = time.perf_counter()
     results = []
-    with cf.ProcessPoolExecutor(a.workers, mp_context=mp.get_context("spawn")) as ex:
-        for r in ex.map(run_one, a.twins, [a.profile] * len(a.twins)):
+    with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
+        for r in ex.map(fn, twins, *more):
             results.append(r)
-            print(json.dumps(r, indent=1), flush=True)
-    out = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+            print(json.dumps(r), flush=True)
+    doc = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
            "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
            "threshold_rule": "calibrated, 1 false-alarm episode per hour, fitted on validation",
-           "detector": "oddit", "seconds": round(time.perf_counter() - started, 1), "results": results}
-    Path(a.out).write_text(json.dumps(out, indent=1))
-    return 0
+           **about, "seconds": round(time.perf_counter() - started, 1), "results": results}
+    Path(out).write_text(json.dumps(doc, indent=1))
 
 
 if __name__ == "__main__":

@@ -14,14 +14,7 @@ hour on clean copies of the test missions.  Writes JSON; a benchmark, not a test
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
-import datetime as dt
-import json
-import multiprocessing as mp
-import os
-import platform
 import sys
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -89,19 +82,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "scorers.json"))
     a = ap.parse_args(argv)
-    started = time.perf_counter()
-    results = []
-    with cf.ProcessPoolExecutor(a.workers, mp_context=mp.get_context("spawn")) as ex:
-        for r in ex.map(run_one, a.twins):
-            results.append(r)
-            print(json.dumps(r), flush=True)
-    out = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
-           "threshold_rule": "calibrated, 1 false-alarm episode per hour, fitted on validation",
-           "mode": "causal", "seconds": round(time.perf_counter() - started, 1), "results": results}
-    Path(a.out).write_text(json.dumps(out, indent=1))
-    return 0
+    from bench.plan import run_all
 
+    run_all(run_one, a.twins, a.workers, a.out, {"mode": "causal"})
+    return 0
 
 if __name__ == "__main__":
     raise SystemExit(main())
