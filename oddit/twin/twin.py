@@ -168,8 +168,7 @@ class DigitalTwin:
         _check_choice("future_controls mode", self.future_controls, FUTURE_CONTROLS)
         _check_choice("reduce", self.reduce, REDUCE)
         get_vessel(self.vessel)
-        prof = get_profile(self.profile, self.name)
-        self.profile = prof                        # the resolved hyper-parameters (standard: this twin's)
+        prof = self.profile_ = get_profile(self.profile, self.name)   # standard: this twin's searched values
         started = time.perf_counter()
         if self.future_controls == "plan":        # every mission's plan, before the minutes of training
             from .plan import mission_scenario
@@ -187,7 +186,7 @@ class DigitalTwin:
             "horizon": self.horizon, "current": self.current, "device": dev})
         state = ck.load() if ck is not None and resume else None
         at = PHASES.index(state["phase"]) if state else -1
-        data = dataclasses.replace(data, **{f: getattr(data, f).to(dev) for f in ("yw", "uw", "uf", "yf", "rows")})
+        train = dataclasses.replace(data, **{f: getattr(data, f).to(dev) for f in ("yw", "uw", "uf", "yf", "rows")})
         with torch.random.fork_rng(devices=[]):  # seeded without touching the caller's global RNG
             torch.manual_seed(self.seed)
             gen = torch.Generator().manual_seed(self.seed)
@@ -201,7 +200,7 @@ class DigitalTwin:
                     return
                 res = None
                 if i == at:
-                    model.load_state_dict(state[name == "ae" and "ae" or "net"])
+                    model.load_state_dict(state["ae" if name == "ae" else "net"])
                     gen.set_state(state["gen"])
                     torch.set_rng_state(state["rng"])
                     res = Resume(state["epoch"], state["opt"], state["history"].get(name, []))
@@ -216,11 +215,11 @@ class DigitalTwin:
 
             if at > 1:                                       # the checkpoint is in the autoencoder phase
                 net.load_state_dict(state["net"])
-            run(0, "init", train_initializer, net, data)
-            run(1, "pred", train_predictor, net, data)
+            run(0, "init", train_initializer, net, train)
+            run(1, "pred", train_predictor, net, train)
             net.eval()
             ae = Autoencoder(data.rows.shape[1], prof.ae_widths).to(dev)
-            run(2, "ae", train_dtc, ae, data.rows)
+            run(2, "ae", train_dtc, ae, train.rows)
             ae.eval()
         net, ae = net.cpu(), ae.cpu()
         self.relinet_, self.autoencoder_, self.history_ = net, ae, hist
@@ -466,7 +465,7 @@ class DigitalTwin:
     # ------------------------------------------------------------------ persistence
     def manifest(self) -> dict:
         self._check_fitted()
-        prof = get_profile(self.profile)
+        prof = getattr(self, "profile_", None) or get_profile(self.profile, self.name)
         return {
             "format_version": FORMAT_VERSION, "oddit_version": __version__,
             "vessel": self.vessel, "maneuver": self.maneuver, "profile": prof.to_dict(),
@@ -521,6 +520,7 @@ class DigitalTwin:
             raise TwinFormatError(f"cannot read twin in {d}: {type(e).__name__}: {str(e)[:200]}") from None
         twin.relinet_, twin.autoencoder_ = net.eval(), ae.eval()
         twin.relinet_config_ = cfg
+        twin.profile_ = twin.profile
         twin.scaler_ = MinMaxScaler.from_dict(man["scaler"])
         twin.threshold_ = float(man["threshold"])
         twin.data_hash_ = man["data_hash"]
