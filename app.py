@@ -11,7 +11,7 @@ import appkit
 
 st.set_page_config(page_title="ODDIT", page_icon=str(appkit.ICON), layout="wide")
 st.logo(str(appkit.LOGO), icon_image=str(appkit.ICON), size="large")
-appkit.warmup()        # torch and the simulator's kernels load in the background from the first view on
+appkit.warmup()        # the twin's code and the simulator's kernels load in the background from the first view on
 
 PAGES = [
     st.Page("views/home.py", title="Home", icon=":material/home:", default=True),

@@ -1,7 +1,7 @@
 """Streamlit glue shared by the pages: cached resources (store, twins, calibrations, jobs) and the look.
 
 Everything here is thin: the work happens in the ``oddit`` library, which never imports Streamlit.
-The library's heavy parts (torch, the simulator's kernels, DuckDB) are imported where a resource
+The library's heavy parts (the simulator's kernels, DuckDB; torch only to train) are imported where a resource
 is first needed, so that the app's first view does not wait for them; ``warmup()`` loads them in
 the background meanwhile.
 """
@@ -86,7 +86,7 @@ def twin_calibration(path: str | Path, mode: str):
 
 @st.cache_resource(show_spinner=False)
 def warmup() -> WarmUp:
-    """The server's one background warm-up (torch and every simulator kernel), started 3 s after the
+    """The server's one background warm-up (the twin's code and every simulator kernel), started 3 s after the
     first view began, so that it does not slow that view."""
     return WarmUp(delay_s=3.0)
 

@@ -128,8 +128,8 @@ TWIN_BREAKS = {
     "mode": _set("future_controls", "psychic"),
     "format": _set("format_version", 99),
     "fidelity": _set("fidelity", "matlab"),
-    "no_weights": lambda tw: (tw / "weights.pt").unlink(),
-    "bad_weights": lambda tw: (tw / "weights.pt").write_bytes(b"PK\x03\x04 not a torch file"),
+    "no_weights": lambda tw: (tw / "weights.npz").unlink(),
+    "bad_weights": lambda tw: (tw / "weights.npz").write_bytes(b"PK\x03\x04 not a weights file"),
 }
 
 OUT = ["--out", "{d}/o.csv"]            # a case's own --out comes later and wins
@@ -290,7 +290,7 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
            "short_scaler": "scaler 'min' must hold 5 finite numbers", "no_data_hash": "lacks 'data_hash'",
            "sizes": "do not match its 4 state and 1 control features", "vessel": "unknown vessel 'submarine'",
            "mode": "future_controls 'psychic'", "format": "twin format version 99",
-           "fidelity": "fidelity 'matlab'; expected one of robust, mss", "no_weights": "no weights.pt",
+           "fidelity": "fidelity 'matlab'; expected one of robust, mss", "no_weights": "no weights.npz",
            "bad_weights": "cannot read twin"}.items()},
     # --- experiment
     "experiment n-test negative": ([*EXP, "--plan", "rq1", "--vessel", "otter", "--n-test", "-1"],

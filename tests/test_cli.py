@@ -181,7 +181,7 @@ def test_train_score_and_twins(tmp_path):
     r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
                         "--profile", "test", "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert (out / "manifest.json").is_file() and (out / "weights.pt").is_file()
+    assert (out / "manifest.json").is_file() and (out / "weights.npz").is_file()
     assert json.loads((out / "manifest.json").read_text())["fidelity"] == "robust"
     r = subprocess.run([sys.executable, "-m", "oddit", "twins", "--dir", str(out.parent)], cwd=ROOT,
                        capture_output=True, text=True)

@@ -37,6 +37,17 @@ def test_simulate_never_imports_torch_or_duckdb(tmp_path):
     assert (tmp_path / "o.csv").exists()
 
 
+def test_score_never_imports_torch_or_duckdb(tmp_path):
+    """Scoring runs the twin's networks in NumPy: torch is for training only."""
+    mission = tmp_path / "o.csv"
+    got = _modules_after(f"from oddit.cli import main\nmain(['simulate', '--vessel', 'otter', '--maneuver', "
+                         f"'waypoint', '--duration', '200', '--out', {str(mission)!r}])\n"
+                         f"main(['score', '--twin', 'otter-waypoint', '--input', {str(mission)!r}, "
+                         f"'--out', {str(tmp_path / 's.csv')!r}])")
+    assert got["code"] == 0 and "torch" not in got["heavy"] and "duckdb" not in got["heavy"]
+    assert (tmp_path / "s.csv").stat().st_size > 0
+
+
 def test_the_app_shell_imports_no_torch():
     got = _modules_after("import appkit\nfrom oddit.twin.detectors import DETECTORS\nfrom oddit.vessels import UNITS")
     assert "torch" not in got["heavy"] and "duckdb" not in got["heavy"]

@@ -155,7 +155,7 @@ if ss.get("live_key") != key:
     try:
         with st.spinner("Simulating the mission…"):
             mission = simulate([scenario])
-        preview = st.empty()      # the track at once; the twin (torch, its weights) loads meanwhile
+        preview = st.empty()      # the track at once; the twin (its weights) loads meanwhile
         preview.plotly_chart(trajectory_figure(mission, 0, scenario.waypoints, v.underwater and "z" in mission),
                              key="fig_preview")
         with st.spinner("Loading the twin…"):

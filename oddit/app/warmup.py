@@ -1,4 +1,4 @@
-"""Warm-up: load (or, on a fresh machine, compile) every simulator kernel and torch once, in the
+"""Warm-up: load (or, on a fresh machine, compile) every simulator kernel and the twin's code once, in the
 background, so that the first Live twin a person opens does not wait for Numba's compiler.
 
 ``warm_up(progress)`` runs the steps in this process; ``WarmUp`` runs them in a thread and says
@@ -27,20 +27,21 @@ def _simulator(vessel: str, maneuver: str) -> None:
     simulate([Scenario(vessel, maneuver, duration=5.0)])      # loads or compiles the batch runner
 
 
-def _torch() -> None:
-    import torch  # noqa: F401 - the import is the work (about a second)
+def _twin() -> None:
+    import threadpoolctl  # noqa: F401 - the forward passes' thread limit
 
+    from ..twin import inference  # noqa: F401 - the forward passes (NumPy: torch is for training only)
     from ..twin.alarms import AlarmLogic
 
     AlarmLogic(2, 3).apply([True, True])     # the alarm logic's compiled state machine
 
 
 def _steps() -> list[tuple[str, Callable[[], None]]]:
-    return [("the twin's neural networks (torch) and alarm logic", _torch)] + [
+    return [("the twin's forecaster and alarm logic", _twin)] + [
         (f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
 
 
-STEPS = 8   # one torch import + seven (vessel, manoeuvre) simulators
+STEPS = 8   # the twin + seven (vessel, manoeuvre) simulators
 
 
 def warm_up(progress: Callable[[int, int, str], None] | None = None) -> float:

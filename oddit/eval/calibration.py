@@ -24,7 +24,6 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sim.scenario import make_plan
-from ..sim.simulate import simulate
 from ..twin import DigitalTwin
 from ..twin.detectors import DETECTORS, make_detector
 from ..twin.envelope import StateEnvelope
@@ -63,6 +62,8 @@ def _check_rule(rule: str, per_hour: float) -> None:
 def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
                   seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], Decision]:
     """Every detector's ``Decision`` in every mode under ``rule``, each on its own alarm statistic."""
+    from ..sim.simulate import simulate   # here: scoring with a stored calibration loads no simulator
+
     _check_rule(rule, per_hour)
     plan = _plan(twin, seed)
     if rule == "paper":
@@ -141,6 +142,8 @@ def stored_envelope(twin: DigitalTwin, path: str | Path, seed: int = 0) -> State
     if isinstance(got, dict) and got.get("features") == list(env.features):
         env.lower_, env.upper_ = np.asarray(got["lower"], dtype=float), np.asarray(got["upper"], dtype=float)
         return env
+    from ..sim.simulate import simulate
+
     env.fit(simulate(_plan(twin, seed).train))
     saved["envelope"] = {"features": list(env.features), "q": env.q, "margin": env.margin,
                          "lower": env.lower_.tolist(), "upper": env.upper_.tolist()}

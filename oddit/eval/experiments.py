@@ -249,10 +249,10 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
 
 # ---------------------------------------------------------------- worker side
 def _init_worker() -> None:
-    """One torch thread per worker process: the pool already uses every core."""
-    import torch
+    """One thread per worker process for the twins' forward passes: the pool already uses every core."""
+    from ..twin.inference import set_num_threads
 
-    torch.set_num_threads(1)
+    set_num_threads(1)
 
 
 @lru_cache(maxsize=16)

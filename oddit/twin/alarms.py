@@ -15,18 +15,17 @@ The default ``AlarmLogic()`` is the identity: alarm = exceedance, as the paper d
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import cache
 
 import numpy as np
-from numba import njit
 
 from ..errors import ConfigError
 
 __all__ = ["AlarmLogic"]
 
 
-@njit(cache=True)
 def _alarm(x, k, n, off_delay, out):
-    """The alarm state machine over one mission's seconds (compiled: calibration runs it often)."""
+    """The alarm state machine over one mission's seconds."""
     on, quiet, count, since = False, 0, 0, 0      # count: exceedances among the last n since the last end
     for i in range(x.size):
         if x[i]:
@@ -46,7 +45,6 @@ def _alarm(x, k, n, off_delay, out):
         out[i] = 1 if on else 0
 
 
-@njit(cache=True)
 def _count_episodes(alarm, min_gap):
     """Rises of ``alarm`` (0/1), a rise within ``min_gap`` samples of the last episode's end joined to it."""
     n, gap, seen = 0, 0, False
@@ -58,6 +56,26 @@ def _count_episodes(alarm, min_gap):
         else:
             gap += 1
     return n
+
+
+@cache
+def _compiled(fn):
+    from numba import njit
+
+    return njit(cache=True)(fn)
+
+
+_PYTHON_CALLS = 64     # calls run as Python before the compiled kernel is worth its load (Numba: about 1 s)
+_calls = 0
+
+
+def _kernel(fn):
+    """``fn`` as Python for the first ``_PYTHON_CALLS`` calls of the process (a scored log: a few ms
+    each), then compiled by Numba (a calibration runs it thousands of times).  Integer logic: both
+    give the same answers (tested)."""
+    global _calls
+    _calls += 1
+    return fn if _calls <= _PYTHON_CALLS else _compiled(fn)
 
 
 @dataclass(frozen=True)
@@ -85,12 +103,12 @@ class AlarmLogic:
         if self.k == 1 and self.off_delay == 0:
             return x.astype(np.int8)
         out = np.zeros(x.size, dtype=np.int8)
-        _alarm(x, self.k, self.n, self.off_delay, out)
+        _kernel(_alarm)(x, self.k, self.n, self.off_delay, out)
         return out
 
     def episodes(self, alarm) -> int:
         """Alarm episodes in one mission's 0/1 ``alarm`` column, joining rises within ``min_gap`` s."""
-        return int(_count_episodes(np.asarray(alarm, dtype=np.int8), self.min_gap))
+        return int(_kernel(_count_episodes)(np.asarray(alarm, dtype=np.int8), self.min_gap))
 
     def apply_frame(self, scores, threshold: float):
         """``scores`` (a DataFrame of mission, t, score sorted by mission and t) -> its 0/1 alarm column."""

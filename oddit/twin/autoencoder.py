@@ -4,9 +4,10 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from .inference import AE_WIDTHS as WIDTHS
+
 __all__ = ["Autoencoder", "reconstruction_error"]
 
-WIDTHS = (64, 32, 16, 8)
 
 
 class Autoencoder(nn.Module):

@@ -181,16 +181,14 @@ class ReactiveDetector(BaseDetector):
     name = "reactive"
 
     def _scores(self, missions, forecasts):  # forecasts unused: it reacts to the measured present
-        import torch
-
         out = []
         W = self.twin.window
+        ae = self.twin.forward_[1]
         for m, g, Y, U in self.twin._arrays(self.twin._validate(missions)):
             if len(Y) < W:
                 continue
-            z = torch.from_numpy(np.c_[Y, U])
-            with torch.no_grad():
-                err = torch.linalg.vector_norm(z - self.twin.autoencoder_(z), dim=-1).numpy()
+            z = np.c_[Y, U]
+            err = np.linalg.norm(z - ae(z), axis=-1)
             idx = np.arange(W - 1, len(Y))
             out.append(_frame(m, g, idx, err[idx]))
         return pd.concat(out, ignore_index=True)

@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from ..errors import ConfigError
+from .inference import AE_WIDTHS
 
 __all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE"]
 
@@ -35,7 +36,7 @@ class Profile:
     lr_ae: float
     batch_ae: int
     dropout: float = 0.0
-    ae_widths: tuple[int, ...] = (64, 32, 16, 8)
+    ae_widths: tuple[int, ...] = AE_WIDTHS
 
     def __post_init__(self):
         object.__setattr__(self, "ae_widths", tuple(int(w) for w in self.ae_widths))   # JSON gives a list

@@ -5,37 +5,19 @@ ahead); its final (h, c) starts a predictor LSTM fed only the horizon's
 controls.  At each horizon step the predictor's output gives A_t and B_t of
 x_t = A_t x_{t-1} + B_t u_t, started from x_0 = [y_last, 0] (the last *window*
 state, not the first target as the reference code does), and y_t = C x_t.
-Everything runs on normalised data.
+Everything runs on normalised data.  This is the training model; scoring runs the same
+function in NumPy (``inference.ReLiNetForward``), reading this module's state dict.
 
 Dimension letters: N batch, W window, H horizon, Y outputs, U controls, X LPV state.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-
 import torch
 from torch import nn
 
+from .inference import ReLiNetConfig
+
 __all__ = ["ReLiNetConfig", "ReLiNet"]
-
-
-@dataclass(frozen=True)
-class ReLiNetConfig:
-    n_outputs: int
-    n_controls: int
-    hidden: int = 64
-    layers: int = 2
-    dropout: float = 0.0
-    state_dim: int | None = None   # LPV state size X >= Y (None = Y)
-    stable: bool = False           # A_t = T^-1 diag(tanh) T, eigenvalues inside the unit circle
-    learn_output: bool = False     # learned C (True) or identity (False)
-
-    @property
-    def n_state(self) -> int:
-        return self.state_dim or self.n_outputs
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 class ReLiNet(nn.Module):

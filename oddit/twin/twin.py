@@ -17,25 +17,24 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
 import numpy as np
 import pandas as pd
-import torch
 
 from .. import __version__
 from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
 from ..vessels import UNITS, get_vessel
 from .alarms import AlarmLogic
-from .autoencoder import Autoencoder, reconstruction_error
+from .inference import AutoencoderForward, ReLiNetConfig, ReLiNetForward
 from .manifest import FORMAT_VERSION, read_manifest
-from .checkpoint import PHASES, Checkpointer
-from .fitting import Resume, TrainingSet, train_dtc, train_initializer, train_predictor
 from .profiles import Profile, get_profile
-from .relinet import ReLiNet, ReLiNetConfig
 from .scaling import MinMaxScaler
 from .thresholds import mean_plus_3std
 from .windows import FUTURE_CONTROLS, window_index, windows
+
+if TYPE_CHECKING:
+    from .fitting import TrainingSet
 
 __all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "TwinStream", "StepResult", "FORMAT_VERSION"]
 
@@ -43,6 +42,7 @@ W_DEFAULT = H_DEFAULT = 60
 REDUCE = ("max", "mean")
 Progress = Callable[[int, int], None] | None
 _CHUNK = 2048  # windows per forward pass when scoring
+WEIGHTS = "weights.npz"  # the twin's weights, beside manifest.json
 _STREAM = _CHUNK  # windows in memory at once when only the scores are asked for: memory independent of the log
 
 
@@ -165,6 +165,13 @@ class DigitalTwin:
         each phase's end); with ``resume`` the fit continues from it and ends with the weights an
         uninterrupted fit would have (``oddit.twin.checkpoint``).  ``device``: where torch trains
         ("cpu", or "cuda" where torch sees a GPU); the fitted twin lives on the CPU."""
+        import torch
+
+        from .autoencoder import Autoencoder
+        from .checkpoint import PHASES, Checkpointer
+        from .fitting import Resume, train_dtc, train_initializer, train_predictor
+        from .relinet import ReLiNet
+
         _check_choice("future_controls mode", self.future_controls, FUTURE_CONTROLS)
         _check_choice("reduce", self.reduce, REDUCE)
         get_vessel(self.vessel)
@@ -221,14 +228,13 @@ class DigitalTwin:
             ae = Autoencoder(data.rows.shape[1], prof.ae_widths).to(dev)
             run(2, "ae", train_dtc, ae, train.rows)
             ae.eval()
-        net, ae = net.cpu(), ae.cpu()
-        self.relinet_, self.autoencoder_, self.history_ = net, ae, hist
         self.relinet_config_ = cfg
+        self.relinet_, self.autoencoder_, self.history_ = net.cpu(), ae.cpu(), hist
         self._calibrate(data, missions if self.future_controls == "plan" else None, scenarios, prof.stride)
         self.metrics_["fit_seconds"] = round(time.perf_counter() - started, 1)
         return self
 
-    def _prepare(self, missions: pd.DataFrame, prof: Profile) -> TrainingSet:
+    def _prepare(self, missions: pd.DataFrame, prof: Profile) -> "TrainingSet":
         """Validate normal missions, fit the scaler (sets ``scaler_``, ``data_hash_``) and cut the
         normalised training windows (every ``prof.stride``-th) and rows."""
         df = self._validate(missions)
@@ -244,29 +250,31 @@ class DigitalTwin:
         parts = [p for p in parts if p[0].size]
         if not parts:
             raise DataError(f"training missions are shorter than window + horizon = {W + H} samples")
+        import torch
+
+        from .fitting import TrainingSet
+
         yw, uw, uf, yf = (torch.from_numpy(np.concatenate([p[i] for p in parts])) for i in range(1, 5))
         rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in arrays]))
         return TrainingSet(yw, uw, uf, yf, rows, int(df["mission"].nunique()))
 
-    def _calibrate(self, data: TrainingSet, plan_missions: pd.DataFrame | None = None, scenarios=None,
+    def _calibrate(self, data: "TrainingSet", plan_missions: pd.DataFrame | None = None, scenarios=None,
                    stride: int = 1) -> None:
         """Threshold (``threshold_``) = mean + 3 std of the step errors of the *predicted* states on
         the training windows (a plan twin's: of its plan forecasts of ``plan_missions``, the same
         windows); forecast quality and loss summaries in ``metrics_``."""
         ny = len(self.state_features)
-        with torch.no_grad():
-            if plan_missions is None:
-                pred, uf = self._predict_chunks(data.yw, data.uw, data.uf), data.uf
-            else:
-                parts = []
-                for m, g, Y, U in self._arrays(self._validate(plan_missions)):
-                    idx = window_index(len(Y), self.window, self.horizon, stride, with_targets=True)
-                    if idx.size:
-                        p, _, u = self._forecast_errors(g, Y, U, idx, "plan", self._plan_of(m, g, scenarios))
-                        parts.append((p, u))
-                pred, uf = (torch.from_numpy(np.concatenate([q[i] for q in parts])) for i in (0, 1))
-            err = reconstruction_error(self.autoencoder_, torch.cat([pred, uf], dim=-1)).numpy().ravel()
-            rmse = torch.sqrt(((pred - data.yf) ** 2).mean(dim=(0, 1))).numpy() * self.scaler_.scale_[:ny]
+        if plan_missions is None:
+            pred, resid = self._step_errors(data.yw.numpy(), data.uw.numpy(), data.uf.numpy())
+        else:
+            parts = []
+            for m, g, Y, U in self._arrays(self._validate(plan_missions)):
+                idx = window_index(len(Y), self.window, self.horizon, stride, with_targets=True)
+                if idx.size:
+                    parts.append(self._forecast_errors(g, Y, U, idx, "plan", self._plan_of(m, g, scenarios))[:2])
+            pred, resid = (np.concatenate([q[i] for q in parts]) for i in (0, 1))
+        err = np.linalg.norm(resid, axis=-1).ravel()
+        rmse = np.sqrt(((pred - data.yf.numpy()) ** 2).mean(axis=(0, 1))) * self.scaler_.scale_[:ny]
         self.train_errors_ = err
         self.threshold_ = mean_plus_3std(err)
         self.metrics_ = {
@@ -281,9 +289,51 @@ class DigitalTwin:
         if not hasattr(self, "threshold_"):
             raise NotFittedError("this DigitalTwin is not fitted yet; call fit(missions) or DigitalTwin.load(dir)")
 
-    def _predict_chunks(self, yw, uw, uf) -> torch.Tensor:
-        out = [self.relinet_(yw[i:i + _CHUNK], uw[i:i + _CHUNK], uf[i:i + _CHUNK]) for i in range(0, len(yw), _CHUNK)]
-        return torch.cat(out) if out else torch.zeros(0, self.horizon, len(self.state_features))
+    # ------------------------------------------------------------------ the networks
+    @property
+    def forward_(self) -> tuple[ReLiNetForward, AutoencoderForward]:
+        """The forecaster and the autoencoder for inference, in NumPy (``oddit.twin.inference``):
+        built once from ``weights_``, no torch needed."""
+        if self.__dict__.get("_forward") is None:
+            w = self.weights_
+            cfg = self.relinet_config_
+            self._forward = (ReLiNetForward(cfg, w["relinet"]),
+                             AutoencoderForward(w["autoencoder"], cfg.n_outputs + cfg.n_controls,
+                                                self.profile_.ae_widths))
+        return self._forward
+
+    @property
+    def relinet_(self):
+        """The forecaster as a torch module (training and its tests); built from ``weights_`` on first use."""
+        if self.__dict__.get("_relinet") is None:
+            from .relinet import ReLiNet
+            self._relinet = _torch_module(ReLiNet(self.relinet_config_), self.weights_["relinet"])
+        return self._relinet
+
+    @relinet_.setter
+    def relinet_(self, net) -> None:
+        self._relinet, self._forward = net, None
+        self.__dict__.setdefault("weights_", {})["relinet"] = _numpy_state(net)
+
+    @property
+    def autoencoder_(self):
+        """The DTC autoencoder as a torch module; built from ``weights_`` on first use."""
+        if self.__dict__.get("_autoencoder") is None:
+            from .autoencoder import Autoencoder
+            cfg = self.relinet_config_
+            self._autoencoder = _torch_module(Autoencoder(cfg.n_outputs + cfg.n_controls, self.profile_.ae_widths),
+                                              self.weights_["autoencoder"])
+        return self._autoencoder
+
+    @autoencoder_.setter
+    def autoencoder_(self, ae) -> None:
+        self._autoencoder, self._forward = ae, None
+        self.__dict__.setdefault("weights_", {})["autoencoder"] = _numpy_state(ae)
+
+    def _predict_chunks(self, yw, uw, uf) -> np.ndarray:
+        net = self.forward_[0]
+        out = [net(yw[i:i + _CHUNK], uw[i:i + _CHUNK], uf[i:i + _CHUNK]) for i in range(0, len(yw), _CHUNK)]
+        return np.concatenate(out) if out else np.zeros((0, self.horizon, len(self.state_features)), np.float32)
 
     # ------------------------------------------------------------------ scoring
     def _plan_of(self, m, g: pd.DataFrame, scenarios):
@@ -291,7 +341,6 @@ class DigitalTwin:
         from .plan import PlanRollout, mission_scenario
         return PlanRollout(mission_scenario(scenarios, m, self.vessel, self.maneuver), g)
 
-    @torch.no_grad()
     def _forecast_errors(self, g: pd.DataFrame, Y, U, idx, mode: str, plan=None):
         """Forecasts, autoencoder residuals and the horizon controls fed (normalised) of the windows
         at rows ``idx`` of one mission, in future-controls ``mode`` (``plan``: a ``PlanRollout``)."""
@@ -311,28 +360,28 @@ class DigitalTwin:
         for a in range(0, len(idx), _CHUNK):
             sl = slice(a, a + _CHUNK)
             batch = plan.start(idx[sl])
-            held = torch.from_numpy(U[idx[sl]])                    # Vc and any non-actuator input: held at t
+            held = U[idx[sl]]                                      # Vc and any non-actuator input: held at t
 
             def next_controls(k, y, batch=batch, held=held):
-                applied = batch.advance(y.numpy().astype(float) * sc[:ny] + lo[:ny], self.state_features)
-                u = held.clone()
+                applied = batch.advance(y.astype(float) * sc[:ny] + lo[:ny], self.state_features)
+                u = held.copy()
                 for j, c in enumerate(cols):
                     if c >= 0:
-                        u[:, j] = torch.from_numpy((applied[:, c] - lo[ny + j]) / sc[ny + j])
+                        u[:, j] = (applied[:, c] - lo[ny + j]) / sc[ny + j]
                 return u
 
-            _, u = self.relinet_.rollout(torch.from_numpy(yw[sl]), torch.from_numpy(uw[sl]), self.horizon, next_controls)
-            out.append(u.numpy())
+            _, u = self.forward_[0].rollout(yw[sl], uw[sl], self.horizon, next_controls)
+            out.append(u)
         return np.concatenate(out) if out else np.zeros((0, self.horizon, len(self.control_features)), np.float32)
 
-    @torch.no_grad()
     def _step_errors(self, yw, uw, uf):
         """Forecasts and autoencoder residuals, both computed in the same _CHUNK slices, so a mission
         scored whole and one scored chunk by chunk (``_streamed_scores``) give identical numbers."""
-        pred = self._predict_chunks(torch.from_numpy(yw), torch.from_numpy(uw), torch.from_numpy(uf))
-        z = torch.cat([pred, torch.from_numpy(uf)], dim=-1)
-        rec = torch.cat([self.autoencoder_(z[i:i + _CHUNK]) for i in range(0, len(z), _CHUNK)]) if len(z) else z
-        return pred.numpy(), (z - rec).numpy()
+        pred = self._predict_chunks(yw, uw, uf)
+        z = np.concatenate([pred, uf.astype(np.float32, copy=False)], axis=-1)
+        ae = self.forward_[1]
+        rec = np.concatenate([ae(z[i:i + _CHUNK]) for i in range(0, len(z), _CHUNK)]) if len(z) else z
+        return pred, z - rec
 
     def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
               with_forecast: bool = False, with_contributions: bool = False,
@@ -479,13 +528,12 @@ class DigitalTwin:
         }
 
     def save(self, directory: str | os.PathLike) -> Path:
-        """Write manifest.json and weights.pt to ``directory`` atomically (no half-written twin)."""
+        """Write manifest.json and weights.npz to ``directory`` atomically (no half-written twin)."""
         target = Path(directory)
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
         try:
-            torch.save({"relinet": self.relinet_.state_dict(), "autoencoder": self.autoencoder_.state_dict()},
-                       tmp / "weights.pt")
+            np.savez(tmp / WEIGHTS, **{f"{net}/{k}": v for net, state in self.weights_.items() for k, v in state.items()})
             (tmp / "manifest.json").write_text(json.dumps(self.manifest(), indent=1))
             if target.exists():
                 shutil.rmtree(target)
@@ -506,27 +554,59 @@ class DigitalTwin:
                        man.get("fidelity", "robust"))
             if list(twin.features) != man["state_features"] + man["control_features"]:
                 raise TwinFormatError(f"twin in {d} lists features that do not match vessel {man['vessel']}")
-            state = torch.load(d / "weights.pt", weights_only=True)
-            cfg = ReLiNetConfig(**man["relinet"])
-            net = ReLiNet(cfg)
-            net.load_state_dict(state["relinet"])
-            ae = Autoencoder(cfg.n_outputs + cfg.n_controls, twin.profile.ae_widths)
-            ae.load_state_dict(state["autoencoder"])
+            twin.weights_ = _read_weights(d)
+            twin.relinet_config_ = ReLiNetConfig(**man["relinet"])
+            twin.profile_ = twin.profile
+            twin.forward_                   # every weight's name and shape checked against the manifest
         except TwinFormatError:
             raise
         except FileNotFoundError:
-            raise TwinFormatError(f"no weights.pt in twin folder {d}") from None
+            raise TwinFormatError(f"no {WEIGHTS} in twin folder {d}") from None
         except Exception as e:  # noqa: BLE001 - truncated zip, wrong keys, wrong shapes
             raise TwinFormatError(f"cannot read twin in {d}: {type(e).__name__}: {str(e)[:200]}") from None
-        twin.relinet_, twin.autoencoder_ = net.eval(), ae.eval()
-        twin.relinet_config_ = cfg
-        twin.profile_ = twin.profile
         twin.scaler_ = MinMaxScaler.from_dict(man["scaler"])
         twin.threshold_ = float(man["threshold"])
         twin.data_hash_ = man["data_hash"]
         twin.metrics_ = man.get("metrics", {})
         twin.history_ = man.get("history", {})
         return twin
+
+
+def _read_weights(d: Path) -> dict[str, dict[str, np.ndarray]]:
+    """A twin folder's weights as float32 arrays, {"relinet": {...}, "autoencoder": {...}}: from
+    weights.npz (read without pickle), or from a twin saved before it (weights.pt, read by torch
+    with ``weights_only``).  Raises FileNotFoundError when neither is there, ValueError when a
+    value is not finite or not a number."""
+    out: dict[str, dict[str, np.ndarray]] = {"relinet": {}, "autoencoder": {}}
+    if (d / WEIGHTS).exists() or not (d / "weights.pt").exists():
+        with np.load(d / WEIGHTS, allow_pickle=False) as z:
+            items = [(*k.split("/", 1), z[k]) for k in z.files]
+    else:
+        import torch
+
+        state = torch.load(d / "weights.pt", weights_only=True)
+        items = [(net, k, v.numpy()) for net in out for k, v in state[net].items()]
+    for entry in items:
+        if len(entry) != 3 or entry[0] not in out:
+            raise ValueError(f"unexpected entry {'/'.join(map(str, entry[:-1]))!r}; expected relinet/... and autoencoder/...")
+        net, k, v = entry
+        if v.dtype.kind not in "fiu" or not np.isfinite(v).all():
+            raise ValueError(f"weight {net}/{k} is not a finite number array (dtype {v.dtype})")
+        out[net][k] = v.astype(np.float32)
+    return out
+
+
+def _numpy_state(module) -> dict[str, np.ndarray]:
+    """A torch module's state dict as float32 NumPy copies (the twin's ``weights_``)."""
+    return {k: v.detach().cpu().numpy().astype(np.float32) for k, v in module.state_dict().items()}
+
+
+def _torch_module(module, state: dict[str, np.ndarray]):
+    """``module`` (eval mode) with the weights of ``state``."""
+    import torch
+
+    module.load_state_dict({k: torch.from_numpy(v.copy()) for k, v in state.items()})
+    return module.eval()
 
 
 class _Ticker:
@@ -545,6 +625,8 @@ def _device(device: str) -> str:
     """The torch device to train on: "cpu", or "cuda[:N]" where torch sees that GPU (ConfigError otherwise)."""
     if device == "cpu":
         return device
+    import torch
+
     if isinstance(device, str) and (device == "cuda" or device.startswith("cuda:")):
         if not torch.cuda.is_available():
             raise ConfigError(f"device {device!r}: torch sees no GPU on this machine; train with device 'cpu'")

@@ -59,7 +59,7 @@ def test_envelope_is_kept_and_read_back(otter, monkeypatch):
     folder, twin = otter
     env = C.stored_envelope(twin, folder)
     assert (env.lower_ < env.upper_).all() and "psi" not in env.features
-    monkeypatch.setattr(C, "simulate", lambda *a, **k: pytest.fail("the envelope was refitted"))
+    monkeypatch.setattr("oddit.sim.simulate.simulate", lambda *a, **k: pytest.fail("the envelope was refitted"))
     again = C.stored_envelope(twin, folder)
     assert again.lower_.tolist() == env.lower_.tolist() and again.upper_.tolist() == env.upper_.tolist()
 

@@ -59,3 +59,20 @@ def test_frame_applies_per_mission():
 def test_bad_settings_are_refused(kw, match):
     with pytest.raises(ConfigError, match=match):
         AlarmLogic(**kw).apply([True])
+
+
+def test_python_and_compiled_state_machines_agree():
+    """Without Numba loaded (a CLI score) the alarm logic runs as Python; it must decide as compiled."""
+    from oddit.twin import alarms
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        x = rng.random(int(rng.integers(1, 300))) < rng.random()
+        k = int(rng.integers(1, 6))
+        n, off = k + int(rng.integers(0, 5)), int(rng.integers(0, 8))
+        py, jit = np.zeros(x.size, np.int8), np.zeros(x.size, np.int8)
+        alarms._alarm(x, k, n, off, py)
+        alarms._compiled(alarms._alarm)(x, k, n, off, jit)
+        assert np.array_equal(py, jit)
+        gap = int(rng.integers(0, 30))
+        assert alarms._count_episodes(py, gap) == alarms._compiled(alarms._count_episodes)(py, gap)

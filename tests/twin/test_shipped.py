@@ -29,7 +29,7 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     from oddit.twin.installed import twins_dir
 
     monkeypatch.setattr(C, "fit_decisions", lambda *a, **k: pytest.fail(f"{name}: calibration.json is stale"))
-    monkeypatch.setattr(C, "simulate", lambda *a, **k: pytest.fail(f"{name}: the envelope is missing"))
+    monkeypatch.setattr("oddit.sim.simulate.simulate", lambda *a, **k: pytest.fail(f"{name}: the envelope is missing"))
     twin = DigitalTwin.load(twins_dir() / name)
     for rule in ("calibrated", "paper"):
         got = C.stored_decisions(twin, twins_dir() / name, ("causal", "recorded"), rule=rule)

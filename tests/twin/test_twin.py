@@ -112,8 +112,8 @@ def test_corrupted_twin_folders(twin, tmp_path):
     with pytest.raises(TwinFormatError, match="manifest.json is missing"):
         DigitalTwin.load(tmp_path / "nothing")
     d = twin.save(tmp_path / "tw")
-    w = (d / "weights.pt").read_bytes()
-    (d / "weights.pt").write_bytes(w[: len(w) // 2])
+    w = (d / "weights.npz").read_bytes()
+    (d / "weights.npz").write_bytes(w[: len(w) // 2])
     with pytest.raises(TwinFormatError, match="cannot read twin"):
         DigitalTwin.load(d)
     (d / "manifest.json").write_text("{not json")
