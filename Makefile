@@ -17,9 +17,10 @@ $(STAMP): pyproject.toml
 # MALLOC_ARENA_MAX=2: one malloc arena per script thread made the server's memory swing and creep
 # with several live sessions (bench/app.py); two keep it bounded.
 # `oddit warmup` fills Numba's on-disk cache once (about a minute on a fresh machine, a second after).
+# serve.py is `streamlit run app.py` with the dashboard's warm-up started with the server.
 run: $(STAMP)
 	$(VENV)/bin/oddit warmup
-	MALLOC_ARENA_MAX=2 $(VENV)/bin/streamlit run app.py --server.address 127.0.0.1
+	MALLOC_ARENA_MAX=2 $(PY) serve.py --server.address 127.0.0.1
 
 test: $(STAMP)
 	$(VENV)/bin/oddit warmup

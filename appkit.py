@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Callable
 import streamlit as st
 
 from oddit.app.warmup import WarmUp
+from oddit.app.warmup import shared as shared_warmup
 from oddit.twin.installed import installed_twins, twins_dir
 
 if TYPE_CHECKING:
@@ -84,11 +85,11 @@ def twin_calibration(path: str | Path, mode: str):
     return calibration(str(p), mode, (p / "manifest.json").stat().st_mtime)
 
 
-@st.cache_resource(show_spinner=False)
 def warmup() -> WarmUp:
-    """The server's one background warm-up (the twin's code and every simulator kernel), started 3 s after the
-    first view began, so that it does not slow that view."""
-    return WarmUp(delay_s=3.0)
+    """The server's one background warm-up (libraries, the twin's code, every simulator kernel): started
+    with the server by ``make run`` (``serve.py``); under a plain ``streamlit run app.py``, 3 s
+    after the first view began, so that it does not slow that view."""
+    return shared_warmup(delay_s=3.0)
 
 
 def warmup_status() -> None:

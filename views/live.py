@@ -19,7 +19,7 @@ from oddit.eval.plots import contribution_figure, score_figure, states_figure, t
 from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.sim.simulate import simulate
 from oddit.twin.thresholds import RULES
-from oddit.vessels import VESSELS
+from oddit.vessels import VESSEL_NAMES, get_vessel
 
 TICK = 0.5                      # wall seconds between updates while running
 MAX_STEPS = 600                 # samples per tick at the fastest playback
@@ -64,11 +64,11 @@ if "link_asked" not in ss:          # the link this session was opened with, che
 SEED_MAX, ONSET_RANGE = 1_000_000.0, (120.0, 3000.0)
 with st.sidebar:
     st.subheader("Scenario")
-    vessels = sorted(VESSELS)
+    vessels = sorted(VESSEL_NAMES)          # only the chosen vessel's module is loaded
     _keep_valid("vessel", vessels, DEFAULT_VESSEL)
     # bound selectboxes show their raw values: the URL carries exactly what the widget shows
     vessel = st.selectbox("Vessel", vessels, index=vessels.index(DEFAULT_VESSEL), key="vessel", bind="query-params")
-    v = VESSELS[vessel]
+    v = get_vessel(vessel)
     st.caption(v.title)
     maneuvers = list(v.maneuvers)
     _keep_valid("maneuver", maneuvers)

@@ -11,7 +11,7 @@ import threading
 import time
 from typing import Callable
 
-__all__ = ["STEPS", "warm_up", "WarmUp"]
+__all__ = ["STEPS", "warm_up", "WarmUp", "shared"]
 
 
 def _pairs() -> list[tuple[str, str]]:
@@ -27,6 +27,15 @@ def _simulator(vessel: str, maneuver: str) -> None:
     simulate([Scenario(vessel, maneuver, duration=5.0)])      # loads or compiles the batch runner
 
 
+def _libraries() -> None:
+    """What every dashboard page imports: tables, plots, the Live twin's session."""
+    import pandas  # noqa: F401
+    import plotly.graph_objects  # noqa: F401
+
+    from ..eval import plots  # noqa: F401
+    from . import live  # noqa: F401
+
+
 def _twin() -> None:
     import threadpoolctl  # noqa: F401 - the forward passes' thread limit
 
@@ -37,11 +46,11 @@ def _twin() -> None:
 
 
 def _steps() -> list[tuple[str, Callable[[], None]]]:
-    return [("the twin's forecaster and alarm logic", _twin)] + [
+    return [("the dashboard's libraries", _libraries), ("the twin's forecaster and alarm logic", _twin)] + [
         (f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
 
 
-STEPS = 8   # the twin + seven (vessel, manoeuvre) simulators
+STEPS = 9   # the libraries, the twin, seven (vessel, manoeuvre) simulators
 
 
 def warm_up(progress: Callable[[int, int, str], None] | None = None) -> float:
@@ -94,3 +103,18 @@ class WarmUp:
 
     def wait(self, timeout: float | None = None) -> bool:
         return self._finished.wait(timeout)
+
+
+_shared: WarmUp | None = None
+_shared_lock = threading.Lock()
+
+
+def shared(delay_s: float = 0.0) -> WarmUp:
+    """This process's one warm-up, started on the first call (``delay_s`` applies to that call only):
+    ``serve.py`` (``make run``) starts it with the server, before any browser connects; under a plain
+    ``streamlit run app.py`` the first view starts it."""
+    global _shared
+    with _shared_lock:
+        if _shared is None:
+            _shared = WarmUp(delay_s)
+        return _shared

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kinematics import Hmtrx, Rzyx, Smtrx, Tzyx, cross_flow_drag, hoerner, pose_outputs_6dof, state_from_canonical
+from ._kinematics import Hmtrx as _Hmtrx, Rzyx, Smtrx as _Smtrx, Tzyx, cross_flow_drag, hoerner, pose_outputs_6dof, state_from_canonical
 from .base import ENV_BETA_C, ENV_VC, Vessel
 
 __all__ = ["OTTER", "rhs", "outputs"]
@@ -61,7 +61,9 @@ N_MIN_RPM = N_MIN * RAD2RPM   # min propeller speed [rpm]
 
 
 def _constant_matrices(r_payload: np.ndarray = R_PAYLOAD):
-    """Mass, inertia, hydrostatics and damping of the Otter loaded with M_PAYLOAD at ``r_payload`` [m]."""
+    """Mass, inertia, hydrostatics and damping of the Otter loaded with M_PAYLOAD at ``r_payload`` [m].
+    Plain Python (the kernels' ``py_func``): importing the module compiles nothing."""
+    Smtrx, Hmtrx = _Smtrx.py_func, _Hmtrx.py_func
     m, mp = M_HULL, M_PAYLOAD
     m_tot = m + mp
     nabla = m_tot / RHO                                    # displaced volume [m^3]

@@ -108,7 +108,8 @@ class Server:
 
 def start_server(workdir: Path, *, app: str = "app.py", extra_env: dict | None = None,
                  timeout_s: float = SERVER_START_TIMEOUT_S, poll_s: float = 0.5) -> Server:
-    """Start ``streamlit run app.py`` from the repo root on a free loopback port with its own DB.
+    """Start the dashboard as `make run` does (``serve.py``: ``streamlit run app.py`` with the warm-up
+    started with the server) from the repo root on a free loopback port with its own DB.
 
     ``workdir`` receives the DuckDB file (``oddit.duckdb``) and the server's log.  Returns once
     ``/_stcore/health`` answers ``ok``; raises RuntimeError (server stopped) otherwise.
@@ -121,7 +122,8 @@ def start_server(workdir: Path, *, app: str = "app.py", extra_env: dict | None =
     env = {"MALLOC_ARENA_MAX": "2",            # as `make run` does
            **os.environ, "ODDIT_DB": str(db), "ODDIT_JOBS_WORKERS": "1", "PYTHONUNBUFFERED": "1",
            **(extra_env or {})}
-    cmd = [sys.executable, "-m", "streamlit", "run", app, "--server.headless", "true",
+    launcher = ["serve.py"] if app == "app.py" else ["-m", "streamlit", "run", app]    # as `make run` starts it
+    cmd = [sys.executable, *launcher, "--server.headless", "true",
            "--global.developmentMode", "false", "--server.port", str(port),
            "--server.address", "127.0.0.1", "--browser.gatherUsageStats", "false",
            "--server.fileWatcherType", "none"]
