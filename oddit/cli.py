@@ -98,9 +98,37 @@ def _write_table(df, path: str) -> None:
         raise
 
 
+def _write_missions_csv(missions, path: str) -> None:
+    """``simulate_arrays``' missions as the CSV ``simulate(...).to_csv(index=False)`` writes, byte for
+    byte (floats as NumPy's shortest repr, as pandas does; ood and wp whole), without importing pandas."""
+    import numpy as np
+
+    p = _check_out(path)
+    tmp = p.with_name(p.name + ".part")
+    cols = missions[0].columns
+    whole = [cols.index("ood"), cols.index("wp")]
+    try:
+        with open(tmp, "w", newline="") as fh:
+            fh.write(",".join(("mission", *cols, "disturbance")) + "\n")
+            for m in missions:
+                text = m.values.astype(str)
+                text[np.isnan(m.values)] = ""
+                for j in whole:
+                    text[:, j] = m.values[:, j].astype(np.int64).astype(str)
+                head, tail = f"{m.mission},", f",{m.disturbance}\n"
+                fh.writelines(head + ",".join(row) + tail for row in text.tolist())
+        tmp.replace(p)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise ConfigError(f"cannot write --out {path}: {e.strerror or e}") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def cmd_simulate(a: argparse.Namespace) -> int:
     from .sim.scenario import Disturbance, Scenario
-    from .sim.simulate import simulate, simulate_open_loop
+    from .sim.simulate import simulate, simulate_arrays, simulate_open_loop
     from .vessels import get_vessel
 
     from . import validate as V
@@ -154,6 +182,11 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         sc = Scenario(v.name, a.maneuver, duration=a.duration or 3600.0, initial=initial,
                       beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, fidelity=a.fidelity,
                       w_c=a.vertical_current, stop_at_last_waypoint=not a.sail_on, **kw)
+        if Path(a.out).suffix != ".parquet":        # CSV straight from the arrays: no pandas to import
+            (m,) = simulate_arrays([sc])
+            _write_missions_csv([m], a.out)
+            print(f"wrote {len(m.values)} rows ({m.values[-1, 0]:.0f} s) to {a.out}")
+            return 0
         df = simulate([sc])
     _write_table(df, a.out)
     print(f"wrote {len(df)} rows ({df['t'].iloc[-1]:.0f} s) to {a.out}")

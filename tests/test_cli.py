@@ -42,6 +42,21 @@ def test_simulate_writes_csv(tmp_path):
     assert not list(tmp_path.glob("sub/*.part"))
 
 
+@pytest.mark.parametrize("vessel,maneuver,kind,extra", [
+    ("otter", "waypoint", "current", {"vc_noise": 0.02}), ("remus100", "waypoint", "sensor", {}),
+    ("mariner", "zigzag", "actuator", {}), ("npsauv", "waypoint", "none", {})])
+def test_simulate_csv_is_what_pandas_writes(vessel, maneuver, kind, extra, tmp_path):
+    """The CLI writes a mission's CSV without pandas; the bytes are pandas' to_csv of simulate()."""
+    from oddit.cli import _write_missions_csv
+    from oddit.sim.scenario import Disturbance
+    from oddit.sim.simulate import simulate, simulate_arrays
+
+    mag = {"sensor": 5.0, "actuator": math.radians(45.0), "current": 0.65, "none": 0.0}[kind]
+    sc = Scenario(vessel, maneuver, duration=400.0, seed=3, disturbance=Disturbance(kind, mag, onset=150.0), **extra)
+    _write_missions_csv(simulate_arrays([sc]), str(tmp_path / "m.csv"))
+    assert (tmp_path / "m.csv").read_text() == simulate([sc]).to_csv(index=False)
+
+
 def test_simulate_writes_parquet_with_disturbance(tmp_path):
     out = tmp_path / "otter.parquet"
     r = oddit("simulate", "--vessel", "otter", "--maneuver", "waypoint", "--duration", "300", "--disturbance",

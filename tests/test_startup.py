@@ -34,6 +34,7 @@ def test_simulate_never_imports_torch_or_duckdb(tmp_path):
     got = _modules_after(f"from oddit.cli import main\nmain(['simulate', '--vessel', 'otter', '--maneuver', "
                          f"'waypoint', '--duration', '30', '--out', {str(tmp_path / 'o.csv')!r}])")
     assert got["code"] == 0 and "torch" not in got["heavy"] and "duckdb" not in got["heavy"]
+    assert "pandas" not in got["heavy"]        # a CSV is written from the arrays
     assert (tmp_path / "o.csv").exists()
 
 

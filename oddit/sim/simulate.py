@@ -12,16 +12,20 @@ import functools
 import hashlib
 import types
 from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import pandas as pd
 from numba import njit, prange
 
 from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
 from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
 
-__all__ = ["simulate", "simulate_open_loop", "batch_runner", "open_loop_runner", "H_DEFAULT"]
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["simulate", "simulate_arrays", "MissionArrays", "simulate_open_loop", "batch_runner", "open_loop_runner",
+           "H_DEFAULT"]
 
 H_DEFAULT = 0.05  # integration step [s]
 KIND_CODES = {"none": 0, "sensor": 1, "actuator": 2, "current": 3}
@@ -219,6 +223,44 @@ def _group_arrays(scenarios, h: float, record_every: float):
     return args, columns
 
 
+class MissionArrays(NamedTuple):
+    """One simulated mission as arrays: the rows ``simulate`` puts in its DataFrame, without pandas
+    (``oddit simulate`` writes them to CSV directly: importing pandas costs more than an hour's run)."""
+
+    mission: int                 # index in the scenarios
+    columns: tuple[str, ...]     # t, the vessel's outputs, [Vc, beta_c], ood, wp
+    values: np.ndarray           # (rows, columns) float64; ood and wp hold whole numbers
+    disturbance: str             # its kind
+
+
+def simulate_arrays(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> list[MissionArrays]:
+    """``simulate`` as one ``MissionArrays`` per scenario, in order."""
+    from .scenario import Scenario
+
+    if isinstance(scenarios, Scenario):
+        scenarios = [scenarios]
+    scenarios = list(scenarios)
+    if not scenarios:
+        raise ConfigError("simulate needs at least one scenario")
+    if not all(isinstance(s, Scenario) for s in scenarios):
+        raise ConfigError("simulate takes Scenario objects (oddit.sim.scenario.Scenario)")
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, sc in enumerate(scenarios):
+        groups.setdefault((sc.vessel, sc.maneuver), []).append(i)
+    out: list = [None] * len(scenarios)
+    for idx in groups.values():
+        args, columns = _group_arrays([scenarios[i] for i in idx], h, record_every)
+        n_rec = batch_runner(scenarios[idx[0]].vessel, scenarios[idx[0]].maneuver)(*args)
+        REC = args[-1]
+        for j, i in enumerate(idx):
+            sc = scenarios[i]
+            values = REC[j, :n_rec[j]].copy()
+            if "Vc" in columns and sc.vc_noise > 0:     # the current as measured: the physics saw the true one
+                values[:, columns.index("Vc")] += sc.vc_noise * sc.rng(2).standard_normal(len(values))
+            out[i] = MissionArrays(i, tuple(columns), values, sc.disturbance.kind)
+    return out
+
+
 def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> pd.DataFrame:
     """Run scenarios in closed loop and return one long DataFrame.
 
@@ -239,33 +281,19 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     plus the scenario's ``vc_noise``) and ``beta_c`` where the vessel sees a current, ``ood`` (1 while the disturbance is active), ``disturbance`` (its kind) and
     ``wp`` (the active leg: steering from waypoint wp to wp + 1).
     """
+    import pandas as pd
+
     from .scenario import Scenario
 
-    if isinstance(scenarios, Scenario):
-        scenarios = [scenarios]
-    scenarios = list(scenarios)
-    if not scenarios:
-        raise ConfigError("simulate needs at least one scenario")
-    if not all(isinstance(s, Scenario) for s in scenarios):
-        raise ConfigError("simulate takes Scenario objects (oddit.sim.scenario.Scenario)")
-    groups: dict[tuple[str, str], list[int]] = {}
-    for i, sc in enumerate(scenarios):
-        groups.setdefault((sc.vessel, sc.maneuver), []).append(i)
-    frames = [None] * len(scenarios)
-    for idx in groups.values():
-        args, columns = _group_arrays([scenarios[i] for i in idx], h, record_every)
-        n_rec = batch_runner(scenarios[idx[0]].vessel, scenarios[idx[0]].maneuver)(*args)
-        REC = args[-1]
-        for j, i in enumerate(idx):
-            df = pd.DataFrame(REC[j, :n_rec[j]], columns=columns)
-            df["ood"] = df["ood"].astype(np.int8)
-            df["wp"] = df["wp"].astype(np.int16)
-            df.insert(0, "mission", i)
-            df["disturbance"] = scenarios[i].disturbance.kind
-            sc = scenarios[i]
-            if "Vc" in df and sc.vc_noise > 0:     # the current as measured: the physics saw the true one
-                df["Vc"] += sc.vc_noise * sc.rng(2).standard_normal(len(df))
-            frames[i] = df
+    scenarios = [scenarios] if isinstance(scenarios, Scenario) else list(scenarios)
+    frames = []
+    for m in simulate_arrays(scenarios, h=h, record_every=record_every):
+        df = pd.DataFrame(m.values, columns=list(m.columns))
+        df["ood"] = df["ood"].astype(np.int8)
+        df["wp"] = df["wp"].astype(np.int16)
+        df.insert(0, "mission", m.mission)
+        df["disturbance"] = m.disturbance
+        frames.append(df)
     out = pd.concat(frames, ignore_index=True)
     vessels = {sc.vessel for sc in scenarios}
     if len(vessels) == 1:
@@ -313,6 +341,8 @@ def simulate_open_loop(vessel: str, controls: pd.DataFrame, *, initial: dict[str
     controls hold their initial value); ``w_c`` is a vertical current [m/s] (AUVs).  Returns ``t``,
     the canonical outputs and, where the vessel sees a current, ``Vc`` and ``beta_c``.
     """
+    import pandas as pd
+
     from .scenario import check_vertical_current
 
     v = get_vessel(vessel)
