@@ -23,8 +23,9 @@ from ..eval.store import RunRecord
 from ..twin import DigitalTwin
 from ..twin.envelope import StateEnvelope, arrival_time
 from ..twin.thresholds import Decision
+from .alerts import AlertState, Situation, alert_state, situations
 
-__all__ = ["LiveSession", "LiveStatus", "Banner"]
+__all__ = ["LiveSession", "LiveStatus", "Banner", "Debrief"]
 
 
 @dataclass(frozen=True)
@@ -42,10 +43,26 @@ class LiveStatus:
 
 @dataclass(frozen=True)
 class Banner:
-    """What the page says about the twin right now: level ok | warming | alarm | caution, and the words."""
+    """What the page says about the twin right now: level ok | warming | caution | warning | alarm
+    (``oddit.app.alerts``), and the words."""
 
     level: str
     text: str
+
+
+@dataclass(frozen=True)
+class Debrief:
+    """The run so far, for a trainer's scorecard: did the twin warn before the vessel left its normal
+    envelope, by how much, how many false alarms (situations raised before any disturbance), and how
+    long the first true alarm waited for its acknowledgement [s]."""
+
+    onset: float | None
+    first_alarm: float | None
+    arrival: float | None
+    warned_first: bool | None           # None: nothing to warn of yet (no disturbance, or no arrival and no alarm)
+    lead: float | None                  # arrival - first alarm [s]; positive = warned before
+    false_alarms: int
+    acknowledged_after: float | None
 
 
 class LiveSession:
@@ -80,13 +97,20 @@ class LiveSession:
         self.threshold = self.decision.threshold
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
         self.mission.attrs["vessel"] = scenario.vessel
-        self.onset = scenario.onset()
-        self.end = self.onset + scenario.disturbance.duration
-        self.arrival = (arrival_time(self.mission["t"], envelope.outside(self.mission), self.onset, self.end)
-                        if envelope is not None and np.isfinite(self.onset) else np.nan)
+        self.envelope = envelope
         self.k = 0
+        self.acks: list[float] = []     # when Acknowledge was pressed [s]
         self._parts: list[pd.DataFrame] = []
         self._scores: pd.DataFrame | None = None
+        self._dated()
+
+    def _dated(self) -> None:
+        """Onset, end and OOD arrival [s] of the scenario's disturbance (NaN: none)."""
+        self.onset = self.scenario.onset()
+        self.end = self.onset + self.scenario.disturbance.duration
+        env = self.envelope
+        self.arrival = (arrival_time(self.mission["t"], env.outside(self.mission), self.onset, self.end)
+                        if env is not None and np.isfinite(self.onset) else np.nan)
 
     # ------------------------------------------------------------------ time
     @property
@@ -126,7 +150,22 @@ class LiveSession:
         return k1 - k0
 
     def reset(self) -> None:
-        self.k, self._parts, self._scores = 0, [], None
+        self.k, self._parts, self._scores, self.acks = 0, [], None, []
+
+    def inject(self, disturbance: Disturbance) -> None:
+        """The instructor's fault, from the next second on: the mission is simulated again with
+        ``disturbance`` starting at t + 1 s (its ``onset`` is replaced).  The revealed past does not
+        change (the simulation is deterministic up to the onset; it is kept as it was), nor do the
+        scores so far.  Raises the scenario's error when the disturbance no longer fits the mission."""
+        if np.isfinite(self.onset) and self.onset <= self.t:
+            raise ConfigError(f"a disturbance started at t = {self.onset:.0f} s already; reset the run to inject another")
+        scenario = replace(self.scenario, disturbance=replace(disturbance, onset=float(self.t) + 1.0))
+        new = simulate([scenario]).reset_index(drop=True)
+        self.mission = pd.concat([self.mission.iloc[:self.k], new.iloc[self.k:]], ignore_index=True)
+        self.mission["disturbance"] = new["disturbance"]
+        self.mission.attrs["vessel"] = scenario.vessel
+        self.scenario = scenario
+        self._dated()
 
     # ------------------------------------------------------------------ what the page shows
     @property
@@ -177,6 +216,36 @@ class LiveSession:
             return None
         return pd.Series(np.asarray(s["contrib"].iat[-1]), index=list(self.twin.features))
 
+    # ------------------------------------------------------------------ alerts
+    def acknowledge(self) -> None:
+        """The operator acknowledges the alarm at the present (``oddit.app.alerts``)."""
+        if self.t not in self.acks:
+            self.acks.append(self.t)
+
+    def situations(self) -> list[Situation]:
+        """The alarm situations so far, with their acknowledgements and annunciations."""
+        s = self.scores
+        return situations(s["t"], s["alarm"], self.decision.logic.min_gap, self.acks, self.t) if len(s) else []
+
+    def alert(self) -> AlertState:
+        """The bridge alert at the present: none, caution, warning or alarm."""
+        st = self.status()
+        return alert_state(st.score, st.threshold, st.alarm, st.t, self.situations())
+
+    def debrief(self) -> Debrief:
+        """The scorecard of the run so far."""
+        sits, fa, arrived = self.situations(), self.first_alarm(), self.arrival_so_far()
+        started = np.isfinite(self.onset) and self.onset <= self.t
+        false = sum(1 for x in sits if not started or x.start < self.onset)
+        if not started or (fa is None and arrived is None):
+            warned = None
+        else:
+            warned = fa is not None and (arrived is None or fa <= arrived)
+        first = next((x for x in sits if fa is not None and x.start <= fa <= x.end), None)
+        return Debrief(float(self.onset) if started else None, fa, arrived, warned,
+                       None if fa is None or arrived is None else arrived - fa, false,
+                       None if first is None or first.acknowledged is None else first.acknowledged - first.start)
+
     def banner(self) -> Banner:
         """The twin's message at the present, in plain words: warming up while its window fills; an alarm
         says since when and whether a disturbance has started (before it: a false alarm) and whether the
@@ -188,8 +257,9 @@ class LiveSession:
             return Banner("warming", f"Twin warming up: its first forecast comes in {left} s (it needs {W} s of "
                                      "the vessel's recent motion)")
         spans = self.alarm_episodes()
+        alert = self.alert()
         if st.alarm:
-            since = spans[-1][0] if spans else st.t
+            since = alert.situation.start if alert.situation is not None else st.t
             text = (f"OOD predicted within the next {H} s: the twin's forecast leaves what it saw in training "
                     f"(from t+{st.ood_in:.0f} s; alarm since t = {since:.0f} s)" if st.ood_in is not None else
                     f"OOD predicted within the next {H} s (alarm since t = {since:.0f} s)")
@@ -197,14 +267,28 @@ class LiveSession:
                 text += ". No disturbance has started: a false alarm"
             else:
                 arrived = self.arrival_so_far()
+                fa = self.first_alarm()
                 text += (". The vessel's state is still inside its normal envelope: the warning is ahead of it"
-                         if arrived is None else f". The vessel's state left its normal envelope at t = {arrived:.0f} s")
+                         if arrived is None else
+                         f". The vessel's state left its normal envelope at t = {arrived:.0f} s, "
+                         + (f"{arrived - fa:.0f} s after the twin warned (lead {arrived - fa:.0f} s)"
+                            if fa is not None and fa <= arrived else "before the twin warned"))
+            if alert.needs_ack:
+                text += ". Acknowledge the alarm" + (" (sounding again)" if len(alert.situation.annunciations) > 1
+                                                     and alert.sounding else "")
             return Banner("alarm", text)
+        if alert.level == "warning":
+            return Banner("warning", f"Twin: the forecast is above the threshold since this second; the alarm "
+                                     f"rises if it stays there ({self.decision.logic.describe()})")
         if spans:
             a, b = spans[-1]
             n = len(spans)
             return Banner("caution", f"Twin: the forecast is normal again; the last alarm ran from t = {a:.0f} to "
-                                     f"{b:.0f} s ({n} alarm episode{'s' if n > 1 else ''} so far)")
+                                     f"{b:.0f} s ({n} alarm episode{'s' if n > 1 else ''} so far)"
+                                     + ("; it was not acknowledged" if alert.needs_ack else ""))
+        if alert.level == "caution":
+            return Banner("caution", "Twin: the forecast is approaching the threshold (above "
+                                     f"{100 * st.score / st.threshold:.0f} % of it)")
         return Banner("ok", "Twin: the forecast looks normal")
 
     def alarm_episodes(self) -> list[tuple[float, float]]:

@@ -163,5 +163,65 @@ def test_banner_says_what_the_twin_knows_in_plain_words(twin):
     after.advance(100)
     after.scores["alarm"] = 0                           # the alarm stopped: what happened stays said
     after.scores.loc[after.scores.index[:5], "alarm"] = 1
+    after.threshold = 1e9                               # and the score is far below the threshold again
     b = after.banner()
     assert b.level == "caution" and "the last alarm ran from t = 59 to 63 s (1 alarm episode so far)" in b.text
+    assert "not acknowledged" in b.text
+
+
+def test_alert_levels_acknowledgement_and_re_annunciation(twin):
+    """Threshold 0 raises the alarm at the first score (t = 59 s); unacknowledged it sounds again
+    30 s later; an acknowledgement silences it; a 3-of-5 logic first shows a warning."""
+    live = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 0.0))
+    live.advance(60)
+    a = live.alert()
+    assert a.level == "alarm" and a.sounding and a.needs_ack and a.situation.start == 59.0
+    live.advance(30)                                    # t = 89 s: the first re-annunciation
+    assert live.alert().sounding and live.situations()[0].annunciations == [59.0, 89.0]
+    live.acknowledge()
+    live.advance(40)
+    a = live.alert()
+    assert a.level == "alarm" and not a.needs_ack and not a.sounding
+    assert live.situations()[0].acknowledged == 89.0 and live.situations()[0].annunciations == [59.0]
+    slow = LiveSession(SCENARIO, twin, "causal", decision=Decision("calibrated", 0.0, AlarmLogic(3, 5)))
+    slow.advance(60)
+    assert slow.alert().level == "warning" and slow.banner().level == "warning"
+    slow.advance(2)
+    assert slow.alert().level == "alarm"
+
+
+def test_debrief_counts_false_alarms_and_the_lead():
+    """Scorecard, on hand-set alarms: one before the onset (false), the first true one at 320 s, and
+    the vessel leaving its envelope at 360 s: warned first by 40 s."""
+    path = twins_dir() / "otter-waypoint"
+    tw = DigitalTwin.load(path)
+    live = LiveSession(SCENARIO, tw, "causal", decision=Decision("paper", 1e9))
+    live.advance(500)
+    s = live.scores
+    s.loc[s["t"].between(100, 110), "alarm"] = 1
+    s.loc[s["t"].between(320, 400), "alarm"] = 1
+    live.arrival = 360.0
+    live.acks = [330.0]
+    d = live.debrief()
+    assert d.false_alarms == 1 and d.first_alarm == 320.0 and d.warned_first is True and d.lead == 40.0
+    assert d.acknowledged_after == 10.0 and d.onset == 300.0
+
+
+def test_injected_fault_starts_now_and_keeps_the_past(twin):
+    """The instructor's fault starts at the next second; the revealed past is what a fresh simulation
+    of the faulted scenario gives up to then (the simulator is deterministic before the onset)."""
+    calm = Scenario("otter", "waypoint", seed=3, duration=700.0)
+    live = LiveSession(calm, twin, "causal", decision=Decision("paper", 0.4))
+    live.advance(250)
+    before = live.scores.copy()
+    live.inject(Disturbance("current", 1.0, duration=200.0))
+    assert live.onset == 250.0 and live.end == 450.0 and live.scenario.disturbance.kind == "current"
+    fresh = simulate([Scenario("otter", "waypoint", seed=3, duration=700.0,
+                               disturbance=Disturbance("current", 1.0, onset=250.0, duration=200.0))])
+    num = [c for c in fresh.columns if c != "disturbance"]
+    assert np.array_equal(live.mission[num].to_numpy(), fresh[num].to_numpy())
+    assert live.scores["score"].tolist() == before["score"].tolist()
+    live.advance(100)
+    assert live.mission["ood"].iloc[250:300].eq(1).all()
+    with pytest.raises(ConfigError, match="already"):
+        live.inject(Disturbance("current", 1.0))
