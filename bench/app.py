@@ -5,11 +5,16 @@
 Measures, on the Live twin page:
   * time from pressing *Run* to the first plotted point (the clock moves past 0 s) and to the first
     twin score on screen, at the default 60x and at the fastest playback;
-  * simulated seconds shown per wall second at the fastest playback (from the on-screen clock);
+  * simulated seconds shown per wall second at the fastest playback and at 60x (from the on-screen clock);
+  * Pause: how many simulated seconds the clock still moves after the click, in nominal ticks of
+    the page's timer (speed x 0.5 s) and in page updates as seen on screen (an update carries up to
+    two ticks' worth when the machine draws slower than a tick), at 60x, 120x and max;
+  * Step: wall seconds from the click until the clock shows the 10 s step;
   * server memory (RSS of the streamlit process, started as `make run` starts it) while
     ``--sessions`` browser tabs each replay live scenarios at 60x for ``--minutes``, sampled every
     2 s: peak, the growth from the first to the second half of the run, and the fitted slope.
-Targets: first plot <= 2 s; >= 60 simulated s per wall s; RSS <= 1.5 GB with 5 sessions, not growing.
+Targets: first plot <= 2 s; >= 60 simulated s per wall s at max, 60x within 10 %; Pause within one
+tick; Step <= 0.3 s; RSS <= 1.5 GB with 5 sessions, not growing (``--minutes 0`` skips the memory run).
 Writes JSON; not a test.
 """
 from __future__ import annotations
@@ -35,7 +40,9 @@ from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, sto
 SCENARIO = "vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&speed={speed}"
 CLOCK = re.compile(r"^t = (\d+) s$")
 SCORE = re.compile(r"score \d+\.\d+ / threshold")
-TARGETS = {"first_plot_s": 2.0, "sim_seconds_per_wall_second": 60.0, "rss_mb": 1536.0}
+TARGETS = {"first_plot_s": 2.0, "sim_seconds_per_wall_second": 60.0, "rss_mb": 1536.0, "step_s": 0.3,
+           "pause_ticks": 1.0, "rate_60x_tolerance": 0.10}
+TICK_S, MAX_STEPS = 0.5, 600      # views/live.py: the timer's period and the samples per tick at max
 
 
 def clock(page) -> int:
@@ -85,6 +92,84 @@ def fastest_rate(page, url: str) -> dict:
     (w0, s0), (w1, s1) = moving[0], moving[-1]
     return {"sim_seconds": s1 - s0, "wall_seconds": round(w1 - w0, 2),
             "sim_seconds_per_wall_second": round((s1 - s0) / (w1 - w0), 1) if w1 > w0 else None}
+
+
+def _stable_clock(page, quiet_s: float = 2.0, limit_s: float = 60.0) -> tuple[int, float]:
+    """The clock once it has not moved for ``quiet_s``, and the wall seconds until it last moved."""
+    t0 = time.perf_counter()
+    last, moved_at = clock(page), t0
+    while time.perf_counter() - moved_at < quiet_s and time.perf_counter() - t0 < limit_s:
+        time.sleep(0.05)
+        now = clock(page)
+        if now != last:
+            last, moved_at = now, time.perf_counter()
+    return last, moved_at - t0
+
+
+def pause_overshoot(page, url: str, speed: str, seed: int) -> dict:
+    """Run for 8 s, then Pause: simulated seconds the clock moves on after the click (the shown clock
+    at the click against where it stops), also in ticks of the page's timer."""
+    open_live(page, url, seed, speed)
+    run_button(page).click()
+    time.sleep(6.0 if speed != "max" else 0.5)      # at max an Otter mission is over in a few ticks
+    seen, t0 = [clock(page)], time.perf_counter()    # the clock's steps on screen: one page update each
+    while time.perf_counter() - t0 < (2.0 if speed != "max" else 1.0):
+        now = clock(page)
+        if now != seen[-1]:
+            seen.append(now)
+        time.sleep(0.03)
+    steps = sorted(b - a for a, b in zip(seen, seen[1:]) if b > a)
+    per_update = steps[len(steps) // 2] if steps else None
+    # read the clock on screen and click Pause in one go, in the page (no round trip between the two)
+    before = page.evaluate("""() => {
+        const clock = [...document.querySelectorAll('strong')].find(s => /^t = \\d+ s$/.test(s.innerText.trim()));
+        const pause = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === 'Pause');
+        if (!pause || pause.disabled) return null;
+        pause.click();
+        return parseInt(clock.innerText.trim().slice(4));
+    }""")
+    if before is None:
+        return {"speed": speed, "skipped": f"the mission ended before the click (t = {clock(page)} s)"}
+    stopped, settle_s = _stable_clock(page)
+    per_tick = MAX_STEPS if speed == "max" else float(speed.rstrip("x")) * TICK_S
+    return {"speed": speed, "clock_at_click": before, "clock_stopped": stopped, "overshoot_s": stopped - before,
+            "overshoot_ticks": round((stopped - before) / per_tick, 2),
+            "sim_s_per_update_on_screen": per_update,
+            "overshoot_updates": None if not per_update else round((stopped - before) / per_update, 2),
+            "stopped_after_wall_s": round(settle_s, 2)}
+
+
+def step_seconds(page, url: str, presses: int = 5) -> dict:
+    """Wall seconds from a click on Step until the clock shows the next 10 s, paused (median of presses)."""
+    open_live(page, url, 5, "60x")
+    times = []
+    for _ in range(presses):
+        before = clock(page)
+        page.get_by_test_id("stMain").get_by_role("button", name="Step", exact=True).click()
+        t0 = time.perf_counter()
+        while clock(page) == before and time.perf_counter() - t0 < 60:      # 0 -> 9 s, then +10 s per press
+            time.sleep(0.01)
+        times.append(round(time.perf_counter() - t0, 3))
+        time.sleep(0.5)
+    return {"presses": times, "median_s": sorted(times)[len(times) // 2]}
+
+
+def rate_at(page, url: str, speed: str = "60x", wall_s: float = 15.0) -> dict:
+    """Simulated seconds per wall second shown while playing at ``speed`` (after the first 3 s)."""
+    open_live(page, url, 6, speed)
+    run_button(page).click()
+    time.sleep(3.0)
+    w0, s0 = time.perf_counter(), clock(page)
+    time.sleep(wall_s)
+    w1, s1 = time.perf_counter(), clock(page)
+    pause = page.get_by_test_id("stMain").get_by_role("button", name="Pause", exact=True)
+    finished = not pause.is_enabled()
+    if not finished:
+        pause.click()
+    rate = (s1 - s0) / (w1 - w0)
+    return {"speed": speed, "sim_seconds": s1 - s0, "wall_seconds": round(w1 - w0, 2), "rate": round(rate, 1),
+            "finished_before_the_end_of_the_window": finished,
+            "relative_error": round(rate / float(speed.rstrip("x")) - 1.0, 3)}
 
 
 def rss_mb(proc: psutil.Process) -> float:
@@ -161,9 +246,14 @@ def main() -> None:
                 first = [time_to_first_plot(page, server.url, speed, seed)
                          for speed, seed in (("60x", 1), ("max", 2), ("60x", 3), ("max", 4))]
                 rate = fastest_rate(page, server.url)
+                rate60 = rate_at(page, server.url, "60x")
+                pauses = [pause_overshoot(page, server.url, speed, seed)
+                          for speed, seed in (("60x", 7), ("120x", 8), ("max", 9))]
+                steps = step_seconds(page, server.url)
                 page.context.close()
                 idle_mb = rss_mb(psutil.Process(server.proc.pid))
-                mem = memory_under_load(browser, server.url, server.proc.pid, a.sessions, a.minutes)
+                mem = (memory_under_load(browser, server.url, server.proc.pid, a.sessions, a.minutes)
+                       if a.minutes > 0 else None)
                 browser.close()
         finally:
             stop_server(server)
@@ -172,17 +262,22 @@ def main() -> None:
         "benchmark": "app", "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
         "scenario": SCENARIO.format(seed="N", speed="S"), "targets": TARGETS,
-        "first_plot": first, "worst_first_plot_s": worst_first, "fastest": rate,
-        "server_rss_idle_mb": round(idle_mb, 1), "memory": mem,
+        "first_plot": first, "worst_first_plot_s": worst_first, "fastest": rate, "rate_60x": rate60,
+        "pause": pauses, "step": steps, "server_rss_idle_mb": round(idle_mb, 1), "memory": mem,
         "met": {"first_plot": worst_first <= TARGETS["first_plot_s"],
                 "rate": (rate["sim_seconds_per_wall_second"] or 0) >= TARGETS["sim_seconds_per_wall_second"],
-                "rss": mem["peak_rss_mb"] <= TARGETS["rss_mb"],
-                "not_growing": mem["growth_mb"] <= 0.1 * mem["first_half_mean_mb"]},
+                "rate_60x": abs(rate60["relative_error"]) <= TARGETS["rate_60x_tolerance"],
+                "pause": all(p["overshoot_ticks"] <= TARGETS["pause_ticks"] for p in pauses if "skipped" not in p),
+                "pause_updates": all((p["overshoot_updates"] or 0) <= TARGETS["pause_ticks"]
+                                     for p in pauses if "skipped" not in p),
+                "step": steps["median_s"] <= TARGETS["step_s"],
+                **({"rss": mem["peak_rss_mb"] <= TARGETS["rss_mb"],
+                    "not_growing": mem["growth_mb"] <= 0.1 * mem["first_half_mean_mb"]} if mem else {})},
     }
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(result, indent=1))
     print(json.dumps({k: v for k, v in result.items() if k != "memory"} | {"memory": {
-        k: v for k, v in mem.items() if k != "samples"}}, indent=1))
+        k: v for k, v in (mem or {}).items() if k != "samples"}}, indent=1))
 
 
 if __name__ == "__main__":

@@ -89,10 +89,10 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     at.run()
     _ok(at)
     assert any(ALARM in e.value for e in at.error), "no alarm banner while the twin alarms"
-    shapes = _figure(at, "Twin score vs threshold")["layout"].get("shapes", [])
+    shapes = _figure(at, "The twin's score and forecast, on one time axis")["layout"].get("shapes", [])
     [threshold] = [s for s in shapes if s.get("name") == "threshold"]
     assert threshold["y0"] == pytest.approx(live.threshold) and live.decision.rule == "calibrated"
-    window = [s for s in shapes if s.get("name") == "OOD window"]
+    window = [s for s in shapes if s.get("name") == "disturbance active"]
     alarms = [s for s in shapes if s.get("name") == "alarm episode"]
     assert window and alarms, shapes
     fa = live.first_alarm()
@@ -137,7 +137,9 @@ def test_live_step_moves_on_without_scoring_every_detector(db):
     [step] = [b for b in at.button if b.label == "Step"]
     step.click().run()
     _ok(at)
-    assert at.session_state["live"].k == 110 and at.session_state["result"] is None and not at.metric
+    assert at.session_state["live"].k == 110 and at.session_state["result"] is None
+    labels = {m.label for m in at.metric}
+    assert "Detection delay" not in labels and "Warned first?" in labels     # the debrief, not every detector
     [score] = [b for b in at.button if b.label == "Score the run so far"]
     score.click().run()                  # 110 s: too short for the residual detectors, and the page says so
     _ok(at)
@@ -360,3 +362,38 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     live = at.session_state["live"]
     assert live.threshold == stored["paper"]["recorded"]["oddit"]["threshold"]
     assert live.threshold != live.twin.threshold_
+
+
+def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
+    """Trainer mode: the mission starts calm, the instructor's button starts the fault at the present,
+    the alarm asks for an acknowledgement, the debrief says whether the twin warned first."""
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+                                 "seed": "3", "trainer": "true", "rule": "paper"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.scenario.disturbance.kind == "none" and not np.isfinite(live.onset)
+    assert {"Heading", "Speed"} <= {m.label for m in at.metric}                    # the bridge instruments
+    live.advance(200)
+    [inject] = [b for b in at.button if b.label == "Inject the fault now"]
+    inject.click().run()
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.onset == 200.0 and live.scenario.disturbance.kind == "current"
+    assert [b for b in at.button if b.label == "Fault injected at 200 s"][0].disabled
+    while not live.alert().needs_ack and not live.done:
+        live.advance(10)
+    at.run()
+    [ack] = [b for b in at.button if b.label == "Acknowledge"]
+    assert not ack.disabled
+    ack.click().run()
+    _ok(at)
+    assert at.session_state["live"].acks and not at.session_state["live"].alert().needs_ack
+    live.advance(300)
+    at.session_state["running"] = True                            # playing, then Pause: the scorecard
+    at.run()
+    [pause] = [b for b in at.button if b.label == "Pause"]
+    pause.click().run()
+    _ok(at)
+    labels = {m.label: m.value for m in at.metric}
+    assert labels["Warned first?"] in ("yes", "no") and labels["False alarms"].isdigit()
+    assert any("How to read this" in e.label for e in at.expander)

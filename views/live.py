@@ -15,7 +15,8 @@ import streamlit as st
 import appkit
 from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
-from oddit.eval.plots import contribution_figure, score_figure, states_figure, trajectory_figure
+from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, compass_figure, contribution_figure, timeline_figure,
+                              trajectory_figure)
 from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.sim.simulate import simulate
 from oddit.twin.thresholds import RULES
@@ -24,6 +25,7 @@ from oddit.vessels import VESSEL_NAMES, get_vessel
 TICK = 0.5                      # wall seconds between updates while running
 MAX_STEPS = 600                 # samples per tick at the fastest playback
 STEP = 10                       # samples per press of Step
+FOLLOW_S = 300                  # seconds of the past in follow mode
 SPEEDS = ["1x", "5x", "10x", "30x", "60x", "120x", "max"]
 DEFAULT_VESSEL = "remus100"                                                  # what a fresh page shows
 MAGNITUDE_KEY = {"sensor": "sigma", "actuator": "angle", "current": "vc"}    # URL parameter of each magnitude
@@ -123,9 +125,25 @@ with st.sidebar:
                          "(the paper's rule; far more false alarms). The run's table shows both.")
     speed = st.select_slider("Playback speed", SPEEDS, "60x", key="speed", bind="query-params",
                              help="simulated seconds per wall second; max = as fast as this machine goes")
+    st.subheader("View")
+    trainer = st.toggle("Trainer mode", value=False, key="trainer", bind="query-params",
+                        help="a presenter's layout for 1280x720 (collapse this sidebar): large type, the bridge "
+                             "chart and instruments, the instructor injects the fault, a debrief scorecard")
+    instructor = False
+    if trainer and kind != "none":
+        instructor = st.toggle("The instructor injects the fault", value=True, key="inject", bind="query-params",
+                               help="the mission starts calm; press 'Inject the fault now' at the moment you choose")
+    follow = st.toggle("Follow the present", value=True, key="follow", bind="query-params",
+                       help=f"plots show the last {FOLLOW_S // 60} minutes and the twin's {60} s forecast ahead; "
+                            "off: the whole mission so far")
 
 # ---------------------------------------------------------------- the session
-st.title("Live twin")
+if trainer:                         # presenter type: large, one screen at 1280x720
+    st.html("<style>.stMainBlockContainer{padding-top:0.6rem;padding-bottom:0.5rem;font-size:1.15rem}"
+            ".stMainBlockContainer h1{font-size:1.6rem;padding:0}"
+            "[data-testid='stMetricValue']{font-size:1.9rem}"
+            "[data-testid='stAlert'] p{font-size:1.3rem;font-weight:600}</style>")
+st.title("Live twin" if not trainer else f"Live twin · {v.title} · {maneuver}")
 if ss.link_asked:                   # once per session: what the link asked for that was replaced, and why
     ss.link_notes = _link_notices(ss.link_asked)
     for note in ss.link_notes:
@@ -134,20 +152,17 @@ if ss.link_asked:                   # once per session: what the link asked for 
 if ss.get("link_notes"):
     st.caption("From the link: " + "; ".join(ss.link_notes) + " (the sidebar lists what this vessel and "
                "manoeuvre offer).")
-st.caption(f"{v.title} · {maneuver} · {KINDS[kind].label}"
-           + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
-           + f" · seed {seed} · twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule"
-           + (" · MSS closed loop" if fidelity == "mss" else ""))
 mag_si = mag.to_si(magnitude) if mag is not None else 0.0
+fault = Disturbance(kind, mag_si, onset=onset, rate_hz=rate)
 try:
     scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                        disturbance=Disturbance(kind, mag_si, onset=onset, rate_hz=rate), fidelity=fidelity,
+                        disturbance=Disturbance() if instructor else fault, fidelity=fidelity,
                         **({"zigzag_delta": math.radians(zz)} if zz else {}))
 except OdditError as e:         # e.g. an onset whose window does not fit the time limit (names the valid range)
     st.error(f"This scenario is not possible: {e}")
     st.stop()
 
-key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode, rule)
+key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode, rule, instructor)
 if ss.get("live_key") != key:
     if "live" in ss and ss.live.k > 0:
         st.toast(f"The scenario changed, so the run starts again at t = 0 (the last one stopped at t = "
@@ -169,13 +184,19 @@ if ss.get("live_key") != key:
     except OdditError as e:
         st.error(str(e))
         st.stop()
-    ss.live_key, ss.running, ss.saved, ss.result = key, False, None, None
+    ss.live_key, ss.running, ss.saved, ss.result, ss.shown_k = key, False, None, None, None
 L = ss.live                     # an oddit.app.live.LiveSession
 if L.twin.fidelity != fidelity:
     st.warning(f"Twin {twin_name} was trained on missions of the {L.twin.fidelity} closed loop; this one runs the "
                f"{fidelity} closed loop, so the twin's alarms were not calibrated for it.", icon=":material/info:")
+dist_words = (f"{KINDS[kind].label}" + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
+              + (" · injected by the instructor" if instructor else ""))
+if not trainer:                     # the presenter's screen keeps only what the room needs
+    st.caption(f"{v.title} · {maneuver} · {dist_words} · seed {seed} · twin {twin_name} · **{mode}** future controls · "
+               f"**{rule}** alarm rule" + (" · MSS closed loop" if fidelity == "mss" else ""))
 
 
+# ---------------------------------------------------------------- what the buttons do (callbacks run first)
 def advance(steps: int) -> None:
     """Move the session on by ``steps`` samples (the page's step function; tests call it directly)."""
     L.advance(steps)
@@ -185,11 +206,16 @@ def advance(steps: int) -> None:
 def run():
     if L.done:
         L.reset()
-    ss.running, ss.last_tick, ss.carry, ss.saved = True, time.perf_counter(), 0.0, None
+    ss.running, ss.last_tick, ss.carry, ss.saved, ss.timer_change = True, time.perf_counter(), 0.0, None, True
+    ss.played = []
 
 
 def pause():
-    ss.running, ss.score_now = False, True      # paused on purpose: the run so far is scored
+    """Stops at the instant on screen: the next run of the view sees running = False before it could
+    advance, and a tick that was still being drawn when the click came is taken back."""
+    if ss.get("shown_k") is not None:
+        L.rewind(ss.shown_k)
+    ss.running, ss.score_now, ss.timer_change = False, True, True
 
 
 def step():
@@ -201,19 +227,16 @@ def step():
 
 def reset():
     L.reset()
-    ss.running, ss.saved, ss.result = False, None, None
+    ss.shown_k = None
+    ss.running, ss.saved, ss.result, ss.timer_change, ss.inject_error = False, None, None, True, None
 
 
-b = st.columns([1, 1, 1, 1, 1, 3])
-b[0].button("Run", on_click=run, type="primary", disabled=ss.get("running", False), width="stretch")
-b[1].button("Pause", on_click=pause, disabled=not ss.get("running", False), width="stretch")
-b[2].button("Step", on_click=step, disabled=ss.get("running", False) or L.done,
-            help=f"advance {STEP} s (the run's metrics: press Score the run so far, or Pause)", width="stretch")
-b[3].button("Reset", on_click=reset, width="stretch")
-saved_here = bool(ss.get("saved")) and ss.get("saved_at") == L.k          # this instant is stored already
-save_clicked = b[4].button("Save run", disabled=ss.get("running", False) or not len(L.scores) or saved_here,
-                           width="stretch", help="store this run (all four detectors) in the results database; "
-                                                 "once per instant (a paused run is stored with its end time)")
+def inject():
+    try:
+        L.inject(fault)
+        ss.inject_error = None
+    except OdditError as e:
+        ss.inject_error = str(e)
 
 
 def _steps_this_tick() -> int:
@@ -230,8 +253,53 @@ def _steps_this_tick() -> int:
     return n
 
 
-def draw() -> None:
-    s = L.status()
+def _achieved_speed() -> float | None:
+    """Simulated seconds per wall second over the last 10 wall seconds of play (None: too early)."""
+    played = ss.get("played") or []
+    played.append((time.perf_counter(), L.t))
+    while len(played) > 2 and played[-1][0] - played[0][0] > 10.0:
+        played.pop(0)
+    ss.played = played
+    (w0, t0), (w1, t1) = played[0], played[-1]
+    return (t1 - t0) / (w1 - w0) if w1 - w0 >= 3.0 else None
+
+
+# ---------------------------------------------------------------- drawing one instant
+def controls() -> bool:
+    """The buttons; returns whether Save run was pressed."""
+    running = ss.get("running", False)
+    alert = L.alert()
+    b = st.columns([1, 1, 1, 1, 1.2, 1.4] + ([1.8] if instructor else []))
+    b[0].button("Run", on_click=run, type="primary", disabled=running, width="stretch")
+    b[1].button("Pause", on_click=pause, disabled=not running, width="stretch")
+    b[2].button("Step", on_click=step, disabled=running or L.done,
+                help=f"advance {STEP} s (the run's metrics: press Score the run so far, or Pause)", width="stretch")
+    b[3].button("Reset", on_click=reset, width="stretch")
+    saved_here = bool(ss.get("saved")) and ss.get("saved_at") == L.k          # this instant is stored already
+    save = b[4].button("Save run", disabled=running or not len(L.scores) or saved_here, width="stretch",
+                       help="store this run (all four detectors) in the results database; once per instant "
+                            "(a paused run is stored with its end time)")
+    b[5].button("Acknowledge", on_click=L.acknowledge, disabled=not alert.needs_ack, width="stretch",
+                type="primary" if alert.needs_ack else "secondary",
+                help="acknowledge the alarm: it stops sounding again every 30 s (bridge alert management)")
+    if instructor:
+        done = math.isfinite(L.onset)
+        b[6].button("Inject the fault now" if not done else f"Fault injected at {L.onset:.0f} s", on_click=inject,
+                    disabled=done or L.done, type="primary", width="stretch",
+                    help=f"{KINDS[kind].label} from the next second on")
+    if ss.get("inject_error"):
+        st.error(f"The fault cannot be injected now: {ss.inject_error}")
+    return save
+
+
+BANNER = {"alarm": lambda m: st.error(m, icon=":material/crisis_alert:"),
+          "warning": lambda m: st.warning(m, icon=":material/warning:"),
+          "caution": lambda m: st.warning(m, icon=":material/history:"),
+          "warming": lambda m: st.info(m, icon=":material/hourglass_top:"),
+          "ok": lambda m: st.success(m, icon=":material/check_circle:")}
+
+
+def status_line(s) -> None:
     fa = L.first_alarm()
     c = st.columns([2, 2, 2, 3])
     c[0].markdown(f"**t = {s.t:.0f} s** of {L.n - 1} s")
@@ -244,6 +312,8 @@ def draw() -> None:
             c[2].warning(f"Disturbance active for {L.end - s.t:.0f} s more", icon=":material/warning:")
         else:
             c[2].markdown("disturbance over")
+    elif instructor:
+        c[2].info("Calm so far: the instructor injects the fault", icon=":material/touch_app:")
     notes = []
     if fa is not None:
         notes.append(f"first alarm in the window at t = {fa:.0f} s ({fa - L.onset:+.0f} s after the onset)")
@@ -252,57 +322,123 @@ def draw() -> None:
         lead = "" if fa is None else (f", {arrival - fa:.0f} s after the twin's alarm" if fa <= arrival
                                       else f", {fa - arrival:.0f} s before the twin's alarm")
         notes.append(f"the vessel's state left its normal envelope at t = {arrival:.0f} s{lead}")
-    if notes:
+    if notes and not trainer:       # the presenter's debrief says it after the run
         c[3].markdown("; ".join(notes))
-    say = L.banner()
-    {"alarm": lambda m: st.error(m, icon=":material/crisis_alert:"),
-     "caution": lambda m: st.warning(m, icon=":material/history:"),
-     "warming": lambda m: st.info(m, icon=":material/hourglass_top:"),
-     "ok": lambda m: st.success(m, icon=":material/check_circle:")}[say.level](say.text)
-    left, right = st.columns([1, 1])
+
+
+def instruments(now) -> None:
+    """Heading in degrees, speed in knots beside m/s, rudder and propellers, as a bridge shows them."""
+    hdg = math.degrees(float(now["psi"])) % 360.0
+    U = math.hypot(float(now["u"]), float(now["v"]))
+    parts = [("Heading", f"{hdg:03.0f}°", None), ("Speed", f"{U * KNOTS_PER_MS:.1f} kn", f"{U:.2f} m/s")]
+    if "delta_r" in now:
+        parts.append(("Rudder", f"{math.degrees(float(now['delta_r'])):+.1f}°", "+ = starboard"))
+    for c in [c for c in ("n", "n_left", "n_right") if c in now]:
+        parts.append((v.describe(c).split(f" {c}")[0].capitalize(), f"{float(now[c]):.0f} rpm", None))
+    if trainer:
+        for col, (label, value, sub) in zip(st.columns(len(parts)), parts):
+            col.metric(label, value, help=sub)
+    else:
+        st.caption(" · ".join(f"{label} **{value}**" + (f" ({sub})" if sub and "m/s" in sub else "")
+                              for label, value, sub in parts))
+
+
+def alert_timeline() -> None:
+    """Every alarm situation so far: stays listed after it has ended."""
+    sits = L.situations()
+    if not sits:
+        return
+    rows = [{"from t [s]": x.start, "to t [s]": x.end, "now": "on" if x.active else "ended",
+             "sounded": len(x.annunciations),
+             "acknowledged": "no" if x.acknowledged is None else f"after {x.acknowledged - x.start:.0f} s",
+             "when": ("before the disturbance: a false alarm" if not math.isfinite(L.onset) or x.start < L.onset
+                      else "during the disturbance" if x.start <= L.end else "after the disturbance")}
+            for x in sits]
+    st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch", key="tbl_alerts")
+
+
+def how_to_read() -> None:
+    with st.expander("How to read this", icon=":material/help:"):
+        st.markdown(
+            f"- The **twin** watches the last {L.twin.window} s of the vessel's motion and forecasts the next "
+            f"{L.twin.horizon} s. Its **score** says how unlike normal voyages that forecast is; above the red dashed "
+            "**threshold** the future looks out of the ordinary.\n"
+            "- **Alerts**, as on a bridge: *caution* (the score is close to the threshold, or an alarm ended "
+            "unacknowledged), *warning* (above the threshold, not yet confirmed by the alarm rule), *alarm* "
+            "(confirmed). An alarm sounds again every 30 s until someone presses **Acknowledge**.\n"
+            "- **Shaded bands**: orange = the disturbance is active (what the twin should catch); red = an alarm "
+            "episode; purple = the forecast horizon ahead of now, with the twin's forecast and its usual error.\n"
+            "- **Lead**: how long before the vessel's state left its normal envelope (what a reactive check would "
+            "see) the twin warned. A warning before any disturbance is a false alarm.\n"
+            f"- **{mode}** future controls: "
+            + ("the twin assumes the helm stays as it is now (it knows nothing of the future)." if mode == "causal"
+               else "the twin reads the logged next controls (the paper's set-up: it sees the future).")
+            + f" **{rule}** alarm rule: " + ("threshold and rule fitted for at most 1 false alarm per hour."
+                                            if rule == "calibrated" else "the paper's mean + 3 std, every second above."))
+
+
+def plots(s, fa) -> None:
     three_d = v.underwater and "z" in L.mission.columns
-    left.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, three_d, fa), key="fig_track")
-    window = (L.onset, L.end) if math.isfinite(L.onset) and L.onset <= s.t else None
-    right.plotly_chart(score_figure(L.scores, s.threshold, window, L.alarm_episodes()), key="fig_score")
-    cols = st.columns([3, 1])
     feats = [f for f in ss.get("states") or v.plot_states if f in L.mission]
-    cols[0].plotly_chart(states_figure(L.revealed, L.forecast(), feats), key="fig_states")
-    contrib = L.contributions()
-    if contrib is not None:
-        cols[1].plotly_chart(contribution_figure(contrib), key="fig_contrib")
+    if trainer:
+        feats = feats[:1]
+    spread = L.twin.metrics_.get("forecast_rmse") if hasattr(L.twin, "metrics_") else None
+    window = (L.onset, L.end) if math.isfinite(L.onset) and L.onset <= s.t else None
+    timeline = timeline_figure(L.scores, L.revealed, L.forecast(), feats, s.threshold, window, L.alarm_episodes(),
+                               L.twin.horizon, FOLLOW_S if follow else None, spread, v.describe)
+    if trainer:
+        timeline.update_layout(height=200 + 110 * len(feats), title=None, showlegend=False,
+                               margin=dict(l=10, r=10, t=10, b=10))
+    left, right = st.columns([1, 1] if not trainer else [1.05, 1])
+    if three_d:
+        left.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, True, fa), key="fig_track")
+    else:
+        chart = bridge_figure(L.mission, L.k, scenario.waypoints, fa, 400 if trainer else 420)
+        if trainer:
+            chart.update_layout(showlegend=False, title=None, margin=dict(l=10, r=10, t=10, b=10))
+        left.plotly_chart(chart, key="fig_track")
+    now = L.mission.iloc[max(L.k - 1, 0)]               # before the start: the initial state
+    if trainer:
+        with right:
+            instruments(now)
+            right.plotly_chart(timeline, key="fig_timeline")
+        return
+    with right:
+        instruments(now)
+        contrib = L.contributions()
+        if contrib is not None:
+            st.plotly_chart(contribution_figure(contrib.rename(index=lambda c: v.describe(c).split(" [")[0])),
+                            key="fig_contrib")
+        elif L.k:
+            st.plotly_chart(compass_figure(float(L.mission["psi"].iat[L.k - 1])), key="fig_compass")
+    st.plotly_chart(timeline, key="fig_timeline")
 
 
-@st.fragment(run_every=TICK if ss.get("running") else None)
-def live_view() -> None:
-    if ss.get("running"):
-        advance(_steps_this_tick())
-        if L.done:
-            ss.running = False
-            st.rerun()          # the whole page: stops the timer and shows the run's metrics
-    draw()
-
-
-live_view()
-st.multiselect("States to plot", list(L.twin.state_features),
-               default=[f for f in v.plot_states if f in L.twin.state_features],
-               format_func=v.describe, key="states")
-
-# ---------------------------------------------------------------- after a run: metrics and saving
-if not ss.get("running") and len(L.scores) and L.k > 0:
+def run_metrics(save_clicked: bool) -> None:
+    """After a run or on Pause: every detector under both rules, the debrief, saving."""
     st.subheader("This run" + (" (finished)" if L.done else f" so far (paused at t = {L.t:.0f} s)"))
+    d = L.debrief()
+    card = st.columns(4)
+    card[0].metric("Warned first?", "—" if d.warned_first is None else "yes" if d.warned_first else "no",
+                   help="did the twin's alarm come before the vessel's state left its normal envelope?")
+    card[1].metric("Lead before OOD arrival", "—" if d.lead is None else f"{d.lead:+.0f} s",
+                   help="when the state left its envelope minus the first alarm (positive = warned before)")
+    card[2].metric("False alarms", f"{d.false_alarms}", help="alarm situations raised before any disturbance")
+    card[3].metric("Acknowledged after", "—" if d.acknowledged_after is None else f"{d.acknowledged_after:.0f} s",
+                   help="seconds from the first true alarm to its acknowledgement")
     if ss.get("result") is None and not (L.done or ss.get("score_now") or save_clicked):
         if st.button("Score the run so far", help="every detector under both rules, as an experiment would "
                                                   "(a few seconds)"):
             ss.score_now = True
             st.rerun()
-        st.stop()
+        return
     if ss.get("result") is None:
         with st.spinner("Scoring the run with every detector…"):
             try:
                 ss.result = L.result(appkit.twin_calibration(twin_path, mode), DETECTORS)
             except OdditError as e:     # e.g. paused before the residual detectors have a full horizon
                 st.info(f"The run so far cannot be scored yet: {e}.")
-                st.stop()
+                return
     recs = ss.result
     every = pd.DataFrame([{"detector": r.detector, "rule": r.rule, **r.metrics} for r in recs])
     table = every[every["rule"] == rule].set_index("detector")
@@ -316,8 +452,8 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
                 help="alarm episodes per hour on the same mission without its disturbance")
     k[3].metric("False alarms before onset", f"{m['false_alarms_before_onset']:.0f}")
     left = m.get("left_envelope", 0.0) == 1.0
-    k[4].metric("Lead before OOD arrival", "no arrival" if not left else "missed" if pd.isna(m["lead_before_arrival"])
-                else f"{m['lead_before_arrival']:+.0f} s",
+    k[4].metric("Lead before OOD arrival (all rules)", "no arrival" if not left else "missed"
+                if pd.isna(m["lead_before_arrival"]) else f"{m['lead_before_arrival']:+.0f} s",
                 help="when the vessel's true state left its normal envelope minus the first alarm "
                      "(positive = warned before the vessel got there; 'no arrival': the state never left it)")
     k[5].metric("AUROC of this run", "n/a" if pd.isna(m["auroc"]) else f"{100 * m['auroc']:.1f} %")
@@ -334,3 +470,40 @@ if not ss.get("running") and len(L.scores) and L.k > 0:
                    f"the other rule, runs {ss.saved[0]} to {ss.saved[-1]}.")
         st.page_link("views/compare.py", label="Open it in Compare runs", icon=":material/compare:",
                      query_params={"run": str(ss.saved[0])})
+
+
+@st.fragment(run_every=TICK if ss.get("running") else None)
+def live_view() -> None:
+    """One instant, drawn whole: the buttons, the status, the plots and (paused or finished) the run's
+    metrics all come from the session at the same k. A click on a button here reruns only this view
+    and preempts a tick in progress, so Pause acts within one tick."""
+    if ss.pop("timer_change", False):
+        st.rerun()              # the whole page: starts or stops this view's timer
+    running = ss.get("running", False)
+    if running:
+        advance(_steps_this_tick())
+        if L.done:
+            ss.running = False
+            st.rerun()          # the whole page: stops the timer and shows the run's metrics
+    save_clicked = controls()
+    s = L.status()
+    status_line(s)
+    if running and speed != "max":
+        got = _achieved_speed()
+        asked = float(speed.rstrip("x"))
+        if got is not None and abs(got / asked - 1.0) > 0.1:
+            st.caption(f"Playing at {got:.0f}x (asked {speed}): this machine draws the page more slowly than that")
+    say = L.banner()
+    BANNER[say.level](say.text)
+    plots(s, L.first_alarm())
+    alert_timeline()
+    ss.shown_k = L.k            # this instant is drawn whole: Pause stops here at the latest
+    if not running and len(L.scores) and L.k > 0:
+        run_metrics(save_clicked)
+
+
+live_view()
+how_to_read()
+st.multiselect("States to plot", list(L.twin.state_features),
+               default=[f for f in v.plot_states if f in L.twin.state_features],
+               format_func=v.describe, key="states")

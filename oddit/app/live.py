@@ -4,7 +4,8 @@ The mission is simulated once up front (deterministic, ~0.1 s per simulated hour
 1 s sample at a time; the twin only ever scores windows that end at the present.  In ``causal`` mode
 it sees nothing after the present; in ``recorded`` mode it also reads the logged controls of the
 next H seconds, which is why the mission must exist beyond the present.  Scores, alarms and
-forecasts are identical to scoring the whole mission in one batch (``DigitalTwin.score``).
+forecasts equal scoring the whole mission in one batch (``DigitalTwin.score``), up to float32
+round-off where a window is forecast in a batch of another size.
 
 The library side of the dashboard's *Live twin* page (no Streamlit here).
 """
@@ -148,6 +149,22 @@ class LiveSession:
                 self._scores = None
         self.k = k1
         return k1 - k0
+
+    def rewind(self, k: int) -> None:
+        """Back to ``k`` samples revealed (``k`` <= ``self.k``): what was scored after it is dropped and
+        the present's forecast is made again, so the session is as if it had been advanced to ``k``
+        (the page's Pause uses it to stop at the instant on screen, not at a tick still in progress)."""
+        k = max(int(k), 0)
+        if k >= self.k:
+            return
+        keep = float(self.mission["t"].iat[k - 1]) if k else -np.inf
+        self._parts = [p for p in (q[q["t"] <= keep] for q in self._parts) if len(p)]
+        self._scores, self.k = None, k
+        if self._parts and self._parts[-1]["t"].iat[-1] == keep and self._parts[-1]["forecast"].iat[-1] is None:
+            last = self._parts[-1].iloc[:-1]                  # the present lost its forecast to a later chunk
+            self._parts = self._parts[:-1] + ([last] if len(last) else [])
+            self.k = k - 1
+            self.advance(1)
 
     def reset(self) -> None:
         self.k, self._parts, self._scores, self.acks = 0, [], None, []

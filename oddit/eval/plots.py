@@ -1,6 +1,7 @@
 """Plotly figures from result tables (no Streamlit here)."""
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import plotly.colors
 import plotly.graph_objects as go
@@ -8,7 +9,10 @@ import plotly.graph_objects as go
 from ..vessels import UNITS
 
 __all__ = ["metric_boxplot", "trajectory_figure", "states_figure", "score_figure", "contribution_figure",
-           "trace_overlay", "metric_bars"]
+           "trace_overlay", "metric_bars", "bridge_figure", "compass_figure", "timeline_figure", "display_values",
+           "KNOTS_PER_MS"]
+
+KNOTS_PER_MS = 1.0 / 0.514444        # 1 kn = 1852 m/h = 0.514444 m/s
 
 
 # one colour per detector in every chart (a "detector · rule" method takes its detector's)
@@ -143,6 +147,164 @@ def score_figure(scores: pd.DataFrame, threshold: float, ood_window: tuple[float
     fig.update_layout(height=300, margin=dict(l=10, r=10, t=30, b=10), xaxis_title="t [s]",
                       yaxis_title="reconstruction error", uirevision="score", title=title,
                       legend=dict(orientation="h", y=1.12))
+    return fig
+
+
+# ---------------------------------------------------------------- the bridge (trainer mode)
+def display_values(column: str, values) -> tuple[np.ndarray, str]:
+    """A state as a mariner reads it: angles in degrees (heading wrapped to 0-360, the line broken
+    where it wraps), rates in deg/s, everything else as stored; returns the values and the unit."""
+    x = np.asarray(values, dtype=float)
+    unit = UNITS.get(column, "")
+    if unit == "rad":
+        x = np.degrees(x)
+        if column == "psi":
+            x = np.mod(x, 360.0)
+            jump = np.abs(np.diff(x)) > 180.0
+            x = np.insert(x, np.flatnonzero(jump) + 1, np.nan) if jump.any() else x
+        return x, "deg"
+    if unit == "rad/s":
+        return np.degrees(x), "deg/s"
+    return x, unit
+
+
+def _break_where_heading_wraps(t, column: str, values):
+    """t and the display values of ``column`` with a NaN gap at each 360-0 wrap (same length)."""
+    y, unit = display_values(column, values)
+    t = np.asarray(t, dtype=float)
+    if len(y) != len(t):                       # heading: gaps were inserted; give them a time too
+        raw = np.mod(np.degrees(np.asarray(values, dtype=float)), 360.0)
+        at = np.flatnonzero(np.abs(np.diff(raw)) > 180.0) + 1
+        t = np.insert(t, at, t[at] - 0.5)
+    return t, y, unit
+
+
+def bridge_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, alarm_t: float | None = None,
+                  height: int = 520) -> go.Figure:
+    """The chart as on a bridge: north up, the track so far, numbered waypoints (WP1 = the first
+    target), a start marker, the disturbed stretch, the first alarm, and the vessel as an arrow
+    pointing along its heading."""
+    past = mission.iloc[:k]
+    fig = go.Figure()
+    if waypoints:
+        wp = np.asarray(waypoints, dtype=float)
+        fig.add_trace(go.Scatter(x=wp[:, 1], y=wp[:, 0], mode="markers+lines+text", name="waypoints",
+                                 text=[f"WP{i}" for i in range(len(wp))], textposition="top center",
+                                 line=dict(color="#bbbbbb", dash="dot"),
+                                 marker=dict(size=10, symbol="diamond", color="#7f7f7f")))
+    if k:
+        fig.add_trace(go.Scatter(x=past["y"].iloc[:1], y=past["x"].iloc[:1], mode="markers+text", text=["start"],
+                                 textposition="bottom center", name="start",
+                                 marker=dict(size=12, symbol="square", color="#444444")))
+        step = max(1, len(past) // 1500)                    # at most ~1,500 points: the browser keeps up
+        fig.add_trace(go.Scatter(x=past["y"].iloc[::step], y=past["x"].iloc[::step], mode="lines", name="track",
+                                 line=dict(color="#1f77b4", width=3)))
+        bad = past[past["ood"] == 1]
+        if len(bad):
+            fig.add_trace(go.Scatter(x=bad["y"], y=bad["x"], mode="markers", name="disturbance active",
+                                     marker=dict(color="#f28e2b", size=5)))
+        if alarm_t is not None:
+            a = past[past["t"] == alarm_t]
+            if len(a):
+                fig.add_trace(go.Scatter(x=a["y"], y=a["x"], mode="markers", name="first alarm",
+                                         marker=dict(color=ALARM_COLOR, size=14, symbol="x")))
+        now = past.iloc[-1]
+        fig.add_trace(go.Scatter(x=[now["y"]], y=[now["x"]], mode="markers", name="vessel (arrow = heading)",
+                                 marker=dict(size=26, symbol="arrow", angle=float(np.degrees(now["psi"])) % 360.0,
+                                             color="#2ca02c", line=dict(color="#145214", width=1))))
+    fig.update_layout(xaxis_title="East [m]", yaxis_title="North [m]", yaxis_scaleanchor="x", height=height,
+                      margin=dict(l=10, r=10, t=30, b=10), uirevision="bridge", title="Chart (north up)",
+                      legend=dict(orientation="h", y=-0.12))
+    return fig
+
+
+def compass_figure(heading_rad: float, course_rad: float | None = None, size: int = 260) -> go.Figure:
+    """A compass card: the heading (and the course over ground) in degrees, north up, clockwise."""
+    hdg = float(np.degrees(heading_rad)) % 360.0
+    fig = go.Figure(go.Scatterpolar(r=[0, 1], theta=[hdg, hdg], mode="lines+markers", name="heading",
+                                    line=dict(color="#2ca02c", width=5), marker=dict(size=[0, 14], symbol="arrow",
+                                                                                      angle=hdg)))
+    if course_rad is not None:
+        cog = float(np.degrees(course_rad)) % 360.0
+        fig.add_trace(go.Scatterpolar(r=[0, 0.85], theta=[cog, cog], mode="lines", name="course over ground",
+                                      line=dict(color="#1f77b4", width=2, dash="dot")))
+    fig.update_layout(polar=dict(angularaxis=dict(rotation=90, direction="clockwise", tickvals=[0, 90, 180, 270],
+                                                  ticktext=["N", "E", "S", "W"]),
+                                 radialaxis=dict(visible=False, range=[0, 1])),
+                      showlegend=False, height=size, margin=dict(l=30, r=30, t=40, b=20),
+                      title=f"Heading {hdg:03.0f}°")
+    return fig
+
+
+def timeline_figure(scores: pd.DataFrame, past: pd.DataFrame, forecast: pd.DataFrame | None, states: list[str],
+                    threshold: float, ood_window: tuple[float, float] | None = None,
+                    episodes: list[tuple[float, float]] = (), horizon: float = 60.0,
+                    follow_s: float | None = 300.0, spread: dict[str, float] | None = None,
+                    describe=None) -> go.Figure:
+    """The twin's score and the chosen states on one time axis.  ``follow_s``: show only the last
+    ``follow_s`` seconds and the horizon ahead (None: the whole mission so far); the horizon
+    t..t+H is shaded and the forecast drawn in it with a band of +- ``spread`` (the twin's forecast
+    RMSE per state on its training data).  Angles in degrees, heading 0-360 (``display_values``)."""
+    from plotly.subplots import make_subplots
+
+    describe = describe or (lambda c: c)
+    now = float(past["t"].iat[-1]) if len(past) else 0.0
+    lo = -np.inf if follow_s is None else now - follow_s
+    if len(past):
+        past = past[past["t"] >= lo]
+        step = max(1, len(past) // 1500)
+        past = past.iloc[::step]
+    sc = scores[scores["t"] >= lo] if len(scores) else scores
+    n = 1 + len(states)
+    fig = make_subplots(rows=n, cols=1, shared_xaxes=True, vertical_spacing=0.03,
+                        row_heights=[1.3] + [1.0] * len(states))
+    if len(sc):
+        fig.add_trace(go.Scatter(x=sc["t"], y=sc["score"], mode="lines", line=dict(color="#1f77b4"),
+                                 name="twin score (forecast error)"), row=1, col=1)
+    fig.add_hline(y=threshold, line=dict(color=ALARM_COLOR, dash="dash"), row=1, col=1, name="threshold")
+    fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", line=dict(color=ALARM_COLOR, dash="dash"),
+                             name="alarm threshold"), row=1, col=1)
+    fig.update_yaxes(title_text="score", row=1, col=1)
+    shown = {"ood": False, "alarm": False}
+    for r in range(1, n + 1):
+        if ood_window:
+            fig.add_vrect(x0=ood_window[0], x1=ood_window[1], row=r, col=1, name="disturbance active",
+                          showlegend=not shown["ood"], legendgroup="ood", **OOD_FILL)
+            shown["ood"] = True
+        for a, b in episodes:
+            if b >= lo:
+                fig.add_vrect(x0=a - 0.5, x1=b + 0.5, row=r, col=1, fillcolor=ALARM_COLOR, opacity=0.12, line_width=0,
+                              name="alarm episode", showlegend=not shown["alarm"], legendgroup="alarm")
+                shown["alarm"] = True
+        if len(past):
+            fig.add_vrect(x0=now, x1=now + horizon, row=r, col=1, fillcolor="#9467bd", opacity=0.07, line_width=0,
+                          name=f"forecast horizon (next {horizon:.0f} s)", showlegend=r == 1, legendgroup="horizon")
+    for i, s in enumerate(states, start=2):
+        t, y, unit = _break_where_heading_wraps(past["t"], s, past[s])
+        fig.add_trace(go.Scatter(x=t, y=y, mode="lines", line=dict(color="#1f77b4"), name="measured",
+                                 showlegend=i == 2, legendgroup="m"), row=i, col=1)
+        if forecast is not None and s in forecast:
+            ft, fy, _ = _break_where_heading_wraps(forecast["t"], s, forecast[s])
+            if spread and s in spread and s != "psi":
+                half = display_values(s, np.full(len(forecast), spread[s]))[0]
+                if unit == "deg" or unit == "deg/s":
+                    half = np.abs(half)
+                fig.add_trace(go.Scatter(x=np.r_[ft, ft[::-1]], y=np.r_[fy + half, (fy - half)[::-1]], fill="toself",
+                                         fillcolor="rgba(148,103,189,0.18)", line=dict(width=0), hoverinfo="skip",
+                                         name="forecast +- training RMSE", showlegend=i == 2, legendgroup="fan"),
+                              row=i, col=1)
+            fig.add_trace(go.Scatter(x=ft, y=fy, mode="lines", line=dict(color="#9467bd", dash="dash", width=2),
+                                     name=f"twin's forecast (next {horizon:.0f} s)", showlegend=i == 2,
+                                     legendgroup="f"), row=i, col=1)
+        label = describe(s).rsplit(" [", 1)[0]
+        fig.update_yaxes(title_text=f"{label} [{unit}]" if unit else label, row=i, col=1)
+    if len(past):
+        fig.add_vline(x=now, line=dict(color="#2ca02c", width=1))
+    x1 = now + horizon
+    fig.update_xaxes(range=[max(0.0, now - follow_s) if follow_s is not None else 0.0, max(x1, 1.0)])
+    fig.update_xaxes(title_text="t [s]", row=n, col=1)
+    fig.update_layout(height=200 + 150 * len(states), margin=dict(l=10, r=10, t=30, b=10), uirevision="timeline",
+                      legend=dict(orientation="h", y=1.06), title="The twin's score and forecast, on one time axis")
     return fig
 
 

@@ -225,3 +225,25 @@ def test_injected_fault_starts_now_and_keeps_the_past(twin):
     assert live.mission["ood"].iloc[250:300].eq(1).all()
     with pytest.raises(ConfigError, match="already"):
         live.inject(Disturbance("current", 1.0))
+
+
+def test_rewind_is_as_if_advanced_to_there(twin):
+    """Pause stops at the instant on screen: a session rewound to k equals one advanced to k."""
+    thr = 0.4
+    a = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", thr))
+    for steps in (30, 100, 60, 60):
+        a.advance(steps)
+    a.rewind(215)
+    b = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", thr))
+    b.advance(215)
+    assert a.k == b.k == 215 and a.t == b.t
+    assert a.scores["score"].tolist() == b.scores["score"].tolist()
+    # the present's window is forecast again in a batch of one: equal up to float32 round-off
+    np.testing.assert_allclose(a.forecast().to_numpy(), b.forecast().to_numpy(), rtol=1e-5, atol=1e-6)
+    a.rewind(190)                                        # inside the same chunk as the present
+    b2 = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", thr))
+    b2.advance(190)
+    assert a.scores["t"].tolist() == b2.scores["t"].tolist()
+    np.testing.assert_allclose(a.forecast().to_numpy(), b2.forecast().to_numpy(), rtol=1e-5, atol=1e-6)
+    a.rewind(30)                                         # before the first forecast
+    assert a.k == 30 and not len(a.scores) and a.status().score is None
