@@ -331,6 +331,8 @@ def instruments(now) -> None:
     hdg = math.degrees(float(now["psi"])) % 360.0
     U = math.hypot(float(now["u"]), float(now["v"]))
     parts = [("Heading", f"{hdg:03.0f}°", None), ("Speed", f"{U * KNOTS_PER_MS:.1f} kn", f"{U:.2f} m/s")]
+    if v.underwater and "z" in now:
+        parts.append(("Depth", f"{float(now['z']):.1f} m", None))
     if "delta_r" in now:
         parts.append(("Rudder", f"{math.degrees(float(now['delta_r'])):+.1f}°", "+ = starboard"))
     for c in [c for c in ("n", "n_left", "n_right") if c in now]:
@@ -347,6 +349,11 @@ def alert_timeline() -> None:
     """Every alarm situation so far: stays listed after it has ended."""
     sits = L.situations()
     if not sits:
+        return
+    if ss.get("running"):               # a grid is heavy to redraw every tick: one line while playing
+        last = sits[-1]
+        st.caption(f"Alarm situations so far: {len(sits)}; the last from t = {last.start:.0f} s"
+                   + (" (on)" if last.active else f" to {last.end:.0f} s") + ". The full list shows on Pause.")
         return
     rows = [{"from t [s]": x.start, "to t [s]": x.end, "now": "on" if x.active else "ended",
              "sounded": len(x.annunciations),
@@ -390,13 +397,10 @@ def plots(s, fa) -> None:
         timeline.update_layout(height=200 + 110 * len(feats), title=None, showlegend=False,
                                margin=dict(l=10, r=10, t=10, b=10))
     left, right = st.columns([1, 1] if not trainer else [1.05, 1])
-    if three_d:
-        left.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, True, fa), key="fig_track")
-    else:
-        chart = bridge_figure(L.mission, L.k, scenario.waypoints, fa, 400 if trainer else 420)
-        if trainer:
-            chart.update_layout(showlegend=False, title=None, margin=dict(l=10, r=10, t=10, b=10))
-        left.plotly_chart(chart, key="fig_track")
+    chart = bridge_figure(L.mission, L.k, scenario.waypoints, fa, 400 if trainer else 420)   # plan view, north up
+    if trainer:
+        chart.update_layout(showlegend=False, title=None, margin=dict(l=10, r=10, t=10, b=10))
+    left.plotly_chart(chart, key="fig_track")
     now = L.mission.iloc[max(L.k - 1, 0)]               # before the start: the initial state
     if trainer:
         with right:
@@ -412,6 +416,8 @@ def plots(s, fa) -> None:
         elif L.k:
             st.plotly_chart(compass_figure(float(L.mission["psi"].iat[L.k - 1])), key="fig_compass")
     st.plotly_chart(timeline, key="fig_timeline")
+    if three_d and not ss.get("running"):     # WebGL in 3-D is too heavy to redraw every tick: shown while paused
+        st.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, True, fa), key="fig_track3d")
 
 
 def run_metrics(save_clicked: bool) -> None:

@@ -121,6 +121,87 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     screenshot(page, "compare_after_save")
 
 
+def _wait_clock(page, at_least: int, timeout_s: float = 180.0) -> int:
+    """Poll the clock until it shows at least ``at_least`` s (a generous limit, never a tight one)."""
+    import time
+
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        now, _ = clock(page)
+        if now >= at_least:
+            return now
+        time.sleep(0.2)
+    raise AssertionError(f"the clock did not reach {at_least} s in {timeout_s:.0f} s (it shows {now} s)")
+
+
+def _settled_clock(page, quiet_s: float = 2.0, timeout_s: float = 120.0) -> int:
+    """The clock once it has stopped moving for ``quiet_s``."""
+    import time
+
+    t0 = time.monotonic()
+    last, since = clock(page)[0], time.monotonic()
+    while time.monotonic() - since < quiet_s:
+        assert time.monotonic() - t0 < timeout_s, "the clock kept moving after Pause"
+        time.sleep(0.1)
+        now = clock(page)[0]
+        if now != last:
+            last, since = now, time.monotonic()
+    return last
+
+
+def _human_click(page, label: str) -> None:
+    """Click where the button is, as a person does (no waiting for the page to stop redrawing)."""
+    box = button(page, label).bounding_box()
+    page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+
+
+def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_server):
+    """Pause at 120x stops the run at the last instant the server had drawn when the click came (the
+    one on screen, or one a busy browser had not shown yet) and it stays stopped, with the metrics'
+    'paused at' time equal to the clock.  How far past the click it stops depends on how far the
+    browser lags, so on the machine's load: bench/app.py measures it; here the bound only catches
+    a Pause that was lost (the 3,600 s mission would play to its end in 30 s)."""
+    page = oddit_page
+    open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=4&speed=120x")
+    button(page, "Run").click()
+    _wait_clock(page, 240)
+    before, _ = clock(page)
+    _human_click(page, "Pause")
+    button(page, "Run").wait_for(state="visible")
+    stopped = _settled_clock(page)
+    assert 0 <= stopped - before <= 1200, f"clicked at t = {before} s, stopped at t = {stopped} s"
+    assert _settled_clock(page) == stopped                     # and it stays stopped
+    page.get_by_text(re.compile(rf"so far \(paused at t = {stopped} s\)")).wait_for(timeout=METRICS_TIMEOUT_MS)
+    assert_no_exception(page, "/live paused at 120x")
+    screenshot(page, "live_paused_120x")
+
+
+def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
+    """Trainer mode at 1280x720: calm start, the instructor injects the current spike, the twin alarms,
+    the alarm is acknowledged, Pause shows the debrief scorecard."""
+    page = oddit_page
+    page.set_viewport_size({"width": 1280, "height": 720})
+    open_page(page, streamlit_server, "live?vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&seed=3"
+                                      "&speed=60x&trainer=true")
+    page.get_by_text("Calm so far: the instructor injects the fault").wait_for()
+    button(page, "Run").click()
+    _wait_clock(page, 150)
+    _human_click(page, "Inject the fault now")
+    page.get_by_role("button", name=re.compile(r"Fault injected at \d+ s")).wait_for(timeout=RUN_TIMEOUT_MS)
+    page.get_by_text(ALARM_TEXT).first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
+    screenshot(page, "trainer_alarm")
+    ack = button(page, "Acknowledge")
+    if ack.is_enabled():
+        _human_click(page, "Acknowledge")
+    pause = button(page, "Pause")
+    if pause.is_enabled():
+        _human_click(page, "Pause")
+    page.get_by_text("Warned first?").wait_for(timeout=METRICS_TIMEOUT_MS)
+    wait_for_app_run(page, METRICS_TIMEOUT_MS)
+    assert_no_exception(page, "/live trainer debrief")
+    screenshot(page, "trainer_debrief")
+
+
 @pytest.mark.parametrize("path,title", PAGES, ids=[t for _, t in PAGES])
 def test_page_renders(oddit_page, streamlit_server, path, title):
     page = oddit_page
