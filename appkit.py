@@ -121,10 +121,11 @@ def job_card(job: Job, progress_text: str, finished: Callable[[Job, st.delta_gen
     otherwise ``finished(job, column)`` draws what it produced."""
     with st.container(border=True):
         c = st.columns([5, 1])
-        c[0].markdown(f"**{job.label}** · {job.status}")
+        c[0].markdown(f"**{job.label}** · {job.state}")
         if job.running:
             c[0].progress(job.fraction, text=progress_text.format(done=job.done, total=job.total or "?"))
-            c[1].button("Cancel", key=f"cancel-{job.kind}-{job.id}", on_click=job.cancel)
+            c[1].button("Cancel", key=f"cancel-{job.kind}-{job.id}", on_click=job.cancel,
+                        disabled=job.cancel_event.is_set())
         elif job.error:
             c[0].error(job.error)
         else:

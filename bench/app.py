@@ -180,6 +180,8 @@ def rss_mb(proc: psutil.Process) -> float:
 def memory_under_load(browser, url: str, server_pid: int, sessions: int, minutes: float) -> dict:
     """``sessions`` tabs, each in its own browser context (its own Streamlit session), replaying
     scenarios at 60x: Run, and when the mission ends Reset + Run again with the next seed."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
     proc = psutil.Process(server_pid)
     pages = []
     for i in range(sessions):
@@ -200,9 +202,12 @@ def memory_under_load(browser, url: str, server_pid: int, sessions: int, minutes
     sampler.start()
     while time.perf_counter() - t0 < 60 * minutes:
         for page in pages:
-            if page.get_by_text(re.compile(r"This run \(finished\)")).count():
-                run_button(page).click()           # Run after the end starts the mission again
-                restarts += 1
+            if page.get_by_text(re.compile(r"This run \(finished\)")).count() and run_button(page).is_enabled():
+                try:                               # Run after the end starts the mission again
+                    run_button(page).click(timeout=5_000)
+                    restarts += 1
+                except PlaywrightTimeout:          # it started meanwhile: the button went off
+                    pass
         time.sleep(2)
     stop.set()
     sampler.join()

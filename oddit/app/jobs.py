@@ -53,6 +53,12 @@ class Job:
     def running(self) -> bool:
         return self.status == "running"
 
+    @property
+    def state(self) -> str:
+        """What a page shows: the status, or "cancelling…" from the click on Cancel until the job has
+        stopped (a mission in progress finishes first: seconds)."""
+        return "cancelling…" if self.running and self.cancel_event.is_set() else self.status
+
     def cancel(self) -> None:
         self.cancel_event.set()
 

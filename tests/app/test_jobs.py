@@ -28,8 +28,9 @@ def test_experiment_job_runs_in_background_then_resumes_after_cancel(tmp_path):
     assert job.running and isinstance(job.result, int)             # the experiment id is known at once
     assert store.experiment(job.result)["name"] == "from the app"  # readable while the job writes
     job.cancel()
+    assert job.state == "cancelling…" or job.status == "cancelled"   # said at once, until the mission in progress ends
     _wait(job)
-    assert job.status == "cancelled" and job.error is None
+    assert job.status == "cancelled" and job.error is None and job.state == "cancelled"
     done_first = store.done_missions(job.result)
     assert len(done_first) < 2
     again = jm.start_experiment(resume=job.result)
