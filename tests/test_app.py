@@ -397,3 +397,22 @@ def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     labels = {m.label: m.value for m in at.metric}
     assert labels["Warned first?"] in ("yes", "no") and labels["False alarms"].isdigit()
     assert any("How to read this" in e.label for e in at.expander)
+
+
+def test_live_demo_preset_sets_the_scenario(db):
+    """A demo preset fills the scenario widgets; playing it as the page does gives what the preset
+    file says was measured (the twin warns first, no false alarm)."""
+    from oddit.app.presets import load_presets
+
+    presets = load_presets()
+    assert {p["vessel"] for p in presets} == set(VESSELS), "a vessel without a demo preset"
+    p = next(p for p in presets if p["vessel"] == "otter")
+    at = _page("views/live.py")
+    at.selectbox(key="preset").select(p["name"]).run()
+    _ok(at)
+    live = at.session_state["live"]
+    assert (live.scenario.vessel, live.scenario.maneuver, live.scenario.seed) == (p["vessel"], p["maneuver"], p["seed"])
+    assert live.scenario.disturbance.kind == p["disturbance"] and live.onset == p["onset"]
+    live.advance(live.n)
+    d = live.debrief()
+    assert d.warned_first and d.false_alarms == 0 and d.lead == p["lead_s"]

@@ -19,6 +19,7 @@ from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, compass_figure, contr
                               trajectory_figure)
 from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.sim.simulate import simulate
+from oddit.app.presets import load_presets
 from oddit.twin.thresholds import RULES
 from oddit.vessels import VESSEL_NAMES, get_vessel
 
@@ -64,7 +65,25 @@ if "link_asked" not in ss:          # the link this session was opened with, che
 # seed and onset are whole numbers held by float widgets: Streamlit's int widgets raise on a link with
 # seed=1e400 (OverflowError in its URL binding); a float widget clamps such a value into its range
 SEED_MAX, ONSET_RANGE = 1_000_000.0, (120.0, 3000.0)
+PRESETS = {p["name"]: p for p in load_presets()}
+OWN = "(your own scenario)"
+
+
+def _apply_preset() -> None:
+    """A demo preset sets the scenario widgets (they carry it into the URL)."""
+    p = PRESETS.get(ss.get("preset"))
+    if p is None:
+        return
+    ss.vessel, ss.maneuver, ss.disturbance = p["vessel"], p["maneuver"], p["disturbance"]
+    ss[MAGNITUDE_KEY[p["disturbance"]]] = float(p["magnitude"])
+    ss.random_onset, ss.onset, ss.seed = False, float(p["onset"]), float(p["seed"])
+
+
 with st.sidebar:
+    if PRESETS:
+        st.selectbox("Demo preset", [OWN, *PRESETS], key="preset", on_change=_apply_preset,
+                     help="scenarios where the shipped twin warned early, chosen by their outcome "
+                          "(bench/presets.py, on seeds of no plan): demonstrations, not an evaluation")
     st.subheader("Scenario")
     vessels = sorted(VESSEL_NAMES)          # only the chosen vessel's module is loaded
     _keep_valid("vessel", vessels, DEFAULT_VESSEL)
