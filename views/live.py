@@ -187,11 +187,14 @@ if ss.get("live_key") != key:
         st.toast(f"The scenario changed, so the run starts again at t = 0 (the last one stopped at t = "
                  f"{ss.live.t:.0f} s{'; it was saved' if ss.get('saved') else ', unsaved'})", icon=":material/restart_alt:")
     try:
+        # the planned route at once (it needs no simulation: on a fresh machine the simulator may
+        # still be compiling), then the mission and the twin load beneath it
+        preview = st.empty()
+        route = bridge_figure(pd.DataFrame(columns=["t", "x", "y", "psi", "ood"]), 0, scenario.waypoints)
+        preview.plotly_chart(route.update_layout(title="Planned route (the mission is being prepared)"),
+                             key="fig_preview")
         with st.spinner("Simulating the mission…"):
             mission = simulate([scenario])
-        preview = st.empty()      # the track at once; the twin (its weights) loads meanwhile
-        preview.plotly_chart(trajectory_figure(mission, 0, scenario.waypoints, v.underwater and "z" in mission),
-                             key="fig_preview")
         with st.spinner("Loading the twin…"):
             from oddit.app.live import LiveSession
 
