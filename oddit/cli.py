@@ -80,15 +80,12 @@ def _check_out(path: str, suffixes: tuple[str, ...] = (".csv", ".parquet")) -> P
     return p
 
 
-def _write_table(df, path: str) -> None:
-    """Write atomically (a .part file renamed into place); a failed write leaves nothing behind."""
+def _write_atomic(path: str, write) -> None:
+    """``write(tmp)`` into a .part file renamed into place: a failed write leaves nothing behind."""
     p = _check_out(path)
     tmp = p.with_name(p.name + ".part")
     try:
-        if p.suffix == ".parquet":
-            df.to_parquet(tmp, index=False)
-        else:
-            df.to_csv(tmp, index=False)
+        write(tmp)
         tmp.replace(p)
     except OSError as e:
         tmp.unlink(missing_ok=True)
@@ -98,16 +95,21 @@ def _write_table(df, path: str) -> None:
         raise
 
 
+def _write_table(df, path: str) -> None:
+    """A DataFrame to CSV or Parquet (by the suffix), atomically."""
+    parquet = Path(path).suffix == ".parquet"
+    _write_atomic(path, lambda tmp: df.to_parquet(tmp, index=False) if parquet else df.to_csv(tmp, index=False))
+
+
 def _write_missions_csv(missions, path: str) -> None:
     """``simulate_arrays``' missions as the CSV ``simulate(...).to_csv(index=False)`` writes, byte for
     byte (floats as NumPy's shortest repr, as pandas does; ood and wp whole), without importing pandas."""
     import numpy as np
 
-    p = _check_out(path)
-    tmp = p.with_name(p.name + ".part")
     cols = missions[0].columns
     whole = [cols.index("ood"), cols.index("wp")]
-    try:
+
+    def write(tmp: Path) -> None:
         with open(tmp, "w", newline="") as fh:
             fh.write(",".join(("mission", *cols, "disturbance")) + "\n")
             for m in missions:
@@ -117,13 +119,8 @@ def _write_missions_csv(missions, path: str) -> None:
                     text[:, j] = m.values[:, j].astype(np.int64).astype(str)
                 head, tail = f"{m.mission},", f",{m.disturbance}\n"
                 fh.writelines(head + ",".join(row) + tail for row in text.tolist())
-        tmp.replace(p)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise ConfigError(f"cannot write --out {path}: {e.strerror or e}") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+
+    _write_atomic(path, write)
 
 
 def cmd_simulate(a: argparse.Namespace) -> int:
