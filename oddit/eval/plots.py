@@ -8,7 +8,7 @@ import plotly.graph_objects as go
 
 from ..vessels import UNITS
 
-__all__ = ["metric_boxplot", "trajectory_figure", "states_figure", "score_figure", "contribution_figure",
+__all__ = ["metric_boxplot", "trajectory_figure", "contribution_figure",
            "trace_overlay", "metric_bars", "bridge_figure", "compass_figure", "timeline_figure", "display_values",
            "KNOTS_PER_MS"]
 
@@ -54,11 +54,6 @@ OOD_FILL = dict(fillcolor="#f28e2b", opacity=0.18, line_width=0)
 ALARM_COLOR = "#d62728"
 
 
-def _ood_span(t: pd.Series, ood: pd.Series) -> tuple[float, float] | None:
-    on = t[ood.astype(bool)]
-    return (float(on.min()), float(on.max())) if len(on) else None
-
-
 def trajectory_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, three_d: bool = False,
                       alarm_t: float | None = None) -> go.Figure:
     """Track so far (north x up, east y right; or 3-D with depth z down), waypoints, the present
@@ -100,53 +95,6 @@ def trajectory_figure(mission: pd.DataFrame, k: int, waypoints: list | None = No
         fig.update_layout(xaxis_title="East y [m]", yaxis_title="North x [m]", yaxis_scaleanchor="x")
     fig.update_layout(height=420, margin=dict(l=10, r=10, t=30, b=10), uirevision="track",
                       legend=dict(orientation="h", y=1.08), title="Trajectory")
-    return fig
-
-
-def states_figure(past: pd.DataFrame, forecast: pd.DataFrame | None, states: list[str]) -> go.Figure:
-    """Selected states against time, with the twin's forecast of the next H s drawn ahead of now."""
-    from plotly.subplots import make_subplots
-
-    fig = make_subplots(rows=len(states), cols=1, shared_xaxes=True, vertical_spacing=0.04)
-    for i, s in enumerate(states, start=1):
-        fig.add_trace(go.Scattergl(x=past["t"], y=past[s], mode="lines", line=dict(color="#1f77b4"),
-                                   name="measured", showlegend=i == 1, legendgroup="m"), row=i, col=1)
-        if forecast is not None and s in forecast:
-            fig.add_trace(go.Scatter(x=forecast["t"], y=forecast[s], mode="lines",
-                                     line=dict(color="#9467bd", dash="dash", width=2), name="forecast (next H s)",
-                                     showlegend=i == 1, legendgroup="f"), row=i, col=1)
-        fig.update_yaxes(title_text=f"{s} [{UNITS.get(s, '')}]", row=i, col=1)
-    if len(past):
-        fig.add_vline(x=float(past["t"].iat[-1]), line=dict(color="#2ca02c", width=1))
-        span = _ood_span(past["t"], past["ood"])
-        if span:
-            fig.add_vrect(x0=span[0], x1=span[1], **OOD_FILL)
-    fig.update_xaxes(title_text="t [s]", row=len(states), col=1)
-    fig.update_layout(height=150 + 130 * len(states), margin=dict(l=10, r=10, t=30, b=10), uirevision="states",
-                      legend=dict(orientation="h", y=1.05), title="States and the twin's forecast")
-    return fig
-
-
-def score_figure(scores: pd.DataFrame, threshold: float, ood_window: tuple[float, float] | None = None,
-                 episodes: list[tuple[float, float]] = (), title: str = "Twin score vs threshold") -> go.Figure:
-    """Reconstruction error of the forecast against the threshold; true OOD window shaded, alarm episodes marked."""
-    fig = go.Figure()
-    if ood_window:
-        fig.add_vrect(x0=ood_window[0], x1=ood_window[1], annotation_text="disturbance", annotation_position="top left",
-                      name="OOD window", **OOD_FILL)
-    for a, b in episodes:
-        fig.add_vrect(x0=a - 0.5, x1=b + 0.5, fillcolor=ALARM_COLOR, opacity=0.12, line_width=0, name="alarm episode")
-    fig.add_trace(go.Scattergl(x=scores["t"], y=scores["score"], mode="lines", line=dict(color="#1f77b4"),
-                               name="score"))
-    al = scores[scores["alarm"] == 1]
-    if len(al):
-        fig.add_trace(go.Scattergl(x=al["t"], y=al["score"], mode="markers", marker=dict(color=ALARM_COLOR, size=4),
-                                   name="alarm"))
-    fig.add_hline(y=threshold, line=dict(color=ALARM_COLOR, dash="dash"), annotation_text="threshold",
-                  name="threshold")
-    fig.update_layout(height=300, margin=dict(l=10, r=10, t=30, b=10), xaxis_title="t [s]",
-                      yaxis_title="reconstruction error", uirevision="score", title=title,
-                      legend=dict(orientation="h", y=1.12))
     return fig
 
 

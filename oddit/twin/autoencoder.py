@@ -6,7 +6,7 @@ from torch import nn
 
 from .inference import AE_WIDTHS as WIDTHS
 
-__all__ = ["Autoencoder", "reconstruction_error"]
+__all__ = ["Autoencoder"]
 
 
 
@@ -31,7 +31,3 @@ class Autoencoder(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
 
-
-def reconstruction_error(ae: Autoencoder, x: torch.Tensor) -> torch.Tensor:
-    """Euclidean norm of input minus reconstruction over the last axis (eval mode: RReLU deterministic)."""
-    return torch.linalg.vector_norm(x - ae(x), dim=-1)
