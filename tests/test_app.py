@@ -416,3 +416,27 @@ def test_live_demo_preset_sets_the_scenario(db):
     live.advance(live.n)
     d = live.debrief()
     assert d.warned_first and d.false_alarms == 0 and d.lead == p["lead_s"]
+
+
+def test_compare_threshold_studio_recomputes_over_stored_runs(db):
+    """Three stored ODDIT runs whose score ramps 0 -> 2 over 120 s, the onset at 60 s: at threshold 1.0
+    each alarms from t = 60 s (score 1.008 > 1), so recall 100 % and delay 0 s; a budget of 0 false
+    alarms per hour keeps the threshold above every pre-onset score (< 1)."""
+    with Store(db) as st:
+        exp = st.create_experiment("studio", "sweep", {})
+        st.save_runs([_record(exp, m, d) for m in range(3) for d in ("oddit", "reactive")])
+        st.finish_experiment(exp)
+    at = _page("views/compare.py", {"experiment": str(exp)})
+    _ok(at)
+    at.radio(key="studio_by").set_value("threshold").run()
+    at.number_input(key="studio_threshold").set_value(1.0).run()
+    _ok(at)
+    m = {x.label: x.value for x in at.metric}
+    assert m["Recall"] == "100 %" and m["Median delay"] == "0 s" and m["False alarms / h"] == "0.00"
+    assert any("3 runs (causal), recomputed in" in c.value for c in at.caption)
+    at.radio(key="studio_by").set_value("false-alarm budget").run()
+    at.number_input(key="studio_budget").set_value(0.0).run()
+    _ok(at)
+    m = {x.label: x.value for x in at.metric}
+    assert float(m["Threshold"]) >= 2 * 59 / 119 and m["False alarms / h"] == "0.00"
+    assert any("cannot be replayed" in i.value for i in at.info)   # these stored scenarios are not complete

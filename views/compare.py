@@ -2,13 +2,22 @@
 score traces aligned on the disturbance onset; lead-time and false-alarm charts; CSV downloads."""
 from __future__ import annotations
 
+import json
+import time
+
 import pandas as pd
 import streamlit as st
 
 import appkit
 from oddit.errors import OdditError
-from oddit.eval.plots import metric_bars, metric_boxplot, trace_overlay
+from oddit.eval import studio
+from oddit.eval.plots import metric_bars, metric_boxplot, trace_overlay, tradeoff_figure
 from oddit.eval.report import render, report_tables, run_table
+from oddit.sim.scenario import Scenario
+from oddit.sim.simulate import simulate
+from oddit.twin.installed import twins_dir
+from oddit.twin.thresholds import LOGIC_CANDIDATES
+from oddit.vessels import get_vessel
 
 LIVE = 0        # the pseudo-experiment of runs saved from the live page
 FILTERS = ("vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "rule", "current", "twin")
@@ -60,7 +69,8 @@ for f, vals in chosen.items():
         view = view[view[f].isin(vals)]
 st.caption(f"{len(view)} of {len(runs)} runs · every result names its future-controls mode and threshold rule")
 
-tabs = st.tabs(["Runs", "Paper tables", "Boxplots", "Traces on the onset", "Lead time & false alarms"])
+tabs = st.tabs(["Runs", "Paper tables", "Boxplots", "Traces on the onset", "Lead time & false alarms",
+                "Threshold studio"])
 with tabs[0]:
     st.caption(EXPLAIN)
     linked = int(st.query_params["run"]) if st.query_params.get("run", "").isdigit() else None
@@ -143,3 +153,78 @@ with tabs[4]:
     else:
         st.caption("No OOD arrivals here: in these runs the vessel's true state never left its normal envelope "
                    "(e.g. sensor noise, which the vessel's state does not show), or the runs predate the measure.")
+
+with tabs[5]:
+    st.caption("ODDIT's stored score traces decided again at another threshold or false-alarm budget, here and now. "
+               "False alarms are counted before each run's onset (its normal part). A threshold chosen here is "
+               "chosen on these runs: an exploration, not a calibration (that is fitted on validation missions).")
+    oddit_runs = view[view.detector == "oddit"]
+    modes = sorted(oddit_runs["mode"].dropna().unique().tolist())
+    if not modes:
+        st.info("No ODDIT runs in this selection (only they carry score traces).")
+    else:
+        c = st.columns(4)
+        mode = c[0].selectbox("Future controls", modes, key="studio_mode") if len(modes) > 1 else modes[0]
+        one = oddit_runs[oddit_runs["mode"] == mode]
+        one = one[one["rule"] == one["rule"].iloc[0]]        # the same trace is stored once per rule: one each
+        by = c[1].radio("Choose", ["false-alarm budget", "threshold"], key="studio_by", horizontal=True)
+        logic = c[2].selectbox("Alarm logic", list(LOGIC_CANDIDATES), format_func=lambda x: x.describe(),
+                               key="studio_logic")
+        try:
+            sr = studio.load_runs(store, one)
+        except OdditError as e:
+            st.info(str(e))
+        else:
+            t0 = time.perf_counter()
+            if by == "false-alarm budget":
+                budget = c[3].number_input("False alarms per hour", 0.0, 60.0, 1.0, 0.1, key="studio_budget")
+                thr = studio.threshold_for_budget(sr, budget, logic)
+            else:
+                hi = float(max(s.max() for s in sr.score))
+                stored = one["threshold"].median() if "threshold" in one else float("nan")
+                start = float(stored) if pd.notna(stored) and 0.0 <= stored <= hi else hi / 2
+                thr = c[3].number_input("Threshold", 0.0, hi, start, hi / 200, format="%.4f", key="studio_threshold")
+            per_run = studio.decide(sr, thr, logic)
+            summ = studio.summary(per_run, sr.normal_hours)
+            curve = studio.tradeoff(sr, logic)
+            took = time.perf_counter() - t0
+            k = st.columns(5)
+            k[0].metric("Threshold", f"{thr:.4f}")
+            k[1].metric("Recall", f"{100 * summ['recall']:.0f} %", help="runs with an alarm in the disturbance window")
+            k[2].metric("Median delay", "—" if pd.isna(summ["median_delay_s"]) else f"{summ['median_delay_s']:.0f} s")
+            k[3].metric("Median lead before OOD arrival", "—" if pd.isna(summ["median_lead_before_arrival_s"])
+                        else f"{summ['median_lead_before_arrival_s']:+.0f} s")
+            k[4].metric("False alarms / h", f"{summ['false_alarms_per_hour']:.2f}",
+                        help=f"{summ['false_alarms']} episodes in {sr.normal_hours:.1f} h before the onsets")
+            st.caption(f"{summ['runs']} runs ({mode}), recomputed in {took:.2f} s")
+            st.plotly_chart(tradeoff_figure(curve, thr), key="studio_curve")
+            st.dataframe(per_run, hide_index=True, width="stretch", key="studio_runs")
+            detected = per_run[per_run["detected"]]["run_id"].astype(int).tolist()
+            if detected:
+                pick = st.selectbox("Why did this run alarm?", detected, key="studio_why",
+                                    format_func=lambda r: f"run {r}")
+                row = one.set_index("run_id").loc[pick]
+                folder = twins_dir() / str(row["twin"])
+                if not (folder / "manifest.json").exists():
+                    st.info(f"Twin {row['twin']} is not installed here, so the alarm cannot be explained.")
+                else:
+                    try:
+                        with st.spinner("Simulating the run again and asking the twin…"):
+                            sc = Scenario.from_dict(json.loads(row["scenario"]))
+                            i = sr.run_ids.index(pick)
+                            w = studio.why(appkit.twin(str(folder)), simulate([sc]), thr, logic, float(sr.onset[i]),
+                                           float(sr.end[i]))
+                    except OdditError as e:
+                        st.info(f"Run {pick} cannot be replayed: {e}")
+                        w = False
+                    if w is False:
+                        pass
+                    elif w is None:
+                        st.info("No alarm in the window when the run is scored again.")
+                    else:
+                        feats = ", ".join(f"{get_vessel(sc.vessel).describe(f).split(' [')[0]} ({100 * v:.0f} %)"
+                                          for f, v in w["top"])
+                        step = (f"the forecast {w['step_s']} s ahead was the first to cross the threshold"
+                                if w["step_s"] else "no single step crossed it (the alarm logic joined seconds)")
+                        st.markdown(f"First alarm at **t = {w['t']:.0f} s** (score {w['score']:.3f}): {step}. "
+                                    f"Largest shares of the error then: {feats}.")

@@ -10,7 +10,7 @@ from ..vessels import UNITS
 
 __all__ = ["metric_boxplot", "trajectory_figure", "contribution_figure",
            "trace_overlay", "metric_bars", "bridge_figure", "compass_figure", "timeline_figure", "display_values",
-           "KNOTS_PER_MS"]
+           "KNOTS_PER_MS", "tradeoff_figure"]
 
 KNOTS_PER_MS = 1.0 / 0.514444        # 1 kn = 1852 m/h = 0.514444 m/s
 
@@ -295,4 +295,25 @@ def metric_bars(df: pd.DataFrame, metric: str, x: str = "vessel", color: str = "
     fig = px.bar(g, x=x, y=metric, color=color, barmode="group", title=title or f"mean {metric}",
                  color_discrete_map=_color_map(g, color))
     fig.update_layout(height=350)
+    return fig
+
+
+def tradeoff_figure(curve: pd.DataFrame, threshold: float | None = None) -> go.Figure:
+    """Median delay against false alarms per hour over thresholds (``studio.tradeoff``), recall in the
+    hover; the chosen threshold marked."""
+    fig = go.Figure(go.Scatter(x=curve["false_alarms_per_hour"], y=curve["median_delay_s"], mode="lines+markers",
+                               name="thresholds", marker=dict(color=curve["recall"], colorscale="Viridis", cmin=0,
+                                                              cmax=1, showscale=True,
+                                                              colorbar=dict(title="recall"), size=8),
+                               customdata=np.c_[curve["threshold"], 100 * curve["recall"]],
+                               hovertemplate="threshold %{customdata[0]:.4f}<br>recall %{customdata[1]:.0f} %<br>"
+                                             "false alarms %{x:.2f}/h<br>median delay %{y:.0f} s<extra></extra>"))
+    if threshold is not None and len(curve):
+        i = int(np.argmin(np.abs(curve["threshold"].to_numpy() - threshold)))
+        fig.add_trace(go.Scatter(x=[curve["false_alarms_per_hour"].iat[i]], y=[curve["median_delay_s"].iat[i]],
+                                 mode="markers", marker=dict(symbol="x", size=16, color=ALARM_COLOR),
+                                 name="chosen threshold"))
+    fig.update_layout(height=360, margin=dict(l=10, r=10, t=40, b=10), xaxis_title="false alarms per hour",
+                      yaxis_title="median detection delay [s]", title="Delay against false alarms",
+                      legend=dict(orientation="h", y=1.1))
     return fig

@@ -412,6 +412,13 @@ class Store:
                                 " ORDER BY run_id", ids).df()
 
     @_op
+    def traces(self, run_ids: Iterable[int]) -> pd.DataFrame:
+        """The score traces of several runs at once (run_id, t, score, ood, ...), by run and time."""
+        ids = [int(i) for i in run_ids]
+        return self.con.execute(f"SELECT * FROM traces WHERE run_id IN ({', '.join('?' * len(ids)) or 'NULL'})"
+                                " ORDER BY run_id, t", ids).df()
+
+    @_op
     def trace(self, run_id: int) -> pd.DataFrame:
         self._require("runs", "run_id", run_id)
         return self.con.execute("SELECT * FROM traces WHERE run_id = ? ORDER BY t", [run_id]).df()

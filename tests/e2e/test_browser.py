@@ -119,6 +119,13 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     picked.first.wait_for()
     main.locator(".js-plotly-plot:visible").first.wait_for()
     screenshot(page, "compare_after_save")
+    # the threshold studio decides the stored ODDIT trace again at a budget of false alarms per hour
+    main.get_by_role("tab", name="Threshold studio").click()
+    main.get_by_text(re.compile(r"\d+ runs \(causal\), recomputed in \d+\.\d+ s")).wait_for(timeout=METRICS_TIMEOUT_MS)
+    main.get_by_text("Delay against false alarms").first.wait_for(timeout=METRICS_TIMEOUT_MS)
+    wait_for_app_run(page, METRICS_TIMEOUT_MS)
+    assert_no_exception(page, "/compare threshold studio")
+    screenshot(page, "compare_threshold_studio")
 
 
 def _wait_clock(page, at_least: int, timeout_s: float = 180.0) -> int:
