@@ -89,7 +89,7 @@ def _candidates(runs: StudioRuns, n: int) -> np.ndarray:
     return np.unique(np.quantile(allscores, np.linspace(0.5, 1.0, n)))
 
 
-def tradeoff(runs: StudioRuns, logic: AlarmLogic = AlarmLogic(), n: int = 40) -> pd.DataFrame:
+def tradeoff(runs: StudioRuns, logic: AlarmLogic = AlarmLogic(), n: int = 25) -> pd.DataFrame:
     """The summary at ``n`` thresholds from the median score to the largest: the delay against
     false-alarm trade-off."""
     hours = runs.normal_hours
@@ -98,16 +98,26 @@ def tradeoff(runs: StudioRuns, logic: AlarmLogic = AlarmLogic(), n: int = 40) ->
 
 
 def threshold_for_budget(runs: StudioRuns, per_hour: float, logic: AlarmLogic = AlarmLogic(), n: int = 200) -> float:
-    """The lowest candidate threshold whose false alarms per hour on these runs' pre-onset time are
-    within ``per_hour`` (the largest score when none is: no alarm at all)."""
+    """The lowest of ``n`` candidate thresholds whose false alarms per hour on these runs' pre-onset
+    time are within ``per_hour``, found by bisection (the count falls as the threshold rises, except
+    where a higher threshold splits an episode in two); the largest score when none is (no alarm)."""
     if not (math.isfinite(per_hour) and per_hour >= 0):
         raise DataError(f"the budget is false alarms per hour >= 0; got {per_hour!r}")
-    hours = runs.normal_hours
-    for th in _candidates(runs, n):
-        fa = sum(decide(runs, th, logic)["false_alarms_before_onset"])
-        if hours > 0 and fa / hours <= per_hour:
-            return float(th)
-    return float(np.max(np.concatenate(runs.score)))
+    hours, cand = runs.normal_hours, _candidates(runs, n)
+
+    def fits(th: float) -> bool:
+        return hours > 0 and sum(decide(runs, th, logic)["false_alarms_before_onset"]) / hours <= per_hour
+
+    lo, hi = 0, len(cand) - 1
+    if not fits(cand[hi]):
+        return float(np.max(np.concatenate(runs.score)))
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if fits(cand[mid]):
+            hi = mid
+        else:
+            lo = mid + 1
+    return float(cand[lo])
 
 
 def why(twin, mission: pd.DataFrame, threshold: float, logic: AlarmLogic, onset: float, end: float) -> dict | None:
