@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(PY) bench/score_memory.py --out bench/results/score_memory.json
 	$(PY) bench/plan.py --out bench/results/plan.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
+	$(PY) bench/studio.py --out bench/results/studio.json
 
 # Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
 # change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.
