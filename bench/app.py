@@ -10,6 +10,7 @@ Measures, on the Live twin page:
     the page's timer (speed x 0.5 s) and in page updates as seen on screen (an update carries up to
     two ticks' worth when the machine draws slower than a tick), at 60x, 120x and max;
   * Step: wall seconds from the click until the clock shows the 10 s step;
+  * a vessel switch (otter -> remus100 in the sidebar) until the new mission is ready, warm;
   * server memory (RSS of the streamlit process, started as `make run` starts it) while
     ``--sessions`` browser tabs each replay live scenarios at 60x for ``--minutes``, sampled every
     2 s: peak, the growth from the first to the second half of the run, and the fitted slope.
@@ -41,7 +42,7 @@ SCENARIO = "vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&
 CLOCK = re.compile(r"^t = (\d+) s$")
 SCORE = re.compile(r"score \d+\.\d+ / threshold")
 TARGETS = {"first_plot_s": 2.0, "sim_seconds_per_wall_second": 60.0, "rss_mb": 1536.0, "step_s": 0.3,
-           "pause_ticks": 1.0, "rate_60x_tolerance": 0.10}
+           "pause_ticks": 1.0, "rate_60x_tolerance": 0.10, "vessel_switch_s": 3.0}
 TICK_S, MAX_STEPS = 0.5, 600      # views/live.py: the timer's period and the samples per tick at max
 
 
@@ -172,6 +173,21 @@ def rate_at(page, url: str, speed: str = "60x", wall_s: float = 15.0) -> dict:
             "relative_error": round(rate / float(speed.rstrip("x")) - 1.0, 3)}
 
 
+def vessel_switch(page, url: str, to: str = "remus100", title: str = "Remus 100") -> dict:
+    """Wall seconds from picking another vessel in the sidebar until its mission is ready on the Live
+    page (the caption names it and the clock reads t = 0 s), warm server."""
+    open_live(page, url, 0, "60x")
+    page.get_by_test_id("stSidebar").get_by_test_id("stSelectbox").filter(has_text="Vessel").click()
+    option = page.get_by_role("option", name=to, exact=True)
+    option.wait_for()
+    option.click()
+    t0 = time.perf_counter()
+    main = page.get_by_test_id("stMain")
+    main.get_by_text(re.compile(rf"^{title}.* · seed ")).first.wait_for(timeout=120_000)
+    main.get_by_text(re.compile(r"^t = 0 s$")).first.wait_for(timeout=120_000)
+    return {"from": "otter", "to": to, "seconds": round(time.perf_counter() - t0, 3)}
+
+
 def rss_mb(proc: psutil.Process) -> float:
     procs = [proc, *proc.children(recursive=True)]
     return sum(p.memory_info().rss for p in procs if p.is_running()) / 2**20
@@ -255,6 +271,7 @@ def main() -> None:
                 pauses = [pause_overshoot(page, server.url, speed, seed)
                           for speed, seed in (("60x", 7), ("120x", 8), ("max", 9))]
                 steps = step_seconds(page, server.url)
+                switch = [vessel_switch(page, server.url) for _ in range(2)]
                 page.context.close()
                 idle_mb = rss_mb(psutil.Process(server.proc.pid))
                 mem = (memory_under_load(browser, server.url, server.proc.pid, a.sessions, a.minutes)
@@ -268,7 +285,8 @@ def main() -> None:
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
         "scenario": SCENARIO.format(seed="N", speed="S"), "targets": TARGETS,
         "first_plot": first, "worst_first_plot_s": worst_first, "fastest": rate, "rate_60x": rate60,
-        "pause": pauses, "step": steps, "server_rss_idle_mb": round(idle_mb, 1), "memory": mem,
+        "pause": pauses, "step": steps, "vessel_switch": switch, "server_rss_idle_mb": round(idle_mb, 1),
+        "memory": mem,
         "met": {"first_plot": worst_first <= TARGETS["first_plot_s"],
                 "rate": (rate["sim_seconds_per_wall_second"] or 0) >= TARGETS["sim_seconds_per_wall_second"],
                 "rate_60x": abs(rate60["relative_error"]) <= TARGETS["rate_60x_tolerance"],
@@ -276,6 +294,7 @@ def main() -> None:
                 "pause_updates": all((p["overshoot_updates"] or 0) <= TARGETS["pause_ticks"]
                                      for p in pauses if "skipped" not in p),
                 "step": steps["median_s"] <= TARGETS["step_s"],
+                "vessel_switch": max(x["seconds"] for x in switch) <= TARGETS["vessel_switch_s"],
                 **({"rss": mem["peak_rss_mb"] <= TARGETS["rss_mb"],
                     "not_growing": mem["growth_mb"] <= 0.1 * mem["first_half_mean_mb"]} if mem else {})},
     }
