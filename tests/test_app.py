@@ -373,6 +373,7 @@ def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     live = at.session_state["live"]
     assert live.scenario.disturbance.kind == "none" and not np.isfinite(live.onset)
     assert {"Heading", "Speed"} <= {m.label for m in at.metric}                    # the bridge instruments
+    assert any("Brief." in i.value and "the instructor will inject" in i.value for i in at.info)
     live.advance(200)
     [inject] = [b for b in at.button if b.label == "Inject the fault now"]
     inject.click().run()

@@ -321,6 +321,19 @@ BANNER = {"alarm": lambda m: st.error(m, icon=":material/crisis_alert:"),
           "ok": lambda m: st.success(m, icon=":material/check_circle:")}
 
 
+def brief() -> None:
+    """The trainer's brief, before the run: the vessel, its mission, the fault to come, what to watch."""
+    mission = (f"a {len(scenario.waypoints)}-waypoint route" if scenario.waypoints else
+               f"a {zz}° zigzag" if zz else f"a {maneuver} manoeuvre")
+    fault = (f"the instructor will inject {KINDS[kind].label}" if instructor else
+             f"{KINDS[kind].label} at t = {L.onset:.0f} s" if math.isfinite(L.onset) else "no disturbance")
+    st.info(f"**Brief.** The {v.title} sails {mission}; {fault}"
+            + (f" ({magnitude:g} {mag.unit})" if mag is not None and kind != "none" else "")
+            + f". The twin watches the last {L.twin.window} s of motion and forecasts the next {L.twin.horizon} s: "
+            "watch the alert and whether it comes before the vessel leaves its normal envelope. Press Run.",
+            icon=":material/school:")
+
+
 def status_line(s) -> None:
     fa = L.first_alarm()
     c = st.columns([2, 2, 2, 3])
@@ -521,6 +534,8 @@ def live_view() -> None:
         asked = float(speed.rstrip("x"))
         if got is not None and abs(got / asked - 1.0) > 0.1:
             st.caption(f"Playing at {got:.0f}x (asked {speed}): this machine draws the page more slowly than that")
+    if trainer and L.k == 0:
+        brief()
     say = L.banner()
     BANNER[say.level](say.text)
     plots(s, L.first_alarm())
