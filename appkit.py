@@ -102,17 +102,62 @@ def warmup_status() -> None:
         st.caption(f"Warm-up failed ({w.error}); pages will load what they need when they need it.")
 
 
-def twins_for(vessel: str, maneuver: str) -> list[tuple[str, str]]:
-    """(label, folder) of the installed twins for a vessel and manoeuvre, the shipped default first."""
+def twins_for(vessel: str, maneuver: str | None, columns=None) -> list[tuple[str, str]]:
+    """(label, folder) of the installed twins for a vessel and manoeuvre, the shipped default first.
+    ``maneuver`` None: any; ``columns``: only the twins whose features are all among them (a log's)."""
     out = []
     for name, man in installed_twins():
-        if man and man.get("vessel") == vessel and man.get("maneuver") == maneuver:
-            prof = man.get("profile", {}).get("name", "?")
-            current = ", current unobserved" if man.get("current") == "unobserved" else ""
-            out.append((f"{name} ({prof}, {man.get('future_controls', '?')}{current})", str(twins_dir() / name)))
-    default = f"{vessel}-{maneuver}"
+        if not man or man.get("vessel") != vessel or maneuver not in (None, man.get("maneuver")):
+            continue
+        if columns is not None and not set(man["state_features"]) | set(man["control_features"]) <= set(columns):
+            continue
+        prof = man.get("profile", {}).get("name", "?")
+        current = ", current unobserved" if man.get("current") == "unobserved" else ""
+        out.append((f"{name} ({prof}, {man.get('future_controls', '?')}{current})", str(twins_dir() / name)))
+    default = f"{vessel}-{maneuver or ''}"
     out.sort(key=lambda x: (not x[0].startswith(default + " "), x[0]))
     return out
+
+
+def log_upload(key: str) -> None:
+    """The upload form for a mission log (``oddit.logs``): checked and kept in the uploads folder, or
+    a clear error; ``st.session_state[key]`` then names the kept log."""
+    from oddit.errors import OdditError
+    from oddit.logs import LIMITS, save_log
+    from oddit.vessels import VESSEL_NAMES
+
+    ss, auto = st.session_state, "(from its columns)"
+    with st.form(f"upload_{key}", clear_on_submit=True, border=False):
+        file = st.file_uploader("Upload a log", type=["csv", "parquet"], key=f"{key}_file",
+                                help=LIMITS + ". Columns: t [s], x, y [m], the vessel's states and controls as "
+                                     "`oddit simulate` writes them (SI, rad, rpm); optional: mission, ood (1 = a "
+                                     "disturbance is active: dates the onset)")
+        vessel = st.selectbox("Vessel of the log", [auto, *sorted(VESSEL_NAMES)], key=f"{key}_vessel")
+        if st.form_submit_button("Check and keep it") and file is not None:
+            try:
+                info = save_log(file.getvalue(), file.name, None if vessel == auto else vessel)
+                ss[key], ss[f"{key}_notes"], ss[f"{key}_error"] = info.name, info.notes, None
+            except OdditError as e:
+                ss[f"{key}_error"], ss[f"{key}_notes"] = f"{file.name} was not kept: {e}", ()
+    if ss.get(f"{key}_error"):
+        st.error(ss[f"{key}_error"])
+    for note in ss.get(f"{key}_notes") or ():
+        st.caption(f"Kept; {note}.")
+
+
+@st.cache_data(show_spinner="Reading the log…", max_entries=8)
+def _mission_log(name: str, mtime: float):
+    from oddit.logs import load_log
+
+    return load_log(name)
+
+
+def mission_log(name: str):
+    """A kept log (``oddit.logs.load_log``), cached until its file changes."""
+    from oddit.logs import uploads_dir
+
+    p = uploads_dir() / f"{name}.parquet"
+    return _mission_log(name, p.stat().st_mtime if p.exists() else 0.0)
 
 
 def job_card(job: Job, progress_text: str, finished: Callable[[Job, st.delta_generator.DeltaGenerator], None]) -> None:

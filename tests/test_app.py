@@ -4,6 +4,7 @@ AppTest has no clock, so the live scenario is advanced by calling the session's 
 (``LiveSession.advance``, what the page's fragment calls every tick) and rerunning the script.
 """
 import json
+import re
 import time
 from pathlib import Path
 
@@ -372,7 +373,13 @@ def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     _ok(at)
     live = at.session_state["live"]
     assert live.scenario.disturbance.kind == "none" and not np.isfinite(live.onset)
-    assert {"Heading", "Speed"} <= {m.label for m in at.metric}                    # the bridge instruments
+    dials = [json.loads(c.proto.spec) for c in at.get("plotly_chart")
+             if any(t.get("type") == "indicator" for t in json.loads(c.proto.spec)["data"])]
+    assert len(dials) == 1                                                         # the bridge instruments
+    assert [t["title"]["text"] for t in dials[0]["data"] if t["type"] == "indicator"] == [
+        "Port prop. [rpm]", "Stbd prop. [rpm]"]
+    heading = dials[0]["layout"]["annotations"][0]["text"]
+    assert re.fullmatch(r"Heading \d{3}° · \d+\.\d kn \(\d+\.\d\d m/s\)", heading), heading
     assert any("Brief." in i.value and "the instructor will inject" in i.value for i in at.info)
     live.advance(200)
     [inject] = [b for b in at.button if b.label == "Inject the fault now"]
@@ -441,3 +448,67 @@ def test_compare_threshold_studio_recomputes_over_stored_runs(db):
     m = {x.label: x.value for x in at.metric}
     assert float(m["Threshold"]) >= 2 * 59 / 119 and m["False alarms / h"] == "0.00"
     assert any("cannot be replayed" in i.value for i in at.info)   # these stored scenarios are not complete
+
+
+@pytest.fixture
+def uploads(tmp_path, monkeypatch):
+    folder = tmp_path / "uploads"
+    monkeypatch.setenv("ODDIT_UPLOADS", str(folder))
+    return folder
+
+
+def test_live_replays_a_kept_log_with_a_chosen_twin(db, uploads):
+    from oddit import logs
+    from oddit.sim.scenario import Disturbance, Scenario
+    from oddit.sim.simulate import simulate
+
+    at = _page("views/live.py", {"source": "Replay a log"})
+    _ok(at)
+    assert any("upload one in the sidebar" in i.value for i in at.info)         # nothing kept yet: what to do
+    mission = simulate([Scenario("otter", "waypoint", seed=3, duration=700.0,
+                                 disturbance=Disturbance("current", 1.0, onset=300.0))])
+    info = logs.save_log(mission.to_csv(index=False).encode(), "sea trial.csv")
+    at = _page("views/live.py", {"source": "Replay a log", "log": info.name})
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    live = at.session_state["live"]
+    assert live.is_log and live.n == len(mission) and live.onset == 300.0
+    assert any("log sea trial.csv" in c.value and "labelled disturbance from t = 300 s" in c.value for c in at.caption)
+    assert at.selectbox(key="twin").options == ["otter-waypoint", "otter-waypoint-unobserved"]
+    at.session_state["live"].advance(400)
+    [step] = [b for b in at.button if b.label == "Step"]
+    step.click().run()
+    _ok(at)
+    labels = {m.label: m.value for m in at.metric}
+    assert {"Alarm episodes", "Detection delay", "AUROC of this run"} <= set(labels)
+    assert [b for b in at.button if b.label == "Save run"][0].disabled        # a log is not an experiment run
+    assert any(b.label == "Download the scores (CSV)" for b in at.get("download_button"))
+
+
+def test_twins_page_trains_a_twin_on_uploaded_logs(db, uploads, tmp_path, monkeypatch):
+    from oddit import logs
+    from oddit.sim.scenario import Scenario
+    from oddit.sim.simulate import simulate
+
+    calm = logs.save_log(simulate([Scenario("otter", "waypoint", seed=s, duration=400.0) for s in (5, 6)])
+                         .to_csv(index=False).encode(), "calm.csv")
+    at = _page("views/twins.py")
+    _ok(at)
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
+    at.multiselect(key="log_pick").set_value([calm.name]).run()
+    at.selectbox(key="log_profile").set_value("test")
+    at.radio(key="log_current").set_value("unobserved")
+    at.text_input(key="log_name").set_value("otter-trial")
+    [b for b in at.button if b.label == "Train on the logs"][0].click().run()
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    from appkit import get_jobs
+    job = next(j for j in get_jobs().jobs() if j.kind == "train")
+    assert "on uploaded logs" in job.label
+    deadline = time.monotonic() + 300
+    while job.running and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert job.status == "done", job.error
+    manifest = json.loads((tmp_path / "twins" / "otter-trial" / "manifest.json").read_text())
+    assert manifest["trained_on"].startswith(f"uploaded logs {calm.name} (2 missions")
+    assert manifest["metrics"]["train_missions"] == 2 and "Vc" not in manifest["control_features"]

@@ -15,10 +15,11 @@ import streamlit as st
 import appkit
 from oddit.twin.detectors import DETECTORS
 from oddit.errors import OdditError
-from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, compass_figure, contribution_figure, timeline_figure,
-                              trajectory_figure)
+from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
+                              timeline_figure, trajectory_figure)
 from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
 from oddit.sim.simulate import simulate
+from oddit import logs
 from oddit.app.presets import load_presets
 from oddit.twin.thresholds import RULES
 from oddit.vessels import VESSEL_NAMES, get_vessel
@@ -67,6 +68,7 @@ if "link_asked" not in ss:          # the link this session was opened with, che
 SEED_MAX, ONSET_RANGE = 1_000_000.0, (120.0, 3000.0)
 PRESETS = {p["name"]: p for p in load_presets()}
 OWN = "(your own scenario)"
+SOURCES = ["Simulate", "Replay a log"]
 
 
 def _apply_preset() -> None:
@@ -79,59 +81,101 @@ def _apply_preset() -> None:
     ss.random_onset, ss.onset, ss.seed = False, float(p["onset"]), float(p["seed"])
 
 
+def log_sidebar():
+    """Upload a log or pick a kept one, and its mission: (LogInfo, the mission's frame); (None, None)
+    while no log is kept."""
+    st.subheader("Mission log")
+    appkit.log_upload("log")
+    kept = {i.name: i for i in logs.stored_logs()}
+    if not kept:
+        return None, None
+    _keep_valid("log", list(kept))
+    name = st.selectbox("Log", list(kept), format_func=lambda n: kept[n].describe(), key="log", bind="query-params")
+    info, frame = appkit.mission_log(name)
+    missions = list(pd.unique(frame["mission"]))
+    pick = missions[0]
+    if len(missions) > 1:
+        labels = [str(m) for m in missions]
+        _keep_valid("log_mission", labels)
+        pick = missions[labels.index(st.selectbox("Mission", labels, key="log_mission", bind="query-params"))]
+    one = frame[frame["mission"] == pick].reset_index(drop=True)
+    one.attrs["vessel"] = info.vessel
+    return info, one
+
+
+top = st.container()                # the main area's first lines (the sidebar's code below may write here)
 with st.sidebar:
-    if PRESETS:
-        st.selectbox("Demo preset", [OWN, *PRESETS], key="preset", on_change=_apply_preset,
-                     help="scenarios where the shipped twin warned early, chosen by their outcome "
-                          "(bench/presets.py, on seeds of no plan): demonstrations, not an evaluation")
-    st.subheader("Scenario")
-    vessels = sorted(VESSEL_NAMES)          # only the chosen vessel's module is loaded
-    _keep_valid("vessel", vessels, DEFAULT_VESSEL)
-    # bound selectboxes show their raw values: the URL carries exactly what the widget shows
-    vessel = st.selectbox("Vessel", vessels, index=vessels.index(DEFAULT_VESSEL), key="vessel", bind="query-params")
-    v = get_vessel(vessel)
-    st.caption(v.title)
-    maneuvers = list(v.maneuvers)
-    _keep_valid("maneuver", maneuvers)
-    maneuver = st.selectbox("Manoeuvre", maneuvers, key="maneuver", bind="query-params")
-    kinds = list(valid_disturbances(vessel, maneuver))
-    _keep_valid("disturbance", kinds, kinds[1] if len(kinds) > 1 else kinds[0])
-    kind = st.selectbox("Disturbance", kinds, index=1 if len(kinds) > 1 else 0, key="disturbance",
-                        bind="query-params", help="; ".join(f"{k}: {KINDS[k].label}" for k in kinds))
-    st.caption(KINDS[kind].label)
-    magnitude, mag = 0.0, KINDS[kind].magnitude
-    if mag is not None:
-        magnitude = st.number_input(f"{mag.label} [{mag.unit}]", mag.lo, mag.hi, mag.default, mag.step,
-                                    key=MAGNITUDE_KEY[kind], bind="query-params")
-    rate = None
-    if kind == "sensor":
-        held = st.toggle("GNSS-like fixes at 1 Hz", value=False, key="fixes_1hz", bind="query-params",
-                         help="off (the paper's): a fresh noise sample at every 0.05 s step; on: one fix per "
-                              "second, held in between (moves the vessel more, easier to detect)")
-        rate = 1.0 if held else None
-    random_onset = st.toggle("Random onset (from the seed)", value=True, key="random_onset", bind="query-params",
-                             disabled=kind == "none")
-    onset = None
-    if not random_onset and kind != "none":
-        onset = float(round(st.number_input("Onset [s]", *ONSET_RANGE, 600.0, 10.0, format="%.0f", key="onset",
-                                            bind="query-params")))
-    zz = None
-    if maneuver == "zigzag":
-        zz = st.select_slider("Zigzag rudder angle [deg]", [round(math.degrees(a)) for a in ZIGZAG_ANGLES], 20,
-                              key="zigzag", bind="query-params")
-    seed = int(round(st.number_input("Seed", 0.0, SEED_MAX, 0.0, 1.0, format="%.0f", key="seed", bind="query-params")))
-    fidelity = st.radio("Closed loop", list(FIDELITIES), key="fidelity", bind="query-params", horizontal=True,
-                        help="robust (ours, the default): heading anti-windup, 10 m switching radius for the AUVs, "
-                             "propellers at speed from the start. mss: every closed-loop choice as the MSS SIM "
-                             "scripts (vertical current 0.1 m/s for the AUVs); see docs/simulator.md")
+    source = st.radio("Source", SOURCES, key="source", bind="query-params", horizontal=True,
+                      help="a scenario simulated here, or a mission log of your own (CSV or Parquet with the "
+                           "canonical columns) replayed with a twin")
+    replaying = source == SOURCES[1]
+    if replaying:
+        log_info, log = log_sidebar()
+    if replaying and log_info is None:
+        top.title("Live twin")
+        top.info(f"Replay a log: upload one in the sidebar ({logs.LIMITS}). The canonical columns are those "
+                "`oddit simulate` writes; docs/dashboard.md lists them. Logs are kept in the data folder only "
+                f"(`{logs.uploads_dir()}`).", icon=":material/upload_file:")
+        st.stop()
+    if replaying:
+        vessel, maneuver, v = log_info.vessel, None, get_vessel(log_info.vessel)
+        kind, mag, magnitude, rate, zz, seed, fidelity, onset = "none", None, 0.0, None, None, None, None, None
+    else:
+        if PRESETS:
+            st.selectbox("Demo preset", [OWN, *PRESETS], key="preset", on_change=_apply_preset,
+                         help="scenarios where the shipped twin warned early, chosen by their outcome "
+                              "(bench/presets.py, on seeds of no plan): demonstrations, not an evaluation")
+        st.subheader("Scenario")
+        vessels = sorted(VESSEL_NAMES)          # only the chosen vessel's module is loaded
+        _keep_valid("vessel", vessels, DEFAULT_VESSEL)
+        # bound selectboxes show their raw values: the URL carries exactly what the widget shows
+        vessel = st.selectbox("Vessel", vessels, index=vessels.index(DEFAULT_VESSEL), key="vessel", bind="query-params")
+        v = get_vessel(vessel)
+        st.caption(v.title)
+        maneuvers = list(v.maneuvers)
+        _keep_valid("maneuver", maneuvers)
+        maneuver = st.selectbox("Manoeuvre", maneuvers, key="maneuver", bind="query-params")
+        kinds = list(valid_disturbances(vessel, maneuver))
+        _keep_valid("disturbance", kinds, kinds[1] if len(kinds) > 1 else kinds[0])
+        kind = st.selectbox("Disturbance", kinds, index=1 if len(kinds) > 1 else 0, key="disturbance",
+                            bind="query-params", help="; ".join(f"{k}: {KINDS[k].label}" for k in kinds))
+        st.caption(KINDS[kind].label)
+        magnitude, mag = 0.0, KINDS[kind].magnitude
+        if mag is not None:
+            magnitude = st.number_input(f"{mag.label} [{mag.unit}]", mag.lo, mag.hi, mag.default, mag.step,
+                                        key=MAGNITUDE_KEY[kind], bind="query-params")
+        rate = None
+        if kind == "sensor":
+            held = st.toggle("GNSS-like fixes at 1 Hz", value=False, key="fixes_1hz", bind="query-params",
+                             help="off (the paper's): a fresh noise sample at every 0.05 s step; on: one fix per "
+                                  "second, held in between (moves the vessel more, easier to detect)")
+            rate = 1.0 if held else None
+        random_onset = st.toggle("Random onset (from the seed)", value=True, key="random_onset", bind="query-params",
+                                 disabled=kind == "none")
+        onset = None
+        if not random_onset and kind != "none":
+            onset = float(round(st.number_input("Onset [s]", *ONSET_RANGE, 600.0, 10.0, format="%.0f", key="onset",
+                                                bind="query-params")))
+        zz = None
+        if maneuver == "zigzag":
+            zz = st.select_slider("Zigzag rudder angle [deg]", [round(math.degrees(a)) for a in ZIGZAG_ANGLES], 20,
+                                  key="zigzag", bind="query-params")
+        seed = int(round(st.number_input("Seed", 0.0, SEED_MAX, 0.0, 1.0, format="%.0f", key="seed",
+                                         bind="query-params")))
+        fidelity = st.radio("Closed loop", list(FIDELITIES), key="fidelity", bind="query-params", horizontal=True,
+                            help="robust (ours, the default): heading anti-windup, 10 m switching radius for the AUVs, "
+                                 "propellers at speed from the start. mss: every closed-loop choice as the MSS SIM "
+                                 "scripts (vertical current 0.1 m/s for the AUVs); see docs/simulator.md")
     st.subheader("Twin")
     mode = st.radio("Future controls", ["causal", "recorded"], key="mode", bind="query-params", horizontal=True,
                     help="causal: the twin holds the last control over the horizon (deployable). "
                          "recorded: it reads the logged next controls (the paper's set-up; sees the future).")
-    twins = appkit.twins_for(vessel, maneuver)
+    twins = appkit.twins_for(vessel, maneuver, columns=log.columns if replaying else None)
     if not twins:
         st.error(f"No twin is installed for {v.title} ({maneuver}). Train one on the Twins page "
-                 "or run `make twins`.")
+                 "or run `make twins`." if not replaying else
+                 f"No installed {v.title} twin takes the columns of this log (a twin that takes the measured "
+                 "current needs a Vc column). Train one on it on the Twins page.")
         st.stop()
     names = [p.rstrip("/").split("/")[-1] for _, p in twins]
     _keep_valid("twin", names)
@@ -149,7 +193,7 @@ with st.sidebar:
                         help="a presenter's layout for 1280x720 (collapse this sidebar): large type, the bridge "
                              "chart and instruments, the instructor injects the fault, a debrief scorecard")
     instructor = False
-    if trainer and kind != "none":
+    if trainer and kind != "none" and not replaying:
         instructor = st.toggle("The instructor injects the fault", value=True, key="inject", bind="query-params",
                                help="the mission starts calm; press 'Inject the fault now' at the moment you choose")
     follow = st.toggle("Follow the present", value=True, key="follow", bind="query-params",
@@ -172,50 +216,65 @@ if ss.get("link_notes"):
     st.caption("From the link: " + "; ".join(ss.link_notes) + " (the sidebar lists what this vessel and "
                "manoeuvre offer).")
 mag_si = mag.to_si(magnitude) if mag is not None else 0.0
-fault = Disturbance(kind, mag_si, onset=onset, rate_hz=rate)
-try:
-    scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                        disturbance=Disturbance() if instructor else fault, fidelity=fidelity,
-                        **({"zigzag_delta": math.radians(zz)} if zz else {}))
-except OdditError as e:         # e.g. an onset whose window does not fit the time limit (names the valid range)
-    st.error(f"This scenario is not possible: {e}")
-    st.stop()
+fault = Disturbance(kind, mag_si, onset=onset, rate_hz=rate) if not replaying else None
+scenario, waypoints = None, None
+if not replaying:
+    try:
+        scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
+                            disturbance=Disturbance() if instructor else fault, fidelity=fidelity,
+                            **({"zigzag_delta": math.radians(zz)} if zz else {}))
+    except OdditError as e:     # e.g. an onset whose window does not fit the time limit (names the valid range)
+        st.error(f"This scenario is not possible: {e}")
+        st.stop()
+    waypoints = scenario.waypoints
 
-key = (json.dumps(scenario.to_dict(), sort_keys=True), twin_path, mode, rule, instructor)
+what = json.dumps(scenario.to_dict(), sort_keys=True) if not replaying else (log_info.name, str(log["mission"].iat[0]))
+key = (what, twin_path, mode, rule, instructor)
 if ss.get("live_key") != key:
     if "live" in ss and ss.live.k > 0:
-        st.toast(f"The scenario changed, so the run starts again at t = 0 (the last one stopped at t = "
-                 f"{ss.live.t:.0f} s{'; it was saved' if ss.get('saved') else ', unsaved'})", icon=":material/restart_alt:")
+        st.toast(f"The {'scenario' if not replaying else 'log'} changed, so the run starts again at t = 0 (the last "
+                 f"one stopped at t = {ss.live.t:.0f} s{'; it was saved' if ss.get('saved') else ', unsaved'})",
+                 icon=":material/restart_alt:")
     try:
         # the planned route at once (it needs no simulation: on a fresh machine the simulator may
         # still be compiling), then the mission and the twin load beneath it
         preview = st.empty()
-        route = bridge_figure(pd.DataFrame(columns=["t", "x", "y", "psi", "ood"]), 0, scenario.waypoints)
-        preview.plotly_chart(route.update_layout(title="Planned route (the mission is being prepared)"),
-                             key="fig_preview")
-        with st.spinner("Simulating the mission…"):
-            mission = simulate([scenario])
+        if not replaying:
+            route = bridge_figure(pd.DataFrame(columns=["t", "x", "y", "psi", "ood"]), 0, waypoints)
+            preview.plotly_chart(route.update_layout(title="Planned route (the mission is being prepared)"),
+                                 key="fig_preview")
+            with st.spinner("Simulating the mission…"):
+                mission = simulate([scenario])
         with st.spinner("Loading the twin…"):
             from oddit.app.live import LiveSession
 
             tw = appkit.twin(twin_path)
             cal = appkit.twin_calibration(twin_path, mode)     # this mode's decisions, both rules
-            ss.live = LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission,
-                                  decision=cal.decisions[(rule, "oddit", mode)], envelope=cal.envelope(vessel))
+            decision, envelope = cal.decisions[(rule, "oddit", mode)], cal.envelope(vessel)
+            ss.live = (LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission, decision=decision,
+                                   envelope=envelope) if not replaying else
+                       LiveSession.replay(log, tw, mode, twin_path=twin_path, decision=decision, envelope=envelope))
         preview.empty()
     except OdditError as e:
         st.error(str(e))
         st.stop()
     ss.live_key, ss.running, ss.saved, ss.result, ss.shown_k = key, False, None, None, None
 L = ss.live                     # an oddit.app.live.LiveSession
-if L.twin.fidelity != fidelity:
+if not replaying and L.twin.fidelity != fidelity:
     st.warning(f"Twin {twin_name} was trained on missions of the {L.twin.fidelity} closed loop; this one runs the "
                f"{fidelity} closed loop, so the twin's alarms were not calibrated for it.", icon=":material/info:")
-dist_words = (f"{KINDS[kind].label}" + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
-              + (" · injected by the instructor" if instructor else ""))
-if not trainer:                     # the presenter's screen keeps only what the room needs
-    st.caption(f"{v.title} · {maneuver} · {dist_words} · seed {seed} · twin {twin_name} · **{mode}** future controls · "
-               f"**{rule}** alarm rule" + (" · MSS closed loop" if fidelity == "mss" else ""))
+if replaying:
+    dist_words = ("labelled disturbance from t = " f"{L.onset:.0f} s" if math.isfinite(L.onset) else
+                  "no labelled disturbance" if L.labelled else "unlabelled")
+    if not trainer:
+        st.caption(f"{v.title} · log {log_info.original} (mission {log['mission'].iat[0]}, {L.n} s) · {dist_words} · "
+                   f"twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule")
+else:
+    dist_words = (f"{KINDS[kind].label}" + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
+                  + (" · injected by the instructor" if instructor else ""))
+    if not trainer:                 # the presenter's screen keeps only what the room needs
+        st.caption(f"{v.title} · {maneuver} · {dist_words} · seed {seed} · twin {twin_name} · **{mode}** future "
+                   f"controls · **{rule}** alarm rule" + (" · MSS closed loop" if fidelity == "mss" else ""))
 
 
 # ---------------------------------------------------------------- what the buttons do (callbacks run first)
@@ -298,9 +357,10 @@ def controls() -> bool:
                 help=f"advance {STEP} s (the run's metrics: press Score the run so far, or Pause)", width="stretch")
     b[3].button("Reset", on_click=reset, width="stretch")
     saved_here = bool(ss.get("saved")) and ss.get("saved_at") == L.k          # this instant is stored already
-    save = b[4].button("Save run", disabled=running or not len(L.scores) or saved_here, width="stretch",
+    save = b[4].button("Save run", disabled=running or replaying or not len(L.scores) or saved_here, width="stretch",
                        help="store this run (all four detectors) in the results database; once per instant "
-                            "(a paused run is stored with its end time)")
+                            "(a paused run is stored with its end time). A replayed log is not stored: download "
+                            "its scores below")
     b[5].button("Acknowledge", on_click=L.acknowledge, disabled=not alert.needs_ack, width="stretch",
                 type="primary" if alert.needs_ack else "secondary",
                 help="acknowledge the alarm: it stops sounding again every 30 s (bridge alert management)")
@@ -323,7 +383,12 @@ BANNER = {"alarm": lambda m: st.error(m, icon=":material/crisis_alert:"),
 
 def brief() -> None:
     """The trainer's brief, before the run: the vessel, its mission, the fault to come, what to watch."""
-    mission = (f"a {len(scenario.waypoints)}-waypoint route" if scenario.waypoints else
+    if replaying:
+        st.info(f"**Brief.** A {v.title} log, {log_info.original}: {L.n} s, {dist_words}. The twin watches the last "
+                f"{L.twin.window} s of motion and forecasts the next {L.twin.horizon} s. Press Run.",
+                icon=":material/school:")
+        return
+    mission = (f"a {len(waypoints)}-waypoint route" if waypoints else
                f"a {zz}° zigzag" if zz else f"a {maneuver} manoeuvre")
     fault = (f"the instructor will inject {KINDS[kind].label}" if instructor else
              f"{KINDS[kind].label} at t = {L.onset:.0f} s" if math.isfinite(L.onset) else "no disturbance")
@@ -372,9 +437,19 @@ def instruments(now) -> None:
         parts.append(("Rudder", f"{math.degrees(float(now['delta_r'])):+.1f}°", "+ = starboard"))
     for c in [c for c in ("n", "n_left", "n_right") if c in now]:
         parts.append((v.describe(c).split(f" {c}")[0].capitalize(), f"{float(now[c]):.0f} rpm", None))
-    if trainer:
-        for col, (label, value, sub) in zip(st.columns(len(parts)), parts):
-            col.metric(label, value, help=sub)
+    if trainer:                     # the room sees dials: compass, rudder, propellers
+        gauges = []
+        if "delta_r" in now:
+            lim = math.degrees(v.limits.get("delta_r", math.radians(35.0)))
+            gauges.append(("Rudder [°]", math.degrees(float(now["delta_r"])), -lim, lim))
+        for c in [c for c in ("n", "n_left", "n_right") if c in now]:
+            top = float(v.limits.get(c) or max(float(L.mission[c].abs().max()), 1.0))
+            low = -top if c in ("n_left", "n_right") else 0.0       # the Otter's propellers reverse
+            gauges.append(({"n": "Propeller", "n_left": "Port prop.", "n_right": "Stbd prop."}[c] + " [rpm]",
+                           float(now[c]), low, top))
+        st.plotly_chart(bridge_instruments(float(now["psi"]), U, gauges, 190), key="fig_instruments")
+        if v.underwater and "z" in now:
+            st.caption(f"Depth **{float(now['z']):.1f} m**")
     else:
         st.caption(" · ".join(f"{label} **{value}**" + (f" ({sub})" if sub and "m/s" in sub else "")
                               for label, value, sub in parts))
@@ -432,7 +507,7 @@ def plots(s, fa) -> None:
         timeline.update_layout(height=200 + 110 * len(feats), title=None, showlegend=False,
                                margin=dict(l=10, r=10, t=10, b=10))
     left, right = st.columns([1, 1] if not trainer else [1.05, 1])
-    chart = bridge_figure(L.mission, L.k, scenario.waypoints, fa, 400 if trainer else 420)   # plan view, north up
+    chart = bridge_figure(L.mission, L.k, waypoints, fa, 400 if trainer else 420)   # plan view, north up
     if trainer:
         chart.update_layout(showlegend=False, title=None, margin=dict(l=10, r=10, t=10, b=10))
     left.plotly_chart(chart, key="fig_track")
@@ -452,7 +527,29 @@ def plots(s, fa) -> None:
             st.plotly_chart(compass_figure(float(L.mission["psi"].iat[L.k - 1])), key="fig_compass")
     st.plotly_chart(timeline, key="fig_timeline")
     if three_d and not ss.get("running"):     # WebGL in 3-D is too heavy to redraw every tick: shown while paused
-        st.plotly_chart(trajectory_figure(L.mission, L.k, scenario.waypoints, True, fa), key="fig_track3d")
+        st.plotly_chart(trajectory_figure(L.mission, L.k, waypoints, True, fa), key="fig_track3d")
+
+
+def log_metrics() -> None:
+    """A replayed log: the twin's alarms so far (and, where the log is labelled, delay, false alarms
+    and AUROC), and its scores to download."""
+    m = L.log_summary()
+    k = st.columns(5)
+    k[0].metric("Alarm episodes", f"{m['alarm_episodes']:.0f}", help=f"runs of alarms ({rule} rule)")
+    k[1].metric("Alarm seconds", f"{m['alarm_s']:.0f} of {m['scored_s']:.0f}")
+    if L.labelled:
+        k[2].metric("Detection delay", "missed" if pd.isna(m["delay"]) else f"{m['delay']:.0f} s",
+                    help="first alarm in the labelled disturbance minus its onset")
+        k[3].metric("False alarms before onset", f"{m['false_alarms_before_onset']:.0f}")
+        k[4].metric("AUROC of this run", "n/a" if pd.isna(m["auroc"]) else f"{100 * m['auroc']:.1f} %",
+                    help="the score against the log's ood labels (needs both labels in the part played)")
+    else:
+        k[2].caption("The log has no ood column, so delay, false alarms and AUROC cannot be measured.")
+    s = L.scores
+    out = s[["t", "score", "alarm"]].assign(threshold=L.threshold, mode=mode, rule=rule, twin=twin_name)
+    st.download_button("Download the scores (CSV)", out.to_csv(index=False), f"{log_info.name}-scores.csv",
+                       "text/csv", help="t, the twin's score, its threshold and alarm per second; a log's run is "
+                                        "not stored in the results database (it has no undisturbed counterpart)")
 
 
 def run_metrics(save_clicked: bool) -> None:
@@ -464,9 +561,13 @@ def run_metrics(save_clicked: bool) -> None:
                    help="did the twin's alarm come before the vessel's state left its normal envelope?")
     card[1].metric("Lead before OOD arrival", "—" if d.lead is None else f"{d.lead:+.0f} s",
                    help="when the state left its envelope minus the first alarm (positive = warned before)")
-    card[2].metric("False alarms", f"{d.false_alarms}", help="alarm situations raised before any disturbance")
+    card[2].metric("False alarms", "—" if d.false_alarms is None else f"{d.false_alarms}",
+                   help="alarm situations raised before any disturbance (an unlabelled log cannot say)")
     card[3].metric("Acknowledged after", "—" if d.acknowledged_after is None else f"{d.acknowledged_after:.0f} s",
                    help="seconds from the first true alarm to its acknowledgement")
+    if replaying:
+        log_metrics()
+        return
     if ss.get("result") is None and not (L.done or ss.get("score_now") or save_clicked):
         if st.button("Score the run so far", help="every detector under both rules, as an experiment would "
                                                   "(a few seconds)"):

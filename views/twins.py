@@ -8,6 +8,8 @@ import plotly.express as px
 import streamlit as st
 
 import appkit
+from oddit import logs
+from oddit.errors import OdditError
 from oddit.sim.scenario import FIDELITIES
 from oddit.twin import PROFILES
 from oddit.twin.installed import installed_twins, twins_dir
@@ -30,7 +32,8 @@ for name, man in installed_twins():
                  "current": man.get("current", "observed"), "closed loop": man.get("fidelity", "robust"),
                  "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],
                  "forecast NRMSE": m.get("forecast_nrmse_mean"), "train missions": m.get("train_missions"),
-                 "fit [s]": m.get("fit_seconds"), "seed": man["seed"]})
+                 "fit [s]": m.get("fit_seconds"), "seed": man["seed"],
+                 "trained on": man.get("trained_on") or ""})
 table = pd.DataFrame(rows)
 if table.empty:
     st.info("No twin installed: train one below or run `make twins`.")
@@ -89,6 +92,47 @@ if st.button("Train", type="primary"):
         job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed, current,
                                                fidelity)
         st.toast(f"Training {name} in the background (job {job.id})")
+
+st.subheader("Train on your own logs")
+st.caption("Normal missions only (no disturbance: a log whose ood labels mark one is refused; an unlabelled log is "
+           f"taken as normal). {logs.LIMITS}. Uploads are kept in `{logs.uploads_dir()}` only. The twin's own "
+           "threshold (the paper rule) comes from these logs; its calibrated rule is fitted on simulated validation "
+           "missions of the vessel and manoeuvre, so for logs of another source prefer the paper rule.")
+appkit.log_upload("train_log")
+kept = {i.name: i for i in logs.stored_logs() if not i.labelled or i.normal}
+if not kept:
+    st.info("No normal log is kept yet: upload one above.")
+else:
+    c = st.columns([3, 1, 1])
+    picked = c[0].multiselect("Logs", list(kept), format_func=lambda n: kept[n].describe(), key="log_pick",
+                              default=[ss_log] if (ss_log := st.session_state.get("train_log")) in kept else None)
+    log_vessel = kept[picked[0]].vessel if picked else sorted({i.vessel for i in kept.values()})[0]
+    lv = VESSELS[log_vessel]
+    c[1].markdown(f"Vessel: **{lv.title}**")
+    log_maneuver = c[2].selectbox("They sail", lv.maneuvers, key="log_maneuver",
+                                  help="the manoeuvre of these missions: the twin is offered for it on Live twin")
+    c = st.columns(5)
+    log_profile = c[0].selectbox("Profile", [p for p in PROFILES if p != "paper"], key="log_profile")
+    log_mode = c[1].radio("Future controls", ["causal", "recorded"], horizontal=True, key="log_mode")
+    log_current = c[2].radio("Measured current Vc", ["observed", "unobserved"], horizontal=True,
+                             key="log_current") if lv.supports_current else "observed"
+    log_seed = int(c[3].number_input("Seed", 0, 1_000_000, 1, key="log_seed"))
+    log_name = c[4].text_input("Name", placeholder=f"{log_vessel}-{log_maneuver}-logs-s{log_seed}", key="log_name")
+    if st.button("Train on the logs", type="primary"):
+        log_name = (log_name or f"{log_vessel}-{log_maneuver}-logs-s{log_seed}").strip().lower()
+        if not NAME.match(log_name):
+            st.error("The name may use lower-case letters, digits, - and _ (at most 64), starting with a letter or "
+                     "digit")
+        elif (twins_dir() / log_name).exists():
+            st.error(f"A twin named {log_name!r} exists already; choose another name")
+        else:
+            try:
+                data, what = logs.training_data(picked, log_vessel, log_current)
+                job = appkit.get_jobs().start_training(log_vessel, log_maneuver, twins_dir() / log_name, log_profile,
+                                                       log_mode, log_seed, log_current, data=data, trained_on=what)
+                st.toast(f"Training {log_name} on {len(picked)} log(s) in the background (job {job.id})")
+            except OdditError as e:
+                st.error(f"Cannot train on these logs: {e}")
 
 
 def _saved(job, cols) -> None:

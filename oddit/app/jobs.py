@@ -126,15 +126,17 @@ class JobManager:
 
     def start_training(self, vessel: str, maneuver: str, out: str | Path, profile: str = "quick",
                        mode: str = "causal", seed: int = 0, current: str = "observed",
-                       fidelity: str = "robust") -> Job:
-        """Train and save a twin; the job's result is its folder.  Cancel stops it between epochs (nothing saved)."""
+                       fidelity: str = "robust", data=None, trained_on: str | None = None) -> Job:
+        """Train and save a twin; the job's result is its folder.  Cancel stops it between epochs (nothing saved).
+        ``data``: train on these missions (e.g. a user's logs, ``oddit.logs``) instead of the plan's."""
         from ..twin.train import train_twin
 
         def target(job: Job):
             train_twin(vessel, maneuver, out, profile=profile, mode=mode, seed=seed, progress=job.progress,
-                       current=current, fidelity=fidelity)
+                       current=current, fidelity=fidelity, data=data, trained_on=trained_on)
             return str(out)
 
         extra = ("" if current == "observed" else f", current {current}") + \
-            ("" if fidelity == "robust" else f", {fidelity} closed loop")
+            ("" if fidelity == "robust" else f", {fidelity} closed loop") + \
+            ("" if data is None else f", on {trained_on or 'your data'}")
         return self._start("train", f"train {vessel}-{maneuver} ({profile}, {mode}, seed {seed}{extra})", target)

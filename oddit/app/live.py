@@ -7,6 +7,10 @@ next H seconds, which is why the mission must exist beyond the present.  Scores,
 forecasts equal scoring the whole mission in one batch (``DigitalTwin.score``), up to float32
 round-off where a window is forecast in a batch of another size.
 
+A session may also replay a user's log (``LiveSession.replay``, ``oddit.logs``): the same playback and
+scoring, dated by the log's ``ood`` labels where it has them; a log cannot be re-simulated, so a
+fault cannot be injected into it and its false alarms are those before its labelled onset.
+
 The library side of the dashboard's *Live twin* page (no Streamlit here).
 """
 from __future__ import annotations
@@ -17,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from ..eval import metrics as M
-from ..errors import ConfigError, TwinMismatchError
+from ..errors import ConfigError, DataError, TwinMismatchError
 from ..sim.scenario import Disturbance, Scenario
 from ..sim.simulate import simulate
 from ..eval.store import RunRecord
@@ -62,7 +66,7 @@ class Debrief:
     arrival: float | None
     warned_first: bool | None           # None: nothing to warn of yet (no disturbance, or no arrival and no alarm)
     lead: float | None                  # arrival - first alarm [s]; positive = warned before
-    false_alarms: int
+    false_alarms: int | None            # None: an unlabelled log (nothing says which alarms were false)
     acknowledged_after: float | None
 
 
@@ -76,28 +80,43 @@ class LiveSession:
 
     PRESENT_ONLY = ("forecast", "contrib", "step_errors")     # kept for the latest scored chunk only (memory)
 
-    def __init__(self, scenario: Scenario, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
+    def __init__(self, scenario: Scenario | None, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
                  mission: pd.DataFrame | None = None, decision: Decision | None = None,
                  envelope: StateEnvelope | None = None):
         """``mission``: ``simulate([scenario])`` if the caller has it already (the page draws its track
-        while the twin loads); otherwise it is simulated here.  ``decision``: how ODDIT's score becomes
-        an alarm in ``mode`` (threshold and alarm logic of a rule, ``oddit.eval.calibration``); default
-        the paper rule with the twin's own threshold, right for its own mode.  ``envelope``: the
-        vessel's normal state envelope, to date the OOD arrival (None: not shown)."""
-        if twin.vessel != scenario.vessel:
-            raise TwinMismatchError(f"the twin is for vessel {twin.vessel!r} but the scenario is for "
-                                    f"{scenario.vessel!r}; pick a {scenario.vessel} twin")
-        if twin.maneuver not in (None, scenario.maneuver):
+        while the twin loads); otherwise it is simulated here.  ``scenario`` None: ``mission`` is a
+        log (use ``replay``).  ``decision``: how ODDIT's score becomes an alarm in ``mode`` (threshold
+        and alarm logic of a rule, ``oddit.eval.calibration``); default the paper rule with the twin's
+        own threshold, right for its own mode.  ``envelope``: the vessel's normal state envelope, to
+        date the OOD arrival (None: not shown)."""
+        vessel = scenario.vessel if scenario is not None else (mission.attrs.get("vessel") if mission is not None
+                                                               else None)
+        if scenario is None and mission is None:
+            raise ConfigError("a live session needs a scenario or a log to replay")
+        if vessel is not None and twin.vessel != vessel:
+            raise TwinMismatchError(f"the twin is for vessel {twin.vessel!r} but the "
+                                    f"{'scenario' if scenario is not None else 'log'} is for {vessel!r}; "
+                                    f"pick a {vessel} twin")
+        if scenario is not None and twin.maneuver not in (None, scenario.maneuver):
             raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
                                     f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
+        self.vessel = twin.vessel
         if decision is None and mode != twin.future_controls:
             raise ConfigError(f"the twin's own threshold belongs to its {twin.future_controls!r} mode; a session in "
                               f"{mode!r} mode needs that mode's decision (oddit.eval.calibration.stored_decisions)")
         self.decision = decision or Decision("paper", float(twin.threshold_))
         self.threshold = self.decision.threshold
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
-        self.mission.attrs["vessel"] = scenario.vessel
+        self.mission.attrs["vessel"] = self.vessel
+        self.labelled = scenario is not None or "ood" in self.mission.columns
+        if scenario is None:                # a log: one mission, checked by oddit.logs; unlabelled = no ood known
+            if "mission" in self.mission and self.mission["mission"].nunique() != 1:
+                raise DataError(f"a replay plays one mission; the log has {self.mission['mission'].nunique()}: "
+                                "choose one first")
+            if "ood" not in self.mission.columns:
+                self.mission["ood"] = np.int8(0)
+            self.twin.check(self.mission)           # missing columns, NaN, time: named before any playback
         self.envelope = envelope
         self.k = 0
         self.acks: list[float] = []     # when Acknowledge was pressed [s]
@@ -105,10 +124,32 @@ class LiveSession:
         self._scores: pd.DataFrame | None = None
         self._dated()
 
+    @classmethod
+    def replay(cls, log: pd.DataFrame, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
+               decision: Decision | None = None, envelope: StateEnvelope | None = None) -> "LiveSession":
+        """Play one mission of a user's log (``oddit.logs.check_log``'s canonical frame) with ``twin``."""
+        return cls(None, twin, mode, twin_path=twin_path, mission=log, decision=decision, envelope=envelope)
+
+    @property
+    def is_log(self) -> bool:
+        return self.scenario is None
+
     def _dated(self) -> None:
-        """Onset, end and OOD arrival [s] of the scenario's disturbance (NaN: none)."""
-        self.onset = self.scenario.onset()
-        self.end = self.onset + self.scenario.disturbance.duration
+        """Onset, end and OOD arrival [s] of the scenario's disturbance (NaN: none); for a log, the
+        first run of seconds its ``ood`` labels mark."""
+        if self.scenario is not None:
+            self.onset = self.scenario.onset()
+            self.end = self.onset + self.scenario.disturbance.duration
+        else:
+            t, ood = self.mission["t"].to_numpy(), self.mission["ood"].to_numpy() == 1
+            on = np.flatnonzero(ood)
+            if len(on):
+                off = np.flatnonzero(~ood[on[0]:])
+                self.onset = float(t[on[0]])
+                last = t[on[0] + off[0] - 1] if len(off) else t[-1]
+                self.end = float(last) + 1.0    # as a scenario's onset + duration: the first second after it
+            else:
+                self.onset = self.end = np.nan
         env = self.envelope
         self.arrival = (arrival_time(self.mission["t"], env.outside(self.mission), self.onset, self.end)
                         if env is not None and np.isfinite(self.onset) else np.nan)
@@ -174,6 +215,9 @@ class LiveSession:
         ``disturbance`` starting at t + 1 s (its ``onset`` is replaced).  The revealed past does not
         change (the simulation is deterministic up to the onset; it is kept as it was), nor do the
         scores so far.  Raises the scenario's error when the disturbance no longer fits the mission."""
+        if self.scenario is None:
+            raise ConfigError("a log cannot be simulated again, so no fault can be injected into it; "
+                              "choose a simulated scenario to inject one")
         if np.isfinite(self.onset) and self.onset <= self.t:
             raise ConfigError(f"a disturbance started at t = {self.onset:.0f} s already; reset the run to inject another")
         scenario = replace(self.scenario, disturbance=replace(disturbance, onset=float(self.t) + 1.0))
@@ -253,7 +297,7 @@ class LiveSession:
         """The scorecard of the run so far."""
         sits, fa, arrived = self.situations(), self.first_alarm(), self.arrival_so_far()
         started = np.isfinite(self.onset) and self.onset <= self.t
-        false = sum(1 for x in sits if not started or x.start < self.onset)
+        false = sum(1 for x in sits if not started or x.start < self.onset) if self.labelled else None
         if not started or (fa is None and arrived is None):
             warned = None
         else:
@@ -280,8 +324,11 @@ class LiveSession:
             text = (f"OOD predicted within the next {H} s: the twin's forecast leaves what it saw in training "
                     f"(from t+{st.ood_in:.0f} s; alarm since t = {since:.0f} s)" if st.ood_in is not None else
                     f"OOD predicted within the next {H} s (alarm since t = {since:.0f} s)")
-            if not np.isfinite(self.onset) or st.t < self.onset:
-                text += ". No disturbance has started: a false alarm"
+            if not self.labelled:
+                text += ". The log has no labels, so whether a disturbance is behind it is not known"
+            elif not np.isfinite(self.onset) or st.t < self.onset:
+                text += (". No disturbance has started: a false alarm" if self.scenario is not None else
+                         ". The log labels no disturbance before now: a false alarm")
             else:
                 arrived = self.arrival_so_far()
                 fa = self.first_alarm()
@@ -329,6 +376,9 @@ class LiveSession:
         without its disturbance) exactly as an experiment would."""
         from ..eval.experiments import score_mission
 
+        if self.scenario is None:
+            raise ConfigError("a log's run has no undisturbed counterpart to simulate, so it is not scored as an "
+                              "experiment run; its summary is LiveSession.log_summary()")
         upto = self.t
         clean = simulate([replace(self.scenario, disturbance=Disturbance())])
         clean = clean[clean["t"] <= upto].reset_index(drop=True)
@@ -341,3 +391,25 @@ class LiveSession:
             r.metrics["run_end_t"] = float(upto)
             r.metrics["partial"] = 0.0 if self.done else 1.0
         return records
+
+    def log_summary(self) -> dict[str, float]:
+        """The replayed log so far, ODDIT under the session's decision: alarm seconds and episodes;
+        where the log is labelled, the first alarm in its disturbance window, the delay, the false-alarm
+        episodes before the onset, the lead before the OOD arrival and this run's AUROC."""
+        s = self.scores
+        t, a = s["t"].to_numpy(dtype=float), s["alarm"].to_numpy().astype(bool)
+        out = {"scored_s": float(len(s)), "alarm_s": float(a.sum()),
+               "alarm_episodes": float(M.alarm_episodes(t, a, self.decision.logic.min_gap))}
+        if not self.labelled:
+            return out
+        y = self.mission.set_index("t")["ood"].reindex(t).to_numpy()
+        out["auroc"] = M.auroc(y, s["score"].to_numpy(dtype=float))
+        ev = M.event_metrics(t, a, self.onset, self.end, join_s=self.decision.logic.min_gap) \
+            if np.isfinite(self.onset) else {"delay": np.nan, "false_alarms_before_onset":
+                                             M.alarm_episodes(t, a, self.decision.logic.min_gap)}
+        out["delay"] = float(ev["delay"])
+        out["false_alarms_before_onset"] = float(ev["false_alarms_before_onset"])
+        arrived = self.arrival_so_far()
+        fa = self.first_alarm()
+        out["lead_before_arrival"] = (arrived - fa) if arrived is not None and fa is not None else np.nan
+        return out

@@ -10,7 +10,7 @@ from ..vessels import UNITS
 
 __all__ = ["metric_boxplot", "trajectory_figure", "contribution_figure",
            "trace_overlay", "metric_bars", "bridge_figure", "compass_figure", "timeline_figure", "display_values",
-           "KNOTS_PER_MS", "tradeoff_figure"]
+           "KNOTS_PER_MS", "tradeoff_figure", "bridge_instruments"]
 
 KNOTS_PER_MS = 1.0 / 0.514444        # 1 kn = 1852 m/h = 0.514444 m/s
 
@@ -181,6 +181,42 @@ def compass_figure(heading_rad: float, course_rad: float | None = None, size: in
                                  radialaxis=dict(visible=False, range=[0, 1])),
                       showlegend=False, height=size, margin=dict(l=30, r=30, t=40, b=20),
                       title=f"Heading {hdg:03.0f}°")
+    return fig
+
+
+def bridge_instruments(heading_rad: float, speed_ms: float, gauges: list[tuple[str, float, float, float]],
+                       height: int = 190) -> go.Figure:
+    """A bridge's instrument row: a compass card with the heading in degrees and the speed in knots,
+    then one dial per actuator: ``gauges`` = (label, value, low, high) in display units (rudder in
+    degrees, + = starboard; propellers in rpm).  A two-sided dial has a needle from its centre, a
+    rudder's port half red and starboard half green."""
+    from plotly.subplots import make_subplots
+
+    hdg = float(np.degrees(heading_rad)) % 360.0
+    n = 1 + len(gauges)
+    fig = make_subplots(rows=1, cols=n, specs=[[{"type": "polar"}] + [{"type": "domain"}] * len(gauges)],
+                        horizontal_spacing=0.09)
+    fig.add_trace(go.Scatterpolar(r=[0, 1], theta=[hdg, hdg], mode="lines+markers", name="heading",
+                                  line=dict(color="#2ca02c", width=5),
+                                  marker=dict(size=[0, 14], symbol="arrow", angle=hdg)), row=1, col=1)
+    fig.update_polars(angularaxis=dict(rotation=90, direction="clockwise", tickvals=[0, 90, 180, 270],
+                                       ticktext=["N", "E", "S", "W"]), radialaxis=dict(visible=False, range=[0, 1]))
+    for i, (label, value, lo, hi) in enumerate(gauges, start=2):
+        two_sided = lo < 0 < hi         # a needle from the centre: port/astern left, starboard/ahead right
+        rudder = "rudder" in label.lower()
+        gauge = dict(axis=dict(range=[lo, hi], tickvals=[0.0] if two_sided else [lo, hi], tickformat=".0f",
+                               tickfont=dict(size=9)),
+                     bar=dict(color="rgba(0,0,0,0)" if two_sided else "#0b5d8c", thickness=0.35))
+        if two_sided:
+            gauge["steps"] = [dict(range=[lo, 0], color="#f6c9c9" if rudder else "#e4e4e4"),
+                              dict(range=[0, hi], color="#c9ecc9" if rudder else "#d4e6f4")]
+            gauge["threshold"] = dict(line=dict(color="#1b2a36", width=4), thickness=0.95, value=float(value))
+        fig.add_trace(go.Indicator(mode="gauge+number", value=float(value), title=dict(text=label, font=dict(size=13)),
+                                   number=dict(valueformat=".0f", font=dict(size=22)), gauge=gauge), row=1, col=i)
+    fig.update_layout(height=height, showlegend=False, margin=dict(l=25, r=25, t=50, b=18),
+                      annotations=[dict(text=f"Heading {hdg:03.0f}° · {speed_ms * KNOTS_PER_MS:.1f} kn "
+                                             f"({speed_ms:.2f} m/s)", x=0.0, xref="paper", xanchor="left",
+                                        y=1.3, yref="paper", showarrow=False, font=dict(size=14))])
     return fig
 
 

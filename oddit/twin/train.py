@@ -18,7 +18,8 @@ __all__ = ["train_twin", "checkpoint_path"]
 def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quick", mode: str = "causal",
                seed: int = 0, plan: str | None = None, data: pd.DataFrame | None = None,
                progress: Progress = None, current: str = "observed", fidelity: str = "robust",
-               checkpoint_every: int | None = None, resume: bool = False, device: str = "cpu") -> DigitalTwin:
+               checkpoint_every: int | None = None, resume: bool = False, device: str = "cpu",
+               trained_on: str | None = None) -> DigitalTwin:
     """Fit a twin on ``data`` or on the training missions of ``plan`` (rq1 waypoint / rq2 zigzag,
     seeded), then save it atomically to ``out``. ``current``: is the measured Vc a twin input?
     ``fidelity``: the closed-loop setting the plan's missions are simulated with (or, for ``data``,
@@ -27,7 +28,8 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
     ``checkpoint_every``: save the fit's state to ``checkpoint_path(out)`` every N epochs; ``resume``
     continues from that file (an interrupted ``paper`` fit loses at most N epochs).  The file is
     removed once the twin is saved.  Without ``resume`` an existing checkpoint is refused, never
-    overwritten."""
+    overwritten.  ``trained_on``: what the data is, in words, for the manifest (default: the plan and
+    seed, or "a data file")."""
     v = get_vessel(vessel)
     if maneuver not in v.maneuvers:
         raise ConfigError(f"vessel {v.name!r} does not support maneuver {maneuver!r}; "
@@ -57,9 +59,11 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
             raise ConfigError(f"plan {plan!r} is a {need} plan; use maneuver {need!r} or another plan")
         scenarios = make_plan(plan, v.name, seed=seed, fidelity=fidelity).train
         data = simulate(scenarios)
+        trained_on = trained_on or f"plan {plan}, seed {seed}: {len(scenarios)} simulated normal missions"
     twin = DigitalTwin(v.name, maneuver, profile=profile, future_controls=mode, seed=seed, current=current,
                        fidelity=fidelity)
     use = checkpoint_every is not None or resume
+    twin.trained_on_ = trained_on or "a data file"
     twin.fit(data, progress=progress, scenarios=scenarios, checkpoint=ck if use else None,
              checkpoint_every=checkpoint_every or 5, resume=resume, device=device)
     twin.save(out)

@@ -117,6 +117,11 @@ class DigitalTwin:
     def features(self) -> tuple[str, ...]:
         return self.state_features + self.control_features
 
+    def check(self, missions: pd.DataFrame) -> None:
+        """Raise the error that scoring ``missions`` would raise (another vessel's data, a missing
+        feature column, NaN, time going back), before any work is done."""
+        self._validate(missions)
+
     def _validate(self, missions: pd.DataFrame) -> pd.DataFrame:
         if not isinstance(missions, pd.DataFrame):
             raise DataError("missions must be a DataFrame with columns mission, t and the twin's features")
@@ -525,6 +530,7 @@ class DigitalTwin:
             "scaler": self.scaler_.to_dict(), "threshold": self.threshold_, "threshold_rule": "mean+3std",
             "relinet": self.relinet_config_.to_dict(), "data_hash": self.data_hash_,
             "metrics": self.metrics_, "history": self.history_,
+            "trained_on": getattr(self, "trained_on_", None),
         }
 
     def save(self, directory: str | os.PathLike) -> Path:
@@ -567,6 +573,7 @@ class DigitalTwin:
         twin.scaler_ = MinMaxScaler.from_dict(man["scaler"])
         twin.threshold_ = float(man["threshold"])
         twin.data_hash_ = man["data_hash"]
+        twin.trained_on_ = man.get("trained_on") if isinstance(man.get("trained_on"), str) else None
         twin.metrics_ = man.get("metrics", {})
         twin.history_ = man.get("history", {})
         return twin

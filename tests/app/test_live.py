@@ -1,10 +1,11 @@
 """LiveSession (the Live twin page's library side) against batch scoring, on a shipped twin."""
 import numpy as np
+import pandas as pd
 import pytest
 from sklearn.metrics import roc_auc_score
 
 from oddit.twin.detectors import make_detector
-from oddit.errors import ConfigError, TwinMismatchError
+from oddit.errors import ConfigError, DataError, TwinMismatchError
 from oddit.app.live import LiveSession
 from oddit.sim.scenario import Disturbance, Scenario, make_plan
 from oddit.sim.simulate import simulate
@@ -247,3 +248,57 @@ def test_rewind_is_as_if_advanced_to_there(twin):
     np.testing.assert_allclose(a.forecast().to_numpy(), b2.forecast().to_numpy(), rtol=1e-5, atol=1e-6)
     a.rewind(30)                                         # before the first forecast
     assert a.k == 30 and not len(a.scores) and a.status().score is None
+
+
+def _kept_log(mission, tmp_path, monkeypatch, name="log.csv"):
+    from oddit import logs
+
+    monkeypatch.setenv("ODDIT_UPLOADS", str(tmp_path / "uploads"))
+    info = logs.save_log(mission.to_csv(index=False).encode(), name)
+    return logs.load_log(info.name)[1]
+
+
+def test_a_replayed_log_plays_as_the_scenario_it_was_simulated_from(twin, tmp_path, monkeypatch):
+    """The log's path (CSV, checks, the uploads folder) changes nothing: same scores, alarms, onset and debrief."""
+    dec = Decision("paper", 0.4)
+    sim = LiveSession(SCENARIO, twin, "causal", decision=dec)
+    log = LiveSession.replay(_kept_log(sim.mission, tmp_path, monkeypatch), twin, "causal", decision=dec)
+    assert log.is_log and log.labelled and (log.onset, log.end) == (sim.onset, sim.end) == (300.0, 500.0)
+    for steps in (50, 250, 400):
+        sim.advance(steps)
+        log.advance(steps)
+    np.testing.assert_allclose(log.scores["score"].to_numpy(), sim.scores["score"].to_numpy(), rtol=1e-6)
+    assert np.array_equal(log.scores["alarm"].to_numpy(), sim.scores["alarm"].to_numpy())
+    assert log.debrief() == sim.debrief() and log.banner() == sim.banner()
+    summary = log.log_summary()
+    assert summary["alarm_s"] == sim.scores["alarm"].sum() and summary["delay"] == sim.first_alarm() - 300.0
+    with pytest.raises(ConfigError, match="cannot be simulated again"):
+        log.inject(Disturbance("current", 1.0))
+    with pytest.raises(ConfigError, match="no undisturbed counterpart"):
+        log.result(None, ("oddit",))
+
+
+def test_an_unlabelled_log_never_calls_an_alarm_false(twin, tmp_path, monkeypatch):
+    mission = LiveSession(SCENARIO, twin, "causal").mission.drop(columns=["ood", "disturbance"])
+    live = LiveSession.replay(_kept_log(mission, tmp_path, monkeypatch), twin, "causal",
+                              decision=Decision("paper", 0.0))          # every second an alarm
+    live.advance(200)
+    assert not live.labelled and not np.isfinite(live.onset)
+    text = live.banner().text
+    assert live.banner().level == "alarm" and "false alarm" not in text and "no labels" in text
+    assert live.debrief().false_alarms is None and live.debrief().warned_first is None
+    assert set(live.log_summary()) == {"scored_s", "alarm_s", "alarm_episodes"}
+
+
+def test_a_log_that_does_not_fit_the_twin(twin, tmp_path, monkeypatch):
+    mission = LiveSession(SCENARIO, twin, "causal").mission
+    log = _kept_log(mission.drop(columns=["Vc", "beta_c"]), tmp_path, monkeypatch)
+    with pytest.raises(TwinMismatchError, match="lacks column.*Vc"):
+        LiveSession.replay(log, twin, "causal")
+    remus = simulate([Scenario("remus100", "waypoint", seed=1, duration=300.0)])
+    with pytest.raises(TwinMismatchError, match="the twin is for vessel 'otter' but the log is for 'remus100'"):
+        LiveSession.replay(_kept_log(remus, tmp_path, monkeypatch, "r.csv"), twin, "causal")
+    two = pd.concat([mission, mission.assign(mission=1)], ignore_index=True)
+    two.attrs["vessel"] = "otter"
+    with pytest.raises(DataError, match="one mission; the log has 2"):
+        LiveSession.replay(two, twin, "causal")

@@ -111,7 +111,7 @@ def start_server(workdir: Path, *, app: str = "app.py", extra_env: dict | None =
     """Start the dashboard as `make run` does (``serve.py``: ``streamlit run app.py`` with the warm-up
     started with the server) from the repo root on a free loopback port with its own DB.
 
-    ``workdir`` receives the DuckDB file (``oddit.duckdb``) and the server's log.  Returns once
+    ``workdir`` receives the DuckDB file (``oddit.duckdb``), uploaded logs (``uploads/``) and the server's log.  Returns once
     ``/_stcore/health`` answers ``ok``; raises RuntimeError (server stopped) otherwise.
     """
     workdir = Path(workdir)
@@ -121,7 +121,7 @@ def start_server(workdir: Path, *, app: str = "app.py", extra_env: dict | None =
     log = workdir / "streamlit.log"
     env = {"MALLOC_ARENA_MAX": "2",            # as `make run` does
            **os.environ, "ODDIT_DB": str(db), "ODDIT_JOBS_WORKERS": "1", "PYTHONUNBUFFERED": "1",
-           **(extra_env or {})}
+           "ODDIT_UPLOADS": str(workdir / "uploads"), **(extra_env or {})}
     launcher = ["serve.py"] if app == "app.py" else ["-m", "streamlit", "run", app]    # as `make run` starts it
     cmd = [sys.executable, *launcher, "--server.headless", "true",
            "--global.developmentMode", "false", "--server.port", str(port),

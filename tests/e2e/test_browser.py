@@ -209,6 +209,42 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     screenshot(page, "trainer_debrief")
 
 
+def test_upload_a_log_and_replay_it(oddit_page, streamlit_server, tmp_path):
+    """A tester's own log: a file missing a column is refused by name and kept nowhere; the good one is
+    kept, replayed with the shipped twin to its end, and its summary shown."""
+    from oddit.sim.scenario import Disturbance, Scenario
+    from oddit.sim.simulate import simulate
+
+    mission = simulate([Scenario("otter", "waypoint", seed=3, duration=600.0,
+                                 disturbance=Disturbance("current", 1.0, onset=300.0))])
+    good, bad = tmp_path / "sea_trial.csv", tmp_path / "broken.csv"
+    mission.to_csv(good, index=False)
+    mission.drop(columns=["u"]).to_csv(bad, index=False)
+    page = oddit_page
+    open_page(page, streamlit_server, "live?source=Replay+a+log&speed=max")
+    page.get_by_text("upload one in the sidebar").wait_for()
+    sidebar = page.locator("[data-testid='stSidebar']")
+    for path in (bad, good):
+        sidebar.locator("input[type='file']").set_input_files(str(path))
+        sidebar.get_by_text(path.name).wait_for()
+        sidebar.get_by_role("button", name="Check and keep it").click()
+        wait_for_app_run(page)
+        if path is bad:
+            page.get_by_text(re.compile(r"broken\.csv was not kept: the log lacks column\(s\) u")).wait_for()
+            assert not list((streamlit_server.db.parent / "uploads").glob("broken*"))
+    page.get_by_text(re.compile(r"log sea_trial\.csv \(mission 0, 601 s\)")).wait_for(timeout=RUN_TIMEOUT_MS)
+    button(page, "Run").click()
+    page.get_by_text("This run (finished)").wait_for(timeout=RUN_TIMEOUT_MS)
+    wait_for_app_run(page)
+    page.get_by_text("Alarm episodes").wait_for()
+    download = page.get_by_role("button", name="Download the scores (CSV)")
+    download.wait_for()
+    assert download.count() == 1
+    assert_no_exception(page, "/live replaying an uploaded log")
+    assert len(list((streamlit_server.db.parent / "uploads").glob("sea_trial-otter-*.parquet"))) == 1
+    screenshot(page, "live_replay_upload")
+
+
 @pytest.mark.parametrize("path,title", PAGES, ids=[t for _, t in PAGES])
 def test_page_renders(oddit_page, streamlit_server, path, title):
     page = oddit_page

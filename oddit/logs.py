@@ -1,0 +1,338 @@
+"""Mission logs a user brings (another simulator, a real vessel): read, check, resample, keep.
+
+A log holds the canonical columns that ``oddit simulate`` writes (``oddit.vessels.columns``: SI,
+radians, propellers in rpm): ``t`` [s], the positions ``x``, ``y``, the vessel's feature states and
+its controls (``Vc`` where a twin takes the measured current).  Optional: ``mission`` (several
+missions in one file; default one), ``ood`` (1 while a disturbance is known to be active: the
+labels that date an onset) and ``disturbance``, ``wp``, ``z``.  The twins work on 1 s samples: a
+log sampled faster on a regular grid is interpolated to 1 s; a gap is refused.
+
+Logs are kept in one folder only, ``uploads_dir()`` (``$ODDIT_UPLOADS`` or the checkout's
+``data/uploads``), as the checked Parquet beside a small JSON description; nothing is written
+anywhere else.  Limits: ``MAX_BYTES`` per file, ``MAX_ROWS`` rows, 24 h per mission.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import re
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import ConfigError, DataError
+from .validate import MAX_DURATION_S
+from .vessels import VESSEL_NAMES, get_vessel
+from .vessels.columns import UNITS
+
+__all__ = ["MAX_BYTES", "MAX_ROWS", "LIMITS", "LogInfo", "read_log", "check_log", "guess_vessel", "save_log",
+           "stored_logs", "load_log", "uploads_dir", "normal_only", "training_data"]
+
+MAX_BYTES = 50 * 2**20           # one uploaded file [bytes]; the app's upload limit says the same
+MAX_ROWS = 2_000_000              # rows of one log after resampling (about 23 days at 1 Hz)
+LIMITS = (f"CSV or Parquet, at most {MAX_BYTES // 2**20} MB and {MAX_ROWS:,} rows, each mission at most "
+          f"{MAX_DURATION_S / 3600:.0f} h, sampled at 1 s or faster on a regular grid")
+SAMPLE_S = 1.0                    # the twins' sample time [s]
+# plausible magnitudes in the canonical unit: beyond them a column is almost surely in another unit
+_DEGREES_LIKE = {"phi": np.pi / 2, "theta": np.pi / 2, "delta_r": np.pi / 2, "delta_s": np.pi / 2,
+                 "delta_bp": np.pi / 2, "delta_bs": np.pi / 2, "beta_c": 2 * np.pi + 0.1}
+_RATE_LIMIT = 2.0                 # |p|, |q|, |r| above 2 rad/s (115 deg/s): deg/s, not rad/s
+_OPTIONAL = ("mission", "ood", "disturbance", "wp", "z", "Vc", "beta_c", "U")
+
+
+def uploads_dir() -> Path:
+    """The one folder where uploaded logs are kept."""
+    return Path(os.environ.get("ODDIT_UPLOADS", Path(__file__).resolve().parents[1] / "data" / "uploads"))
+
+
+@dataclass(frozen=True)
+class LogInfo:
+    """What a kept log is: its name in the folder, the uploaded file's name, the vessel, missions,
+    rows and hours at 1 s, whether it is labelled (an ``ood`` column), and what was done to it."""
+
+    name: str
+    original: str
+    vessel: str
+    missions: int
+    rows: int
+    hours: float
+    labelled: bool
+    normal: bool
+    notes: tuple[str, ...]
+    uploaded: str
+
+    def describe(self) -> str:
+        lab = ("labelled, normal only" if self.normal else "labelled, with disturbances") if self.labelled \
+            else "unlabelled"
+        return (f"{self.original}: {self.vessel}, {self.missions} mission{'s' * (self.missions != 1)}, "
+                f"{self.hours:.2f} h, {lab}")
+
+
+# ---------------------------------------------------------------- reading and checking
+def read_log(data: bytes, filename: str) -> pd.DataFrame:
+    """Parse an uploaded file's bytes as CSV or Parquet (by its suffix); a clear error otherwise."""
+    suffix = Path(filename).suffix.lower()
+    if suffix not in (".csv", ".parquet"):
+        raise DataError(f"{filename!r} is not a log this app reads: give a .csv or .parquet file ({LIMITS})")
+    if len(data) > MAX_BYTES:
+        raise DataError(f"{filename!r} is {len(data) / 2**20:.1f} MB; the limit is {MAX_BYTES // 2**20} MB per file "
+                        "(split the log into files of fewer missions)")
+    if not data:
+        raise DataError(f"{filename!r} is empty")
+    try:
+        df = pd.read_parquet(io.BytesIO(data)) if suffix == ".parquet" else pd.read_csv(io.BytesIO(data))
+    except Exception as e:  # noqa: BLE001 - any reader failure is a data error for the user
+        raise DataError(f"cannot read {filename!r} as {suffix[1:].upper()}: {e}") from None
+    if df.empty:
+        raise DataError(f"{filename!r} has a header but no rows")
+    return df
+
+
+def guess_vessel(columns) -> str | None:
+    """The vessel a log is from by its columns: none of them foreign to it, and most of its canonical
+    outputs present (so that a log missing a column still names its vessel, and then the column); None
+    if no vessel or several fit equally."""
+    cols = set(columns)
+    score = {}
+    for n in sorted(VESSEL_NAMES):
+        out = set(get_vessel(n).outputs)
+        if not (set(UNITS) & cols) - out - {"t", *_OPTIONAL}:
+            score[n] = len(out & cols) / len(out)
+    best = max(score.values(), default=0.0)
+    fits = [n for n, x in score.items() if x == best]
+    return fits[0] if best > 0.5 and len(fits) == 1 else None
+
+
+def _a(vessel: str) -> str:
+    return ("an " if vessel[0] in "aeiou" else "a ") + vessel
+
+
+def _required(vessel: str) -> list[str]:
+    v = get_vessel(vessel)
+    return ["t", "x", "y", *v.feature_states, *v.twin_controls("unobserved")]
+
+
+def check_log(df: pd.DataFrame, vessel: str) -> tuple[pd.DataFrame, tuple[str, ...]]:
+    """The log in canonical form for ``vessel`` (sorted, numeric, headings unwrapped, 1 s samples),
+    and notes on what was changed.  Raises DataError naming every missing or bad column and what
+    would be valid; nothing of the input is changed in place."""
+    if vessel not in VESSEL_NAMES:
+        raise ConfigError(f"unknown vessel {vessel!r}; expected one of {', '.join(sorted(VESSEL_NAMES))}")
+    v = get_vessel(vessel)
+    need = _required(vessel)
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        raise DataError(f"the log lacks column(s) {', '.join(missing)} that {_a(vessel)} log needs "
+                        f"(required: {', '.join(need)}; optional: {', '.join(_OPTIONAL)}; units as in "
+                        "docs/dashboard.md: SI, radians, rpm)")
+    foreign = sorted((set(UNITS) & set(df.columns)) - set(v.outputs) - {"t", *_OPTIONAL})
+    if foreign:
+        guess = guess_vessel(df.columns)
+        raise DataError(f"the log has column(s) {', '.join(foreign)} that {_a(vessel)} does not have"
+                        + (f"; it looks like {_a(guess)} log" if guess else "")
+                        + f" ({vessel} columns: {', '.join(v.outputs)})")
+    notes: list[str] = []
+    numeric = [c for c in df.columns if c in UNITS or c in ("ood", "wp")]
+    out = df.copy()
+    for c in numeric:
+        col = pd.to_numeric(out[c], errors="coerce")
+        bad = col.isna() & out[c].notna()
+        if bad.any():
+            i = int(np.flatnonzero(bad.to_numpy())[0])
+            raise DataError(f"column {c} must hold numbers ({UNITS.get(c, '0/1')}); row {i} holds {out[c].iat[i]!r}")
+        out[c] = col.astype(float)
+    vals = out[numeric].to_numpy()
+    if not np.isfinite(vals).all():
+        bad_cols = [c for c, ok in zip(numeric, np.isfinite(vals).all(axis=0)) if not ok]
+        first = int(np.flatnonzero(~np.isfinite(vals).all(axis=1))[0])
+        raise DataError(f"empty, NaN or infinite values in column(s) {', '.join(bad_cols)} (first at row {first}); "
+                        "every value must be a finite number (no gap policy: drop or fill such rows first)")
+    if "mission" not in out.columns:
+        out.insert(0, "mission", 0)
+    if "ood" in out.columns and not out["ood"].isin((0.0, 1.0)).all():
+        raise DataError("column ood labels the seconds a disturbance is active: 0 or 1 only")
+    for c, limit in _DEGREES_LIKE.items():
+        if c in out.columns and (peak := float(out[c].abs().max())) > limit:
+            raise DataError(f"column {c} ({get_vessel(vessel).describe(c)}) reaches {peak:.4g}: that looks like "
+                            f"degrees; the log must give it in radians (at most {limit:.3g} rad)")
+    for c in ("p", "q", "r"):
+        if c in out.columns and (peak := float(out[c].abs().max())) > _RATE_LIMIT:
+            raise DataError(f"column {c} ({get_vessel(vessel).describe(c)}) reaches {peak:.4g}: that looks like "
+                            f"deg/s; the log must give it in rad/s (at most {_RATE_LIMIT:g} rad/s for these vessels)")
+    frames = []
+    for m, g in out.groupby("mission", sort=False):
+        frames.append(_one_mission(g, m, notes))
+    out = pd.concat(frames, ignore_index=True)
+    if len(out) > MAX_ROWS:
+        raise DataError(f"the log has {len(out):,} rows at 1 s; the limit is {MAX_ROWS:,} "
+                        "(split it into several files)")
+    if "ood" in out.columns:
+        out["ood"] = out["ood"].round().astype(np.int8)
+    out.attrs["vessel"] = vessel
+    return out, tuple(dict.fromkeys(notes))
+
+
+def _one_mission(g: pd.DataFrame, m, notes: list[str]) -> pd.DataFrame:
+    """One mission sorted by time, its heading unwrapped and its samples put on the 1 s grid."""
+    g = g.sort_values("t", kind="stable")
+    t = g["t"].to_numpy()
+    if len(t) < 2:
+        raise DataError(f"mission {m!r} has {len(t)} row; a log needs at least two samples per mission")
+    dt = np.diff(t)
+    if (dt <= 0).any():
+        i = int(np.flatnonzero(dt <= 0)[0])
+        raise DataError(f"mission {m!r} repeats the time t = {t[i]:g} s; each time may appear once per mission")
+    if t[-1] - t[0] > MAX_DURATION_S:
+        raise DataError(f"mission {m!r} lasts {(t[-1] - t[0]) / 3600:.1f} h; the limit is "
+                        f"{MAX_DURATION_S / 3600:.0f} h per mission")
+    step = float(np.median(dt))
+    if step > SAMPLE_S * 1.01:
+        raise DataError(f"mission {m!r} is sampled every {step:g} s; the twins need a sample every {SAMPLE_S:g} s "
+                        "(or faster, which is interpolated to 1 s)")
+    if (gap := float(dt.max())) > max(1.5 * SAMPLE_S, 2.5 * step):
+        i = int(np.argmax(dt))
+        raise DataError(f"mission {m!r} has a gap of {gap:g} s after t = {t[i]:g} s; the log must be "
+                        "continuous (no gap policy: split it into two missions at the gap)")
+    psi = g["psi"].to_numpy()
+    turn = np.abs(np.angle(np.exp(1j * np.diff(psi)))) / dt         # heading change per second [rad/s]
+    if float(turn.max()) > _RATE_LIMIT:
+        i = int(np.argmax(turn))
+        raise DataError(f"column psi (heading) changes by {turn[i]:.3g} per second at t = {t[i]:g} s of mission {m!r}: "
+                        "that looks like degrees; the log must give the heading in radians")
+    rdt = 0.5 * (g["r"].to_numpy()[1:] + g["r"].to_numpy()[:-1]) * dt      # the yaw rate's turn [rad]
+    if float(rdt @ rdt) > 1e-4:                 # the vessel turned: dpsi must follow r (psi' = r, nearly)
+        k = float(np.angle(np.exp(1j * np.diff(psi))) @ rdt) / float(rdt @ rdt)
+        if k > 10.0:
+            raise DataError(f"column psi (heading) turns {k:.0f} times faster than the yaw rate r says in mission "
+                            f"{m!r}: that looks like degrees; the log must give the heading in radians")
+    unwrapped = np.unwrap(psi)
+    unwrapped -= 2 * np.pi * np.round(unwrapped[0] / (2 * np.pi))   # starts in [-pi, pi], as a simulated mission
+    if np.abs(unwrapped - psi).max() > 1e-9:
+        notes.append("heading made continuous from a start in [-π, π] (the twins' convention; the log's jumped "
+                     "by full turns or started beyond π)")
+    g = g.assign(psi=unwrapped)
+    if abs(step - SAMPLE_S) <= 1e-6 * SAMPLE_S and np.allclose(dt, SAMPLE_S, rtol=1e-6, atol=1e-9):
+        return g.reset_index(drop=True)
+    grid = np.arange(t[0], t[-1] + 1e-9, SAMPLE_S)
+    res = pd.DataFrame({"mission": m, "t": grid})
+    for c in g.columns:
+        if c in ("mission", "t"):
+            continue
+        if c in ("ood", "wp", "disturbance") or not pd.api.types.is_numeric_dtype(g[c]):
+            res[c] = g[c].to_numpy()[np.searchsorted(t, grid, side="right") - 1]    # labels: the last value
+        else:
+            res[c] = np.interp(grid, t, g[c].to_numpy(dtype=float))
+    notes.append(f"resampled from {step:g} s to {SAMPLE_S:g} s samples (linear interpolation; labels held)")
+    return res
+
+
+def normal_only(df: pd.DataFrame) -> None:
+    """Training takes normal data only: refuse a log whose labels say a disturbance was active."""
+    if "ood" in df.columns and (df["ood"] == 1).any():
+        i = int(np.flatnonzero(df["ood"].to_numpy() == 1)[0])
+        raise DataError(f"this log has {int((df['ood'] == 1).sum())} seconds labelled ood = 1 (the first at "
+                        f"t = {df['t'].iat[i]:g} s of mission {df['mission'].iat[i]!r}); a twin is trained on "
+                        "normal missions only: give logs without a disturbance")
+    if "disturbance" in df.columns and (df["disturbance"].astype(str) != "none").any():
+        kinds = sorted(set(df["disturbance"].astype(str)) - {"none"})
+        raise DataError(f"this log names disturbance(s) {', '.join(kinds)}; a twin is trained on normal missions "
+                        "only: give logs without a disturbance")
+
+
+# ---------------------------------------------------------------- keeping
+_SAFE = re.compile(r"[^A-Za-z0-9_-]+")
+
+
+def save_log(data: bytes, filename: str, vessel: str | None = None) -> LogInfo:
+    """Read, check and keep an uploaded log in ``uploads_dir()``; the same bytes uploaded twice are kept
+    once.  ``vessel``: None = the one whose columns the log has (an error if that is unclear)."""
+    df = read_log(data, filename)
+    if vessel is None:
+        vessel = guess_vessel(df.columns)
+        if vessel is None:
+            raise DataError(f"cannot tell which vessel {filename!r} is from by its columns; choose the vessel "
+                            f"(its columns: {', '.join(map(str, df.columns[:30]))})")
+    log, notes = check_log(df, vessel)
+    digest = hashlib.sha256(data).hexdigest()[:10]
+    stem = _SAFE.sub("_", Path(filename).stem).strip("_")[:40] or "log"
+    name = f"{stem}-{vessel}-{digest}"
+    folder = uploads_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    t = log.groupby("mission", sort=False)["t"]
+    info = LogInfo(name, Path(filename).name[:120], vessel, int(log["mission"].nunique()), len(log),
+                   round(float((t.max() - t.min() + SAMPLE_S).sum()) / 3600, 4), "ood" in log.columns,
+                   "ood" in log.columns and not (log["ood"] == 1).any(), notes,
+                   datetime.now(timezone.utc).isoformat(timespec="seconds"))
+    part = folder / f".{name}.parquet.part"
+    log.to_parquet(part, index=False)
+    os.replace(part, folder / f"{name}.parquet")
+    (folder / f"{name}.json").write_text(json.dumps(asdict(info), indent=1))
+    return info
+
+
+def stored_logs() -> list[LogInfo]:
+    """Every kept log, newest first (a description that cannot be read is left out)."""
+    out = []
+    for p in uploads_dir().glob("*.json"):
+        try:
+            d = json.loads(p.read_text())
+            d["notes"] = tuple(d.get("notes", ()))
+            info = LogInfo(**d)
+        except (OSError, ValueError, TypeError):
+            continue
+        if (p.parent / f"{info.name}.parquet").is_file():
+            out.append(info)
+    return sorted(out, key=lambda i: i.uploaded, reverse=True)
+
+
+def load_log(name: str) -> tuple[LogInfo, pd.DataFrame]:
+    """A kept log by name: its description and its frame (checked when it was kept)."""
+    for info in stored_logs():
+        if info.name == name:
+            df = pd.read_parquet(uploads_dir() / f"{name}.parquet")
+            df.attrs["vessel"] = info.vessel
+            return info, df
+    names = [i.name for i in stored_logs()]
+    raise ConfigError(f"no kept log {name!r}; kept logs: {', '.join(names) or '(none)'}")
+
+
+def training_data(names: list[str], vessel: str, current: str = "observed",
+                  min_samples: int = 120) -> tuple[pd.DataFrame, str]:
+    """The kept logs ``names`` as one frame of normal training missions for a ``vessel`` twin (mission
+    ids become ``log:mission``), and what it is in words for the twin's manifest.  Refuses a log of
+    another vessel, disturbed seconds, a missing feature (``Vc`` for a twin that takes the current) and
+    missions shorter than ``min_samples`` (the twin's window + horizon)."""
+    if not names:
+        raise ConfigError("choose at least one kept log to train on")
+    v = get_vessel(vessel)
+    need = [*v.feature_states, *v.twin_controls(current)]
+    frames, hours = [], 0.0
+    for name in names:
+        info, df = load_log(name)
+        if info.vessel != vessel:
+            raise DataError(f"log {info.original!r} is from {_a(info.vessel)}; a {vessel} twin trains on {vessel} "
+                            "logs only")
+        missing = [c for c in need if c not in df.columns]
+        if missing:
+            raise DataError(f"log {info.original!r} lacks {', '.join(missing)}, which a {vessel} twin with the current "
+                            f"{current} takes" + ("; train with the current unobserved" if "Vc" in missing else ""))
+        try:
+            normal_only(df)
+        except DataError as e:
+            raise DataError(f"log {info.original!r}: {e}") from None
+        n = df.groupby("mission", sort=False).size()
+        if (short := n[n < min_samples]).size:
+            raise DataError(f"log {info.original!r}: mission {short.index[0]!r} has {int(short.iloc[0])} samples; a twin "
+                            f"needs at least {min_samples} s per mission (window + horizon)")
+        frames.append(df.assign(mission=[f"{name}:{m}" for m in df["mission"]]))
+        hours += info.hours
+    out = pd.concat(frames, ignore_index=True)
+    out.attrs["vessel"] = vessel
+    what = (f"uploaded logs {', '.join(names)} ({out['mission'].nunique()} missions, {hours:.2f} h; "
+            "taken as normal)")
+    return out, what
