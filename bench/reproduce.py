@@ -1,10 +1,11 @@
 """Reproduce benchmark: wall time of ``oddit reproduce`` (RQ1-RQ4 end to end) on this machine.
 
-    python bench/reproduce.py [--small] [--workers N] [--out bench/results/reproduce.json]
+    python bench/reproduce.py [--small] [--workers N] [--detectors LIST] [--out bench/results/reproduce.json]
 
 Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
 it holds and the ODDIT AUROC per RQ and future-controls mode.  Target: <= 2 h for the quick
-profile on the 2-core dev machine; ``--small`` is the demo/CI variant.  Writes JSON; not a test.
+profile on the 2-core dev machine; ``--small`` is the demo/CI variant.  ``--detectors`` adds our
+scorers (``oddit-norm``) beside the paper's four; ``by_detector`` then compares them.  Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--small", action="store_true")
     ap.add_argument("--workers", type=int)
+    ap.add_argument("--detectors", help="comma list for `oddit reproduce --detectors` (default the paper's four)")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
     a = ap.parse_args()
     variant = "small" if a.small else "full"
@@ -39,7 +41,8 @@ def main() -> None:
         db = Path(tmp) / "bench.duckdb"
         cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", "quick", "--db", str(db),
                "--out", str(report), *(["--small"] if a.small else []),
-               *(["--workers", str(a.workers)] if a.workers else [])]
+               *(["--workers", str(a.workers)] if a.workers else []),
+               *(["--detectors", a.detectors] if a.detectors else [])]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         wall = time.perf_counter() - t0
@@ -62,6 +65,11 @@ def main() -> None:
             "oddit_mean_auroc": auroc,
             "oddit_by_rule": by_rule,     # detected, delay [s], false alarms/h, arrival shares, lead before arrival [s]
         }
+        if a.detectors:                 # every detector side by side: AUROC, TNR@TPR95 and the calibrated decisions
+            keys = ["disturbance", "mode", "current", "detector"]
+            result["by_detector"] = (
+                runs[runs.rule == "calibrated"].groupby(keys)[["auroc", "tnr_at_tpr95", *cols]].mean().round(4)
+                .reset_index().to_dict(orient="records"))
         result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)
         store.close()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -450,8 +450,10 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
         raise ConfigError("reproduce uses the shipped quick twins; for another profile train twins with "
                           "`oddit train --profile ...` and run `oddit experiment --plan rq4`")
     small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
+    from .twin.detectors import DETECTORS
+
     spec = ExperimentSpec("reproduce" + (" (small)" if a.small else ""), "rq4", modes=_csv(a.modes),
-                          seed=a.seed, **small)
+                          detectors=_csv(a.detectors) or DETECTORS, seed=a.seed, **small)
     spec.validate()                           # a bad --modes fails before the database is opened
     store = Store(a.db) if a.db else Store()
     eid = run_experiment(spec, store, workers=a.workers, progress=_progress_bar("missions"))
@@ -620,7 +622,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--plan", choices=["rq1", "rq2", "rq3", "rq4", "sweep"])
     e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
     e.add_argument("--vessel", action="append", choices=VESSEL_NAMES, help="repeatable; default all that fit")
-    e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (default all)")
+    e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (the paper's; the default) and our "
+                                       "scorers oddit-norm,innovation (docs/twin.md)")
     e.add_argument("--modes", help="comma list of causal,recorded,plan (default causal; plan: the Mariner, "
                    "container and Otter pilots)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
@@ -649,7 +652,9 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("report", help="paper-style tables of a stored experiment")
     r.add_argument("--experiment", type=int, required=True, metavar="ID")
     r.add_argument("--format", default="md", choices=["md", "csv", "latex"])
-    r.add_argument("--detector", default="oddit", choices=["oddit", "dtm-r", "dtm-e", "reactive"])
+    r.add_argument("--detector", default="oddit", choices=["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm",
+                                                           "innovation"],
+                   help="whose tables (default oddit; every stored detector is in the side-by-side table)")
     r.add_argument("--out", metavar="FILE")
     r.add_argument("--db", metavar="FILE")
     r.set_defaults(func=cmd_report)
@@ -660,6 +665,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--modes", default="causal,recorded",
                    help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "
                         "and Otter twins, the others in the other modes)")
+    q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our "
+                                       "scorers oddit-norm,innovation to compare them in the side-by-side table")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--workers", type=int)
     q.add_argument("--out", metavar="FILE", help="report file (default reports/reproduce-ID.md)")

@@ -7,7 +7,7 @@ import pandas as pd
 import streamlit as st
 
 import appkit
-from oddit.twin.detectors import DETECTORS
+from oddit.twin.detectors import DETECTORS, SCORERS
 from oddit.twin.thresholds import RULES
 from oddit.errors import OdditError
 from oddit.eval.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
@@ -31,7 +31,10 @@ profiles = sorted({m["profile"]["name"] for _, m in installed_twins() if m})
 profile = c[1].selectbox("Twin profile", profiles or ["quick"], help="the installed twins of this profile are used")
 seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
 c = st.columns(3)
-detectors = c[0].multiselect("Detectors", list(DETECTORS), default=list(DETECTORS))
+detectors = c[0].multiselect("Detectors", list(DETECTORS + SCORERS), default=list(DETECTORS),
+                             help="the paper's four (ODDIT and its RQ4 baselines), and our scorers on the same twin: "
+                                  "oddit-norm (each horizon step's error over its normal spread), innovation "
+                                  "(one-step chi-square with CUSUM); docs/twin.md")
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
 rules = c[2].multiselect("Threshold rules", list(RULES), default=list(RULES),
                          help="calibrated: threshold and alarm logic fitted on validation missions for 1 false alarm "

@@ -25,12 +25,13 @@ import numpy as np
 from ..errors import ConfigError
 from ..sim.scenario import make_plan
 from ..twin import DigitalTwin
-from ..twin.detectors import DETECTORS, make_detector
+from ..twin.detectors import DETECTORS, SCORERS, make_detector
 from ..twin.envelope import StateEnvelope
 from ..twin.thresholds import RULES, Decision, tune_calibrated
 from ..vessels import get_vessel
 
-__all__ = ["fit_decisions", "validation_events", "stored_decisions", "stored_envelope", "CALIBRATION_FILE", "CALIBRATION_VERSION"]
+__all__ = ["fit_decisions", "validation_events", "stored_decisions", "stored_envelope", "stored_states",
+           "CALIBRATION_FILE", "CALIBRATION_VERSION"]
 
 log = logging.getLogger(__name__)
 CALIBRATION_FILE = "calibration.json"
@@ -60,11 +61,15 @@ def _check_rule(rule: str, per_hour: float) -> None:
 
 
 def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
-                  seed: int = 0, rule: str = "paper", per_hour: float = 1.0) -> dict[tuple[str, str], Decision]:
-    """Every detector's ``Decision`` in every mode under ``rule``, each on its own alarm statistic."""
+                  seed: int = 0, rule: str = "paper", per_hour: float = 1.0,
+                  states: dict[tuple[str, str], dict] | None = None) -> dict[tuple[str, str], Decision]:
+    """Every detector's ``Decision`` in every mode under ``rule``, each on its own alarm statistic.
+    ``states``: (detector, mode) -> the normal statistics of a scorer that needs them (``SCORERS``,
+    ``stored_states``), for the calibrated rule; the paper rule fits them on the training plan."""
     from ..sim.simulate import simulate   # here: scoring with a stored calibration loads no simulator
 
     _check_rule(rule, per_hour)
+    _check_detectors(detectors)
     plan = _plan(twin, seed)
     if rule == "paper":
         data = simulate(plan.train)
@@ -82,8 +87,18 @@ def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, mod
         fn, fd = twin.forecasts(normal, m, plan.validation_normal), twin.forecasts(disturbed, m, events)
         for d in detectors:
             det = make_detector(d, twin, m)
+            if det.needs_fit:
+                if not states or (d, m) not in states:
+                    raise ConfigError(f"{d} needs its normal statistics in {m} mode (stored_states) to be calibrated")
+                det.with_state(states[(d, m)])
             out[(d, m)] = tune_calibrated(det.raw_scores(normal, fn), det.raw_scores(disturbed, fd), windows, per_hour)
     return out
+
+
+def _check_detectors(detectors: tuple[str, ...]) -> None:
+    unknown = [d for d in detectors if d not in DETECTORS + SCORERS]
+    if unknown:
+        raise ConfigError(f"unknown detector {unknown[0]!r}; expected one of {', '.join(DETECTORS + SCORERS)}")
 
 
 def _key(rule: str, per_hour: float) -> str:
@@ -120,17 +135,53 @@ def _open(twin: DigitalTwin, path: str | Path, seed: int) -> tuple[Path, dict]:
 
 
 def stored_decisions(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",), seed: int = 0,
-                     rule: str = "calibrated", per_hour: float = 1.0) -> dict[tuple[str, str], Decision]:
-    """``fit_decisions`` for every detector, read from (or fitted once into) the twin folder ``path``."""
+                     rule: str = "calibrated", per_hour: float = 1.0,
+                     detectors: tuple[str, ...] = DETECTORS) -> dict[tuple[str, str], Decision]:
+    """``fit_decisions`` for ``detectors``, read from (or fitted once into) the twin folder ``path``;
+    a detector not stored yet is fitted alone (the stored ones are kept)."""
     _check_rule(rule, per_hour)
-    folder, saved = _open(twin, path, seed)
-    by_mode = saved.setdefault(_key(rule, per_hour), {})
-    missing = tuple(m for m in modes if set(by_mode.get(m, {})) != set(DETECTORS))
-    if missing:
-        for (d, m), dec in fit_decisions(twin, DETECTORS, missing, seed, rule, per_hour).items():
-            by_mode.setdefault(m, {})[d] = dec.to_dict()
+    _check_detectors(detectors)
+    key = _key(rule, per_hour)
+    got: dict[str, dict] = {}               # mode -> detector -> decision (dict), whether saved or not
+    for m in modes:
+        _, saved = _open(twin, path, seed)
+        got[m] = dict(saved.get(key, {}).get(m, {}))
+        need = tuple(d for d in detectors if d not in got[m])
+        if not need:
+            continue
+        states = stored_states(twin, path, need, (m,), seed) if rule != "paper" else None   # may write the file
+        fitted = {d: dec.to_dict() for (d, _), dec in fit_decisions(twin, need, (m,), seed, rule, per_hour,
+                                                                      states).items()}
+        got[m].update(fitted)
+        folder, saved = _open(twin, path, seed)           # as it is now on disk, then this mode's decisions added
+        saved.setdefault(key, {}).setdefault(m, {}).update(fitted)
         _write(folder, saved)
-    return {(d, m): Decision.from_dict(rule, by_mode[m][d]) for m in modes for d in DETECTORS}
+    return {(d, m): Decision.from_dict(rule, got[m][d]) for m in modes for d in detectors}
+
+
+def stored_states(twin: DigitalTwin, path: str | Path, detectors: tuple[str, ...], modes: tuple[str, ...] = ("causal",),
+                  seed: int = 0) -> dict[tuple[str, str], dict]:
+    """The normal statistics of the scorers among ``detectors`` that need them (``StepNormalizedDetector``:
+    per-step mean and spread; ``InnovationDetector``: innovation covariance), fitted once on the twin's
+    normal training plan and kept in the twin's calibration file."""
+    _check_detectors(detectors)
+    need = [d for d in detectors if make_detector(d, twin).needs_fit]
+    if not need:
+        return {}
+    folder, saved = _open(twin, path, seed)
+    kept = saved.setdefault("scorers", {})
+    todo = [(d, m) for m in modes for d in need if d not in kept.get(m, {})]
+    if todo:
+        from ..sim.simulate import simulate
+
+        plan = _plan(twin, seed)
+        data = simulate(plan.train)
+        for m in dict.fromkeys(m for _, m in todo):
+            shared = twin.forecasts(data, m, plan.train)
+            for d in (d for d, mm in todo if mm == m):
+                kept.setdefault(m, {})[d] = make_detector(d, twin, m).fit(data, shared).state()
+        _write(folder, saved)
+    return {(d, m): kept[m][d] for m in modes for d in need}
 
 
 def stored_envelope(twin: DigitalTwin, path: str | Path, seed: int = 0) -> StateEnvelope:

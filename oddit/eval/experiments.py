@@ -26,7 +26,7 @@ from .. import validate as V
 from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
-from ..twin.detectors import DETECTORS, make_detector
+from ..twin.detectors import DETECTORS, SCORERS, make_detector
 from ..twin.envelope import StateEnvelope, arrival_time, lead_before_arrival
 from ..twin.installed import default_twin_path
 from ..twin.thresholds import RULES, Decision
@@ -34,7 +34,7 @@ from ..twin.windows import FUTURE_CONTROLS
 from ..vessels import get_vessel
 from ..vessels.base import CURRENT_OBSERVATION
 from . import metrics as M
-from .calibration import stored_decisions, stored_envelope
+from .calibration import stored_decisions, stored_envelope, stored_states
 from .store import RunRecord, Store
 
 __all__ = ["ExperimentSpec", "Task", "Calibration", "plan_tasks", "run_experiment", "run_task", "score_mission",
@@ -89,8 +89,9 @@ class ExperimentSpec:
         if self.plan not in EXPERIMENT_PLANS:
             raise ConfigError(f"unknown plan {self.plan!r}; expected one of {', '.join(EXPERIMENT_PLANS)}")
         for d in self.detectors:
-            if d not in DETECTORS:
-                raise ConfigError(f"unknown detector {d!r}; expected one of {', '.join(DETECTORS)}")
+            if d not in DETECTORS + SCORERS:
+                raise ConfigError(f"unknown detector {d!r}; expected one of {', '.join(DETECTORS + SCORERS)} (the "
+                                  f"paper's {', '.join(DETECTORS)}; our scorers {', '.join(SCORERS)})")
         for m in self.modes:
             if m not in FUTURE_CONTROLS:
                 raise ConfigError(f"unknown future-controls mode {m!r}; expected one of {', '.join(FUTURE_CONTROLS)}")
@@ -249,10 +250,14 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
 
 # ---------------------------------------------------------------- worker side
 def _init_worker() -> None:
-    """One thread per worker process for the twins' forward passes: the pool already uses every core."""
+    """One thread per worker process for the twins' forward passes and for BLAS: the pool already uses
+    every core (BLAS's own threads beside it made every worker wait on the others: 4-8x slower)."""
+    from threadpoolctl import threadpool_limits
+
     from ..twin.inference import set_num_threads
 
     set_num_threads(1)
+    threadpool_limits(1)            # for the life of the worker process
 
 
 @lru_cache(maxsize=16)
@@ -280,6 +285,16 @@ class Calibration:
     decisions: dict[tuple[str, str, str], Decision]
     envelope_lower: tuple[float, ...] = ()
     envelope_upper: tuple[float, ...] = ()
+    states: dict[tuple[str, str], dict] = field(default_factory=dict)   # (scorer, mode) -> its normal statistics
+
+    def detector(self, name: str, twin: DigitalTwin, mode: str):
+        """The detector ``name`` on ``twin`` in ``mode``, with the normal statistics it scores with."""
+        det = make_detector(name, twin, mode)
+        if det.needs_fit:
+            if (name, mode) not in self.states:
+                raise ConfigError(f"the calibration holds no normal statistics of {name} in {mode} mode")
+            det.with_state(self.states[(name, mode)])
+        return det
 
     @property
     def rules(self) -> tuple[str, ...]:
@@ -294,14 +309,16 @@ class Calibration:
 
 
 def twin_calibration(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...], rules: tuple[str, ...] = RULES,
-                     per_hour: float = 1.0, seed: int = 0) -> Calibration:
-    """The twin's stored decisions for ``rules`` and ``modes`` and its state envelope (``oddit.eval.calibration``)."""
+                     per_hour: float = 1.0, seed: int = 0, detectors: tuple[str, ...] = DETECTORS) -> Calibration:
+    """The twin's stored decisions of ``detectors`` for ``rules`` and ``modes``, the normal statistics
+    of the scorers among them, and its state envelope (``oddit.eval.calibration``)."""
     decisions = {}
     for rule in rules:
-        for (d, m), dec in stored_decisions(twin, path, modes, seed, rule, per_hour).items():
+        for (d, m), dec in stored_decisions(twin, path, modes, seed, rule, per_hour, detectors).items():
             decisions[(rule, d, m)] = dec
+    states = stored_states(twin, path, detectors, modes, seed)
     env = stored_envelope(twin, path, seed)
-    return Calibration(decisions, tuple(env.lower_.tolist()), tuple(env.upper_.tolist()))
+    return Calibration(decisions, tuple(env.lower_.tolist()), tuple(env.upper_.tolist()), states)
 
 
 def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, arrival: float, join_s: int) -> dict:
@@ -332,8 +349,8 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     for mode in modes:
         plans = ([sc], [replace(sc, disturbance=Disturbance())]) if mode == "plan" else (None, None)
         shared = (twin.forecasts(mission, mode, plans[0]), twin.forecasts(clean, mode, plans[1]))  # one DTM pass per frame
-        raw = {name: (make_detector(name, twin, mode).raw_scores(mission, shared[0]),
-                      make_detector(name, twin, mode).raw_scores(clean, shared[1])) for name in detectors}
+        raw = {name: (calibration.detector(name, twin, mode).raw_scores(mission, shared[0]),
+                      calibration.detector(name, twin, mode).raw_scores(clean, shared[1])) for name in detectors}
         for rule in calibration.rules:
             dec = {name: calibration.decisions[(rule, name, mode)] for name in detectors}
             alarms = {name: (dec[name].alarm(s), dec[name].alarm(c)) for name, (s, c) in raw.items()}
@@ -373,7 +390,7 @@ def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibrat
     for tw in sorted({t.twin for t in tasks}):
         twin = _load_twin(tw)
         out[tw] = twin_calibration(twin, tw, modes_for(spec.modes, twin.vessel, twin.maneuver), spec.rules,
-                                   spec.per_hour, spec.seed)
+                                   spec.per_hour, spec.seed, spec.detectors)
     return out
 
 

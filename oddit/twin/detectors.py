@@ -44,6 +44,7 @@ class BaseDetector:
 
     name = "base"
     threshold_rule = "mean+3std"
+    needs_fit = False         # True: scoring needs statistics fitted on normal missions (``state``)
 
     def __init__(self, twin: DigitalTwin, mode: str | None = None, alarm_logic: AlarmLogic | None = None):
         self.twin = twin
@@ -86,6 +87,15 @@ class BaseDetector:
         """mission, t, score (higher = more OOD) and ood if given: the statistic it alarms on, no threshold."""
         self._ensure_twin(missions)
         return self._scores(missions, forecasts)
+
+    def state(self) -> dict:
+        """The normal statistics scoring needs (JSON-ready; empty for detectors that need none), as
+        ``fit`` set them: kept beside the twin in its calibration and given back by ``with_state``."""
+        return {}
+
+    def with_state(self, state: dict) -> "BaseDetector":
+        """This detector with the normal statistics of ``state()``; returns self."""
+        return self
 
     def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
         """Scores (n_rows,), higher = more OOD, rows as in ``score``."""
@@ -200,6 +210,18 @@ class StepNormalizedDetector(BaseDetector):
     (mean + 3 std of the per-state z values, decided per state like ODDIT)."""
 
     name = "oddit-norm"
+    needs_fit = True
+
+    def state(self) -> dict:
+        return {"step_mean": self.step_mean_.tolist(), "step_std": self.step_std_.tolist()}
+
+    def with_state(self, state: dict) -> "StepNormalizedDetector":
+        self.step_mean_ = np.asarray(state["step_mean"], dtype=float)
+        self.step_std_ = np.asarray(state["step_std"], dtype=float)
+        if self.step_mean_.shape != (self.twin.horizon,) or self.step_std_.shape != (self.twin.horizon,):
+            raise DataError(f"oddit-norm statistics for a horizon of {self.step_mean_.shape} steps given to a twin "
+                            f"of horizon {self.twin.horizon}")
+        return self
 
     def _step_errors(self, missions, forecasts):
         for m, g, idx, _, resid, _, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
@@ -230,6 +252,19 @@ class InnovationDetector(BaseDetector):
     threshold (mean + 3 std of the normal CUSUM)."""
 
     name = "innovation"
+    needs_fit = True
+
+    def state(self) -> dict:
+        return {"mean": self.mean_.tolist(), "precision": self.precision_.tolist(), "k": self.k_}
+
+    def with_state(self, state: dict) -> "InnovationDetector":
+        self.mean_ = np.asarray(state["mean"], dtype=float)
+        self.precision_ = np.asarray(state["precision"], dtype=float)
+        self.k_ = float(state["k"])
+        n = len(self.twin.state_features)
+        if self.mean_.shape != (n,) or self.precision_.shape != (n, n):
+            raise DataError(f"innovation statistics for {len(self.mean_)} states given to a twin of {n}")
+        return self
 
     def _innovations(self, missions, forecasts):
         for m, g, idx, pred, _, Y, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
@@ -273,7 +308,7 @@ class InnovationDetector(BaseDetector):
 
 
 DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
-SCORERS = ("oddit-norm", "innovation")                 # ours (library and bench/scorers.py; not yet in experiments)
+SCORERS = ("oddit-norm", "innovation")                 # ours, beyond the paper (experiments, bench/scorers.py)
 
 
 def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,

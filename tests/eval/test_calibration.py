@@ -2,9 +2,13 @@
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 import oddit.eval.calibration as C
+from oddit.sim.scenario import make_plan
+from oddit.sim.simulate import simulate
+from oddit.twin.detectors import make_detector
 from oddit.twin import DigitalTwin
 from oddit.twin.alarms import AlarmLogic
 from oddit.twin.installed import twins_dir
@@ -31,7 +35,7 @@ def test_paper_decisions_fit_once_per_twin(otter, monkeypatch):
 
     calls = []
 
-    def fake(tw, dets, modes, seed, rule, per_hour):
+    def fake(tw, dets, modes, seed, rule, per_hour, states=None):
         calls.append((modes, seed, rule))
         return {(d, m): Decision(rule, 1.0, AlarmLogic(3, 5), per_hour) for d in dets for m in modes}
 
@@ -74,3 +78,44 @@ def test_bad_rule_or_budget(otter):
     # a foreign or stale file (no matching manifest hash) is ignored and refitted, never trusted
     assert C.stored_decisions(twin, folder, ("causal",), rule="paper")[("oddit", "causal")].threshold == \
         pytest.approx(twin.threshold_)
+
+
+def _small_plan(monkeypatch):
+    """The twin's plan with 3 short training and validation paths (the statistics' path, not their size)."""
+    def plan(twin, seed):
+        return make_plan("rq1", twin.vessel, seed=seed, n_train=3, n_val=1, n_val_normal=3, duration=900.0)
+    monkeypatch.setattr(C, "_plan", plan)
+    return plan
+
+
+def test_scorer_statistics_are_fitted_on_the_training_plan_and_kept(otter, monkeypatch):
+    folder, twin = otter
+    small = _small_plan(monkeypatch)(twin, 0)
+    states = C.stored_states(twin, folder, ("oddit", "oddit-norm"), ("causal",))
+    assert list(states) == [("oddit-norm", "causal")]                    # the paper's detectors need none
+    direct = make_detector("oddit-norm", twin, "causal").fit(simulate(small.train))
+    np.testing.assert_allclose(states[("oddit-norm", "causal")]["step_mean"], direct.step_mean_, rtol=1e-12)
+    np.testing.assert_allclose(states[("oddit-norm", "causal")]["step_std"], direct.step_std_, rtol=1e-12)
+    assert len(direct.step_mean_) == twin.horizon
+    monkeypatch.setattr("oddit.sim.simulate.simulate", lambda *a, **k: pytest.fail("the statistics were refitted"))
+    assert C.stored_states(twin, folder, ("oddit-norm",), ("causal",)) == states
+    saved = json.loads((folder / C.CALIBRATION_FILE).read_text())
+    assert set(saved["scorers"]["causal"]) == {"oddit-norm"}
+
+
+def test_a_scorer_is_calibrated_beside_the_paper_four_without_refitting_them(otter, monkeypatch):
+    folder, twin = otter
+    _small_plan(monkeypatch)
+    four = C.stored_decisions(twin, folder, ("causal",), rule="paper")
+    fitted = []
+    real = C.fit_decisions
+    monkeypatch.setattr(C, "fit_decisions", lambda tw, dets, *a, **k: fitted.append(dets) or real(tw, dets, *a, **k))
+    five = C.stored_decisions(twin, folder, ("causal",), rule="paper", detectors=("oddit", "oddit-norm"))
+    assert fitted == [("oddit-norm",)] and five[("oddit", "causal")] == four[("oddit", "causal")]
+    # normalised errors have mean 0 and spread 1 on the training plan, so mean + 3 std is 3 by construction
+    assert five[("oddit-norm", "causal")].threshold == pytest.approx(3.0, abs=1e-3)
+    cal = C.stored_decisions(twin, folder, ("causal",), rule="calibrated", detectors=("oddit-norm",))
+    assert fitted[-1] == ("oddit-norm",) and cal[("oddit-norm", "causal")].rule == "calibrated"
+    assert cal[("oddit-norm", "causal")].threshold > 0
+    with pytest.raises(Exception, match="unknown detector 'lof'.*oddit-norm, innovation"):
+        C.stored_decisions(twin, folder, detectors=("lof",))

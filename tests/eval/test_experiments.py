@@ -6,6 +6,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from oddit.errors import ConfigError
@@ -184,3 +185,51 @@ def test_plan_mode_applies_to_the_pilots_that_run_it(caplog):
         tasks = plan_tasks(ExperimentSpec("x", "rq1", ("otter", "remus100"), modes=("causal", "plan"), n_test=1))
     assert {t.scenario["vessel"] for t in tasks} == {"otter", "remus100"}
     assert "remus100 waypoint runs are scored in the other modes only" in caplog.text
+
+
+def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeypatch):
+    """oddit-norm in an experiment: its normal statistics are fitted once on the twin's training plan,
+    kept beside the twin, and its stored AUROC is that of the detector fitted directly on that plan."""
+    import json
+    import shutil
+
+    import oddit.eval.calibration as C
+    from oddit.eval import metrics as M
+    from oddit.sim.scenario import Scenario, make_plan
+    from oddit.sim.simulate import simulate
+    from oddit.twin import DigitalTwin
+    from oddit.twin.detectors import make_detector
+    from oddit.twin.installed import twins_dir
+
+    folder = tmp_path / "otter-waypoint"
+    shutil.copytree(twins_dir() / "otter-waypoint", folder)
+    small = make_plan("rq1", "otter", seed=0, n_train=3, n_val=1, n_val_normal=3, duration=900.0)
+    monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
+    sweep = {**SWEEP, "values": [1.0]}
+    spec = ExperimentSpec("norm", "sweep", detectors=("oddit", "oddit-norm"), sweep=sweep,
+                          twins={"otter-waypoint": str(folder)})
+    store = Store(tmp_path / "x.duckdb")
+    eid = run_experiment(spec, store, workers=1)
+    runs = store.runs(experiment_id=eid)
+    assert sorted(set(zip(runs.detector, runs.rule))) == [("oddit", "calibrated"), ("oddit", "paper"),
+                                                          ("oddit-norm", "calibrated"), ("oddit-norm", "paper")]
+    assert "oddit-norm" in json.loads((folder / C.CALIBRATION_FILE).read_text())["scorers"]["causal"]
+    twin = DigitalTwin.load(folder)
+    direct = make_detector("oddit-norm", twin, "causal").fit(simulate(small.train))
+    mission = simulate([Scenario.from_dict(json.loads(runs.scenario.iat[0]))])
+    s = direct.raw_scores(mission)
+    want = M.auroc(s["ood"].to_numpy(), s["score"].to_numpy())
+    got = store.metrics(experiment_id=eid)
+    norm = got[(got.detector == "oddit-norm") & (got.name == "auroc")]["value"]
+    assert len(norm) == 2 and np.allclose(norm, want, rtol=1e-6)
+    assert "oddit-norm" in render(report_tables(store, eid))
+
+
+def test_a_worker_process_keeps_blas_to_one_thread():
+    """The pool already fills the cores: a worker's BLAS threads beside it made experiments 4x slower."""
+    code = ("from threadpoolctl import threadpool_info; from oddit.eval.experiments import _init_worker; "
+            "from oddit.twin import inference; _init_worker(); "
+            "print(inference._threads, sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["1", "[1]"], out.stdout
