@@ -3,8 +3,9 @@
 A plain ``streamlit run`` runs nothing until the first browser connects, and that first view then
 pays for every import (pandas, plotly, the simulator's compiled kernels from Numba's cache: about
 2 s on a 2-core machine).  Here the background warm-up (``oddit.app.warmup``) starts in the
-server's own process before Streamlit does, so that work overlaps the server's start and the
-browser's loading of the page; the pages find it done, or wait on the same imports.
+server's own process as soon as Streamlit is imported, before the server starts, so that work
+overlaps the server's start and the browser's loading of the page; the pages find it done, or wait
+on the same imports.
 
     python serve.py [streamlit run options, e.g. --server.port 8502]
 
@@ -19,10 +20,14 @@ APP = Path(__file__).resolve().with_name("app.py")
 
 
 def main(argv: list[str] | None = None) -> int:
+    # Streamlit (with pandas and plotly, which it imports) first, in this thread: a warm-up thread
+    # importing them at the same time could be handed a partially initialised pandas by Python's
+    # import-deadlock detection ("module 'pandas' has no attribute 'Series'"), and the server died.
+    from streamlit.web import cli
+
     from oddit.app.warmup import shared
 
-    shared()                                       # a daemon thread: loads while Streamlit starts
-    from streamlit.web import cli
+    shared()                                       # a daemon thread: loads while the server starts
 
     sys.argv = ["streamlit", "run", str(APP), *(sys.argv[1:] if argv is None else argv)]
     return cli.main()

@@ -300,14 +300,21 @@ def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_
     [b for b in at.button if b.label == "Train"][0].click().run()
     _ok(at)
     assert not at.error, [e.value for e in at.error]
+    _finished_training_job()
+    manifest = json.loads((tmp_path / "twins" / "otter-try" / "manifest.json").read_text())
+    assert manifest["current"] == "unobserved" and "Vc" not in manifest["control_features"]
+
+
+def _finished_training_job(timeout_s: float = 300.0):
+    """The app's training job, once it has ended (polled with a generous limit); it must have succeeded."""
     from appkit import get_jobs
+
     job = next(j for j in get_jobs().jobs() if j.kind == "train")
-    deadline = time.monotonic() + 300
+    deadline = time.monotonic() + timeout_s
     while job.running and time.monotonic() < deadline:
         time.sleep(0.5)
     assert job.status == "done", job.error
-    manifest = json.loads((tmp_path / "twins" / "otter-try" / "manifest.json").read_text())
-    assert manifest["current"] == "unobserved" and "Vc" not in manifest["control_features"]
+    return job
 
 
 def _by_label(widgets, label):
@@ -502,13 +509,7 @@ def test_twins_page_trains_a_twin_on_uploaded_logs(db, uploads, tmp_path, monkey
     [b for b in at.button if b.label == "Train on the logs"][0].click().run()
     _ok(at)
     assert not at.error, [e.value for e in at.error]
-    from appkit import get_jobs
-    job = next(j for j in get_jobs().jobs() if j.kind == "train")
-    assert "on uploaded logs" in job.label
-    deadline = time.monotonic() + 300
-    while job.running and time.monotonic() < deadline:
-        time.sleep(0.5)
-    assert job.status == "done", job.error
+    assert "on uploaded logs" in _finished_training_job().label
     manifest = json.loads((tmp_path / "twins" / "otter-trial" / "manifest.json").read_text())
     assert manifest["trained_on"].startswith(f"uploaded logs {calm.name} (2 missions")
     assert manifest["metrics"]["train_missions"] == 2 and "Vc" not in manifest["control_features"]
