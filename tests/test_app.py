@@ -294,21 +294,23 @@ def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_
     assert any("exists already" in e.value for e in at.error)
     # a real (test-profile) training job into a temporary twins folder
     monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
-    at.selectbox(key="train_profile").set_value("test")
-    at.radio(key="train_current").set_value("unobserved")
-    at.text_input(key="train_name").set_value("otter-try")
-    [b for b in at.button if b.label == "Train"][0].click().run()
-    _ok(at)
-    assert not at.error, [e.value for e in at.error]
-    _finished_training_job()
+    _train_test_twin(at, "train", "Train", "otter-try")
     manifest = json.loads((tmp_path / "twins" / "otter-try" / "manifest.json").read_text())
     assert manifest["current"] == "unobserved" and "Vc" not in manifest["control_features"]
 
 
-def _finished_training_job(timeout_s: float = 300.0):
-    """The app's training job, once it has ended (polled with a generous limit); it must have succeeded."""
+def _train_test_twin(at: AppTest, prefix: str, button: str, name: str, timeout_s: float = 300.0):
+    """Train a test-profile twin without the measured current from the Twins page's form whose widget
+    keys start with ``prefix``; returns the job once it has ended (polled with a generous limit), which
+    must have succeeded."""
     from appkit import get_jobs
 
+    at.selectbox(key=f"{prefix}_profile").set_value("test")
+    at.radio(key=f"{prefix}_current").set_value("unobserved")
+    at.text_input(key=f"{prefix}_name").set_value(name)
+    [b for b in at.button if b.label == button][0].click().run()
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
     job = next(j for j in get_jobs().jobs() if j.kind == "train")
     deadline = time.monotonic() + timeout_s
     while job.running and time.monotonic() < deadline:
@@ -503,13 +505,7 @@ def test_twins_page_trains_a_twin_on_uploaded_logs(db, uploads, tmp_path, monkey
     _ok(at)
     monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
     at.multiselect(key="log_pick").set_value([calm.name]).run()
-    at.selectbox(key="log_profile").set_value("test")
-    at.radio(key="log_current").set_value("unobserved")
-    at.text_input(key="log_name").set_value("otter-trial")
-    [b for b in at.button if b.label == "Train on the logs"][0].click().run()
-    _ok(at)
-    assert not at.error, [e.value for e in at.error]
-    assert "on uploaded logs" in _finished_training_job().label
+    assert "on uploaded logs" in _train_test_twin(at, "log", "Train on the logs", "otter-trial").label
     manifest = json.loads((tmp_path / "twins" / "otter-trial" / "manifest.json").read_text())
     assert manifest["trained_on"].startswith(f"uploaded logs {calm.name} (2 missions")
     assert manifest["metrics"]["train_missions"] == 2 and "Vc" not in manifest["control_features"]
