@@ -428,21 +428,14 @@ def status_line(s) -> None:
 
 def instruments(now) -> None:
     """Heading in degrees, speed in knots beside m/s, rudder and propellers, as a bridge shows them."""
-    hdg = math.degrees(float(now["psi"])) % 360.0
     U = math.hypot(float(now["u"]), float(now["v"]))
-    parts = [("Heading", f"{hdg:03.0f}°", None), ("Speed", f"{U * KNOTS_PER_MS:.1f} kn", f"{U:.2f} m/s")]
-    if v.underwater and "z" in now:
-        parts.append(("Depth", f"{float(now['z']):.1f} m", None))
-    if "delta_r" in now:
-        parts.append(("Rudder", f"{math.degrees(float(now['delta_r'])):+.1f}°", "+ = starboard"))
-    for c in [c for c in ("n", "n_left", "n_right") if c in now]:
-        parts.append((v.describe(c).split(f" {c}")[0].capitalize(), f"{float(now[c]):.0f} rpm", None))
+    props = [c for c in ("n", "n_left", "n_right") if c in now]
     if trainer:                     # the room sees dials: compass, rudder, propellers
         gauges = []
         if "delta_r" in now:
             lim = math.degrees(v.limits.get("delta_r", math.radians(35.0)))
             gauges.append(("Rudder [°]", math.degrees(float(now["delta_r"])), -lim, lim))
-        for c in [c for c in ("n", "n_left", "n_right") if c in now]:
+        for c in props:
             top = float(v.limits.get(c) or max(float(L.mission[c].abs().max()), 1.0))
             low = -top if c in ("n_left", "n_right") else 0.0       # the Otter's propellers reverse
             gauges.append(({"n": "Propeller", "n_left": "Port prop.", "n_right": "Stbd prop."}[c] + " [rpm]",
@@ -450,9 +443,15 @@ def instruments(now) -> None:
         st.plotly_chart(bridge_instruments(float(now["psi"]), U, gauges, 190), key="fig_instruments")
         if v.underwater and "z" in now:
             st.caption(f"Depth **{float(now['z']):.1f} m**")
-    else:
-        st.caption(" · ".join(f"{label} **{value}**" + (f" ({sub})" if sub and "m/s" in sub else "")
-                              for label, value, sub in parts))
+        return
+    hdg = math.degrees(float(now["psi"])) % 360.0
+    parts = [f"Heading **{hdg:03.0f}°**", f"Speed **{U * KNOTS_PER_MS:.1f} kn** ({U:.2f} m/s)"]
+    if v.underwater and "z" in now:
+        parts.append(f"Depth **{float(now['z']):.1f} m**")
+    if "delta_r" in now:
+        parts.append(f"Rudder **{math.degrees(float(now['delta_r'])):+.1f}°**")
+    parts += [f"{v.describe(c).split(f' {c}')[0].capitalize()} **{float(now[c]):.0f} rpm**" for c in props]
+    st.caption(" · ".join(parts))
 
 
 def alert_timeline() -> None:
