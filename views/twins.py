@@ -17,6 +17,15 @@ from oddit.vessels import VESSELS
 
 NAME = re.compile(r"^[a-z0-9][a-z0-9_-]{0,63}$")
 
+
+def _name_problem(name: str) -> str | None:
+    """Why a new twin cannot take ``name`` (None: it can)."""
+    if not NAME.match(name):
+        return "The name may use lower-case letters, digits, - and _ (at most 64), starting with a letter or digit"
+    if (twins_dir() / name).exists():
+        return f"A twin named {name!r} exists already; choose another name (installed twins are never overwritten here)"
+    return None
+
 st.title("Twins")
 st.caption(f"Installed in `{twins_dir()}`. A twin = ReLiNet forecaster + autoencoder on its forecasts + a threshold "
            "(mean + 3 std of the training step errors).")
@@ -84,10 +93,8 @@ suffix = ("" if current == "observed" else "-unobserved") + ("" if fidelity == "
 name = c[4].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}", key="train_name")
 if st.button("Train", type="primary"):
     name = (name or f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}").strip().lower()
-    if not NAME.match(name):
-        st.error("The name may use lower-case letters, digits, - and _ (at most 64), starting with a letter or digit")
-    elif (twins_dir() / name).exists():
-        st.error(f"A twin named {name!r} exists already; choose another name (installed twins are never overwritten here)")
+    if problem := _name_problem(name):
+        st.error(problem)
     else:
         job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed, current,
                                                fidelity)
@@ -120,11 +127,8 @@ else:
     log_name = c[4].text_input("Name", placeholder=f"{log_vessel}-{log_maneuver}-logs-s{log_seed}", key="log_name")
     if st.button("Train on the logs", type="primary"):
         log_name = (log_name or f"{log_vessel}-{log_maneuver}-logs-s{log_seed}").strip().lower()
-        if not NAME.match(log_name):
-            st.error("The name may use lower-case letters, digits, - and _ (at most 64), starting with a letter or "
-                     "digit")
-        elif (twins_dir() / log_name).exists():
-            st.error(f"A twin named {log_name!r} exists already; choose another name")
+        if problem := _name_problem(log_name):
+            st.error(problem)
         else:
             try:
                 data, what = logs.training_data(picked, log_vessel, log_current)
