@@ -262,6 +262,9 @@ def save_log(data: bytes, filename: str, vessel: str | None = None) -> LogInfo:
     stem = _SAFE.sub("_", Path(filename).stem).strip("_")[:40] or "log"
     name = f"{stem}-{vessel}-{digest}"
     folder = uploads_dir()
+    kept = next((i for i in stored_logs() if i.name == name), None)
+    if kept is not None:            # the same bytes kept before: keep its first upload time
+        return kept
     folder.mkdir(parents=True, exist_ok=True)
     t = log.groupby("mission", sort=False)["t"]
     info = LogInfo(name, Path(filename).name[:120], vessel, int(log["mission"].nunique()), len(log),

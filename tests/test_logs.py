@@ -1,5 +1,6 @@
 """Users' mission logs (oddit.logs): read, check, resample, keep in the uploads folder, train on them."""
 import io
+import time
 
 import numpy as np
 import pandas as pd
@@ -136,8 +137,9 @@ def test_parquet_logs_read_as_csv_ones(mission):
 def test_kept_logs_stay_in_the_uploads_folder_once(mission, uploads, tmp_path):
     data = _csv(mission)
     info = logs.save_log(data, "../../etc/My Log!.csv")
+    time.sleep(1.1)                 # a second upload in a later second keeps the first one's description
     again = logs.save_log(data, "../../etc/My Log!.csv")
-    assert again.name == info.name and info.vessel == "otter"
+    assert again == info and info.vessel == "otter"
     assert info.missions == 1 and info.rows == len(mission) and info.labelled and not info.normal
     files = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file())
     assert files == [f"data/uploads/{info.name}.json", f"data/uploads/{info.name}.parquet"]
