@@ -28,7 +28,7 @@ from oddit.sim.simulate import simulate  # noqa: E402
 from oddit.twin import DigitalTwin  # noqa: E402
 from oddit.twin.detectors import DETECTORS, make_detector  # noqa: E402
 from oddit.twin.installed import twins_dir  # noqa: E402
-from oddit.vessels import VESSELS  # noqa: E402
+from oddit.vessels import MEASURED, VESSELS  # noqa: E402
 
 MAGNITUDE = {"sensor": 5.0, "actuator": math.radians(45.0), "current": 0.65}   # SI
 DURATION = {"waypoint": 900.0, "zigzag": 600.0}
@@ -75,11 +75,13 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=str(ROOT / "bench" / "results" / "digest.json"))
     p.add_argument("--compare", help="an earlier digest; exit 1 if any entry differs")
     a = p.parse_args(argv)
-    sims, frames = {}, {}
+    sims, frames, measured = {}, {}, {}
     for name, sc in scenarios():
         df = simulate([sc])
         df.attrs["vessel"] = sc.vessel
-        sims[name] = _sha(_csv(df))
+        meas = [c for c in df.columns if c in MEASURED.values()]
+        sims[name] = _sha(_csv(df.drop(columns=meas)))       # the motion, as before measured positions were logged
+        measured[name] = _sha(df[meas].to_numpy().tobytes())
         frames[name] = df
     scores = {}
     for folder in sorted(twins_dir().iterdir()):
@@ -101,7 +103,8 @@ def main(argv=None) -> int:
                 scores[f"{folder.name}/{name}/forecast/{mode}"] = _sha(
                     b"".join(f.astype(float).tobytes() for f in s["forecast"]))
     fits = {name: _fit_digest(twin) for name, twin in fitted_twins()}
-    report = {"simulate_csv_sha256": sims, "scores_sha256": scores, "fit_sha256": fits}
+    report = {"simulate_csv_sha256": sims, "measured_positions_sha256": measured, "scores_sha256": scores,
+              "fit_sha256": fits}
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1) + "\n")

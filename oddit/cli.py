@@ -623,7 +623,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
     e.add_argument("--vessel", action="append", choices=VESSEL_NAMES, help="repeatable; default all that fit")
     e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (the paper's; the default) and our "
-                                       "scorers oddit-norm,innovation (docs/twin.md)")
+                                       "scorers oddit-norm,innovation,position-check,oddit-norm+pos (docs/twin.md)")
     e.add_argument("--modes", help="comma list of causal,recorded,plan (default causal; plan: the Mariner, "
                    "container and Otter pilots)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
@@ -653,7 +653,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--experiment", type=int, required=True, metavar="ID")
     r.add_argument("--format", default="md", choices=["md", "csv", "latex"])
     r.add_argument("--detector", default="oddit", choices=["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm",
-                                                           "innovation"],
+                                                           "innovation", "position-check", "oddit-norm+pos"],
                    help="whose tables (default oddit; every stored detector is in the side-by-side table)")
     r.add_argument("--out", metavar="FILE")
     r.add_argument("--db", metavar="FILE")
@@ -665,8 +665,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--modes", default="causal,recorded",
                    help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "
                         "and Otter twins, the others in the other modes)")
-    q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our "
-                                       "scorers oddit-norm,innovation to compare them in the side-by-side table")
+    q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our scorers "
+                                       "oddit-norm,innovation,position-check,oddit-norm+pos to compare them in the "
+                                       "side-by-side table")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--workers", type=int)
     q.add_argument("--out", metavar="FILE", help="report file (default reports/reproduce-ID.md)")

@@ -1,6 +1,7 @@
 """The command line, run as a user would: ``python -m oddit ...`` in a subprocess."""
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import subprocess
@@ -26,7 +27,7 @@ def oddit(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 def canonical_columns(vessel: str) -> list[str]:
     v = get_vessel(vessel)
     return ["mission", "t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ()), "ood", "wp",
-            "disturbance"]
+            *(f"{c}_meas" for c in ("x", "y", "z") if c in v.outputs), "disturbance"]
 
 
 # ---------------------------------------------------------------- simulate
@@ -313,3 +314,13 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
     assert np.array_equal(got["alarm"].to_numpy(), AlarmLogic(**cal["logic"]).apply(above))
     paper = out[("causal", "paper")]
     assert np.array_equal(paper["alarm"].to_numpy(), (paper["score"] > paper["threshold"]).to_numpy())
+
+
+def test_report_offers_every_detector():
+    """The parser names the detectors literally (importing them at start would load torch): the same list."""
+    from oddit.cli import build_parser
+    from oddit.twin.detectors import DETECTORS, SCORERS
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    (det,) = [a for a in sub.choices["report"]._actions if a.dest == "detector"]
+    assert det.choices == list(DETECTORS + SCORERS)

@@ -34,7 +34,8 @@ c = st.columns(3)
 detectors = c[0].multiselect("Detectors", list(DETECTORS + SCORERS), default=list(DETECTORS),
                              help="the paper's four (ODDIT and its RQ4 baselines), and our scorers on the same twin: "
                                   "oddit-norm (each horizon step's error over its normal spread), innovation "
-                                  "(one-step chi-square with CUSUM); docs/twin.md")
+                                  "(one-step chi-square with CUSUM), position-check (the measured position against "
+                                  "the logged motion, m), oddit-norm+pos (both in one alarm); docs/twin.md")
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
 rules = c[2].multiselect("Threshold rules", list(RULES), default=list(RULES),
                          help="calibrated: threshold and alarm logic fitted on validation missions for 1 false alarm "

@@ -20,6 +20,7 @@ from numba import njit, prange
 from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
 from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
+from ..vessels.columns import MEASURED
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -228,9 +229,23 @@ class MissionArrays(NamedTuple):
     (``oddit simulate`` writes them to CSV directly: importing pandas costs more than an hour's run)."""
 
     mission: int                 # index in the scenarios
-    columns: tuple[str, ...]     # t, the vessel's outputs, [Vc, beta_c], ood, wp
+    columns: tuple[str, ...]     # t, the vessel's outputs, [Vc, beta_c], ood, wp, x_meas, y_meas, [z_meas]
     values: np.ndarray           # (rows, columns) float64; ood and wp hold whole numbers
     disturbance: str             # its kind
+
+
+def _measured_positions(values: np.ndarray, columns, args, j: int) -> np.ndarray:
+    """The position the guidance used at each recorded row of mission ``j`` of a batch: the true one plus
+    the sensor noise sample the kernel added at that instant (the same index rule as ``_run_mission``)."""
+    pos = [columns.index(c) for c in ("x", "y", "z") if c in columns]
+    out = values[:, pos].copy()
+    KIND, T_ON, NOISE, noise_rate = args[10][j], args[11][j], args[14][j], args[15]
+    if KIND == KIND_CODES["sensor"]:
+        active = values[:, columns.index("ood")] > 0.5
+        t = values[active, 0]
+        k = np.minimum(((t - T_ON) * noise_rate + 1e-6).astype(np.int64), NOISE.shape[0] - 1)
+        out[active] += NOISE[k][:, :len(pos)]
+    return out
 
 
 def simulate_arrays(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> list[MissionArrays]:
@@ -250,6 +265,7 @@ def simulate_arrays(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.
     out: list = [None] * len(scenarios)
     for idx in groups.values():
         args, columns = _group_arrays([scenarios[i] for i in idx], h, record_every)
+        measured = [MEASURED[c] for c in ("x", "y", "z") if c in columns]
         n_rec = batch_runner(scenarios[idx[0]].vessel, scenarios[idx[0]].maneuver)(*args)
         REC = args[-1]
         for j, i in enumerate(idx):
@@ -257,7 +273,8 @@ def simulate_arrays(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.
             values = REC[j, :n_rec[j]].copy()
             if "Vc" in columns and sc.vc_noise > 0:     # the current as measured: the physics saw the true one
                 values[:, columns.index("Vc")] += sc.vc_noise * sc.rng(2).standard_normal(len(values))
-            out[i] = MissionArrays(i, tuple(columns), values, sc.disturbance.kind)
+            values = np.c_[values, _measured_positions(values, columns, args, j)]
+            out[i] = MissionArrays(i, (*columns, *measured), values, sc.disturbance.kind)
     return out
 
 
@@ -278,8 +295,10 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
     -------
     DataFrame with columns ``mission`` (index in ``scenarios``), ``t`` [s], the vessel's
     canonical outputs (SI, rad, rpm; actuators as applied), ``Vc`` (as measured: the true current
-    plus the scenario's ``vc_noise``) and ``beta_c`` where the vessel sees a current, ``ood`` (1 while the disturbance is active), ``disturbance`` (its kind) and
-    ``wp`` (the active leg: steering from waypoint wp to wp + 1).
+    plus the scenario's ``vc_noise``) and ``beta_c`` where the vessel sees a current, ``ood`` (1 while the disturbance is active), ``disturbance`` (its kind),
+    ``wp`` (the active leg: steering from waypoint wp to wp + 1) and ``x_meas``, ``y_meas`` (``z_meas``)
+    [m]: the position as the vessel measured it, which its guidance used (the true one plus any
+    position-sensor noise), as a real vessel's log would hold it.
     """
     import pandas as pd
 

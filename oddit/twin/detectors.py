@@ -16,6 +16,16 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   of normal innovations, accumulated by a one-sided CUSUM g_t = max(0, g_{t-1} + chi2_t - k) with
   k = mean + 0.5 std of the normal chi-square: small persistent shifts (a current) add up.
   It compares with the present state, so it reacts and never anticipates.
+- ``PositionCheckDetector`` ("position-check"): the measured position (``x_meas``, ``y_meas``,
+  ``z_meas``: what the guidance used) against the logged motion: each sample's measured displacement
+  minus the one the velocities and attitude give (R(phi, theta, psi) [u v w], Fossen eq. 2.18,
+  trapezoidal over the sample), in metres.  Normal positions agree to centimetres, a faulty
+  position sensor by metres.  It checks the present measurement: it reacts at once, and it sees
+  only position-sensor faults.
+- ``GuardedDetector`` ("oddit-norm+pos"): oddit-norm and the position check in one score, the
+  larger of oddit-norm's z and the position inconsistency scaled so that the worst one of the
+  normal training missions (at least 10 cm) sits at oddit-norm's own threshold: the twin's forecast for actuator
+  faults and currents, the position check for a sensor it should no longer trust.
 
 Every detector's ``threshold_`` is mean + 3 std of its training statistic on the (normal) training
 missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the per-state values.
@@ -35,7 +45,8 @@ if TYPE_CHECKING:          # torch is loaded with the twin, not with the names o
     from .twin import DigitalTwin, Forecasts
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "StepNormalizedDetector",
-           "InnovationDetector", "DETECTORS", "SCORERS", "make_detector"]
+           "InnovationDetector", "PositionCheckDetector", "GuardedDetector", "position_residuals", "DETECTORS", "SCORERS",
+           "make_detector"]
 
 
 class BaseDetector:
@@ -307,8 +318,95 @@ class InnovationDetector(BaseDetector):
         return pd.concat(out, ignore_index=True)
 
 
+# A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
+# error in a hard turn is centimetres, and a GNSS-grade fix is no finer.  oddit-norm+pos scales the
+# position check by the larger of this and the worst normal training inconsistency [m].
+POSITION_TOLERANCE = 0.1
+
+
+def position_residuals(g: pd.DataFrame) -> np.ndarray:
+    """(rows - 1,) [m]: |measured displacement - dead-reckoned displacement| between consecutive rows of
+    one mission; the displacement the motion gives is R(phi, theta, psi) [u v w] (Fossen eq. 2.18,
+    body to NED), trapezoidal over each sample.  Needs ``x_meas``, ``y_meas`` (and ``z_meas`` for the
+    vessels that log depth), as ``oddit simulate`` writes them."""
+    has_z = "z_meas" in g.columns and "w" in g.columns
+    need = ["x_meas", "y_meas", *(["z_meas"] if has_z else [])]
+    missing = [c for c in need if c not in g.columns]
+    if missing:
+        raise DataError(f"the position check needs the measured positions {', '.join(need)} (the position the "
+                        f"guidance used, which `oddit simulate` logs); the data lacks {', '.join(missing)}")
+    col = lambda c: g[c].to_numpy(dtype=float) if c in g.columns else np.zeros(len(g))  # noqa: E731
+    u, v, w, phi, th, psi = (col(c) for c in ("u", "v", "w", "phi", "theta", "psi"))
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th), np.cos(psi), np.sin(psi)
+    vel = [u * cp * ct + v * (cp * st * sf - sp * cf) + w * (sp * sf + cp * cf * st),
+           u * sp * ct + v * (cp * cf + sf * st * sp) + w * (st * sp * cf - cp * sf),
+           -u * st + v * ct * sf + w * ct * cf][:len(need)]
+    dt = np.diff(g["t"].to_numpy(dtype=float))
+    r = [np.diff(col(c)) - 0.5 * (q[1:] + q[:-1]) * dt for c, q in zip(need, vel)]
+    return np.sqrt(np.sum(np.square(r), axis=0))
+
+
+class PositionCheckDetector(BaseDetector):
+    """The measured position against the logged motion, in metres (see the module docstring)."""
+
+    name = "position-check"
+
+    def _ensure_twin(self, missions: pd.DataFrame) -> None:     # it uses the twin only for its window
+        pass
+
+    def _rows(self, missions):
+        W = self.twin.window
+        for m, g in self.twin._validate(missions).groupby("mission", sort=True):
+            if len(g) >= max(W, 2):
+                d = position_residuals(g)
+                idx = np.arange(max(W - 1, 1), len(g))
+                yield m, g, idx, d[idx - 1]
+
+    def _scores(self, missions, forecasts):      # forecasts unused: it checks the measured present
+        out = [_frame(m, g, idx, d) for m, g, idx, d in self._rows(missions)]
+        if not out:
+            raise DataError(f"no mission is long enough for a full window of {self.twin.window} samples")
+        return pd.concat(out, ignore_index=True)
+
+
+class GuardedDetector(StepNormalizedDetector):
+    """oddit-norm, with the position check folded in (see the module docstring); ``fit`` also sets
+    ``position_scale_`` [m], the largest position inconsistency of the normal missions (at least
+    ``POSITION_TOLERANCE``), and
+    ``position_weight_``, oddit-norm's threshold, where that one maps to: on the normal training
+    missions the position term never passes the threshold, which is oddit-norm's."""
+
+    name = "oddit-norm+pos"
+
+    def state(self) -> dict:
+        return {**super().state(), "position_scale": self.position_scale_, "position_weight": self.position_weight_}
+
+    def with_state(self, state: dict) -> "GuardedDetector":
+        super().with_state(state)
+        self.position_scale_ = float(state["position_scale"])
+        self.position_weight_ = float(state["position_weight"])
+        return self
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "GuardedDetector":
+        super().fit(missions, forecasts)             # oddit-norm's statistics and threshold
+        d = PositionCheckDetector(self.twin).raw_scores(missions)["score"].to_numpy()
+        self.position_scale_ = max(float(d.max()), POSITION_TOLERANCE)
+        self.position_weight_ = float(self.threshold_)     # and so the threshold stays oddit-norm's
+        self.train_scores_ = self._scores(missions, forecasts)["score"].to_numpy()
+        return self
+
+    def _scores(self, missions, forecasts):
+        z = super()._scores(missions, forecasts)
+        if not hasattr(self, "position_scale_"):
+            raise NotFittedError("oddit-norm+pos scales the position check by the normal missions': fit first")
+        p = PositionCheckDetector(self.twin).raw_scores(missions)
+        pos = z[["mission", "t"]].merge(p[["mission", "t", "score"]], on=["mission", "t"], how="left")["score"]
+        z["score"] = np.fmax(z["score"].to_numpy(), self.position_weight_ * pos.to_numpy() / self.position_scale_)
+        return z
+
+
 DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
-SCORERS = ("oddit-norm", "innovation")                 # ours, beyond the paper (experiments, bench/scorers.py)
+SCORERS = ("oddit-norm", "innovation", "position-check", "oddit-norm+pos")   # ours, beyond the paper
 
 
 def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
@@ -326,4 +424,8 @@ def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
         return StepNormalizedDetector(twin, mode, alarm_logic)
     if name == "innovation":
         return InnovationDetector(twin, mode, alarm_logic)
+    if name == "position-check":
+        return PositionCheckDetector(twin, mode, alarm_logic)
+    if name == "oddit-norm+pos":
+        return GuardedDetector(twin, mode, alarm_logic)
     raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS + SCORERS)}")

@@ -35,7 +35,7 @@ from numba import njit, prange
 
 from ..errors import ConfigError, DataError, TwinMismatchError
 from ..sim.simulate import H_DEFAULT, _bind, _sources_tag
-from ..vessels import get_vessel
+from ..vessels import MEASURED, get_vessel
 from ..vessels._kinematics import Rzyx
 from ..vessels.base import ENV_BETA_C, ENV_VC
 
@@ -143,7 +143,9 @@ class PlanRollout:
     """One mission's pilot, ready to be run forward from any logged time (see the module docstring).
 
     ``frame``: the mission's rows sorted by t, with every output of the vessel (positions
-    included: the guidance needs them) and, where the vessel sees a current, Vc and beta_c.
+    included: the guidance needs them) and, where the vessel sees a current, Vc and beta_c.  Where
+    it has the measured positions (``x_meas`` ...), the pilot runs on those, as the vessel's did, and
+    the forecast is dead-reckoned from the measured position at t.
     """
 
     scenario: Any
@@ -164,6 +166,9 @@ class PlanRollout:
         self._replay, self._advance = _kernels(sc.vessel, sc.maneuver)
         self.t = self.frame["t"].to_numpy(dtype=float)
         self.Y = np.ascontiguousarray(self.frame[list(v.outputs)].to_numpy(dtype=float))
+        for c, meas in MEASURED.items():     # the guidance ran on the positions the vessel measured, where logged
+            if c in v.outputs and meas in self.frame.columns:
+                self.Y[:, v.outputs.index(c)] = self.frame[meas].to_numpy(dtype=float)
         self.cp = pilot.params(sc).astype(float)
         self.wps = np.asarray(sc.waypoints, dtype=float).reshape(-1, 3) if sc.waypoints else np.zeros((1, 3))
         self.n_wp = len(sc.waypoints) if sc.waypoints else 1

@@ -24,7 +24,7 @@ import pandas as pd
 
 from .. import __version__
 from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
-from ..vessels import UNITS, get_vessel
+from ..vessels import MEASURED, UNITS, get_vessel
 from .alarms import AlarmLogic
 from .inference import AutoencoderForward, ReLiNetConfig, ReLiNetForward
 from .manifest import FORMAT_VERSION, read_manifest
@@ -134,7 +134,8 @@ class DigitalTwin:
             raise TwinMismatchError(f"data lacks column(s) {', '.join(missing)} that the {self.vessel} twin needs "
                                     f"(features: {', '.join(self.features)})")
         # a canonical vessel column this vessel does not report (UNITS names every canonical column)
-        extra = sorted((set(UNITS) & set(missions.columns)) - set(v.outputs) - {"t", "U", "Vc", "beta_c"})
+        extra = sorted((set(UNITS) & set(missions.columns)) - set(v.outputs) - {"t", "U", "Vc", "beta_c"}
+                       - {MEASURED[c] for c in v.outputs if c in MEASURED})
         if extra:
             raise TwinMismatchError(f"data has column(s) {', '.join(extra)} that a {self.vessel} does not have; "
                                     f"is it another vessel's? ({self.vessel} columns: {', '.join(v.outputs)})")

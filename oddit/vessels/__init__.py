@@ -8,9 +8,9 @@ from __future__ import annotations
 import importlib
 
 from ..errors import ConfigError
-from .columns import NAMES, UNITS
+from .columns import MEASURED, NAMES, UNITS
 
-__all__ = ["Vessel", "VESSELS", "VESSEL_NAMES", "get_vessel", "UNITS", "NAMES"]
+__all__ = ["Vessel", "VESSELS", "VESSEL_NAMES", "get_vessel", "UNITS", "NAMES", "MEASURED"]
 
 VESSEL_NAMES = ("container", "mariner", "npsauv", "otter", "remus100")   # module oddit.vessels.<name>
 _loaded: dict = {}

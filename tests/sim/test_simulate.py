@@ -79,6 +79,26 @@ def test_sensor_noise_changes_only_what_guidance_sees(otter_clean, otter_noisy):
         assert jerk.max() < 1.0
 
 
+@pytest.mark.parametrize("rate_hz", [None, 1.0])
+def test_the_log_holds_the_position_the_guidance_measured(rate_hz):
+    """x_meas/y_meas/z_meas: the true position plus the noise sample the guidance got at that instant
+    (stream 1 of the scenario, sigma * N(0, 1) per axis, a sample per 0.05 s step or per fix)."""
+    sigma, onset = 6.0, 200.0
+    sc = Scenario("otter", "waypoint", duration=500.0, seed=9,
+                  disturbance=Disturbance("sensor", sigma, onset=onset, duration=WINDOW, rate_hz=rate_hz))
+    df = simulate(sc)
+    rate = 20.0 if rate_hz is None else rate_hz
+    n = int(np.ceil(WINDOW * rate)) + 1
+    draws = sigma * sc.rng(1).standard_normal((n, 3))
+    on = df["ood"].to_numpy() == 1
+    k = np.round((df.loc[on, "t"].to_numpy() - onset) * rate).astype(int)
+    meas = df[["x_meas", "y_meas", "z_meas"]].to_numpy() - df[["x", "y", "z"]].to_numpy()
+    np.testing.assert_allclose(meas[on], draws[k], atol=1e-9)
+    assert (meas[~on] == 0).all() and on.sum() == WINDOW
+    clean = simulate(Scenario("mariner", "waypoint", duration=200.0, seed=9))
+    assert "z_meas" not in clean and (clean[["x_meas", "y_meas"]].to_numpy() == clean[["x", "y"]].to_numpy()).all()
+
+
 def test_actuator_fault_exceeds_zigzag_limit_only_in_window(remus_fault):
     df = remus_fault
     win = _in_window(df, 150.0, WINDOW)

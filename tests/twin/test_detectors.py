@@ -126,3 +126,61 @@ def test_scorers_refuse_to_score_before_fit(twin, zigzag_data):
     for name in ("oddit-norm", "innovation"):
         with pytest.raises(NotFittedError, match="fit\\(normal missions\\) first"):
             make_detector(name, twin).raw_scores(zigzag_data[1])
+
+
+@pytest.fixture(scope="module")
+def sensor_mission():
+    """A mariner waypoint mission with 6 m position-sensor noise from 200 s for 120 s, and its scenario."""
+    from oddit.sim.scenario import Disturbance, Scenario
+    from oddit.sim.simulate import simulate
+
+    sc = Scenario("mariner", "waypoint", duration=600.0, seed=4,
+                  disturbance=Disturbance("sensor", 6.0, onset=200.0, duration=120.0))
+    return simulate(sc), sc
+
+
+def test_position_residuals_are_the_noise_the_guidance_got(sensor_mission):
+    from oddit.twin.detectors import position_residuals
+
+    df, sc = sensor_mission
+    d = position_residuals(df)
+    t = df["t"].to_numpy()[1:]
+    draws = 6.0 * sc.rng(1).standard_normal((121 * 20 + 1, 3))[:, :2]     # one per 0.05 s step (the paper's noise)
+    noise = np.zeros((len(df), 2))
+    on = df["ood"].to_numpy() == 1
+    noise[on] = draws[np.round((df["t"].to_numpy()[on] - 200.0) * 20).astype(int)]
+    want = np.linalg.norm(np.diff(noise, axis=0), axis=1)          # the dead-reckoned motion is exact to cm
+    np.testing.assert_allclose(d, want, atol=0.01)
+    assert d[(t < 200) | (t > 321)].max() < 0.01 and np.median(d[(t > 201) & (t < 320)]) > 6.0
+
+
+def test_position_check_needs_the_measured_positions(twin, sensor_mission):
+    from oddit.errors import DataError
+
+    df, _ = sensor_mission
+    with pytest.raises(DataError, match="needs the measured positions x_meas, y_meas.*lacks y_meas"):
+        make_detector("position-check", twin).fit(df.drop(columns=["y_meas"]))
+
+
+def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission):
+    train, fault, _ = zigzag_data
+    df, _ = sensor_mission
+    pos = make_detector("position-check", twin).fit(train)
+    s = pos.score(df)
+    window = s["t"].between(201, 319)
+    assert s.loc[window, "alarm"].all() and s.loc[s["t"] < 200, "score"].max() < 0.01     # metres
+    guard = make_detector("oddit-norm+pos", twin).fit(train)
+    norm = make_detector("oddit-norm", twin).fit(train)
+    assert guard.threshold_ == norm.threshold_ and guard.position_scale_ == 0.1     # the tolerance: normal is finer
+    g, n = guard.score(df), norm.score(df)
+    assert g.loc[g["t"].between(201, 319), "alarm"].all()
+    assert (g["score"].to_numpy() >= n["score"].to_numpy() - 1e-12).all()
+    # an actuator fault is oddit-norm's: positions stay consistent to millimetres, so the position term
+    # stays below 0.05 (of the threshold 3) and the scores are oddit-norm's wherever they matter
+    gf, nf = guard.score(fault), norm.score(fault)
+    high = nf["score"].to_numpy() > 0.05
+    np.testing.assert_allclose(gf["score"].to_numpy()[high], nf["score"].to_numpy()[high])
+    assert gf["score"].max() == nf["score"].max() and (gf["alarm"] == nf["alarm"]).all()
+    again = make_detector("oddit-norm+pos", twin).with_state(guard.state())
+    again.threshold_ = guard.threshold_
+    np.testing.assert_allclose(again.score(df)["score"], g["score"], rtol=1e-6)    # kept as JSON float64
