@@ -260,6 +260,15 @@ def _init_worker() -> None:
     threadpool_limits(1)            # for the life of the worker process
 
 
+def _dask_task(*args) -> list["RunRecord"]:
+    """``run_task`` on a Dask worker, BLAS held to one thread for the task (the worker's other threads
+    run other missions; a process-wide limit as ``_init_worker``'s would outlive the task there)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return run_task(*args)
+
+
 @lru_cache(maxsize=16)
 def _load_twin(path: str) -> DigitalTwin:
     return DigitalTwin.load(path)
@@ -483,7 +492,7 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
                               f"{str(e).splitlines()[0][:160] if str(e) else 'no answer'}); start one with "
                               "`dask scheduler` or drop --cluster to run on local processes") from None
         with client:
-            futures = [client.submit(run_task, *a, pure=False) for a in args]
+            futures = [client.submit(_dask_task, *a, pure=False) for a in args]
             for fut in as_completed(futures):
                 store_result(fut.result())
                 if cancel is not None and cancel.is_set():
