@@ -32,7 +32,7 @@ bench: $(STAMP)
 	$(PY) bench/paper_profile.py --out bench/results/paper_profile.json
 	$(PY) bench/reproduce.py --small
 	$(PY) bench/reproduce.py
-	$(PY) bench/reproduce.py --detectors oddit,dtm-r,dtm-e,reactive,oddit-norm --out bench/results/reproduce-scorers.json
+	$(PY) bench/reproduce.py --detectors oddit,dtm-r,dtm-e,reactive,oddit-norm,oddit-norm+pos,position-check --out bench/results/reproduce-scorers.json
 	$(PY) bench/app.py --out bench/results/app.json
 	$(PY) bench/alarms.py --out bench/results/alarms.json
 	$(PY) bench/startup.py --out bench/results/startup.json
