@@ -313,7 +313,7 @@ def cmd_score(a: argparse.Namespace) -> int:
 
 
 def cmd_tune(a: argparse.Namespace) -> int:
-    from .eval.tune import search, trials_table, write_standard
+    from .eval.tune import quick_baseline, search, trials_table, write_standard
 
     if a.trials < 1:
         raise ConfigError(f"--trials must be at least 1; got {a.trials}")
@@ -337,8 +337,10 @@ def cmd_tune(a: argparse.Namespace) -> int:
     best = study.best_trial
     print(f"best: trial {best.number}, validation AUROC {best.value:.4f} ({len(rows)} trials in {study_path})")
     if a.write_profile:
-        write_standard(twin, study)
-        print(f"recorded as the standard profile of {twin}; train it with `oddit train --profile standard`")
+        base = quick_baseline(a.vessel, a.maneuver, a.mode, a.current, a.seed)
+        write_standard(twin, study, baseline=base)
+        against = "" if base is None else f" (the installed quick twin: {base:.4f} on the same missions)"
+        print(f"recorded as the standard profile of {twin}{against}; train it with `oddit train --profile standard`")
     return 0
 
 

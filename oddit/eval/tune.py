@@ -24,7 +24,7 @@ from ..errors import ConfigError
 from ..twin import profiles as _profiles
 from ..twin.profiles import Profile
 
-__all__ = ["search", "profile_from", "write_standard", "BUDGET_S", "AE_LAYOUTS"]
+__all__ = ["search", "profile_from", "write_standard", "validation_auroc", "quick_baseline", "BUDGET_S", "AE_LAYOUTS"]
 
 BUDGET_S = 30 * 60           # the standard profile's training budget per twin on this machine [s]
 AE_LAYOUTS = {"64-32-16-8": (64, 32, 16, 8), "32-16-8": (32, 16, 8), "128-64-32-16": (128, 64, 32, 16),
@@ -71,7 +71,6 @@ def _data(vessel: str, maneuver: str, current: str, seed: int):
 def _objective(trial, vessel, maneuver, mode, current, seed, data, budget_s, space):
     import optuna
 
-    from . import metrics as M
     from ..twin import DigitalTwin
 
     params = space(trial)
@@ -92,11 +91,36 @@ def _objective(trial, vessel, maneuver, mode, current, seed, data, budget_s, spa
         trial.set_user_attr("fit_seconds", round(time.perf_counter() - started, 1))
         raise optuna.TrialPruned(f"training would take more than {budget_s / 60:.0f} min") from None
     trial.set_user_attr("fit_seconds", twin.metrics_["fit_seconds"])
-    s = [twin.score(d, mode=mode, scenarios=sc, threshold=np.inf) for d, sc in ((normal, normal_sc), (dist, dist_sc))]
-    y = np.r_[np.zeros(len(s[0])), s[1]["ood"].to_numpy()]
-    value = M.auroc(y, np.r_[s[0]["score"].to_numpy(), s[1]["score"].to_numpy()])
+    value = validation_auroc(twin, data, mode)
     trial.set_user_attr("validation_auroc", value)
     return value
+
+
+def validation_auroc(twin, data, mode: str) -> float:
+    """ODDIT's AUROC of ``twin`` on the validation missions of ``data`` (``_data``: normal ones score 0
+    labels, the disturbed ones their point labels), the search's objective."""
+    from . import metrics as M
+
+    _, (normal, normal_sc), (dist, dist_sc) = data
+    s = [twin.score(d, mode=mode, scenarios=sc, threshold=np.inf) for d, sc in ((normal, normal_sc), (dist, dist_sc))]
+    y = np.r_[np.zeros(len(s[0])), s[1]["ood"].to_numpy()]
+    return M.auroc(y, np.r_[s[0]["score"].to_numpy(), s[1]["score"].to_numpy()])
+
+
+def quick_baseline(vessel: str, maneuver: str, mode: str = "causal", current: str = "observed",
+                   seed: int = 0) -> float | None:
+    """The installed quick twin's validation AUROC, the same objective on the same missions (None when
+    no such twin is installed): a standard profile is shipped only if it beats this."""
+    from ..twin import DigitalTwin
+    from ..twin.installed import twins_dir
+
+    folder = twins_dir() / (f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}"))
+    if not (folder / "manifest.json").is_file():
+        return None
+    twin = DigitalTwin.load(folder)
+    if twin.future_controls != mode and mode == "plan":
+        return None                  # a plan search has no installed plan twin to compare with
+    return validation_auroc(twin, _data(vessel, maneuver, current, seed), mode)
 
 
 def search(vessel: str, maneuver: str, study_path: str | Path, *, mode: str = "causal", current: str = "observed",

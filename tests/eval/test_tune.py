@@ -47,3 +47,12 @@ def test_bad_search_requests_are_refused(tmp_path):
         search("otter", "zigzag", tmp_path / "s.journal", trials=1, space=tiny)
     with pytest.raises(ConfigError, match="plan mode is not available for the npsauv waypoint pilot"):
         search("npsauv", "waypoint", tmp_path / "s.journal", mode="plan", trials=1, space=tiny)
+
+
+def test_the_quick_baseline_is_the_installed_twins_validation_auroc(tmp_path, monkeypatch):
+    from oddit.eval.tune import quick_baseline
+
+    base = quick_baseline("mariner", "zigzag")           # the shipped quick twin, on the search's missions
+    assert 0.7 < base <= 1.0                              # it sees rudder faults (test AUROC 0.88, causal)
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path))
+    assert quick_baseline("mariner", "zigzag") is None
