@@ -448,14 +448,22 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     from .eval.report import render, report_tables
     from .eval.store import Store
 
-    if a.profile != "quick":
-        raise ConfigError("reproduce uses the shipped quick twins; for another profile train twins with "
-                          "`oddit train --profile ...` and run `oddit experiment --plan rq4`")
+    from .twin.installed import profile_twins
+
+    twins = {}
+    if a.profile != "quick":          # that profile's installed twins where there are any, quick elsewhere
+        twins = {k: str(p) for k, p in profile_twins(a.profile).items()}
+        if not twins:
+            raise ConfigError(f"no {a.profile}-profile twin is installed; train one with `oddit train --profile "
+                              f"{a.profile} --out data/twins/<vessel>-<manoeuvre>-{a.profile}` (standard: after "
+                              "`oddit tune`), or reproduce with --profile quick")
+        print(f"{a.profile} twins: {', '.join(sorted(twins))}; the shipped quick twins for the rest", file=sys.stderr)
     small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
     from .twin.detectors import DETECTORS
 
-    spec = ExperimentSpec("reproduce" + (" (small)" if a.small else ""), "rq4", modes=_csv(a.modes),
-                          detectors=_csv(a.detectors) or DETECTORS, seed=a.seed, **small)
+    spec = ExperimentSpec("reproduce" + (f" ({a.profile})" if a.profile != "quick" else "")
+                          + (" (small)" if a.small else ""), "rq4", modes=_csv(a.modes),
+                          detectors=_csv(a.detectors) or DETECTORS, seed=a.seed, twins=twins, **small)
     spec.validate()                           # a bad --modes fails before the database is opened
     store = Store(a.db) if a.db else Store()
     eid = run_experiment(spec, store, workers=a.workers, progress=_progress_bar("missions"))
@@ -662,7 +670,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_report)
 
     q = sub.add_parser("reproduce", help="RQ1-RQ4 end to end with the shipped twins, stored and reported")
-    q.add_argument("--profile", default="quick", choices=["quick", "test", "paper"])
+    q.add_argument("--profile", default="quick", choices=["quick", "standard", "test", "paper"],
+                   help="whose twins: the shipped quick ones (default), or the installed twins of another profile "
+                        "where there are any (data/twins/*, e.g. <twin>-standard) and quick ones for the rest")
     q.add_argument("--small", action="store_true", help="2 test paths per vessel and 1 fault run per angle pair")
     q.add_argument("--modes", default="causal,recorded",
                    help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "

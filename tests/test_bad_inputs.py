@@ -253,6 +253,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
     "tune plan auv": (["tune", "--vessel", "npsauv", "--maneuver", "waypoint", "--mode", "plan", "--trials", "1",
                        "--study", "{d}/x.journal"], ["plan mode is not available for the npsauv waypoint pilot"]),
     "reproduce bad mode": (["reproduce", "--modes", "causal,ahead"], ["unknown future-controls mode 'ahead'"]),
+    "reproduce profile none": (["reproduce", "--profile", "paper", "--db", "{d}/r.duckdb"],
+                               ["no paper-profile twin is installed", "--profile quick"]),
     # --- score
     "score twin unknown": (["score", "--twin", "no-such-twin", "--input", "{d}/mission.csv", "--out",
                             "{d}/s.csv"], ["no twin folder 'no-such-twin'", "installed twins:"]),

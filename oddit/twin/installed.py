@@ -36,6 +36,20 @@ def default_twin_path(vessel: str, maneuver: str, current: str = "observed") -> 
     return twins_dir() / f"{vessel}-{maneuver}{'' if current == 'observed' else '-' + current}"
 
 
+def profile_twins(profile: str, root: Path | None = None) -> dict[str, Path]:
+    """The installed twins of a training profile by the name of their (vessel, manoeuvre, current)
+    pair (``mariner-zigzag``, ``otter-waypoint-unobserved``), e.g. the ``standard`` ones beside the
+    shipped quick twins; the first folder in name order wins."""
+    out: dict[str, Path] = {}
+    root = root or twins_dir()
+    for name, m in installed_twins(root):
+        if m and m.get("profile", {}).get("name") == profile:
+            current = m.get("current", "observed")
+            key = f"{m['vessel']}-{m.get('maneuver')}" + ("" if current == "observed" else f"-{current}")
+            out.setdefault(key, root / name)
+    return out
+
+
 def resolve_twin(name_or_dir: str) -> Path:
     """A twin folder, or the name of an installed twin (``remus100-waypoint``)."""
     p = Path(name_or_dir)

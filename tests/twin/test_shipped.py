@@ -37,3 +37,15 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     assert got[("oddit", "causal")].threshold == pytest.approx(twin.threshold_)        # paper, own mode
     env = C.stored_envelope(twin, twins_dir() / name)
     assert (env.lower_ < env.upper_).all()
+
+
+def test_the_installed_twins_of_a_profile_are_found_by_their_pair(tmp_path):
+    """``profile_twins``: reproduce --profile standard takes these where they exist, quick elsewhere."""
+    import shutil
+
+    from oddit.twin.installed import profile_twins, twins_dir
+
+    assert set(profile_twins("quick")) >= {"mariner-zigzag", "otter-waypoint-unobserved"}
+    assert profile_twins("standard", tmp_path) == {}
+    shutil.copytree(twins_dir() / "otter-waypoint-unobserved", tmp_path / "otter-copy")
+    assert profile_twins("quick", tmp_path) == {"otter-waypoint-unobserved": tmp_path / "otter-copy"}
