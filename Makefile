@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(PY) bench/startup.py --out bench/results/startup.json
 	$(PY) bench/score_memory.py --out bench/results/score_memory.json
 	$(PY) bench/plan.py --out bench/results/plan.json
+	$(PY) bench/plan_positions.py --out bench/results/plan_positions.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
 	$(PY) bench/studio.py --out bench/results/studio.json
 

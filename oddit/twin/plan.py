@@ -35,7 +35,7 @@ from numba import njit, prange
 
 from ..errors import ConfigError, DataError, TwinMismatchError
 from ..sim.simulate import H_DEFAULT, _bind, _sources_tag
-from ..vessels import MEASURED, get_vessel
+from ..vessels import get_vessel
 from ..vessels._kinematics import Rzyx
 from ..vessels.base import ENV_BETA_C, ENV_VC
 
@@ -143,9 +143,13 @@ class PlanRollout:
     """One mission's pilot, ready to be run forward from any logged time (see the module docstring).
 
     ``frame``: the mission's rows sorted by t, with every output of the vessel (positions
-    included: the guidance needs them) and, where the vessel sees a current, Vc and beta_c.  Where
-    it has the measured positions (``x_meas`` ...), the pilot runs on those, as the vessel's did, and
-    the forecast is dead-reckoned from the measured position at t.
+    included: the guidance needs them) and, where the vessel sees a current, Vc and beta_c.  The
+    pilot is replayed on the true positions, not the measured ones (``x_meas`` ...): with the
+    paper's noise, a fresh sample every 0.05 s step, the one sample per second a 1 s log keeps is
+    not the noise the vessel's pilot reacted to, and replayed on it the pilot's controls are
+    further from the logged ones than on the true positions (measured: Mariner, sigma = 6 m, mean
+    rudder error one second ahead 0.033 against 0.026 rad); with 1 Hz fixes they are closer (0.025
+    against 0.054 rad).  Sensor noise is the position check's (``oddit.twin.detectors``).
     """
 
     scenario: Any
@@ -166,9 +170,6 @@ class PlanRollout:
         self._replay, self._advance = _kernels(sc.vessel, sc.maneuver)
         self.t = self.frame["t"].to_numpy(dtype=float)
         self.Y = np.ascontiguousarray(self.frame[list(v.outputs)].to_numpy(dtype=float))
-        for c, meas in MEASURED.items():     # the guidance ran on the positions the vessel measured, where logged
-            if c in v.outputs and meas in self.frame.columns:
-                self.Y[:, v.outputs.index(c)] = self.frame[meas].to_numpy(dtype=float)
         self.cp = pilot.params(sc).astype(float)
         self.wps = np.asarray(sc.waypoints, dtype=float).reshape(-1, 3) if sc.waypoints else np.zeros((1, 3))
         self.n_wp = len(sc.waypoints) if sc.waypoints else 1
