@@ -206,23 +206,26 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
     small = make_plan("rq1", "otter", seed=0, n_train=3, n_val=1, n_val_normal=3, duration=900.0)
     monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
     sweep = {**SWEEP, "values": [1.0]}
-    spec = ExperimentSpec("norm", "sweep", detectors=("oddit", "oddit-norm"), sweep=sweep,
+    spec = ExperimentSpec("norm", "sweep", detectors=("oddit", "oddit-norm", "oddit-norm+pos"), sweep=sweep,
                           twins={"otter-waypoint": str(folder)})
     store = Store(tmp_path / "x.duckdb")
     eid = run_experiment(spec, store, workers=1)
     runs = store.runs(experiment_id=eid)
-    assert sorted(set(zip(runs.detector, runs.rule))) == [("oddit", "calibrated"), ("oddit", "paper"),
-                                                          ("oddit-norm", "calibrated"), ("oddit-norm", "paper")]
-    assert "oddit-norm" in json.loads((folder / C.CALIBRATION_FILE).read_text())["scorers"]["causal"]
+    assert sorted(set(zip(runs.detector, runs.rule))) == [
+        ("oddit", "calibrated"), ("oddit", "paper"), ("oddit-norm", "calibrated"), ("oddit-norm", "paper"),
+        ("oddit-norm+pos", "calibrated"), ("oddit-norm+pos", "paper")]
+    kept = json.loads((folder / C.CALIBRATION_FILE).read_text())["scorers"]["causal"]
+    assert set(kept) == {"oddit-norm", "oddit-norm+pos"} and kept["oddit-norm+pos"]["position_scale"] >= 0.1
     twin = DigitalTwin.load(folder)
-    direct = make_detector("oddit-norm", twin, "causal").fit(simulate(small.train))
     mission = simulate([Scenario.from_dict(json.loads(runs.scenario.iat[0]))])
-    s = direct.raw_scores(mission)
-    want = M.auroc(s["ood"].to_numpy(), s["score"].to_numpy())
     got = store.metrics(experiment_id=eid)
-    norm = got[(got.detector == "oddit-norm") & (got.name == "auroc")]["value"]
-    assert len(norm) == 2 and np.allclose(norm, want, rtol=1e-6)
-    assert "oddit-norm" in render(report_tables(store, eid))
+    for name in ("oddit-norm", "oddit-norm+pos"):
+        direct = make_detector(name, twin, "causal").fit(simulate(small.train))
+        s = direct.raw_scores(mission)
+        want = M.auroc(s["ood"].to_numpy(), s["score"].to_numpy())
+        stored = got[(got.detector == name) & (got.name == "auroc")]["value"]
+        assert len(stored) == 2 and np.allclose(stored, want, rtol=1e-6), name
+        assert name in render(report_tables(store, eid))
 
 
 def test_a_worker_process_keeps_blas_to_one_thread():
