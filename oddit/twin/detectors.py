@@ -22,10 +22,11 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   trapezoidal over the sample), in metres.  Normal positions agree to centimetres, a faulty
   position sensor by metres.  It checks the present measurement: it reacts at once, and it sees
   only position-sensor faults.
-- ``GuardedDetector`` ("oddit-norm+pos"): oddit-norm and the position check in one score, the
-  larger of oddit-norm's z and the position inconsistency scaled so that the worst one of the
-  normal training missions (at least 10 cm) sits at oddit-norm's own threshold: the twin's forecast for actuator
-  faults and currents, the position check for a sensor it should no longer trust.
+- ``GuardedDetector`` ("oddit-norm+pos"): oddit-norm and the position check in one score: oddit-norm's
+  z, unless the position inconsistency d passes the worst one of the normal training missions
+  (d_max, at least 10 cm); then the larger of z and theta * d / d_max, theta being oddit-norm's own
+  threshold.  The twin's forecast for actuator faults and currents, the position check for a sensor
+  it should no longer trust; with consistent positions the score is oddit-norm's exactly.
 
 Every detector's ``threshold_`` is mean + 3 std of its training statistic on the (normal) training
 missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the per-state values.
@@ -401,7 +402,9 @@ class GuardedDetector(StepNormalizedDetector):
             raise NotFittedError("oddit-norm+pos scales the position check by the normal missions': fit first")
         p = PositionCheckDetector(self.twin).raw_scores(missions)
         pos = z[["mission", "t"]].merge(p[["mission", "t", "score"]], on=["mission", "t"], how="left")["score"]
-        z["score"] = np.fmax(z["score"].to_numpy(), self.position_weight_ * pos.to_numpy() / self.position_scale_)
+        d = pos.to_numpy()
+        term = np.where(d > self.position_scale_, self.position_weight_ * d / self.position_scale_, -np.inf)
+        z["score"] = np.fmax(z["score"].to_numpy(), term)
         return z
 
 

@@ -175,12 +175,8 @@ def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission
     g, n = guard.score(df), norm.score(df)
     assert g.loc[g["t"].between(201, 319), "alarm"].all()
     assert (g["score"].to_numpy() >= n["score"].to_numpy() - 1e-12).all()
-    # an actuator fault is oddit-norm's: positions stay consistent to millimetres, so the position term
-    # stays below 0.05 (of the threshold 3) and the scores are oddit-norm's wherever they matter
-    gf, nf = guard.score(fault), norm.score(fault)
-    high = nf["score"].to_numpy() > 0.05
-    np.testing.assert_allclose(gf["score"].to_numpy()[high], nf["score"].to_numpy()[high])
-    assert gf["score"].max() == nf["score"].max() and (gf["alarm"] == nf["alarm"]).all()
+    # an actuator fault is oddit-norm's: positions stay consistent to millimetres, within the tolerance
+    np.testing.assert_array_equal(guard.score(fault)["score"], norm.score(fault)["score"])
     again = make_detector("oddit-norm+pos", twin).with_state(guard.state())
     again.threshold_ = guard.threshold_
     np.testing.assert_allclose(again.score(df)["score"], g["score"], rtol=1e-6)    # kept as JSON float64
