@@ -411,7 +411,7 @@ def cmd_experiment(a: argparse.Namespace) -> int:
                               _csv(a.detectors) or DETECTORS, _csv(a.modes) or ("causal",), a.seed,
                               a.n_test, a.zigzag_tests, sweep=sweep, rules=_csv(a.rules) or ("calibrated", "paper"),
                               per_hour=a.per_hour, currents=_csv(a.currents) or ("observed", "unobserved"),
-                              noise_rate_hz=a.noise_rate, fidelity=a.fidelity)
+                              noise_rate_hz=a.noise_rate, fidelity=a.fidelity, twins=_profile_twins(a.profile))
         spec.validate()
     store = Store(a.db) if a.db else Store()
     bar = _progress_bar("missions")
@@ -442,22 +442,29 @@ def cmd_report(a: argparse.Namespace) -> int:
     return 0
 
 
+def _profile_twins(profile: str) -> dict[str, str]:
+    """An experiment's twins for ``--profile``: none for quick (the shipped ones); else that profile's
+    installed twins where there are any, the shipped quick twins for the rest (said on stderr)."""
+    from .twin.installed import profile_twins
+
+    if profile == "quick":
+        return {}
+    twins = {k: str(p) for k, p in profile_twins(profile).items()}
+    if not twins:
+        raise ConfigError(f"no {profile}-profile twin is installed; train one with `oddit train --profile "
+                          f"{profile} --out data/twins/<vessel>-<manoeuvre>-{profile}` (standard: after "
+                          "`oddit tune`), or use --profile quick")
+    print(f"{profile} twins: {', '.join(sorted(twins))}; the shipped quick twins for the rest", file=sys.stderr)
+    return twins
+
+
 def cmd_reproduce(a: argparse.Namespace) -> int:
     """RQ1-RQ4 end to end with the shipped (quick) twins: one rq4 experiment over every vessel, then the report."""
     from .eval.experiments import ExperimentSpec, run_experiment
     from .eval.report import render, report_tables
     from .eval.store import Store
 
-    from .twin.installed import profile_twins
-
-    twins = {}
-    if a.profile != "quick":          # that profile's installed twins where there are any, quick elsewhere
-        twins = {k: str(p) for k, p in profile_twins(a.profile).items()}
-        if not twins:
-            raise ConfigError(f"no {a.profile}-profile twin is installed; train one with `oddit train --profile "
-                              f"{a.profile} --out data/twins/<vessel>-<manoeuvre>-{a.profile}` (standard: after "
-                              "`oddit tune`), or reproduce with --profile quick")
-        print(f"{a.profile} twins: {', '.join(sorted(twins))}; the shipped quick twins for the rest", file=sys.stderr)
+    twins = _profile_twins(a.profile)
     small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
     from .twin.detectors import DETECTORS
 
@@ -653,6 +660,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--fidelity", default="robust", choices=["robust", "mss"],
                    help="closed-loop setting of the test missions; the twins must have been trained on it "
                         "(default robust, as the shipped twins)")
+    e.add_argument("--profile", default="quick", choices=["quick", "standard", "test", "paper"],
+                   help="whose twins: the shipped quick ones (default), or the installed twins of another profile "
+                        "where there are any (e.g. data/twins/<twin>-standard) and quick ones for the rest")
     e.add_argument("--name")
     e.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 1 = in process)")
     e.add_argument("--cluster", metavar="ADDRESS", help="run on an existing Dask scheduler instead")

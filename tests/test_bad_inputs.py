@@ -255,6 +255,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
     "reproduce bad mode": (["reproduce", "--modes", "causal,ahead"], ["unknown future-controls mode 'ahead'"]),
     "reproduce profile none": (["reproduce", "--profile", "paper", "--db", "{d}/r.duckdb"],
                                ["no paper-profile twin is installed", "--profile quick"]),
+    "experiment profile none": (["experiment", "--plan", "rq2", "--profile", "standard", "--db", "{d}/r.duckdb"],
+                                ["no standard-profile twin is installed", "oddit tune"]),
     # --- score
     "score twin unknown": (["score", "--twin", "no-such-twin", "--input", "{d}/mission.csv", "--out",
                             "{d}/s.csv"], ["no twin folder 'no-such-twin'", "installed twins:"]),
