@@ -53,6 +53,9 @@ clean:
 # The shipped default twins (quick profile, fixed seeds); about 2-4 min each on 2 cores.
 # The *-waypoint-unobserved twins of the vessels that see a current have no Vc input (RQ3's second variant).
 UNOBSERVED := remus100 otter
+# Twins with a searched standard profile (oddit tune; oddit/twin/standard_profiles.json) that beat quick on
+# validation are shipped beside the quick ones as <twin>-standard.
+STANDARD := mariner-zigzag
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
@@ -61,5 +64,9 @@ twins: $(STAMP)
 	for v in $(UNOBSERVED); do \
 	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
 	    --out data/twins/$$v-waypoint-unobserved || exit 1; \
+	done
+	for tw in $(STANDARD); do \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile standard --seed 0 \
+	    --out data/twins/$$tw-standard || exit 1; \
 	done
 	$(VENV)/bin/oddit twins --fit-thresholds

@@ -319,6 +319,8 @@ def cmd_tune(a: argparse.Namespace) -> int:
         raise ConfigError(f"--trials must be at least 1; got {a.trials}")
     if a.budget <= 0 or (a.timeout is not None and a.timeout <= 0):
         raise ConfigError("--budget and --timeout are minutes > 0")
+    if a.out and Path(a.out).suffix != ".json":
+        raise ConfigError(f"--out is a JSON file of the trials (ending in .json); got {a.out!r}")
     twin = f"{a.vessel}-{a.maneuver}" + ("" if a.current == "observed" else f"-{a.current}")
     study_path = Path(a.study or Path("out") / "tune" / f"{twin}-{a.mode}.journal")
     study = search(a.vessel, a.maneuver, study_path, mode=a.mode, current=a.current, trials=a.trials,
@@ -330,6 +332,12 @@ def cmd_tune(a: argparse.Namespace) -> int:
         params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()
                            if k not in ("number", "state", "value", "fit_seconds"))
         print(f"trial {r['number']:3d} {r['state']:<8} AUROC {value:<7} fit {r['fit_seconds'] or 0:6.0f} s  {params}")
+    if a.out:
+        out = Path(a.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({"twin": twin, "mode": a.mode, "study": str(study_path), "budget_min": a.budget,
+                                   "objective": "ODDIT AUROC on the validation missions", "trials": rows},
+                                  indent=1, default=str) + "\n")
     done = [r for r in rows if r["value"] is not None]
     if not done:
         print(f"no finished trial yet in {study_path}; run again to continue")
@@ -364,15 +372,16 @@ def cmd_twins(a: argparse.Namespace) -> int:
     if a.fit_thresholds:
         from .eval.calibration import CALIBRATION_FILE, stored_decisions, stored_envelope
         from .twin import DigitalTwin
+        from .twin.detectors import DETECTORS, SCORERS
 
         for name, m in installed_twins(root):
             if m is None:
                 continue
             twin = DigitalTwin.load(root / name)
             for rule in ("paper", "calibrated"):
-                stored_decisions(twin, root / name, ("causal", "recorded"), rule=rule)
+                stored_decisions(twin, root / name, ("causal", "recorded"), rule=rule, detectors=DETECTORS + SCORERS)
             stored_envelope(twin, root / name)
-            print(f"{name}: every detector's decisions (causal, recorded; paper, and calibrated at 1 false alarm "
+            print(f"{name}: every detector's and scorer's decisions (causal, recorded; paper, and calibrated at 1 false alarm "
                   f"per hour) and the state envelope in {root / name}/{CALIBRATION_FILE}", file=sys.stderr)
     head = ("name", "vessel", "maneuver", "profile", "mode", "threshold")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
@@ -710,6 +719,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="prune a trial whose training would take longer (default 30 min, the standard profile's limit)")
     u.add_argument("--study", metavar="FILE", help="the Optuna journal (default out/tune/<twin>-<mode>.journal)")
     u.add_argument("--seed", type=int, default=0)
+    u.add_argument("--out", metavar="FILE", help="also write every trial (state, AUROC, training seconds, parameters) as JSON")
     u.add_argument("--write-profile", action="store_true",
                    help="record the best trial as the twin's standard profile (oddit/twin/standard_profiles.json)")
     u.set_defaults(func=cmd_tune)

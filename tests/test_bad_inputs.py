@@ -250,6 +250,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
                            "tpu", "--out", "{d}/t"], ["unknown device 'tpu'"]),
     "tune trials zero": (["tune", "--vessel", "mariner", "--maneuver", "zigzag", "--trials", "0"],
                          ["--trials must be at least 1"]),
+    "tune out csv": (["tune", "--vessel", "mariner", "--maneuver", "zigzag", "--out", "{d}/trials.csv",
+                      "--study", "{d}/x.journal"], ["--out is a JSON file of the trials"]),
     "tune plan auv": (["tune", "--vessel", "npsauv", "--maneuver", "waypoint", "--mode", "plan", "--trials", "1",
                        "--study", "{d}/x.journal"], ["plan mode is not available for the npsauv waypoint pilot"]),
     "reproduce bad mode": (["reproduce", "--modes", "causal,ahead"], ["unknown future-controls mode 'ahead'"]),
