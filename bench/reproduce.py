@@ -32,6 +32,8 @@ def main() -> None:
     ap.add_argument("--small", action="store_true")
     ap.add_argument("--workers", type=int)
     ap.add_argument("--detectors", help="comma list for `oddit reproduce --detectors` (default the paper's four)")
+    ap.add_argument("--modes", help="comma list for `oddit reproduce --modes` (default causal,recorded)")
+    ap.add_argument("--report-detector", default="oddit", help="whose tables the report and the summary hold")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
     a = ap.parse_args()
     variant = "small" if a.small else "full"
@@ -42,14 +44,15 @@ def main() -> None:
         cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", "quick", "--db", str(db),
                "--out", str(report), *(["--small"] if a.small else []),
                *(["--workers", str(a.workers)] if a.workers else []),
-               *(["--detectors", a.detectors] if a.detectors else [])]
+               *(["--detectors", a.detectors] if a.detectors else []),
+               *(["--modes", a.modes] if a.modes else []), "--report-detector", a.report_detector]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         wall = time.perf_counter() - t0
         store = Store(db)
         eid = int(store.experiments()["experiment_id"].max())
         runs = run_table(store, eid)
-        own = runs[runs.detector == "oddit"]
+        own = runs[runs.detector == a.report_detector]
         auroc = own.groupby(["disturbance", "mode"])["auroc"].mean().round(4).reset_index().to_dict(orient="records")
         cols = [c for c in ("detected", "delay", "false_alarms_per_hour", "left_envelope", "warned_before_arrival",
                             "lead_before_arrival") if c in own]
@@ -62,7 +65,8 @@ def main() -> None:
             "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant), "missions": int(runs["mission"].nunique()),
             "runs": int(len(runs)), "detectors": sorted(runs.detector.unique()), "modes": sorted(runs["mode"].unique()),
             "seconds_per_mission": round(wall / max(runs["mission"].nunique(), 1), 2),
-            "oddit_mean_auroc": auroc,
+            "summary_detector": a.report_detector,
+            "oddit_mean_auroc": auroc,    # of summary_detector (ODDIT unless --report-detector says otherwise)
             "oddit_by_rule": by_rule,     # detected, delay [s], false alarms/h, arrival shares, lead before arrival [s]
         }
         if a.detectors:                 # every detector side by side: AUROC, TNR@TPR95 and the calibrated decisions

@@ -481,11 +481,14 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
                           + (" (small)" if a.small else ""), "rq4", modes=_csv(a.modes),
                           detectors=_csv(a.detectors) or DETECTORS, seed=a.seed, twins=twins, **small)
     spec.validate()                           # a bad --modes fails before the database is opened
+    if a.report_detector not in spec.detectors:
+        raise ConfigError(f"--report-detector {a.report_detector} is not among the detectors scored "
+                          f"({', '.join(spec.detectors)}); add it to --detectors")
     store = Store(a.db) if a.db else Store()
     eid = run_experiment(spec, store, workers=a.workers, progress=_progress_bar("missions"))
     out = Path(a.out or f"reports/reproduce-{eid}.md")
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(render(report_tables(store, eid)))
+    out.write_text(render(report_tables(store, eid, a.report_detector)))
     figures = write_figures(store, eid, out.parent / f"{out.stem}-figures")
     print(f"experiment {eid}: report written to {out}; {len(figures)} figures in {out.parent / (out.stem + '-figures')}")
     return 0
@@ -699,6 +702,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our scorers "
                                        "oddit-norm,innovation,position-check,oddit-norm+pos to compare them in the "
                                        "side-by-side table")
+    q.add_argument("--report-detector", default="oddit", metavar="NAME",
+                   help="whose per-cell tables the report shows (default oddit; one of --detectors)")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--workers", type=int)
     q.add_argument("--out", metavar="FILE", help="report file (default reports/reproduce-ID.md)")

@@ -257,6 +257,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
     "reproduce bad mode": (["reproduce", "--modes", "causal,ahead"], ["unknown future-controls mode 'ahead'"]),
     "reproduce profile none": (["reproduce", "--profile", "paper", "--db", "{d}/r.duckdb"],
                                ["no paper-profile twin is installed", "--profile quick"]),
+    "reproduce report detector": (["reproduce", "--detectors", "oddit-norm+pos", "--db", "{d}/r.duckdb"],
+                                  ["--report-detector oddit is not among the detectors scored (oddit-norm+pos)"]),
     "experiment profile none": (["experiment", "--plan", "rq2", "--profile", "standard", "--db", "{d}/r.duckdb"],
                                 ["no standard-profile twin is installed", "oddit tune"]),
     # --- score
