@@ -259,8 +259,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
                                ["no paper-profile twin is installed", "--profile quick"]),
     "reproduce report detector": (["reproduce", "--detectors", "oddit-norm+pos", "--db", "{d}/r.duckdb"],
                                   ["--report-detector oddit is not among the detectors scored (oddit-norm+pos)"]),
-    "experiment profile none": (["experiment", "--plan", "rq2", "--profile", "standard", "--db", "{d}/r.duckdb"],
-                                ["no standard-profile twin is installed", "oddit tune"]),
+    "experiment profile none": (["experiment", "--plan", "rq2", "--profile", "test", "--db", "{d}/r.duckdb"],
+                                ["no test-profile twin is installed", "--profile quick"]),
     # --- score
     "score twin unknown": (["score", "--twin", "no-such-twin", "--input", "{d}/mission.csv", "--out",
                             "{d}/s.csv"], ["no twin folder 'no-such-twin'", "installed twins:"]),
