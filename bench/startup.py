@@ -6,7 +6,7 @@ Times (median of ``--repeats`` runs, each a fresh process):
   * ``oddit --help``;
   * ``oddit simulate`` of a one-hour mission per vessel (zigzag where the vessel has it, so the
     mission really lasts an hour; the waypoint-only vessels end at their last waypoint, reported);
-  * ``oddit score`` of a one-hour Remus 100 zigzag with the shipped twin;
+  * ``oddit score`` of a one-hour Remus 100 zigzag with the shipped twin (ODDIT, and ``--detector oddit-norm+pos``);
   * a fresh ``streamlit run app.py`` to the Live twin's first plot in headless Debian chromium
     (the browser is started first; the clock runs from launching the server).
 "Warm" uses the checkout's Numba cache, filled first by ``oddit warmup``; "cold" gives every run
@@ -63,6 +63,9 @@ def cli_times(repeats: int, tmp: Path, cold: bool) -> dict:
     mission = tmp / "remus100.csv"
     out["score_hour_s"] = [run([*ODDIT, "score", "--twin", "remus100-zigzag", "--input", str(mission),
                                 "--out", str(tmp / "scores.csv")], env()) for _ in range(n)]
+    out["score_hour_guarded_s"] = [run([*ODDIT, "score", "--twin", "remus100-zigzag", "--input", str(mission),
+                                        "--detector", "oddit-norm+pos", "--out", str(tmp / "scores.csv")], env())
+                                   for _ in range(n)]
     import pandas as pd
 
     out["simulated_s"] = {v: float(pd.read_csv(tmp / f"{v}.csv")["t"].max()) for v in MISSIONS}

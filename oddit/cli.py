@@ -299,16 +299,28 @@ def cmd_score(a: argparse.Namespace) -> int:
     folder = resolve_twin(a.twin)
     twin = DigitalTwin.load(folder)
     data = _read_table(a.input)
-    if a.rule == "paper" and a.mode == twin.future_controls:
+    if a.detector == "oddit" and a.rule == "paper" and a.mode == twin.future_controls:
         thr, logic = twin.threshold_, AlarmLogic()   # the paper rule in the twin's own mode is the twin's threshold
     else:                                     # fitted once for this mode and rule, kept beside the twin
-        dec = stored_decisions(twin, folder, modes=(a.mode,), rule=a.rule, per_hour=a.per_hour)[("oddit", a.mode)]
+        dec = stored_decisions(twin, folder, modes=(a.mode,), rule=a.rule, per_hour=a.per_hour,
+                               detectors=(a.detector,))[(a.detector, a.mode)]
         thr, logic = dec.threshold, dec.logic
     logic = _alarm_logic(a, logic)
-    df = twin.score(data, mode=a.mode, alarm_logic=logic, threshold=thr).assign(threshold_rule=a.rule)
+    if a.detector == "oddit":
+        df = twin.score(data, mode=a.mode, alarm_logic=logic, threshold=thr)
+    else:                                     # a baseline or one of our scorers, with its kept normal statistics
+        from .eval.calibration import stored_states
+        from .twin.detectors import make_detector
+
+        det = make_detector(a.detector, twin, a.mode, alarm_logic=logic)
+        if det.needs_fit:
+            det.with_state(stored_states(twin, folder, (a.detector,), (a.mode,))[(a.detector, a.mode)])
+        det.threshold_ = thr
+        df = det.score(data)
+    df = df.assign(threshold_rule=a.rule)
     _write_table(df, a.out)
-    print(f"scored {len(df)} rows ({a.mode} mode, {a.rule} threshold {thr:.4g}, alarm: {logic.describe()}): "
-          f"{int(df['alarm'].sum())} alarm seconds; wrote {a.out}")
+    print(f"scored {len(df)} rows ({a.detector}, {a.mode} mode, {a.rule} threshold {thr:.4g}, alarm: "
+          f"{logic.describe()}): {int(df['alarm'].sum())} alarm seconds; wrote {a.out}")
     return 0
 
 
@@ -543,6 +555,11 @@ FIDELITY_HELP = ("closed-loop choices: robust (default: heading anti-windup, R_s
                  "at speed from the start) or mss (every choice as the MSS SIM scripts; docs/simulator.md)")
 
 
+# the detectors by name, literally: importing oddit.twin.detectors at start would load torch (a test checks
+# that this list is DETECTORS + SCORERS)
+DETECTOR_NAMES = ["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm", "innovation", "position-check", "oddit-norm+pos"]
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .vessels import VESSEL_NAMES      # names only: no kernels are loaded for --help
 
@@ -631,6 +648,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a twin folder or an installed twin's name, e.g. remus100-waypoint (see `oddit twins`)")
     c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
+    c.add_argument("--detector", default="oddit", choices=DETECTOR_NAMES,
+                   help="whose score and alarm (default oddit, the paper's; oddit-norm+pos: the forecast and the "
+                        "position check in one alarm, which needs the measured positions x_meas, y_meas)")
     c.add_argument("--rule", default="calibrated", choices=["calibrated", "paper"],
                    help="threshold rule: calibrated (default) = threshold and alarm logic fitted on the validation "
                         "missions for --per-hour false alarms; paper = mean + 3 std of the training step errors, "
@@ -684,8 +704,7 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("report", help="paper-style tables of a stored experiment")
     r.add_argument("--experiment", type=int, required=True, metavar="ID")
     r.add_argument("--format", default="md", choices=["md", "csv", "latex"])
-    r.add_argument("--detector", default="oddit", choices=["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm",
-                                                           "innovation", "position-check", "oddit-norm+pos"],
+    r.add_argument("--detector", default="oddit", choices=DETECTOR_NAMES,
                    help="whose tables (default oddit; every stored detector is in the side-by-side table)")
     r.add_argument("--out", metavar="FILE")
     r.add_argument("--db", metavar="FILE")

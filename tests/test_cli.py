@@ -322,5 +322,27 @@ def test_report_offers_every_detector():
     from oddit.twin.detectors import DETECTORS, SCORERS
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    (det,) = [a for a in sub.choices["report"]._actions if a.dest == "detector"]
-    assert det.choices == list(DETECTORS + SCORERS)
+    for command in ("report", "score"):
+        (det,) = [a for a in sub.choices[command]._actions if a.dest == "detector"]
+        assert det.choices == list(DETECTORS + SCORERS), command
+
+
+def test_score_with_our_scorer_alarms_on_a_bad_position_sensor(tmp_path):
+    """``--detector oddit-norm+pos``: the stored calibrated decision, the position check inside the noise
+    window; a file without the measured positions is refused by name."""
+    mission = tmp_path / "noisy.csv"
+    assert oddit("simulate", "--vessel", "otter", "--maneuver", "waypoint", "--duration", "600", "--seed", "3",
+                 "--disturbance", "sensor", "--magnitude", "3", "--onset", "200", "--out", mission).returncode == 0
+    out = tmp_path / "s.csv"
+    r = oddit("score", "--twin", "otter-waypoint", "--input", mission, "--detector", "oddit-norm+pos", "--out", out)
+    assert r.returncode == 0, r.stderr
+    stored = json.loads((ROOT / "data" / "twins" / "otter-waypoint" / "calibration.json").read_text())
+    want = stored["calibrated_1_per_hour"]["causal"]["oddit-norm+pos"]["threshold"]
+    s = pd.read_csv(out)
+    assert (s["detector"] == "oddit-norm+pos").all() and np.allclose(s["threshold"], want)
+    window = s["t"].between(205, 319)                   # 120 s of noise from 200 s; the alarm logic's on-delay
+    assert s.loc[window, "alarm"].all() and not s.loc[s["t"] < 200, "alarm"].any()
+    pd.read_csv(mission).drop(columns=["x_meas"]).to_csv(tmp_path / "no_meas.csv", index=False)
+    bad = oddit("score", "--twin", "otter-waypoint", "--input", tmp_path / "no_meas.csv", "--detector",
+                "oddit-norm+pos", "--out", out)
+    assert bad.returncode == 2 and "needs the measured positions" in bad.stderr and "Traceback" not in bad.stderr
