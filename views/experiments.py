@@ -12,7 +12,7 @@ from oddit.twin.thresholds import RULES
 from oddit.errors import OdditError
 from oddit.eval.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
 from oddit.sim.scenario import valid_disturbances
-from oddit.twin.installed import installed_twins, twins_dir
+from oddit.twin.installed import installed_twins, profile_twins
 from oddit.vessels import VESSELS
 
 PLAN_LABEL = {"rq1": "RQ1 sensor noise (sigma 2..8 m)", "rq2": "RQ2 actuator fault (zigzag, 40/45/50 deg)",
@@ -75,9 +75,7 @@ else:
 
 # The installed twins of the chosen profile (the spec names them, so a stored experiment says what it used).
 # RQ3 runs both current variants: the twin that reads the measured current and the one that does not.
-twins = {f"{m['vessel']}-{m['maneuver']}" + ("" if m.get("current", "observed") == "observed" else f"-{m['current']}"):
-         str(twins_dir() / n) for n, m in installed_twins()
-         if m and m["profile"]["name"] == profile and m.get("future_controls") == "causal"}
+twins = {k: str(p) for k, p in profile_twins(profile).items()}
 SECONDS_PER_MISSION = appkit.measured_seconds_per_mission()   # bench/results/reproduce.json, 2 modes, 2 rules
 spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
                       modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,

@@ -37,13 +37,13 @@ def default_twin_path(vessel: str, maneuver: str, current: str = "observed") -> 
 
 
 def profile_twins(profile: str, root: Path | None = None) -> dict[str, Path]:
-    """The installed twins of a training profile by the name of their (vessel, manoeuvre, current)
-    pair (``mariner-zigzag``, ``otter-waypoint-unobserved``), e.g. the ``standard`` ones beside the
-    shipped quick twins; the first folder in name order wins."""
+    """The installed causal twins of a training profile by the name of their (vessel, manoeuvre,
+    current) pair (``mariner-zigzag``, ``otter-waypoint-unobserved``), e.g. the ``standard`` ones beside
+    the shipped quick twins: what an experiment of that profile uses; the first folder in name order wins."""
     out: dict[str, Path] = {}
     root = root or twins_dir()
     for name, m in installed_twins(root):
-        if m and m.get("profile", {}).get("name") == profile:
+        if m and m.get("profile", {}).get("name") == profile and m.get("future_controls") == "causal":
             current = m.get("current", "observed")
             key = f"{m['vessel']}-{m.get('maneuver')}" + ("" if current == "observed" else f"-{current}")
             out.setdefault(key, root / name)
