@@ -219,10 +219,11 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(desc: str, unit: str = "mission"):
+def _progress_bar(desc: str, unit: str = "mission", total: int = 1):
+    """progress(done, total) on a tqdm bar on stderr; ``total``: what it shows before the first call."""
     from tqdm import tqdm
 
-    bar = tqdm(total=1, desc=desc, unit=unit, file=sys.stderr)
+    bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr)
 
     def update(done: int, total: int) -> None:
         bar.total = total
@@ -337,7 +338,7 @@ def cmd_tune(a: argparse.Namespace) -> int:
     study_path = Path(a.study or Path("out") / "tune" / f"{twin}-{a.mode}.journal")
     study = search(a.vessel, a.maneuver, study_path, mode=a.mode, current=a.current, trials=a.trials,
                    timeout_s=None if a.timeout is None else a.timeout * 60, seed=a.seed, budget_s=a.budget * 60,
-                   progress=_progress_bar(f"tune {twin} ({a.mode})", "trial"))
+                   progress=_progress_bar(f"tune {twin} ({a.mode})", "trial", a.trials))
     rows = trials_table(study)
     for r in rows:
         value = "" if r["value"] is None else f"{r['value']:.4f}"
