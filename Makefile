@@ -56,7 +56,7 @@ clean:
 UNOBSERVED := remus100 otter
 # Twins with a searched standard profile (oddit tune; oddit/twin/standard_profiles.json) that beat quick on
 # validation are shipped beside the quick ones as <twin>-standard.
-STANDARD := mariner-zigzag
+STANDARD := mariner-zigzag container-zigzag
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
