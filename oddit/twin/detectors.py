@@ -371,11 +371,10 @@ class PositionCheckDetector(BaseDetector):
 
 
 class GuardedDetector(StepNormalizedDetector):
-    """oddit-norm, with the position check folded in (see the module docstring); ``fit`` also sets
+    """oddit-norm with the position check folded in (see the module docstring).  ``fit`` also sets
     ``position_scale_`` [m], the largest position inconsistency of the normal missions (at least
-    ``POSITION_TOLERANCE``), and
-    ``position_weight_``, oddit-norm's threshold, where that one maps to: on the normal training
-    missions the position term never passes the threshold, which is oddit-norm's."""
+    ``POSITION_TOLERANCE``), and ``position_weight_``, oddit-norm's threshold, which an inconsistency
+    of ``position_scale_`` maps to; the threshold stays oddit-norm's."""
 
     name = "oddit-norm+pos"
 
