@@ -239,7 +239,8 @@ def _measured_positions(values: np.ndarray, columns, args, j: int) -> np.ndarray
     the sensor noise sample the kernel added at that instant (the same index rule as ``_run_mission``)."""
     pos = [columns.index(c) for c in ("x", "y", "z") if c in columns]
     out = values[:, pos].copy()
-    KIND, T_ON, NOISE, noise_rate = args[10][j], args[11][j], args[14][j], args[15]
+    a = dict(zip(_run_batch.__code__.co_varnames[:_run_batch.__code__.co_argcount], args))   # the kernel's names
+    KIND, T_ON, NOISE, noise_rate = a["KIND"][j], a["T_ON"][j], a["NOISE"][j], a["noise_rate"]
     if KIND == KIND_CODES["sensor"]:
         active = values[:, columns.index("ood")] > 0.5
         t = values[active, 0]
