@@ -42,6 +42,8 @@ bench: $(STAMP)
 	$(PY) bench/plan_positions.py --out bench/results/plan_positions.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
 	$(PY) bench/studio.py --out bench/results/studio.json
+	$(PY) bench/ensemble.py --out bench/results/ensemble.json
+	$(PY) bench/current_unobserved.py --out bench/results/current_unobserved.json
 
 # Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
 # change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.
@@ -56,7 +58,7 @@ clean:
 UNOBSERVED := remus100 otter
 # Twins with a searched standard profile (oddit tune; oddit/twin/standard_profiles.json) that beat quick on
 # validation are shipped beside the quick ones as <twin>-standard.
-STANDARD := mariner-zigzag container-zigzag
+STANDARD := mariner-zigzag container-zigzag remus100-zigzag
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
