@@ -1,0 +1,130 @@
+"""Why an unobserved current spike goes undetected at 1 false alarm per hour: what the spike does to
+the state, and whether accumulating a score over time (EWMA, CUSUM) finds it.  Validation only.
+
+    python bench/current_unobserved.py [--out bench/results/current_unobserved.json]
+
+For the twins that do not see the current (``<vessel>-waypoint-unobserved``) and the plan's validation
+current spikes (0.5 -> 0.65 m/s for 120 s):
+
+1. the spike's effect on the state: per spike, the largest |disturbed - clean| of u and v inside
+   the window (the same mission flown without the spike), against the normal spread (std) of u, v;
+2. per scorer (oddit, oddit-norm, reactive; causal): AUROC over the validation rows, recall and
+   median delay at the calibrated 1/h decision, for the raw score and for its EWMA (lambda) and
+   one-sided CUSUM (allowance k = mean + c std of the normal training score), per mission.
+
+A benchmark, not a test; the test missions are not read.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from dataclasses import replace
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+TWINS = ("otter-waypoint-unobserved", "remus100-waypoint-unobserved")
+SCORED = ("oddit", "oddit-norm", "reactive")
+LAMBDAS = (0.01, 0.03, 0.1)
+ALLOWANCES = (0.0, 0.5, 1.0)
+
+
+def _ewma(x: np.ndarray, lam: float) -> np.ndarray:
+    out, a = np.empty(len(x)), x[0]
+    for i, v in enumerate(x):
+        a = lam * v + (1 - lam) * a
+        out[i] = a
+    return out
+
+
+def _cusum(x: np.ndarray, k: float) -> np.ndarray:
+    out, g = np.empty(len(x)), 0.0
+    for i, v in enumerate(x):
+        g = max(0.0, g + v - k)
+        out[i] = g
+    return out
+
+
+def _per_mission(df: pd.DataFrame, f) -> pd.DataFrame:
+    parts = []
+    for _, g in df.groupby("mission", sort=False):
+        g = g.sort_values("t")
+        parts.append(g.assign(score=f(g["score"].to_numpy())))
+    return pd.concat(parts, ignore_index=True)
+
+
+def run_one(name: str) -> dict:
+    import torch
+
+    torch.set_num_threads(1)
+    from bench.ensemble import _evaluate
+    from oddit.eval.calibration import _plan, validation_events
+    from oddit.sim.scenario import Disturbance
+    from oddit.sim.simulate import simulate
+    from oddit.twin import DigitalTwin
+    from oddit.twin.detectors import make_detector
+    from oddit.twin.installed import twins_dir
+
+    twin = DigitalTwin.load(twins_dir() / name)
+    plan = _plan(twin, 0)
+    events = [s for s in validation_events(twin, 0) if s.disturbance.kind == "current"]
+    train, normal, disturbed = simulate(plan.train), simulate(plan.validation_normal), simulate(events)
+    clean = simulate([replace(s, disturbance=Disturbance()) for s in events])
+    windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
+
+    effect = {}
+    for f in ("u", "v"):
+        jumps = []
+        for i, (on, end) in windows.items():
+            a, b = disturbed[disturbed["mission"] == i], clean[clean["mission"] == i]
+            n = min(len(a), len(b))
+            inside = ((a["t"] >= on) & (a["t"] < end)).to_numpy()[:n]
+            jumps.append(float(np.abs(a[f].to_numpy()[:n] - b[f].to_numpy()[:n])[inside].max()))
+        effect[f] = {"median_largest_change": float(np.median(jumps)), "normal_std": float(normal[f].std()),
+                     "unit": "m/s"}
+
+    forecasts = {k: twin.forecasts(d, "causal") for k, d in (("train", train), ("normal", normal),
+                                                              ("disturbed", disturbed))}
+    rows = {}
+    for d in SCORED:
+        det = make_detector(d, twin, "causal").fit(train, forecasts["train"])
+        rt = det.raw_scores(train, forecasts["train"])["score"].to_numpy()
+        rn, rd = det.raw_scores(normal, forecasts["normal"]), det.raw_scores(disturbed, forecasts["disturbed"])
+        rows[d] = _evaluate(rn, rd, windows)
+        for lam in LAMBDAS:
+            rows[f"{d} ewma {lam:g}"] = _evaluate(*(_per_mission(r, lambda x: _ewma(x, lam)) for r in (rn, rd)), windows)
+        for c in ALLOWANCES:
+            k = float(rt.mean() + c * rt.std())
+            rows[f"{d} cusum k=mean+{c:g}std"] = _evaluate(*(_per_mission(r, lambda x: _cusum(x, k)) for r in (rn, rd)),
+                                                           windows)
+    return {"twin": name, "validation_spikes": len(events), "spike_effect": effect, "scorers": rows}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "current_unobserved.json"))
+    a = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    results = []
+    for name in a.twins:
+        results.append(run_one(name))
+        print(json.dumps(results[-1]["spike_effect"]), flush=True)
+    doc = {"benchmark": "current_unobserved", "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+           "machine": {"platform": platform.platform(), "cpus": __import__("os").cpu_count()},
+           "mode": "causal", "threshold_rule": "calibrated, 1 false-alarm episode per hour, on validation",
+           "split": "validation only", "seconds": round(time.perf_counter() - t0, 1), "results": results}
+    Path(a.out).write_text(json.dumps(doc, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
