@@ -1,7 +1,7 @@
 """Why an unobserved current spike goes undetected at 1 false alarm per hour: what the spike does to
 the state, and whether accumulating a score over time (EWMA, CUSUM) finds it.  Validation only.
 
-    python bench/current_unobserved.py [--out bench/results/current_unobserved.json]
+    python bench/current_unobserved.py [--workers 2] [--out bench/results/current_unobserved.json]
 
 For the twins that do not see the current (``<vessel>-waypoint-unobserved``) and the plan's validation
 current spikes (0.5 -> 0.65 m/s for 120 s):
@@ -17,12 +17,8 @@ A benchmark, not a test; the test missions are not read.
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import sys
-import time
 from dataclasses import replace
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -100,7 +96,8 @@ def run_one(name: str) -> dict:
         rn, rd = det.raw_scores(normal, forecasts["normal"]), det.raw_scores(disturbed, forecasts["disturbed"])
         rows[d] = _evaluate(rn, rd, windows)
         for lam in LAMBDAS:
-            rows[f"{d} ewma {lam:g}"] = _evaluate(*(_per_mission(r, lambda x: _ewma(x, lam)) for r in (rn, rd)), windows)
+            rows[f"{d} ewma {lam:g}"] = _evaluate(*(_per_mission(r, lambda x: _ewma(x, lam)) for r in (rn, rd)),
+                                                  windows)
         for c in ALLOWANCES:
             k = float(rt.mean() + c * rt.std())
             rows[f"{d} cusum k=mean+{c:g}std"] = _evaluate(*(_per_mission(r, lambda x: _cusum(x, k)) for r in (rn, rd)),
@@ -112,17 +109,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "current_unobserved.json"))
+    ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    results = []
-    for name in a.twins:
-        results.append(run_one(name))
-        print(json.dumps(results[-1]["spike_effect"]), flush=True)
-    doc = {"benchmark": "current_unobserved", "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"platform": platform.platform(), "cpus": __import__("os").cpu_count()},
-           "mode": "causal", "threshold_rule": "calibrated, 1 false-alarm episode per hour, on validation",
-           "split": "validation only", "seconds": round(time.perf_counter() - t0, 1), "results": results}
-    Path(a.out).write_text(json.dumps(doc, indent=1) + "\n")
+    from bench.plan import run_all
+
+    run_all(run_one, a.twins, a.workers, a.out,
+            {"benchmark": "current_unobserved", "mode": "causal", "split": "validation only"})
     return 0
 
 

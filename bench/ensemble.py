@@ -1,6 +1,6 @@
 """Does an ensemble of twins pay for its cost?  Measured on validation missions only.
 
-    python bench/ensemble.py [--twins mariner-zigzag ...] [--out bench/results/ensemble.json]
+    python bench/ensemble.py [--twins mariner-zigzag ...] [--workers 2] [--out bench/results/ensemble.json]
 
 For every twin that has a shipped standard twin beside its quick one (``data/twins/<twin>-standard``),
 the two are an ensemble of two independently trained models: each member's ``oddit-norm`` score is
@@ -13,11 +13,8 @@ is the gain worth twice the scoring time?  A benchmark, not a test; the test mis
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -88,18 +85,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=have, choices=have)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "ensemble.json"))
+    ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    results = []
-    for name in a.twins:
-        results.append(run_one(name))
-        print(json.dumps(results[-1]["rows"]), flush=True)
-    doc = {"benchmark": "ensemble", "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"platform": platform.platform(), "cpus": __import__("os").cpu_count()},
-           "detector": "oddit-norm per member, each divided by its own threshold",
-           "mode": "causal", "threshold_rule": "calibrated, 1 false-alarm episode per hour, on validation",
-           "split": "validation only", "seconds": round(time.perf_counter() - t0, 1), "results": results}
-    Path(a.out).write_text(json.dumps(doc, indent=1) + "\n")
+    from bench.plan import run_all
+
+    run_all(run_one, a.twins, a.workers, a.out,
+            {"benchmark": "ensemble", "mode": "causal", "split": "validation only",
+             "detector": "oddit-norm per member, each divided by its own threshold"})
     return 0
 
 
