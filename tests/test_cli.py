@@ -224,21 +224,35 @@ def test_train_score_and_twins(tmp_path):
 
 
 def test_interrupted_training_leaves_no_twin(tmp_path):
+    """Ctrl-C during the epochs: nothing is saved.  The interrupt is sent once the progress bar shows
+    a rate, i.e. epochs are running (an event, not a fixed sleep: on a loaded machine the imports
+    alone can outlast any sleep, and an interrupt there tests nothing)."""
+    import re
     import signal
-    import time
+    import threading
 
     out = tmp_path / "half"
     proc = subprocess.Popen([sys.executable, "-m", "oddit", "train", "--vessel", "otter", "--maneuver", "waypoint",
                              "--profile", "quick", "--out", str(out)], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(8)
-    proc.send_signal(signal.SIGINT)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    training = threading.Event()
+
+    def read_progress():                # keeps draining stderr so the child never blocks on a full pipe
+        for chunk in iter(lambda: proc.stderr.read1(4096), b""):
+            if re.search(rb"[0-9](epoch/s|s/epoch)", chunk):
+                training.set()
+
+    reader = threading.Thread(target=read_progress, daemon=True)
+    reader.start()
     try:
+        assert training.wait(timeout=600), "training never started"
+        proc.send_signal(signal.SIGINT)
         proc.wait(timeout=600)          # generous: a loaded machine answers the interrupt later, not differently
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        reader.join(timeout=60)
     assert proc.returncode != 0
     assert not out.exists() and not list(tmp_path.glob(".half.*"))
 

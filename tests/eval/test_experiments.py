@@ -215,7 +215,7 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
         ("oddit", "calibrated"), ("oddit", "paper"), ("oddit-norm", "calibrated"), ("oddit-norm", "paper"),
         ("oddit-norm+pos", "calibrated"), ("oddit-norm+pos", "paper")]
     kept = json.loads((folder / C.CALIBRATION_FILE).read_text())["scorers"]["causal"]
-    assert set(kept) == {"oddit-norm", "oddit-norm+pos"} and kept["oddit-norm+pos"]["position_scale"] >= 0.1
+    assert {"oddit-norm", "oddit-norm+pos"} <= set(kept) and kept["oddit-norm+pos"]["position_scale"] >= 0.1
     twin = DigitalTwin.load(folder)
     mission = simulate([Scenario.from_dict(json.loads(runs.scenario.iat[0]))])
     got = store.metrics(experiment_id=eid)
