@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(PY) bench/reproduce.py
 	$(PY) bench/reproduce.py --detectors oddit,dtm-r,dtm-e,reactive,oddit-norm,oddit-norm+pos,position-check --out bench/results/reproduce-scorers.json
 	$(PY) bench/reproduce.py --detectors oddit-norm+pos --modes causal --report-detector oddit-norm+pos --out bench/results/reproduce-guarded.json
+	$(PY) bench/reproduce.py --profile standard --detectors oddit,oddit-norm+pos --modes causal --report-detector oddit-norm+pos --out bench/results/reproduce-standard.json
 	$(PY) bench/app.py --out bench/results/app.json
 	$(PY) bench/alarms.py --out bench/results/alarms.json
 	$(PY) bench/startup.py --out bench/results/startup.json

@@ -1,11 +1,13 @@
 """Reproduce benchmark: wall time of ``oddit reproduce`` (RQ1-RQ4 end to end) on this machine.
 
-    python bench/reproduce.py [--small] [--workers N] [--detectors LIST] [--out bench/results/reproduce.json]
+    python bench/reproduce.py [--small] [--workers N] [--profile quick|standard] [--detectors LIST]
+                              [--out bench/results/reproduce.json]
 
 Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
 it holds and the ODDIT AUROC per RQ and future-controls mode.  Target: <= 2 h for the quick
 profile on the 2-core dev machine; ``--small`` is the demo/CI variant.  ``--detectors`` adds our
-scorers (``oddit-norm``) beside the paper's four; ``by_detector`` then compares them.  Writes JSON; not a test.
+scorers (``oddit-norm``) beside the paper's four; ``by_detector`` then compares them.  ``--profile
+standard`` scores with the shipped standard twins where there are any (quick ones elsewhere).  Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -31,6 +33,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--small", action="store_true")
     ap.add_argument("--workers", type=int)
+    ap.add_argument("--profile", choices=("quick", "standard"), default="quick",
+                    help="the twins: quick, or standard where one is shipped (`oddit reproduce --profile`)")
     ap.add_argument("--detectors", help="comma list for `oddit reproduce --detectors` (default the paper's four)")
     ap.add_argument("--modes", help="comma list for `oddit reproduce --modes` (default causal,recorded)")
     ap.add_argument("--report-detector", default="oddit", help="whose tables the report and the summary hold")
@@ -41,7 +45,7 @@ def main() -> None:
     report = out.with_name(out.stem + "-report.md")      # the paper-style tables of this run, kept
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "bench.duckdb"
-        cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", "quick", "--db", str(db),
+        cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", a.profile, "--db", str(db),
                "--out", str(report), *(["--small"] if a.small else []),
                *(["--workers", str(a.workers)] if a.workers else []),
                *(["--detectors", a.detectors] if a.detectors else []),
@@ -59,7 +63,7 @@ def main() -> None:
         by_rule = (own.groupby(["disturbance", "mode", "rule", "current"])[cols].mean().round(4).reset_index()
                    .to_dict(orient="records"))
         result = {
-            "benchmark": "reproduce", "variant": variant, "profile": "quick",
+            "benchmark": "reproduce", "variant": variant, "profile": a.profile,
             "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
             "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
             "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant), "missions": int(runs["mission"].nunique()),
