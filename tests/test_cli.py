@@ -232,9 +232,12 @@ def test_interrupted_training_leaves_no_twin(tmp_path):
     import threading
 
     out = tmp_path / "half"
+    # A terminal's Ctrl-C reaches a process whose SIGINT is at its default; a shell's background job
+    # (`make test &`, CI runners) inherits SIGINT ignored, and Python then never raises KeyboardInterrupt.
     proc = subprocess.Popen([sys.executable, "-m", "oddit", "train", "--vessel", "otter", "--maneuver", "waypoint",
                              "--profile", "quick", "--out", str(out)], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     training = threading.Event()
 
     def read_progress():                # keeps draining stderr so the child never blocks on a full pipe

@@ -167,7 +167,11 @@ def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_serv
     one on screen, or one a busy browser had not shown yet) and it stays stopped, with the metrics'
     'paused at' time equal to the clock.  How far past the click it stops depends on how far the
     browser lags, so on the machine's load: bench/app.py measures it; here the bound only catches
-    a Pause that was lost (the 3,600 s mission would play to its end in 30 s)."""
+    a Pause that was lost (the 3,600 s mission would play to its end in 30 s).  The instant it
+    stopped at is the server's ('paused at'), not the clock after a quiet spell: a loaded browser
+    can sit still for seconds and then draw the instants it had not shown yet."""
+    import time
+
     page = oddit_page
     open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=4&speed=120x")
     button(page, "Run").click()
@@ -175,10 +179,15 @@ def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_serv
     before, _ = clock(page)
     _human_click(page, "Pause")
     button(page, "Run").wait_for(state="visible")
-    stopped = _settled_clock(page)
+    paused = page.get_by_text(re.compile(r"so far \(paused at t = \d+ s\)"))
+    paused.wait_for(timeout=METRICS_TIMEOUT_MS)
+    stopped = int(re.search(r"paused at t = (\d+) s", paused.inner_text()).group(1))
     assert 0 <= stopped - before <= 1200, f"clicked at t = {before} s, stopped at t = {stopped} s"
-    assert _settled_clock(page) == stopped                     # and it stays stopped
-    page.get_by_text(re.compile(rf"so far \(paused at t = {stopped} s\)")).wait_for(timeout=METRICS_TIMEOUT_MS)
+    deadline = time.monotonic() + 120                          # the clock catches up with it ...
+    while clock(page)[0] != stopped:
+        assert time.monotonic() < deadline, f"paused at t = {stopped} s, the clock shows {clock(page)[0]} s"
+        time.sleep(0.1)
+    assert _settled_clock(page) == stopped                     # ... and stays there
     assert_no_exception(page, "/live paused at 120x")
     screenshot(page, "live_paused_120x")
 
