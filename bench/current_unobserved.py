@@ -41,14 +41,6 @@ def _ewma(x: np.ndarray, lam: float) -> np.ndarray:
     return out
 
 
-def _cusum(x: np.ndarray, k: float) -> np.ndarray:
-    out, g = np.empty(len(x)), 0.0
-    for i, v in enumerate(x):
-        g = max(0.0, g + v - k)
-        out[i] = g
-    return out
-
-
 def _per_mission(df: pd.DataFrame, f) -> pd.DataFrame:
     parts = []
     for _, g in df.groupby("mission", sort=False):
@@ -66,9 +58,10 @@ def run_one(name: str) -> dict:
     from oddit.sim.scenario import Disturbance
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import make_detector
+    from oddit.twin.detectors import InnovationDetector, make_detector
     from oddit.twin.installed import twins_dir
 
+    cusum = InnovationDetector._cusum      # the innovation scorer's one-sided CUSUM, g_0 = 0
     twin = DigitalTwin.load(twins_dir() / name)
     plan = _plan(twin, 0)
     events = [s for s in validation_events(twin, 0) if s.disturbance.kind == "current"]
@@ -100,7 +93,7 @@ def run_one(name: str) -> dict:
                                                   windows)
         for c in ALLOWANCES:
             k = float(rt.mean() + c * rt.std())
-            rows[f"{d} cusum k=mean+{c:g}std"] = _evaluate(*(_per_mission(r, lambda x: _cusum(x, k)) for r in (rn, rd)),
+            rows[f"{d} cusum k=mean+{c:g}std"] = _evaluate(*(_per_mission(r, lambda x: cusum(x, k)) for r in (rn, rd)),
                                                            windows)
     return {"twin": name, "validation_spikes": len(events), "spike_effect": effect, "scorers": rows}
 
