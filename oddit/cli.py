@@ -338,7 +338,7 @@ def cmd_tune(a: argparse.Namespace) -> int:
     study_path = Path(a.study or Path("out") / "tune" / f"{twin}-{a.mode}.journal")
     study = search(a.vessel, a.maneuver, study_path, mode=a.mode, current=a.current, trials=a.trials,
                    timeout_s=None if a.timeout is None else a.timeout * 60, seed=a.seed, budget_s=a.budget * 60,
-                   progress=_progress_bar(f"tune {twin} ({a.mode})", "trial", a.trials))
+                   progress=_progress_bar(f"tune {twin} ({a.mode})", "trial", a.trials), start_from=a.start_from)
     rows = trials_table(study)
     for r in rows:
         value = "" if r["value"] is None else f"{r['value']:.4f}"
@@ -745,6 +745,9 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--study", metavar="FILE", help="the Optuna journal (default out/tune/<twin>-<mode>.journal)")
     u.add_argument("--seed", type=int, default=0)
     u.add_argument("--out", metavar="FILE", help="also write every trial (state, AUROC, training seconds, parameters) as JSON")
+    u.add_argument("--start-from", choices=["quick", "best"],
+                   help="first try quick's values (or the study's best trial's) with each training-controls "
+                        "choice (held, logged), unless the study has them; they count among --trials")
     u.add_argument("--write-profile", action="store_true",
                    help="record the best trial as the twin's standard profile (oddit/twin/standard_profiles.json)")
     u.set_defaults(func=cmd_tune)

@@ -2,9 +2,10 @@
 
 Each trial trains a twin on the plan's training missions with sampled hyper-parameters (ReLiNet
 hidden size and layers, learning rate, the two phases' epochs, window stride, the autoencoder's
-layout and its epochs) and scores it on the plan's *validation* missions (normal and disturbed; the
-test missions are never read): the objective is ODDIT's AUROC against the point labels there, in
-the chosen future-controls mode.  A trial whose training would pass the time budget (30 min: the
+layout and its epochs, and whether a causal forecaster trains on held or logged controls) and
+scores it on the plan's *validation* missions (normal and disturbed; the test missions are never
+read): the objective is ODDIT's AUROC against the point labels there, in the chosen
+future-controls mode.  A trial whose training would pass the time budget (30 min: the
 standard profile's limit on this 2-core machine) is stopped and pruned.  The study lives in an
 Optuna journal file, so a search stopped at any point resumes where it was, and every trial (its
 parameters, value, training seconds, state) stays on record.
@@ -22,9 +23,9 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..twin import profiles as _profiles
-from ..twin.profiles import Profile
+from ..twin.profiles import TRAIN_CONTROLS, Profile
 
-__all__ = ["search", "profile_from", "write_standard", "validation_auroc", "quick_baseline", "BUDGET_S", "AE_LAYOUTS"]
+__all__ = ["search", "starting_points", "START_FROM", "profile_from", "write_standard", "validation_auroc", "quick_baseline", "BUDGET_S", "AE_LAYOUTS"]
 
 BUDGET_S = 30 * 60           # the standard profile's training budget per twin on this machine [s]
 AE_LAYOUTS = {"64-32-16-8": (64, 32, 16, 8), "32-16-8": (32, 16, 8), "128-64-32-16": (128, 64, 32, 16),
@@ -40,7 +41,7 @@ def profile_from(params: dict) -> Profile:
     return Profile("standard", hidden=int(params["hidden"]), layers=int(params["layers"]), lr=float(params["lr"]),
                    batch=128, epochs_init=int(params["epochs_init"]), epochs_pred=int(params["epochs_pred"]),
                    stride=int(params["stride"]), epochs_ae=int(params["epochs_ae"]), lr_ae=0.002, batch_ae=256,
-                   ae_widths=AE_LAYOUTS[params["ae_layout"]])
+                   ae_widths=AE_LAYOUTS[params["ae_layout"]], train_controls=params.get("train_controls", "held"))
 
 
 def _suggest(trial) -> dict:
@@ -51,7 +52,8 @@ def _suggest(trial) -> dict:
             "epochs_pred": trial.suggest_int("epochs_pred", 20, 160, step=20),
             "stride": trial.suggest_categorical("stride", [3, 5, 10, 20]),
             "epochs_ae": trial.suggest_int("epochs_ae", 20, 60, step=10),
-            "ae_layout": trial.suggest_categorical("ae_layout", list(AE_LAYOUTS))}
+            "ae_layout": trial.suggest_categorical("ae_layout", list(AE_LAYOUTS)),
+            "train_controls": trial.suggest_categorical("train_controls", list(TRAIN_CONTROLS))}
 
 
 def _data(vessel: str, maneuver: str, current: str, seed: int):
@@ -123,14 +125,39 @@ def quick_baseline(vessel: str, maneuver: str, mode: str = "causal", current: st
     return validation_auroc(twin, _data(vessel, maneuver, current, seed), mode)
 
 
+START_FROM = ("quick", "best")
+
+
+def starting_points(study, start_from: str) -> list[dict]:
+    """The trials ``--start-from`` adds: quick's values (or the study's best trial's) once with each
+    ``train_controls``, less those the study already has (a trial from before the choice was searched
+    trained on held controls)."""
+    if start_from not in START_FROM:
+        raise ConfigError(f"unknown start {start_from!r}; expected one of {', '.join(START_FROM)}")
+    if start_from == "quick":
+        q = _profiles.PROFILES["quick"]
+        base = {"hidden": q.hidden, "layers": q.layers, "lr": q.lr, "epochs_init": q.epochs_init,
+                "epochs_pred": q.epochs_pred, "stride": q.stride, "epochs_ae": q.epochs_ae,
+                "ae_layout": next(k for k, v in AE_LAYOUTS.items() if v == q.ae_widths)}
+    else:
+        done = [t for t in study.trials if t.value is not None]
+        if not done:
+            raise ConfigError(f"--start-from best: study {study.study_name!r} has no finished trial yet")
+        base = dict(max(done, key=lambda t: t.value).params)
+    had = [{"train_controls": "held", **t.params} for t in study.trials]
+    return [p for p in ({**base, "train_controls": c} for c in TRAIN_CONTROLS) if p not in had]
+
+
 def search(vessel: str, maneuver: str, study_path: str | Path, *, mode: str = "causal", current: str = "observed",
            trials: int = 20, timeout_s: float | None = None, seed: int = 0, budget_s: float = BUDGET_S,
-           progress: Callable[[int, int], None] | None = None, space: Callable | None = None):
+           progress: Callable[[int, int], None] | None = None, space: Callable | None = None,
+           start_from: str | None = None):
     """Run (or resume) the search in the journal file ``study_path``; returns the Optuna study.
 
     ``trials``: how many trials the study should have in the end (finished ones count); the
     sampler is seeded (TPE, ``seed``), so a search resumed continues the same sequence of choices.
     ``space``: trial -> parameters, instead of the standard search space (tests use a tiny one).
+    ``start_from``: "quick" or "best": run ``starting_points`` first (they count among ``trials``).
     """
     import optuna
     from optuna.storages import JournalStorage
@@ -151,6 +178,9 @@ def search(vessel: str, maneuver: str, study_path: str | Path, *, mode: str = "c
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(study_name=name, storage=storage, direction="maximize", load_if_exists=True,
                                 sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=5))
+    if start_from is not None:
+        for p in starting_points(study, start_from):
+            study.enqueue_trial(p)
     done = len([t for t in study.trials if t.state.is_finished()])
     todo = max(0, trials - done)
     if todo:

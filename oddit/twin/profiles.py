@@ -10,9 +10,10 @@ from pathlib import Path
 from ..errors import ConfigError
 from .inference import AE_WIDTHS
 
-__all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE"]
+__all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE", "TRAIN_CONTROLS"]
 
 STANDARD_FILE = Path(__file__).with_name("standard_profiles.json")
+TRAIN_CONTROLS = ("held", "logged")     # Profile.train_controls
 
 
 @dataclass(frozen=True)
@@ -22,6 +23,11 @@ class Profile:
     stride : step between training windows [samples of 1 s].
     epochs_init, epochs_pred : initializer and predictor epochs; epochs_ae : autoencoder epochs.
     ae_widths : the autoencoder's encoder widths (the decoder mirrors them); the paper's 64-32-16-8.
+    train_controls : the horizon controls a *causal* twin's forecaster is trained on. ``held``: the
+        last control held, as it is scored (the default, and every twin saved before the field);
+        ``logged``: the recorded ones, so the forecaster learns the vessel's response to its controls
+        and, scored with the held control, forecasts what holding it would do.  Scoring stays causal
+        either way.  Recorded and plan twins always train on the logged controls.
     """
 
     name: str
@@ -37,9 +43,13 @@ class Profile:
     batch_ae: int
     dropout: float = 0.0
     ae_widths: tuple[int, ...] = AE_WIDTHS
+    train_controls: str = "held"
 
     def __post_init__(self):
         object.__setattr__(self, "ae_widths", tuple(int(w) for w in self.ae_widths))   # JSON gives a list
+        if self.train_controls not in TRAIN_CONTROLS:
+            raise ConfigError(f"profile {self.name!r}: train_controls {self.train_controls!r}; expected one of "
+                              f"{', '.join(TRAIN_CONTROLS)}")
 
     def to_dict(self) -> dict:
         return asdict(self)

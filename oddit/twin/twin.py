@@ -251,7 +251,7 @@ class DigitalTwin:
         self.data_hash_ = hashlib.sha256(np.ascontiguousarray(X).tobytes()).hexdigest()[:16]
         W, H = self.window, self.horizon
         arrays = list(self._arrays(df))
-        mode = "recorded" if self.future_controls == "plan" else self.future_controls   # plan: learn the response
+        mode = _training_controls(self.future_controls, prof)
         parts = [windows(Y, U, W, H, mode, prof.stride, with_targets=True) for _, _, Y, U in arrays]
         parts = [p for p in parts if p[0].size]
         if not parts:
@@ -268,10 +268,14 @@ class DigitalTwin:
                    stride: int = 1) -> None:
         """Threshold (``threshold_``) = mean + 3 std of the step errors of the *predicted* states on
         the training windows (a plan twin's: of its plan forecasts of ``plan_missions``, the same
-        windows); forecast quality and loss summaries in ``metrics_``."""
+        windows; a causal twin trained on the logged controls: with the control held, as it is
+        scored); forecast quality and loss summaries in ``metrics_``."""
         ny = len(self.state_features)
         if plan_missions is None:
-            pred, resid = self._step_errors(data.yw.numpy(), data.uw.numpy(), data.uf.numpy())
+            uf = data.uf.numpy()
+            if self.future_controls == "causal" and _training_controls("causal", self.profile_) == "recorded":
+                uf = np.repeat(data.uw.numpy()[:, -1:, :], self.horizon, axis=1)   # scored with the control held
+            pred, resid = self._step_errors(data.yw.numpy(), data.uw.numpy(), uf)
         else:
             parts = []
             for m, g, Y, U in self._arrays(self._validate(plan_missions)):
@@ -578,6 +582,14 @@ class DigitalTwin:
         twin.metrics_ = man.get("metrics", {})
         twin.history_ = man.get("history", {})
         return twin
+
+
+def _training_controls(future_controls: str, prof: Profile) -> str:
+    """The horizon controls the forecaster trains on: a plan or recorded twin's and a causal twin of a
+    ``train_controls="logged"`` profile, the logged ones (it learns the vessel's response); else held."""
+    if future_controls == "plan" or (future_controls == "causal" and prof.train_controls == "logged"):
+        return "recorded"
+    return future_controls
 
 
 def _read_weights(d: Path) -> dict[str, dict[str, np.ndarray]]:

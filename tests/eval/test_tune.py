@@ -6,7 +6,7 @@ import pytest
 from oddit.errors import ConfigError
 from oddit.twin import profiles
 from oddit.twin.profiles import get_profile
-from oddit.eval.tune import search, trials_table, write_standard
+from oddit.eval.tune import search, starting_points, trials_table, write_standard
 
 
 def tiny(trial):
@@ -56,3 +56,31 @@ def test_the_quick_baseline_is_the_installed_twins_validation_auroc(tmp_path, mo
     assert 0.7 < base <= 1.0                              # it sees rudder faults (test AUROC 0.88, causal)
     monkeypatch.setenv("ODDIT_TWINS", str(tmp_path))
     assert quick_baseline("mariner", "zigzag") is None
+
+
+def tiny_controls(trial):
+    return {**tiny(trial), "train_controls": trial.suggest_categorical("train_controls", ["held", "logged"])}
+
+
+def test_start_from_tries_the_other_training_controls_first(tmp_path):
+    import optuna
+
+    journal = tmp_path / "study.journal"
+    first = search("mariner", "zigzag", journal, trials=1, space=tiny_controls).trials[0].params
+    other = {"held": "logged", "logged": "held"}[first["train_controls"]]
+    again = search("mariner", "zigzag", journal, trials=2, space=tiny_controls, start_from="best")
+    assert again.trials[1].params == {**first, "train_controls": other}          # the best trial, the other choice
+    assert starting_points(again, "best") == []                                    # both are in the study now
+    # quick's values, each choice; a trial from before the choice was searched counts as held
+    study = optuna.create_study(direction="maximize")
+    start = starting_points(study, "quick")
+    assert [p["train_controls"] for p in start] == ["held", "logged"]
+    assert {k: v for k, v in start[0].items() if k != "train_controls"} == {
+        "hidden": 64, "layers": 2, "lr": 0.0025, "epochs_init": 30, "epochs_pred": 60, "stride": 10, "epochs_ae": 30,
+        "ae_layout": "64-32-16-8"}
+    old = {k: v for k, v in start[0].items() if k != "train_controls"}
+    study.add_trial(optuna.trial.create_trial(params=old, distributions={
+        k: optuna.distributions.CategoricalDistribution([v]) for k, v in old.items()}, value=0.5))
+    assert [p["train_controls"] for p in starting_points(study, "quick")] == ["logged"]
+    with pytest.raises(ConfigError, match="has no finished trial yet"):
+        starting_points(optuna.create_study(study_name="empty"), "best")

@@ -1,4 +1,5 @@
 """DigitalTwin: threshold, causality, streaming, persistence, bad input, detection."""
+import dataclasses
 import json
 
 import numpy as np
@@ -10,6 +11,7 @@ from oddit.errors import ConfigError, DataError, NotFittedError, TwinFormatError
 from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
+from oddit.twin.profiles import PROFILES
 from oddit.twin.relinet import ReLiNet, ReLiNetConfig
 from oddit.twin.fitting import predictor_loss, run_epoch
 
@@ -186,3 +188,55 @@ def test_a_twin_without_the_measured_current(tmp_path):
         DigitalTwin("otter", "waypoint", current="guessed")
     with pytest.raises(TwinMismatchError, match="Vc"):
         observed.fit(data).score(data.drop(columns=["Vc"]))
+
+
+LOGGED = dataclasses.replace(PROFILES["test"], name="test-logged", stride=1, train_controls="logged")
+
+
+@pytest.fixture(scope="module")
+def logged_twin(zigzag_data):
+    return DigitalTwin("mariner", "zigzag", profile=LOGGED, seed=0).fit(zigzag_data[0])
+
+
+def test_logged_training_controls_are_the_recorded_ones(zigzag_data):
+    """train_controls="logged": the forecaster's horizon controls in training are u_{t+1..t+H} of the log."""
+    tw = DigitalTwin("mariner", "zigzag", profile=LOGGED, seed=0)
+    data = tw._prepare(zigzag_data[0], LOGGED)
+    first = zigzag_data[0][zigzag_data[0]["mission"] == zigzag_data[0]["mission"].min()].sort_values("t")
+    U = tw.scaler_.transform(first[list(tw.features)].to_numpy())[:, len(tw.state_features):]
+    W, H = tw.window, tw.horizon
+    np.testing.assert_allclose(data.uf[0].numpy(), U[W:W + H], rtol=1e-6, atol=1e-6)   # window ends at row W-1
+    held = DigitalTwin("mariner", "zigzag", profile="test", seed=0)._prepare(zigzag_data[0], PROFILES["test"])
+    np.testing.assert_allclose(held.uf[0].numpy(), np.repeat(U[W - 1:W], H, axis=0), rtol=1e-6, atol=1e-6)
+
+
+def test_logged_twin_scores_causally(logged_twin, zigzag_data):
+    clean = zigzag_data[2]
+    t0 = 400
+    future = clean.copy()
+    future.loc[future.t > t0, ["u", "v", "r", "psi", "delta_r"]] *= 1.7
+    a, b = logged_twin.score(clean), logged_twin.score(future)
+    upto = a.t <= t0
+    np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
+    assert logged_twin.future_controls == "causal" and (a["mode"] == "causal").all()
+
+
+def test_logged_twin_threshold_is_on_held_control_forecasts(logged_twin, zigzag_data):
+    """Its paper threshold is mean + 3 std of the step errors of the forecasts it is scored with (the
+    control held), over the training windows: here recomputed from score() on the training missions."""
+    train = zigzag_data[0]
+    s = logged_twin.score(train, with_step_errors=True, threshold=np.inf)
+    keep = s["t"] <= s["mission"].map(train.groupby("mission")["t"].max()) - logged_twin.horizon   # t + H logged
+    err = np.concatenate(s.loc[keep, "step_errors"].to_list())
+    assert logged_twin.threshold_ == pytest.approx(err.mean() + 3 * err.std(), rel=1e-4)
+
+
+def test_train_controls_saved_and_old_twins_read_held(logged_twin, tmp_path):
+    logged_twin.save(tmp_path / "tw")
+    assert DigitalTwin.load(tmp_path / "tw").profile_.train_controls == "logged"
+    man = json.loads((tmp_path / "tw" / "manifest.json").read_text())
+    del man["profile"]["train_controls"]                 # a twin saved before the field
+    (tmp_path / "tw" / "manifest.json").write_text(json.dumps(man))
+    assert DigitalTwin.load(tmp_path / "tw").profile_.train_controls == "held"
+    with pytest.raises(ConfigError, match="train_controls 'future'; expected one of held, logged"):
+        dataclasses.replace(PROFILES["test"], train_controls="future")
