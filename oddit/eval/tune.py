@@ -130,8 +130,11 @@ START_FROM = ("quick", "best")
 
 def starting_points(study, start_from: str) -> list[dict]:
     """The trials ``--start-from`` adds: quick's values (or the study's best trial's) once with each
-    ``train_controls``, less those the study already has (a trial from before the choice was searched
-    trained on held controls)."""
+    ``train_controls``, less those the study has finished or has waiting (a trial from before the
+    choice was searched trained on held controls); a pruned one is tried again (the time budget is
+    wall time, so a loaded machine prunes what a quiet one finishes)."""
+    import optuna
+
     if start_from not in START_FROM:
         raise ConfigError(f"unknown start {start_from!r}; expected one of {', '.join(START_FROM)}")
     if start_from == "quick":
@@ -144,7 +147,9 @@ def starting_points(study, start_from: str) -> list[dict]:
         if not done:
             raise ConfigError(f"--start-from best: study {study.study_name!r} has no finished trial yet")
         base = dict(max(done, key=lambda t: t.value).params)
-    had = [{"train_controls": "held", **t.params} for t in study.trials]
+    keep = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.WAITING, optuna.trial.TrialState.RUNNING)
+    had = [{"train_controls": "held", **(t.params or t.system_attrs.get("fixed_params", {}))}   # waiting: enqueued
+           for t in study.trials if t.state in keep]
     return [p for p in ({**base, "train_controls": c} for c in TRAIN_CONTROLS) if p not in had]
 
 

@@ -82,5 +82,11 @@ def test_start_from_tries_the_other_training_controls_first(tmp_path):
     study.add_trial(optuna.trial.create_trial(params=old, distributions={
         k: optuna.distributions.CategoricalDistribution([v]) for k, v in old.items()}, value=0.5))
     assert [p["train_controls"] for p in starting_points(study, "quick")] == ["logged"]
+    logged = start[1]
+    dist = {k: optuna.distributions.CategoricalDistribution([v]) for k, v in logged.items()}
+    study.add_trial(optuna.trial.create_trial(params=logged, distributions=dist, state=optuna.trial.TrialState.PRUNED))
+    assert starting_points(study, "quick") == [logged]             # pruned (maybe by a busy machine): tried again
+    study.enqueue_trial(logged)
+    assert starting_points(study, "quick") == []                   # waiting to run
     with pytest.raises(ConfigError, match="has no finished trial yet"):
         starting_points(optuna.create_study(study_name="empty"), "best")
