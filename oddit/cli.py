@@ -261,6 +261,7 @@ def cmd_train(a: argparse.Namespace) -> int:
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
                       data=data, current=a.current, fidelity=fidelity or "robust",
                       checkpoint_every=a.checkpoint_every, resume=a.resume, device=a.device,
+                      train_controls=a.train_controls,
                       progress=_progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
@@ -627,6 +628,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="future controls of the forecaster (default causal); plan = the vessel's own pilot run on "
                         "the forecast (trained on the logged controls; Mariner, container and Otter pilots; needs --plan "
                         "missions, not --data)"),
+    t.add_argument("--train-controls", choices=["held", "logged"],
+                   help="the horizon controls a causal twin's forecaster trains on (default: the profile's; quick "
+                        "and paper: held, as it is scored; logged: it learns the vessel's response, still scored "
+                        "causal)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
                    help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "

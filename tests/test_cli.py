@@ -223,6 +223,21 @@ def test_train_score_and_twins(tmp_path):
     assert r.returncode == 2 and "manifest.json is missing" in r.stderr
 
 
+def test_train_controls_option(tmp_path):
+    out = tmp_path / "mz"
+    r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
+                        "--profile", "test", "--train-controls", "logged", "--out", str(out)], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["profile"]["train_controls"] == "logged" and man["future_controls"] == "causal"
+    r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
+                        "--profile", "test", "--mode", "plan", "--train-controls", "held", "--out",
+                        str(tmp_path / "p")], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "a plan twin always trains on the logged controls" in r.stderr and not (tmp_path / "p").exists()
+
+
 def test_interrupted_training_leaves_no_twin(tmp_path):
     """Ctrl-C during the epochs: nothing is saved.  The interrupt is sent once the progress bar shows
     a rate, i.e. epochs are running (an event, not a fixed sleep: on a loaded machine the imports

@@ -1,6 +1,7 @@
 """Train a twin on the normal training missions of its vessel's plan and save it (CLI and app)."""
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -9,7 +10,7 @@ from ..errors import ConfigError
 from ..sim.scenario import make_plan
 from ..sim.simulate import simulate
 from ..vessels import get_vessel
-from .profiles import get_profile
+from .profiles import TRAIN_CONTROLS, get_profile
 from .twin import DigitalTwin, Progress, _device
 
 __all__ = ["train_twin", "checkpoint_path"]
@@ -19,7 +20,7 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
                seed: int = 0, plan: str | None = None, data: pd.DataFrame | None = None,
                progress: Progress = None, current: str = "observed", fidelity: str = "robust",
                checkpoint_every: int | None = None, resume: bool = False, device: str = "cpu",
-               trained_on: str | None = None) -> DigitalTwin:
+               trained_on: str | None = None, train_controls: str | None = None) -> DigitalTwin:
     """Fit a twin on ``data`` or on the training missions of ``plan`` (rq1 waypoint / rq2 zigzag,
     seeded), then save it atomically to ``out``. ``current``: is the measured Vc a twin input?
     ``fidelity``: the closed-loop setting the plan's missions are simulated with (or, for ``data``,
@@ -34,7 +35,15 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
     if maneuver not in v.maneuvers:
         raise ConfigError(f"vessel {v.name!r} does not support maneuver {maneuver!r}; "
                           f"expected one of {', '.join(v.maneuvers)}")
-    get_profile(profile, f"{v.name}-{maneuver}" + ("" if current == "observed" else f"-{current}"))
+    prof = get_profile(profile, f"{v.name}-{maneuver}" + ("" if current == "observed" else f"-{current}"))
+    if train_controls is not None:
+        if train_controls not in TRAIN_CONTROLS:
+            raise ConfigError(f"unknown training controls {train_controls!r}; expected one of {', '.join(TRAIN_CONTROLS)}")
+        if mode != "causal" and train_controls == "held":
+            raise ConfigError(f"a {mode} twin always trains on the logged controls; held training controls are for "
+                              "causal twins (--mode causal)")
+        if mode == "causal":
+            profile = replace(prof, train_controls=train_controls)
     v.twin_controls(current)
     _device(device)
     ck = checkpoint_path(out)                  # checked before any simulation or training
