@@ -42,9 +42,13 @@ bench: $(STAMP)
 	$(PY) bench/plan.py --out bench/results/plan.json
 	$(PY) bench/plan_positions.py --out bench/results/plan_positions.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
+	$(PY) bench/scorers.py --twins mariner-zigzag-standard container-zigzag-standard remus100-zigzag-standard \
+	  --out bench/results/scorers-standard.json
 	$(PY) bench/studio.py --out bench/results/studio.json
 	$(PY) bench/ensemble.py --out bench/results/ensemble.json
 	$(PY) bench/current_unobserved.py --out bench/results/current_unobserved.json
+	$(PY) bench/train_controls.py --out bench/results/train_controls.json
+	$(PY) bench/learned_controls.py --out bench/results/learned_controls.json
 
 # Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
 # change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.

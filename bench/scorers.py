@@ -2,9 +2,9 @@
 
     python bench/scorers.py [--twins NAME ...] [--workers 2] [--out bench/results/scorers.json]
 
-For every shipped twin, causal mode: ODDIT (the paper's, the faithful row), ``oddit-norm`` (step
-errors normalised per horizon step) and ``innovation`` (one-step chi-square with CUSUM), see
-``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
+For every shipped quick twin (``--twins`` also takes the shipped standard ones), causal mode: ODDIT
+(the paper's, the faithful row), ``oddit-norm`` (step errors normalised per horizon step) and
+``innovation`` (one-step chi-square with CUSUM), see ``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
 missions; the calibrated 1/h decision (threshold and alarm logic) on the plan's validation missions.
 The scorer *chosen* for a twin is the one with the best validation AUROC (then validation recall);
 the test missions (never seen before) are only reported.  Per scorer and plan: AUROC and
@@ -26,7 +26,10 @@ sys.path.insert(0, str(ROOT))
 SCORED = ("oddit", "oddit-norm", "innovation")
 TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
          "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
-         "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
+         "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",),
+         "mariner-zigzag-standard": ("rq2",), "container-zigzag-standard": ("rq2",),
+         "remus100-zigzag-standard": ("rq2",)}
+DEFAULT = [t for t in TWINS if not t.endswith("-standard")]      # the quick twins; --twins adds the standard ones
 
 
 def run_one(name: str, mode: str = "causal") -> dict:
@@ -78,7 +81,7 @@ def run_one(name: str, mode: str = "causal") -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
+    ap.add_argument("--twins", nargs="+", default=DEFAULT, choices=list(TWINS))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "scorers.json"))
     a = ap.parse_args(argv)
