@@ -39,15 +39,18 @@ def test_fault_raises_alarm_inside_window(twin, zigzag_data):
     assert s.loc[s.ood == 1, "score"].mean() > 1.5 * s.loc[(s.ood == 0) & (s.t < 300), "score"].mean()
 
 
-def test_causal_scoring_never_reads_the_future(twin, zigzag_data):
-    clean = zigzag_data[2]
-    t0 = 400
+def _scores_before_and_after_a_changed_future(twin, clean, t0=400, **kw):
+    """Scores of ``clean`` and of a copy changed after t0, and the rows up to t0."""
     future = clean.copy()
     future.loc[future.t > t0, ["u", "v", "r", "psi", "delta_r"]] *= 1.7
-    a, b = twin.score(clean), twin.score(future)
-    upto = a.t <= t0
+    a, b = twin.score(clean, **kw), twin.score(future, **kw)
+    return a, b, a.t <= t0
+
+
+def test_causal_scoring_never_reads_the_future(twin, zigzag_data):
+    a, b, upto = _scores_before_and_after_a_changed_future(twin, zigzag_data[2])
     np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
-    ra, rb = twin.score(clean, mode="recorded", threshold=1.0), twin.score(future, mode="recorded", threshold=1.0)
+    ra, rb, _ = _scores_before_and_after_a_changed_future(twin, zigzag_data[2], mode="recorded", threshold=1.0)
     assert not np.array_equal(ra.loc[upto, "score"], rb.loc[upto, "score"])   # recorded mode does look ahead
 
 
@@ -211,12 +214,7 @@ def test_logged_training_controls_are_the_recorded_ones(zigzag_data):
 
 
 def test_logged_twin_scores_causally(logged_twin, zigzag_data):
-    clean = zigzag_data[2]
-    t0 = 400
-    future = clean.copy()
-    future.loc[future.t > t0, ["u", "v", "r", "psi", "delta_r"]] *= 1.7
-    a, b = logged_twin.score(clean), logged_twin.score(future)
-    upto = a.t <= t0
+    a, b, upto = _scores_before_and_after_a_changed_future(logged_twin, zigzag_data[2])
     np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
     assert logged_twin.future_controls == "causal" and (a["mode"] == "causal").all()
 
