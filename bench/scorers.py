@@ -28,7 +28,7 @@ TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "marine
          "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
          "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",),
          "mariner-zigzag-standard": ("rq2",), "container-zigzag-standard": ("rq2",),
-         "remus100-zigzag-standard": ("rq2",)}
+         "remus100-zigzag-standard": ("rq2",), "npsauv-waypoint-standard": ("rq1", "rq3")}
 DEFAULT = [t for t in TWINS if not t.endswith("-standard")]      # the quick twins; --twins adds the standard ones
 
 
