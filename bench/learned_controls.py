@@ -1,6 +1,6 @@
 """A learned controls forecaster where the vessel's controller can't be run in the twin (the AUVs).
 
-    python bench/learned_controls.py [--twins remus100-zigzag ...] [--workers 2] [--out bench/results/learned_controls.json]
+    python bench/learned_controls.py [--twins remus100-zigzag ...] [--workers 2] [--out FILE.json]
 
 Plan mode refuses the AUV pilots (``oddit.twin.plan``: replayed from a 1 s log their heading
 integrators drift from the ones the vessel ran).  The issue's fallback is a forecaster of the

@@ -25,7 +25,8 @@ from ..errors import ConfigError
 from ..twin import profiles as _profiles
 from ..twin.profiles import TRAIN_CONTROLS, Profile
 
-__all__ = ["search", "starting_points", "START_FROM", "profile_from", "write_standard", "validation_auroc", "quick_baseline", "BUDGET_S", "AE_LAYOUTS"]
+__all__ = ["search", "starting_points", "START_FROM", "profile_from", "write_standard", "validation_auroc",
+           "quick_baseline", "BUDGET_S", "AE_LAYOUTS"]
 
 BUDGET_S = 30 * 60           # the standard profile's training budget per twin on this machine [s]
 AE_LAYOUTS = {"64-32-16-8": (64, 32, 16, 8), "32-16-8": (32, 16, 8), "128-64-32-16": (128, 64, 32, 16),

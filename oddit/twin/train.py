@@ -38,7 +38,8 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
     prof = get_profile(profile, f"{v.name}-{maneuver}" + ("" if current == "observed" else f"-{current}"))
     if train_controls is not None:
         if train_controls not in TRAIN_CONTROLS:
-            raise ConfigError(f"unknown training controls {train_controls!r}; expected one of {', '.join(TRAIN_CONTROLS)}")
+            raise ConfigError(f"unknown training controls {train_controls!r}; expected one of "
+                              f"{', '.join(TRAIN_CONTROLS)}")
         if mode != "causal" and train_controls == "held":
             raise ConfigError(f"a {mode} twin always trains on the logged controls; held training controls are for "
                               "causal twins (--mode causal)")
