@@ -341,7 +341,11 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
 
 
 @pytest.mark.parametrize("case", list(CLI_CASES))
-def test_bad_cli_input_exits_2_naming_what_is_valid(case, files, capsys):
+def test_bad_cli_input_exits_2_naming_what_is_valid(case, files, capsys, monkeypatch):
+    from oddit.twin import profiles
+
+    # no twin has a searched standard profile here, so "train standard unsearched" stays so whatever is searched
+    monkeypatch.setattr(profiles, "STANDARD_FILE", files / "no-standard-profiles.json")
     args, needles = CLI_CASES[case]
     argv = [a.format(d=files) for a in args]
     before = {p: p.stat().st_mtime_ns for p in files.rglob("*") if p.is_file() and not p.is_symlink()}
