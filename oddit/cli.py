@@ -360,7 +360,11 @@ def cmd_tune(a: argparse.Namespace) -> int:
     print(f"best: trial {best.number}, validation AUROC {best.value:.4f} ({len(rows)} trials in {study_path})")
     if a.write_profile:
         base = quick_baseline(a.vessel, a.maneuver, a.mode, a.current, a.seed)
-        write_standard(twin, study, baseline=base)
+        entry, ours = write_standard(twin, study, baseline=base, seed=a.seed)
+        if not ours:
+            print(f"kept the standard profile recorded for {twin}: validation AUROC {entry['validation_auroc']:.4f} "
+                  f"(study {entry['study']}, {entry['searched']}) beats this study's best")
+            return 0
         against = "" if base is None else f" (the installed quick twin: {base:.4f} on the same missions)"
         print(f"recorded as the standard profile of {twin}{against}; train it with `oddit train --profile standard`")
     return 0
@@ -750,11 +754,13 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--study", metavar="FILE", help="the Optuna journal (default out/tune/<twin>-<mode>.journal)")
     u.add_argument("--seed", type=int, default=0)
     u.add_argument("--out", metavar="FILE", help="also write every trial (state, AUROC, training seconds, parameters) as JSON")
-    u.add_argument("--start-from", choices=["quick", "best"],
-                   help="first try quick's values (or the study's best trial's) with each training-controls "
+    u.add_argument("--start-from", choices=["quick", "best", "standard"],
+                   help="first try quick's values (or the study's best trial's, or the twin's recorded standard "
+                        "profile's: a new study that lacks the old journal) with each training-controls "
                         "choice (held, logged), unless the study has them; they count among --trials")
     u.add_argument("--write-profile", action="store_true",
-                   help="record the best trial as the twin's standard profile (oddit/twin/standard_profiles.json)")
+                   help="record the best trial as the twin's standard profile (oddit/twin/standard_profiles.json), "
+                        "unless the profile recorded there scored higher on the same validation missions")
     u.set_defaults(func=cmd_tune)
 
     w = sub.add_parser("twins", help="list installed twins")

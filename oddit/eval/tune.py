@@ -126,28 +126,44 @@ def quick_baseline(vessel: str, maneuver: str, mode: str = "causal", current: st
     return validation_auroc(twin, _data(vessel, maneuver, current, seed), mode)
 
 
-START_FROM = ("quick", "best")
+START_FROM = ("quick", "best", "standard")
 
 
-def starting_points(study, start_from: str) -> list[dict]:
-    """The trials ``--start-from`` adds: quick's values (or the study's best trial's) once with each
-    ``train_controls``, less those the study has finished or has waiting (a trial from before the
-    choice was searched trained on held controls); a pruned one is tried again (the time budget is
-    wall time, so a loaded machine prunes what a quiet one finishes)."""
+def _params_of(p: Profile) -> dict:
+    """A profile as the search's parameters, less ``train_controls`` (the inverse of ``profile_from``)."""
+    layout = next((k for k, v in AE_LAYOUTS.items() if tuple(v) == tuple(p.ae_widths)), None)
+    if layout is None:
+        raise ConfigError(f"autoencoder layout {'-'.join(map(str, p.ae_widths))} is not in the search space; "
+                          f"expected one of {', '.join(AE_LAYOUTS)}")
+    return {"hidden": p.hidden, "layers": p.layers, "lr": p.lr, "epochs_init": p.epochs_init,
+            "epochs_pred": p.epochs_pred, "stride": p.stride, "epochs_ae": p.epochs_ae, "ae_layout": layout}
+
+
+def starting_points(study, start_from: str, twin: str | None = None) -> list[dict]:
+    """The trials ``--start-from`` adds: quick's values, the study's best trial's, or the twin's recorded
+    standard profile's (``standard``: a new study, e.g. on a fresh clone, whose journal is not here, starts
+    from what is shipped), once with each ``train_controls``, less those the study has finished or has
+    waiting (a trial from before the choice was searched trained on held controls); a pruned one is
+    tried again (the time budget is wall time, so a loaded machine prunes what a quiet one finishes)."""
     import optuna
 
     if start_from not in START_FROM:
         raise ConfigError(f"unknown start {start_from!r}; expected one of {', '.join(START_FROM)}")
     if start_from == "quick":
-        q = _profiles.PROFILES["quick"]
-        base = {"hidden": q.hidden, "layers": q.layers, "lr": q.lr, "epochs_init": q.epochs_init,
-                "epochs_pred": q.epochs_pred, "stride": q.stride, "epochs_ae": q.epochs_ae,
-                "ae_layout": next(k for k, v in AE_LAYOUTS.items() if v == q.ae_widths)}
+        base = _params_of(_profiles.PROFILES["quick"])
+    elif start_from == "standard":
+        recorded = _profiles.standard_profiles()
+        if twin not in recorded:
+            raise ConfigError(f"--start-from standard: no standard profile is recorded for {twin} in "
+                              f"{_profiles.STANDARD_FILE.name} (recorded: {', '.join(sorted(recorded)) or 'none'}); "
+                              "start from quick instead")
+        base = _params_of(recorded[twin])
     else:
         done = [t for t in study.trials if t.value is not None]
         if not done:
             raise ConfigError(f"--start-from best: study {study.study_name!r} has no finished trial yet")
         base = dict(max(done, key=lambda t: t.value).params)
+        base.pop("train_controls", None)
     keep = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.WAITING, optuna.trial.TrialState.RUNNING)
     had = [{"train_controls": "held", **(t.params or t.system_attrs.get("fixed_params", {}))}   # waiting: enqueued
            for t in study.trials if t.state in keep]
@@ -163,7 +179,7 @@ def search(vessel: str, maneuver: str, study_path: str | Path, *, mode: str = "c
     ``trials``: how many trials the study should have in the end (finished ones count); the
     sampler is seeded (TPE, ``seed``), so a search resumed continues the same sequence of choices.
     ``space``: trial -> parameters, instead of the standard search space (tests use a tiny one).
-    ``start_from``: "quick" or "best": run ``starting_points`` first (they count among ``trials``).
+    ``start_from``: "quick", "best" or "standard": run ``starting_points`` first (they count among ``trials``).
     """
     import optuna
     from optuna.storages import JournalStorage
@@ -178,14 +194,15 @@ def search(vessel: str, maneuver: str, study_path: str | Path, *, mode: str = "c
     if mode == "plan":
         from ..twin.plan import check_plan_pilot
         check_plan_pilot(vessel, maneuver)
-    name = f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}") + f"-{mode}"
+    twin = f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}")
+    name = f"{twin}-{mode}"
     Path(study_path).parent.mkdir(parents=True, exist_ok=True)
     storage = JournalStorage(JournalFileBackend(str(study_path)))
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(study_name=name, storage=storage, direction="maximize", load_if_exists=True,
                                 sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=5))
     if start_from is not None:
-        for p in starting_points(study, start_from):
+        for p in starting_points(study, start_from, twin):
             study.enqueue_trial(p)
     done = len([t for t in study.trials if t.state.is_finished()])
     todo = max(0, trials - done)
@@ -203,16 +220,23 @@ def trials_table(study) -> list[dict]:
              "fit_seconds": t.user_attrs.get("fit_seconds"), **t.params} for t in study.trials]
 
 
-def write_standard(twin: str, study, path: Path | None = None, baseline: float | None = None) -> dict:
-    """Record the study's best trial as ``twin``'s standard profile (with what it was chosen on)."""
+def write_standard(twin: str, study, path: Path | None = None, baseline: float | None = None,
+                   seed: int = 0) -> tuple[dict, bool]:
+    """Record the study's best trial as ``twin``'s standard profile (with what it was chosen on), unless
+    the profile recorded already scored higher on the same validation missions (the same ``seed``):
+    another study's, e.g. one whose journal is not on this machine.  Returns the entry now recorded and
+    whether it is this study's."""
     path = path or _profiles.STANDARD_FILE
     best = study.best_trial
+    saved = json.loads(path.read_text()) if path.exists() else {}
+    old = saved.get(twin)
+    if old is not None and old.get("seed", 0) == seed and old["validation_auroc"] > best.value:
+        return old, False
     entry = {"profile": asdict(profile_from(best.user_attrs.get("params", best.params))), "validation_auroc": best.value,
              "quick_validation_auroc": baseline, "fit_seconds": best.user_attrs.get("fit_seconds"),
-             "study": study.study_name, "trials": len(study.trials),
+             "study": study.study_name, "trials": len(study.trials), "seed": seed,
              "searched": datetime.now(timezone.utc).isoformat(timespec="seconds")}
     entry["profile"]["ae_widths"] = list(entry["profile"]["ae_widths"])
-    saved = json.loads(path.read_text()) if path.exists() else {}
     saved[twin] = entry
     path.write_text(json.dumps(saved, indent=1, sort_keys=True) + "\n")
-    return entry
+    return entry, True

@@ -27,9 +27,9 @@ def test_a_search_is_recorded_resumes_and_gives_the_standard_profile(tmp_path, m
     again = search("mariner", "zigzag", journal, trials=2, space=tiny)      # resumed from the file: one more trial
     assert len(again.trials) == 2 and again.trials[0].params == first
     monkeypatch.setattr(profiles, "STANDARD_FILE", tmp_path / "standard_profiles.json")
-    entry = write_standard("mariner-zigzag", again)
+    entry, ours = write_standard("mariner-zigzag", again)
     saved = json.loads((tmp_path / "standard_profiles.json").read_text())
-    assert saved["mariner-zigzag"]["validation_auroc"] == again.best_value == entry["validation_auroc"]
+    assert ours and saved["mariner-zigzag"]["validation_auroc"] == again.best_value == entry["validation_auroc"]
     prof = get_profile("standard", "mariner-zigzag")
     assert prof.name == "standard" and prof.hidden == again.best_params["hidden"] and prof.epochs_pred == 2
     assert prof.ae_widths == {"32-16-8": (32, 16, 8), "64-32-16-8": (64, 32, 16, 8)}[again.best_params["ae_layout"]]
@@ -90,3 +90,37 @@ def test_start_from_tries_the_other_training_controls_first(tmp_path):
     assert starting_points(study, "quick") == []                   # waiting to run
     with pytest.raises(ConfigError, match="has no finished trial yet"):
         starting_points(optuna.create_study(study_name="empty"), "best")
+
+
+def test_a_better_recorded_profile_is_kept_and_a_new_study_can_start_from_it(tmp_path, monkeypatch):
+    """A study whose journal is lost (a fresh clone) must not replace the shipped profile with a worse one,
+    and --start-from standard tries the shipped values first."""
+    import optuna
+
+    path = tmp_path / "standard_profiles.json"
+    monkeypatch.setattr(profiles, "STANDARD_FILE", path)
+    with pytest.raises(ConfigError, match=r"no standard profile is recorded for mariner-zigzag .*start from quick"):
+        search("mariner", "zigzag", tmp_path / "a.journal", trials=1, space=tiny_controls, start_from="standard")
+    study = search("mariner", "zigzag", tmp_path / "a.journal", trials=1, space=tiny_controls)
+    entry, ours = write_standard("mariner-zigzag", study, path)
+    assert ours
+    better = {**entry, "validation_auroc": study.best_value + 1e-3, "study": "elsewhere"}
+    path.write_text(json.dumps({"mariner-zigzag": better}))
+    kept, ours = write_standard("mariner-zigzag", study, path)
+    assert not ours and kept == better and json.loads(path.read_text())["mariner-zigzag"] == better
+    # other validation missions (another seed): the values are not comparable, so this study's is recorded
+    entry, ours = write_standard("mariner-zigzag", study, path, seed=1)
+    assert ours and entry["seed"] == 1 and entry["validation_auroc"] == study.best_value
+    # --start-from standard: the recorded values with each training-controls choice, in a new study
+    rec = {"hidden": 96, "layers": 1, "lr": 0.001, "epochs_init": 20, "epochs_pred": 40, "stride": 20, "epochs_ae": 40,
+           "ae_layout": "128-64-32-16"}
+    prof = {**rec, "name": "standard", "ae_widths": [128, 64, 32, 16], "train_controls": "logged", "batch": 128,
+            "lr_ae": 0.002, "batch_ae": 256, "dropout": 0.0}
+    del prof["ae_layout"]
+    path.write_text(json.dumps({"mariner-zigzag": {"profile": prof, "validation_auroc": 0.9}}))
+    start = starting_points(optuna.create_study(direction="maximize"), "standard", "mariner-zigzag")
+    assert start == [{**rec, "train_controls": "held"}, {**rec, "train_controls": "logged"}]
+    prof["ae_widths"] = [16, 8]
+    path.write_text(json.dumps({"mariner-zigzag": {"profile": prof, "validation_auroc": 0.9}}))
+    with pytest.raises(ConfigError, match="autoencoder layout 16-8 is not in the search space"):
+        starting_points(optuna.create_study(direction="maximize"), "standard", "mariner-zigzag")
