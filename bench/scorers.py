@@ -26,10 +26,10 @@ sys.path.insert(0, str(ROOT))
 SCORED = ("oddit", "oddit-norm", "innovation")
 TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
          "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
-         "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",),
-         "mariner-zigzag-standard": ("rq2",), "container-zigzag-standard": ("rq2",),
-         "remus100-zigzag-standard": ("rq2",), "npsauv-waypoint-standard": ("rq1", "rq3")}
-DEFAULT = [t for t in TWINS if not t.endswith("-standard")]      # the quick twins; --twins adds the standard ones
+         "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
+DEFAULT = list(TWINS)                                             # the quick twins; --twins adds the standard ones
+TWINS |= {f"{t}-standard": plans for t, plans in TWINS.items()                 # the standard twins shipped
+          if (ROOT / "data" / "twins" / f"{t}-standard" / "manifest.json").is_file()}
 
 
 def run_one(name: str, mode: str = "causal") -> dict:
