@@ -43,7 +43,7 @@ bench: $(STAMP)
 	$(PY) bench/plan_positions.py --out bench/results/plan_positions.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
 	$(PY) bench/scorers.py --twins mariner-zigzag-standard container-zigzag-standard remus100-zigzag-standard \
-	  npsauv-waypoint-standard --out bench/results/scorers-standard.json
+	  npsauv-waypoint-standard otter-waypoint-standard --out bench/results/scorers-standard.json
 	$(PY) bench/studio.py --out bench/results/studio.json
 	$(PY) bench/ensemble.py --out bench/results/ensemble.json
 	$(PY) bench/current_unobserved.py --out bench/results/current_unobserved.json
@@ -63,7 +63,7 @@ clean:
 UNOBSERVED := remus100 otter
 # Twins with a searched standard profile (oddit tune; oddit/twin/standard_profiles.json) that beat quick on
 # validation are shipped beside the quick ones as <twin>-standard.
-STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint
+STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
