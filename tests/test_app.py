@@ -483,7 +483,10 @@ def test_live_replays_a_kept_log_with_a_chosen_twin(db, uploads):
     live = at.session_state["live"]
     assert live.is_log and live.n == len(mission) and live.onset == 300.0
     assert any("log sea trial.csv" in c.value and "labelled disturbance from t = 300 s" in c.value for c in at.caption)
-    assert at.selectbox(key="twin").options == ["otter-waypoint", "otter-waypoint-unobserved"]
+    from oddit.twin.installed import twins_dir
+    otters = sorted(m.parent.name for m in twins_dir().glob("otter-waypoint*/manifest.json"))   # every one fits the log
+    assert {"otter-waypoint", "otter-waypoint-unobserved"} <= set(otters)
+    assert at.selectbox(key="twin").options == otters
     at.session_state["live"].advance(400)
     [step] = [b for b in at.button if b.label == "Step"]
     step.click().run()
