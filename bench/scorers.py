@@ -22,14 +22,15 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from oddit.twin.installed import twins_dir  # noqa: E402
 
 SCORED = ("oddit", "oddit-norm", "innovation")
 TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
          "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
          "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
 DEFAULT = list(TWINS)                                             # the quick twins; --twins adds the standard ones
-TWINS |= {f"{t}-standard": plans for t, plans in TWINS.items()                 # the standard twins shipped
-          if (ROOT / "data" / "twins" / f"{t}-standard" / "manifest.json").is_file()}
+TWINS |= {f"{t}-standard": plans for t, plans in TWINS.items()                 # the standard twins installed
+          if (twins_dir() / f"{t}-standard" / "manifest.json").is_file()}
 
 
 def run_one(name: str, mode: str = "causal") -> dict:
@@ -43,7 +44,6 @@ def run_one(name: str, mode: str = "causal") -> dict:
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
     from oddit.twin.detectors import make_detector
-    from oddit.twin.installed import twins_dir
     from oddit.twin.thresholds import tune_calibrated
 
     twin = DigitalTwin.load(twins_dir() / name)
