@@ -1,13 +1,15 @@
 """Reproduce benchmark: wall time of ``oddit reproduce`` (RQ1-RQ4 end to end) on this machine.
 
     python bench/reproduce.py [--small] [--workers N] [--profile quick|standard] [--detectors LIST]
-                              [--out bench/results/reproduce.json]
+                              [--db FILE] [--out bench/results/reproduce.json]
 
 Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
 it holds and the ODDIT AUROC per RQ and future-controls mode.  Target: <= 2 h for the quick
 profile on the 2-core dev machine; ``--small`` is the demo/CI variant.  ``--detectors`` adds our
 scorers (``oddit-norm``) beside the paper's four; ``by_detector`` then compares them.  ``--profile
-standard`` scores with the shipped standard twins where there are any (quick ones elsewhere).  Writes JSON; not a test.
+standard`` scores with the shipped standard twins where there are any (quick ones elsewhere).  ``--db`` keeps
+the results database (default: a temporary one), for ``oddit report --detector`` of the other detectors.
+Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -39,12 +41,15 @@ def main() -> None:
     ap.add_argument("--modes", help="comma list for `oddit reproduce --modes` (default causal,recorded)")
     ap.add_argument("--report-detector", default="oddit", help="whose tables the report and the summary hold")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
+    ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     a = ap.parse_args()
     variant = "small" if a.small else "full"
     out = Path(a.out or ROOT / "bench" / "results" / f"reproduce{'-small' if a.small else ''}.json")
     report = out.with_name(out.stem + "-report.md")      # the paper-style tables of this run, kept
+    if a.db and Path(a.db).exists():
+        ap.error(f"--db {a.db} exists already; name a new file")
     with tempfile.TemporaryDirectory() as tmp:
-        db = Path(tmp) / "bench.duckdb"
+        db = Path(a.db) if a.db else Path(tmp) / "bench.duckdb"
         cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", a.profile, "--db", str(db),
                "--out", str(report), *(["--small"] if a.small else []),
                *(["--workers", str(a.workers)] if a.workers else []),

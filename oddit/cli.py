@@ -563,7 +563,8 @@ FIDELITY_HELP = ("closed-loop choices: robust (default: heading anti-windup, R_s
 
 # the detectors by name, literally: importing oddit.twin.detectors at start would load torch (a test checks
 # that this list is DETECTORS + SCORERS)
-DETECTOR_NAMES = ["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm", "innovation", "position-check", "oddit-norm+pos"]
+DETECTOR_NAMES = ["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm", "innovation", "position-check", "oddit-norm+pos",
+                  "oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -660,7 +661,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
     c.add_argument("--detector", default="oddit", choices=DETECTOR_NAMES,
                    help="whose score and alarm (default oddit, the paper's; oddit-norm+pos: the forecast and the "
-                        "position check in one alarm, which needs the measured positions x_meas, y_meas)")
+                        "position check in one alarm, which needs the measured positions x_meas, y_meas; NAME+hold: that score "
+                        "held at its largest over the last 10 s)")
     c.add_argument("--rule", default="calibrated", choices=["calibrated", "paper"],
                    help="threshold rule: calibrated (default) = threshold and alarm logic fitted on the validation "
                         "missions for --per-hour false alarms; paper = mean + 3 std of the training step errors, "
@@ -682,7 +684,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
     e.add_argument("--vessel", action="append", choices=VESSEL_NAMES, help="repeatable; default all that fit")
     e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (the paper's; the default) and our "
-                                       "scorers oddit-norm,innovation,position-check,oddit-norm+pos (docs/twin.md)")
+                                       "scorers oddit-norm,innovation,position-check,oddit-norm+pos,oddit+hold,oddit-norm+hold,"
+                                       "oddit-norm+pos+hold (docs/twin.md)")
     e.add_argument("--modes", help="comma list of causal,recorded,plan (default causal; plan: the Mariner, "
                    "container and Otter pilots)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
@@ -729,7 +732,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "
                         "and Otter twins, the others in the other modes)")
     q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our scorers "
-                                       "oddit-norm,innovation,position-check,oddit-norm+pos to compare them in the "
+                                       "oddit-norm,innovation,position-check,oddit-norm+pos and their +hold variants to "
+                                       "compare them in the "
                                        "side-by-side table")
     q.add_argument("--report-detector", default="oddit", metavar="NAME",
                    help="whose per-cell tables the report shows (default oddit; one of --detectors)")

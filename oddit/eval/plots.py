@@ -18,7 +18,8 @@ KNOTS_PER_MS = 1.0 / 0.514444        # 1 kn = 1852 m/h = 0.514444 m/s
 # one colour per detector in every chart (a "detector · rule" method takes its detector's)
 DETECTOR_COLORS = {"oddit": "#1f77b4", "dtm-r": "#2ca02c", "dtm-e": "#9467bd", "reactive": "#7f7f7f",
                    "oddit-norm": "#17becf", "innovation": "#bcbd22", "position-check": "#8c564b",
-                   "oddit-norm+pos": "#e377c2"}
+                   "oddit-norm+pos": "#e377c2", "oddit+hold": "#aec7e8", "oddit-norm+hold": "#9edae5",
+                   "oddit-norm+pos+hold": "#f7b6d2"}
 
 
 def _color_map(df: pd.DataFrame, color: str) -> dict | None:

@@ -27,6 +27,13 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   (d_max, at least 10 cm); then the larger of z and theta * d / d_max, theta being oddit-norm's own
   threshold.  The twin's forecast for actuator faults and currents, the position check for a sensor
   it should no longer trust; with consistent positions the score is oddit-norm's exactly.
+- ``HeldDetector`` ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold"): another detector's
+  score held at its largest over the last ``HOLD_S`` seconds (a causal peak hold).  A stuck rudder
+  still swings through its normal range when the command reverses (about 18 s from -45 to +45 deg
+  at the servo's 5 deg/s), and there the held control is a normal one: the forecast looks normal
+  for those seconds although the fault is on.  The hold keeps the evidence of the seconds before.
+  Its price: a normal peak lasts ``HOLD_S`` seconds longer.  Threshold and statistics are the base
+  detector's, so with the paper's threshold it alarms as the base with a ``HOLD_S`` s off-delay.
 
 Every detector's ``threshold_`` is mean + 3 std of its training statistic on the (normal) training
 missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the per-state values.
@@ -46,8 +53,8 @@ if TYPE_CHECKING:          # torch is loaded with the twin, not with the names o
     from .twin import DigitalTwin, Forecasts
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "StepNormalizedDetector",
-           "InnovationDetector", "PositionCheckDetector", "GuardedDetector", "position_residuals", "DETECTORS", "SCORERS",
-           "make_detector"]
+           "InnovationDetector", "PositionCheckDetector", "GuardedDetector", "HeldDetector", "position_residuals",
+           "trailing_max", "HOLD_S", "DETECTORS", "SCORERS", "make_detector"]
 
 
 class BaseDetector:
@@ -407,8 +414,58 @@ class GuardedDetector(StepNormalizedDetector):
         return z
 
 
+# [s] the peak hold of the "+hold" scorers: the length with the best validation AUROC over the shipped twins
+# (bench/hold.py -> bench/results/hold.json; test missions unseen)
+HOLD_S = 10.0
+
+
+def trailing_max(t: np.ndarray, s: np.ndarray, hold_s: float) -> np.ndarray:
+    """(n,) the largest of ``s`` over t - hold_s <= t' <= t at every sample of one mission (``t`` [s],
+    increasing): causal, it reads no later sample."""
+    if hold_s <= 0 or len(s) == 0:
+        return np.asarray(s, dtype=float)
+    r = pd.Series(np.asarray(s, dtype=float), index=pd.to_timedelta(np.asarray(t, dtype=float), unit="s"))
+    return r.rolling(pd.Timedelta(seconds=hold_s), closed="both").max().to_numpy()
+
+
+class HeldDetector(BaseDetector):
+    """``base``'s score held at its largest over the last ``hold_s`` seconds (see the module docstring);
+    ``fit``, ``state`` and the threshold are the base detector's."""
+
+    def __init__(self, base: BaseDetector, hold_s: float = HOLD_S):
+        super().__init__(base.twin, base.mode, base.alarm_logic)
+        self.base, self.hold_s = base, float(hold_s)
+        self.name = f"{base.name}+hold"
+        self.needs_fit = base.needs_fit
+        self.threshold_rule = base.threshold_rule
+
+    def _ensure_twin(self, missions: pd.DataFrame) -> None:
+        self.base._ensure_twin(missions)
+
+    def state(self) -> dict:
+        return self.base.state()
+
+    def with_state(self, state: dict) -> "HeldDetector":
+        self.base.with_state(state)
+        return self
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "HeldDetector":
+        self.base.fit(missions, forecasts)
+        self.threshold_, self.train_scores_ = self.base.threshold_, self.base.train_scores_
+        return self
+
+    def _scores(self, missions, forecasts):
+        df = self.base._scores(missions, forecasts)
+        t, s = df["t"].to_numpy(dtype=float), df["score"].to_numpy(dtype=float).copy()
+        for idx in df.groupby("mission", sort=False).indices.values():
+            s[idx] = trailing_max(t[idx], s[idx], self.hold_s)
+        df["score"] = s
+        return df
+
+
 DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
-SCORERS = ("oddit-norm", "innovation", "position-check", "oddit-norm+pos")   # ours, beyond the paper
+HELD = ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold")
+SCORERS = ("oddit-norm", "innovation", "position-check", "oddit-norm+pos", *HELD)   # ours, beyond the paper
 
 
 def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
@@ -430,4 +487,6 @@ def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
         return PositionCheckDetector(twin, mode, alarm_logic)
     if name == "oddit-norm+pos":
         return GuardedDetector(twin, mode, alarm_logic)
+    if name in HELD:
+        return HeldDetector(make_detector(name.removesuffix("+hold"), twin, mode, alarm_logic))
     raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS + SCORERS)}")

@@ -180,3 +180,56 @@ def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission
     again = make_detector("oddit-norm+pos", twin).with_state(guard.state())
     again.threshold_ = guard.threshold_
     np.testing.assert_allclose(again.score(df)["score"], g["score"], rtol=1e-6)    # kept as JSON float64
+
+
+# ---------------------------------------------------------------- the peak hold ("+hold" scorers)
+def _naive_trailing_max(t, s, h):
+    return np.array([max(s[j] for j in range(len(t)) if t[i] - h <= t[j] <= t[i]) for i in range(len(t))])
+
+
+def test_trailing_max_is_the_largest_of_the_last_seconds():
+    from oddit.twin.detectors import trailing_max
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.choice([1.0, 1.0, 2.0, 0.5], 300))           # an uneven clock too
+    s = rng.gamma(1.0, size=300)
+    for h in (0.0, 1.0, 2.5, 15.0):
+        np.testing.assert_array_equal(trailing_max(t, s, h), _naive_trailing_max(t, s, h))
+    np.testing.assert_array_equal(trailing_max(np.arange(6.0), np.array([0, 0, 5, 0, 0, 0.]), 2.0), [0, 0, 5, 5, 5, 0])
+
+
+def test_held_scorer_holds_its_base_per_mission(twin, zigzag_data):
+    """"oddit-norm+hold" = oddit-norm's score held over the last HOLD_S s, mission by mission (a peak
+    never crosses into the next mission); threshold and statistics are oddit-norm's."""
+    from oddit.twin.detectors import HOLD_S
+
+    train, fault, clean = zigzag_data
+    two = __import__("pandas").concat([fault, clean.assign(mission=1)], ignore_index=True)
+    base = make_detector("oddit-norm", twin).fit(train)
+    held = make_detector("oddit-norm+hold", twin).fit(train)
+    assert held.name == "oddit-norm+hold" and held.threshold_ == base.threshold_ and held.state() == base.state()
+    b, h = base.score(two), held.score(two)
+    assert (h["detector"] == "oddit-norm+hold").all()
+    for m in (0, 1):
+        bm, hm = b[b.mission == m], h[h.mission == m]
+        want = _naive_trailing_max(bm["t"].to_numpy(), bm["score"].to_numpy(), HOLD_S)
+        np.testing.assert_allclose(hm["score"].to_numpy(), want, rtol=0, atol=0)
+    # the stuck rudder's swing through the normal range: the held score stays up where the base dips
+    during = b["t"].between(300, 420) & (b.mission == 0)
+    assert h.loc[during, "score"].min() > b.loc[during, "score"].min()
+    again = make_detector("oddit-norm+hold", twin).with_state(held.state())
+    np.testing.assert_allclose(again.raw_scores(two)["score"], h["score"], rtol=1e-6)
+
+
+def test_held_scorer_is_causal(twin, zigzag_data):
+    """Every sample after t0 changed: no held score up to t0 changes."""
+    _, fault, _ = zigzag_data
+    held = make_detector("oddit+hold", twin).fit(zigzag_data[0])
+    changed = fault.copy()
+    after = changed["t"] > 400
+    changed.loc[after, "delta_r"] = -changed.loc[after, "delta_r"]
+    changed.loc[after, "r"] = 3 * changed.loc[after, "r"]
+    a, b = held.score(fault), held.score(changed)
+    upto = a["t"] <= 400
+    np.testing.assert_array_equal(a.loc[upto, "score"], b.loc[upto, "score"])
+    assert not np.array_equal(a.loc[~upto, "score"], b.loc[~upto, "score"])
