@@ -4,8 +4,9 @@
 
 For every shipped quick twin (``--twins`` also takes the shipped standard ones), causal mode: ODDIT
 (the paper's, the faithful row), ``oddit-norm`` (step errors normalised per horizon step),
-``innovation`` (one-step chi-square with CUSUM), and ODDIT's and oddit-norm's scores held over the
-last ``HOLD_S`` seconds (``oddit+hold``, ``oddit-norm+hold``), see ``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
+``innovation`` (one-step chi-square with CUSUM), ``oddit-norm+pos`` (oddit-norm with the position
+check), and ODDIT's, oddit-norm's and oddit-norm+pos's scores held over the last ``HOLD_S`` seconds
+(``oddit+hold``, ``oddit-norm+hold``, ``oddit-norm+pos+hold``), see ``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
 missions; the calibrated 1/h decision (threshold and alarm logic) on the plan's validation missions.
 The scorer *chosen* for a twin is the one with the best validation AUROC (then validation recall);
 the test missions (never seen before) are only reported.  Per scorer and plan: AUROC and
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from oddit.twin.installed import twins_dir  # noqa: E402
 
-SCORED = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold")
+SCORED = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold", "oddit-norm+pos", "oddit-norm+pos+hold")
 TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
          "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
          "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
