@@ -5,7 +5,7 @@
 For every shipped twin (quick and standard), causal mode: ODDIT, oddit-norm and oddit-norm+pos
 fitted on the twin's training missions, scored on its plan's validation missions (normal ones, and
 the disturbed ones: faults, sensor noise, current spikes), and each score held at its largest over
-the last ``h`` seconds (``oddit.twin.detectors.trailing_max``) for every ``h`` in ``HOLDS``.  Per twin
+the last ``h`` seconds (``oddit.twin.detectors.held_scores``) for every ``h`` in ``HOLDS``.  Per twin
 and scorer: the validation AUROC at each ``h``.  The length chosen (``chosen_hold_s``) is the one
 with the best mean validation AUROC over every twin and scorer; ``oddit.twin.detectors.HOLD_S``
 is set from it.  The test missions are never read.  Writes JSON; a benchmark, not a test.
@@ -36,7 +36,7 @@ def run_one(name: str, mode: str = "causal") -> dict:
     from oddit.sim.scenario import make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import make_detector, trailing_max
+    from oddit.twin.detectors import held_scores, make_detector
     from oddit.twin.installed import twins_dir
 
     twin = DigitalTwin.load(twins_dir() / name)
@@ -45,18 +45,13 @@ def run_one(name: str, mode: str = "causal") -> dict:
     normal, disturbed = simulate(own.validation_normal), simulate(validation_events(twin, 0))
     f_train, f_norm, f_dist = (twin.forecasts(d, mode) for d in (train, normal, disturbed))
 
-    def held(df, h):
-        t, s = df["t"].to_numpy(dtype=float), df["score"].to_numpy(dtype=float).copy()
-        for idx in df.groupby("mission", sort=False).indices.values():
-            s[idx] = trailing_max(t[idx], s[idx], h)
-        return s
-
     out = {"twin": name, "mode": mode, "auroc": {}}
     for base in BASES:
         det = make_detector(base, twin, mode).fit(train, f_train)
         rn, rd = det.raw_scores(normal, f_norm), det.raw_scores(disturbed, f_dist)
         y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
-        out["auroc"][base] = {str(h): round(M.auroc(y, np.r_[held(rd, h), held(rn, h)]), 5) for h in HOLDS}
+        out["auroc"][base] = {str(h): round(M.auroc(y, np.r_[held_scores(rd, h), held_scores(rn, h)]), 5)
+                              for h in HOLDS}
     return out
 
 

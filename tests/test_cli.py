@@ -349,14 +349,17 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
 
 
 def test_report_offers_every_detector():
-    """The parser names the detectors literally (importing them at start would load torch): the same list."""
+    """The parser names the detectors literally (importing them at start would load torch): the same
+    list, and the hold length its help states is the held scorers' own."""
     from oddit.cli import build_parser
-    from oddit.twin.detectors import DETECTORS, SCORERS
+    from oddit.twin.detectors import DETECTORS, HOLD_S, SCORERS
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     for command in ("report", "score"):
         (det,) = [a for a in sub.choices[command]._actions if a.dest == "detector"]
         assert det.choices == list(DETECTORS + SCORERS), command
+    (det,) = [a for a in sub.choices["score"]._actions if a.dest == "detector"]
+    assert f"over the last {HOLD_S:g} s" in det.help
 
 
 def test_score_with_our_scorer_alarms_on_a_bad_position_sensor(tmp_path):

@@ -7,7 +7,7 @@ import pandas as pd
 import streamlit as st
 
 import appkit
-from oddit.twin.detectors import DETECTORS, SCORERS
+from oddit.twin.detectors import DETECTORS, HOLD_S, SCORERS
 from oddit.twin.thresholds import RULES
 from oddit.errors import OdditError
 from oddit.eval.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
@@ -36,7 +36,7 @@ detectors = c[0].multiselect("Detectors", list(DETECTORS + SCORERS), default=lis
                                   "oddit-norm (each horizon step's error over its normal spread), innovation "
                                   "(one-step chi-square with CUSUM), position-check (the measured position against "
                                   "the logged motion, m), oddit-norm+pos (both in one alarm), and +hold: a score "
-                                  "held at its largest over the last 10 s; docs/twin.md")
+                                  f"held at its largest over the last {HOLD_S:g} s; docs/twin.md")
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
 rules = c[2].multiselect("Threshold rules", list(RULES), default=list(RULES),
                          help="calibrated: threshold and alarm logic fitted on validation missions for 1 false alarm "

@@ -54,7 +54,7 @@ if TYPE_CHECKING:          # torch is loaded with the twin, not with the names o
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "StepNormalizedDetector",
            "InnovationDetector", "PositionCheckDetector", "GuardedDetector", "HeldDetector", "position_residuals",
-           "trailing_max", "HOLD_S", "DETECTORS", "SCORERS", "make_detector"]
+           "trailing_max", "held_scores", "HOLD_S", "DETECTORS", "SCORERS", "make_detector"]
 
 
 class BaseDetector:
@@ -428,6 +428,14 @@ def trailing_max(t: np.ndarray, s: np.ndarray, hold_s: float) -> np.ndarray:
     return r.rolling(pd.Timedelta(seconds=hold_s), closed="both").max().to_numpy()
 
 
+def held_scores(frame: pd.DataFrame, hold_s: float) -> np.ndarray:
+    """(rows,) ``frame``'s ``score`` held over ``hold_s`` seconds (``trailing_max``) within each ``mission``."""
+    t, s = frame["t"].to_numpy(dtype=float), frame["score"].to_numpy(dtype=float).copy()
+    for idx in frame.groupby("mission", sort=False).indices.values():
+        s[idx] = trailing_max(t[idx], s[idx], hold_s)
+    return s
+
+
 class HeldDetector(BaseDetector):
     """``base``'s score held at its largest over the last ``hold_s`` seconds (see the module docstring);
     ``fit``, ``state`` and the threshold are the base detector's."""
@@ -456,10 +464,7 @@ class HeldDetector(BaseDetector):
 
     def _scores(self, missions, forecasts):
         df = self.base._scores(missions, forecasts)
-        t, s = df["t"].to_numpy(dtype=float), df["score"].to_numpy(dtype=float).copy()
-        for idx in df.groupby("mission", sort=False).indices.values():
-            s[idx] = trailing_max(t[idx], s[idx], self.hold_s)
-        df["score"] = s
+        df["score"] = held_scores(df, self.hold_s)
         return df
 
 
