@@ -22,12 +22,21 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   trapezoidal over the sample), in metres.  Normal positions agree to centimetres, a faulty
   position sensor by metres.  It checks the present measurement: it reacts at once, and it sees
   only position-sensor faults.
-- ``GuardedDetector`` ("oddit-norm+pos"): oddit-norm and the position check in one score: oddit-norm's
-  z, unless the position inconsistency d passes the worst one of the normal training missions
-  (d_max, at least 10 cm); then the larger of z and theta * d / d_max, theta being oddit-norm's own
-  threshold.  The twin's forecast for actuator faults and currents, the position check for a sensor
-  it should no longer trust; with consistent positions the score is oddit-norm's exactly.
-- ``HeldDetector`` ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold"): another detector's
+- ``SteeringCheckDetector`` ("steering-check"): the logged rudder against the one the vessel's own
+  pilot and steering servo give (``PlanRollout.followed``: the mission's plan replayed along the log,
+  the controller state and the logged rudder one row before), in radians.  A rudder that follows its
+  servo agrees to a quarter of a degree; a stuck one is 5 deg off one second after the fault (the
+  servo's rate).  It needs the mission's plan (its scenario, as plan mode does) and runs where the
+  twin replays a pilot with a rudder: Mariner waypoint and zigzag, container zigzag.  It checks the
+  present rudder: it reacts one second after a fault, and it sees only steering faults.
+- ``CheckedDetector`` ("oddit-norm+pos", "oddit+steer", "oddit-norm+steer"): a base score with one of
+  the checks folded in: the base's score, unless the check's residual d passes the worst one of the
+  normal training missions (d_max, at least the check's tolerance: 10 cm, 1 deg); then the larger of
+  it and theta * d / d_max, theta being the base's own threshold.  The twin's forecast for what the
+  check cannot see, the check for a sensor or a steering gear the vessel should no longer trust;
+  while the check agrees the score is the base's exactly.
+- ``HeldDetector`` ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold", "oddit+steer+hold",
+  "oddit-norm+steer+hold"): another detector's
   score held at its largest over the last ``HOLD_S`` seconds (a causal peak hold).  A stuck rudder
   still swings through its normal range when the command reverses (about 18 s from -45 to +45 deg
   at the servo's 5 deg/s), and there the held control is a normal one: the forecast looks normal
@@ -40,6 +49,7 @@ missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the p
 """
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -53,8 +63,9 @@ if TYPE_CHECKING:          # torch is loaded with the twin, not with the names o
     from .twin import DigitalTwin, Forecasts
 
 __all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "StepNormalizedDetector",
-           "InnovationDetector", "PositionCheckDetector", "GuardedDetector", "HeldDetector", "position_residuals",
-           "trailing_max", "held_scores", "HOLD_S", "DETECTORS", "SCORERS", "make_detector"]
+           "InnovationDetector", "PositionCheckDetector", "SteeringCheckDetector", "CheckedDetector", "HeldDetector",
+           "position_residuals", "steering_residuals", "steering_available", "trailing_max", "held_scores", "HOLD_S",
+           "DETECTORS", "SCORERS", "STEERED", "detectors_for", "make_detector"]
 
 
 class BaseDetector:
@@ -358,6 +369,7 @@ class PositionCheckDetector(BaseDetector):
     """The measured position against the logged motion, in metres (see the module docstring)."""
 
     name = "position-check"
+    short, key, tolerance = "pos", "position", POSITION_TOLERANCE
 
     def _ensure_twin(self, missions: pd.DataFrame) -> None:     # it uses the twin only for its window
         pass
@@ -377,39 +389,115 @@ class PositionCheckDetector(BaseDetector):
         return pd.concat(out, ignore_index=True)
 
 
-class GuardedDetector(StepNormalizedDetector):
-    """oddit-norm with the position check folded in (see the module docstring).  ``fit`` also sets
-    ``position_scale_`` [m], the largest position inconsistency of the normal missions (at least
-    ``POSITION_TOLERANCE``), and ``position_weight_``, oddit-norm's threshold, which an inconsistency
-    of ``position_scale_`` maps to; the threshold stays oddit-norm's."""
+# A rudder that follows its servo agrees with the replayed pilot to a quarter of a degree (the worst on
+# the normal Mariner and container zigzags: the zigzag's first command falls between two 0.05 s pilot
+# steps, at 5 deg/s); a stuck rudder is 5 deg off one second after its fault (the servo's rate).  The
+# "+steer" scorers scale the steering check by the larger of this and the worst normal one [rad].
+STEERING_TOLERANCE = math.radians(1.0)
 
-    name = "oddit-norm+pos"
+
+def steering_available(vessel: str, maneuver: str) -> bool:
+    """Whether the steering check can run: a rudder (``delta_r``) and a pilot the twin replays
+    (``oddit.twin.plan.PLAN_PILOTS``)."""
+    from ..vessels import get_vessel
+    from .plan import PLAN_PILOTS
+
+    return (vessel, maneuver) in PLAN_PILOTS and "delta_r" in get_vessel(vessel).controls
+
+
+def steering_pilots() -> str:
+    """The (vessel, manoeuvre) pilots the steering check runs for, in words (for messages)."""
+    from .plan import PLAN_PILOTS
+
+    return ", ".join(f"{v} {m}" for v, m in PLAN_PILOTS if steering_available(v, m))
+
+
+def steering_residuals(g: pd.DataFrame, scenario) -> np.ndarray:
+    """(rows,) [rad]: |logged rudder - the rudder the vessel's pilot and servo give from the row before|
+    for one mission's rows sorted by t (``PlanRollout.followed``: the pilot replayed along the log up to
+    the row, its controller state and the logged rudder of the row before); row 0 is 0."""
+    from .plan import PlanRollout
+
+    pr = PlanRollout(scenario, g)
+    return np.abs(g["delta_r"].to_numpy(dtype=float) - pr.followed()[:, pr.vessel.controls.index("delta_r")])
+
+
+class SteeringCheckDetector(BaseDetector):
+    """The logged rudder against the one the vessel's own pilot and steering servo give, in radians
+    (see the module docstring).  It replays each mission's plan, so it scores ``Forecasts`` that carry
+    the missions' scenarios (``twin.forecasts(missions, mode, scenarios)``)."""
+
+    name = "steering-check"
+    short, key, tolerance = "steer", "steering", STEERING_TOLERANCE
+
+    def _ensure_twin(self, missions: pd.DataFrame) -> None:     # it uses the twin only for its window
+        pass
+
+    def _scores(self, missions, forecasts):      # the forecasts only for the missions' scenarios
+        from .plan import mission_scenario
+
+        tw = self.twin
+        if not steering_available(tw.vessel, tw.maneuver):
+            raise ConfigError(f"the steering check replays the vessel's pilot and rudder servo: it runs for "
+                              f"{steering_pilots()}, not a {tw.vessel} {tw.maneuver} twin")
+        if forecasts is None or forecasts.scenarios is None:
+            raise ConfigError("the steering check replays each mission's plan, so it needs the missions' scenarios: "
+                              "pass forecasts=twin.forecasts(missions, mode, scenarios) (each mission's Scenario "
+                              "by mission id), or use a scorer without '+steer'")
+        tw._forecasts_for(missions, self.mode_, forecasts)          # the Forecasts of these missions
+        out = []
+        for m, g in tw._validate(missions).groupby("mission", sort=True):
+            if len(g) >= tw.window:
+                g = g.sort_values("t", kind="stable")
+                d = steering_residuals(g, mission_scenario(forecasts.scenarios, m, tw.vessel, tw.maneuver))
+                idx = np.arange(tw.window - 1, len(g))
+                out.append(_frame(m, g, idx, d[idx]))
+        if not out:
+            raise DataError(f"no mission is long enough for a full window of {tw.window} samples")
+        return pd.concat(out, ignore_index=True)
+
+
+class CheckedDetector(BaseDetector):
+    """``base``'s score with a consistency check (``PositionCheckDetector``, ``SteeringCheckDetector``)
+    folded in, see the module docstring.  ``fit`` fits the base, then sets ``scale_``, the check's
+    worst residual on the normal missions (at least its ``tolerance``), and ``weight_``, the base's
+    threshold, which a residual of ``scale_`` maps to; the threshold stays the base's."""
+
+    needs_fit = True
+
+    def __init__(self, base: BaseDetector, check: BaseDetector):
+        super().__init__(base.twin, base.mode, base.alarm_logic)
+        self.base, self.check = base, check
+        self.name = f"{base.name}+{check.short}"
+        self.threshold_rule = base.threshold_rule
+
+    def _ensure_twin(self, missions: pd.DataFrame) -> None:
+        self.base._ensure_twin(missions)
 
     def state(self) -> dict:
-        return {**super().state(), "position_scale": self.position_scale_, "position_weight": self.position_weight_}
+        k = self.check.key
+        return {**self.base.state(), f"{k}_scale": self.scale_, f"{k}_weight": self.weight_}
 
-    def with_state(self, state: dict) -> "GuardedDetector":
-        super().with_state(state)
-        self.position_scale_ = float(state["position_scale"])
-        self.position_weight_ = float(state["position_weight"])
+    def with_state(self, state: dict) -> "CheckedDetector":
+        self.base.with_state(state)
+        self.scale_, self.weight_ = (float(state[f"{self.check.key}_{x}"]) for x in ("scale", "weight"))
         return self
 
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "GuardedDetector":
-        super().fit(missions, forecasts)             # oddit-norm's statistics and threshold
-        d = PositionCheckDetector(self.twin).raw_scores(missions)["score"].to_numpy()
-        self.position_scale_ = max(float(d.max()), POSITION_TOLERANCE)
-        self.position_weight_ = float(self.threshold_)     # and so the threshold stays oddit-norm's
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "CheckedDetector":
+        self.base.fit(missions, forecasts)           # the base's statistics and threshold
+        d = self.check.raw_scores(missions, forecasts)["score"].to_numpy()
+        self.scale_ = max(float(d.max()), self.check.tolerance)
+        self.weight_ = self.threshold_ = float(self.base.threshold_)
         self.train_scores_ = self._scores(missions, forecasts)["score"].to_numpy()
         return self
 
     def _scores(self, missions, forecasts):
-        z = super()._scores(missions, forecasts)
-        if not hasattr(self, "position_scale_"):
-            raise NotFittedError("oddit-norm+pos scales the position check by the normal missions': fit first")
-        p = PositionCheckDetector(self.twin).raw_scores(missions)
-        pos = z[["mission", "t"]].merge(p[["mission", "t", "score"]], on=["mission", "t"], how="left")["score"]
-        d = pos.to_numpy()
-        term = np.where(d > self.position_scale_, self.position_weight_ * d / self.position_scale_, -np.inf)
+        z = self.base._scores(missions, forecasts)
+        if not hasattr(self, "scale_"):
+            raise NotFittedError(f"{self.name} scales the {self.check.name} by the normal missions': fit first")
+        c = self.check.raw_scores(missions, forecasts)
+        d = z[["mission", "t"]].merge(c[["mission", "t", "score"]], on=["mission", "t"], how="left")["score"].to_numpy()
+        term = np.where(d > self.scale_, self.weight_ * d / self.scale_, -np.inf)
         z["score"] = np.fmax(z["score"].to_numpy(), term)
         return z
 
@@ -469,29 +557,32 @@ class HeldDetector(BaseDetector):
 
 
 DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
-HELD = ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold")
-SCORERS = ("oddit-norm", "innovation", "position-check", "oddit-norm+pos", *HELD)   # ours, beyond the paper
+CHECKED = {"oddit-norm+pos": "position-check", "oddit+steer": "steering-check", "oddit-norm+steer": "steering-check"}
+HELD = ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold", "oddit+steer+hold", "oddit-norm+steer+hold")
+SCORERS = ("oddit-norm", "innovation", "position-check", "steering-check", *CHECKED, *HELD)   # ours, beyond the paper
+STEERED = tuple(d for d in SCORERS if d == "steering-check" or "+steer" in d)     # they need steering_available
+
+
+def detectors_for(names: tuple[str, ...], vessel: str, maneuver: str) -> tuple[str, ...]:
+    """The detectors among ``names`` that can score a (vessel, manoeuvre) twin's missions: the
+    ``STEERED`` scorers only where the steering check runs (``steering_available``)."""
+    steer = steering_available(vessel, maneuver)
+    return tuple(d for d in names if steer or d not in STEERED)
 
 
 def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
                   alarm_logic: AlarmLogic | None = None) -> BaseDetector:
     """A detector by name on a (fitted or unfitted) twin, scoring with future controls ``mode``."""
-    if name == "oddit":
-        return OdditDetector(twin, mode, alarm_logic)
-    if name == "dtm-r":
-        return ResidualDetector(twin, "rmse", mode, alarm_logic)
-    if name == "dtm-e":
-        return ResidualDetector(twin, "euclid", mode, alarm_logic)
-    if name == "reactive":
-        return ReactiveDetector(twin, mode, alarm_logic)
-    if name == "oddit-norm":
-        return StepNormalizedDetector(twin, mode, alarm_logic)
-    if name == "innovation":
-        return InnovationDetector(twin, mode, alarm_logic)
-    if name == "position-check":
-        return PositionCheckDetector(twin, mode, alarm_logic)
-    if name == "oddit-norm+pos":
-        return GuardedDetector(twin, mode, alarm_logic)
+    simple = {"oddit": OdditDetector, "reactive": ReactiveDetector, "oddit-norm": StepNormalizedDetector,
+              "innovation": InnovationDetector, "position-check": PositionCheckDetector,
+              "steering-check": SteeringCheckDetector}
+    if name in simple:
+        return simple[name](twin, mode, alarm_logic)
+    if name in ("dtm-r", "dtm-e"):
+        return ResidualDetector(twin, {"dtm-r": "rmse", "dtm-e": "euclid"}[name], mode, alarm_logic)
+    if name in CHECKED:
+        return CheckedDetector(make_detector(name.rsplit("+", 1)[0], twin, mode, alarm_logic),
+                               make_detector(CHECKED[name], twin, mode))
     if name in HELD:
         return HeldDetector(make_detector(name.removesuffix("+hold"), twin, mode, alarm_logic))
     raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS + SCORERS)}")

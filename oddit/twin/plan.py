@@ -14,6 +14,9 @@ guess inside a zigzag or a waypoint turn; ``plan`` asks the vessel's own pilot i
    start from), the actuators through the vessel's own actuator law (``Vessel.actuator_kernel``) and
    the measured current held at its value at t.  The applied controls after that second are what
    the forecaster is fed for it.
+3. ``followed`` runs the actuator law on the replayed pilot's commands from the log's first row,
+   never reset to the log: where a healthy steering gear would have the rudder at every row.  The
+   steering check (``oddit.twin.detectors.SteeringCheckDetector``) holds it against the logged one.
 
 Nothing after t is read, which a test checks by perturbing the log after t.
 
@@ -79,6 +82,36 @@ def _replay(T, Y, cs, cp, wps, n_wp, h, POS_IDX, ucmd, CS_OUT):
             _pilot(T[j] + s * hs, y, pm, cs, cp, wps, n_wp, hs, ucmd)
 
 
+def _follow(T, Y, CS, cp, wps, n_wp, ENV, h, POS_IDX, ACT_IDX, PRED):
+    """PRED[j] = the applied controls at row j of a healthy actuator: the vessel's actuator law run
+    from the logged row 0 on the commands of the pilot (its controller state CS[j - 1] at row j - 1,
+    the logged outputs interpolated linearly between rows j - 1 and j), never reset to the log; it
+    reads rows up to j only."""
+    n_out, n_u = Y.shape[1], PRED.shape[1]
+    y = np.empty(n_out)
+    pm = np.zeros(3)
+    ucmd = np.zeros(n_u)
+    a = np.empty(n_u)
+    for k in range(n_u):
+        a[k] = Y[0, ACT_IDX[k]]
+        PRED[0, k] = a[k]
+    for j in range(1, T.size):
+        cs = CS[j - 1].copy()
+        for k in range(n_u):
+            PRED[j, k] = PRED[j - 1, k]
+        dt = T[j] - T[j - 1]
+        n_sub = max(1, int(round(dt / h)))
+        hs = dt / n_sub
+        for s in range(n_sub):
+            al = s / n_sub
+            for i in range(n_out):
+                y[i] = (1.0 - al) * Y[j - 1, i] + al * Y[j, i]
+            for i in range(3):
+                pm[i] = y[POS_IDX[i]] if POS_IDX[i] >= 0 else 0.0
+            _pilot(T[j - 1] + s * hs, y, pm, cs, cp, wps, n_wp, hs, ucmd)
+            _actuators(a, ucmd, ENV[j - 1], hs, PRED[j])
+
+
 def _advance(T0, Y, CS, A, APPLIED, POS, cp, wps, n_wp, ENV, h, n_sub, POS_IDX, VEL_IDX, ACT_IDX):
     """One forecast second of the pilot for every window i (in place): n_sub pilot and actuator
     steps of h on Y[i] (the outputs, features held at the last forecast), the position POS[i]
@@ -117,7 +150,8 @@ def _kernels(vessel: str, maneuver: str):
     replay = njit(cache=True)(_bind(_replay, f"_replay_{tag}", _pilot=pilot.kernel))
     advance = njit(parallel=True, cache=True)(_bind(_advance, f"_advance_{tag}", _pilot=pilot.kernel,
                                                     _actuators=v.actuator_kernel, Rzyx=Rzyx))
-    return replay, advance
+    follow = njit(cache=True)(_bind(_follow, f"_follow_{tag}", _pilot=pilot.kernel, _actuators=v.actuator_kernel))
+    return replay, advance, follow
 
 
 def mission_scenario(scenarios: Sequence[Any] | Mapping[int, Any] | None, mission, vessel: str, maneuver: str):
@@ -167,7 +201,7 @@ class PlanRollout:
             raise DataError(f"plan mode runs the {v.name} pilot on the log, which needs column(s) "
                             f"{', '.join(missing)} (positions included); give the whole log or score in 'causal' mode")
         self.vessel = v
-        self._replay, self._advance = _kernels(sc.vessel, sc.maneuver)
+        self._replay, self._advance, self._follow = _kernels(sc.vessel, sc.maneuver)
         self.t = self.frame["t"].to_numpy(dtype=float)
         self.Y = np.ascontiguousarray(self.frame[list(v.outputs)].to_numpy(dtype=float))
         self.cp = pilot.params(sc).astype(float)
@@ -185,6 +219,19 @@ class PlanRollout:
         self.CS = np.zeros((len(self.t), cs.size))
         self._replay(self.t, self.Y, cs, self.cp, self.wps, self.n_wp, self.h, self.pos_idx,
                      np.zeros(len(v.controls)), self.CS)
+
+    def followed(self) -> np.ndarray:
+        """(rows, n_controls) the applied controls a healthy actuator would have at every logged row:
+        the vessel's actuator law run from row 0 as logged on the commands of the pilot replayed along
+        the log (``_follow``): where the steering gear should be, to hold against where it is."""
+        env = np.repeat(self.env[None], len(self.t), axis=0)
+        if self.vessel.supports_current:
+            env[:, ENV_VC] = self.vc
+            env[:, ENV_BETA_C] = self.beta_c
+        out = np.zeros((len(self.t), len(self.act_idx)))
+        self._follow(self.t, self.Y, self.CS, self.cp, self.wps, self.n_wp, env, self.h, self.pos_idx,
+                     self.act_idx, out)
+        return out
 
     def start(self, idx: np.ndarray) -> "_Batch":
         """The pilot at the present rows ``idx``: controller state, position, actuators as logged."""

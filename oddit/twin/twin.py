@@ -17,7 +17,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, NamedTuple
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -480,7 +480,8 @@ class DigitalTwin:
         """The DTM's forecasts of ``missions`` in future-controls ``mode``, computed now.
 
         Pass the result to ``score`` and to the detectors' ``score``/``fit`` (``forecasts=``) to
-        share one computation between ODDIT, DTM-R and DTM-E.  It belongs to the caller: the twin
+        share one computation between ODDIT, DTM-R and DTM-E.  ``scenarios`` (each mission's Scenario
+        by mission id) are kept with it for the detectors that replay the mission's pilot.  It belongs to the caller: the twin
         keeps nothing, so sessions and threads sharing one twin never see each other's data.
         """
         self._check_fitted()
@@ -493,7 +494,7 @@ class DigitalTwin:
                 plan = self._plan_of(m, g, scenarios) if mode == "plan" else None
                 pred, resid, _ = self._forecast_errors(g, Y, U, idx, mode, plan)
                 out.append(MissionForecast(m, g, idx, pred, resid, Y, U))
-        return Forecasts(self, mode, len(missions), tuple(out))
+        return Forecasts(self, mode, len(missions), tuple(out), scenarios)
 
     def _forecasts_for(self, missions: pd.DataFrame, mode: str, forecasts: "Forecasts | None",
                        scenarios=None) -> "Forecasts":
@@ -700,12 +701,15 @@ class MissionForecast(NamedTuple):
 @dataclass(frozen=True)
 class Forecasts:
     """The forecasts of one missions frame in one future-controls mode, made by ``twin``
-    (``DigitalTwin.forecasts``); iterating gives one ``MissionForecast`` per mission with a full window."""
+    (``DigitalTwin.forecasts``); iterating gives one ``MissionForecast`` per mission with a full window.
+    ``scenarios``: each mission's Scenario by mission id where they were given (plan mode and the
+    steering check replay the mission's pilot), else None."""
 
     twin: DigitalTwin
     mode: str
     n_rows: int
     missions: tuple[MissionForecast, ...]
+    scenarios: Any = None
 
     def __iter__(self):
         return iter(self.missions)

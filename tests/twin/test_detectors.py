@@ -171,7 +171,7 @@ def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission
     assert s.loc[window, "alarm"].all() and s.loc[s["t"] < 200, "score"].max() < 0.01     # metres
     guard = make_detector("oddit-norm+pos", twin).fit(train)
     norm = make_detector("oddit-norm", twin).fit(train)
-    assert guard.threshold_ == norm.threshold_ and guard.position_scale_ == 0.1     # the tolerance: normal is finer
+    assert guard.threshold_ == norm.threshold_ and guard.scale_ == 0.1     # the tolerance: normal is finer
     g, n = guard.score(df), norm.score(df)
     assert g.loc[g["t"].between(201, 319), "alarm"].all()
     assert (g["score"].to_numpy() >= n["score"].to_numpy() - 1e-12).all()
@@ -180,6 +180,82 @@ def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission
     again = make_detector("oddit-norm+pos", twin).with_state(guard.state())
     again.threshold_ = guard.threshold_
     np.testing.assert_allclose(again.score(df)["score"], g["score"], rtol=1e-6)    # kept as JSON float64
+
+
+# ---------------------------------------------------------------- the steering check ("+steer" scorers)
+SERVO_RATE = np.radians(5.0)       # the Mariner's steering gear: at most 5 deg/s (Fossen's mariner.m)
+
+
+def test_steering_check_sees_the_stuck_rudder_one_second_after_the_fault(twin, zigzag_data, zigzag_scenarios):
+    """A healthy steering gear (the servo law on the replayed pilot's commands) is where the logged
+    rudder is, to a fraction of a degree.  After the fault (45 deg, commanded 20) the rudder runs at
+    the servo's rate the wrong way: one servo second (5 deg) off at the first sample after the onset,
+    45 - 20 = 25 deg off once it is there; it is back within 0.3 deg 10 s after the fault ends."""
+    train, fault, clean = zigzag_data
+    det = make_detector("steering-check", twin).fit(train, twin.forecasts(train, None, zigzag_scenarios[0]))
+    s = det.score(fault, twin.forecasts(fault, None, zigzag_scenarios[1]))
+    c = det.score(clean, twin.forecasts(clean, None, zigzag_scenarios[2]))
+    quarter = np.radians(0.3)
+    assert det.train_scores_.max() < quarter and c["score"].max() < quarter
+    assert s.loc[s["t"] <= 300, "score"].max() < quarter          # the onset sample too: nothing has moved yet
+    assert s.loc[s["t"] == 301, "score"].item() == pytest.approx(SERVO_RATE, rel=1e-3)
+    assert s["score"].max() == pytest.approx(np.radians(45 - 20), rel=1e-3)
+    on = s["t"].between(301, 419)
+    assert (s.loc[on, "score"] > np.radians(1.0)).mean() >= 0.97      # all but where it swings across 20 deg
+    assert s.loc[s["t"] >= 430, "score"].max() < quarter
+
+
+def test_steering_check_is_causal(twin, zigzag_data, zigzag_scenarios):
+    """Every sample after t0 changed: no steering residual up to t0 changes."""
+    _, fault, _ = zigzag_data
+    det = make_detector("steering-check", twin)
+    changed = fault.copy()
+    after = changed["t"] > 400
+    changed.loc[after, ["delta_r", "psi"]] = -changed.loc[after, ["delta_r", "psi"]]
+    a, b = (det.raw_scores(f, twin.forecasts(f, None, zigzag_scenarios[1])) for f in (fault, changed))
+    upto = a["t"] <= 400
+    np.testing.assert_array_equal(a.loc[upto, "score"], b.loc[upto, "score"])
+    assert not np.array_equal(a.loc[~upto, "score"], b.loc[~upto, "score"])
+
+
+def test_steered_oddit_norm_is_oddit_norm_until_the_rudder_disobeys(twin, zigzag_data, zigzag_scenarios):
+    train, fault, clean = zigzag_data
+    ft, ff, fc = (twin.forecasts(d, None, sc) for d, sc in zip(zigzag_data, zigzag_scenarios))
+    norm = make_detector("oddit-norm", twin).fit(train, ft)
+    steer = make_detector("oddit-norm+steer", twin).fit(train, ft)
+    assert steer.threshold_ == norm.threshold_ and steer.scale_ == pytest.approx(np.radians(1.0))  # the tolerance
+    np.testing.assert_array_equal(steer.score(clean, fc)["score"], norm.score(clean, fc)["score"])
+    g, n = steer.score(fault, ff), norm.score(fault, ff)
+    on = g["t"].between(301, 419)
+    assert g.loc[on, "alarm"].mean() >= 0.97 and n.loc[on, "alarm"].mean() < g.loc[on, "alarm"].mean()
+    np.testing.assert_array_equal(g.loc[g["t"] <= 300, "score"], n.loc[n["t"] <= 300, "score"])
+    # 5 deg off against a 1 deg scale: five thresholds at the first sample after the onset
+    assert g.loc[g["t"] == 301, "score"].item() >= 0.99 * 5 * steer.threshold_
+    kept = __import__("json").loads(__import__("json").dumps(steer.state()))
+    held = make_detector("oddit-norm+steer+hold", twin).with_state(kept).raw_scores(fault, ff)
+    np.testing.assert_allclose(held["score"].max(), g["score"].max(), rtol=1e-6)      # kept as JSON floats
+    held = make_detector("oddit+steer+hold", twin).fit(train, ft)
+    assert held.threshold_ == twin.threshold_ and held.state()["steering_weight"] == twin.threshold_
+
+
+def test_steering_check_needs_the_plan_and_a_rudder_pilot(twin, zigzag_data):
+    from oddit.errors import ConfigError
+    from oddit.twin.detectors import SCORERS, STEERED, detectors_for
+
+    train, fault, _ = zigzag_data
+    with pytest.raises(ConfigError, match="needs the missions' scenarios"):
+        make_detector("steering-check", twin).raw_scores(fault)
+    with pytest.raises(ConfigError, match="needs the missions' scenarios"):
+        make_detector("oddit-norm+steer", twin).fit(train)
+    assert set(STEERED) == {"steering-check", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold",
+                            "oddit-norm+steer+hold"}
+    assert detectors_for(SCORERS, "mariner", "zigzag") == SCORERS
+    for vessel, maneuver in (("remus100", "zigzag"), ("otter", "waypoint"), ("npsauv", "waypoint")):
+        assert set(detectors_for(SCORERS, vessel, maneuver)) == set(SCORERS) - set(STEERED)
+    auv = __import__("copy").copy(twin)
+    auv.vessel = "remus100"
+    with pytest.raises(ConfigError, match="runs for mariner waypoint, mariner zigzag, container zigzag, not a remus100"):
+        make_detector("steering-check", auv).raw_scores(fault, twin.forecasts(fault, None, [None]))
 
 
 # ---------------------------------------------------------------- the peak hold ("+hold" scorers)
