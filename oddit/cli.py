@@ -293,8 +293,13 @@ def cmd_score(a: argparse.Namespace) -> int:
     from .twin.installed import resolve_twin
 
     from .eval.calibration import stored_decisions
+    from .twin.detectors import STEERED
 
     _alarm_logic(a, AlarmLogic())             # bad alarm settings fail before any work
+    if a.detector in STEERED:
+        raise ConfigError(f"{a.detector} replays each mission's pilot, which needs the mission's plan (its scenario); "
+                          f"a file of missions does not hold it: score {a.detector} in an experiment (`oddit experiment "
+                          f"--detectors oddit,{a.detector}`), or choose a detector without the steering check")
     if not (math.isfinite(a.per_hour) and a.per_hour >= 0):
         raise ConfigError(f"--per-hour is a number of false-alarm episodes per hour >= 0; got {a.per_hour!r}")
     _check_out(a.out)
@@ -390,14 +395,15 @@ def cmd_twins(a: argparse.Namespace) -> int:
     if a.fit_thresholds:
         from .eval.calibration import CALIBRATION_FILE, stored_decisions, stored_envelope
         from .twin import DigitalTwin
-        from .twin.detectors import DETECTORS, SCORERS
+        from .twin.detectors import DETECTORS, SCORERS, detectors_for
 
         for name, m in installed_twins(root):
             if m is None:
                 continue
             twin = DigitalTwin.load(root / name)
             for rule in ("paper", "calibrated"):
-                stored_decisions(twin, root / name, ("causal", "recorded"), rule=rule, detectors=DETECTORS + SCORERS)
+                stored_decisions(twin, root / name, ("causal", "recorded"), rule=rule,
+                                 detectors=detectors_for(DETECTORS + SCORERS, twin.vessel, twin.maneuver))
             stored_envelope(twin, root / name)
             print(f"{name}: every detector's and scorer's decisions (causal, recorded; paper, and calibrated at 1 false alarm "
                   f"per hour) and the state envelope in {root / name}/{CALIBRATION_FILE}", file=sys.stderr)
@@ -563,8 +569,9 @@ FIDELITY_HELP = ("closed-loop choices: robust (default: heading anti-windup, R_s
 
 # the detectors by name, literally: importing oddit.twin.detectors at start would load torch (a test checks
 # that this list is DETECTORS + SCORERS)
-DETECTOR_NAMES = ["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm", "innovation", "position-check", "oddit-norm+pos",
-                  "oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold"]
+DETECTOR_NAMES = ["oddit", "dtm-r", "dtm-e", "reactive", "oddit-norm", "innovation", "position-check", "steering-check",
+                  "oddit-norm+pos", "oddit+steer", "oddit-norm+steer", "oddit+hold", "oddit-norm+hold",
+                  "oddit-norm+pos+hold", "oddit+steer+hold", "oddit-norm+steer+hold"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -662,7 +669,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--detector", default="oddit", choices=DETECTOR_NAMES,
                    help="whose score and alarm (default oddit, the paper's; oddit-norm+pos: the forecast and the "
                         "position check in one alarm, which needs the measured positions x_meas, y_meas; NAME+hold: that score "
-                        "held at its largest over the last 10 s)")
+                        "held at its largest over the last 10 s; the steering check and NAME+steer replay the mission's "
+                        "pilot, which a file does not hold: score them in an experiment)")
     c.add_argument("--rule", default="calibrated", choices=["calibrated", "paper"],
                    help="threshold rule: calibrated (default) = threshold and alarm logic fitted on the validation "
                         "missions for --per-hour false alarms; paper = mean + 3 std of the training step errors, "
@@ -684,8 +692,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--resume", type=int, metavar="ID", help="resume experiment ID (finished missions are kept)")
     e.add_argument("--vessel", action="append", choices=VESSEL_NAMES, help="repeatable; default all that fit")
     e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (the paper's; the default) and our "
-                                       "scorers oddit-norm,innovation,position-check,oddit-norm+pos,oddit+hold,oddit-norm+hold,"
-                                       "oddit-norm+pos+hold (docs/twin.md)")
+                                       "scorers oddit-norm,innovation,position-check,steering-check,oddit-norm+pos,"
+                                       "oddit+steer,oddit-norm+steer and their +hold variants (docs/twin.md; the "
+                                       "steering ones on the Mariner and container twins only)")
     e.add_argument("--modes", help="comma list of causal,recorded,plan (default causal; plan: the Mariner, "
                    "container and Otter pilots)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
@@ -732,9 +741,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "
                         "and Otter twins, the others in the other modes)")
     q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our scorers "
-                                       "oddit-norm,innovation,position-check,oddit-norm+pos and their +hold variants to "
-                                       "compare them in the "
-                                       "side-by-side table")
+                                       "oddit-norm,innovation,position-check,steering-check,oddit-norm+pos,oddit+steer,"
+                                       "oddit-norm+steer and their +hold variants to compare them in the side-by-side "
+                                       "table (the steering ones score the Mariner and container twins only)")
     q.add_argument("--report-detector", default="oddit", metavar="NAME",
                    help="whose per-cell tables the report shows (default oddit; one of --detectors)")
     q.add_argument("--seed", type=int, default=0)

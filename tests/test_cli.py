@@ -315,6 +315,11 @@ def test_score_writes_the_alarm_after_its_logic(tmp_path):
     assert (b["alarm"].to_numpy() == (run >= 3)).all() and b["alarm"].sum() < a["alarm"].sum()
     bad = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--on-delay", "4/3", "--out", held)
     assert bad.returncode == 2 and "k <= n" in bad.stderr and "Traceback" not in bad.stderr
+    steered = tmp_path / "steered.csv"
+    steer = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--detector", "oddit-norm+steer",
+                  "--out", steered)
+    assert steer.returncode == 2 and "Traceback" not in steer.stderr and not steered.exists()
+    assert "needs the mission's plan" in steer.stderr and "score oddit-norm+steer in an experiment" in steer.stderr
 
 
 def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):

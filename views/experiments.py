@@ -35,8 +35,10 @@ detectors = c[0].multiselect("Detectors", list(DETECTORS + SCORERS), default=lis
                              help="the paper's four (ODDIT and its RQ4 baselines), and our scorers on the same twin: "
                                   "oddit-norm (each horizon step's error over its normal spread), innovation "
                                   "(one-step chi-square with CUSUM), position-check (the measured position against "
-                                  "the logged motion, m), oddit-norm+pos (both in one alarm), and +hold: a score "
-                                  f"held at its largest over the last {HOLD_S:g} s; docs/twin.md")
+                                  "the logged motion, m), steering-check (the rudder against where the vessel's "
+                                  "own pilot and steering gear put it, rad; Mariner and container twins), "
+                                  "oddit-norm+pos, oddit+steer, oddit-norm+steer (a score and a check in one alarm), "
+                                  f"and +hold: a score held at its largest over the last {HOLD_S:g} s; docs/twin.md")
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
 rules = c[2].multiselect("Threshold rules", list(RULES), default=list(RULES),
                          help="calibrated: threshold and alarm logic fitted on validation missions for 1 false alarm "

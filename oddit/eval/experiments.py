@@ -26,7 +26,7 @@ from .. import validate as V
 from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
-from ..twin.detectors import DETECTORS, SCORERS, make_detector
+from ..twin.detectors import DETECTORS, SCORERS, STEERED, detectors_for, make_detector, steering_pilots
 from ..twin.envelope import StateEnvelope, arrival_time, lead_before_arrival
 from ..twin.installed import default_twin_path
 from ..twin.thresholds import RULES, Decision
@@ -201,6 +201,17 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
         if left:
             log.warning("plan mode runs the Mariner, container and Otter pilots; the %s runs are scored in the "
                         "other modes only", ", ".join(left))
+    steered = [d for d in spec.detectors if d in STEERED]
+    if steered:
+        pairs = sorted({(t.scenario["vessel"], t.scenario["maneuver"]) for t in tasks})
+        left = [f"{v} {m}" for v, m in pairs if not detectors_for(tuple(steered), v, m)]
+        if left and len(steered) == len(spec.detectors):
+            raise ConfigError(f"{', '.join(steered)} replay the vessel's pilot and rudder servo, which runs for "
+                              f"{steering_pilots()}; the {', '.join(left)} runs would have no detector: add one "
+                              "without the steering check, e.g. oddit")
+        if left:
+            log.warning("the steering scorers (%s) run for %s; the %s runs are scored by the other detectors only",
+                        ", ".join(steered), steering_pilots(), ", ".join(left))
     return tasks
 
 
@@ -356,7 +367,7 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     current = getattr(twin, "current", "observed") if get_vessel(sc.vessel).supports_current else "observed"
     records = []
     for mode in modes:
-        plans = ([sc], [replace(sc, disturbance=Disturbance())]) if mode == "plan" else (None, None)
+        plans = ([sc], [replace(sc, disturbance=Disturbance())])    # for plan mode and the steering check
         shared = (twin.forecasts(mission, mode, plans[0]), twin.forecasts(clean, mode, plans[1]))  # one DTM pass per frame
         raw = {name: (calibration.detector(name, twin, mode).raw_scores(mission, shared[0]),
                       calibration.detector(name, twin, mode).raw_scores(clean, shared[1])) for name in detectors}
@@ -399,7 +410,7 @@ def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibrat
     for tw in sorted({t.twin for t in tasks}):
         twin = _load_twin(tw)
         out[tw] = twin_calibration(twin, tw, modes_for(spec.modes, twin.vessel, twin.maneuver), spec.rules,
-                                   spec.per_hour, spec.seed, spec.detectors)
+                                   spec.per_hour, spec.seed, detectors_for(spec.detectors, twin.vessel, twin.maneuver))
     return out
 
 
@@ -480,8 +491,8 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
         if progress:
             progress(n_done, len(tasks))
 
-    args = [(t, spec.detectors, modes_for(spec.modes, t.scenario["vessel"], t.scenario["maneuver"]), cal[t.twin])
-            for t in todo]
+    args = [(t, detectors_for(spec.detectors, *pair), modes_for(spec.modes, *pair), cal[t.twin])
+            for t in todo for pair in [(t.scenario["vessel"], t.scenario["maneuver"])]]
     if cluster:
         from dask.distributed import Client, as_completed
 

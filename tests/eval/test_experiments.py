@@ -228,6 +228,46 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
         assert name in render(report_tables(store, eid))
 
 
+def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, monkeypatch, caplog):
+    """oddit-norm+steer in an experiment: scored with the mission's own scenario (the pilot it
+    replays), it warns of a rudder fault one second after it; a twin whose pilot it cannot replay
+    scores the experiment's other detectors only."""
+    import shutil
+
+    import oddit.eval.calibration as C
+    from oddit.sim.scenario import make_plan
+    from oddit.twin.detectors import detectors_for
+    from oddit.twin.installed import twins_dir
+
+    folder = tmp_path / "mariner-zigzag"
+    shutil.copytree(twins_dir() / "mariner-zigzag", folder)
+    (folder / C.CALIBRATION_FILE).unlink()                  # fitted here, on a small plan
+    small = make_plan("rq2", "mariner", seed=0, duration=700.0, zigzag_runs=1, zigzag_val=1, zigzag_tests=1)
+    monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
+    sweep = {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator", "parameter": "magnitude",
+             "values": [45.0], "n_paths": 1}
+    spec = ExperimentSpec("steer", "sweep", detectors=("oddit", "oddit-norm+steer"), sweep=sweep, rules=("paper",),
+                          twins={"mariner-zigzag": str(folder)})
+    store = Store(tmp_path / "x.duckdb")
+    eid = run_experiment(spec, store, workers=1)
+    got = store.metrics(experiment_id=eid)
+    delay = got[(got.detector == "oddit-norm+steer") & (got.name == "delay")]["value"]
+    assert len(delay) == 1 and delay.iat[0] <= 1.0                        # seconds after the onset
+    assert detectors_for(spec.detectors, "remus100", "zigzag") == ("oddit",)
+    with pytest.raises(ConfigError, match="oddit-norm\\+steer replay the vessel's pilot.*runs for mariner waypoint, "
+                                          "mariner zigzag, container zigzag; the remus100 zigzag runs would have no "
+                                          "detector: add one without the steering check"):
+        plan_tasks(ExperimentSpec("x", "sweep", detectors=("oddit-norm+steer",), sweep={**sweep, "vessel": "remus100"}))
+    auv = tmp_path / "remus100-zigzag"
+    shutil.copytree(twins_dir() / "remus100-zigzag", auv)
+    with caplog.at_level("WARNING"):
+        eid = run_experiment(ExperimentSpec("auv", "sweep", detectors=spec.detectors, rules=("paper",),
+                                            sweep={**sweep, "vessel": "remus100"}, twins={"remus100-zigzag": str(auv)}),
+                             store, workers=1)
+    assert set(store.runs(experiment_id=eid).detector) == {"oddit"}
+    assert "the remus100 zigzag runs are scored by the other detectors only" in caplog.text
+
+
 def test_a_worker_process_keeps_blas_to_one_thread():
     """The pool already fills the cores: a worker's BLAS threads beside it made experiments 4x slower."""
     code = ("from threadpoolctl import threadpool_info; from oddit.eval.experiments import _init_worker; "

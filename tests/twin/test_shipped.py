@@ -24,19 +24,22 @@ def test_shipped_twin(vessel, maneuver):
 @pytest.mark.parametrize("name", [n for n, _ in installed_twins()])
 def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     """Every shipped twin (the -unobserved variants too) brings both rules' decisions in both modes for
-    every detector and scorer, and its envelope, valid for its manifest: a fresh clone never refits them."""
+    every detector and scorer that can score it (the steering ones where its pilot has a rudder), and
+    its envelope, valid for its manifest: a fresh clone never refits them."""
     import oddit.eval.calibration as C
     from oddit.twin.installed import twins_dir
 
     monkeypatch.setattr(C, "fit_decisions", lambda *a, **k: pytest.fail(f"{name}: calibration.json is stale"))
     monkeypatch.setattr("oddit.sim.simulate.simulate", lambda *a, **k: pytest.fail(f"{name}: the envelope is missing"))
-    from oddit.twin.detectors import DETECTORS, SCORERS
+    from oddit.twin.detectors import DETECTORS, SCORERS, STEERED, detectors_for
 
     twin = DigitalTwin.load(twins_dir() / name)
+    names = detectors_for(DETECTORS + SCORERS, twin.vessel, twin.maneuver)
+    steered = (twin.vessel, twin.maneuver) in (("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"))
+    assert set(names) == set(DETECTORS + SCORERS) - (set() if steered else set(STEERED))
     for rule in ("calibrated", "paper"):      # our scorers' too (`oddit twins --fit-thresholds` stores them all)
-        got = C.stored_decisions(twin, twins_dir() / name, ("causal", "recorded"), rule=rule,
-                                 detectors=DETECTORS + SCORERS)
-        assert len(got) == 2 * len(DETECTORS + SCORERS) and all(np.isfinite(d.threshold) for d in got.values())
+        got = C.stored_decisions(twin, twins_dir() / name, ("causal", "recorded"), rule=rule, detectors=names)
+        assert len(got) == 2 * len(names) and all(np.isfinite(d.threshold) for d in got.values())
     assert got[("oddit", "causal")].threshold == pytest.approx(twin.threshold_)        # paper, own mode
     env = C.stored_envelope(twin, twins_dir() / name)
     assert (env.lower_ < env.upper_).all()
