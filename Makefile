@@ -34,8 +34,9 @@ bench: $(STAMP)
 	$(PY) bench/reproduce.py
 	$(PY) bench/reproduce.py --detectors oddit,dtm-r,dtm-e,reactive,oddit-norm,oddit-norm+pos,position-check --out bench/results/reproduce-scorers.json
 	$(PY) bench/reproduce.py --detectors oddit-norm+pos --modes causal --report-detector oddit-norm+pos --out bench/results/reproduce-guarded.json
-	$(PY) bench/reproduce.py --profile standard --detectors oddit,oddit-norm+pos,oddit+hold,oddit-norm+pos+hold --modes causal \
-	  --report-detector oddit-norm+pos+hold --out bench/results/reproduce-standard.json
+	$(PY) bench/reproduce.py --profile standard --detectors \
+	  oddit,oddit-norm+pos,oddit+hold,oddit-norm+pos+hold,oddit+steer,oddit-norm+steer,oddit+steer+hold,oddit-norm+steer+hold \
+	  --modes causal --report-detector oddit-norm+pos+hold --out bench/results/reproduce-standard.json
 	$(PY) bench/app.py --out bench/results/app.json
 	$(PY) bench/alarms.py --out bench/results/alarms.json
 	$(PY) bench/startup.py --out bench/results/startup.json
@@ -43,6 +44,7 @@ bench: $(STAMP)
 	$(PY) bench/plan.py --out bench/results/plan.json
 	$(PY) bench/plan_positions.py --out bench/results/plan_positions.json
 	$(PY) bench/hold.py --out bench/results/hold.json
+	$(PY) bench/steering.py --out bench/results/steering.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
 	$(PY) bench/scorers.py --twins mariner-zigzag-standard container-zigzag-standard remus100-zigzag-standard \
 	  npsauv-waypoint-standard otter-waypoint-standard --out bench/results/scorers-standard.json

@@ -6,7 +6,9 @@ For every shipped quick twin (``--twins`` also takes the shipped standard ones),
 (the paper's, the faithful row), ``oddit-norm`` (step errors normalised per horizon step),
 ``innovation`` (one-step chi-square with CUSUM), ``oddit-norm+pos`` (oddit-norm with the position
 check), and ODDIT's, oddit-norm's and oddit-norm+pos's scores held over the last ``HOLD_S`` seconds
-(``oddit+hold``, ``oddit-norm+hold``, ``oddit-norm+pos+hold``), see ``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
+(``oddit+hold``, ``oddit-norm+hold``, ``oddit-norm+pos+hold``); on the twins whose pilot the steering
+check replays (Mariner, container) also ODDIT and oddit-norm with it (``oddit+steer``,
+``oddit-norm+steer``, and both held), see ``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
 missions; the calibrated 1/h decision (threshold and alarm logic) on the plan's validation missions.
 The scorer *chosen* for a twin is the one with the best validation AUROC (then validation recall);
 the test missions (never seen before) are only reported.  Per scorer and plan: AUROC and
@@ -27,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 from oddit.twin.installed import twins_dir  # noqa: E402
 
 SCORED = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold", "oddit-norm+pos",
-          "oddit-norm+pos+hold")
+          "oddit-norm+pos+hold", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold")
 TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
          "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
          "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
@@ -46,7 +48,7 @@ def run_one(name: str, mode: str = "causal") -> dict:
     from oddit.sim.scenario import Disturbance, make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import make_detector
+    from oddit.twin.detectors import detectors_for, make_detector
     from oddit.twin.thresholds import tune_calibrated
 
     twin = DigitalTwin.load(twins_dir() / name)
@@ -55,9 +57,11 @@ def run_one(name: str, mode: str = "causal") -> dict:
     events = validation_events(twin, 0)
     normal, disturbed = simulate(own.validation_normal), simulate(events)
     windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
-    f_train, f_norm, f_dist = (twin.forecasts(d, mode) for d in (train, normal, disturbed))
+    f_train, f_norm, f_dist = (twin.forecasts(d, mode, sc) for d, sc in
+                               ((train, own.train), (normal, own.validation_normal), (disturbed, events)))
+    scored = detectors_for(SCORED, twin.vessel, twin.maneuver)       # "+steer" where the twin replays a rudder pilot
     dets, val = {}, {}
-    for d in SCORED:
+    for d in scored:
         det = make_detector(d, twin, mode).fit(train, f_train)
         rn, rd = det.raw_scores(normal, f_norm), det.raw_scores(disturbed, f_dist)
         dec = tune_calibrated(rn, rd, windows, 1.0)
@@ -67,14 +71,14 @@ def run_one(name: str, mode: str = "causal") -> dict:
                    for m, g in rd.groupby("mission"))
         val[d] = {"auroc": M.auroc(y, allv), "recall": hits / len(windows), "threshold": dec.threshold}
         dets[d] = (det, dec)
-    chosen = max(SCORED, key=lambda d: (round(val[d]["auroc"], 3), val[d]["recall"]))
+    chosen = max(scored, key=lambda d: (round(val[d]["auroc"], 3), val[d]["recall"]))
     result = {"twin": name, "mode": mode, "validation": val, "chosen": chosen, "plans": {}}
     for plan_name in TWINS[name]:
         test = make_plan(plan_name, twin.vessel, seed=0).test
         clean_sc = [replace(s, disturbance=Disturbance()) for s in test]
         data, clean = simulate(test), simulate(clean_sc)
         w = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(test)}
-        fd, fc = twin.forecasts(data, mode), twin.forecasts(clean, mode)
+        fd, fc = twin.forecasts(data, mode, test), twin.forecasts(clean, mode, clean_sc)
         rows = {}
         for d, (det, dec) in dets.items():
             rows[d] = _measure(det.raw_scores(data, fd), dec, det.raw_scores(clean, fc), w)
