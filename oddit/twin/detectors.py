@@ -24,11 +24,12 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   only position-sensor faults.
 - ``SteeringCheckDetector`` ("steering-check"): the logged rudder against the one the vessel's own
   pilot and steering servo give (``PlanRollout.followed``: the mission's plan replayed along the log,
-  the controller state and the logged rudder one row before), in radians.  A rudder that follows its
-  servo agrees to a quarter of a degree; a stuck one is 5 deg off one second after the fault (the
-  servo's rate).  It needs the mission's plan (its scenario, as plan mode does) and runs where the
-  twin replays a pilot with a rudder: Mariner waypoint and zigzag, container zigzag.  It checks the
-  present rudder: it reacts one second after a fault, and it sees only steering faults.
+  a healthy servo law run on its commands from the log's first row), in radians.  A rudder that
+  follows its servo agrees to a quarter of a degree; a stuck one is 5 deg off one second after the
+  fault (the servo's rate), or, if it was already swinging the way the fault drives it, once it
+  passes the commanded angle.  It needs the mission's plan (its scenario, as plan mode does) and
+  runs where the twin replays a pilot with a rudder: Mariner waypoint and zigzag, container zigzag.
+  It checks the present rudder: it reacts one second after a fault, and it sees only steering faults.
 - ``CheckedDetector`` ("oddit-norm+pos", "oddit+steer", "oddit-norm+steer"): a base score with one of
   the checks folded in: the base's score, unless the check's residual d passes the worst one of the
   normal training missions (d_max, at least the check's tolerance: 10 cm, 1 deg); then the larger of
