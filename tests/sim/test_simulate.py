@@ -109,6 +109,21 @@ def test_actuator_fault_exceeds_zigzag_limit_only_in_window(remus_fault):
     assert rudder[~win].max() > math.radians(15.0)  # the zigzag itself ran outside the window
 
 
+def test_a_servo_rudders_fault_leaves_its_onset_sample_as_the_clean_missions():
+    """The Mariner's rudder is a servo state: at the fault's onset sample (labelled OOD) it has not
+    moved yet, so the log up to that sample is the clean mission's, bit for bit, and no causal
+    detector can tell that sample from normal (docs/evaluation.md, RQ2)."""
+    fault = Scenario("mariner", "zigzag", duration=400.0, seed=1, zigzag_delta=math.radians(20),
+                     disturbance=Disturbance("actuator", math.radians(45.0), onset=150.0, duration=WINDOW))
+    a, b = simulate(fault), simulate(dataclasses.replace(fault, disturbance=Disturbance()))
+    cols = [c for c in b.select_dtypes("number").columns if c not in ("mission", "ood")]   # the log, not its labels
+    upto = a["t"] <= 150.0
+    assert a.loc[a["t"] == 150.0, "ood"].item() == 1
+    pd.testing.assert_frame_equal(a.loc[upto, cols], b.loc[b["t"] <= 150.0, cols])
+    after = (a["delta_r"] - b["delta_r"]).abs()[a["t"].between(151.0, 170.0)]
+    assert after.max() > math.radians(5.0)          # then it runs off at the servo's 5 deg/s
+
+
 def test_current_spike_only_in_window(otter_spike):
     df = otter_spike
     win = _in_window(df, ONSET, WINDOW)
