@@ -694,7 +694,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--detectors", help="comma list of oddit,dtm-r,dtm-e,reactive (the paper's; the default) and our "
                                        "scorers oddit-norm,innovation,position-check,steering-check,oddit-norm+pos,"
                                        "oddit+steer,oddit-norm+steer and their +hold variants (docs/twin.md; the "
-                                       "steering ones on the Mariner and container twins only)")
+                                       "steering ones on the Mariner, container and Remus 100 zigzag twins only)")
     e.add_argument("--modes", help="comma list of causal,recorded,plan (default causal; plan: the Mariner, "
                    "container and Otter pilots)")
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
@@ -743,7 +743,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our scorers "
                                        "oddit-norm,innovation,position-check,steering-check,oddit-norm+pos,oddit+steer,"
                                        "oddit-norm+steer and their +hold variants to compare them in the side-by-side "
-                                       "table (the steering ones score the Mariner and container twins only)")
+                                       "table (the steering ones score the Mariner, container and Remus 100 zigzag twins only)")
     q.add_argument("--report-detector", default="oddit", metavar="NAME",
                    help="whose per-cell tables the report shows (default oddit; one of --detectors)")
     q.add_argument("--seed", type=int, default=0)

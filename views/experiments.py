@@ -36,7 +36,7 @@ detectors = c[0].multiselect("Detectors", list(DETECTORS + SCORERS), default=lis
                                   "oddit-norm (each horizon step's error over its normal spread), innovation "
                                   "(one-step chi-square with CUSUM), position-check (the measured position against "
                                   "the logged motion, m), steering-check (the rudder against where the vessel's "
-                                  "own pilot and steering gear put it, rad; Mariner and container twins), "
+                                  "own pilot and steering gear put it, rad; Mariner, container, Remus 100 zigzag), "
                                   "oddit-norm+pos, oddit+steer, oddit-norm+steer (a score and a check in one alarm), "
                                   f"and +hold: a score held at its largest over the last {HOLD_S:g} s; docs/twin.md")
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])

@@ -28,7 +28,8 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   follows its servo agrees to a quarter of a degree; a stuck one is 5 deg off one second after the
   fault (the servo's rate), or, if it was already swinging the way the fault drives it, once it
   passes the commanded angle.  It needs the mission's plan (its scenario, as plan mode does) and
-  runs where the twin replays a pilot with a rudder: Mariner waypoint and zigzag, container zigzag.
+  runs where the twin replays a pilot with a rudder (Mariner waypoint and zigzag, container zigzag)
+  and on Remus 100's zigzag, whose servo-less fins never pass the zigzag angle (there: how far past).
   It checks the present rudder: it reacts one second after a fault, and it sees only steering faults.
 - ``CheckedDetector`` ("oddit-norm+pos", "oddit+steer", "oddit-norm+steer"): a base score with one of
   the checks folded in: the base's score, unless the check's residual d passes the worst one of the
@@ -398,29 +399,34 @@ STEERING_TOLERANCE = math.radians(1.0)
 
 
 def steering_available(vessel: str, maneuver: str) -> bool:
-    """Whether the steering check can run: a rudder (``delta_r``) and a pilot the twin replays
-    (``oddit.twin.plan.PLAN_PILOTS``)."""
+    """Whether the steering check can run: a rudder (``delta_r``) and either a pilot the twin replays
+    (``oddit.twin.plan.PLAN_PILOTS``) or a zigzag, whose rudder never passes the zigzag angle."""
     from ..vessels import get_vessel
     from .plan import PLAN_PILOTS
 
-    return (vessel, maneuver) in PLAN_PILOTS and "delta_r" in get_vessel(vessel).controls
+    return "delta_r" in get_vessel(vessel).controls and ((vessel, maneuver) in PLAN_PILOTS or maneuver == "zigzag")
 
 
 def steering_pilots() -> str:
     """The (vessel, manoeuvre) pilots the steering check runs for, in words (for messages)."""
-    from .plan import PLAN_PILOTS
+    from ..sim.pilots import PILOTS
 
-    return ", ".join(f"{v} {m}" for v, m in PLAN_PILOTS if steering_available(v, m))
+    return ", ".join(f"{v} {m}" for v, m in PILOTS if steering_available(v, m))
 
 
 def steering_residuals(g: pd.DataFrame, scenario) -> np.ndarray:
-    """(rows,) [rad]: |logged rudder - the rudder the vessel's pilot and servo give from the row before|
-    for one mission's rows sorted by t (``PlanRollout.followed``: the pilot replayed along the log up to
-    the row, its controller state and the logged rudder of the row before); row 0 is 0."""
-    from .plan import PlanRollout
+    """(rows,) [rad] for one mission's rows sorted by t: |logged rudder - where a healthy steering gear
+    would have it| (``PlanRollout.followed``: the vessel's pilot replayed along the log up to the row,
+    its servo law run on the commands from the first row).  A zigzag whose pilot the log cannot
+    replay (Remus 100: its yaw turns within a 1 s sample, so the replay misses the switches) has no
+    servo and its rudder never passes the zigzag angle: there, how far the rudder is past it."""
+    from .plan import PLAN_PILOTS, PlanRollout
 
-    pr = PlanRollout(scenario, g)
-    return np.abs(g["delta_r"].to_numpy(dtype=float) - pr.followed()[:, pr.vessel.controls.index("delta_r")])
+    d = g["delta_r"].to_numpy(dtype=float)
+    if (scenario.vessel, scenario.maneuver) in PLAN_PILOTS:
+        pr = PlanRollout(scenario, g)
+        return np.abs(d - pr.followed()[:, pr.vessel.controls.index("delta_r")])
+    return np.maximum(np.abs(d) - min(scenario.zigzag_delta, scenario.rudder_limit()), 0.0)
 
 
 class SteeringCheckDetector(BaseDetector):
@@ -435,7 +441,7 @@ class SteeringCheckDetector(BaseDetector):
         pass
 
     def _scores(self, missions, forecasts):      # the forecasts only for the missions' scenarios
-        from .plan import mission_scenario
+        from .plan import scenario_of
 
         tw = self.twin
         if not steering_available(tw.vessel, tw.maneuver):
@@ -450,7 +456,7 @@ class SteeringCheckDetector(BaseDetector):
         for m, g in tw._validate(missions).groupby("mission", sort=True):
             if len(g) >= tw.window:
                 g = g.sort_values("t", kind="stable")
-                d = steering_residuals(g, mission_scenario(forecasts.scenarios, m, tw.vessel, tw.maneuver))
+                d = steering_residuals(g, scenario_of(forecasts.scenarios, m, tw.vessel, tw.maneuver, "the steering check"))
                 idx = np.arange(tw.window - 1, len(g))
                 out.append(_frame(m, g, idx, d[idx]))
         if not out:

@@ -42,7 +42,7 @@ from ..vessels import get_vessel
 from ..vessels._kinematics import Rzyx
 from ..vessels.base import ENV_BETA_C, ENV_VC
 
-__all__ = ["PlanRollout", "mission_scenario", "PLAN_PILOTS", "check_plan_pilot"]
+__all__ = ["PlanRollout", "mission_scenario", "scenario_of", "PLAN_PILOTS", "check_plan_pilot"]
 
 PLAN_PILOTS = (("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"), ("otter", "waypoint"))
 
@@ -162,10 +162,15 @@ def mission_scenario(scenarios: Sequence[Any] | Mapping[int, Any] | None, missio
         raise ConfigError("plan mode runs the vessel's own pilot on the forecast, so it needs each mission's "
                           "plan: pass scenarios= (the Scenario of each mission id, e.g. the list given to "
                           "oddit.sim.simulate), or score in 'causal' mode")
+    return scenario_of(scenarios, mission, vessel, maneuver, "plan mode")
+
+
+def scenario_of(scenarios: Sequence[Any] | Mapping[int, Any], mission, vessel: str, maneuver: str, who: str):
+    """``scenarios[mission]``, checked to be a (vessel, maneuver) scenario; ``who`` needs it (for the message)."""
     try:
         sc = scenarios[int(mission)]
     except (KeyError, IndexError, TypeError, ValueError):
-        raise ConfigError(f"plan mode needs the Scenario of mission {mission!r}; scenarios= has none for it") from None
+        raise ConfigError(f"{who} needs the Scenario of mission {mission!r}; scenarios= has none for it") from None
     if (sc.vessel, sc.maneuver) != (vessel, maneuver):
         raise TwinMismatchError(f"mission {mission} was flown by a {sc.vessel} {sc.maneuver} scenario; this twin "
                                 f"is a {vessel} {maneuver} twin")

@@ -253,19 +253,19 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     got = store.metrics(experiment_id=eid)
     delay = got[(got.detector == "oddit-norm+steer") & (got.name == "delay")]["value"]
     assert len(delay) == 1 and delay.iat[0] <= 1.0                        # seconds after the onset
-    assert detectors_for(spec.detectors, "remus100", "zigzag") == ("oddit",)
+    assert detectors_for(spec.detectors, "remus100", "waypoint") == ("oddit",)
+    auv_sweep = {**sweep, "vessel": "remus100", "maneuver": "waypoint"}
     with pytest.raises(ConfigError, match="oddit-norm\\+steer replay the vessel's pilot.*runs for mariner waypoint, "
-                                          "mariner zigzag, container zigzag; the remus100 zigzag runs would have no "
-                                          "detector: add one without the steering check"):
-        plan_tasks(ExperimentSpec("x", "sweep", detectors=("oddit-norm+steer",), sweep={**sweep, "vessel": "remus100"}))
-    auv = tmp_path / "remus100-zigzag"
-    shutil.copytree(twins_dir() / "remus100-zigzag", auv)
+                                          "mariner zigzag, container zigzag, remus100 zigzag; the remus100 waypoint runs "
+                                          "would have no detector: add one without the steering check"):
+        plan_tasks(ExperimentSpec("x", "sweep", detectors=("oddit-norm+steer",), sweep=auv_sweep))
+    auv = tmp_path / "remus100-waypoint"
+    shutil.copytree(twins_dir() / "remus100-waypoint", auv)
     with caplog.at_level("WARNING"):
         eid = run_experiment(ExperimentSpec("auv", "sweep", detectors=spec.detectors, rules=("paper",),
-                                            sweep={**sweep, "vessel": "remus100"}, twins={"remus100-zigzag": str(auv)}),
-                             store, workers=1)
+                                            sweep=auv_sweep, twins={"remus100-waypoint": str(auv)}), store, workers=1)
     assert set(store.runs(experiment_id=eid).detector) == {"oddit"}
-    assert "the remus100 zigzag runs are scored by the other detectors only" in caplog.text
+    assert "the remus100 waypoint runs are scored by the other detectors only" in caplog.text
 
 
 def test_a_worker_process_keeps_blas_to_one_thread():

@@ -250,12 +250,32 @@ def test_steering_check_needs_the_plan_and_a_rudder_pilot(twin, zigzag_data):
     assert set(STEERED) == {"steering-check", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold",
                             "oddit-norm+steer+hold"}
     assert detectors_for(SCORERS, "mariner", "zigzag") == SCORERS
-    for vessel, maneuver in (("remus100", "zigzag"), ("otter", "waypoint"), ("npsauv", "waypoint")):
+    assert detectors_for(SCORERS, "remus100", "zigzag") == SCORERS
+    for vessel, maneuver in (("remus100", "waypoint"), ("otter", "waypoint"), ("npsauv", "waypoint")):
         assert set(detectors_for(SCORERS, vessel, maneuver)) == set(SCORERS) - set(STEERED)
     auv = __import__("copy").copy(twin)
-    auv.vessel = "remus100"
-    with pytest.raises(ConfigError, match="runs for mariner waypoint, mariner zigzag, container zigzag, not a remus100"):
+    auv.vessel, auv.maneuver = "remus100", "waypoint"
+    with pytest.raises(ConfigError, match="runs for mariner waypoint, mariner zigzag, container zigzag, remus100 "
+                                          "zigzag, not a remus100 waypoint twin"):
         make_detector("steering-check", auv).raw_scores(fault, twin.forecasts(fault, None, [None]))
+
+
+def test_steering_check_on_a_zigzag_without_a_servo_is_how_far_the_rudder_passes_its_angle():
+    """Remus 100's fins have no servo (MSS), so a stuck fin is at the fault's 45 deg from the onset
+    sample on; its zigzag (20 deg) never passes 20 deg: the residual is 45 - 20 = 25 deg at every fault
+    sample and 0 on every other."""
+    import math
+
+    from oddit.sim.scenario import Disturbance, Scenario
+    from oddit.sim.simulate import simulate
+    from oddit.twin.detectors import steering_residuals
+
+    sc = Scenario("remus100", "zigzag", duration=400.0, seed=1, zigzag_delta=math.radians(20),
+                  disturbance=Disturbance("actuator", math.radians(45.0), onset=150.0, duration=120.0))
+    g = simulate(sc)
+    d, on = steering_residuals(g, sc), g["ood"].to_numpy() == 1
+    np.testing.assert_allclose(d[on], math.radians(25.0), rtol=1e-9)
+    assert (d[~on] == 0).all() and on.sum() == 120
 
 
 # ---------------------------------------------------------------- the peak hold ("+hold" scorers)

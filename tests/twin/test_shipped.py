@@ -35,7 +35,8 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
 
     twin = DigitalTwin.load(twins_dir() / name)
     names = detectors_for(DETECTORS + SCORERS, twin.vessel, twin.maneuver)
-    steered = (twin.vessel, twin.maneuver) in (("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"))
+    steered = (twin.vessel, twin.maneuver) in (("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"),
+                                               ("remus100", "zigzag"))
     assert set(names) == set(DETECTORS + SCORERS) - (set() if steered else set(STEERED))
     for rule in ("calibrated", "paper"):      # our scorers' too (`oddit twins --fit-thresholds` stores them all)
         got = C.stored_decisions(twin, twins_dir() / name, ("causal", "recorded"), rule=rule, detectors=names)
