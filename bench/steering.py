@@ -2,7 +2,7 @@
 
     python bench/steering.py [--twins NAME ...] [--workers 2] [--out bench/results/steering.json]
 
-For the shipped zigzag twins whose pilot the twin replays (Mariner, container; quick and standard),
+For the shipped zigzag twins the steering check runs for (Mariner, container, Remus 100; quick and standard),
 causal mode, on the twin's plan only (training and validation missions; the test missions are never
 read):
 - the steering residual |logged rudder - a healthy steering gear's| (``steering_residuals``) on the
@@ -28,7 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-TWINS = ("mariner-zigzag", "mariner-zigzag-standard", "container-zigzag", "container-zigzag-standard")
+TWINS = ("mariner-zigzag", "mariner-zigzag-standard", "container-zigzag", "container-zigzag-standard", "remus100-zigzag",
+         "remus100-zigzag-standard")
 SCORED = ("oddit", "oddit-norm", "oddit+hold", "oddit-norm+hold", "oddit+steer", "oddit-norm+steer",
           "oddit+steer+hold", "oddit-norm+steer+hold")
 AFTER_S = 30.0           # [s] after the fault's end, counted apart
