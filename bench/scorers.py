@@ -6,10 +6,11 @@ For every shipped quick twin (``--twins`` also takes the shipped standard ones),
 (the paper's, the faithful row), ``oddit-norm`` (step errors normalised per horizon step),
 ``innovation`` (one-step chi-square with CUSUM), ``oddit-norm+pos`` (oddit-norm with the position
 check), and ODDIT's, oddit-norm's and oddit-norm+pos's scores held over the last ``HOLD_S`` seconds
-(``oddit+hold``, ``oddit-norm+hold``, ``oddit-norm+pos+hold``); on the twins the steering
-check runs for (Mariner, container, Remus 100 zigzag) also ODDIT and oddit-norm with it (``oddit+steer``,
-``oddit-norm+steer``, and both held), see ``oddit.twin.detectors``.  Each scorer's normal statistics are fitted on the twin's training
-missions; the calibrated 1/h decision (threshold and alarm logic) on the plan's validation missions.
+(``oddit+hold``, ``oddit-norm+hold``, ``oddit-norm+pos+hold``); on the twins the steering check
+runs for (Mariner, container, Remus 100 zigzag) also ODDIT and oddit-norm with it (``oddit+steer``,
+``oddit-norm+steer``, and both held), see ``oddit.twin.detectors``.  Each scorer's normal
+statistics are fitted on the twin's training missions; the calibrated 1/h decision (threshold and
+alarm logic) on the plan's validation missions.
 The scorer *chosen* for a twin is the one with the best validation AUROC (then validation recall);
 the test missions (never seen before) are only reported.  Per scorer and plan: AUROC and
 TNR@TPR95 on the test missions, event recall and median delay at 1/h, false-alarm episodes per

@@ -28,8 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-TWINS = ("mariner-zigzag", "mariner-zigzag-standard", "container-zigzag", "container-zigzag-standard", "remus100-zigzag",
-         "remus100-zigzag-standard")
+TWINS = ("mariner-zigzag", "mariner-zigzag-standard", "container-zigzag", "container-zigzag-standard",
+         "remus100-zigzag", "remus100-zigzag-standard")
 SCORED = ("oddit", "oddit-norm", "oddit+hold", "oddit-norm+hold", "oddit+steer", "oddit-norm+steer",
           "oddit+steer+hold", "oddit-norm+steer+hold")
 AFTER_S = 30.0           # [s] after the fault's end, counted apart

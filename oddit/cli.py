@@ -297,9 +297,10 @@ def cmd_score(a: argparse.Namespace) -> int:
 
     _alarm_logic(a, AlarmLogic())             # bad alarm settings fail before any work
     if a.detector in STEERED:
-        raise ConfigError(f"{a.detector} replays each mission's pilot, which needs the mission's plan (its scenario); "
-                          f"a file of missions does not hold it: score {a.detector} in an experiment (`oddit experiment "
-                          f"--detectors oddit,{a.detector}`), or choose a detector without the steering check")
+        raise ConfigError(f"{a.detector} replays each mission's pilot, which needs the mission's plan (its "
+                          f"scenario); a file of missions does not hold it: score {a.detector} in an experiment "
+                          f"(`oddit experiment --detectors oddit,{a.detector}`), or choose a detector without the "
+                          "steering check")
     if not (math.isfinite(a.per_hour) and a.per_hour >= 0):
         raise ConfigError(f"--per-hour is a number of false-alarm episodes per hour >= 0; got {a.per_hour!r}")
     _check_out(a.out)
@@ -743,7 +744,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--detectors", help="comma list (default the paper's oddit,dtm-r,dtm-e,reactive); add our scorers "
                                        "oddit-norm,innovation,position-check,steering-check,oddit-norm+pos,oddit+steer,"
                                        "oddit-norm+steer and their +hold variants to compare them in the side-by-side "
-                                       "table (the steering ones score the Mariner, container and Remus 100 zigzag twins only)")
+                                       "table (the steering ones score the Mariner, container and Remus 100 zigzag "
+                                       "twins only)")
     q.add_argument("--report-detector", default="oddit", metavar="NAME",
                    help="whose per-cell tables the report shows (default oddit; one of --detectors)")
     q.add_argument("--seed", type=int, default=0)

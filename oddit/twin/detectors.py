@@ -30,7 +30,8 @@ Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation
   passes the commanded angle.  It needs the mission's plan (its scenario, as plan mode does) and
   runs where the twin replays a pilot with a rudder (Mariner waypoint and zigzag, container zigzag)
   and on Remus 100's zigzag, whose servo-less fins never pass the zigzag angle (there: how far past).
-  It checks the present rudder: it reacts one second after a fault, and it sees only steering faults.
+  It checks the present rudder: it reacts one second after a fault (at once on Remus 100, whose fin
+  is there at once), and it sees only steering faults.
 - ``CheckedDetector`` ("oddit-norm+pos", "oddit+steer", "oddit-norm+steer"): a base score with one of
   the checks folded in: the base's score, unless the check's residual d passes the worst one of the
   normal training missions (d_max, at least the check's tolerance: 10 cm, 1 deg); then the larger of
@@ -456,7 +457,8 @@ class SteeringCheckDetector(BaseDetector):
         for m, g in tw._validate(missions).groupby("mission", sort=True):
             if len(g) >= tw.window:
                 g = g.sort_values("t", kind="stable")
-                d = steering_residuals(g, scenario_of(forecasts.scenarios, m, tw.vessel, tw.maneuver, "the steering check"))
+                sc = scenario_of(forecasts.scenarios, m, tw.vessel, tw.maneuver, "the steering check")
+                d = steering_residuals(g, sc)
                 idx = np.arange(tw.window - 1, len(g))
                 out.append(_frame(m, g, idx, d[idx]))
         if not out:

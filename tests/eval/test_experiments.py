@@ -256,8 +256,8 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     assert detectors_for(spec.detectors, "remus100", "waypoint") == ("oddit",)
     auv_sweep = {**sweep, "vessel": "remus100", "maneuver": "waypoint"}
     with pytest.raises(ConfigError, match="oddit-norm\\+steer replay the vessel's pilot.*runs for mariner waypoint, "
-                                          "mariner zigzag, container zigzag, remus100 zigzag; the remus100 waypoint runs "
-                                          "would have no detector: add one without the steering check"):
+                                          "mariner zigzag, container zigzag, remus100 zigzag; the remus100 waypoint "
+                                          "runs would have no detector: add one without the steering check"):
         plan_tasks(ExperimentSpec("x", "sweep", detectors=("oddit-norm+steer",), sweep=auv_sweep))
     auv = tmp_path / "remus100-waypoint"
     shutil.copytree(twins_dir() / "remus100-waypoint", auv)
