@@ -192,8 +192,8 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
     mode is checked against every pilot the missions fly before anything runs."""
     spec.validate()
     tasks = _tasks(spec)
+    pairs = sorted({(t.scenario["vessel"], t.scenario["maneuver"]) for t in tasks})
     if "plan" in spec.modes:
-        pairs = sorted({(t.scenario["vessel"], t.scenario["maneuver"]) for t in tasks})
         left = [f"{v} {m}" for v, m in pairs if "plan" not in modes_for(spec.modes, v, m)]
         if left and len(left) == len(pairs):
             from ..twin.plan import check_plan_pilot
@@ -203,7 +203,6 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
                         "other modes only", ", ".join(left))
     steered = [d for d in spec.detectors if d in STEERED]
     if steered:
-        pairs = sorted({(t.scenario["vessel"], t.scenario["maneuver"]) for t in tasks})
         left = [f"{v} {m}" for v, m in pairs if not detectors_for(tuple(steered), v, m)]
         if left and len(steered) == len(spec.detectors):
             raise ConfigError(f"{', '.join(steered)} replay the vessel's pilot and rudder servo, which runs for "

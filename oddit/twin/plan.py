@@ -229,25 +229,25 @@ class PlanRollout:
         """(rows, n_controls) the applied controls a healthy actuator would have at every logged row:
         the vessel's actuator law run from row 0 as logged on the commands of the pilot replayed along
         the log (``_follow``): where the steering gear should be, to hold against where it is."""
-        env = np.repeat(self.env[None], len(self.t), axis=0)
-        if self.vessel.supports_current:
-            env[:, ENV_VC] = self.vc
-            env[:, ENV_BETA_C] = self.beta_c
         out = np.zeros((len(self.t), len(self.act_idx)))
-        self._follow(self.t, self.Y, self.CS, self.cp, self.wps, self.n_wp, env, self.h, self.pos_idx,
-                     self.act_idx, out)
+        self._follow(self.t, self.Y, self.CS, self.cp, self.wps, self.n_wp, self._env(np.arange(len(self.t))),
+                     self.h, self.pos_idx, self.act_idx, out)
         return out
+
+    def _env(self, idx: np.ndarray) -> np.ndarray:
+        """(len(idx), n_env) the scenario's environment at rows ``idx``, the current as measured there."""
+        env = np.repeat(self.env[None], len(idx), axis=0)
+        if self.vessel.supports_current:
+            env[:, ENV_VC] = self.vc[idx]
+            env[:, ENV_BETA_C] = self.beta_c[idx]
+        return env
 
     def start(self, idx: np.ndarray) -> "_Batch":
         """The pilot at the present rows ``idx``: controller state, position, actuators as logged."""
         Y = self.Y[idx].copy()
         applied = Y[:, self.act_idx].copy()
-        env = np.repeat(self.env[None], len(idx), axis=0)
-        if self.vessel.supports_current:
-            env[:, ENV_VC] = self.vc[idx]
-            env[:, ENV_BETA_C] = self.beta_c[idx]
         pos = np.where(self.pos_idx >= 0, Y[:, np.maximum(self.pos_idx, 0)], 0.0)
-        return _Batch(self, self.t[idx].copy(), Y, self.CS[idx].copy(), applied.copy(), applied, pos, env)
+        return _Batch(self, self.t[idx].copy(), Y, self.CS[idx].copy(), applied.copy(), applied, pos, self._env(idx))
 
 
 @dataclass

@@ -481,8 +481,9 @@ class DigitalTwin:
 
         Pass the result to ``score`` and to the detectors' ``score``/``fit`` (``forecasts=``) to
         share one computation between ODDIT, DTM-R and DTM-E.  ``scenarios`` (each mission's Scenario
-        by mission id) are kept with it for the detectors that replay the mission's pilot.  It belongs to the caller: the twin
-        keeps nothing, so sessions and threads sharing one twin never see each other's data.
+        by mission id) are kept with it for the detectors that replay the mission's pilot.  It belongs
+        to the caller: the twin keeps nothing, so sessions and threads sharing one twin never see each
+        other's data.
         """
         self._check_fitted()
         mode = mode or self.future_controls
