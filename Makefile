@@ -47,7 +47,7 @@ bench: $(STAMP)
 	$(PY) bench/steering.py --out bench/results/steering.json
 	$(PY) bench/scorers.py --out bench/results/scorers.json
 	$(PY) bench/scorers.py --twins mariner-zigzag-standard container-zigzag-standard remus100-zigzag-standard \
-	  npsauv-waypoint-standard otter-waypoint-standard --out bench/results/scorers-standard.json
+	  npsauv-waypoint-standard otter-waypoint-standard remus100-waypoint-standard --out bench/results/scorers-standard.json
 	$(PY) bench/studio.py --out bench/results/studio.json
 	$(PY) bench/ensemble.py --out bench/results/ensemble.json
 	$(PY) bench/current_unobserved.py --out bench/results/current_unobserved.json
@@ -66,8 +66,9 @@ clean:
 # The *-waypoint-unobserved twins of the vessels that see a current have no Vc input (RQ3's second variant).
 UNOBSERVED := remus100 otter
 # Twins with a searched standard profile (oddit tune; oddit/twin/standard_profiles.json) that beat quick on
-# validation are shipped beside the quick ones as <twin>-standard.
-STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint
+# validation are shipped beside the quick ones as <twin>-standard. Mariner waypoint's recorded profile is not:
+# under other training seeds it is no better than quick (bench/tune_seeds.py, docs/twin.md).
+STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint remus100-waypoint
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
