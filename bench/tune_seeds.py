@@ -66,10 +66,12 @@ def main(argv=None) -> int:
     entry = json.loads(P.STANDARD_FILE.read_text())[a.twin]
     jobs = [(which, s) for s in a.seeds for which in ("standard", "quick")]
     started = time.perf_counter()
+    runs = []
     with cf.ProcessPoolExecutor(a.workers, mp_context=mp.get_context("spawn")) as ex:
-        runs = list(ex.map(run_one, [a.twin] * len(jobs), *zip(*jobs)))
-    for r in runs:
-        print(json.dumps(r), flush=True)
+        for done in cf.as_completed([ex.submit(run_one, a.twin, which, s) for which, s in jobs]):
+            runs.append(done.result())
+            print(json.dumps(runs[-1]), flush=True)                 # each as it comes: the slow ones last
+    runs.sort(key=lambda r: (r["seed"], r["profile"] != "standard"))
     runs = [{"profile": "standard", "seed": 0, "validation_auroc": entry["validation_auroc"], "from": "record"},
             {"profile": "quick", "seed": 0, "validation_auroc": entry["quick_validation_auroc"], "from": "record"}] + runs
     by = {w: [r["validation_auroc"] for r in runs if r["profile"] == w] for w in ("standard", "quick")}
