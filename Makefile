@@ -26,60 +26,55 @@ test: $(STAMP)
 	$(VENV)/bin/oddit warmup
 	$(PY) -m pytest -q
 
+# Benchmarks run as modules from the checkout (python -m bench.NAME); one-off studies are in bench/studies/
+# (bench/studies/README.md), not here.  Detector lists are the registry's groups (oddit detectors).
 bench: $(STAMP)
-	$(PY) bench/simulate.py --out bench/results/simulate.json
-	$(PY) bench/twin.py --out bench/results/twin.json
-	$(PY) bench/paper_profile.py --out bench/results/paper_profile.json
-	$(PY) bench/reproduce.py --small
-	$(PY) bench/reproduce.py
-	$(PY) bench/reproduce.py --detectors oddit,dtm-r,dtm-e,reactive,oddit-norm,oddit-norm+pos,position-check --out bench/results/reproduce-scorers.json
-	$(PY) bench/reproduce.py --detectors oddit-norm+pos --modes causal --report-detector oddit-norm+pos --out bench/results/reproduce-guarded.json
-	$(PY) bench/reproduce.py --profile standard --detectors \
-	  oddit,oddit-norm+pos,oddit+hold,oddit-norm+pos+hold,oddit+steer,oddit-norm+steer,oddit+steer+hold,oddit-norm+steer+hold \
-	  --modes causal --report-detector oddit-norm+pos+hold --out bench/results/reproduce-standard.json
-	$(PY) bench/app.py --out bench/results/app.json
-	$(PY) bench/alarms.py --out bench/results/alarms.json
-	$(PY) bench/startup.py --out bench/results/startup.json
-	$(PY) bench/score_memory.py --out bench/results/score_memory.json
-	$(PY) bench/plan.py --out bench/results/plan.json
-	$(PY) bench/plan_positions.py --out bench/results/plan_positions.json
-	$(PY) bench/hold.py --out bench/results/hold.json
-	$(PY) bench/steering.py --out bench/results/steering.json
-	$(PY) bench/scorers.py --out bench/results/scorers.json
-	$(PY) bench/scorers.py --twins mariner-zigzag-standard container-zigzag-standard remus100-zigzag-standard \
-	  npsauv-waypoint-standard otter-waypoint-standard remus100-waypoint-standard --out bench/results/scorers-standard.json
-	$(PY) bench/studio.py --out bench/results/studio.json
-	$(PY) bench/ensemble.py --out bench/results/ensemble.json
-	$(PY) bench/current_unobserved.py --out bench/results/current_unobserved.json
-	$(PY) bench/train_controls.py --out bench/results/train_controls.json
-	$(PY) bench/learned_controls.py --out bench/results/learned_controls.json
+	$(PY) -m bench.simulate --out bench/results/simulate.json
+	$(PY) -m bench.twin --out bench/results/twin.json
+	$(PY) -m bench.paper_profile --out bench/results/paper_profile.json
+	$(PY) -m bench.reproduce --small
+	$(PY) -m bench.reproduce
+	$(PY) -m bench.reproduce --detectors paper,candidates,checks --out bench/results/reproduce-scorers.json
+	$(PY) -m bench.reproduce --profile standard --detectors paper,candidates --modes causal \
+	  --out bench/results/reproduce-standard.json
+	$(PY) -m bench.app --out bench/results/app.json
+	$(PY) -m bench.alarms --out bench/results/alarms.json
+	$(PY) -m bench.startup --out bench/results/startup.json
+	$(PY) -m bench.score_memory --out bench/results/score_memory.json
+	$(PY) -m bench.scorers --out bench/results/scorers.json
+	$(PY) -m bench.scorers --twins $(addsuffix -standard,$(STANDARD)) --out bench/results/scorers-standard.json
+	$(PY) -m bench.studio --out bench/results/studio.json
 
 # Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
 # change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.
 digest: $(STAMP)
-	$(PY) bench/digest.py --out bench/results/digest.new.json --compare bench/results/digest.json
+	$(PY) -m bench.digest --out bench/results/digest.new.json --compare bench/results/digest.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache reports/e2e
 
-# The shipped default twins (quick profile, fixed seeds); about 2-4 min each on 2 cores.
-# The *-waypoint-unobserved twins of the vessels that see a current have no Vc input (RQ3's second variant).
+# The shipped twins (fixed seeds), each folder named <vessel>-<manoeuvre>[-unobserved]-<profile>: quick ones about
+# 2-4 min each on 2 cores; then every twin's calibration (its decisions on the validation missions and its
+# recommended detector, `oddit calibrate`).  The vessel+manoeuvre name (otter-waypoint) stands for the
+# installed twin validation ranks best.  The *-waypoint-unobserved twins of the vessels that see a current
+# have no Vc input (RQ3's second variant).
 UNOBSERVED := remus100 otter
 # Twins with a searched standard profile (oddit tune; oddit/twin/standard_profiles.json) that beat quick on
 # validation are shipped beside the quick ones as <twin>-standard. Mariner waypoint's recorded profile is not:
-# under other training seeds it is no better than quick (bench/tune_seeds.py, docs/twin.md).
+# under other training seeds it is no better than quick (bench/studies/tune_seeds.py, docs/twin.md).
 STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint remus100-waypoint
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 twins: $(STAMP)
 	for tw in $(TWINS); do \
-	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --out data/twins/$$tw || exit 1; \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --no-calibrate \
+	    --out data/twins/$$tw-quick || exit 1; \
 	done
 	for v in $(UNOBSERVED); do \
 	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
-	    --out data/twins/$$v-waypoint-unobserved || exit 1; \
+	    --no-calibrate --out data/twins/$$v-waypoint-unobserved-quick || exit 1; \
 	done
 	for tw in $(STANDARD); do \
-	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile standard --seed 0 \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile standard --seed 0 --no-calibrate \
 	    --out data/twins/$$tw-standard || exit 1; \
 	done
 	$(VENV)/bin/oddit twins --fit-thresholds

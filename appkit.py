@@ -69,20 +69,22 @@ def twin(path: str | Path) -> DigitalTwin:
     return load_twin(str(p), (p / "manifest.json").stat().st_mtime if (p / "manifest.json").exists() else 0.0)
 
 
-@st.cache_resource(show_spinner="Calibrating this twin's alarms on its validation missions (once per twin and "
-                                "mode; a minute or two)…", max_entries=32)
-def calibration(path: str, mode: str, mtime: float):
-    """Every detector's decisions under both rules for this twin and mode, and its state envelope
-    (fitted once, kept in the twin's folder)."""
-    from oddit.eval.experiments import twin_calibration
+@st.cache_resource(show_spinner="Reading this twin's calibration…", max_entries=32)
+def calibration(path: str, mode: str, mtime: tuple[float, float]):
+    """Every stored detector's decisions under both rules for this twin and mode, its state envelope and
+    its recommended detector (read from the twin's folder; nothing is fitted here)."""
+    from oddit.detect.calibration import read_calibration
 
-    return twin_calibration(twin(path), path, modes=(mode,))
+    return read_calibration(twin(path), path, modes=(mode,))
 
 
 def twin_calibration(path: str | Path, mode: str):
-    """``oddit.eval.experiments.Calibration`` of the twin folder ``path`` in ``mode``."""
+    """``oddit.detect.calibration.TwinCalibration`` of the twin folder ``path`` in ``mode``."""
+    from oddit.detect.calibration import CALIBRATION_FILE
+
     p = Path(path)
-    return calibration(str(p), mode, (p / "manifest.json").stat().st_mtime)
+    stamp = tuple((p / f).stat().st_mtime if (p / f).exists() else 0.0 for f in ("manifest.json", CALIBRATION_FILE))
+    return calibration(str(p), mode, stamp)
 
 
 def warmup() -> WarmUp:
@@ -103,8 +105,11 @@ def warmup_status() -> None:
 
 
 def twins_for(vessel: str, maneuver: str | None, columns=None) -> list[tuple[str, str]]:
-    """(label, folder) of the installed twins for a vessel and manoeuvre, the shipped default first.
-    ``maneuver`` None: any; ``columns``: only the twins whose features are all among them (a log's)."""
+    """(label, folder) of the installed twins for a vessel and manoeuvre, the one validation ranks best
+    for it first (``oddit.detect.recommend``).  ``maneuver`` None: any; ``columns``: only the twins whose
+    features are all among them (a log's)."""
+    from oddit.detect.recommend import twin_rank
+
     out = []
     for name, man in installed_twins():
         if not man or man.get("vessel") != vessel or maneuver not in (None, man.get("maneuver")):
@@ -113,10 +118,10 @@ def twins_for(vessel: str, maneuver: str | None, columns=None) -> list[tuple[str
             continue
         prof = man.get("profile", {}).get("name", "?")
         current = ", current unobserved" if man.get("current") == "unobserved" else ""
-        out.append((f"{name} ({prof}, {man.get('future_controls', '?')}{current})", str(twins_dir() / name)))
-    default = f"{vessel}-{maneuver or ''}"
-    out.sort(key=lambda x: (not x[0].startswith(default + " "), x[0]))
-    return out
+        rank = (man.get("future_controls") != "causal", man.get("current") == "unobserved", *twin_rank(twins_dir() / name),
+                prof != "quick", name)
+        out.append((rank, f"{name} ({prof}, {man.get('future_controls', '?')}{current})", str(twins_dir() / name)))
+    return [(label, folder) for _, label, folder in sorted(out, key=lambda x: x[0])]
 
 
 def log_upload(key: str) -> None:

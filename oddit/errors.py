@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 __all__ = ["OdditError", "ConfigError", "DataError", "NotFittedError",
-           "TwinMismatchError", "TwinFormatError"]
+           "TwinMismatchError", "TwinFormatError", "NotCalibratedError"]
 
 
 class OdditError(Exception):
@@ -27,3 +27,7 @@ class TwinMismatchError(DataError):
 
 class TwinFormatError(OdditError, ValueError):
     """A twin folder that is missing, corrupted or of an unknown format version."""
+
+
+class NotCalibratedError(OdditError, LookupError):
+    """A twin whose calibration (decisions, recommended detector) has not been fitted yet, or lacks what is asked."""

@@ -13,6 +13,8 @@ import pandas as pd
 import pytest
 from streamlit.testing.v1 import AppTest
 
+from oddit.detect.calibration import recommendation
+from oddit.detect.recommend import recommended_twin
 from oddit.sim.scenario import valid_disturbances
 from oddit.eval.store import RunRecord, Store
 from oddit.vessels import VESSELS
@@ -99,25 +101,30 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     fa = live.first_alarm()
     assert window[0]["x0"] <= fa <= window[0]["x1"]
     assert any(a["x0"] <= fa <= a["x1"] for a in alarms), "the first alarm in the window is not marked"
-    # paused: the run's metrics, then Save run writes all four detectors to this test's database
+    # the recommended detector alarms by default, and the page says which and why
+    rec = recommendation(live.twin_path)["detector"]
+    assert live.detector.name == rec and any(f"Alarms come from {rec}: validation AUROC" in c.value for c in at.caption)
+    # paused: the run's metrics, then Save run writes the paper's four and the recommended to this test's database
     [save] = [b for b in at.button if b.label == "Save run"]
     save.click().run()
     _ok(at)
-    assert any("Saved as run" in s.value for s in at.success)
+    assert any("Saved as runs" in s.value for s in at.success)
     with Store(db) as st:
         runs = st.runs()
-        assert len(runs) == 8 and runs["experiment_id"].isna().all()              # 4 detectors x 2 rules
-        assert set(runs.detector) == {"oddit", "dtm-r", "dtm-e", "reactive"} and set(runs["mode"]) == {"causal"}
+        assert len(runs) == 10 and runs["experiment_id"].isna().all()              # 5 detectors x 2 rules
+        assert set(runs.detector) == {"oddit", "dtm-r", "dtm-e", "reactive", rec} and set(runs["mode"]) == {"causal"}
         assert set(runs["rule"]) == {"calibrated", "paper"}
-        oddit = int(runs.loc[runs.detector == "oddit", "run_id"].iloc[0])
-        assert len(st.trace(oddit)) > 0
-        m = st.metrics(run_ids=[oddit]).set_index("name")["value"]
-        assert m["partial"] == 1.0 and m["run_end_t"] == live.t            # saved while paused, with its end
+        shown = int(runs.loc[(runs.detector == rec) & (runs["rule"] == "calibrated"), "run_id"].iloc[0])
+        assert len(st.trace(shown)) > 0 and st.runs_with_traces(runs["run_id"]) == set(
+            runs.loc[runs.detector.isin(["oddit", rec]), "run_id"])        # the paper's ODDIT and the shown one
+        m = st.metrics(run_ids=[shown]).set_index("name")["value"]
+        assert m["partial"] == 1.0 and m["run_end_t"] == live.t and m["recommended"] == 1.0   # saved while paused
     # Save is idempotent: the button is off for this instant (the page also refuses a second save of it)
     [save] = [b for b in at.button if b.label == "Save run"]
-    assert save.disabled and any("Saved as run" in s.value and "paused" in s.value for s in at.success)
+    assert save.disabled and any("Saved as runs" in s.value and "paused" in s.value for s in at.success)
     at.run()
-    assert len(Store(db).runs()) == 8
+    assert len(Store(db).runs()) == 10
+    oddit = shown
     # Compare, opened by the page's link ?run=N: that run first, named, with seed and onset; no server paths
     cmp = _page("views/compare.py", {"run": str(oddit)})
     _ok(cmp)
@@ -225,7 +232,7 @@ def _record(experiment_id, mission, detector, n=120):
     trace = pd.DataFrame({"t": t, "score": np.linspace(0, 2, n), "threshold": 1.0, "alarm": (t > 70).astype(int),
                           "ood": (t >= 60).astype(int)})
     return RunRecord(experiment_id, mission, "otter", "waypoint", "current", 1.0, detector, "causal",
-                     "data/twins/otter-waypoint", "quick", mission, {"vessel": "otter"},
+                     "data/twins/otter-waypoint-quick", "quick", mission, {"vessel": "otter"},
                      metrics={"auroc": 0.9, "tnr_at_tpr95": 0.5, "lead": 4.0, "delay": 11.0,
                               "false_alarms_per_hour": 0.0, "detected": 1.0},
                      events=[{"onset": 60.0, "end": 119.0, "first_alarm": 71.0, "delay": 11.0, "lead": 4.0,
@@ -266,7 +273,7 @@ def test_twins_page_lists_a_twin_the_moment_its_training_ends(db, tmp_path, monk
     at = _page("views/twins.py")
     _ok(at)
     assert at.session_state["trained_seen"] == set()
-    shutil.copytree(ROOT / "data" / "twins" / "otter-waypoint", tmp_path / "twins" / "otter-new")
+    shutil.copytree(ROOT / "data" / "twins" / "otter-waypoint-quick", tmp_path / "twins" / "otter-new")
     get_jobs()._jobs[999] = Job(999, "train", "train otter-waypoint (test)", status="done",
                                 result=str(tmp_path / "twins" / "otter-new"))
     at.run()                             # the jobs fragment sees the finished job and redraws the whole page
@@ -279,7 +286,7 @@ def test_twins_page_lists_a_twin_the_moment_its_training_ends(db, tmp_path, monk
 def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_path, monkeypatch):
     at = _page("views/twins.py")
     _ok(at)
-    assert set(at.dataframe[0].value["twin"]) >= {"otter-waypoint", "remus100-zigzag"}
+    assert set(at.dataframe[0].value["twin"]) >= {"otter-waypoint-quick", "remus100-zigzag-standard"}
     for vessel in sorted(VESSELS):
         at.selectbox(key="train_vessel").set_value(vessel).run()
         assert at.selectbox(key="train_maneuver").options == list(VESSELS[vessel].maneuvers)
@@ -289,7 +296,7 @@ def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_
     train.click().run()
     _ok(at)
     assert any("lower-case letters" in e.value for e in at.error)
-    at.text_input(key="train_name").set_value("otter-waypoint")
+    at.text_input(key="train_name").set_value("otter-waypoint-quick")
     [b for b in at.button if b.label == "Train"][0].click().run()
     assert any("exists already" in e.value for e in at.error)
     # a real (test-profile) training job into a temporary twins folder
@@ -361,16 +368,17 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
                                  "mode": "recorded", "seed": "1"})
     _ok(at)
-    stored = json.loads((ROOT / "data" / "twins" / "otter-waypoint" / "calibration.json").read_text())
     live = at.session_state["live"]
-    cal = stored["calibrated_1_per_hour"]["recorded"]["oddit"]       # the default rule: calibrated
+    stored = json.loads((Path(live.twin_path) / "calibration.json").read_text())
+    rec = stored["recommended"]["detector"]
+    cal = stored["calibrated_1_per_hour"]["recorded"][rec]           # the default rule: calibrated
     assert live.mode == "recorded" and live.threshold == cal["threshold"] and live.decision.rule == "calibrated"
-    assert live.decision.logic.to_dict() == cal["logic"]
+    assert live.decision.logic.to_dict() == cal["logic"] and live.detector.name == rec
     at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
-                                 "mode": "recorded", "seed": "1", "rule": "paper"})
+                                 "mode": "recorded", "seed": "1", "rule": "paper", "detector": "oddit"})
     _ok(at)
     live = at.session_state["live"]
-    assert live.threshold == stored["paper"]["recorded"]["oddit"]["threshold"]
+    assert live.threshold == stored["paper"]["recorded"]["oddit"]["threshold"] and live.detector.name == "oddit"
     assert live.threshold != live.twin.threshold_
 
 
@@ -485,8 +493,9 @@ def test_live_replays_a_kept_log_with_a_chosen_twin(db, uploads):
     assert any("log sea trial.csv" in c.value and "labelled disturbance from t = 300 s" in c.value for c in at.caption)
     from oddit.twin.installed import twins_dir
     otters = sorted(m.parent.name for m in twins_dir().glob("otter-waypoint*/manifest.json"))   # every one fits the log
-    assert {"otter-waypoint", "otter-waypoint-unobserved"} <= set(otters)
-    assert at.selectbox(key="twin").options == otters
+    assert {"otter-waypoint-quick", "otter-waypoint-unobserved-quick"} <= set(otters)
+    assert sorted(at.selectbox(key="twin").options) == otters
+    assert at.selectbox(key="twin").options[0] == recommended_twin("otter-waypoint").name     # the best one first
     at.session_state["live"].advance(400)
     [step] = [b for b in at.button if b.label == "Step"]
     step.click().run()

@@ -27,7 +27,7 @@ from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = ROOT / "data" / "twins" / "mariner-zigzag"
+SHIPPED = ROOT / "data" / "twins" / "mariner-zigzag-quick"
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +135,7 @@ TWIN_BREAKS = {
 OUT = ["--out", "{d}/o.csv"]            # a case's own --out comes later and wins
 SIM = ["simulate", *OUT, "--vessel", "remus100", "--maneuver", "waypoint"]
 ZZ = ["simulate", *OUT, "--vessel", "mariner", "--maneuver", "zigzag"]
-SCORE = ["score", "--twin", str(SHIPPED), "--input", "{d}/mission.csv", "--out", "{d}/scored.csv"]
+SCORE = ["score", "--twin", str(SHIPPED), "--detector", "oddit", "--input", "{d}/mission.csv", "--out", "{d}/scored.csv"]
 EXP = ["experiment", "--db", "{d}/exp.duckdb"]
 SWEEP = [*EXP, "--plan", "sweep", "--vessel", "otter", "--disturbance", "current", "--sweep-parameter", "magnitude"]
 
@@ -256,34 +256,47 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
                        "--study", "{d}/x.journal"], ["plan mode is not available for the npsauv waypoint pilot"]),
     "reproduce bad mode": (["reproduce", "--modes", "causal,ahead"], ["unknown future-controls mode 'ahead'"]),
     "reproduce profile none": (["reproduce", "--profile", "paper", "--db", "{d}/r.duckdb"],
-                               ["no paper-profile twin is installed", "--profile quick"]),
-    "reproduce report detector": (["reproduce", "--detectors", "oddit-norm+pos", "--db", "{d}/r.duckdb"],
+                               ["no paper-profile twin is installed", "--profile recommended"]),
+    "reproduce report detector": (["reproduce", "--detectors", "oddit-norm+pos", "--report-detector", "oddit",
+                                   "--db", "{d}/r.duckdb"],
                                   ["--report-detector oddit is not among the detectors scored (oddit-norm+pos)"]),
+    "reproduce bad detector": (["reproduce", "--detectors", "paper,oddit+hold+pos", "--db", "{d}/r.duckdb"],
+                               ["+hold comes last, once"]),
     "experiment profile none": (["experiment", "--plan", "rq2", "--profile", "test", "--db", "{d}/r.duckdb"],
-                                ["no test-profile twin is installed", "--profile quick"]),
+                                ["no test-profile twin is installed", "--profile recommended"]),
     # --- score
     "score twin unknown": (["score", "--twin", "no-such-twin", "--input", "{d}/mission.csv", "--out",
-                            "{d}/s.csv"], ["no twin folder 'no-such-twin'", "installed twins:"]),
-    "score input missing": ([*SCORE[:3], "--input", "{d}/none.csv", "--out", "{d}/s.csv"], ["file not found"]),
+                            "{d}/s.csv"], ["no twin 'no-such-twin'", "installed: "]),
+    "score input missing": ([*SCORE[:5], "--input", "{d}/none.csv", "--out", "{d}/s.csv"], ["file not found"]),
     "score per-hour negative": ([*SCORE, "--per-hour", "-1"], ["--per-hour", ">= 0"]),
     "score per-hour nan": ([*SCORE, "--per-hour", "nan"], ["--per-hour", "finite"]),
     "score on-delay text": ([*SCORE, "--on-delay", "abc"], ["--on-delay expects K/N"]),
     "score on-delay k > n": ([*SCORE, "--on-delay", "5/3"], ["k <= n"]),
     "score off-delay negative": ([*SCORE, "--off-delay", "-1"], ["off_delay must be an integer >= 0"]),
     "score min-gap negative": ([*SCORE, "--min-gap", "-5"], ["min_gap must be an integer >= 0"]),
-    "score t nan": ([*SCORE[:3], "--input", "{d}/nan_t.csv", "--out", "{d}/s.csv"],
+    "score t nan": ([*SCORE[:5], "--input", "{d}/nan_t.csv", "--out", "{d}/s.csv"],
                     ["column t has a NaN or infinite time at row 100"]),
-    "score t twice": ([*SCORE[:3], "--input", "{d}/dup_t.csv", "--out", "{d}/s.csv"],
+    "score t twice": ([*SCORE[:5], "--input", "{d}/dup_t.csv", "--out", "{d}/s.csv"],
                       ["t repeats 119 s at row 120", "strictly increasing"]),
-    "score t going back": ([*SCORE[:3], "--input", "{d}/back_t.csv", "--out", "{d}/s.csv"],
+    "score t going back": ([*SCORE[:5], "--input", "{d}/back_t.csv", "--out", "{d}/s.csv"],
                            ["t goes back from 149 s at row 150"]),
-    "score feature nan": ([*SCORE[:3], "--input", "{d}/nan_u.csv", "--out", "{d}/s.csv"],
+    "score feature nan": ([*SCORE[:5], "--input", "{d}/nan_u.csv", "--out", "{d}/s.csv"],
                           ["NaN or infinite values in column(s) u (first at row 80)"]),
-    "score column missing": ([*SCORE[:3], "--input", "{d}/no_rudder.csv", "--out", "{d}/s.csv"],
+    "score column missing": ([*SCORE[:5], "--input", "{d}/no_rudder.csv", "--out", "{d}/s.csv"],
                              ["lacks column(s) delta_r"]),
-    "score another vessel": ([*SCORE[:3], "--input", "{d}/remus.csv", "--out", "{d}/s.csv"], ["mariner does not have"]),
-    "score out is a folder": ([*SCORE[:5], "--out", "{d}/a_folder"], ["--out must end in .csv or .parquet"]),
-    "score out not csv": ([*SCORE[:5], "--out", "{d}/s.json"], ["--out must end in .csv or .parquet"]),
+    "score another vessel": ([*SCORE[:5], "--input", "{d}/remus.csv", "--out", "{d}/s.csv"], ["mariner does not have"]),
+    "score out is a folder": ([*SCORE[:7], "--out", "{d}/a_folder"], ["--out must end in .csv or .parquet"]),
+    "score out not csv": ([*SCORE[:7], "--out", "{d}/s.json"], ["--out must end in .csv or .parquet"]),
+    "score steering without a plan": (["score", "--twin", str(SHIPPED), "--detector", "oddit+steer", "--input",
+                                       "{d}/mission.csv", "--out", "{d}/s.csv"],
+                                      ["oddit+steer replays the vessel's pilot", "give --plan FILE"]),
+    "score plan file missing": ([*SCORE[:7], "--out", "{d}/s.csv", "--plan", "{d}/none.json"],
+                                ["cannot read the plan file"]),
+    "score plan not json": ([*SCORE[:7], "--out", "{d}/s.csv", "--plan", "{d}/mission.csv"],
+                            ["is not JSON", "oddit simulate --plan-out"]),
+    "score detector grammar": ([*SCORE[:3], "--detector", "oddit+hold+hold", *SCORE[5:]], ["+hold comes last, once"]),
+    "simulate plan-out not json": (["simulate", "--vessel", "otter", "--maneuver", "waypoint", "--out", "{d}/m.csv",
+                                    "--plan-out", "{d}/p.txt"], ["--plan-out must end in .json"]),
     # --- twin folders
     **{f"twin {name}": (["score", "--twin", f"{{d}}/twins/{name}", "--input", "{d}/mission.csv", "--out",
                          "{d}/s.csv"], [needle])
@@ -313,7 +326,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
     "experiment rule unknown": ([*EXP, "--plan", "rq1", "--rules", "strict"], ["unknown threshold rule 'strict'",
                                                                               "calibrated, paper"]),
     "experiment mode unknown": ([*EXP, "--plan", "rq1", "--modes", "psychic"], ["causal, recorded"]),
-    "experiment detector unknown": ([*EXP, "--plan", "rq1", "--detectors", "lof"], ["oddit, dtm-r, dtm-e, reactive"]),
+    "experiment detector unknown": ([*EXP, "--plan", "rq1", "--detectors", "lof"], ["its base 'lof' is no scorer",
+                                                                                   "oddit, dtm-r, dtm-e, reactive"]),
     "experiment per-hour negative": ([*EXP, "--plan", "rq1", "--per-hour", "-2"], ["per_hour", ">= 0"]),
     "experiment fidelity of the twins": ([*SWEEP, "--values", "0.6", "--n-test", "1", "--fidelity", "mss"],
                                          ["trained on 'robust'-fidelity missions", "--fidelity mss"]),

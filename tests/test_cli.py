@@ -13,7 +13,8 @@ import pandas as pd
 import pytest
 
 from oddit.sim.scenario import Scenario, make_plan
-from oddit.twin.alarms import AlarmLogic
+from oddit.detect.decision import AlarmLogic
+from oddit.detect.recommend import resolve_twin
 from oddit.vessels import VESSELS, get_vessel
 
 ROOT = Path(__file__).parents[1]
@@ -48,7 +49,7 @@ def test_simulate_writes_csv(tmp_path):
     ("mariner", "zigzag", "actuator", {}), ("npsauv", "waypoint", "none", {})])
 def test_simulate_csv_is_what_pandas_writes(vessel, maneuver, kind, extra, tmp_path):
     """The CLI writes a mission's CSV without pandas; the bytes are pandas' to_csv of simulate()."""
-    from oddit.cli import _write_missions_csv
+    from oddit.cli.simulate import write_missions_csv as _write_missions_csv
     from oddit.sim.scenario import Disturbance
     from oddit.sim.simulate import simulate, simulate_arrays
 
@@ -195,19 +196,26 @@ def test_dataset_rq1_otter(tmp_path):
 def test_train_score_and_twins(tmp_path):
     out = tmp_path / "twins" / "mz"
     r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
-                        "--profile", "test", "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+                        "--profile", "test", "--no-calibrate", "--out", str(out)], cwd=ROOT, capture_output=True,
+                       text=True)
     assert r.returncode == 0, r.stderr
+    assert f"run `oddit calibrate --twin {out}`" in r.stdout
     assert (out / "manifest.json").is_file() and (out / "weights.npz").is_file()
     assert json.loads((out / "manifest.json").read_text())["fidelity"] == "robust"
     r = subprocess.run([sys.executable, "-m", "oddit", "twins", "--dir", str(out.parent)], cwd=ROOT,
                        capture_output=True, text=True)
-    assert "mariner" in r.stdout and "test" in r.stdout
+    assert "mariner" in r.stdout and "test" in r.stdout and "not calibrated (oddit calibrate)" in r.stdout
     mission = tmp_path / "m.csv"
     subprocess.run([sys.executable, "-m", "oddit", "simulate", "--vessel", "mariner", "--maneuver", "zigzag",
                     "--duration", "300", "--out", str(mission)], cwd=ROOT, check=True, capture_output=True)
     scored = tmp_path / "s.csv"
+    r = oddit("score", "--twin", out, "--input", mission, "--out", scored)          # reading never calibrates
+    assert r.returncode == 2 and f"no recommended detector yet: make its calibration with `oddit calibrate --twin " \
+        f"{out}`" in r.stderr and not scored.exists()
+    r = oddit("calibrate", "--twin", out, "--detectors", "oddit", "--modes", "causal", "--no-recommend")
+    assert r.returncode == 0 and "1 detectors in causal mode under calibrated, paper; no recommendation" in r.stdout
     r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(out), "--input", str(mission),
-                        "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
+                        "--detector", "oddit", "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     df = pd.read_csv(scored)
     assert len(df) == 301 - 59 and set(df["mode"]) == {"causal"}
@@ -216,7 +224,7 @@ def test_train_score_and_twins(tmp_path):
     subprocess.run([sys.executable, "-m", "oddit", "simulate", "--vessel", "remus100", "--maneuver", "zigzag",
                     "--duration", "150", "--out", str(remus)], cwd=ROOT, check=True, capture_output=True)
     r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(out), "--input", str(remus),
-                        "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
+                        "--detector", "oddit", "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "mariner does not have" in r.stderr
     r = subprocess.run([sys.executable, "-m", "oddit", "score", "--twin", str(tmp_path / "none"), "--input",
                         str(mission), "--out", str(scored)], cwd=ROOT, capture_output=True, text=True)
@@ -226,7 +234,7 @@ def test_train_score_and_twins(tmp_path):
 def test_train_controls_option(tmp_path):
     out = tmp_path / "mz"
     r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
-                        "--profile", "test", "--train-controls", "logged", "--out", str(out)], cwd=ROOT,
+                        "--profile", "test", "--train-controls", "logged", "--no-calibrate", "--out", str(out)], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     man = json.loads((out / "manifest.json").read_text())
@@ -276,22 +284,24 @@ def test_interrupted_training_leaves_no_twin(tmp_path):
 
 
 def test_onset_after_the_last_waypoint_keeps_the_mission_going(tmp_path):
-    """The issue's example: the last waypoint comes at about 874 s, the onset is 911 s. The mission
-    keeps sailing its last leg until the window has passed; before, it ended at 874 s without any
-    disturbance (exit 0)."""
+    """The issue's example: the onset comes 37 s after the clean mission reaches its last waypoint. The
+    mission keeps sailing its last leg until the window has passed; before, it ended at the last
+    waypoint without any disturbance (exit 0)."""
+    clean = tmp_path / "clean.csv"
+    assert oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--duration", "2400", "--seed",
+                 "90417", "--out", str(clean)).returncode == 0
+    end = pd.read_csv(clean)["t"].max()                              # a clean mission ends at its last waypoint
+    assert end < 2400.0 - 200.0
+    onset = end + 37.0
     out = tmp_path / "late.csv"
     r = oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--disturbance", "current",
-             "--magnitude", "0.65", "--onset", "911", "--duration", "2400", "--seed", "90417", "--out", str(out))
+              "--magnitude", "0.65", "--onset", f"{onset:g}", "--duration", "2400", "--seed", "90417", "--out", str(out))
     assert r.returncode == 0, r.stderr
     df = pd.read_csv(out)
     ood_t = df.loc[df["ood"] == 1, "t"]
-    assert len(ood_t) == 120 and ood_t.min() == 911.0 and ood_t.max() == 1030.0
-    assert df["t"].max() >= 1031.0 and df["t"].max() < 2400.0          # stops once the window is over
+    assert len(ood_t) == 120 and ood_t.min() == onset and ood_t.max() == onset + 119.0
+    assert df["t"].max() >= onset + 120.0 and df["t"].max() < 2400.0          # stops once the window is over
     assert (abs(df.loc[df["ood"] == 1, "Vc"] - 0.65) < 0.03).all()          # as measured: 0.004 m/s noise
-    clean = tmp_path / "clean.csv"
-    assert oddit("simulate", "--vessel", "remus100", "--maneuver", "waypoint", "--duration", "2400", "--seed",
-                "90417", "--out", str(clean)).returncode == 0
-    assert pd.read_csv(clean)["t"].max() < 911.0                        # a clean mission still ends at its last waypoint
 
 
 def test_score_writes_the_alarm_after_its_logic(tmp_path):
@@ -300,9 +310,9 @@ def test_score_writes_the_alarm_after_its_logic(tmp_path):
                  "--disturbance", "actuator", "--magnitude", "45", "--onset", "300", "--seed", "5",
                  "--out", mission).returncode == 0
     plain, held = tmp_path / "plain.csv", tmp_path / "held.csv"
-    assert oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--rule", "paper", "--out", plain).returncode == 0
-    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--rule", "paper", "--on-delay", "3/3",
-              "--out", held)
+    paper = ("--twin", "mariner-zigzag-quick", "--detector", "oddit", "--input", mission, "--rule", "paper")
+    assert oddit("score", *paper, "--out", plain).returncode == 0
+    r = oddit("score", *paper, "--on-delay", "3/3", "--out", held)
     assert r.returncode == 0, r.stderr
     a, b = pd.read_csv(plain), pd.read_csv(held)
     assert (a["score"] == b["score"]).all()                            # raw scores are untouched
@@ -319,7 +329,35 @@ def test_score_writes_the_alarm_after_its_logic(tmp_path):
     steer = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--detector", "oddit-norm+steer",
                   "--out", steered)
     assert steer.returncode == 2 and "Traceback" not in steer.stderr and not steered.exists()
-    assert "needs the mission's plan" in steer.stderr and "score oddit-norm+steer in an experiment" in steer.stderr
+    assert "needs the mission's plan: give --plan FILE (written by `oddit simulate --plan-out`)" in steer.stderr
+
+
+def test_score_replays_the_pilot_on_a_log_with_its_plan(tmp_path):
+    """A log scored with its plan file (``oddit simulate --plan-out``): the recommended steering detector
+    of the Mariner zigzag twin alarms one second after the stuck rudder's onset, as in an experiment; the
+    plan holds no disturbance and no seed."""
+    mission, plan = tmp_path / "fault.csv", tmp_path / "plan.json"
+    assert oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--rudder", "20", "--duration", "700",
+                 "--disturbance", "actuator", "--magnitude", "45", "--onset", "300", "--seed", "5",
+                 "--out", mission, "--plan-out", plan).returncode == 0
+    kept = json.loads(plan.read_text())
+    assert kept["vessel"] == "mariner" and "disturbance" not in kept and "seed" not in kept
+    out = tmp_path / "s.csv"
+    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--plan", plan, "--out", out)
+    assert r.returncode == 0, r.stderr
+    s = pd.read_csv(out)
+    folder = resolve_twin("mariner-zigzag")
+    rec = json.loads((folder / "calibration.json").read_text())["recommended"]["detector"]
+    assert "steer" in rec and (s["detector"] == rec).all() and "(recommended)" in r.stdout
+    first = s.loc[(s["t"] >= 300) & (s["alarm"] == 1), "t"].min()
+    assert first == 301.0 and not s.loc[s["t"] < 300, "alarm"].any()
+    two = tmp_path / "two.json"
+    two.write_text(json.dumps([kept, kept]))
+    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--plan", two, "--out", out)
+    assert r.returncode == 2 and "--plan holds 2 plan(s) but the input has 1 mission(s)" in r.stderr
+    (tmp_path / "bad.json").write_text('{"vessel": "mariner", "maneuver": "zigzag", "rudder": 3}')
+    r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--plan", tmp_path / "bad.json", "--out", out)
+    assert r.returncode == 2 and "unknown mission plan field(s) rudder" in r.stderr
 
 
 def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
@@ -328,15 +366,16 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
     mission = tmp_path / "m.csv"
     assert oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--duration", "400", "--seed", "2",
                  "--out", mission).returncode == 0
-    stored = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "calibration.json").read_text())
-    manifest = json.loads((ROOT / "data" / "twins" / "mariner-zigzag" / "manifest.json").read_text())
+    stored = json.loads((ROOT / "data" / "twins" / "mariner-zigzag-quick" / "calibration.json").read_text())
+    manifest = json.loads((ROOT / "data" / "twins" / "mariner-zigzag-quick" / "manifest.json").read_text())
     out = {}
     for mode, rule in (("causal", "paper"), ("recorded", "paper"), ("causal", "calibrated")):
         f = tmp_path / f"{mode}-{rule}.csv"
-        r = oddit("score", "--twin", "mariner-zigzag", "--input", mission, "--mode", mode, "--rule", rule, "--out", f)
+        r = oddit("score", "--twin", "mariner-zigzag-quick", "--detector", "oddit", "--input", mission, "--mode", mode,
+                  "--rule", rule, "--out", f)
         assert r.returncode == 0, r.stderr
         out[(mode, rule)] = pd.read_csv(f)
-        assert (out[(mode, rule)]["threshold_rule"] == rule).all() and (out[(mode, rule)]["mode"] == mode).all()
+        assert (out[(mode, rule)]["rule"] == rule).all() and (out[(mode, rule)]["mode"] == mode).all()
     assert out[("causal", "paper")]["threshold"].iat[0] == pytest.approx(manifest["threshold"])
     assert out[("recorded", "paper")]["threshold"].iat[0] == pytest.approx(
         stored["paper"]["recorded"]["oddit"]["threshold"])
@@ -353,18 +392,22 @@ def test_score_names_its_rule_and_uses_the_modes_threshold(tmp_path):
     assert np.array_equal(paper["alarm"].to_numpy(), (paper["score"] > paper["threshold"]).to_numpy())
 
 
-def test_report_offers_every_detector():
-    """The parser names the detectors literally (importing them at start would load torch): the same
-    list, and the hold length its help states is the held scorers' own."""
+def test_detector_options_read_the_registry(tmp_path):
+    """``--detector`` takes any name of the grammar (the registry's, no list of names in the CLI), the
+    hold its help states is the registry's, and a bad name exits 2 naming the parts."""
     from oddit.cli import build_parser
-    from oddit.twin.detectors import DETECTORS, HOLD_S, SCORERS
+    from oddit.detect.registry import HOLD_S, RECOMMENDED
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    for command in ("report", "score"):
-        (det,) = [a for a in sub.choices[command]._actions if a.dest == "detector"]
-        assert det.choices == list(DETECTORS + SCORERS), command
     (det,) = [a for a in sub.choices["score"]._actions if a.dest == "detector"]
-    assert f"over the last {HOLD_S:g} s" in det.help
+    assert det.choices is None and det.default == RECOMMENDED and f"over the last {HOLD_S:g} s" in det.help
+    (rep,) = [a for a in sub.choices["report"]._actions if a.dest == "detector"]
+    assert rep.default == RECOMMENDED
+    r = oddit("score", "--twin", "otter-waypoint", "--input", tmp_path / "x.csv", "--detector", "oddit+lof",
+              "--out", tmp_path / "s.csv")
+    assert r.returncode == 2 and "'lof' is no check (checks: pos, steer)" in r.stderr
+    listing = oddit("detectors")
+    assert listing.returncode == 0 and "BASE[+CHECK...][+hold]" in listing.stdout and "+steer" in listing.stdout
 
 
 def test_score_with_our_scorer_alarms_on_a_bad_position_sensor(tmp_path):
@@ -376,7 +419,7 @@ def test_score_with_our_scorer_alarms_on_a_bad_position_sensor(tmp_path):
     out = tmp_path / "s.csv"
     r = oddit("score", "--twin", "otter-waypoint", "--input", mission, "--detector", "oddit-norm+pos", "--out", out)
     assert r.returncode == 0, r.stderr
-    stored = json.loads((ROOT / "data" / "twins" / "otter-waypoint" / "calibration.json").read_text())
+    stored = json.loads((resolve_twin("otter-waypoint") / "calibration.json").read_text())
     want = stored["calibrated_1_per_hour"]["causal"]["oddit-norm+pos"]["threshold"]
     s = pd.read_csv(out)
     assert (s["detector"] == "oddit-norm+pos").all() and np.allclose(s["threshold"], want)

@@ -7,7 +7,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "oddit"
 # rooms in data-flow order: a module may import its own room and the rooms before it, never after
-ORDER = ["__init__", "errors", "validate", "vessels", "sim", "twin", "eval", "logs", "app", "cli", "__main__"]
+ORDER = ["__init__", "errors", "validate", "vessels", "sim", "twin", "detect", "eval", "logs", "app", "cli", "__main__"]
 
 
 def _module(path: Path) -> str:
@@ -83,7 +83,7 @@ def test_readme_layout_matches_the_tree():
     folders = sorted(p for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists())
     modules = [f for d in folders for f in sorted(d.glob("*.py")) if not f.name.startswith("_")]
     top = [f for f in sorted(PKG.glob("*.py")) if not f.name.startswith("_")]
-    assert len(folders) == 5 and len(modules) > 30 and top            # the checks below are not vacuous
+    assert len(folders) == 7 and len(modules) > 40 and top            # the checks below are not vacuous
     for d in folders:
         assert f"oddit/{d.name}/" in block, f"README layout lacks oddit/{d.name}/"
     for f in modules:
@@ -111,3 +111,21 @@ def test_pages_hold_no_vessel_facts():
                 states = set().union(*(v.feature_states for v in VESSELS.values()))
                 assert not (len(items) == len(node.elts) and set(items) <= states), \
                     f"{page.name} lists features {items}; use the vessel's declarations"
+
+
+def test_detection_is_torch_free():
+    """``oddit.detect`` scores on the twin's public frames in NumPy: importing all of it loads no torch."""
+    import subprocess
+    import sys
+
+    mods = sorted(_module(p) for p in (PKG / "detect").glob("*.py"))
+    code = "import sys\n" + "".join(f"import {m}\n" for m in mods) + "print('torch' in sys.modules)"
+    got = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert len(mods) >= 9 and got.stdout.strip() == "False"
+
+
+def test_detectors_read_no_private_of_the_twin():
+    """Detection reads the twin's public API only (forecasts, step_errors, row_errors, check, ...)."""
+    for p in (PKG / "detect").glob("*.py"):
+        found = re.findall(r"twin\._\w+", p.read_text())
+        assert not found, f"{p.name} reaches into the twin: {found}"

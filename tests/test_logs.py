@@ -8,12 +8,12 @@ import pytest
 
 from oddit import logs
 from oddit.errors import ConfigError, DataError
-from oddit.sim.scenario import Disturbance, Scenario
+from oddit.sim.scenario import Disturbance, Scenario, generate_waypoints
 from oddit.sim.simulate import simulate
 from oddit.vessels import VESSEL_NAMES
 
-DISTURBED = Scenario("otter", "waypoint", seed=3, duration=400.0,
-                     disturbance=Disturbance("current", 1.0, onset=200.0, duration=100.0))
+DISTURBED = Scenario("otter", "waypoint", seed=3, duration=400.0, waypoints=generate_waypoints("otter", 1, seed=3)[0],
+                     disturbance=Disturbance("current", 1.0, onset=200.0, duration=100.0))   # a turn in the first 400 s
 
 
 @pytest.fixture(scope="module")

@@ -50,7 +50,7 @@ def test_score_never_imports_torch_or_duckdb(tmp_path):
 
 
 def test_the_app_shell_imports_no_torch():
-    got = _modules_after("import appkit\nfrom oddit.twin.detectors import DETECTORS\nfrom oddit.vessels import UNITS")
+    got = _modules_after("import appkit\nfrom oddit.detect.registry import PAPER\nfrom oddit.vessels import UNITS")
     assert "torch" not in got["heavy"] and "duckdb" not in got["heavy"]
 
 

@@ -16,7 +16,8 @@ from oddit.eval.report import render, report_tables, run_table
 from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
 from oddit.twin.installed import twins_dir
-from oddit.twin.thresholds import LOGIC_CANDIDATES
+from oddit.detect import registry as R
+from oddit.detect.decision import LOGIC_CANDIDATES
 from oddit.vessels import get_vessel
 
 LIVE = 0        # the pseudo-experiment of runs saved from the live page
@@ -121,13 +122,14 @@ with tabs[2]:
                             key=f"box-{mode}-{rule}")
 
 with tabs[3]:
-    with_trace = view[view.detector == "oddit"]
+    with_trace = view[view["run_id"].isin(appkit.get_store().runs_with_traces(view["run_id"].tolist()))]
     default = [int(st.query_params["run"])] if st.query_params.get("run", "").isdigit() else []
     default = [r for r in default if r in set(with_trace.run_id)] or with_trace.run_id.head(3).astype(int).tolist()
-    picked = st.multiselect("Runs (ODDIT runs carry traces)", with_trace.run_id.astype(int).tolist(), default=default,
-                            format_func=lambda r: "run {} · {} {} {:g} · {} · {}".format(
-                                r, *with_trace.set_index("run_id").loc[r, ["vessel", "disturbance", "magnitude",
-                                                                           "mode", "rule"]]))
+    picked = st.multiselect("Runs (those of the paper's ODDIT and of each twin's recommended detector carry traces)",
+                            with_trace.run_id.astype(int).tolist(), default=default,
+                            format_func=lambda r: "run {} · {} · {} {} {:g} · {} · {}".format(
+                                r, *with_trace.set_index("run_id").loc[r, ["detector", "vessel", "disturbance",
+                                                                           "magnitude", "mode", "rule"]]))
     if picked:
         ev = store.events(picked).set_index("run_id")
         traces = {f"run {r}": store.trace(r) for r in picked}
@@ -155,23 +157,26 @@ with tabs[4]:
                    "(e.g. sensor noise, which the vessel's state does not show), or the runs predate the measure.")
 
 with tabs[5]:
-    st.caption("ODDIT's stored score traces decided again at another threshold or false-alarm budget, here and now. "
+    st.caption("A detector's stored score traces decided again at another threshold or false-alarm budget, here and now. "
                "False alarms are counted before each run's onset (its normal part). A threshold chosen here is "
                "chosen on these runs: an exploration, not a calibration (that is fitted on validation missions).")
-    oddit_runs = view[view.detector == "oddit"]
-    modes = sorted(oddit_runs["mode"].dropna().unique().tolist())
-    if not modes:
-        st.info("No ODDIT runs in this selection (only they carry score traces).")
+    traced = view[view["run_id"].isin(appkit.get_store().runs_with_traces(view["run_id"].tolist()))]
+    names = list(dict.fromkeys(traced["detector"]))
+    if not names:
+        st.info("No runs with score traces in this selection (the paper's ODDIT and each twin's recommended detector "
+                "keep theirs).")
     else:
-        c = st.columns(4)
-        mode = c[0].selectbox("Future controls", modes, key="studio_mode") if len(modes) > 1 else modes[0]
-        one = oddit_runs[oddit_runs["mode"] == mode]
+        c = st.columns(5)
+        who = c[0].selectbox("Detector", names, key="studio_detector")
+        modes = sorted(traced.loc[traced["detector"] == who, "mode"].dropna().unique().tolist())
+        mode = c[4].selectbox("Future controls", modes, key="studio_mode") if len(modes) > 1 else modes[0]
+        one = traced[(traced["detector"] == who) & (traced["mode"] == mode)]
         one = one[one["rule"] == one["rule"].iloc[0]]        # the same trace is stored once per rule: one each
         by = c[1].radio("Choose", ["false-alarm budget", "threshold"], key="studio_by", horizontal=True)
         logic = c[2].selectbox("Alarm logic", list(LOGIC_CANDIDATES), format_func=lambda x: x.describe(),
                                key="studio_logic")
         try:
-            sr = studio.load_runs(store, one)
+            sr = studio.load_runs(store, one, who)
         except OdditError as e:
             st.info(str(e))
         else:
@@ -200,7 +205,9 @@ with tabs[5]:
             st.plotly_chart(tradeoff_figure(curve, thr), key="studio_curve")
             st.dataframe(per_run, hide_index=True, width="stretch", key="studio_runs")
             detected = per_run[per_run["detected"]]["run_id"].astype(int).tolist()
-            if detected:
+            if detected and who != R.ODDIT:
+                st.caption(f"Why an alarm rose is told from the paper's {R.ODDIT} forecast errors: pick its runs.")
+            elif detected:
                 pick = st.selectbox("Why did this run alarm?", detected, key="studio_why",
                                     format_func=lambda r: f"run {r}")
                 row = one.set_index("run_id").loc[pick]

@@ -7,10 +7,10 @@ import pandas as pd
 import streamlit as st
 
 import appkit
-from oddit.twin.detectors import DETECTORS, HOLD_S, SCORERS
-from oddit.twin.thresholds import RULES
+from oddit.detect import registry as R
+from oddit.detect.decision import RULES
 from oddit.errors import OdditError
-from oddit.eval.experiments import SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
+from oddit.eval.experiments import DEFAULT_DETECTORS, SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
 from oddit.sim.scenario import valid_disturbances
 from oddit.twin.installed import installed_twins, profile_twins
 from oddit.vessels import VESSELS
@@ -27,18 +27,18 @@ st.caption("Runs go to a background worker: this page, and everyone else's, stay
 plan = st.selectbox("Plan", list(PLAN_LABEL), format_func=PLAN_LABEL.get, key="plan")
 c = st.columns(3)
 name = c[0].text_input("Name", value=f"{plan} from the app", max_chars=80)
-profiles = sorted({m["profile"]["name"] for _, m in installed_twins() if m})
-profile = c[1].selectbox("Twin profile", profiles or ["quick"], help="the installed twins of this profile are used")
+RECOMMENDED_TWINS = "recommended"
+profiles = [RECOMMENDED_TWINS, *sorted({m["profile"]["name"] for _, m in installed_twins() if m})]
+profile = c[1].selectbox("Twins", profiles, help="recommended: for each vessel and manoeuvre the installed twin "
+                                                "validation ranks best; a profile: its installed twins, the best "
+                                                "ones where it has none")
 seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
 c = st.columns(3)
-detectors = c[0].multiselect("Detectors", list(DETECTORS + SCORERS), default=list(DETECTORS),
-                             help="the paper's four (ODDIT and its RQ4 baselines), and our scorers on the same twin: "
-                                  "oddit-norm (each horizon step's error over its normal spread), innovation "
-                                  "(one-step chi-square with CUSUM), position-check (the measured position against "
-                                  "the logged motion, m), steering-check (the rudder against where the vessel's "
-                                  "own pilot and steering gear put it, rad; Mariner, container, Remus 100 zigzag), "
-                                  "oddit-norm+pos, oddit+steer, oddit-norm+steer (a score and a check in one alarm), "
-                                  f"and +hold: a score held at its largest over the last {HOLD_S:g} s; docs/twin.md")
+OFFERED = [*R.GROUPS, R.RECOMMENDED, *R.expand(R.GROUPS)]
+detectors = c[0].multiselect("Detectors", OFFERED, default=list(DEFAULT_DETECTORS),
+                             help=f"detectors and groups: {R.RECOMMENDED} = each twin's own, chosen on its validation "
+                                  f"missions; {', '.join(R.GROUPS)} stand for several. A detector is {R.grammar()} "
+                                  "(docs/detectors.md)")
 modes = c[1].multiselect("Future controls", ["causal", "recorded"], default=["causal"])
 rules = c[2].multiselect("Threshold rules", list(RULES), default=list(RULES),
                          help="calibrated: threshold and alarm logic fitted on validation missions for 1 false alarm "
@@ -78,7 +78,7 @@ else:
 
 # The installed twins of the chosen profile (the spec names them, so a stored experiment says what it used).
 # RQ3 runs both current variants: the twin that reads the measured current and the one that does not.
-twins = {k: str(p) for k, p in profile_twins(profile).items()}
+twins = {} if profile == RECOMMENDED_TWINS else {k: str(p) for k, p in profile_twins(profile).items()}
 SECONDS_PER_MISSION = appkit.measured_seconds_per_mission()   # bench/results/reproduce.json, 2 modes, 2 rules
 spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
                       modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,

@@ -13,15 +13,15 @@ import pandas as pd
 import streamlit as st
 
 import appkit
-from oddit.twin.detectors import DETECTORS
+from oddit.detect import registry as R
+from oddit.detect.decision import RULES
 from oddit.errors import OdditError
 from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
                               timeline_figure, trajectory_figure)
-from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, Scenario, valid_disturbances
+from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, free_scenario, valid_disturbances
 from oddit.sim.simulate import simulate
 from oddit import logs
 from oddit.app.presets import load_presets
-from oddit.twin.thresholds import RULES
 from oddit.vessels import VESSEL_NAMES, get_vessel
 
 TICK = 0.5                      # wall seconds between updates while running
@@ -123,8 +123,8 @@ with st.sidebar:
     else:
         if PRESETS:
             st.selectbox("Demo preset", [OWN, *PRESETS], key="preset", on_change=_apply_preset,
-                         help="scenarios where the shipped twin warned early, chosen by their outcome "
-                              "(bench/presets.py, on seeds of no plan): demonstrations, not an evaluation")
+                         help="scenarios where the twin warned early, chosen by their outcome (bench/studies/"
+                              "presets.py, on paths of no plan): demonstrations, not an evaluation")
         st.subheader("Scenario")
         vessels = sorted(VESSEL_NAMES)          # only the chosen vessel's module is loaded
         _keep_valid("vessel", vessels, DEFAULT_VESSEL)
@@ -182,6 +182,11 @@ with st.sidebar:
     twin_name = st.selectbox("Twin", names, key="twin", bind="query-params")
     twin_path = dict(zip(names, (p for _, p in twins)))[twin_name]
     st.caption(dict(zip(names, (lab for lab, _ in twins)))[twin_name])
+    # bound radios show their raw values: the URL carries exactly what the widget shows
+    choice = st.radio("Detector", [R.RECOMMENDED, R.ODDIT], key="detector", bind="query-params", horizontal=True,
+                      help=f"{R.RECOMMENDED}: the detector chosen for this twin on its validation missions (best "
+                           f"AUROC, then event recall; never the test missions). {R.ODDIT}: the paper's ODDIT, the "
+                           "autoencoder on the forecast alone")
     rule = st.radio("Alarm rule", list(RULES), key="rule", bind="query-params", horizontal=True,
                     help="calibrated: threshold and alarm logic fitted on validation missions for at most 1 false "
                          "alarm per hour. paper: mean + 3 std of the training errors, every exceedance an alarm "
@@ -220,16 +225,16 @@ fault = Disturbance(kind, mag_si, onset=onset, rate_hz=rate) if not replaying el
 scenario, waypoints = None, None
 if not replaying:
     try:
-        scenario = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                            disturbance=Disturbance() if instructor else fault, fidelity=fidelity,
-                            **({"zigzag_delta": math.radians(zz)} if zz else {}))
+        scenario = free_scenario(vessel, maneuver, seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
+                                 disturbance=Disturbance() if instructor else fault, fidelity=fidelity,
+                                 **({"zigzag_delta": math.radians(zz)} if zz else {}))
     except OdditError as e:     # e.g. an onset whose window does not fit the time limit (names the valid range)
         st.error(f"This scenario is not possible: {e}")
         st.stop()
     waypoints = scenario.waypoints
 
 what = json.dumps(scenario.to_dict(), sort_keys=True) if not replaying else (log_info.name, str(log["mission"].iat[0]))
-key = (what, twin_path, mode, rule, instructor)
+key = (what, twin_path, mode, rule, instructor, choice)
 if ss.get("live_key") != key:
     if "live" in ss and ss.live.k > 0:
         st.toast(f"The {'scenario' if not replaying else 'log'} changed, so the run starts again at t = 0 (the last "
@@ -250,10 +255,20 @@ if ss.get("live_key") != key:
 
             tw = appkit.twin(twin_path)
             cal = appkit.twin_calibration(twin_path, mode)     # this mode's decisions, both rules
-            decision, envelope = cal.decisions[(rule, "oddit", mode)], cal.envelope(vessel)
-            ss.live = (LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission, decision=decision,
+            name = cal.recommended if choice == R.RECOMMENDED and cal.recommended else R.ODDIT
+            if replaying and R.needs_plan(name):             # a log has no plan to replay its pilot on
+                ss.detector_note = (f"The recommended detector, {name}, replays the vessel's pilot on the mission's "
+                                    f"plan, which a log does not hold: the paper's {R.ODDIT} alarms instead.")
+                name = R.ODDIT
+            else:
+                ss.detector_note = None
+            detector, envelope = cal.detector(name, tw, mode, rule), cal.envelope(vessel)
+            ss.live = (LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission, detector=detector,
                                    envelope=envelope) if not replaying else
-                       LiveSession.replay(log, tw, mode, twin_path=twin_path, decision=decision, envelope=envelope))
+                       LiveSession.replay(log, tw, mode, twin_path=twin_path, detector=detector, envelope=envelope))
+            ss.live_why = cal.why() if name == cal.recommended else (
+                f"the paper's {R.ODDIT}: the autoencoder on the forecast alone; the twin's recommended detector is "
+                f"{cal.recommended}" if cal.recommended else f"the paper's {R.ODDIT}")
         preview.empty()
     except OdditError as e:
         st.error(str(e))
@@ -268,13 +283,18 @@ if replaying:
                   "no labelled disturbance" if L.labelled else "unlabelled")
     if not trainer:
         st.caption(f"{v.title} · log {log_info.original} (mission {log['mission'].iat[0]}, {L.n} s) · {dist_words} · "
-                   f"twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule")
+                   f"twin {twin_name} · **{mode}** future controls · **{rule}** alarm rule · detector **{L.detector.name}**")
 else:
     dist_words = (f"{KINDS[kind].label}" + (f" · {magnitude:g} {mag.unit}" if mag is not None else "")
                   + (" · injected by the instructor" if instructor else ""))
     if not trainer:                 # the presenter's screen keeps only what the room needs
         st.caption(f"{v.title} · {maneuver} · {dist_words} · seed {seed} · twin {twin_name} · **{mode}** future "
-                   f"controls · **{rule}** alarm rule" + (" · MSS closed loop" if fidelity == "mss" else ""))
+                   f"controls · **{rule}** alarm rule · detector **{L.detector.name}**"
+                   + (" · MSS closed loop" if fidelity == "mss" else ""))
+if not trainer:
+    st.caption(f"Alarms come from {ss.get('live_why') or L.detector.name}.")
+if ss.get("detector_note"):
+    st.info(ss.detector_note, icon=":material/info:")
 
 
 # ---------------------------------------------------------------- what the buttons do (callbacks run first)
@@ -358,7 +378,8 @@ def controls() -> bool:
     b[3].button("Reset", on_click=reset, width="stretch")
     saved_here = bool(ss.get("saved")) and ss.get("saved_at") == L.k          # this instant is stored already
     save = b[4].button("Save run", disabled=running or replaying or not len(L.scores) or saved_here, width="stretch",
-                       help="store this run (all four detectors) in the results database; once per instant "
+                       help="store this run (the paper's four detectors and the recommended one, both rules) in the "
+                            "results database; once per instant "
                             "(a paused run is stored with its end time). A replayed log is not stored: download "
                             "its scores below")
     b[5].button("Acknowledge", on_click=L.acknowledge, disabled=not alert.needs_ack, width="stretch",
@@ -576,14 +597,17 @@ def run_metrics(save_clicked: bool) -> None:
     if ss.get("result") is None:
         with st.spinner("Scoring the run with every detector…"):
             try:
-                ss.result = L.result(appkit.twin_calibration(twin_path, mode), DETECTORS)
+                from oddit.eval.experiments import DEFAULT_DETECTORS, detectors_of
+
+                cal = appkit.twin_calibration(twin_path, mode)
+                ss.result = L.result(cal, detectors_of(DEFAULT_DETECTORS, cal, vessel, maneuver))
             except OdditError as e:     # e.g. paused before the residual detectors have a full horizon
                 st.info(f"The run so far cannot be scored yet: {e}.")
                 return
     recs = ss.result
     every = pd.DataFrame([{"detector": r.detector, "rule": r.rule, **r.metrics} for r in recs])
     table = every[every["rule"] == rule].set_index("detector")
-    m = table.loc["oddit"]
+    m = table.loc[L.detector.name]
     k = st.columns(6)
     k[0].metric("Detection delay", "missed" if pd.isna(m.get("delay")) else f"{m['delay']:.0f} s",
                 help="first alarm at or after the onset minus the onset")
@@ -607,10 +631,11 @@ def run_metrics(save_clicked: bool) -> None:
         st.rerun()                  # redraw with the button off for this instant and the message below
     if ss.get("saved"):
         upto = "the whole mission" if L.done else f"the mission up to t = {L.t:.0f} s (paused)"
-        st.success(f"Saved as run {ss.saved[0]} (ODDIT, {recs[0].rule} rule) with {upto}; with the baselines and "
-                   f"the other rule, runs {ss.saved[0]} to {ss.saved[-1]}.")
+        st.success(f"Saved as runs {ss.saved[0]} to {ss.saved[-1]} ({', '.join(dict.fromkeys(r.detector for r in recs))}; "
+                   f"{', '.join(dict.fromkeys(r.rule for r in recs))} rules) with {upto}.")
         st.page_link("views/compare.py", label="Open it in Compare runs", icon=":material/compare:",
-                     query_params={"run": str(ss.saved[0])})
+                     query_params={"run": str(next((i for i, r in zip(ss.saved, recs) if r.detector == L.detector.name
+                                                    and r.rule == rule), ss.saved[0]))})
 
 
 @st.fragment(run_every=TICK if ss.get("running") else None)

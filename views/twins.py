@@ -12,7 +12,9 @@ from oddit import logs
 from oddit.errors import OdditError
 from oddit.sim.scenario import FIDELITIES
 from oddit.twin import PROFILES
-from oddit.twin.installed import installed_twins, twins_dir
+from oddit.detect.calibration import recommendation
+from oddit.detect.recommend import recommended_twin
+from oddit.twin.installed import installed_twins, twins_dir, variant_name
 from oddit.vessels import VESSELS
 
 NAME = re.compile(r"^[a-z0-9][a-z0-9_-]{0,63}$")
@@ -28,15 +30,18 @@ def _name_problem(name: str) -> str | None:
 
 st.title("Twins")
 st.caption(f"Installed in `{twins_dir()}`. A twin = ReLiNet forecaster + autoencoder on its forecasts + a threshold "
-           "(mean + 3 std of the training step errors).")
+           "(mean + 3 std of the training step errors). Its recommended detector is chosen on its validation missions; "
+           "'best for' names the vessel+manoeuvre it stands for (the installed twin validation ranks best).")
 rows, manifests = [], {}
 for name, man in installed_twins():
     if man is None:
         rows.append({"twin": name, "vessel": "unreadable manifest"})
         continue
     manifests[name] = man
-    m = man.get("metrics", {})
+    m, rec = man.get("metrics", {}), recommendation(twins_dir() / name)
     rows.append({"twin": name, "vessel": man["vessel"], "maneuver": man.get("maneuver"),
+                 "recommended detector": rec["detector"] if rec else "not calibrated (oddit calibrate)",
+                 "best for": variant_name(man) if recommended_twin(variant_name(man)) == twins_dir() / name else "",
                  "profile": man["profile"]["name"], "future controls": man["future_controls"],
                  "current": man.get("current", "observed"), "closed loop": man.get("fidelity", "robust"),
                  "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],

@@ -127,13 +127,17 @@ class JobManager:
     def start_training(self, vessel: str, maneuver: str, out: str | Path, profile: str = "quick",
                        mode: str = "causal", seed: int = 0, current: str = "observed",
                        fidelity: str = "robust", data=None, trained_on: str | None = None) -> Job:
-        """Train and save a twin; the job's result is its folder.  Cancel stops it between epochs (nothing saved).
-        ``data``: train on these missions (e.g. a user's logs, ``oddit.logs``) instead of the plan's."""
+        """Train and save a twin, then fit its calibration (``oddit.eval.calibrate``: its decisions on the
+        validation missions and its recommended detector, which the pages read); the job's result is its
+        folder.  Cancel stops the training between epochs (nothing saved).  ``data``: train on these
+        missions (e.g. a user's logs, ``oddit.logs``) instead of the plan's."""
+        from ..eval.calibrate import calibrate
         from ..twin.train import train_twin
 
         def target(job: Job):
-            train_twin(vessel, maneuver, out, profile=profile, mode=mode, seed=seed, progress=job.progress,
-                       current=current, fidelity=fidelity, data=data, trained_on=trained_on)
+            twin = train_twin(vessel, maneuver, out, profile=profile, mode=mode, seed=seed, progress=job.progress,
+                              current=current, fidelity=fidelity, data=data, trained_on=trained_on)
+            calibrate(twin, out, modes=(twin.future_controls,))
             return str(out)
 
         extra = ("" if current == "observed" else f", current {current}") + \

@@ -1,11 +1,13 @@
 """A live digital twin: a mission played forward in simulated time, scored by the twin as it goes.
 
 The mission is simulated once up front (deterministic, ~0.1 s per simulated hour) and revealed one
-1 s sample at a time; the twin only ever scores windows that end at the present.  In ``causal`` mode
-it sees nothing after the present; in ``recorded`` mode it also reads the logged controls of the
-next H seconds, which is why the mission must exist beyond the present.  Scores, alarms and
-forecasts equal scoring the whole mission in one batch (``DigitalTwin.score``), up to float32
-round-off where a window is forecast in a batch of another size.
+1 s sample at a time.  The session's ``Detector`` (by default the twin's recommended one, with its
+calibrated decision) scores the whole mission once, as a batch would, and each revealed second
+shows its score and alarm: every scorer is causal (a score at t reads nothing after t; tested), so
+what is shown at the present is what the detector could know then, and equal to batch scoring by
+construction.  In ``causal`` mode the twin sees nothing after the present; in ``recorded`` mode it
+also reads the logged controls of the next H seconds.  The twin's forecast of the present (the
+plots' horizon) is made for the present's window alone.
 
 A session may also replay a user's log (``LiveSession.replay``, ``oddit.logs``): the same playback and
 scoring, dated by the log's ``ood`` labels where it has them; a log cannot be re-simulated, so a
@@ -20,14 +22,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
-from ..eval import metrics as M
+from ..detect.decision import Decision
+from ..detect.detector import Detector
+from ..detect.envelope import StateEnvelope, arrival_time
+from ..detect.registry import ODDIT, make_scorer
 from ..errors import ConfigError, DataError, TwinMismatchError
+from ..eval import metrics as M
+from ..eval.store import RunRecord
+from ..sim.mission import MissionPlan
 from ..sim.scenario import Disturbance, Scenario
 from ..sim.simulate import simulate
-from ..eval.store import RunRecord
 from ..twin import DigitalTwin
-from ..twin.envelope import StateEnvelope, arrival_time
-from ..twin.thresholds import Decision
 from .alerts import AlertState, Situation, alert_state, situations
 
 __all__ = ["LiveSession", "LiveStatus", "Banner", "Debrief"]
@@ -71,24 +76,21 @@ class Debrief:
 
 
 class LiveSession:
-    """One scenario with one twin, advanced by ``advance(n)``; bounded by the mission's length.
+    """One scenario with one twin and one detector, advanced by ``advance(n)``; bounded by the mission's length.
 
-    Attributes: ``mission`` (the simulated frame), ``k`` (samples revealed), ``scores`` (a frame of
-    t, score, alarm, ood for every scored present; forecast, contrib and step_errors are kept for
-    the latest advance only).
+    Attributes: ``mission`` (the simulated frame), ``k`` (samples revealed), ``detector`` (whose score
+    and alarm are shown), ``scores`` (a frame of t, score, alarm, ood for every scored present so far).
     """
 
-    PRESENT_ONLY = ("forecast", "contrib", "step_errors")     # kept for the latest scored chunk only (memory)
-
     def __init__(self, scenario: Scenario | None, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
-                 mission: pd.DataFrame | None = None, decision: Decision | None = None,
-                 envelope: StateEnvelope | None = None):
+                 mission: pd.DataFrame | None = None, detector: Detector | None = None,
+                 envelope: StateEnvelope | None = None, plan: MissionPlan | None = None):
         """``mission``: ``simulate([scenario])`` if the caller has it already (the page draws its track
         while the twin loads); otherwise it is simulated here.  ``scenario`` None: ``mission`` is a
-        log (use ``replay``).  ``decision``: how ODDIT's score becomes an alarm in ``mode`` (threshold
-        and alarm logic of a rule, ``oddit.eval.calibration``); default the paper rule with the twin's
-        own threshold, right for its own mode.  ``envelope``: the vessel's normal state envelope, to
-        date the OOD arrival (None: not shown)."""
+        log (use ``replay``).  ``detector``: whose score and alarm the session shows, decided (the
+        twin's calibration, ``oddit.detect.calibration``); default the paper's ODDIT with the twin's own
+        threshold, right for its own mode.  ``envelope``: the vessel's normal state envelope, to date the
+        OOD arrival (None: not shown).  ``plan``: a log's mission plan, for a detector that replays it."""
         vessel = scenario.vessel if scenario is not None else (mission.attrs.get("vessel") if mission is not None
                                                                else None)
         if scenario is None and mission is None:
@@ -100,13 +102,16 @@ class LiveSession:
         if scenario is not None and twin.maneuver not in (None, scenario.maneuver):
             raise TwinMismatchError(f"the twin was trained on {twin.maneuver!r} missions, the scenario is a "
                                     f"{scenario.maneuver!r} mission; pick a {scenario.vessel}-{scenario.maneuver} twin")
+        if detector is None:
+            if mode != twin.future_controls:
+                raise ConfigError(f"the twin's own threshold belongs to its {twin.future_controls!r} mode; a session "
+                                  f"in {mode!r} mode needs a detector decided for that mode (the twin's calibration)")
+            detector = Detector(make_scorer(ODDIT, twin, mode)).set_decision(Decision("paper", float(twin.threshold_)))
+        if detector.scorer.twin is not twin or detector.mode != mode:
+            raise ConfigError(f"the session's detector scores with another twin or in {detector.mode!r} mode; give "
+                              f"one of this twin in {mode!r} mode")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
-        self.vessel = twin.vessel
-        if decision is None and mode != twin.future_controls:
-            raise ConfigError(f"the twin's own threshold belongs to its {twin.future_controls!r} mode; a session in "
-                              f"{mode!r} mode needs that mode's decision (oddit.eval.calibration.stored_decisions)")
-        self.decision = decision or Decision("paper", float(twin.threshold_))
-        self.threshold = self.decision.threshold
+        self.vessel, self.detector, self.plan = twin.vessel, detector, plan
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
         self.mission.attrs["vessel"] = self.vessel
         self.labelled = scenario is not None or "ood" in self.mission.columns
@@ -120,19 +125,39 @@ class LiveSession:
         self.envelope = envelope
         self.k = 0
         self.acks: list[float] = []     # when Acknowledge was pressed [s]
-        self._parts: list[pd.DataFrame] = []
-        self._scores: pd.DataFrame | None = None
+        self._present: tuple[int, pd.DataFrame | None] | None = None
         self._dated()
+        self._score()
 
     @classmethod
     def replay(cls, log: pd.DataFrame, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
-               decision: Decision | None = None, envelope: StateEnvelope | None = None) -> "LiveSession":
+               detector: Detector | None = None, envelope: StateEnvelope | None = None,
+               plan: MissionPlan | None = None) -> "LiveSession":
         """Play one mission of a user's log (``oddit.logs.check_log``'s canonical frame) with ``twin``."""
-        return cls(None, twin, mode, twin_path=twin_path, mission=log, decision=decision, envelope=envelope)
+        return cls(None, twin, mode, twin_path=twin_path, mission=log, detector=detector, envelope=envelope,
+                   plan=plan)
+
+    @property
+    def decision(self) -> Decision:
+        """The detector's decision: its rule, threshold and alarm logic."""
+        return self.detector.decision_
+
+    @property
+    def threshold(self) -> float:
+        return self.detector.threshold_
 
     @property
     def is_log(self) -> bool:
         return self.scenario is None
+
+    def _score(self) -> None:
+        """The detector's scores and alarms of the whole mission (see the module docstring)."""
+        plan = self.scenario.plan if self.scenario is not None else self.plan
+        missions = self.mission.assign(mission=0)
+        fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
+        cols = ["t", "score", "alarm", "ood"]
+        self._all = self.detector.score(missions, fc)[cols].reset_index(drop=True)
+        self._present = None
 
     def _dated(self) -> None:
         """Onset, end and OOD arrival [s] of the scenario's disturbance (NaN: none); for a log, the
@@ -170,51 +195,24 @@ class LiveSession:
         return float(self.mission["t"].iat[max(self.k - 1, 0)])
 
     def advance(self, steps: int) -> int:
-        """Reveal up to ``steps`` more samples and score them; returns how many were revealed."""
-        k0, k1 = self.k, min(self.k + max(int(steps), 0), self.n)
-        if k1 == k0:
-            return 0
-        W, H = self.twin.window, self.twin.horizon
-        lo = max(0, k0 - W + 1)
-        hi = k1 if self.mode == "causal" else min(self.n, k1 + H)     # recorded: the logged next H controls
-        chunk = self.mission.iloc[lo:hi]
-        if len(chunk) >= W:
-            s = self.twin.score(chunk, mode=self.mode, with_forecast=True, with_contributions=True,
-                                with_step_errors=True, threshold=self.threshold)
-            t = self.mission["t"].to_numpy()
-            s = s[(s["t"] >= t[k0]) & (s["t"] <= t[k1 - 1])]
-            if len(s):
-                if self._parts:         # only the present's forecast, contributions and step errors are shown
-                    self._parts[-1] = self._parts[-1].assign(**{c: None for c in self.PRESENT_ONLY})
-                self._parts.append(s.drop(columns=["mission", "threshold", "mode"]))
-                self._scores = None
-        self.k = k1
-        return k1 - k0
+        """Reveal up to ``steps`` more samples; returns how many were revealed."""
+        k0, self.k = self.k, min(self.k + max(int(steps), 0), self.n)
+        return self.k - k0
 
     def rewind(self, k: int) -> None:
-        """Back to ``k`` samples revealed (``k`` <= ``self.k``): what was scored after it is dropped and
-        the present's forecast is made again, so the session is as if it had been advanced to ``k``
-        (the page's Pause uses it to stop at the instant on screen, not at a tick still in progress)."""
-        k = max(int(k), 0)
-        if k >= self.k:
-            return
-        keep = float(self.mission["t"].iat[k - 1]) if k else -np.inf
-        self._parts = [p for p in (q[q["t"] <= keep] for q in self._parts) if len(p)]
-        self._scores, self.k = None, k
-        if self._parts and self._parts[-1]["t"].iat[-1] == keep and self._parts[-1]["forecast"].iat[-1] is None:
-            last = self._parts[-1].iloc[:-1]                  # the present lost its forecast to a later chunk
-            self._parts = self._parts[:-1] + ([last] if len(last) else [])
-            self.k = k - 1
-            self.advance(1)
+        """Back to ``k`` samples revealed (``k`` <= ``self.k``): the session is as if it had been advanced
+        to ``k`` (the page's Pause uses it to stop at the instant on screen, not at a tick still in progress)."""
+        self.k = min(max(int(k), 0), self.k)
 
     def reset(self) -> None:
-        self.k, self._parts, self._scores, self.acks = 0, [], None, []
+        self.k, self.acks = 0, []
 
     def inject(self, disturbance: Disturbance) -> None:
         """The instructor's fault, from the next second on: the mission is simulated again with
-        ``disturbance`` starting at t + 1 s (its ``onset`` is replaced).  The revealed past does not
-        change (the simulation is deterministic up to the onset; it is kept as it was), nor do the
-        scores so far.  Raises the scenario's error when the disturbance no longer fits the mission."""
+        ``disturbance`` starting at t + 1 s (its ``onset`` is replaced) and scored again.  The revealed
+        past does not change (the simulation is deterministic up to the onset; it is kept as it was),
+        nor do the scores so far (every scorer is causal).  Raises the scenario's error when the
+        disturbance no longer fits the mission."""
         if self.scenario is None:
             raise ConfigError("a log cannot be simulated again, so no fault can be injected into it; "
                               "choose a simulated scenario to inject one")
@@ -227,19 +225,14 @@ class LiveSession:
         self.mission.attrs["vessel"] = scenario.vessel
         self.scenario = scenario
         self._dated()
+        self._score()
 
     # ------------------------------------------------------------------ what the page shows
     @property
     def scores(self) -> pd.DataFrame:
-        """Every scored present so far; ``alarm`` by the decision's logic over the whole run (an
-        on-delay looks back, and a minimum gap joins an alarm to the last one)."""
-        if self._scores is None:
-            cols = ["t", "score", "alarm", "ood", "forecast", "contrib", "step_errors"]
-            s = pd.concat(self._parts, ignore_index=True) if self._parts else pd.DataFrame(columns=cols)
-            if len(s):
-                s["alarm"] = self.decision.logic.apply(s["score"].to_numpy() > self.threshold)
-            self._scores = s
-        return self._scores
+        """Every scored present so far: t, score, alarm (the decision's logic over the whole run: an
+        on-delay looks back, a minimum gap joins an alarm to the last one), ood."""
+        return self._all[self._all["t"] <= self.t] if self.k else self._all.iloc[:0]
 
     def arrival_so_far(self) -> float | None:
         """When the true state left its normal envelope [s], once the present has reached it."""
@@ -250,32 +243,48 @@ class LiveSession:
         """The mission up to the present."""
         return self.mission.iloc[: self.k]
 
+    def _present_frame(self) -> pd.DataFrame | None:
+        """The twin's forecast, contributions and step errors at the present, from its window alone
+        (None before the window is full or where the present has no score)."""
+        if self._present is None or self._present[0] != self.k:
+            W, H = self.twin.window, self.twin.horizon
+            s, row = self.scores, None
+            if self.k >= W and len(s) and s["t"].iat[-1] == self.t:
+                chunk = self.mission.iloc[self.k - W: self.k if self.mode == "causal" else min(self.n, self.k + H)]
+                plan = self.scenario.plan if self.scenario is not None else self.plan
+                plans = None if plan is None or self.mode != "plan" else [plan]
+                f = self.twin.forecasts(chunk.assign(mission=0), self.mode, plans).frame()
+                row = f[f["t"] == self.t]
+            self._present = (self.k, row if row is not None and len(row) else None)
+        return self._present[1]
+
     def status(self) -> LiveStatus:
         thr = self.threshold
         ood_now = bool(self.k and self.mission["ood"].iat[self.k - 1])
         s = self.scores
         if not len(s) or s["t"].iat[-1] != self.t:
             return LiveStatus(self.t, None, thr, False, None, ood_now)
-        row = s.iloc[-1]
-        over = np.flatnonzero(np.asarray(row["step_errors"]) > thr)
+        row, present = s.iloc[-1], self._present_frame()
+        values = None if present is None else self.detector.scorer.step_values(present["step_errors"].iat[0])
+        over = np.flatnonzero(np.asarray(values) > thr) if values is not None else np.array([], dtype=int)
         return LiveStatus(self.t, float(row["score"]), thr, bool(row["alarm"]),
                           float(over[0] + 1) if len(over) else None, ood_now)
 
     def forecast(self) -> pd.DataFrame | None:
         """The forecast made at the present: t+1..t+H [s] and the predicted states (original units)."""
-        s = self.scores
-        if not len(s) or s["t"].iat[-1] != self.t:
+        present = self._present_frame()
+        if present is None:
             return None
-        fc = np.asarray(s["forecast"].iat[-1])
+        fc = np.asarray(present["forecast"].iat[0])
         return pd.DataFrame(fc, columns=list(self.twin.state_features)).assign(
             t=self.t + np.arange(1, self.twin.horizon + 1, dtype=float))
 
     def contributions(self) -> pd.Series | None:
         """Share of the present reconstruction error per feature (sums to 1)."""
-        s = self.scores
-        if not len(s):
+        present = self._present_frame()
+        if present is None:
             return None
-        return pd.Series(np.asarray(s["contrib"].iat[-1]), index=list(self.twin.features))
+        return pd.Series(np.asarray(present["contrib"].iat[0]), index=list(self.twin.features))
 
     # ------------------------------------------------------------------ alerts
     def acknowledge(self) -> None:
@@ -393,7 +402,7 @@ class LiveSession:
         return records
 
     def log_summary(self) -> dict[str, float]:
-        """The replayed log so far, ODDIT under the session's decision: alarm seconds and episodes;
+        """The replayed log so far, the session's detector: alarm seconds and episodes;
         where the log is labelled, the first alarm in its disturbance window, the delay, the false-alarm
         episodes before the onset, the lead before the OOD arrival and this run's AUROC."""
         s = self.scores

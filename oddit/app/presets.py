@@ -1,9 +1,10 @@
 """Curated demo scenarios for the Live twin (``presets.json`` beside this module).
 
-Each is a scenario where the vessel's shipped twin warned before the vessel's state left its
-normal envelope, with no false alarm, as played by the Live page (causal mode, calibrated rule).
-They are chosen by their outcome (``bench/presets.py``, on seeds of no plan) to show the twin at
-its best in a demonstration; they are not an evaluation (docs/evaluation.md is).
+Each is a scenario where the vessel's twin warned before the vessel's state left its normal envelope,
+with no false alarm, as played by the Live page by default (the installed twin validation ranks best,
+its recommended detector, causal mode, calibrated rule; ``free_scenario``: a path or zigzag of no
+plan).  They are chosen by their outcome (``bench/studies/presets.py``) to show the twin at its best in
+a demonstration; they are not an evaluation (docs/evaluation.md is).
 """
 from __future__ import annotations
 

@@ -40,7 +40,7 @@ def _twin() -> None:
     import threadpoolctl  # noqa: F401 - the forward passes' thread limit
 
     from ..twin import inference  # noqa: F401 - the forward passes (NumPy: torch is for training only)
-    from ..twin.alarms import AlarmLogic
+    from ..detect.decision import AlarmLogic
 
     AlarmLogic(2, 3).apply([True, True])     # the alarm logic's compiled state machine
 

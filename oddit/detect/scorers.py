@@ -1,309 +1,274 @@
-"""One scoring interface for ODDIT and its baselines (PyOD-style: higher score = more OOD).
+"""The base scorers: a twin's statistic at every present t, higher = more OOD (PyOD's direction).
 
-- ``OdditDetector``: the digital twin (autoencoder on the *forecast* states).
-- ``ResidualDetector(kind="rmse")`` = DTM-R: the RMSE between the forecast made at t-H and the
-  actual states over (t-H, t] (normalised), one number per forecast; ``kind="euclid"`` = DTM-E: the
-  Euclidean distance of each predicted state from the true state over the state features, decided
-  per state like the DTC (threshold on the per-state distances, alarm on their largest). Same DTM.
-- ``ReactiveDetector``: the twin's autoencoder on the actual measured [state, control] at t.
+A scorer turns a twin's forecasts (or the measured rows) into one number per mission and present
+t; it makes no alarm (``oddit.detect.detector.Detector`` does, with a ``Decision``).  Its name is
+given by the registry (``oddit.detect.registry``), the one place names are written.
 
-Scorers of our own (``SCORERS``, beyond the paper; chosen per twin on validation, ``bench/scorers.py``):
-- ``StepNormalizedDetector`` ("oddit-norm"): ODDIT's step errors, each divided by that horizon
-  step's normal spread (z = (e_k - mean_k) / std_k on the training forecasts), so the far steps'
-  larger normal errors no longer set the threshold alone; alarm on the largest z over the horizon.
-- ``InnovationDetector`` ("innovation"): the one-step innovation e_t = y_t - y^_{t|t-1} (the state at
-  t against the forecast made at t - 1), its chi-square statistic e' S^-1 e / n on the covariance S
-  of normal innovations, accumulated by a one-sided CUSUM g_t = max(0, g_{t-1} + chi2_t - k) with
-  k = mean + 0.5 std of the normal chi-square: small persistent shifts (a current) add up.
-  It compares with the present state, so it reacts and never anticipates.
-- ``PositionCheckDetector`` ("position-check"): the measured position (``x_meas``, ``y_meas``,
-  ``z_meas``: what the guidance used) against the logged motion: each sample's measured displacement
-  minus the one the velocities and attitude give (R(phi, theta, psi) [u v w], Fossen eq. 2.18,
-  trapezoidal over the sample), in metres.  Normal positions agree to centimetres, a faulty
-  position sensor by metres.  It checks the present measurement: it reacts at once, and it sees
-  only position-sensor faults.
-- ``SteeringCheckDetector`` ("steering-check"): the logged rudder against the one the vessel's own
-  pilot and steering servo give (``PlanRollout.followed``: the mission's plan replayed along the log,
-  a healthy servo law run on its commands from the log's first row), in radians.  A rudder that
-  follows its servo agrees to a quarter of a degree; a stuck one is 5 deg off one second after the
-  fault (the servo's rate), or, if it was already swinging the way the fault drives it, once it
-  passes the commanded angle.  It needs the mission's plan (its scenario, as plan mode does) and
-  runs where the twin replays a pilot with a rudder (Mariner waypoint and zigzag, container zigzag)
-  and on Remus 100's zigzag, whose servo-less fins never pass the zigzag angle (there: how far past).
-  It checks the present rudder: it reacts one second after a fault (at once on Remus 100, whose fin
-  is there at once), and it sees only steering faults.
-- ``CheckedDetector`` ("oddit-norm+pos", "oddit+steer", "oddit-norm+steer"): a base score with one of
-  the checks folded in: the base's score, unless the check's residual d passes the worst one of the
-  normal training missions (d_max, at least the check's tolerance: 10 cm, 1 deg); then the larger of
-  it and theta * d / d_max, theta being the base's own threshold.  The twin's forecast for what the
-  check cannot see, the check for a sensor or a steering gear the vessel should no longer trust;
-  while the check agrees the score is the base's exactly.
-- ``HeldDetector`` ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold", "oddit+steer+hold",
-  "oddit-norm+steer+hold"): another detector's
-  score held at its largest over the last ``HOLD_S`` seconds (a causal peak hold).  A stuck rudder
-  still swings through its normal range when the command reverses (about 18 s from -45 to +45 deg
-  at the servo's 5 deg/s), and there the held control is a normal one: the forecast looks normal
-  for those seconds although the fault is on.  The hold keeps the evidence of the seconds before.
-  Its price: a normal peak lasts ``HOLD_S`` seconds longer.  Threshold and statistics are the base
-  detector's, so with the paper's threshold it alarms as the base with a ``HOLD_S`` s off-delay.
+- ``OdditScorer``: the paper's ODDIT, the DTC's reconstruction error of the *forecast* states, the
+  largest (or mean, the twin's ``reduce``) step error over the horizon.
+- ``ResidualScorer`` (``kind`` "rmse" = DTM-R, "euclid" = DTM-E): the paper's RQ4 baselines on the
+  same DTM.  DTM-R: the RMSE between the forecast made at t - H and the actual states over (t - H, t]
+  (normalised), one number per forecast.  DTM-E: the Euclidean distance of each predicted state from
+  the true state over the state features, decided per state like the DTC (its paper threshold is on
+  the per-state distances, the score their largest).
+- ``ReactiveScorer``: the twin's autoencoder on the actual measured [state, control] at t.
+- ``StepNormalizedScorer``: ODDIT's step errors, each divided by that horizon step's normal spread
+  (z = (e_k - mean_k) / std_k on the training forecasts), so the far steps' larger normal errors no
+  longer set the threshold alone; the score is the largest z over the horizon.
+- ``InnovationScorer``: the one-step innovation e_t = y_t - y^_{t|t-1} (the state at t against the
+  forecast made at t - 1), its chi-square statistic e' S^-1 e / n on the covariance S of normal
+  innovations, accumulated by a one-sided CUSUM g_t = max(0, g_{t-1} + chi2_t - k) with k = mean +
+  0.5 std of the normal chi-square: small persistent shifts (a current) add up.  It compares with the
+  present state, so it reacts and never anticipates.
 
-Every detector's ``threshold_`` is mean + 3 std of its training statistic on the (normal) training
-missions: of its scores, or, for the per-state deciders (ODDIT, DTM-E), of the per-state values.
+Each scorer's ``fit`` on normal missions sets the normal statistics it needs (``state()``, kept in
+the twin's calibration) and ``train_values_``, the training values the paper rule takes mean + 3 std
+of: its scores, or, for the per-state deciders (ODDIT, DTM-E), the per-state values.
 """
 from __future__ import annotations
 
-import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Iterator
 
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError, DataError, NotFittedError
-from .alarms import AlarmLogic
-from .thresholds import mean_plus_3std
+from ..errors import DataError, NotFittedError
+from .decision import mean_plus_3std
 
-if TYPE_CHECKING:          # torch is loaded with the twin, not with the names of the detectors
-    from .twin import DigitalTwin, Forecasts
+if TYPE_CHECKING:          # the twin's types only: scoring needs no torch
+    from ..twin.twin import DigitalTwin, Forecasts
 
-__all__ = ["BaseDetector", "OdditDetector", "ResidualDetector", "ReactiveDetector", "StepNormalizedDetector",
-           "InnovationDetector", "PositionCheckDetector", "SteeringCheckDetector", "CheckedDetector", "HeldDetector",
-           "position_residuals", "steering_residuals", "steering_available", "trailing_max", "held_scores", "HOLD_S",
-           "DETECTORS", "SCORERS", "STEERED", "detectors_for", "make_detector"]
+__all__ = ["Scorer", "OdditScorer", "ResidualScorer", "ReactiveScorer", "StepNormalizedScorer", "InnovationScorer",
+           "DtmE", "score_frame"]
 
 
-class BaseDetector:
-    """fit(missions) -> self (sets train_scores_, threshold_); score(missions) -> DataFrame of
-    mission, t, score, threshold, alarm (and ood); decision_function / predict on its rows."""
+class Scorer:
+    """A twin's statistic per mission and present t (see the module docstring).
 
-    name = "base"
-    threshold_rule = "mean+3std"
-    needs_fit = False         # True: scoring needs statistics fitted on normal missions (``state``)
+    Parameters
+    ----------
+    twin : DigitalTwin
+    mode : future-controls mode to score in; None = the twin's own.
+    """
 
-    def __init__(self, twin: DigitalTwin, mode: str | None = None, alarm_logic: AlarmLogic | None = None):
+    name = ""                 # set by the registry
+    needs_state = False       # scoring needs normal statistics fitted on normal missions (``state``)
+    needs_plan = False        # scoring replays each mission's plan (``Forecasts`` made with plans)
+
+    def __init__(self, twin: DigitalTwin, mode: str | None = None):
         self.twin = twin
-        self.mode = mode          # future controls; None = the twin's own mode
-        self.alarm_logic = alarm_logic    # None = every exceedance is an alarm (the paper's decision)
-
-    def _scores(self, missions: pd.DataFrame, forecasts: Forecasts | None) -> pd.DataFrame:  # pragma: no cover
-        raise NotImplementedError
-
-    def _ensure_twin(self, missions: pd.DataFrame) -> None:
-        if not hasattr(self.twin, "threshold_"):
-            self.twin.fit(missions)
+        self.mode = mode
 
     @property
     def mode_(self) -> str:
-        """The future-controls mode this detector scores in."""
+        """The future-controls mode this scorer scores in."""
         return self.mode or self.twin.future_controls
 
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "BaseDetector":
-        """Fit on normal missions (the twin is trained first if it is not fitted yet).
-        ``forecasts``: the twin's ``forecasts(missions, mode)``, to share them between detectors."""
-        self._ensure_twin(missions)
-        s = self._scores(missions, forecasts)["score"].to_numpy()
-        self.train_scores_ = s
-        self.threshold_ = mean_plus_3std(s)
+    @property
+    def parts(self) -> tuple["Scorer", ...]:
+        """This scorer and the ones it is built of (a check's base, a hold's base)."""
+        return (self,)
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "Scorer":
+        """Normal statistics and ``train_values_`` from normal ``missions``; returns self.
+        ``forecasts``: the twin's ``forecasts(missions, mode)``, to share one DTM pass."""
+        self.train_values_ = self.score(missions, forecasts)["score"].to_numpy()
         return self
 
-    def score(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> pd.DataFrame:
-        """Rows of mission, t, score, threshold, alarm, detector, mode (and ood); ``forecasts`` as in ``fit``."""
-        if not hasattr(self, "threshold_"):
-            raise NotFittedError(f"{type(self).__name__} is not fitted yet; call fit(missions)")
-        df = self._scores(missions, forecasts)
-        df["threshold"] = self.threshold_
-        df["alarm"] = (self.alarm_logic or AlarmLogic()).validate().apply_frame(df, self.threshold_)
-        df["detector"] = self.name
-        df["mode"] = self.mode_
-        return df
+    def paper_threshold(self) -> float:
+        """The paper rule's threshold: mean + 3 std of ``train_values_``."""
+        if not hasattr(self, "train_values_"):
+            raise NotFittedError(f"{self.name} has no training values yet: fit(normal missions) first")
+        return mean_plus_3std(self.train_values_)
 
-    def raw_scores(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> pd.DataFrame:
-        """mission, t, score (higher = more OOD) and ood if given: the statistic it alarms on, no threshold."""
-        self._ensure_twin(missions)
-        return self._scores(missions, forecasts)
+    def score(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> pd.DataFrame:  # pragma: no cover
+        """mission, t, score (higher = more OOD) and ood where ``missions`` has it, sorted by mission and t."""
+        raise NotImplementedError
 
     def state(self) -> dict:
-        """The normal statistics scoring needs (JSON-ready; empty for detectors that need none), as
-        ``fit`` set them: kept beside the twin in its calibration and given back by ``with_state``."""
+        """The normal statistics scoring needs (JSON-ready; empty for scorers that need none), as
+        ``fit`` set them: kept in the twin's calibration and given back by ``with_state``."""
         return {}
 
-    def with_state(self, state: dict) -> "BaseDetector":
-        """This detector with the normal statistics of ``state()``; returns self."""
+    def with_state(self, state: dict) -> "Scorer":
+        """This scorer with the normal statistics of ``state()``; returns self."""
         return self
 
-    def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
-        """Scores (n_rows,), higher = more OOD, rows as in ``score``."""
-        return self.score(missions)["score"].to_numpy()
+    def step_values(self, step_errors: np.ndarray) -> np.ndarray | None:
+        """The per-step values (H,) this score is the largest of, for one forecast's step errors
+        (ODDIT and its normalised variant: which horizon step crosses the threshold); None where the
+        score is no such maximum."""
+        return None
 
-    def predict(self, missions: pd.DataFrame) -> np.ndarray:
-        return (self.decision_function(missions) > self.threshold_).astype(int)
+    def _step_errors(self, missions: pd.DataFrame, forecasts: Forecasts | None) -> Iterator[tuple]:
+        """Per mission: (mission, frame, rows, step errors (n, H)); streamed from the twin when no
+        ``forecasts`` are given (memory independent of the log's length), else from them."""
+        if forecasts is None:
+            yield from self.twin.step_errors(missions, self.mode_)
+        else:
+            for f in self._forecasts(missions, forecasts):
+                yield f.mission, f.frame, f.rows, f.step_errors
+
+    def _forecasts(self, missions: pd.DataFrame, forecasts: Forecasts | None) -> Forecasts:
+        """``forecasts``, checked to be the twin's of these missions in this mode, or made now."""
+        if forecasts is None:
+            return self.twin.forecasts(missions, self.mode_)
+        return forecasts.require(self.twin, missions, self.mode_)
+
+    def _too_short(self, extra: str = "") -> DataError:
+        return DataError(f"no mission is long enough for {self.name}: it needs a full window of "
+                         f"{self.twin.window} samples{extra}")
 
 
-def _frame(m, g, idx, s):
-    part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float)})
-    if "ood" in g.columns:
-        part["ood"] = g["ood"].to_numpy()[idx]
+def score_frame(mission, frame: pd.DataFrame, rows: np.ndarray, score: np.ndarray) -> pd.DataFrame:
+    """One mission's scores at its rows ``rows``: mission, t, score (and ood where the frame has it)."""
+    part = pd.DataFrame({"mission": mission, "t": frame["t"].to_numpy()[rows], "score": score.astype(float)})
+    if "ood" in frame.columns:
+        part["ood"] = frame["ood"].to_numpy()[rows]
     return part
 
 
-class OdditDetector(BaseDetector):
-    """The twin itself; its threshold is the twin's (step errors of predicted training states)."""
+def _concat(parts: list[pd.DataFrame], error: DataError) -> pd.DataFrame:
+    if not parts:
+        raise error
+    return pd.concat(parts, ignore_index=True)
 
-    name = "oddit"
 
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "OdditDetector":
-        """The twin's threshold; in the other future-controls mode, mean + 3 std of that mode's training step errors."""
-        self._ensure_twin(missions)
-        if self.mode in (None, self.twin.future_controls):
-            self.threshold_ = self.twin.threshold_
-            self.train_scores_ = getattr(self.twin, "train_errors_", None)
+class OdditScorer(Scorer):
+    """The paper's ODDIT: the DTC's error of the forecast states; its paper threshold in the twin's own
+    mode is the twin's (mean + 3 std of the step errors of the predicted training states)."""
+
+    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "OdditScorer":
+        if self.mode_ == self.twin.future_controls:
+            self.train_values_ = getattr(self.twin, "train_errors_", None)
             return self
-        err = np.concatenate([np.linalg.norm(resid, axis=-1).ravel()
-                              for *_, resid, _, _ in self.twin._forecasts_for(missions, self.mode_, forecasts)])
-        self.train_scores_ = err
-        self.threshold_ = mean_plus_3std(err)
+        self.train_values_ = np.concatenate([e.ravel() for *_, e in self._step_errors(missions, forecasts)])
         return self
 
-    def _scores(self, missions, forecasts):
-        cols = ["mission", "t", "score", *(["ood"] if "ood" in missions else [])]
-        # raw scores only (each detector decides on its own threshold_), so no threshold of the twin's
-        return self.twin.score(missions, mode=self.mode_, forecasts=forecasts, threshold=np.inf)[cols]
+    def paper_threshold(self) -> float:
+        if self.mode_ == self.twin.future_controls:
+            return float(self.twin.threshold_)
+        return super().paper_threshold()
+
+    def score(self, missions, forecasts=None):
+        reduce = np.max if self.twin.reduce == "max" else np.mean
+        return _concat([score_frame(m, g, rows, reduce(e, axis=1)) for m, g, rows, e in
+                        self._step_errors(missions, forecasts)], self._too_short())
+
+    def step_values(self, step_errors):
+        return np.asarray(step_errors, dtype=float)
 
 
-class ResidualDetector(BaseDetector):
-    """DTM-R (kind="rmse") or DTM-E (kind="euclid") on forecast residuals; rows from t = W - 1 + H."""
+class ResidualScorer(Scorer):
+    """DTM-R (``kind = "rmse"``) or DTM-E (``"euclid"``) on forecast residuals; rows from t = W - 1 + H."""
 
-    def __init__(self, twin: DigitalTwin, kind: str = "rmse", mode: str | None = None,
-                 alarm_logic: AlarmLogic | None = None):
-        super().__init__(twin, mode, alarm_logic)
-        self.kind = kind
-
-    @property
-    def name(self):
-        return {"rmse": "dtm-r", "euclid": "dtm-e"}.get(self.kind, self.kind)
+    kind = "rmse"
 
     def _residuals(self, missions, forecasts):
         """Per mission: (mission, frame, rows t, squared errors (n - H, H, Y)) of the forecast made at t - H."""
-        if self.kind not in ("rmse", "euclid"):
-            raise ConfigError(f"unknown residual kind {self.kind!r}; expected one of rmse, euclid")
         H = self.twin.horizon
-        for m, g, idx, pred, _, Y, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
-            if len(idx) <= H:
+        for f in self._forecasts(missions, forecasts):
+            if len(f.rows) <= H:
                 continue
-            # forecast made at idx[j] covers idx[j]+1..idx[j]+H; compare at t = idx[j] + H
-            past = pred[:-H]                                      # (n - H, H, Y)
-            rows = idx[H:]
-            actual = np.stack([Y[t - H + 1:t + 1] for t in rows])  # (n - H, H, Y)
-            yield m, g, rows, (past - actual) ** 2
+            # the forecast made at rows[j] covers rows[j]+1..rows[j]+H; compare at t = rows[j] + H
+            rows = f.rows[H:]
+            actual = np.stack([f.Y[t - H + 1:t + 1] for t in rows])     # (n - H, H, Y)
+            yield f.mission, f.frame, rows, (f.pred[:-H] - actual) ** 2
 
-    def _scores(self, missions, forecasts):
+    def _distances(self, e2: np.ndarray) -> np.ndarray:
+        return np.sqrt(e2.sum(axis=2))                                   # (n, H): per predicted state
+
+    def score(self, missions, forecasts=None):
         out = []
         for m, g, rows, e2 in self._residuals(missions, forecasts):
             s = np.sqrt(e2.reshape(len(rows), -1).mean(axis=1)) if self.kind == "rmse" else \
-                np.sqrt(e2.sum(axis=2)).max(axis=1)               # DTM-E: the farthest predicted state
-            out.append(_frame(m, g, rows, s))
-        if not out:
-            W, H = self.twin.window, self.twin.horizon
-            raise DataError(f"no mission is long enough for {self.name}: it compares a forecast with what then "
-                            f"happened, so it needs more than W + H = {W + H} s of data")
-        return pd.concat(out, ignore_index=True)
+                self._distances(e2).max(axis=1)                          # DTM-E: the farthest predicted state
+            out.append(score_frame(m, g, rows, s))
+        W, H = self.twin.window, self.twin.horizon
+        return _concat(out, DataError(f"no mission is long enough for {self.name}: it compares a forecast with "
+                                      f"what then happened, so it needs more than W + H = {W + H} s of data"))
 
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "ResidualDetector":
-        """DTM-R: mean + 3 std of its training scores. DTM-E: of the per-state distances (decided per state)."""
+    def fit(self, missions, forecasts=None):
+        """DTM-R: its training scores. DTM-E: the per-state distances (decided per state)."""
         if self.kind != "euclid":
             return super().fit(missions, forecasts)
-        self._ensure_twin(missions)
-        d = np.concatenate([np.sqrt(e2.sum(axis=2)).ravel() for *_, e2 in self._residuals(missions, forecasts)])
-        self.train_scores_ = d
-        self.threshold_ = mean_plus_3std(d)
+        self.train_values_ = np.concatenate([self._distances(e2).ravel()
+                                             for *_, e2 in self._residuals(missions, forecasts)])
         return self
 
 
-class ReactiveDetector(BaseDetector):
-    """Autoencoder on the actual measured step [state, control] at t (reacts, never anticipates)."""
+class DtmE(ResidualScorer):
+    """DTM-E: the farthest predicted state from the true one (``ResidualScorer``)."""
 
-    name = "reactive"
+    kind = "euclid"
 
-    def _scores(self, missions, forecasts):  # forecasts unused: it reacts to the measured present
-        out = []
+
+class ReactiveScorer(Scorer):
+    """The twin's autoencoder on the actual measured step [state, control] at t (reacts, never anticipates)."""
+
+    def score(self, missions, forecasts=None):   # forecasts unused: it reacts to the measured present
         W = self.twin.window
-        ae = self.twin.forward_[1]
-        for m, g, Y, U in self.twin._arrays(self.twin._validate(missions)):
-            if len(Y) < W:
-                continue
-            z = np.c_[Y, U]
-            err = np.linalg.norm(z - ae(z), axis=-1)
-            idx = np.arange(W - 1, len(Y))
-            out.append(_frame(m, g, idx, err[idx]))
-        return pd.concat(out, ignore_index=True)
+        return _concat([score_frame(m, g, np.arange(W - 1, len(err)), err[W - 1:])
+                        for m, g, err in self.twin.row_errors(missions) if len(err) >= W], self._too_short())
 
 
-class StepNormalizedDetector(BaseDetector):
+class StepNormalizedScorer(Scorer):
     """ODDIT's step errors normalised per horizon step by their normal mean and spread (see the module
-    docstring); ``fit`` on normal missions sets ``step_mean_``, ``step_std_`` (H,) and the threshold
-    (mean + 3 std of the per-state z values, decided per state like ODDIT)."""
+    docstring); ``fit`` on normal missions sets ``step_mean_``, ``step_std_`` (H,) and the training
+    values (the per-state z values, decided per state like ODDIT)."""
 
-    name = "oddit-norm"
-    needs_fit = True
+    needs_state = True
 
     def state(self) -> dict:
         return {"step_mean": self.step_mean_.tolist(), "step_std": self.step_std_.tolist()}
 
-    def with_state(self, state: dict) -> "StepNormalizedDetector":
+    def with_state(self, state: dict) -> "StepNormalizedScorer":
         self.step_mean_ = np.asarray(state["step_mean"], dtype=float)
         self.step_std_ = np.asarray(state["step_std"], dtype=float)
         if self.step_mean_.shape != (self.twin.horizon,) or self.step_std_.shape != (self.twin.horizon,):
-            raise DataError(f"oddit-norm statistics for a horizon of {self.step_mean_.shape} steps given to a twin "
-                            f"of horizon {self.twin.horizon}")
+            raise DataError(f"{self.name} statistics for a horizon of {self.step_mean_.shape} steps given to a "
+                            f"twin of horizon {self.twin.horizon}")
         return self
 
-    def _step_errors(self, missions, forecasts):
-        for m, g, idx, _, resid, _, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
-            yield m, g, idx, np.linalg.norm(resid, axis=-1)          # (n, H)
-
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "StepNormalizedDetector":
-        self._ensure_twin(missions)
+    def fit(self, missions, forecasts=None):
         e = np.concatenate([err for *_, err in self._step_errors(missions, forecasts)])
         self.step_mean_, self.step_std_ = e.mean(axis=0), np.maximum(e.std(axis=0), 1e-12)
-        z = (e - self.step_mean_) / self.step_std_
-        self.train_scores_ = z.max(axis=1)
-        self.threshold_ = mean_plus_3std(z.ravel())
+        self.train_values_ = ((e - self.step_mean_) / self.step_std_).ravel()
         return self
 
-    def _scores(self, missions, forecasts):
+    def score(self, missions, forecasts=None):
         if not hasattr(self, "step_mean_"):
-            raise NotFittedError("oddit-norm normalises by the normal step errors: fit(normal missions) first")
-        out = [_frame(m, g, idx, ((err - self.step_mean_) / self.step_std_).max(axis=1))
-               for m, g, idx, err in self._step_errors(missions, forecasts)]
-        if not out:
-            raise DataError(f"no mission is long enough for a full window of {self.twin.window} samples")
-        return pd.concat(out, ignore_index=True)
+            raise NotFittedError(f"{self.name} normalises by the normal step errors: fit(normal missions) first")
+        return _concat([score_frame(m, g, rows, self.step_values(err).max(axis=1))
+                        for m, g, rows, err in self._step_errors(missions, forecasts)], self._too_short())
+
+    def step_values(self, step_errors):
+        return (np.asarray(step_errors) - self.step_mean_) / self.step_std_
 
 
-class InnovationDetector(BaseDetector):
+class InnovationScorer(Scorer):
     """Chi-square of the one-step innovation with a one-sided CUSUM (see the module docstring);
-    ``fit`` on normal missions sets ``mean_``, ``precision_`` (S^-1), the allowance ``k_`` and the
-    threshold (mean + 3 std of the normal CUSUM)."""
+    ``fit`` on normal missions sets ``mean_``, ``precision_`` (S^-1) and the allowance ``k_``."""
 
-    name = "innovation"
-    needs_fit = True
+    needs_state = True
 
     def state(self) -> dict:
         return {"mean": self.mean_.tolist(), "precision": self.precision_.tolist(), "k": self.k_}
 
-    def with_state(self, state: dict) -> "InnovationDetector":
+    def with_state(self, state: dict) -> "InnovationScorer":
         self.mean_ = np.asarray(state["mean"], dtype=float)
         self.precision_ = np.asarray(state["precision"], dtype=float)
         self.k_ = float(state["k"])
         n = len(self.twin.state_features)
         if self.mean_.shape != (n,) or self.precision_.shape != (n, n):
-            raise DataError(f"innovation statistics for {len(self.mean_)} states given to a twin of {n}")
+            raise DataError(f"{self.name} statistics for {len(self.mean_)} states given to a twin of {n}")
         return self
 
     def _innovations(self, missions, forecasts):
-        for m, g, idx, pred, _, Y, _ in self.twin._forecasts_for(missions, self.mode_, forecasts):
-            keep = idx + 1 < len(Y)
-            rows = idx[keep] + 1                                     # the forecast made at t - 1 is checked at t
-            yield m, g, rows, Y[rows] - pred[keep, 0]
+        for f in self._forecasts(missions, forecasts):
+            keep = f.rows + 1 < len(f.Y)
+            rows = f.rows[keep] + 1                                  # the forecast made at t - 1 is checked at t
+            yield f.mission, f.frame, rows, f.Y[rows] - f.pred[keep, 0]
 
     def _chi2(self, e):
         d = e - self.mean_
@@ -317,281 +282,19 @@ class InnovationDetector(BaseDetector):
             out[i] = g
         return out
 
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "InnovationDetector":
-        self._ensure_twin(missions)
-        parts = list(self._innovations(missions, forecasts))
-        e = np.concatenate([p[3] for p in parts]).astype(float)
+    def fit(self, missions, forecasts=None):
+        forecasts = self._forecasts(missions, forecasts)
+        e = np.concatenate([p[3] for p in self._innovations(missions, forecasts)]).astype(float)
         self.mean_ = e.mean(axis=0)
         cov = np.cov(e, rowvar=False).reshape(e.shape[1], e.shape[1])
         self.precision_ = np.linalg.pinv(cov + 1e-9 * np.eye(len(cov)))
         chi = self._chi2(e)
         self.k_ = float(chi.mean() + 0.5 * chi.std())
-        self.train_scores_ = self._scores(missions, forecasts)["score"].to_numpy()
-        self.threshold_ = mean_plus_3std(self.train_scores_)
-        return self
+        return super().fit(missions, forecasts)
 
-    def _scores(self, missions, forecasts):
+    def score(self, missions, forecasts=None):
         if not hasattr(self, "precision_"):
-            raise NotFittedError("innovation needs the normal innovations' covariance: fit(normal missions) first")
-        out = [_frame(m, g, rows, self._cusum(self._chi2(e.astype(float)), self.k_))
-               for m, g, rows, e in self._innovations(missions, forecasts) if len(rows)]
-        if not out:
-            raise DataError(f"no mission is long enough for a full window of {self.twin.window} samples and one more")
-        return pd.concat(out, ignore_index=True)
-
-
-# A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
-# error in a hard turn is centimetres, and a GNSS-grade fix is no finer.  oddit-norm+pos scales the
-# position check by the larger of this and the worst normal training inconsistency [m].
-POSITION_TOLERANCE = 0.1
-
-
-def position_residuals(g: pd.DataFrame) -> np.ndarray:
-    """(rows - 1,) [m]: |measured displacement - dead-reckoned displacement| between consecutive rows of
-    one mission; the displacement the motion gives is R(phi, theta, psi) [u v w] (Fossen eq. 2.18,
-    body to NED), trapezoidal over each sample.  Needs ``x_meas``, ``y_meas`` (and ``z_meas`` for the
-    vessels that log depth), as ``oddit simulate`` writes them."""
-    has_z = "z_meas" in g.columns and "w" in g.columns
-    need = ["x_meas", "y_meas", *(["z_meas"] if has_z else [])]
-    missing = [c for c in need if c not in g.columns]
-    if missing:
-        raise DataError(f"the position check needs the measured positions {', '.join(need)} (the position the "
-                        f"guidance used, which `oddit simulate` logs); the data lacks {', '.join(missing)}")
-    col = lambda c: g[c].to_numpy(dtype=float) if c in g.columns else np.zeros(len(g))  # noqa: E731
-    u, v, w, phi, th, psi = (col(c) for c in ("u", "v", "w", "phi", "theta", "psi"))
-    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th), np.cos(psi), np.sin(psi)
-    vel = [u * cp * ct + v * (cp * st * sf - sp * cf) + w * (sp * sf + cp * cf * st),
-           u * sp * ct + v * (cp * cf + sf * st * sp) + w * (st * sp * cf - cp * sf),
-           -u * st + v * ct * sf + w * ct * cf][:len(need)]
-    dt = np.diff(g["t"].to_numpy(dtype=float))
-    r = [np.diff(col(c)) - 0.5 * (q[1:] + q[:-1]) * dt for c, q in zip(need, vel)]
-    return np.sqrt(np.sum(np.square(r), axis=0))
-
-
-class PositionCheckDetector(BaseDetector):
-    """The measured position against the logged motion, in metres (see the module docstring)."""
-
-    name = "position-check"
-    short, key, tolerance = "pos", "position", POSITION_TOLERANCE
-
-    def _ensure_twin(self, missions: pd.DataFrame) -> None:     # it uses the twin only for its window
-        pass
-
-    def _rows(self, missions):
-        W = self.twin.window
-        for m, g in self.twin._validate(missions).groupby("mission", sort=True):
-            if len(g) >= max(W, 2):
-                d = position_residuals(g)
-                idx = np.arange(max(W - 1, 1), len(g))
-                yield m, g, idx, d[idx - 1]
-
-    def _scores(self, missions, forecasts):      # forecasts unused: it checks the measured present
-        out = [_frame(m, g, idx, d) for m, g, idx, d in self._rows(missions)]
-        if not out:
-            raise DataError(f"no mission is long enough for a full window of {self.twin.window} samples")
-        return pd.concat(out, ignore_index=True)
-
-
-# A rudder that follows its servo agrees with the replayed pilot to a quarter of a degree (the worst on
-# the normal Mariner and container zigzags: the zigzag's first command falls between two 0.05 s pilot
-# steps, at 5 deg/s); a stuck rudder is 5 deg off one second after its fault (the servo's rate).  The
-# "+steer" scorers scale the steering check by the larger of this and the worst normal one [rad].
-STEERING_TOLERANCE = math.radians(1.0)
-
-
-def steering_available(vessel: str, maneuver: str) -> bool:
-    """Whether the steering check can run: a rudder (``delta_r``) and either a pilot the twin replays
-    (``oddit.twin.plan.PLAN_PILOTS``) or a zigzag, whose rudder never passes the zigzag angle."""
-    from ..vessels import get_vessel
-    from .plan import PLAN_PILOTS
-
-    return "delta_r" in get_vessel(vessel).controls and ((vessel, maneuver) in PLAN_PILOTS or maneuver == "zigzag")
-
-
-def steering_pilots() -> str:
-    """The (vessel, manoeuvre) pilots the steering check runs for, in words (for messages)."""
-    from ..sim.pilots import PILOTS
-
-    return ", ".join(f"{v} {m}" for v, m in PILOTS if steering_available(v, m))
-
-
-def steering_residuals(g: pd.DataFrame, scenario) -> np.ndarray:
-    """(rows,) [rad] for one mission's rows sorted by t: |logged rudder - where a healthy steering gear
-    would have it| (``PlanRollout.followed``: the vessel's pilot replayed along the log up to the row,
-    its servo law run on the commands from the first row).  A zigzag whose pilot the log cannot
-    replay (Remus 100: its yaw turns within a 1 s sample, so the replay misses the switches) has no
-    servo and its rudder never passes the zigzag angle: there, how far the rudder is past it."""
-    from .plan import PLAN_PILOTS, PlanRollout
-
-    d = g["delta_r"].to_numpy(dtype=float)
-    if (scenario.vessel, scenario.maneuver) in PLAN_PILOTS:
-        pr = PlanRollout(scenario, g)
-        return np.abs(d - pr.followed()[:, pr.vessel.controls.index("delta_r")])
-    return np.maximum(np.abs(d) - min(scenario.zigzag_delta, scenario.rudder_limit()), 0.0)
-
-
-class SteeringCheckDetector(BaseDetector):
-    """The logged rudder against the one the vessel's own pilot and steering servo give, in radians
-    (see the module docstring).  It replays each mission's plan, so it scores ``Forecasts`` that carry
-    the missions' scenarios (``twin.forecasts(missions, mode, scenarios)``)."""
-
-    name = "steering-check"
-    short, key, tolerance = "steer", "steering", STEERING_TOLERANCE
-
-    def _ensure_twin(self, missions: pd.DataFrame) -> None:     # it uses the twin only for its window
-        pass
-
-    def _scores(self, missions, forecasts):      # the forecasts only for the missions' scenarios
-        from .plan import scenario_of
-
-        tw = self.twin
-        if not steering_available(tw.vessel, tw.maneuver):
-            raise ConfigError(f"the steering check replays the vessel's pilot and rudder servo: it runs for "
-                              f"{steering_pilots()}, not a {tw.vessel} {tw.maneuver} twin")
-        if forecasts is None or forecasts.scenarios is None:
-            raise ConfigError("the steering check replays each mission's plan, so it needs the missions' scenarios: "
-                              "pass forecasts=twin.forecasts(missions, mode, scenarios) (each mission's Scenario "
-                              "by mission id), or use a scorer without '+steer'")
-        tw._forecasts_for(missions, self.mode_, forecasts)          # the Forecasts of these missions
-        out = []
-        for m, g in tw._validate(missions).groupby("mission", sort=True):
-            if len(g) >= tw.window:
-                g = g.sort_values("t", kind="stable")
-                sc = scenario_of(forecasts.scenarios, m, tw.vessel, tw.maneuver, "the steering check")
-                d = steering_residuals(g, sc)
-                idx = np.arange(tw.window - 1, len(g))
-                out.append(_frame(m, g, idx, d[idx]))
-        if not out:
-            raise DataError(f"no mission is long enough for a full window of {tw.window} samples")
-        return pd.concat(out, ignore_index=True)
-
-
-class CheckedDetector(BaseDetector):
-    """``base``'s score with a consistency check (``PositionCheckDetector``, ``SteeringCheckDetector``)
-    folded in, see the module docstring.  ``fit`` fits the base, then sets ``scale_``, the check's
-    worst residual on the normal missions (at least its ``tolerance``), and ``weight_``, the base's
-    threshold, which a residual of ``scale_`` maps to; the threshold stays the base's."""
-
-    needs_fit = True
-
-    def __init__(self, base: BaseDetector, check: BaseDetector):
-        super().__init__(base.twin, base.mode, base.alarm_logic)
-        self.base, self.check = base, check
-        self.name = f"{base.name}+{check.short}"
-        self.threshold_rule = base.threshold_rule
-
-    def _ensure_twin(self, missions: pd.DataFrame) -> None:
-        self.base._ensure_twin(missions)
-
-    def state(self) -> dict:
-        k = self.check.key
-        return {**self.base.state(), f"{k}_scale": self.scale_, f"{k}_weight": self.weight_}
-
-    def with_state(self, state: dict) -> "CheckedDetector":
-        self.base.with_state(state)
-        self.scale_, self.weight_ = (float(state[f"{self.check.key}_{x}"]) for x in ("scale", "weight"))
-        return self
-
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "CheckedDetector":
-        self.base.fit(missions, forecasts)           # the base's statistics and threshold
-        d = self.check.raw_scores(missions, forecasts)["score"].to_numpy()
-        self.scale_ = max(float(d.max()), self.check.tolerance)
-        self.weight_ = self.threshold_ = float(self.base.threshold_)
-        self.train_scores_ = self._scores(missions, forecasts)["score"].to_numpy()
-        return self
-
-    def _scores(self, missions, forecasts):
-        z = self.base._scores(missions, forecasts)
-        if not hasattr(self, "scale_"):
-            raise NotFittedError(f"{self.name} scales the {self.check.name} by the normal missions': fit first")
-        c = self.check.raw_scores(missions, forecasts)
-        d = z[["mission", "t"]].merge(c[["mission", "t", "score"]], on=["mission", "t"], how="left")["score"].to_numpy()
-        term = np.where(d > self.scale_, self.weight_ * d / self.scale_, -np.inf)
-        z["score"] = np.fmax(z["score"].to_numpy(), term)
-        return z
-
-
-# [s] the peak hold of the "+hold" scorers: the length with the best validation AUROC over the shipped twins
-# (bench/hold.py -> bench/results/hold.json; test missions unseen)
-HOLD_S = 10.0
-
-
-def trailing_max(t: np.ndarray, s: np.ndarray, hold_s: float) -> np.ndarray:
-    """(n,) the largest of ``s`` over t - hold_s <= t' <= t at every sample of one mission (``t`` [s],
-    increasing): causal, it reads no later sample."""
-    if hold_s <= 0 or len(s) == 0:
-        return np.asarray(s, dtype=float)
-    r = pd.Series(np.asarray(s, dtype=float), index=pd.to_timedelta(np.asarray(t, dtype=float), unit="s"))
-    return r.rolling(pd.Timedelta(seconds=hold_s), closed="both").max().to_numpy()
-
-
-def held_scores(frame: pd.DataFrame, hold_s: float) -> np.ndarray:
-    """(rows,) ``frame``'s ``score`` held over ``hold_s`` seconds (``trailing_max``) within each ``mission``."""
-    t, s = frame["t"].to_numpy(dtype=float), frame["score"].to_numpy(dtype=float).copy()
-    for idx in frame.groupby("mission", sort=False).indices.values():
-        s[idx] = trailing_max(t[idx], s[idx], hold_s)
-    return s
-
-
-class HeldDetector(BaseDetector):
-    """``base``'s score held at its largest over the last ``hold_s`` seconds (see the module docstring);
-    ``fit``, ``state`` and the threshold are the base detector's."""
-
-    def __init__(self, base: BaseDetector, hold_s: float = HOLD_S):
-        super().__init__(base.twin, base.mode, base.alarm_logic)
-        self.base, self.hold_s = base, float(hold_s)
-        self.name = f"{base.name}+hold"
-        self.needs_fit = base.needs_fit
-        self.threshold_rule = base.threshold_rule
-
-    def _ensure_twin(self, missions: pd.DataFrame) -> None:
-        self.base._ensure_twin(missions)
-
-    def state(self) -> dict:
-        return self.base.state()
-
-    def with_state(self, state: dict) -> "HeldDetector":
-        self.base.with_state(state)
-        return self
-
-    def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "HeldDetector":
-        self.base.fit(missions, forecasts)
-        self.threshold_, self.train_scores_ = self.base.threshold_, self.base.train_scores_
-        return self
-
-    def _scores(self, missions, forecasts):
-        df = self.base._scores(missions, forecasts)
-        df["score"] = held_scores(df, self.hold_s)
-        return df
-
-
-DETECTORS = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
-CHECKED = {"oddit-norm+pos": "position-check", "oddit+steer": "steering-check", "oddit-norm+steer": "steering-check"}
-HELD = ("oddit+hold", "oddit-norm+hold", "oddit-norm+pos+hold", "oddit+steer+hold", "oddit-norm+steer+hold")
-SCORERS = ("oddit-norm", "innovation", "position-check", "steering-check", *CHECKED, *HELD)   # ours, beyond the paper
-STEERED = tuple(d for d in SCORERS if d == "steering-check" or "+steer" in d)     # they need steering_available
-
-
-def detectors_for(names: tuple[str, ...], vessel: str, maneuver: str) -> tuple[str, ...]:
-    """The detectors among ``names`` that can score a (vessel, manoeuvre) twin's missions: the
-    ``STEERED`` scorers only where the steering check runs (``steering_available``)."""
-    steer = steering_available(vessel, maneuver)
-    return tuple(d for d in names if steer or d not in STEERED)
-
-
-def make_detector(name: str, twin: DigitalTwin, mode: str | None = None,
-                  alarm_logic: AlarmLogic | None = None) -> BaseDetector:
-    """A detector by name on a (fitted or unfitted) twin, scoring with future controls ``mode``."""
-    simple = {"oddit": OdditDetector, "reactive": ReactiveDetector, "oddit-norm": StepNormalizedDetector,
-              "innovation": InnovationDetector, "position-check": PositionCheckDetector,
-              "steering-check": SteeringCheckDetector}
-    if name in simple:
-        return simple[name](twin, mode, alarm_logic)
-    if name in ("dtm-r", "dtm-e"):
-        return ResidualDetector(twin, {"dtm-r": "rmse", "dtm-e": "euclid"}[name], mode, alarm_logic)
-    if name in CHECKED:
-        return CheckedDetector(make_detector(name.rsplit("+", 1)[0], twin, mode, alarm_logic),
-                               make_detector(CHECKED[name], twin, mode))
-    if name in HELD:
-        return HeldDetector(make_detector(name.removesuffix("+hold"), twin, mode, alarm_logic))
-    raise ConfigError(f"unknown detector {name!r}; expected one of {', '.join(DETECTORS + SCORERS)}")
+            raise NotFittedError(f"{self.name} needs the normal innovations' covariance: fit(normal missions) first")
+        return _concat([score_frame(m, g, rows, self._cusum(self._chi2(e.astype(float)), self.k_))
+                        for m, g, rows, e in self._innovations(missions, forecasts) if len(rows)],
+                       self._too_short(" and one more"))

@@ -1,41 +1,63 @@
-"""A twin's calibration: every detector's alarm decision under each threshold rule, in each
-future-controls mode, and the state envelope that dates OOD arrival; kept beside the twin.
+"""Fitting a twin's calibration (``oddit calibrate``, ``oddit twins --fit-thresholds``): it simulates.
 
-- ``paper``: mean + 3 std on the twin's normal *training* plan (``oddit.twin.thresholds``);
-- ``calibrated``: threshold and alarm logic on that plan's *validation* missions (normal ones for
-  the false-alarm budget, disturbed ones to choose the logic: sensor noise or faults, and current
-  spikes where the vessel sees a current); test missions are never used.
+What is fitted, on the twin's own plan (rq1 for a waypoint twin, rq2 for a zigzag one, with the
+closed-loop fidelity it was trained on; test missions are never simulated here):
 
-Fitting simulates and scores the plan (tens of seconds to minutes), so the result is written to
-``calibration.json`` in the twin's folder, tied to the twin's manifest (its SHA-256), the seed and
-``CALIBRATION_VERSION``; anything else is refitted. A folder that cannot be written only loses the
-saving.
+- the normal statistics of the scorers that need them, on the *training* missions;
+- every detector's ``paper`` decision (mean + 3 std of its training values), on the training missions;
+- every detector's ``calibrated`` decision (threshold and alarm logic for a false-alarm budget per
+  hour), on the *validation* missions: the normal ones for the budget, the disturbed ones (sensor noise
+  or rudder faults, and current spikes where the vessel sees a current) to choose the alarm logic;
+- the state envelope, on the training missions;
+- the **recommended** detector: of ``registry.CANDIDATES`` that apply to the twin, the one with the best
+  validation AUROC (the disturbed validation missions' point labels against the normal validation
+  missions, all scored 0 there), to 3 decimals, then the best validation event recall at its
+  calibrated decision, in causal mode; every candidate's figures are kept beside it.
+
+Everything lands in the twin's ``calibration.json`` (``oddit.detect.calibration``); what is stored
+already is kept, so a second run only fits what is new.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
-import math
-import os
+from functools import cached_property
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
+from ..detect import registry as R
+from ..detect.calibration import (RECOMMENDATION_RULE, TwinCalibration, decision_key, read_calibration, read_file,
+                                  write_file)
+from ..detect.decision import RULES, Decision
+from ..detect.detector import make_detector
+from ..detect.envelope import StateEnvelope
 from ..errors import ConfigError
 from ..sim.scenario import make_plan
 from ..twin import DigitalTwin
-from ..twin.detectors import DETECTORS, SCORERS, make_detector
-from ..twin.envelope import StateEnvelope
-from ..twin.thresholds import RULES, Decision, tune_calibrated
 from ..vessels import get_vessel
+from . import metrics as M
 
-__all__ = ["fit_decisions", "validation_events", "stored_decisions", "stored_envelope", "stored_states",
-           "CALIBRATION_FILE", "CALIBRATION_VERSION"]
+__all__ = ["calibrate", "fit_decisions", "validation_events", "validation_figures", "choose", "default_detectors",
+           "validate_rule"]
 
 log = logging.getLogger(__name__)
-CALIBRATION_FILE = "calibration.json"
-CALIBRATION_VERSION = 6   # bump when a rule changes (5: logic tuned on validation; 6: causal alarm logic)
+Progress = Callable[[str], None] | None
+
+
+def validate_rule(rule: str, per_hour: float) -> None:
+    """ConfigError unless ``rule`` is a threshold rule and ``per_hour`` a false-alarm budget."""
+    if rule not in RULES:
+        raise ConfigError(f"unknown threshold rule {rule!r}; expected one of {', '.join(RULES)}")
+    if not (isinstance(per_hour, (int, float)) and not isinstance(per_hour, bool) and np.isfinite(per_hour)
+            and per_hour >= 0):
+        raise ConfigError(f"the false-alarm budget must be a number of episodes per hour >= 0; got {per_hour!r}")
+
+
+def default_detectors(twin: DigitalTwin) -> tuple[str, ...]:
+    """What ``oddit calibrate`` fits for a twin by default: the paper's four, the candidates and the
+    checks on their own, those that apply to its vessel and manoeuvre."""
+    return R.applicable(R.expand(("paper", "candidates", "checks")), twin.vessel, twin.maneuver)
 
 
 def _plan(twin: DigitalTwin, seed: int):
@@ -53,150 +75,159 @@ def validation_events(twin: DigitalTwin, seed: int) -> list:
     return out
 
 
-def _check_rule(rule: str, per_hour: float) -> None:
-    if rule not in RULES:
-        raise ConfigError(f"unknown threshold rule {rule!r}; expected one of {', '.join(RULES)}")
-    if not (isinstance(per_hour, (int, float)) and math.isfinite(per_hour) and per_hour >= 0):
-        raise ConfigError(f"the false-alarm budget must be a number of episodes per hour >= 0; got {per_hour!r}")
+class _Missions:
+    """The twin's plan simulated once: training and validation missions and their forecasts per mode."""
+
+    def __init__(self, twin: DigitalTwin, seed: int):
+        self.twin, self.seed, self._fc = twin, seed, {}
+
+    @cached_property
+    def plan(self):
+        return _plan(self.twin, self.seed)
+
+    @cached_property
+    def events(self) -> list:
+        return validation_events(self.twin, self.seed)
+
+    @cached_property
+    def train(self):
+        from ..sim.simulate import simulate
+        return simulate(self.plan.train)
+
+    @cached_property
+    def normal(self):
+        from ..sim.simulate import simulate
+        return simulate(self.plan.validation_normal)
+
+    @cached_property
+    def disturbed(self):
+        from ..sim.simulate import simulate
+        return simulate(self.events)
+
+    @property
+    def windows(self) -> dict:
+        return {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(self.events)}
+
+    def forecasts(self, part: str, mode: str):
+        """One DTM pass per part and mode, shared by every detector (with the missions' plans)."""
+        if (part, mode) not in self._fc:
+            plans = {"train": self.plan.train, "normal": self.plan.validation_normal, "disturbed": self.events}[part]
+            self._fc[(part, mode)] = self.twin.forecasts(getattr(self, part), mode, plans)
+        return self._fc[(part, mode)]
 
 
-def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...] = DETECTORS, modes: tuple[str, ...] = ("causal",),
+def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...], modes: tuple[str, ...] = ("causal",),
                   seed: int = 0, rule: str = "paper", per_hour: float = 1.0,
-                  states: dict[tuple[str, str], dict] | None = None) -> dict[tuple[str, str], Decision]:
+                  states: dict[tuple[str, str], dict] | None = None,
+                  missions: _Missions | None = None) -> dict[tuple[str, str], Decision]:
     """Every detector's ``Decision`` in every mode under ``rule``, each on its own alarm statistic.
-    ``states``: (detector, mode) -> the normal statistics of a scorer that needs them (``SCORERS``,
-    ``stored_states``), for the calibrated rule; the paper rule fits them on the training plan."""
-    from ..sim.simulate import simulate   # here: scoring with a stored calibration loads no simulator
-
-    _check_rule(rule, per_hour)
-    _check_detectors(detectors)
-    plan = _plan(twin, seed)
-    if rule == "paper":
-        data = simulate(plan.train)
-    else:
-        events = validation_events(twin, seed)
-        normal, disturbed = simulate(plan.validation_normal), simulate(events)
-        windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
+    ``states``: (detector, mode) -> the normal statistics of a scorer that needs them, for the
+    calibrated rule; the paper rule fits them on the training plan."""
+    validate_rule(rule, per_hour)
+    data = missions or _Missions(twin, seed)
     out = {}
     for m in modes:
-        if rule == "paper":
-            shared = twin.forecasts(data, m, plan.train)   # one DTM pass, shared by the detectors of this mode
-            for d in detectors:
-                out[(d, m)] = Decision("paper", make_detector(d, twin, m).fit(data, shared).threshold_)
-            continue
-        fn, fd = twin.forecasts(normal, m, plan.validation_normal), twin.forecasts(disturbed, m, events)
         for d in detectors:
             det = make_detector(d, twin, m)
-            if det.needs_fit:
+            if rule == "paper":
+                out[(d, m)] = det.fit(data.train, data.forecasts("train", m)).decision_
+                continue
+            if det.scorer.needs_state:
                 if not states or (d, m) not in states:
-                    raise ConfigError(f"{d} needs its normal statistics in {m} mode (stored_states) to be calibrated")
-                det.with_state(states[(d, m)])
-            out[(d, m)] = tune_calibrated(det.raw_scores(normal, fn), det.raw_scores(disturbed, fd), windows, per_hour)
+                    raise ConfigError(f"{d} needs its normal statistics in {m} mode to be calibrated")
+                det.scorer.with_state(states[(d, m)])
+            det.calibrate(data.normal, data.disturbed, data.windows, per_hour,
+                          (data.forecasts("normal", m), data.forecasts("disturbed", m)))
+            out[(d, m)] = det.decision_
     return out
 
 
-def _check_detectors(detectors: tuple[str, ...]) -> None:
-    unknown = [d for d in detectors if d not in DETECTORS + SCORERS]
-    if unknown:
-        raise ConfigError(f"unknown detector {unknown[0]!r}; expected one of {', '.join(DETECTORS + SCORERS)}")
+def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detectors: tuple[str, ...],
+                       seed: int = 0, missions: _Missions | None = None) -> dict[str, dict]:
+    """Per detector, causal mode, its calibrated decision: validation AUROC (the disturbed validation
+    missions' point labels, the normal validation missions all 0), event recall (an alarm inside the
+    disturbance window) and the threshold."""
+    data = missions or _Missions(twin, seed)
+    windows = data.windows
+    out = {}
+    for d in detectors:
+        det = calibration.detector(d, twin, "causal", "calibrated")
+        rn = det.scorer.score(data.normal, data.forecasts("normal", "causal"))
+        rd = det.decide(det.scorer.score(data.disturbed, data.forecasts("disturbed", "causal")))
+        y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
+        hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), g["alarm"].to_numpy(), *windows[m]))
+                   for m, g in rd.groupby("mission"))
+        out[d] = {"auroc": M.auroc(y, np.r_[rd["score"].to_numpy(), rn["score"].to_numpy()]),
+                  "recall": hits / len(windows), "threshold": det.threshold_}
+    return out
 
 
-def _key(rule: str, per_hour: float) -> str:
-    return "paper" if rule == "paper" else f"calibrated_{per_hour:g}_per_hour"
+def choose(figures: dict[str, dict]) -> str:
+    """The recommended detector among ``figures`` (in candidate order): ``RECOMMENDATION_RULE``."""
+    return max(figures, key=lambda d: (round(figures[d]["auroc"], 3), figures[d]["recall"]))
 
 
-def _read(folder: Path, sha: str, seed: int) -> dict:
-    try:
-        saved = json.loads((folder / CALIBRATION_FILE).read_text())
-    except (OSError, ValueError):
-        return {}
-    if (not isinstance(saved, dict) or saved.get("manifest_sha256") != sha or saved.get("seed") != seed
-            or saved.get("version") != CALIBRATION_VERSION):
-        return {}
-    return saved
-
-
-def _write(folder: Path, saved: dict) -> None:
-    tmp = folder / f".{CALIBRATION_FILE}.{os.getpid()}.tmp"
-    try:
-        tmp.write_text(json.dumps(saved, indent=1))
-        os.replace(tmp, folder / CALIBRATION_FILE)
-    except OSError as e:
-        log.info("calibration of %s not saved: %s", folder, e)
-        tmp.unlink(missing_ok=True)
-
-
-def _open(twin: DigitalTwin, path: str | Path, seed: int) -> tuple[Path, dict]:
-    folder = Path(path)
-    sha = hashlib.sha256((folder / "manifest.json").read_bytes()).hexdigest()
-    saved = _read(folder, sha, seed)
-    head = {"manifest_sha256": sha, "seed": seed, "version": CALIBRATION_VERSION}
-    return folder, {**head, **{k: v for k, v in saved.items() if k not in head}}
-
-
-def stored_decisions(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...] = ("causal",), seed: int = 0,
-                     rule: str = "calibrated", per_hour: float = 1.0,
-                     detectors: tuple[str, ...] = DETECTORS) -> dict[tuple[str, str], Decision]:
-    """``fit_decisions`` for ``detectors``, read from (or fitted once into) the twin folder ``path``;
-    a detector not stored yet is fitted alone (the stored ones are kept)."""
-    _check_rule(rule, per_hour)
-    _check_detectors(detectors)
-    key = _key(rule, per_hour)
-    got: dict[str, dict] = {}               # mode -> detector -> decision (dict), whether saved or not
-    for m in modes:
-        _, saved = _open(twin, path, seed)
-        got[m] = dict(saved.get(key, {}).get(m, {}))
-        need = tuple(d for d in detectors if d not in got[m])
-        if not need:
-            continue
-        states = stored_states(twin, path, need, (m,), seed) if rule != "paper" else None   # may write the file
-        fitted = {d: dec.to_dict() for (d, _), dec in fit_decisions(twin, need, (m,), seed, rule, per_hour,
-                                                                      states).items()}
-        got[m].update(fitted)
-        folder, saved = _open(twin, path, seed)           # as it is now on disk, then this mode's decisions added
-        saved.setdefault(key, {}).setdefault(m, {}).update(fitted)
-        _write(folder, saved)
-    return {(d, m): Decision.from_dict(rule, got[m][d]) for m in modes for d in detectors}
-
-
-def stored_states(twin: DigitalTwin, path: str | Path, detectors: tuple[str, ...], modes: tuple[str, ...] = ("causal",),
-                  seed: int = 0) -> dict[tuple[str, str], dict]:
-    """The normal statistics of the scorers among ``detectors`` that need them (``StepNormalizedDetector``:
-    per-step mean and spread; ``InnovationDetector``: innovation covariance), fitted once on the twin's
-    normal training plan and kept in the twin's calibration file."""
-    _check_detectors(detectors)
-    need = [d for d in detectors if make_detector(d, twin).needs_fit]
-    if not need:
-        return {}
-    folder, saved = _open(twin, path, seed)
+def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] | None = None,
+              modes: tuple[str, ...] = ("causal", "recorded"), rules: tuple[str, ...] = RULES,
+              per_hour: float = 1.0, seed: int = 0, recommend: bool = True,
+              progress: Progress = None) -> TwinCalibration:
+    """Fit what the twin folder's calibration lacks (see the module docstring) and write it: the
+    normal statistics, both rules' decisions of ``detectors`` (default ``default_detectors``; with
+    ``recommend`` the candidates too) in ``modes``, the envelope, and (``recommend``) the recommended
+    detector.  Returns the calibration of those detectors as ``read_calibration`` gives it."""
+    folder = Path(folder)
+    for r in rules:
+        validate_rule(r, per_hour)
+    names = default_detectors(twin) if detectors is None else R.expand(detectors)
+    left = [n for n in names if n not in R.applicable((n,), twin.vessel, twin.maneuver)]
+    if left:
+        from ..detect.checks import steering_pilots
+        raise ConfigError(f"{', '.join(left)} cannot score a {twin.vessel} {twin.maneuver} twin: the steering check "
+                          f"runs for {steering_pilots()}")
+    candidates = R.applicable(R.CANDIDATES, twin.vessel, twin.maneuver)
+    if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
+        names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
+        rules = tuple(dict.fromkeys(("calibrated", *rules)))
+    say = progress or (lambda text: log.info("%s: %s", folder.name, text))
+    data = _Missions(twin, seed)
+    saved = read_file(folder, seed)
     kept = saved.setdefault("scorers", {})
-    todo = [(d, m) for m in modes for d in need if d not in kept.get(m, {})]
-    if todo:
-        from ..sim.simulate import simulate
-
-        plan = _plan(twin, seed)
-        data = simulate(plan.train)
-        for m in dict.fromkeys(m for _, m in todo):
-            shared = twin.forecasts(data, m, plan.train)
-            for d in (d for d, mm in todo if mm == m):
-                kept.setdefault(m, {})[d] = make_detector(d, twin, m).fit(data, shared).state()
-        _write(folder, saved)
-    return {(d, m): kept[m][d] for m in modes for d in need}
-
-
-def stored_envelope(twin: DigitalTwin, path: str | Path, seed: int = 0) -> StateEnvelope:
-    """The vessel's normal state envelope (``oddit.twin.envelope``) on the twin's training plan, kept
-    in the same file."""
-    folder, saved = _open(twin, path, seed)
+    need = [(d, m) for m in modes for d in names if make_detector(d, twin, m).scorer.needs_state
+            and d not in kept.get(m, {})]
+    if need:
+        say(f"normal statistics of {len(need)} scorer(s) on the training missions")
+        for d, m in need:
+            det = make_detector(d, twin, m)
+            kept.setdefault(m, {})[d] = det.scorer.fit(data.train, data.forecasts("train", m)).state()
+        write_file(folder, saved)
+    states = {(d, m): kept[m][d] for m in kept for d in kept[m]}
+    for rule in rules:
+        stored = saved.setdefault(decision_key(rule, per_hour), {})
+        for m in modes:
+            todo = tuple(d for d in names if d not in stored.get(m, {}))
+            if not todo:
+                continue
+            say(f"{rule} decisions of {len(todo)} detector(s) in {m} mode")
+            got = fit_decisions(twin, todo, (m,), seed, rule, per_hour, states, data)
+            stored.setdefault(m, {}).update({d: dec.to_dict() for (d, _), dec in got.items()})
+            write_file(folder, saved)
     env = StateEnvelope(twin.vessel)
-    got = saved.get("envelope")
-    if isinstance(got, dict) and got.get("features") == list(env.features):
-        env.lower_, env.upper_ = np.asarray(got["lower"], dtype=float), np.asarray(got["upper"], dtype=float)
-        return env
-    from ..sim.simulate import simulate
-
-    env.fit(simulate(_plan(twin, seed).train))
-    saved["envelope"] = {"features": list(env.features), "q": env.q, "margin": env.margin,
-                         "lower": env.lower_.tolist(), "upper": env.upper_.tolist()}
-    _write(folder, saved)
-    return env
+    if not (isinstance(saved.get("envelope"), dict) and saved["envelope"].get("features") == list(env.features)):
+        say("state envelope on the training missions")
+        env.fit(data.train)
+        saved["envelope"] = {"features": list(env.features), "q": env.q, "margin": env.margin,
+                             "lower": env.lower_.tolist(), "upper": env.upper_.tolist()}
+        write_file(folder, saved)
+    if recommend:
+        rec = saved.get("recommended") or {}
+        if rec.get("candidates") != list(candidates) or rec.get("per_hour") != per_hour:
+            say(f"the recommended detector among {len(candidates)} candidates, on the validation missions")
+            cal = read_calibration(twin, folder, ("causal",), ("calibrated",), per_hour, seed, candidates)
+            figures = validation_figures(twin, cal, candidates, seed, data)
+            saved["recommended"] = {"detector": choose(figures), "mode": "causal", "rule": "calibrated",
+                                    "per_hour": per_hour, "chosen_by": RECOMMENDATION_RULE,
+                                    "candidates": list(candidates), "validation": figures,
+                                    "validation_normal_hours": round(len(data.normal) / 3600.0, 3),
+                                    "validation_events": len(data.events)}
+            write_file(folder, saved)
+    return read_calibration(twin, folder, tuple(modes), tuple(rules), per_hour, seed, names)

@@ -26,23 +26,27 @@ from .. import validate as V
 from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, make_plan
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
-from ..twin.detectors import DETECTORS, SCORERS, STEERED, detectors_for, make_detector, steering_pilots
-from ..twin.envelope import StateEnvelope, arrival_time, lead_before_arrival
-from ..twin.installed import default_twin_path
-from ..twin.thresholds import RULES, Decision
+from ..detect import registry as R
+from ..detect.calibration import TwinCalibration
+from ..detect.checks import steering_pilots
+from ..detect.decision import RULES
+from ..detect.envelope import arrival_time, lead_before_arrival
+from ..detect.recommend import recommended_twin
+from ..twin.installed import twins_dir
 from ..twin.windows import FUTURE_CONTROLS
 from ..vessels import get_vessel
 from ..vessels.base import CURRENT_OBSERVATION
 from . import metrics as M
-from .calibration import stored_decisions, stored_envelope, stored_states
+from .calibrate import calibrate
 from .store import RunRecord, Store
 
-__all__ = ["ExperimentSpec", "Task", "Calibration", "plan_tasks", "run_experiment", "run_task", "score_mission",
-           "twin_calibration", "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS"]
+__all__ = ["ExperimentSpec", "Task", "plan_tasks", "run_experiment", "run_task", "score_mission", "twin_calibration",
+           "detectors_of", "plan_vessels", "EXPERIMENT_PLANS", "SWEEP_PARAMETERS", "DEFAULT_DETECTORS"]
 
 log = logging.getLogger(__name__)
 EXPERIMENT_PLANS = (*PLANS, "rq4", "sweep")
 SWEEP_PARAMETERS = ("magnitude", "onset", "Vc")
+DEFAULT_DETECTORS = ("paper", R.RECOMMENDED)    # the paper's four and each twin's recommended detector
 DASK_TIMEOUT_S = 15          # how long to try reaching a --cluster scheduler before a clear error [s]
 Progress = Callable[[int, int], None] | None
 
@@ -53,12 +57,14 @@ class ExperimentSpec:
 
     plan : rq1 | rq2 | rq3 | rq4 (= rq1-rq3 of each vessel) | sweep
     vessels : vessels (default: every vessel the plan supports)
-    detectors, modes : detector names and future-controls modes to score with
+    detectors, modes : detector names or groups (``oddit.detect.registry``: ``paper``, ``candidates``,
+        ``recommended``, each twin's own) and future-controls modes to score with
     n_test, zigzag_tests : test paths per vessel (rq1/rq3) and fault runs per (delta, extreme) (rq2)
-    twins : "vessel-maneuver" (or "vessel-waypoint-unobserved") -> twin folder (default: the shipped twins)
+    twins : "vessel-maneuver" (or "vessel-waypoint-unobserved") -> twin folder (default: the installed twin
+        validation ranks best for it, ``oddit.detect.recommend``)
     sweep : {"vessel", "maneuver", "disturbance", "parameter" (magnitude|onset|Vc), "values", "n_paths",
              "magnitude" (when the parameter is not the magnitude)}
-    rules : threshold rules every run is decided under (``oddit.twin.thresholds``); the first is the
+    rules : threshold rules every run is decided under (``oddit.detect.decision``); the first is the
         headline, the paper's is reported beside it
     per_hour : the calibrated rule's false-alarm budget [episodes per hour]
     currents : RQ3 twin variants: "observed" (Vc a twin input, the paper) and/or "unobserved" (left
@@ -72,7 +78,7 @@ class ExperimentSpec:
     name: str
     plan: str
     vessels: tuple[str, ...] = ()
-    detectors: tuple[str, ...] = DETECTORS
+    detectors: tuple[str, ...] = DEFAULT_DETECTORS
     modes: tuple[str, ...] = ("causal",)
     seed: int = 0
     n_test: int = 10
@@ -88,10 +94,7 @@ class ExperimentSpec:
     def validate(self) -> None:
         if self.plan not in EXPERIMENT_PLANS:
             raise ConfigError(f"unknown plan {self.plan!r}; expected one of {', '.join(EXPERIMENT_PLANS)}")
-        for d in self.detectors:
-            if d not in DETECTORS + SCORERS:
-                raise ConfigError(f"unknown detector {d!r}; expected one of {', '.join(DETECTORS + SCORERS)} (the "
-                                  f"paper's {', '.join(DETECTORS)}; our scorers {', '.join(SCORERS)})")
+        R.expand(self.detectors, recommended=R.ODDIT)         # every name read by the grammar
         for m in self.modes:
             if m not in FUTURE_CONTROLS:
                 raise ConfigError(f"unknown future-controls mode {m!r}; expected one of {', '.join(FUTURE_CONTROLS)}")
@@ -101,7 +104,7 @@ class ExperimentSpec:
         V.count("n_test (test paths per vessel)", self.n_test, 1)
         V.count("zigzag_tests (fault runs per rudder angle and extreme angle)", self.zigzag_tests, 1, 100)
         if not self.modes or not self.detectors:
-            raise ConfigError(f"an experiment needs at least one detector of {', '.join(DETECTORS)} and one mode of "
+            raise ConfigError(f"an experiment needs at least one detector ({R.grammar()}) and one mode of "
                               f"{', '.join(FUTURE_CONTROLS)}")
         for r in self.rules:
             if r not in RULES:
@@ -183,8 +186,10 @@ def plan_vessels(plan: str) -> tuple[str, ...]:
 
 
 def _twin_for(spec: ExperimentSpec, vessel: str, maneuver: str, current: str = "observed") -> str:
+    """The spec's twin of a vessel+manoeuvre name, else the installed one validation ranks best (a
+    folder that does not exist where none is installed: its load says so)."""
     key = f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}")
-    return spec.twins.get(key) or str(default_twin_path(vessel, maneuver, current))
+    return spec.twins.get(key) or str(recommended_twin(key) or twins_dir() / key)
 
 
 def plan_tasks(spec: ExperimentSpec) -> list[Task]:
@@ -201,9 +206,9 @@ def plan_tasks(spec: ExperimentSpec) -> list[Task]:
         if left:
             log.warning("plan mode runs the Mariner, container and Otter pilots; the %s runs are scored in the "
                         "other modes only", ", ".join(left))
-    steered = [d for d in spec.detectors if d in STEERED]
+    steered = [d for d in spec.detectors if d not in R.GROUPS and d != R.RECOMMENDED and R.needs_plan(d)]
     if steered:
-        left = [f"{v} {m}" for v, m in pairs if not detectors_for(tuple(steered), v, m)]
+        left = [f"{v} {m}" for v, m in pairs if not R.applicable(tuple(steered), v, m)]
         if left and len(steered) == len(spec.detectors):
             raise ConfigError(f"{', '.join(steered)} replay the vessel's pilot and rudder servo, which runs for "
                               f"{steering_pilots()}; the {', '.join(left)} runs would have no detector: add one "
@@ -284,7 +289,8 @@ def _load_twin(path: str) -> DigitalTwin:
     return DigitalTwin.load(path)
 
 
-def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...], calibration: "Calibration") -> list[RunRecord]:
+def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...],
+             calibration: TwinCalibration) -> list[RunRecord]:
     """Simulate one mission (and its clean version), score it with every detector, mode and rule."""
     started = datetime.now(timezone.utc)
     sc = Scenario.from_dict(task.scenario)
@@ -296,48 +302,19 @@ def run_task(task: Task, detectors: tuple[str, ...], modes: tuple[str, ...], cal
                          twin_path=task.twin, mission_index=task.index, magnitude=task.magnitude, started=started)
 
 
-@dataclass(frozen=True)
-class Calibration:
-    """What a twin's runs are decided with: (rule, detector, mode) -> Decision, and the state
-    envelope (its bands) that dates OOD arrival. Small and picklable, for the workers."""
-
-    decisions: dict[tuple[str, str, str], Decision]
-    envelope_lower: tuple[float, ...] = ()
-    envelope_upper: tuple[float, ...] = ()
-    states: dict[tuple[str, str], dict] = field(default_factory=dict)   # (scorer, mode) -> its normal statistics
-
-    def detector(self, name: str, twin: DigitalTwin, mode: str):
-        """The detector ``name`` on ``twin`` in ``mode``, with the normal statistics it scores with."""
-        det = make_detector(name, twin, mode)
-        if det.needs_fit:
-            if (name, mode) not in self.states:
-                raise ConfigError(f"the calibration holds no normal statistics of {name} in {mode} mode")
-            det.with_state(self.states[(name, mode)])
-        return det
-
-    @property
-    def rules(self) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(r for r, _, _ in self.decisions))
-
-    def envelope(self, vessel: str) -> StateEnvelope | None:
-        if not self.envelope_lower:
-            return None
-        env = StateEnvelope(vessel)
-        env.lower_, env.upper_ = np.asarray(self.envelope_lower), np.asarray(self.envelope_upper)
-        return env
-
-
 def twin_calibration(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...], rules: tuple[str, ...] = RULES,
-                     per_hour: float = 1.0, seed: int = 0, detectors: tuple[str, ...] = DETECTORS) -> Calibration:
-    """The twin's stored decisions of ``detectors`` for ``rules`` and ``modes``, the normal statistics
-    of the scorers among them, and its state envelope (``oddit.eval.calibration``)."""
-    decisions = {}
-    for rule in rules:
-        for (d, m), dec in stored_decisions(twin, path, modes, seed, rule, per_hour, detectors).items():
-            decisions[(rule, d, m)] = dec
-    states = stored_states(twin, path, detectors, modes, seed)
-    env = stored_envelope(twin, path, seed)
-    return Calibration(decisions, tuple(env.lower_.tolist()), tuple(env.upper_.tolist()), states)
+                     per_hour: float = 1.0, seed: int = 0, detectors: tuple[str, ...] = DEFAULT_DETECTORS) -> TwinCalibration:
+    """The twin's calibration for ``detectors`` (names or groups; ``recommended`` brings the twin's
+    recommendation), ``rules`` and ``modes``: read from its folder, with whatever it lacks fitted first
+    (``oddit.eval.calibrate``: an experiment may simulate)."""
+    names = tuple(d for d in detectors if d != R.RECOMMENDED)
+    return calibrate(twin, path, R.applicable(R.expand(names), twin.vessel, twin.maneuver) if names else (),
+                     modes, rules, per_hour, seed, recommend=R.RECOMMENDED in detectors)
+
+
+def detectors_of(names: tuple[str, ...], calibration: TwinCalibration, vessel: str, maneuver: str) -> tuple[str, ...]:
+    """The detectors ``names`` (groups expanded, ``recommended`` = the twin's) that can score the twin's missions."""
+    return R.applicable(R.expand(names, calibration.recommended), vessel, maneuver)
 
 
 def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, arrival: float, join_s: int) -> dict:
@@ -349,12 +326,14 @@ def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, ar
 
 
 def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean: pd.DataFrame,
-                  detectors: tuple[str, ...], modes: tuple[str, ...], calibration: Calibration, *,
+                  detectors: tuple[str, ...], modes: tuple[str, ...], calibration: TwinCalibration, *,
                   twin_path: str, mission_index: int = 0, magnitude: float | None = None,
                   started: datetime | None = None) -> list[RunRecord]:
     """Score a simulated mission (and its undisturbed twin ``clean``, for false alarms per hour) with
     every detector in every mode under every rule of ``calibration``; one RunRecord each with metrics,
-    the event (with OOD arrival: when the true state left its normal envelope) and (ODDIT) the trace."""
+    the event (with OOD arrival: when the true state left its normal envelope) and, for the paper's
+    ODDIT and the twin's recommended detector, the trace.  The detectors are given the mission's plan
+    (``Scenario.plan``), never its disturbance."""
     started = started or datetime.now(timezone.utc)
     if magnitude is None:
         d = sc.disturbance
@@ -364,52 +343,61 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     env = calibration.envelope(sc.vessel)
     arrival = arrival_time(mission["t"], env.outside(mission), onset, end) if env is not None else math.nan
     current = getattr(twin, "current", "observed") if get_vessel(sc.vessel).supports_current else "observed"
+    profile = twin.manifest()["profile"]["name"]
+    clean_h = (len(clean) / 3600.0) if len(clean) else 0.0
     records = []
     for mode in modes:
-        plans = ([sc], [replace(sc, disturbance=Disturbance())])    # for plan mode and the steering check
-        shared = (twin.forecasts(mission, mode, plans[0]), twin.forecasts(clean, mode, plans[1]))  # one DTM pass per frame
-        raw = {name: (calibration.detector(name, twin, mode).raw_scores(mission, shared[0]),
-                      calibration.detector(name, twin, mode).raw_scores(clean, shared[1])) for name in detectors}
+        plans = [sc.plan]                                  # for plan mode and the steering check
+        shared = (twin.forecasts(mission, mode, plans), twin.forecasts(clean, mode, plans))   # one DTM pass per frame
+        dets = {name: calibration.detector(name, twin, mode) for name in detectors}
+        raw = {name: (d.scorer.score(mission, shared[0]), d.scorer.score(clean, shared[1])) for name, d in dets.items()}
         for rule in calibration.rules:
-            dec = {name: calibration.decisions[(rule, name, mode)] for name in detectors}
-            alarms = {name: (dec[name].alarm(s), dec[name].alarm(c)) for name, (s, c) in raw.items()}
-            ref = (raw["reactive"][0], alarms["reactive"][0]) if "reactive" in raw else None
-            for name, (s, c) in raw.items():
-                a, a_clean = alarms[name]
-                y, score = s["ood"].to_numpy(), s["score"].to_numpy()
-                ev = _event(s, a, onset, end, ref, arrival, dec[name].logic.min_gap)
+            decided = {name: tuple(dets[name].set_decision(calibration.decisions[(rule, name, mode)]).decide(f)
+                                   for f in raw[name]) for name in detectors}
+            ref = decided.get(R.REACTIVE, (None,))[0]
+            for name, (s, c) in decided.items():
+                logic = calibration.decisions[(rule, name, mode)].logic
+                a, a_clean, y, score = s["alarm"].to_numpy(), c["alarm"].to_numpy(), s["ood"].to_numpy(), s["score"].to_numpy()
+                ev = _event(s, a, onset, end, None if ref is None else (ref, ref["alarm"].to_numpy()), arrival,
+                            logic.min_gap)
+                fa_clean = M.alarm_episodes(c["t"], a_clean, logic.min_gap)
                 metrics = {"auroc": M.auroc(y, score), "tnr_at_tpr95": M.tnr_at_tpr(y, score),
                            "n_rows": len(s), "n_correct": int((a == y).sum()),
                            "n_ood": int(y.sum()), "detected": float(ev["detected"]), "delay": ev["delay"],
-                           "false_alarms_per_hour": M.false_alarms_per_hour(c["t"], a_clean, dec[name].logic.min_gap),
+                           "false_alarms_per_hour": M.false_alarms_per_hour(c["t"], a_clean, logic.min_gap),
+                           "false_alarms_clean": float(fa_clean), "clean_hours": clean_h,
                            "false_alarms_before_onset": ev["false_alarms_before_onset"],
-                           "threshold": dec[name].threshold, "left_envelope": float(math.isfinite(arrival))}
+                           "threshold": float(calibration.decisions[(rule, name, mode)].threshold),
+                           "left_envelope": float(math.isfinite(arrival)),
+                           "recommended": float(name == calibration.recommended)}
                 if math.isfinite(arrival):
+                    metrics["arrival_after_onset"] = arrival - onset
                     metrics["warned_before_arrival"] = float(ev["detected"] and ev["first_alarm"] <= arrival)
                     metrics["lead_before_arrival"] = ev["lead_before_arrival"]
+                    # the lead beyond what an alarm at the onset itself gets (<= 0 for any alarm at or after it)
+                    metrics["lead_beyond_onset_alarm"] = ev["lead_before_arrival"] - (arrival - onset)
                 if "lead" in ev:
                     metrics["lead"] = ev["lead"]
                 trace = None
-                if name == "oddit":
+                if name in (R.ODDIT, calibration.recommended):
                     pos = mission.set_index("t").reindex(s["t"])
-                    trace = s[["t", "score", "ood"]].assign(
-                        threshold=dec[name].threshold, alarm=a,
+                    trace = s[["t", "score", "ood", "threshold", "alarm"]].assign(
                         **{col: pos[col].to_numpy() if col in pos else np.nan for col in ("x", "y", "z", "psi")})
                 records.append(RunRecord(
                     None, mission_index, sc.vessel, sc.maneuver, sc.disturbance.kind, magnitude, name, mode,
-                    twin_path, twin.manifest()["profile"]["name"], sc.seed, sc.to_dict(), metrics,
+                    twin_path, profile, sc.seed, sc.to_dict(), metrics,
                     [ev], trace, started, datetime.now(timezone.utc), rule=rule, current=current))
     return records
 
 
 # ---------------------------------------------------------------- driver
-def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, Calibration]:
+def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, TwinCalibration]:
     """Per twin of the tasks: its decisions under the spec's rules and modes, and its envelope."""
     out = {}
     for tw in sorted({t.twin for t in tasks}):
         twin = _load_twin(tw)
         out[tw] = twin_calibration(twin, tw, modes_for(spec.modes, twin.vessel, twin.maneuver), spec.rules,
-                                   spec.per_hour, spec.seed, detectors_for(spec.detectors, twin.vessel, twin.maneuver))
+                                   spec.per_hour, spec.seed, spec.detectors)
     return out
 
 
@@ -490,7 +478,7 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
         if progress:
             progress(n_done, len(tasks))
 
-    args = [(t, detectors_for(spec.detectors, *pair), modes_for(spec.modes, *pair), cal[t.twin])
+    args = [(t, detectors_of(spec.detectors, cal[t.twin], *pair), modes_for(spec.modes, *pair), cal[t.twin])
             for t in todo for pair in [(t.scenario["vessel"], t.scenario["maneuver"])]]
     if cluster:
         from dask.distributed import Client, as_completed

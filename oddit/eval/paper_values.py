@@ -50,6 +50,9 @@ Oddities kept exactly as printed (not "fixed"):
 * tab:rq3_sensornoise: NPS AUV ODDIT vs DTM-R p printed "<.001" (no space).
 * tab:rq2c_ood_comparison only tabulates the 40 deg rudder angle.
 """
+from ..detect.registry import PAPER
+
+ODDIT, DTM_R, DTM_E, _ = PAPER          # the paper's methods by the registry's names
 
 # ---------------------------------------------------------------- RQ1 sensor noise
 
@@ -224,40 +227,40 @@ RQ3_CURRENT = {
 # tab:rq3_sensornoise (sensor), tab:rq3_actuatornoise (actuator), tab:rq3_oceancurrent (current)
 # -- key (disturbance, vessel, method_1, method_2); comparison is method_1 relative to method_2.
 RQ4 = {
-    ('sensor', 'mariner', 'oddit', 'dtm-r'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.27, 'magnitude': 'Small'},
-    ('sensor', 'mariner', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.52, 'magnitude': 'Large'},
-    ('sensor', 'mariner', 'dtm-r', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.87, 'magnitude': 'Large'},
-    ('sensor', 'remus100', 'oddit', 'dtm-r'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.83, 'magnitude': 'Large'},
-    ('sensor', 'remus100', 'oddit', 'dtm-e'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.2, 'magnitude': 'Small'},
-    ('sensor', 'remus100', 'dtm-r', 'dtm-e'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 2.04, 'magnitude': 'Large'},
-    ('sensor', 'npsauv', 'oddit', 'dtm-r'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.61, 'magnitude': 'Large'},
-    ('sensor', 'npsauv', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.98, 'magnitude': 'Large'},
-    ('sensor', 'npsauv', 'dtm-r', 'dtm-e'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.63, 'magnitude': 'Medium'},
-    ('sensor', 'otter', 'oddit', 'dtm-r'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 2.25, 'magnitude': 'Large'},
-    ('sensor', 'otter', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.15, 'magnitude': 'Negligible'},
-    ('sensor', 'otter', 'dtm-r', 'dtm-e'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 2.1, 'magnitude': 'Large'},
-    ('actuator', 'mariner', 'oddit', 'dtm-r'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.2, 'magnitude': 'Small'},
-    ('actuator', 'mariner', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.4, 'magnitude': 'Large'},
-    ('actuator', 'mariner', 'dtm-r', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.2, 'magnitude': 'Large'},
-    ('actuator', 'container', 'oddit', 'dtm-r'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.66, 'magnitude': 'Medium'},
-    ('actuator', 'container', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.54, 'magnitude': 'Large'},
-    ('actuator', 'container', 'dtm-r', 'dtm-e'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.87, 'magnitude': 'Large'},
-    ('actuator', 'remus100', 'oddit', 'dtm-r'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.75, 'magnitude': 'Medium'},
-    ('actuator', 'remus100', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.6, 'magnitude': 'Medium'},
-    ('actuator', 'remus100', 'dtm-r', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.35, 'magnitude': 'Medium'},
-    ('current', 'remus100', 'oddit', 'dtm-r'): {'comparison': 'Equal', 'chi2_p': '> .05', 'chi2_p_op': '>', 'chi2_p_bound': 0.05, 'cohens_h': 0.11, 'magnitude': 'Negligible'},
-    ('current', 'remus100', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.52, 'magnitude': 'Medium'},
-    ('current', 'remus100', 'dtm-r', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.64, 'magnitude': 'Medium'},
-    ('current', 'npsauv', 'oddit', 'dtm-r'): {'comparison': 'Equal', 'chi2_p': '> .05', 'chi2_p_op': '>', 'chi2_p_bound': 0.05, 'cohens_h': 0.11, 'magnitude': 'Negligible'},
-    ('current', 'npsauv', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.52, 'magnitude': 'Medium'},
-    ('current', 'npsauv', 'dtm-r', 'dtm-e'): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.64, 'magnitude': 'Medium'},
-    ('current', 'otter', 'oddit', 'dtm-r'): {'comparison': 'Equal', 'chi2_p': '> .05', 'chi2_p_op': '>', 'chi2_p_bound': 0.05, 'cohens_h': 0.11, 'magnitude': 'Negligible'},
-    ('current', 'otter', 'oddit', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.35, 'magnitude': 'Small'},
-    ('current', 'otter', 'dtm-r', 'dtm-e'): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.46, 'magnitude': 'Small'},
+    ('sensor', 'mariner', ODDIT, DTM_R): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.27, 'magnitude': 'Small'},
+    ('sensor', 'mariner', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.52, 'magnitude': 'Large'},
+    ('sensor', 'mariner', DTM_R, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.87, 'magnitude': 'Large'},
+    ('sensor', 'remus100', ODDIT, DTM_R): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.83, 'magnitude': 'Large'},
+    ('sensor', 'remus100', ODDIT, DTM_E): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.2, 'magnitude': 'Small'},
+    ('sensor', 'remus100', DTM_R, DTM_E): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 2.04, 'magnitude': 'Large'},
+    ('sensor', 'npsauv', ODDIT, DTM_R): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.61, 'magnitude': 'Large'},
+    ('sensor', 'npsauv', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.98, 'magnitude': 'Large'},
+    ('sensor', 'npsauv', DTM_R, DTM_E): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.63, 'magnitude': 'Medium'},
+    ('sensor', 'otter', ODDIT, DTM_R): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 2.25, 'magnitude': 'Large'},
+    ('sensor', 'otter', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.15, 'magnitude': 'Negligible'},
+    ('sensor', 'otter', DTM_R, DTM_E): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 2.1, 'magnitude': 'Large'},
+    ('actuator', 'mariner', ODDIT, DTM_R): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.2, 'magnitude': 'Small'},
+    ('actuator', 'mariner', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.4, 'magnitude': 'Large'},
+    ('actuator', 'mariner', DTM_R, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.2, 'magnitude': 'Large'},
+    ('actuator', 'container', ODDIT, DTM_R): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.66, 'magnitude': 'Medium'},
+    ('actuator', 'container', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.54, 'magnitude': 'Large'},
+    ('actuator', 'container', DTM_R, DTM_E): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.87, 'magnitude': 'Large'},
+    ('actuator', 'remus100', ODDIT, DTM_R): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.75, 'magnitude': 'Medium'},
+    ('actuator', 'remus100', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.6, 'magnitude': 'Medium'},
+    ('actuator', 'remus100', DTM_R, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 1.35, 'magnitude': 'Medium'},
+    ('current', 'remus100', ODDIT, DTM_R): {'comparison': 'Equal', 'chi2_p': '> .05', 'chi2_p_op': '>', 'chi2_p_bound': 0.05, 'cohens_h': 0.11, 'magnitude': 'Negligible'},
+    ('current', 'remus100', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.52, 'magnitude': 'Medium'},
+    ('current', 'remus100', DTM_R, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.64, 'magnitude': 'Medium'},
+    ('current', 'npsauv', ODDIT, DTM_R): {'comparison': 'Equal', 'chi2_p': '> .05', 'chi2_p_op': '>', 'chi2_p_bound': 0.05, 'cohens_h': 0.11, 'magnitude': 'Negligible'},
+    ('current', 'npsauv', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.52, 'magnitude': 'Medium'},
+    ('current', 'npsauv', DTM_R, DTM_E): {'comparison': 'Worse', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.64, 'magnitude': 'Medium'},
+    ('current', 'otter', ODDIT, DTM_R): {'comparison': 'Equal', 'chi2_p': '> .05', 'chi2_p_op': '>', 'chi2_p_bound': 0.05, 'cohens_h': 0.11, 'magnitude': 'Negligible'},
+    ('current', 'otter', ODDIT, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.35, 'magnitude': 'Small'},
+    ('current', 'otter', DTM_R, DTM_E): {'comparison': 'Better', 'chi2_p': '< .001', 'chi2_p_op': '<', 'chi2_p_bound': 0.001, 'cohens_h': 0.46, 'magnitude': 'Small'},
 }
 
 
-RQ4_METHODS = ("oddit", "dtm-r", "dtm-e")
+RQ4_METHODS = (ODDIT, DTM_R, DTM_E)
 RQ4_DISTURBANCES = ("sensor", "actuator", "current")
 
 _FLIP = {"Better": "Worse", "Worse": "Better", "Equal": "Equal"}

@@ -15,11 +15,17 @@ __all__ = ["metric_boxplot", "trajectory_figure", "contribution_figure",
 KNOTS_PER_MS = 1.0 / 0.514444        # 1 kn = 1852 m/h = 0.514444 m/s
 
 
-# one colour per detector in every chart (a "detector · rule" method takes its detector's)
-DETECTOR_COLORS = {"oddit": "#1f77b4", "dtm-r": "#2ca02c", "dtm-e": "#9467bd", "reactive": "#7f7f7f",
-                   "oddit-norm": "#17becf", "innovation": "#bcbd22", "position-check": "#8c564b",
-                   "oddit-norm+pos": "#e377c2", "oddit+hold": "#aec7e8", "oddit-norm+hold": "#9edae5",
-                   "oddit-norm+pos+hold": "#f7b6d2"}
+# one colour per detector in every chart (a "detector · rule" method takes its detector's): the registry's
+# detectors in its order (the paper's four first), each its own colour of this palette
+PALETTE = ("#1f77b4", "#2ca02c", "#9467bd", "#7f7f7f", "#17becf", "#bcbd22", "#8c564b", "#e377c2", "#aec7e8",
+           "#9edae5", "#f7b6d2", "#ff7f0e", "#d62728", "#c5b0d5", "#c49c94", "#dbdb8d")
+
+
+def detector_order() -> tuple[str, ...]:
+    """The detectors in the order charts show them: the paper's four, the candidates, the checks alone."""
+    from ..detect import registry as R
+
+    return R.expand(("paper", "candidates", "checks"))
 
 
 def _color_map(df: pd.DataFrame, color: str) -> dict | None:
@@ -28,9 +34,10 @@ def _color_map(df: pd.DataFrame, color: str) -> dict | None:
         return None
     values = df[color].astype(str).unique()
     base = {v: v.split(" · ")[0] for v in values}
-    if not all(b in DETECTOR_COLORS for b in base.values()):
+    order = detector_order()
+    if not all(b in order for b in base.values()):
         return None
-    return {v: DETECTOR_COLORS[b] for v, b in base.items()}
+    return {v: PALETTE[order.index(b) % len(PALETTE)] for v, b in base.items()}
 
 
 def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitude",
@@ -45,7 +52,7 @@ def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitud
     facet = "detector" if "detector" in df and df["detector"].nunique() > 1 and "detector" not in (x, color) else None
     fig = px.box(df, x=x, y=metric, color=color, points="all", facet_col=facet,
                  color_discrete_map=_color_map(df, color),
-                 category_orders={"detector": [d for d in DETECTOR_COLORS if d in set(df.get("detector", []))]},
+                 category_orders={"detector": [d for d in detector_order() if d in set(df.get("detector", []))]},
                  title=title or f"{metric} per test mission", labels={metric: metric + (" [%]" if metric in
                                                                                        ("auroc", "tnr_at_tpr95") else "")})
     fig.update_layout(boxmode="group", height=450)

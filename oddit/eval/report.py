@@ -1,9 +1,14 @@
 """Paper-style tables from a stored experiment, with the paper's values beside ours.
 
-Every table names the future-controls mode and the threshold rule (the calibrated rule first, the
-paper's beside it); detection rate, delay, false alarms per hour, lead over the reactive baseline and
-lead before OOD arrival (which the paper lacks) are columns of every main table. AUROC and TNR@TPR95
-are threshold-free, so the statistics on them (Spearman, Kruskal-Wallis) are computed once.
+Every table names its detector (in its title, and a ``detector`` column in each cell: with
+``recommended``, each twin's own), the future-controls mode and the threshold rule (the calibrated
+rule first, the paper's beside it); detection rate, delay, false alarms per hour, lead over the
+reactive baseline and lead before OOD arrival (which the paper lacks) are columns of every main
+table.  Leads are medians with their n (the events that have one), and the lead before arrival also
+as lead - (arrival - onset), what an alarm gains over one at the onset itself.  False alarms per
+hour are counted over the *distinct* clean missions of a cell (RQ1's seven sigma copies of one path
+share one clean copy: its hours count once), with those hours stated.  AUROC and TNR@TPR95 are
+threshold-free, so the statistics on them (Spearman, Kruskal-Wallis) are computed once.
 """
 from __future__ import annotations
 
@@ -15,16 +20,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..detect.registry import PAPER
 from . import paper_values as P
 from . import stats as S
 from .store import Store
 
-__all__ = ["run_table", "report_tables", "render"]
+__all__ = ["run_table", "runs_of", "distinct_false_alarms", "report_tables", "render"]
 
-MAIN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "delay", "false_alarms_per_hour", "lead",
-                "left_envelope", "warned_before_arrival", "lead_before_arrival")
+MEAN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "delay", "left_envelope", "warned_before_arrival")
+MEDIAN_METRICS = ("lead", "lead_before_arrival", "lead_beyond_onset_alarm")     # given as median with n
 PERCENT = ("auroc", "tnr_at_tpr95", "detected", "left_envelope", "warned_before_arrival")
-METHOD_PAIRS = (("oddit", "dtm-r"), ("oddit", "dtm-e"), ("dtm-r", "dtm-e"), ("oddit", "reactive"))
+_ODDIT, _DTM_R, _DTM_E, _REACTIVE = PAPER
+METHOD_PAIRS = ((_ODDIT, _DTM_R), (_ODDIT, _DTM_E), (_DTM_R, _DTM_E), (_ODDIT, _REACTIVE))     # the paper's RQ4
 
 
 def run_table(store: Store, experiment_id: int | None) -> pd.DataFrame:
@@ -47,7 +54,26 @@ def run_table(store: Store, experiment_id: int | None) -> pd.DataFrame:
     runs["onset"] = runs["run_id"].map(onset)
     runs["saved"] = runs["finished"]
     runs["twin"] = [Path(str(t)).name for t in runs["twin"]]      # the twin's name, never a server path
+    runs["clean_mission"] = [_clean_key(s) for s in runs["scenario"]]
     return runs
+
+
+def _clean_key(scenario: str) -> str:
+    """The mission a run's clean copy flies: its scenario without the disturbance and the seed."""
+    d = json.loads(scenario)
+    return json.dumps({k: v for k, v in d.items() if k not in ("disturbance", "seed")}, sort_keys=True)
+
+
+def runs_of(runs: pd.DataFrame, detector: str) -> tuple[pd.DataFrame, str]:
+    """The runs of ``detector`` (``recommended``: each twin's recommended detector's) and their name in words."""
+    from ..detect.registry import RECOMMENDED, canonical
+
+    if detector == RECOMMENDED:
+        rec = runs["recommended"] == 1.0 if "recommended" in runs else pd.Series(False, index=runs.index)
+        names = ", ".join(sorted(runs.loc[rec, "detector"].unique()))
+        return runs[rec], f"each twin's recommended detector ({names or 'none stored'})"
+    name = canonical(detector)
+    return runs[runs["detector"] == name], name
 
 
 def _paper(table: dict, key, metric: str):
@@ -55,13 +81,32 @@ def _paper(table: dict, key, metric: str):
     return np.nan if not cell or metric not in cell else cell[metric]
 
 
+def distinct_false_alarms(g: pd.DataFrame) -> pd.Series:
+    """False alarms per hour over a cell's distinct clean missions, and those hours."""
+    if not {"false_alarms_clean", "clean_hours"} <= set(g.columns) or g["clean_hours"].isna().all():
+        return pd.Series({"false_alarms_per_hour": g["false_alarms_per_hour"].mean(), "clean_hours": math.nan})
+    once = g.drop_duplicates(["twin", "clean_mission"])
+    hours = float(once["clean_hours"].sum())
+    return pd.Series({"false_alarms_per_hour": float(once["false_alarms_clean"].sum()) / hours if hours else math.nan,
+                      "clean_hours": hours})
+
+
 def _main(df: pd.DataFrame, by: list[str], paper: dict | None, key) -> pd.DataFrame:
     g = df.groupby(by, dropna=False, observed=True)
-    out = df.groupby(by, dropna=False, observed=True)[[c for c in MAIN_METRICS if c in df]].mean()
+    out = g[[c for c in MEAN_METRICS if c in df]].mean()
     for c in PERCENT:
         if c in out:
             out[c] *= 100
+    fa = g.apply(distinct_false_alarms, include_groups=False)
+    out.insert(out.columns.get_loc("delay") + 1 if "delay" in out else len(out.columns), "false_alarms_per_hour",
+               fa["false_alarms_per_hour"])
+    out.insert(out.columns.get_loc("false_alarms_per_hour") + 1, "clean_hours", fa["clean_hours"])
+    for c in MEDIAN_METRICS:
+        if c in df:
+            out[f"{c}_median"], out[f"{c}_n"] = g[c].median(), g[c].count()
     out.insert(0, "missions", g.size())
+    if "detector" in df and "detector" not in by:
+        out.insert(0, "detector", g["detector"].agg(lambda d: ", ".join(sorted(set(d)))))
     if paper is not None:
         idx = out.index
         out.insert(out.columns.get_loc("auroc") + 1, "paper_auroc", [_paper(paper, key(i), "auroc") for i in idx])
@@ -145,36 +190,42 @@ def _rq4(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def report_tables(store: Store, experiment_id: int, detector: str = "oddit") -> dict[str, pd.DataFrame]:
-    """The paper's tables for whatever RQs the experiment holds (empty ones are left out)."""
+def report_tables(store: Store, experiment_id: int, detector: str = "recommended") -> dict[str, pd.DataFrame]:
+    """The paper's tables of ``detector`` (``recommended``: each twin's own, ``oddit.detect.registry``) for
+    whatever RQs the experiment holds (empty ones are left out); each title and table names the detector."""
     runs = run_table(store, experiment_id)
     if runs.empty:
         return {}
     runs["rule"] = pd.Categorical(runs["rule"], [r for r in ("calibrated", "paper") if r in set(runs["rule"])]
                                   + sorted(set(runs["rule"]) - {"calibrated", "paper"}))
-    own = runs[runs.detector == detector]
+    own, who = runs_of(runs, detector)
     once = own[own.rule == own.rule.cat.categories[0]]     # threshold-free statistics: one rule's runs
     t: dict[str, pd.DataFrame] = {}
+
+    def named(df: pd.DataFrame) -> pd.DataFrame:
+        return df if df.empty or "detector" in df else df.assign(detector=who)[["detector", *df.columns]]
+
     sensor, sensor1 = own[own.disturbance == "sensor"], once[once.disturbance == "sensor"]
     if len(sensor):
-        t["RQ1 sensor noise (vessel x sigma [m])"] = _main(sensor, ["mode", "rule", "vessel", "magnitude"],
-                                                           P.RQ1_SENSOR, lambda i: (i[2], int(round(i[3]))))
-        t["RQ1 Spearman (sigma vs metric)"] = _spearman(sensor1, "magnitude")
-        t["RQ1 appendix: vessels compared"] = _pairs_between(sensor1, "vessel", ["mode"])
-        t["RQ1 appendix: magnitudes compared"] = _pairs_between(sensor1, "magnitude", ["mode", "vessel"])
+        t[f"RQ1 sensor noise, {who} (vessel x sigma [m])"] = _main(sensor, ["mode", "rule", "vessel", "magnitude"],
+                                                                   P.RQ1_SENSOR, lambda i: (i[2], int(round(i[3]))))
+        t[f"RQ1 Spearman (sigma vs metric), {who}"] = named(_spearman(sensor1, "magnitude"))
+        t[f"RQ1 appendix: vessels compared, {who}"] = named(_pairs_between(sensor1, "vessel", ["mode"]))
+        t[f"RQ1 appendix: magnitudes compared, {who}"] = named(_pairs_between(sensor1, "magnitude", ["mode", "vessel"]))
     act, act1 = own[own.disturbance == "actuator"], once[once.disturbance == "actuator"]
     if len(act):
-        t["RQ2 actuator fault (vessel x normal delta [deg])"] = _main(
+        t[f"RQ2 actuator fault, {who} (vessel x normal delta [deg])"] = _main(
             act, ["mode", "rule", "vessel", "delta_deg"], P.RQ2_NORMAL_ANGLE, lambda i: (i[2], int(i[3])))
-        t["RQ2 actuator fault (vessel x extreme angle [deg])"] = _main(
+        t[f"RQ2 actuator fault, {who} (vessel x extreme angle [deg])"] = _main(
             act, ["mode", "rule", "vessel", "magnitude"], P.RQ2_EXTREME_ANGLE, lambda i: (i[2], int(round(i[3]))))
-        t["RQ2 Spearman (extreme angle vs metric)"] = _spearman(act1, "magnitude")
-        t["RQ2 appendix: vessels compared per extreme angle"] = _pairs_between(act1, "vessel", ["mode", "magnitude"])
+        t[f"RQ2 Spearman (extreme angle vs metric), {who}"] = named(_spearman(act1, "magnitude"))
+        t[f"RQ2 appendix: vessels compared per extreme angle, {who}"] = named(
+            _pairs_between(act1, "vessel", ["mode", "magnitude"]))
     cur, cur1 = own[own.disturbance == "current"], once[once.disturbance == "current"]
     if len(cur):
-        t["RQ3 ocean current (vessel; current observed = Vc a twin input, unobserved = not)"] = _main(
+        t[f"RQ3 ocean current, {who} (vessel; current observed = Vc a twin input, unobserved = not)"] = _main(
             cur, ["mode", "rule", "current", "vessel"], P.RQ3_CURRENT, lambda i: i[3])
-        t["RQ3 appendix: vessels compared"] = _pairs_between(cur1, "vessel", ["mode", "current"])
+        t[f"RQ3 appendix: vessels compared, {who}"] = named(_pairs_between(cur1, "vessel", ["mode", "current"]))
     if runs.detector.nunique() > 1:
         t["RQ4 methods compared (pooled chi-square with Cohen's h; per-mission Wilcoxon with A12)"] = _rq4(runs)
         t["Detectors side by side"] = _main(runs, ["mode", "rule", "disturbance", "current", "vessel", "detector"],

@@ -1,4 +1,4 @@
-"""DuckDB store of twins, experiments, runs, metrics, events and traces.
+"""DuckDB store of experiments, runs, metrics, events and traces.
 
 Every operation opens the file, does its work and closes it again, so the file is locked only
 for the moment of a read or a write: a sweep writing from the CLI, the app and ``oddit report``
@@ -69,6 +69,10 @@ MIGRATIONS: list[tuple[int, list[str]]] = [
         "ALTER TABLE runs ADD COLUMN current TEXT DEFAULT 'observed'",
         "ALTER TABLE events ADD COLUMN arrival DOUBLE DEFAULT NULL",
         "ALTER TABLE events ADD COLUMN lead_before_arrival DOUBLE DEFAULT NULL",
+    ]),
+    (4, [   # twins live in their folders (manifest, calibration): the table nothing wrote or read goes
+        "DROP TABLE IF EXISTS twins",
+        "DROP SEQUENCE IF EXISTS twin_seq",
     ]),
 ]
 SCHEMA_VERSION = MIGRATIONS[-1][0]
@@ -270,16 +274,6 @@ class Store:
 
     # ------------------------------------------------------------------ writing
     @_op
-    def save_twin(self, name: str, manifest: dict) -> int:
-        self._writable()
-        return self.con.execute(
-            "INSERT INTO twins (name, vessel, maneuver, profile, future_controls, threshold, data_hash, manifest,"
-            " created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING twin_id",
-            [name, manifest["vessel"], manifest.get("maneuver"), manifest["profile"]["name"],
-             manifest["future_controls"], manifest["threshold"], manifest.get("data_hash"),
-             json.dumps(manifest), _now()]).fetchall()[0][0]
-
-    @_op
     def create_experiment(self, name: str, plan: str | None = None, config: dict | None = None) -> int:
         self._writable()
         return self.con.execute(
@@ -417,6 +411,14 @@ class Store:
         ids = [int(i) for i in run_ids]
         return self.con.execute(f"SELECT * FROM traces WHERE run_id IN ({', '.join('?' * len(ids)) or 'NULL'})"
                                 " ORDER BY run_id, t", ids).df()
+
+    @_op
+    def runs_with_traces(self, run_ids: Iterable[int]) -> set[int]:
+        """The runs among ``run_ids`` that carry a score trace."""
+        ids = [int(i) for i in run_ids]
+        got = self.con.execute(f"SELECT DISTINCT run_id FROM traces WHERE run_id IN ({', '.join('?' * len(ids)) or 'NULL'})",
+                               ids).fetchall()
+        return {int(r[0]) for r in got}
 
     @_op
     def trace(self, run_id: int) -> pd.DataFrame:

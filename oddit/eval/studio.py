@@ -1,12 +1,12 @@
-"""Threshold studio: ODDIT's stored score traces decided again at another threshold or budget.
+"""Threshold studio: stored score traces decided again at another threshold or budget.
 
-Every stored ODDIT run keeps its score trace (t, score) and its event (onset, end of the disturbance
+Every stored run of the paper's ODDIT and of the twin's recommended detector keeps its score trace (t, score) and its event (onset, end of the disturbance
 window). At a threshold and an alarm logic (``AlarmLogic``), per run: whether an alarm came in the
 window, the delay, the lead before the vessel's state left its normal envelope (where the run
 recorded that moment), and the false-alarm episodes before the onset; over the runs: recall, median
 delay and false alarms per hour of pre-onset (normal) time. ``threshold_for_budget`` finds the
 lowest threshold whose rate is within a budget *on these runs*: an exploration of the trade-off,
-not a calibration (``oddit.eval.calibration`` fits thresholds on validation missions).
+not a calibration (``oddit.eval.calibrate`` fits thresholds on validation missions).
 """
 from __future__ import annotations
 
@@ -17,14 +17,15 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
-from ..twin.alarms import AlarmLogic
+from ..detect.decision import AlarmLogic, Decision
+from ..detect.detector import Detector
 
 __all__ = ["StudioRuns", "load_runs", "decide", "summary", "tradeoff", "threshold_for_budget", "why"]
 
 
 @dataclass
 class StudioRuns:
-    """The traces of some ODDIT runs, one entry per run (times [s])."""
+    """The traces of some runs of one detector, one entry per run (times [s])."""
 
     run_ids: list[int]
     t: list[np.ndarray]
@@ -39,18 +40,19 @@ class StudioRuns:
         return sum(float(np.sum(t < o)) for t, o in zip(self.t, self.onset)) / 3600.0
 
 
-def load_runs(store, runs: pd.DataFrame) -> StudioRuns:
-    """The ODDIT runs among ``runs`` (a ``report.run_table`` frame) with their traces and events."""
-    oddit = runs[runs["detector"] == "oddit"]
-    if oddit.empty:
-        raise DataError("the threshold studio needs ODDIT runs (their score traces are stored); none are selected")
-    ids = [int(i) for i in oddit["run_id"]]
+def load_runs(store, runs: pd.DataFrame, detector: str) -> StudioRuns:
+    """The runs of ``detector`` among ``runs`` (a ``report.run_table`` frame) with their traces and events."""
+    own = runs[runs["detector"] == detector]
+    if own.empty:
+        raise DataError(f"the threshold studio needs runs of {detector} with their score traces; none are selected")
+    ids = [int(i) for i in own["run_id"]]
     tr = store.traces(ids)
     ev = store.events(ids).groupby("run_id").first()
     got = {int(k): g for k, g in tr.groupby("run_id")}
     keep = [i for i in ids if i in got and i in ev.index]
     if not keep:
-        raise DataError("none of the selected ODDIT runs has a stored score trace")
+        raise DataError(f"none of the selected {detector} runs has a stored score trace (the paper's ODDIT and each "
+                        "twin's recommended detector keep theirs)")
     arrival = ev.loc[keep, "arrival"].to_numpy(float) if "arrival" in ev else np.full(len(keep), math.nan)
     return StudioRuns(keep, [got[i]["t"].to_numpy(float) for i in keep], [got[i]["score"].to_numpy(float) for i in keep],
                       ev.loc[keep, "onset"].to_numpy(float), ev.loc[keep, "window_end"].to_numpy(float),
@@ -59,10 +61,13 @@ def load_runs(store, runs: pd.DataFrame) -> StudioRuns:
 
 def decide(runs: StudioRuns, threshold: float, logic: AlarmLogic = AlarmLogic()) -> pd.DataFrame:
     """Per run at ``threshold``: detected, delay [s], first alarm [s], lead before arrival [s] and
-    false-alarm episodes before the onset."""
+    false-alarm episodes before the onset (the stored scores decided again by a ``Detector``)."""
+    traces = pd.concat([pd.DataFrame({"mission": i, "t": t, "score": s}) for i, (t, s) in enumerate(zip(runs.t, runs.score))],
+                       ignore_index=True)
+    decided = Detector(None).set_decision(Decision("studio", float(threshold), logic)).decide(traces)
+    alarms = np.split(decided["alarm"].to_numpy().astype(bool), np.cumsum([len(t) for t in runs.t])[:-1])
     rows = []
-    for rid, t, s, on, end, arr in zip(runs.run_ids, runs.t, runs.score, runs.onset, runs.end, runs.arrival):
-        alarm = logic.apply(s > threshold).astype(bool)
+    for rid, t, alarm, on, end, arr in zip(runs.run_ids, runs.t, alarms, runs.onset, runs.end, runs.arrival):
         hit = np.flatnonzero(alarm & (t >= on) & (t < end))
         first = float(t[hit[0]]) if hit.size else math.nan
         before = t < on
@@ -121,17 +126,21 @@ def threshold_for_budget(runs: StudioRuns, per_hour: float, logic: AlarmLogic = 
 
 
 def why(twin, mission: pd.DataFrame, threshold: float, logic: AlarmLogic, onset: float, end: float) -> dict | None:
-    """Why the first alarm in [onset, end) rose at ``threshold``: the time [s], the three features with
+    """Why ODDIT's first alarm in [onset, end) rose at ``threshold``: the time [s], the three features with
     the largest share of the reconstruction error then, and the first horizon step [s ahead] whose
     error crossed the threshold.  ``mission``: the run's mission, simulated again from its scenario
     (deterministic).  None when no alarm comes in the window."""
-    s = twin.score(mission, with_contributions=True, with_step_errors=True, threshold=threshold, alarm_logic=logic)
+    from ..detect.registry import ODDIT, make_scorer
+
+    fc = twin.forecasts(mission)
+    det = Detector(make_scorer(ODDIT, twin)).set_decision(Decision("studio", float(threshold), logic))
+    s = det.score(mission, fc)
     t = s["t"].to_numpy(float)
     hit = np.flatnonzero(s["alarm"].to_numpy().astype(bool) & (t >= onset) & (t < end))
     if not hit.size:
         return None
-    row = s.iloc[int(hit[0])]
+    row = fc.frame(with_forecast=False).iloc[int(hit[0])]
     share = pd.Series(np.asarray(row["contrib"], dtype=float), index=list(twin.features)).sort_values(ascending=False)
     over = np.flatnonzero(np.asarray(row["step_errors"], dtype=float) > threshold)
-    return {"t": float(row["t"]), "score": float(row["score"]), "top": list(share.head(3).items()),
-            "step_s": int(over[0]) + 1 if over.size else None}
+    return {"t": float(s["t"].iat[int(hit[0])]), "score": float(s["score"].iat[int(hit[0])]),
+            "top": list(share.head(3).items()), "step_s": int(over[0]) + 1 if over.size else None}

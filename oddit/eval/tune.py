@@ -59,7 +59,7 @@ def _suggest(trial) -> dict:
 
 def _data(vessel: str, maneuver: str, current: str, seed: int):
     """Training and validation missions of the twin's plan (with their scenarios, for plan mode)."""
-    from .calibration import validation_events
+    from .calibrate import validation_events
     from ..sim.scenario import make_plan
     from ..sim.simulate import simulate
     from ..twin import DigitalTwin
@@ -89,7 +89,7 @@ def _objective(trial, vessel, maneuver, mode, current, seed, data, budget_s, spa
     twin = DigitalTwin(vessel, maneuver, profile=profile_from(params), future_controls=mode, seed=seed,
                        current=current)
     try:
-        twin.fit(train, progress=progress, scenarios=train_sc)
+        twin.fit(train, progress=progress, plans=train_sc)
     except _OverBudget:
         trial.set_user_attr("fit_seconds", round(time.perf_counter() - started, 1))
         raise optuna.TrialPruned(f"training would take more than {budget_s / 60:.0f} min") from None
@@ -102,10 +102,13 @@ def _objective(trial, vessel, maneuver, mode, current, seed, data, budget_s, spa
 def validation_auroc(twin, data, mode: str) -> float:
     """ODDIT's AUROC of ``twin`` on the validation missions of ``data`` (``_data``: normal ones score 0
     labels, the disturbed ones their point labels), the search's objective."""
+    from ..detect.registry import ODDIT, make_scorer
     from . import metrics as M
 
     _, (normal, normal_sc), (dist, dist_sc) = data
-    s = [twin.score(d, mode=mode, scenarios=sc, threshold=np.inf) for d, sc in ((normal, normal_sc), (dist, dist_sc))]
+    oddit = make_scorer(ODDIT, twin, mode)
+    s = [oddit.score(d, twin.forecasts(d, mode, sc) if mode == "plan" else None)
+         for d, sc in ((normal, normal_sc), (dist, dist_sc))]
     y = np.r_[np.zeros(len(s[0])), s[1]["ood"].to_numpy()]
     return M.auroc(y, np.r_[s[0]["score"].to_numpy(), s[1]["score"].to_numpy()])
 
@@ -115,10 +118,10 @@ def quick_baseline(vessel: str, maneuver: str, mode: str = "causal", current: st
     """The installed quick twin's validation AUROC, the same objective on the same missions (None when
     no such twin is installed): a standard profile is shipped only if it beats this."""
     from ..twin import DigitalTwin
-    from ..twin.installed import twins_dir
+    from ..twin.installed import profile_twins
 
-    folder = twins_dir() / (f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}"))
-    if not (folder / "manifest.json").is_file():
+    folder = profile_twins("quick").get(f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}"))
+    if folder is None:
         return None
     twin = DigitalTwin.load(folder)
     if twin.future_controls != mode and mode == "plan":

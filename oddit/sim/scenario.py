@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -16,22 +16,19 @@ import numpy as np
 from .. import validate as V
 from ..errors import ConfigError
 from ..vessels import get_vessel
+from .mission import (DEFAULT_BETA_C, FIDELITIES, MSS_W_C, NORMAL_CURRENT, ZIGZAG_RUDDER_LIMIT, MissionPlan,
+                      check_vertical_current)
 
 __all__ = ["Disturbance", "DisturbanceKind", "Magnitude", "KINDS", "Scenario", "PathSpec", "PATH_DEFAULTS",
            "generate_waypoints", "valid_disturbances", "DataPlan", "make_plan", "PLANS", "DISTURBANCES",
-           "ZIGZAG_RUDDER_LIMIT", "FIDELITIES", "MSS_R_SWITCH", "MSS_W_C", "check_vertical_current"]
-ZIGZAG_RUDDER_LIMIT = math.radians(35.0)  # normal rudder limit in zigzag scenarios (deviation from MSS) [rad]
-NORMAL_CURRENT = 0.5                      # normal current speed for vessels that see one [m/s]
+           "ZIGZAG_RUDDER_LIMIT", "FIDELITIES", "MSS_R_SWITCH", "MSS_W_C", "check_vertical_current", "MissionPlan",
+           "free_scenario", "PLAN_PATHS", "FREE_PATHS"]
 SPIKE_CURRENT = 0.65                      # current during an RQ3 spike [m/s]
 VC_NOISE = 0.004                          # std of the measured current speed (the paper's rows: 0.5005, 0.4974, 0.5050) [m/s]
-DEFAULT_BETA_C = math.radians(30.0)       # current direction of the MSS examples [rad]
 W_PLUS_H = 120.0                          # twin window + horizon: earliest useful onset [s]
 # Closed-loop fidelity: "robust" (the project's choices, default) or "mss" (every closed-loop choice as
 # the MSS SIM scripts make it); docs/simulator.md lists each difference
-FIDELITIES = ("robust", "mss")
 MSS_R_SWITCH = {"mariner": 400.0, "remus100": 5.0, "npsauv": 5.0, "otter": 5.0}  # SIM scripts' R_switch [m]
-MSS_W_C = {"remus100": 0.1, "npsauv": 0.1}  # SIM scripts' vertical current [m/s]
-W_C_MAX = 1.0                             # largest vertical current accepted [m/s]
 
 
 @dataclass(frozen=True)
@@ -125,90 +122,32 @@ def valid_disturbances(vessel: str, maneuver: str) -> tuple[str, ...]:
             *(("actuator",) if "delta_r" in v.controls else ()), *(("current",) if v.supports_current else ()))
 
 
-def check_vertical_current(vessel: str, w_c: float) -> float:
-    """``w_c`` [m/s] if it is a vertical current the vessel can have, else ConfigError naming what is valid."""
-    if not (isinstance(w_c, (int, float)) and not isinstance(w_c, bool) and math.isfinite(w_c)
-            and abs(w_c) <= W_C_MAX):
-        raise ConfigError(f"w_c is a vertical current in m/s within +-{W_C_MAX:g}; got {w_c!r}")
-    if w_c != 0 and not get_vessel(vessel).underwater:
-        raise ConfigError(f"vessel {vessel!r} sails on the surface; a vertical current w_c needs an AUV "
-                          "(npsauv, remus100)")
-    return float(w_c)
-
-
 @dataclass(frozen=True)
-class Scenario:
-    """One mission: vessel, manoeuvre, environment, disturbance and seed.
+class Scenario(MissionPlan):
+    """One mission: its plan (``MissionPlan``: vessel, manoeuvre, route or zigzag rule, pilot settings,
+    normal environment), a time limit, the disturbance and the seed.
 
-    waypoints : list of [x, y, z] [m], the first one the start position (waypoint manoeuvre).
-    R_switch : radius of acceptance [m]; None takes the vessel's path default.
-    zigzag_delta, zigzag_psi_sw : rudder angle and switching heading [rad]; psi_sw None = delta.
-    zigzag_t_exec : time the zigzag starts [s].
+    waypoints : as the plan's; None draws a path from the seed (``generate_waypoints``).
+    R_switch : as the plan's; None takes the vessel's path default (MSS's with fidelity "mss").
     duration : time limit [s]; a waypoint mission ends earlier at its last waypoint.
-    initial : canonical initial values (u, z, psi, n, ...); missing ones take the vessel's defaults,
-        and a waypoint mission heads for its second waypoint unless psi is given.
-    Vc, beta_c : current speed [m/s] and direction [rad]; Vc None = 0.5 for vessels that see a
-        current, else 0.
     vc_noise : std of the noise on the *measured* current speed in the ``Vc`` column [m/s] (the
         physics sees the true current); 0 records it exactly. Only for vessels that see a current.
-    delta_max : normal rudder limit [rad]; None = the MSS limit, or max(MSS, 35 deg) for zigzag.
-    guidance : overrides of the pilot's settings (see ``oddit.sim.pilots.GUIDANCE_DEFAULTS``).
-    fidelity : closed-loop choices, ``"robust"`` (ours: heading anti-windup, R_switch 10 m for the
-        AUVs, propellers at speed from the start) or ``"mss"`` (the MSS SIM scripts'); see
-        docs/simulator.md.
-    w_c : vertical current in BODY heave [m/s] (AUVs only); None = 0 (robust) or the SIM scripts'
-        0.1 m/s (mss).
+    disturbance : the out-of-distribution episode (``Disturbance``; "none" by default).
+    seed : every random draw of the mission (the path when none is given, onset, noise).
     stop_at_last_waypoint : end a waypoint mission at its last waypoint (once no disturbance is to
         come); False sails on along the last bearing until ``duration``, as the SIM scripts do.
     """
 
-    vessel: str
-    maneuver: str
     duration: float = 3600.0
-    waypoints: list[list[float]] | None = None
-    R_switch: float | None = None
-    zigzag_delta: float = math.radians(20.0)
-    zigzag_psi_sw: float | None = None
-    zigzag_t_exec: float = 10.0
-    initial: dict[str, float] = field(default_factory=dict)
-    Vc: float | None = None
-    beta_c: float = DEFAULT_BETA_C
     vc_noise: float = VC_NOISE
-    delta_max: float | None = None
-    guidance: dict[str, float] = field(default_factory=dict)
     disturbance: Disturbance = field(default_factory=Disturbance)
     seed: int = 0
-    fidelity: str = "robust"
-    w_c: float | None = None
     stop_at_last_waypoint: bool = True
 
-    # ---- derived values (pure functions of the fields) ----
     def __post_init__(self) -> None:
-        from .pilots import GUIDANCE_DEFAULTS, get_pilot  # pilots import vessels only
-
-        v = get_vessel(self.vessel)
-        get_pilot(self.vessel, self.maneuver)
+        self._check_pilot()
         V.duration(self.duration)
         V.seed(self.seed)
-        V.finite("zigzag_delta (rudder angle, rad)", self.zigzag_delta, 0.0, math.pi / 2, lo_open=True, hi_open=True)
-        if self.zigzag_psi_sw is not None:
-            V.finite("zigzag_psi_sw (switching heading, rad)", self.zigzag_psi_sw, 0.0, math.pi, lo_open=True)
-        V.finite("zigzag_t_exec", self.zigzag_t_exec, 0.0, V.MAX_DURATION_S, "s")
-        if self.Vc is not None:
-            V.finite("current speed Vc", self.Vc, 0.0, 5.0, "m/s")
-        V.finite("current direction beta_c (rad)", self.beta_c, -4 * math.pi, 4 * math.pi)
-        if self.delta_max is not None:
-            V.finite("rudder limit delta_max (rad)", self.delta_max, 0.0, math.pi / 2, lo_open=True, hi_open=True)
-        if self.R_switch is not None:
-            V.finite("R_switch", self.R_switch, 0.0, None, "m", lo_open=True)
-        if not isinstance(self.initial, dict) or not isinstance(self.guidance, dict):
-            raise ConfigError("initial and guidance are mappings of name -> number")
-        for k, x in {**self.initial, **self.guidance}.items():
-            V.finite(f"{k!r} (initial value or guidance setting)", x)
-        if self.fidelity not in FIDELITIES:
-            raise ConfigError(f"unknown fidelity {self.fidelity!r}; expected one of {', '.join(FIDELITIES)}")
-        if self.w_c is not None:
-            check_vertical_current(self.vessel, self.w_c)
         if not isinstance(self.stop_at_last_waypoint, bool):
             raise ConfigError(f"stop_at_last_waypoint must be true or false; got {self.stop_at_last_waypoint!r}")
         if not (isinstance(self.vc_noise, (int, float)) and math.isfinite(self.vc_noise) and self.vc_noise >= 0):
@@ -235,78 +174,20 @@ class Scenario:
                               f"mission's time limit of {self.duration:g} s: valid onsets are 0 to "
                               f"{self.duration - d.duration:g} s, or give a longer duration (a waypoint mission "
                               "keeps sailing its last leg until the window has passed)")
-        unknown = set(self.initial) - set(v.outputs)
-        if unknown:
-            raise ConfigError(f"unknown initial value(s) {sorted(unknown)} for {self.vessel}; "
-                              f"expected names among {', '.join(v.outputs)}")
-        bad = set(self.guidance) - set(GUIDANCE_DEFAULTS[(self.vessel, self.maneuver)])
-        if bad:
-            raise ConfigError(f"unknown guidance setting(s) {sorted(bad)} for {self.vessel}-{self.maneuver}; "
-                              f"expected among {sorted(GUIDANCE_DEFAULTS[(self.vessel, self.maneuver)])}")
         if self.maneuver == "waypoint":
-            wps = self.waypoints
-            if wps is None:
-                wps = generate_waypoints(self.vessel, n_paths=1, seed=self.seed)[0]
-                object.__setattr__(self, "waypoints", wps)
-            arr = np.asarray(wps, dtype=float)
-            if arr.ndim != 2 or arr.shape[0] < 2 or arr.shape[1] not in (2, 3) or not np.isfinite(arr).all():
-                raise ConfigError("waypoints must be a list of at least 2 finite [x, y] or [x, y, z] points [m]")
-            if arr.shape[1] == 2:
-                arr = np.c_[arr, np.zeros(len(arr))]
-            legs = np.linalg.norm(np.diff(arr, axis=0), axis=1)
-            object.__setattr__(self, "waypoints", arr.tolist())
+            if self.waypoints is None:
+                object.__setattr__(self, "waypoints", generate_waypoints(self.vessel, 1, self.seed, stream=FREE_PATHS)[0])
             if self.R_switch is None:
                 object.__setattr__(self, "R_switch", MSS_R_SWITCH[self.vessel] if self.fidelity == "mss"
                                    else PATH_DEFAULTS[self.vessel].R_switch)
-            if not self.R_switch > 0 or legs.min() <= self.R_switch:
-                raise ConfigError(f"R_switch must be positive and shorter than the shortest leg "
-                                  f"({legs.min():.1f} m); got {self.R_switch!r}")
+        self._check_plan()
 
     @property
-    def psi_sw(self) -> float:
-        return self.zigzag_delta if self.zigzag_psi_sw is None else self.zigzag_psi_sw
+    def plan(self) -> MissionPlan:
+        """What the vessel knows of this mission before it sails: everything but the disturbance and the seed."""
+        from .mission import plan_of
 
-    @property
-    def guidance_settings(self) -> dict[str, float]:
-        from .pilots import GUIDANCE_DEFAULTS
-
-        return {**GUIDANCE_DEFAULTS[(self.vessel, self.maneuver)], **self.guidance}
-
-    def initial_state(self) -> dict[str, float]:
-        """Canonical initial values with defaults filled in (start at the first waypoint)."""
-        v = get_vessel(self.vessel)
-        x0 = {**v.default_initial}
-        if self.maneuver == "waypoint":
-            w = self.waypoints
-            x0.update(x=w[0][0], y=w[0][1])
-            if "z" in v.outputs:
-                x0["z"] = w[0][2]
-            x0["psi"] = math.atan2(w[1][1] - w[0][1], w[1][0] - w[0][0])
-        x0.update(self.initial)
-        return x0
-
-    def current(self) -> float:
-        """Normal current speed of the mission [m/s]."""
-        if self.Vc is not None:
-            return float(self.Vc)
-        return NORMAL_CURRENT if get_vessel(self.vessel).supports_current else 0.0
-
-    def vertical_current(self) -> float:
-        """Vertical current w_c of the mission [m/s] (BODY heave; 0 for surface vessels)."""
-        if self.w_c is not None:
-            return float(self.w_c)
-        return MSS_W_C.get(self.vessel, 0.0) if self.fidelity == "mss" else 0.0
-
-    def rudder_limit(self) -> float:
-        """Normal rudder limit in force [rad]."""
-        if self.delta_max is not None:
-            return float(self.delta_max)
-        v = get_vessel(self.vessel)
-        return max(v.delta_max, ZIGZAG_RUDDER_LIMIT) if self.maneuver == "zigzag" else v.delta_max
-
-    def path_length(self) -> float:
-        w = np.asarray(self.waypoints)
-        return float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum())
+        return plan_of(self)
 
     def expected_duration(self) -> float:
         """Rough mission length used to place a random onset [s]."""
@@ -328,13 +209,7 @@ class Scenario:
         hi = max(W_PLUS_H, 0.85 * self.expected_duration() - d.duration - 60.0)
         return float(np.floor(self.rng(0).uniform(W_PLUS_H, hi)))
 
-    # ---- serialisation ----
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict())
-
+    # ---- serialisation (to_dict, to_json: the plan's, with every field) ----
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Scenario":
         d = dict(d)
@@ -376,12 +251,17 @@ PATH_DEFAULTS: dict[str, PathSpec] = {
 }
 
 
+PLAN_PATHS, FREE_PATHS = 2, 5    # the random streams of the plans' paths and of a scenario's own path
+
+
 def generate_waypoints(vessel: str, n_paths: int = 1, seed: int = 0, spec: PathSpec | None = None,
-                       start: tuple[float, float, float] | None = None) -> list[list[list[float]]]:
+                       start: tuple[float, float, float] | None = None,
+                       stream: int = PLAN_PATHS) -> list[list[list[float]]]:
     """Random waypoint paths: ``n_paths`` lists of [x, y, z] [m], each starting at ``start``.
 
     Points are uniform in the spec's ranges, at least ``min_distance`` from the previous one,
-    and (3-D) no steeper than ``max_slope``.
+    and (3-D) no steeper than ``max_slope``.  ``stream``: the plans draw theirs from ``PLAN_PATHS``;
+    a scenario given no waypoints draws its own from ``FREE_PATHS``, so that no seed flies a plan's path.
     """
     get_vessel(vessel)
     if spec is None:
@@ -391,7 +271,7 @@ def generate_waypoints(vessel: str, n_paths: int = 1, seed: int = 0, spec: PathS
         spec = PATH_DEFAULTS[vessel]
     if n_paths < 1 or spec.n_waypoints < 2:
         raise ConfigError(f"need n_paths >= 1 and n_waypoints >= 2; got {n_paths}, {spec.n_waypoints}")
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(stream,)))
     z0 = spec.z_range[0] if spec.z_range else 0.0
     p0 = np.array(start if start is not None else (0.0, 0.0, z0), dtype=float)
     paths = []
@@ -443,6 +323,25 @@ SENSOR_SIGMAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)          # [m]
 ZIGZAG_ANGLES = tuple(math.radians(a) for a in (10, 15, 20, 30))   # normal delta [rad]
 EXTREME_ANGLES = tuple(math.radians(a) for a in (40, 45, 50))      # faulty rudder [rad]
 PLANS = ("rq1", "rq2", "rq3")
+
+
+def _varied_zigzag(vessel: str, delta: float, rng: np.random.Generator) -> dict:
+    """A zigzag's start and switching heading varied by ``rng``: initial speed within 10 % of the
+    vessel's default, initial heading anywhere, switching heading delta x 0.75..1.25."""
+    u0 = get_vessel(vessel).default_initial.get("u", 1.0)
+    u, psi0, k = u0 * (1 + 0.1 * rng.uniform(-1, 1)), rng.uniform(-math.pi, math.pi), rng.uniform(0.75, 1.25)
+    return {"zigzag_psi_sw": round(float(k * delta), 6), "initial": {"u": round(float(u), 4), "psi": round(float(psi0), 6)}}
+
+
+def free_scenario(vessel: str, maneuver: str, seed: int = 0, **kw) -> Scenario:
+    """A mission of no plan, for demonstrations (the Live twin, its presets): a waypoint route drawn
+    from the seed on the scenarios' own stream (``FREE_PATHS``), a zigzag started and switched as
+    varied from the seed on a stream of its own; no training, validation or test mission of any
+    plan flies it (a test).  ``kw``: further Scenario fields (disturbance, duration, zigzag_delta, ...)."""
+    if maneuver == "zigzag" and "initial" not in kw and "zigzag_psi_sw" not in kw:
+        delta = kw.get("zigzag_delta", Scenario.zigzag_delta)
+        kw |= _varied_zigzag(vessel, delta, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(FREE_PATHS,))))
+    return Scenario(vessel, maneuver, seed=seed, **kw)
 
 
 def _sub_seed(seed: int, *key: int) -> int:
@@ -523,18 +422,14 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
                 val.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 3, j), disturbance=d, **kw))
         return DataPlan(name, vessel, train, test, val)
     dur = 1200.0 if duration is None else duration
-    u0 = v.default_initial.get("u", 1.0)
-    cur = kw
+    cur, u0 = kw, v.default_initial.get("u", 1.0)
 
     def run(delta: float, s: int, paper: bool = False, **kw) -> Scenario:
-        """A zigzag run of seed s: the paper's (psi_sw = delta, heading 0, speed u0) or varied from s:
-        initial speed within 10 %, initial heading anywhere, switching heading delta x 0.75..1.25."""
+        """A zigzag run of seed s: the paper's (psi_sw = delta, heading 0, speed u0) or varied from s."""
         if paper:
             return Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, initial={"u": u0}, seed=s, **kw, **cur)
-        rng = np.random.default_rng(s)
-        u, psi0, k = u0 * (1 + 0.1 * rng.uniform(-1, 1)), rng.uniform(-math.pi, math.pi), rng.uniform(0.75, 1.25)
-        return Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, zigzag_psi_sw=round(float(k * delta), 6),
-                        initial={"u": round(float(u), 4), "psi": round(float(psi0), 6)}, seed=s, **kw, **cur)
+        return Scenario(vessel, "zigzag", duration=dur, zigzag_delta=delta, seed=s,
+                        **_varied_zigzag(vessel, delta, np.random.default_rng(s)), **kw, **cur)
 
     train, test, val = [], [], []
     for a, delta in enumerate(ZIGZAG_ANGLES):

@@ -1,16 +1,16 @@
 """The digital twin: ReLiNet forecaster (DTM) + autoencoder capability (DTC).
 
-``DigitalTwin`` and friends load torch on first use, so that the light parts of this package
-(``installed``, ``profiles``, ``detectors.DETECTORS``) can be imported without it.
+``DigitalTwin`` loads torch only to train, so that the light parts of this package
+(``installed``, ``profiles``) and the twin's scoring can be imported without it.
 """
 from .profiles import PROFILES, Profile, get_profile
 
-__all__ = ["DigitalTwin", "TwinStream", "StepResult", "PROFILES", "Profile", "get_profile"]
+__all__ = ["DigitalTwin", "PROFILES", "Profile", "get_profile"]
 
 
 def __getattr__(attr: str):
-    if attr in ("DigitalTwin", "TwinStream", "StepResult"):
+    if attr == "DigitalTwin":
         from . import twin
 
-        return getattr(twin, attr)
+        return twin.DigitalTwin
     raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")

@@ -1,12 +1,15 @@
-"""Where installed twins live: ``$ODDIT_TWINS`` or the checkout's ``data/twins`` (the shipped defaults)."""
+"""Where installed twins live: ``$ODDIT_TWINS`` or the checkout's ``data/twins`` (the shipped defaults).
+
+A shipped folder is named ``<vessel>-<manoeuvre>[-unobserved]-<profile>`` (``otter-waypoint-quick``,
+``otter-waypoint-standard``).  The name without the profile, ``variant_name`` (``otter-waypoint``), is
+the vessel+manoeuvre name that stands for the best of them (``oddit.detect.recommend``).
+"""
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-from ..errors import ConfigError
-
-__all__ = ["twins_dir", "installed_twins", "resolve_twin", "default_twin_path"]
+__all__ = ["twins_dir", "installed_twins", "variant_name", "profile_twins"]
 
 
 def twins_dir() -> Path:
@@ -30,32 +33,20 @@ def installed_twins(root: Path | None = None, errors: dict[str, str] | None = No
     return out
 
 
-def default_twin_path(vessel: str, maneuver: str, current: str = "observed") -> Path:
-    """The shipped twin of a (vessel, manoeuvre) pair (it may not exist); ``current="unobserved"``:
-    its variant without the measured current as an input."""
-    return twins_dir() / f"{vessel}-{maneuver}{'' if current == 'observed' else '-' + current}"
+def variant_name(manifest: dict) -> str:
+    """The vessel+manoeuvre name of a twin's manifest: ``vessel-maneuver`` and ``-unobserved`` for a
+    twin without the measured current as an input (``mariner-zigzag``, ``otter-waypoint-unobserved``)."""
+    current = manifest.get("current", "observed")
+    return f"{manifest['vessel']}-{manifest.get('maneuver')}" + ("" if current == "observed" else f"-{current}")
 
 
 def profile_twins(profile: str, root: Path | None = None) -> dict[str, Path]:
-    """The installed causal twins of a training profile by the name of their (vessel, manoeuvre,
-    current) pair (``mariner-zigzag``, ``otter-waypoint-unobserved``), e.g. the ``standard`` ones beside
-    the shipped quick twins: what an experiment of that profile uses; the first folder in name order wins."""
+    """The installed causal twins of a training profile by their vessel+manoeuvre name
+    (``mariner-zigzag``, ``otter-waypoint-unobserved``), e.g. the ``standard`` ones: what an experiment
+    of that profile uses; the first folder in name order wins."""
     out: dict[str, Path] = {}
     root = root or twins_dir()
     for name, m in installed_twins(root):
         if m and m.get("profile", {}).get("name") == profile and m.get("future_controls") == "causal":
-            current = m.get("current", "observed")
-            key = f"{m['vessel']}-{m.get('maneuver')}" + ("" if current == "observed" else f"-{current}")
-            out.setdefault(key, root / name)
+            out.setdefault(variant_name(m), root / name)
     return out
-
-
-def resolve_twin(name_or_dir: str) -> Path:
-    """A twin folder, or the name of an installed twin (``remus100-waypoint``)."""
-    p = Path(name_or_dir)
-    if p.is_dir() or p.parent != Path("."):
-        return p                      # a path: the loader says what is missing there
-    if (twins_dir() / name_or_dir).is_dir():
-        return twins_dir() / name_or_dir
-    names = [n for n, _ in installed_twins()]
-    raise ConfigError(f"no twin folder {name_or_dir!r}; installed twins: {', '.join(names) or '(none)'}")

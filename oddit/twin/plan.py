@@ -16,7 +16,7 @@ guess inside a zigzag or a waypoint turn; ``plan`` asks the vessel's own pilot i
    the forecaster is fed for it.
 3. ``followed`` runs the actuator law on the replayed pilot's commands from the log's first row,
    never reset to the log: where a healthy steering gear would have the rudder at every row.  The
-   steering check (``oddit.twin.detectors.SteeringCheckDetector``) holds it against the logged one.
+   steering check (``oddit.detect.checks.SteeringCheck``) holds it against the logged one.
 
 Nothing after t is read, which a test checks by perturbing the log after t.
 
@@ -37,12 +37,13 @@ import numpy as np
 from numba import njit, prange
 
 from ..errors import ConfigError, DataError, TwinMismatchError
+from ..sim.mission import MissionPlan, plan_of
 from ..sim.simulate import H_DEFAULT, _bind, _sources_tag
 from ..vessels import get_vessel
 from ..vessels._kinematics import Rzyx
 from ..vessels.base import ENV_BETA_C, ENV_VC
 
-__all__ = ["PlanRollout", "mission_scenario", "scenario_of", "PLAN_PILOTS", "check_plan_pilot"]
+__all__ = ["PlanRollout", "mission_plan", "PLAN_PILOTS", "check_plan_pilot"]
 
 PLAN_PILOTS = (("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"), ("otter", "waypoint"))
 
@@ -154,49 +155,47 @@ def _kernels(vessel: str, maneuver: str):
     return replay, advance, follow
 
 
-def mission_scenario(scenarios: Sequence[Any] | Mapping[int, Any] | None, mission, vessel: str, maneuver: str):
-    """The Scenario mission ``mission`` was flown with (``scenarios`` indexed by mission id, as
-    ``oddit.sim.simulate`` numbers them); ConfigError if it is not given or is another vessel's."""
-    check_plan_pilot(vessel, maneuver)
-    if scenarios is None:
-        raise ConfigError("plan mode runs the vessel's own pilot on the forecast, so it needs each mission's "
-                          "plan: pass scenarios= (the Scenario of each mission id, e.g. the list given to "
-                          "oddit.sim.simulate), or score in 'causal' mode")
-    return scenario_of(scenarios, mission, vessel, maneuver, "plan mode")
-
-
-def scenario_of(scenarios: Sequence[Any] | Mapping[int, Any], mission, vessel: str, maneuver: str, who: str):
-    """``scenarios[mission]``, checked to be a (vessel, maneuver) scenario; ``who`` needs it (for the message)."""
+def mission_plan(plans: Sequence[Any] | Mapping[int, Any] | None, mission, vessel: str, maneuver: str,
+                 who: str = "plan mode") -> MissionPlan:
+    """The plan mission ``mission`` was flown with (``plans`` indexed by mission id, as ``oddit.sim.simulate``
+    numbers them; a Scenario gives its plan alone); ConfigError if none is given for it, TwinMismatchError
+    if it is another vessel's or manoeuvre's.  ``who`` needs it (for the message)."""
+    if plans is None:
+        raise ConfigError(f"{who} runs the vessel's own pilot, so it needs each mission's plan: pass plans= (the "
+                          "MissionPlan of each mission id, e.g. the scenarios given to oddit.sim.simulate, or a log's "
+                          "plan file), or score in 'causal' mode")
     try:
-        sc = scenarios[int(mission)]
+        plan = plans[int(mission)]
     except (KeyError, IndexError, TypeError, ValueError):
-        raise ConfigError(f"{who} needs the Scenario of mission {mission!r}; scenarios= has none for it") from None
-    if (sc.vessel, sc.maneuver) != (vessel, maneuver):
-        raise TwinMismatchError(f"mission {mission} was flown by a {sc.vessel} {sc.maneuver} scenario; this twin "
+        raise ConfigError(f"{who} needs the plan of mission {mission!r}; plans= has none for it") from None
+    plan = plan_of(plan)
+    if (plan.vessel, plan.maneuver) != (vessel, maneuver):
+        raise TwinMismatchError(f"mission {mission} was flown by a {plan.vessel} {plan.maneuver} plan; this twin "
                                 f"is a {vessel} {maneuver} twin")
-    return sc
+    return plan
 
 
 @dataclass
 class PlanRollout:
     """One mission's pilot, ready to be run forward from any logged time (see the module docstring).
 
-    ``frame``: the mission's rows sorted by t, with every output of the vessel (positions
+    ``plan``: the mission's ``MissionPlan`` (a Scenario gives its plan alone).  ``frame``: the mission's rows sorted by t, with every output of the vessel (positions
     included: the guidance needs them) and, where the vessel sees a current, Vc and beta_c.  The
     pilot is replayed on the true positions, not the measured ones (``x_meas`` ...): with the
     paper's noise, a fresh sample every 0.05 s step, the one sample per second a 1 s log keeps is
     not the noise the vessel's pilot reacted to, and replayed on it the pilot's controls are
     further from the logged ones than on the true positions (measured: Mariner, sigma = 6 m, mean
     rudder error one second ahead 0.033 against 0.026 rad); with 1 Hz fixes they are closer (0.025
-    against 0.054 rad).  Sensor noise is the position check's (``oddit.twin.detectors``).
+    against 0.054 rad).  Sensor noise is the position check's (``oddit.detect.checks``).
     """
 
-    scenario: Any
+    plan: MissionPlan
     frame: Any
     h: float = H_DEFAULT
 
     def __post_init__(self):
-        sc, v = self.scenario, get_vessel(self.scenario.vessel)
+        sc = self.plan = plan_of(self.plan)
+        v = get_vessel(sc.vessel)
         from ..sim.pilots import get_pilot
 
         pilot = get_pilot(sc.vessel, sc.maneuver)

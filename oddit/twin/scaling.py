@@ -26,9 +26,6 @@ class MinMaxScaler:
     def transform(self, X: np.ndarray) -> np.ndarray:
         return (X - self.data_min_) / self.scale_
 
-    def inverse_transform(self, Z: np.ndarray) -> np.ndarray:
-        return Z * self.scale_ + self.data_min_
-
     def to_dict(self) -> dict:
         return {"min": self.data_min_.tolist(), "max": self.data_max_.tolist()}
 

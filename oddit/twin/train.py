@@ -74,7 +74,7 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
                        fidelity=fidelity)
     use = checkpoint_every is not None or resume
     twin.trained_on_ = trained_on or "a data file"
-    twin.fit(data, progress=progress, scenarios=scenarios, checkpoint=ck if use else None,
+    twin.fit(data, progress=progress, plans=scenarios, checkpoint=ck if use else None,
              checkpoint_every=checkpoint_every or 5, resume=resume, device=device)
     twin.save(out)
     ck.unlink(missing_ok=True)

@@ -1,23 +1,22 @@
 """DigitalTwin = DTM (ReLiNet forecaster) + DTC (autoencoder on forecasts) + mean+3std threshold.
 
-Scores are higher-is-more-OOD: at every time t with a full window the twin
-forecasts t+1..t+H and the alarm score a_t is the largest (or mean) step
-reconstruction error over that horizon; alarm when a_t > ``threshold_``.
+At every time t with a full window the twin forecasts t+1..t+H (``forecasts``) and the autoencoder
+reconstructs each predicted step; the step errors (``step_errors``) are what the paper's ODDIT
+scores on, its threshold ``threshold_`` is mean + 3 std of the step errors of the predicted training
+states.  The twin makes no alarm: detectors do (``oddit.detect``), on the twin's public frames.
 """
 from __future__ import annotations
 
 import dataclasses
 import hashlib
 import json
-import math
 import os
 import shutil
 import tempfile
 import time
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, NamedTuple
+from typing import TYPE_CHECKING, Any, Callable, Iterator, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -25,18 +24,16 @@ import pandas as pd
 from .. import __version__
 from ..errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
 from ..vessels import MEASURED, UNITS, get_vessel
-from .alarms import AlarmLogic
 from .inference import AutoencoderForward, ReLiNetConfig, ReLiNetForward
 from .manifest import FORMAT_VERSION, read_manifest
 from .profiles import Profile, get_profile
 from .scaling import MinMaxScaler
-from .thresholds import mean_plus_3std
 from .windows import FUTURE_CONTROLS, window_index, windows
 
 if TYPE_CHECKING:
     from .fitting import TrainingSet
 
-__all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "TwinStream", "StepResult", "FORMAT_VERSION"]
+__all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "mean_plus_3std", "FORMAT_VERSION"]
 
 W_DEFAULT = H_DEFAULT = 60
 REDUCE = ("max", "mean")
@@ -44,6 +41,14 @@ Progress = Callable[[int, int], None] | None
 _CHUNK = 2048  # windows per forward pass when scoring
 WEIGHTS = "weights.npz"  # the twin's weights, beside manifest.json
 _STREAM = _CHUNK  # windows in memory at once when only the scores are asked for: memory independent of the log
+
+
+def mean_plus_3std(values) -> float:
+    """The paper's threshold rule on training values (computed in their own precision, as the twin always has)."""
+    v = np.asarray(values)
+    if v.size == 0 or not np.isfinite(v).all():
+        raise DataError("the paper's threshold needs finite training values")
+    return float(v.mean() + 3 * v.std())
 
 
 def _check_choice(name, value, valid):
@@ -66,7 +71,7 @@ class DigitalTwin:
         plan = the vessel's own pilot run on the forecast (``oddit.twin.plan``: known at t, so causal
         too).  A plan twin is trained on the logged controls (the forecaster learns the vessel's
         response to its controls) and its threshold comes from plan forecasts of the training
-        missions; fitting and scoring in plan mode need each mission's Scenario (``scenarios=``).
+        missions; fitting and scoring in plan mode need each mission's plan (``plans=``).
     reduce : "max" | "mean"
         How step errors over the horizon become the alarm score.
     window, horizon : int
@@ -117,12 +122,10 @@ class DigitalTwin:
     def features(self) -> tuple[str, ...]:
         return self.state_features + self.control_features
 
-    def check(self, missions: pd.DataFrame) -> None:
-        """Raise the error that scoring ``missions`` would raise (another vessel's data, a missing
-        feature column, NaN, time going back), before any work is done."""
-        self._validate(missions)
-
-    def _validate(self, missions: pd.DataFrame) -> pd.DataFrame:
+    def check(self, missions: pd.DataFrame) -> pd.DataFrame:
+        """``missions`` sorted by mission and t, after raising the error that scoring them would raise
+        (another vessel's data, a missing feature column, NaN, time going back), before any work.
+        A frame without a ``mission`` column is one mission, 0."""
         if not isinstance(missions, pd.DataFrame):
             raise DataError("missions must be a DataFrame with columns mission, t and the twin's features")
         v = get_vessel(self.vessel)
@@ -160,12 +163,12 @@ class DigitalTwin:
             yield m, g, Z[:, :ny], Z[:, ny:]
 
     # ------------------------------------------------------------------ fit
-    def fit(self, missions: pd.DataFrame, progress: Progress = None, scenarios=None,
+    def fit(self, missions: pd.DataFrame, progress: Progress = None, plans=None,
             checkpoint: str | os.PathLike | None = None, checkpoint_every: int = 5, resume: bool = False,
             device: str = "cpu") -> "DigitalTwin":
         """Train on normal missions only: prepare (scaler, windows), the DTM's two phases, the DTC,
-        then calibrate the threshold.  The steps are in ``oddit.twin.fitting``.  ``scenarios``: each
-        mission's Scenario by mission id, needed by a plan twin (its threshold is on plan forecasts).
+        then calibrate the threshold.  The steps are in ``oddit.twin.fitting``.  ``plans``: each
+        mission's MissionPlan (or Scenario) by mission id, needed by a plan twin (its threshold is on plan forecasts).
 
         ``checkpoint``: a file the fit's state is saved to every ``checkpoint_every`` epochs (and at
         each phase's end); with ``resume`` the fit continues from it and ends with the weights an
@@ -184,9 +187,10 @@ class DigitalTwin:
         prof = self.profile_ = get_profile(self.profile, self.name)   # standard: this twin's searched values
         started = time.perf_counter()
         if self.future_controls == "plan":        # every mission's plan, before the minutes of training
-            from .plan import mission_scenario
-            for m in self._validate(missions)["mission"].unique():
-                mission_scenario(scenarios, m, self.vessel, self.maneuver)
+            from .plan import check_plan_pilot, mission_plan
+            check_plan_pilot(self.vessel, self.maneuver)
+            for m in self.check(missions)["mission"].unique():
+                mission_plan(plans, m, self.vessel, self.maneuver)
         dev = _device(device)
         data = self._prepare(missions, prof)
         cfg = ReLiNetConfig(len(self.state_features), len(self.control_features), hidden=prof.hidden,
@@ -236,14 +240,14 @@ class DigitalTwin:
             ae.eval()
         self.relinet_config_ = cfg
         self.relinet_, self.autoencoder_, self.history_ = net.cpu(), ae.cpu(), hist
-        self._calibrate(data, missions if self.future_controls == "plan" else None, scenarios, prof.stride)
+        self._calibrate(data, missions if self.future_controls == "plan" else None, plans, prof.stride)
         self.metrics_["fit_seconds"] = round(time.perf_counter() - started, 1)
         return self
 
     def _prepare(self, missions: pd.DataFrame, prof: Profile) -> "TrainingSet":
         """Validate normal missions, fit the scaler (sets ``scaler_``, ``data_hash_``) and cut the
         normalised training windows (every ``prof.stride``-th) and rows."""
-        df = self._validate(missions)
+        df = self.check(missions)
         if "ood" in df.columns and df["ood"].any():
             raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
         X = df[list(self.features)].to_numpy(dtype=float)
@@ -264,7 +268,7 @@ class DigitalTwin:
         rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in arrays]))
         return TrainingSet(yw, uw, uf, yf, rows, int(df["mission"].nunique()))
 
-    def _calibrate(self, data: "TrainingSet", plan_missions: pd.DataFrame | None = None, scenarios=None,
+    def _calibrate(self, data: "TrainingSet", plan_missions: pd.DataFrame | None = None, plans=None,
                    stride: int = 1) -> None:
         """Threshold (``threshold_``) = mean + 3 std of the step errors of the *predicted* states on
         the training windows (a plan twin's: of its plan forecasts of ``plan_missions``, the same
@@ -278,10 +282,10 @@ class DigitalTwin:
             pred, resid = self._step_errors(data.yw.numpy(), data.uw.numpy(), uf)
         else:
             parts = []
-            for m, g, Y, U in self._arrays(self._validate(plan_missions)):
+            for m, g, Y, U in self._arrays(self.check(plan_missions)):
                 idx = window_index(len(Y), self.window, self.horizon, stride, with_targets=True)
                 if idx.size:
-                    parts.append(self._forecast_errors(g, Y, U, idx, "plan", self._plan_of(m, g, scenarios))[:2])
+                    parts.append(self._forecast_errors(g, Y, U, idx, "plan", self._plan_of(m, g, plans))[:2])
             pred, resid = (np.concatenate([q[i] for q in parts]) for i in (0, 1))
         err = np.linalg.norm(resid, axis=-1).ravel()
         rmse = np.sqrt(((pred - data.yf.numpy()) ** 2).mean(axis=(0, 1))) * self.scaler_.scale_[:ny]
@@ -346,10 +350,12 @@ class DigitalTwin:
         return np.concatenate(out) if out else np.zeros((0, self.horizon, len(self.state_features)), np.float32)
 
     # ------------------------------------------------------------------ scoring
-    def _plan_of(self, m, g: pd.DataFrame, scenarios):
+    def _plan_of(self, m, g: pd.DataFrame, plans):
         """The mission's pilot, replayed along its log (plan mode)."""
-        from .plan import PlanRollout, mission_scenario
-        return PlanRollout(mission_scenario(scenarios, m, self.vessel, self.maneuver), g)
+        from .plan import PlanRollout, check_plan_pilot, mission_plan
+
+        check_plan_pilot(self.vessel, self.maneuver)
+        return PlanRollout(mission_plan(plans, m, self.vessel, self.maneuver), g)
 
     def _forecast_errors(self, g: pd.DataFrame, Y, U, idx, mode: str, plan=None):
         """Forecasts, autoencoder residuals and the horizon controls fed (normalised) of the windows
@@ -393,135 +399,68 @@ class DigitalTwin:
         rec = np.concatenate([ae(z[i:i + _CHUNK]) for i in range(0, len(z), _CHUNK)]) if len(z) else z
         return pred, z - rec
 
-    def score(self, missions: pd.DataFrame, mode: str | None = None, reduce: str | None = None,
-              with_forecast: bool = False, with_contributions: bool = False,
-              with_step_errors: bool = False, forecasts: "Forecasts | None" = None,
-              alarm_logic: AlarmLogic | None = None, threshold: float | None = None,
-              scenarios=None) -> pd.DataFrame:
-        """One row per mission and time step with a full window (``forecasts``: see ``forecasts()``).
-        ``scenarios``: each mission's Scenario by mission id (plan mode runs its pilot).
-
-        ``alarm`` is the score above ``threshold`` shaped by ``alarm_logic`` (on-delay, off-delay,
-        minimum gap; default: every exceedance is an alarm, as the paper decides); ``score`` is raw.
-        ``threshold``: the one to alarm on (e.g. ``mode``'s own, or a calibrated one from
-        ``oddit.eval.calibration.stored_decisions``); default the twin's, which belongs to its own
-        mode: in the other mode a threshold must be given (ConfigError otherwise).
-
-        Columns: mission, t, score (higher = more OOD), threshold, alarm (0/1), mode, ood (if given);
-        optionally ``forecast`` (H x state features, original units) and ``contrib`` (share of the
-        squared reconstruction error per feature at the worst horizon step) and ``step_errors`` (H,
-        reconstruction error of each forecast step t+1..t+H, normalised units).
-        """
+    def normalised(self, missions: pd.DataFrame) -> Iterator[tuple[Any, pd.DataFrame, np.ndarray, np.ndarray]]:
+        """Per mission (sorted by id): (mission id, its rows sorted by t, normalised states Y (n, n_states),
+        normalised controls U (n, n_controls)), both float32 on the training min-max scale."""
         self._check_fitted()
-        mode = mode or self.future_controls
-        reduce = reduce or self.reduce
-        _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
-        _check_choice("reduce", reduce, REDUCE)
-        logic = (alarm_logic or AlarmLogic()).validate()
-        if threshold is None and mode != self.future_controls:
-            raise ConfigError(f"this twin's threshold ({self.threshold_:.4g}) belongs to its own {self.future_controls!r} "
-                              f"mode; to alarm in {mode!r} mode pass threshold= (that mode's, e.g. from "
-                              f"oddit.eval.calibration.stored_decisions(twin, folder, modes=({mode!r},)), as `oddit "
-                              f"score --mode {mode}` does)")
-        thr = self.threshold_ if threshold is None else float(threshold)
-        if not (math.isfinite(thr) or thr == math.inf):
-            raise ConfigError(f"the alarm threshold must be a finite number (or inf: raw scores, no alarm); "
-                              f"got {threshold!r}")
-        out = []
-        if forecasts is None and not (with_forecast or with_contributions or with_step_errors):
-            parts = self._streamed_scores(missions, mode, reduce, scenarios)   # memory independent of the log's length
-        else:
-            parts = self._scores_of(self._forecasts_for(missions, mode, forecasts, scenarios), reduce)
-        for m, g, idx, s, pred, resid, step_err in parts:
-            part = pd.DataFrame({"mission": m, "t": g["t"].to_numpy()[idx], "score": s.astype(float),
-                                 "threshold": thr, "alarm": logic.apply(s > thr),
-                                 "mode": mode})
-            if "ood" in g.columns:
-                part["ood"] = g["ood"].to_numpy()[idx]
-            if with_forecast:
-                ny = len(self.state_features)
-                lo, sc = self.scaler_.data_min_[:ny], self.scaler_.scale_[:ny]
-                part["forecast"] = list(pred * sc + lo)
-            if with_step_errors:
-                part["step_errors"] = list(step_err)
-            if with_contributions:
-                worst = step_err.argmax(axis=1)
-                r2 = resid[np.arange(len(idx)), worst] ** 2
-                part["contrib"] = list(r2 / np.maximum(r2.sum(axis=1, keepdims=True), 1e-12))
-            out.append(part)
-        if not out:
-            raise DataError(f"no mission is long enough for a full window of {self.window} samples")
-        return pd.concat(out, ignore_index=True)
+        yield from self._arrays(self.check(missions))
 
-    @staticmethod
-    def _scores_of(forecasts: "Forecasts", reduce: str):
-        for m, g, idx, pred, resid, _, _ in forecasts:
-            step_err = np.linalg.norm(resid, axis=-1)             # (n, H)
-            s = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
-            yield m, g, idx, s, pred, resid, step_err
+    def row_errors(self, missions: pd.DataFrame) -> Iterator[tuple[Any, pd.DataFrame, np.ndarray]]:
+        """Per mission: (mission id, its rows, (n,) the DTC's reconstruction error of each *measured*
+        row [state, control], normalised units): the reactive reference the paper compares with."""
+        ae = self.forward_[1]
+        for m, g, Y, U in self.normalised(missions):
+            z = np.c_[Y, U]
+            yield m, g, np.linalg.norm(z - ae(z), axis=-1)
 
-    def _streamed_scores(self, missions: pd.DataFrame, mode: str, reduce: str, scenarios=None):
-        """Scores only, window chunk by window chunk (_STREAM at a time, aligned with the forward passes,
-        so the numbers are those of one pass over the whole mission)."""
-        for m, g, Y, U in self._arrays(self._validate(missions)):
+    def step_errors(self, missions: pd.DataFrame, mode: str | None = None,
+                    plans=None) -> Iterator[tuple[Any, pd.DataFrame, np.ndarray, np.ndarray]]:
+        """Per mission with a full window: (mission id, its rows, rows (n,) of the present t, step errors
+        (n, H): the DTC's error of each forecast step t+1..t+H), window chunk by window chunk
+        (_STREAM at a time, aligned with the forward passes, so the numbers are those of
+        ``forecasts``): memory independent of the log's length."""
+        mode = self._mode(mode)
+        for m, g, Y, U in self.normalised(missions):
             idx = window_index(len(Y), self.window, self.horizon)
             if not idx.size:
                 continue
-            s = np.empty(len(idx))
-            plan = self._plan_of(m, g, scenarios) if mode == "plan" else None
+            err = np.empty((len(idx), self.horizon), dtype=np.float32)
+            plan = self._plan_of(m, g, plans) if mode == "plan" else None
             for a in range(0, len(idx), _STREAM):
                 chunk = idx[a:a + _STREAM]
                 _, resid, _ = self._forecast_errors(g, Y, U, chunk, mode, plan)
-                step_err = np.linalg.norm(resid, axis=-1)
-                s[a:a + len(chunk)] = step_err.max(axis=1) if reduce == "max" else step_err.mean(axis=1)
-            yield m, g, idx, s, None, None, None
+                err[a:a + len(chunk)] = np.linalg.norm(resid, axis=-1)
+            yield m, g, idx, err
 
-    def forecasts(self, missions: pd.DataFrame, mode: str | None = None, scenarios=None) -> "Forecasts":
-        """The DTM's forecasts of ``missions`` in future-controls ``mode``, computed now.
-
-        Pass the result to ``score`` and to the detectors' ``score``/``fit`` (``forecasts=``) to
-        share one computation between ODDIT, DTM-R and DTM-E.  ``scenarios`` (each mission's Scenario
-        by mission id) are kept with it for the detectors that replay the mission's pilot.  It belongs
-        to the caller: the twin keeps nothing, so sessions and threads sharing one twin never see each
-        other's data.
-        """
+    def _mode(self, mode: str | None) -> str:
         self._check_fitted()
         mode = mode or self.future_controls
         _check_choice("future_controls mode", mode, FUTURE_CONTROLS)
+        return mode
+
+    def forecasts(self, missions: pd.DataFrame, mode: str | None = None, plans=None) -> "Forecasts":
+        """The DTM's forecasts of ``missions`` in future-controls ``mode``, computed now.
+
+        Pass the result to the detectors' ``score``/``fit`` (``forecasts=``) to share one computation
+        between them.  ``plans`` (each mission's MissionPlan, or its Scenario, by mission id) are kept with
+        it, as plans alone, for plan mode and the scorers that replay the mission's pilot.  It belongs
+        to the caller: the twin keeps nothing, so sessions and threads sharing one twin never see each
+        other's data.
+        """
+        from ..sim.mission import plan_of
+
+        mode = self._mode(mode)
         out = []
-        for m, g, Y, U in self._arrays(self._validate(missions)):
+        for m, g, Y, U in self.normalised(missions):
             idx = window_index(len(Y), self.window, self.horizon)
             if idx.size:
-                plan = self._plan_of(m, g, scenarios) if mode == "plan" else None
+                plan = self._plan_of(m, g, plans) if mode == "plan" else None
                 pred, resid, _ = self._forecast_errors(g, Y, U, idx, mode, plan)
                 out.append(MissionForecast(m, g, idx, pred, resid, Y, U))
-        return Forecasts(self, mode, len(missions), tuple(out), scenarios)
-
-    def _forecasts_for(self, missions: pd.DataFrame, mode: str, forecasts: "Forecasts | None",
-                       scenarios=None) -> "Forecasts":
-        """``forecasts`` after checking it was made by this twin, in ``mode``, of a frame this long."""
-        if forecasts is None:
-            return self.forecasts(missions, mode, scenarios)
-        if forecasts.twin is not self or forecasts.mode != mode or forecasts.n_rows != len(missions):
-            raise ConfigError(f"forecasts made in {forecasts.mode!r} mode of {forecasts.n_rows} rows"
-                              f"{'' if forecasts.twin is self else ' by another twin'} cannot score "
-                              f"{len(missions)} rows in {mode!r} mode; pass the Forecasts of these missions")
-        return forecasts
-
-    def forecast(self, missions: pd.DataFrame, mode: str | None = None) -> np.ndarray:
-        """Forecasts (n, H, n_state_features) in original units, rows as in ``score``."""
-        return np.stack(self.score(missions, mode=mode, with_forecast=True, threshold=math.inf)["forecast"].to_numpy())
-
-    def decision_function(self, missions: pd.DataFrame) -> np.ndarray:
-        """Alarm scores (n_rows,), higher = more OOD, rows as in ``score``."""
-        return self.score(missions)["score"].to_numpy()
-
-    def predict(self, missions: pd.DataFrame) -> np.ndarray:
-        return (self.decision_function(missions) > self.threshold_).astype(int)
-
-    def stream(self) -> "TwinStream":
-        self._check_fitted()
-        return TwinStream(self)
+        if plans is not None:
+            items = plans.items() if isinstance(plans, dict) else enumerate(plans)
+            plans = {k: plan_of(p) for k, p in items}
+        return Forecasts(self, mode, len(missions), tuple(out), plans)
 
     # ------------------------------------------------------------------ persistence
     def manifest(self) -> dict:
@@ -686,73 +625,69 @@ def _check_time(df: pd.DataFrame) -> None:
 
 
 class MissionForecast(NamedTuple):
-    """One mission's forecasts: frame g (its rows, sorted by t), idx (n,) the rows of the present t,
-    pred (n, H, n_states) normalised forecasts, resid (n, H, n_features) autoencoder input minus
-    reconstruction, Y and U the mission's normalised states and controls."""
+    """One mission's forecasts: ``frame`` (its rows, sorted by t), ``rows`` (n,) the rows of the present
+    t, ``pred`` (n, H, n_states) normalised forecasts, ``resid`` (n, H, n_features) autoencoder input
+    minus reconstruction, ``Y`` and ``U`` the mission's normalised states and controls."""
 
     mission: object
-    g: pd.DataFrame
-    idx: np.ndarray
+    frame: pd.DataFrame
+    rows: np.ndarray
     pred: np.ndarray
     resid: np.ndarray
     Y: np.ndarray
     U: np.ndarray
+
+    @property
+    def step_errors(self) -> np.ndarray:
+        """(n, H) the DTC's reconstruction error of each forecast step (normalised units)."""
+        return np.linalg.norm(self.resid, axis=-1)
 
 
 @dataclass(frozen=True)
 class Forecasts:
     """The forecasts of one missions frame in one future-controls mode, made by ``twin``
     (``DigitalTwin.forecasts``); iterating gives one ``MissionForecast`` per mission with a full window.
-    ``scenarios``: each mission's Scenario by mission id where they were given (plan mode and the
-    steering check replay the mission's pilot), else None."""
+    ``plans``: each mission's ``MissionPlan`` by mission id where they were given, else None."""
 
     twin: DigitalTwin
     mode: str
     n_rows: int
     missions: tuple[MissionForecast, ...]
-    scenarios: Any = None
+    plans: dict | None = None
 
     def __iter__(self):
         return iter(self.missions)
 
+    def require(self, twin: DigitalTwin, missions: pd.DataFrame, mode: str) -> "Forecasts":
+        """These forecasts, after checking they were made by ``twin`` in ``mode`` of a frame as long as
+        ``missions`` (ConfigError otherwise: pass the Forecasts of these missions)."""
+        if self.twin is not twin or self.mode != mode or self.n_rows != len(missions):
+            raise ConfigError(f"forecasts made in {self.mode!r} mode of {self.n_rows} rows"
+                              f"{'' if self.twin is twin else ' by another twin'} cannot score "
+                              f"{len(missions)} rows in {mode!r} mode; pass the Forecasts of these missions")
+        return self
 
-@dataclass
-class StepResult:
-    """What the twin says at time t: forecast (H, n_states, original units), step errors (H,), score, alarm."""
-
-    t: float
-    forecast: np.ndarray
-    step_errors: np.ndarray
-    score: float
-    alarm: bool
-
-
-class TwinStream:
-    """Causal streaming: push one sample (state + control) at a time; bounded state (last W samples)."""
-
-    def __init__(self, twin: DigitalTwin):
-        self.twin = twin
-        self._buf: deque = deque(maxlen=twin.window)
-
-    def push(self, row) -> StepResult | None:
-        """Feed one sample (dict or Series with t and the twin's features); None until the window is full."""
-        tw = self.twin
-        try:
-            t = float(row["t"])
-            vals = np.array([float(row[c]) for c in tw.features])
-        except KeyError as e:
-            raise TwinMismatchError(f"sample lacks {e.args[0]!r}; the {tw.vessel} twin needs t and "
-                                    f"{', '.join(tw.features)}") from None
-        if not np.isfinite(vals).all():
-            raise DataError("sample has NaN or infinite feature values")
-        self._buf.append((t, tw.scaler_.transform(vals[None])[0].astype(np.float32)))
-        if len(self._buf) < tw.window:
-            return None
-        Z = np.stack([z for _, z in self._buf])
+    def frame(self, with_forecast: bool = True, with_contributions: bool = True,
+              with_step_errors: bool = True) -> pd.DataFrame:
+        """One row per mission and present t: mission, t (and ood where given); ``forecast`` (H x state
+        features, original units), ``contrib`` (share of the squared reconstruction error per feature at
+        the worst horizon step, summing to 1) and ``step_errors`` (H,) on request."""
+        tw, parts = self.twin, []
         ny = len(tw.state_features)
-        idx, yw, uw, uf = windows(Z[:, :ny], Z[:, ny:], tw.window, tw.horizon, "causal")
-        pred, resid = tw._step_errors(yw[-1:], uw[-1:], uf[-1:])
-        step_err = np.linalg.norm(resid[0], axis=-1)
-        s = float(step_err.max() if tw.reduce == "max" else step_err.mean())
-        fc = pred[0] * tw.scaler_.scale_[:ny] + tw.scaler_.data_min_[:ny]
-        return StepResult(self._buf[-1][0], fc, step_err, s, s > tw.threshold_)
+        lo, sc = tw.scaler_.data_min_[:ny], tw.scaler_.scale_[:ny]
+        for f in self:
+            part = pd.DataFrame({"mission": f.mission, "t": f.frame["t"].to_numpy()[f.rows]})
+            if "ood" in f.frame.columns:
+                part["ood"] = f.frame["ood"].to_numpy()[f.rows]
+            err = f.step_errors
+            if with_forecast:
+                part["forecast"] = list(f.pred * sc + lo)
+            if with_step_errors:
+                part["step_errors"] = list(err)
+            if with_contributions:
+                r2 = f.resid[np.arange(len(f.rows)), err.argmax(axis=1)] ** 2
+                part["contrib"] = list(r2 / np.maximum(r2.sum(axis=1, keepdims=True), 1e-12))
+            parts.append(part)
+        if not parts:
+            raise DataError(f"no mission is long enough for a full window of {tw.window} samples")
+        return pd.concat(parts, ignore_index=True)

@@ -4,39 +4,61 @@ import pandas as pd
 import pytest
 from sklearn.metrics import roc_auc_score
 
-from oddit.twin.detectors import make_detector
-from oddit.errors import ConfigError, DataError, TwinMismatchError
 from oddit.app.live import LiveSession
-from oddit.sim.scenario import Disturbance, Scenario, make_plan
+from oddit.detect.calibration import TwinCalibration
+from oddit.detect.decision import AlarmLogic, Decision
+from oddit.detect.detector import Detector, make_detector
+from oddit.detect.envelope import StateEnvelope
+from oddit.detect.registry import ODDIT, REACTIVE, make_scorer
+from oddit.detect.scorers import Scorer, score_frame
+from oddit.errors import ConfigError, DataError, TwinMismatchError
+from oddit.sim.scenario import Disturbance, Scenario, generate_waypoints, make_plan
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
-from oddit.twin.alarms import AlarmLogic
-from oddit.twin.envelope import StateEnvelope
 from oddit.twin.installed import twins_dir
-from oddit.twin.thresholds import Decision
-from oddit.eval.experiments import Calibration
 
-SCENARIO = Scenario("otter", "waypoint", seed=3, duration=700.0,
+PATH = generate_waypoints("otter", 1, seed=3)[0]          # a path whose current spike the vessel's state shows
+SCENARIO = Scenario("otter", "waypoint", seed=3, duration=700.0, waypoints=PATH,
                     disturbance=Disturbance("current", 1.0, onset=300.0, duration=200.0))
 
 
 @pytest.fixture(scope="module")
 def twin():
-    path = twins_dir() / "otter-waypoint"
-    if not (path / "manifest.json").exists():
-        pytest.skip(f"shipped twin {path} missing (make twins)")
-    return DigitalTwin.load(path)
+    return DigitalTwin.load(twins_dir() / "otter-waypoint-quick")
+
+
+def paper_oddit(twin, mode, threshold, logic=AlarmLogic(), rule="paper"):
+    """The paper's ODDIT deciding at ``threshold`` with ``logic``."""
+    return Detector(make_scorer(ODDIT, twin, mode)).set_decision(Decision(rule, threshold, logic))
+
+
+class Given(Scorer):
+    """Scores set by the test (1 inside the given spans of t, else 0), to drive alarms by hand."""
+
+    spans: tuple = ()
+
+    def score(self, missions, forecasts=None):
+        g = self.twin.check(missions)
+        rows = np.arange(self.twin.window - 1, len(g))
+        t = g["t"].to_numpy()[rows]
+        return score_frame(0, g, rows, sum(((t >= a) & (t <= b)).astype(float) for a, b in self.spans) + 0 * t)
+
+
+def given(twin, *spans):
+    sc = Given(twin, "causal")
+    sc.name, sc.spans = "given", spans
+    return Detector(sc).set_decision(Decision("paper", 0.5))
 
 
 @pytest.mark.parametrize("mode", ["causal", "recorded"])
 def test_streamed_scores_equal_batch_scores(twin, mode):
     thr = 0.4                                       # any threshold: in recorded mode the twin's is not valid
-    live = LiveSession(SCENARIO, twin, mode, decision=Decision("paper", thr))
+    live = LiveSession(SCENARIO, twin, mode, detector=paper_oddit(twin, mode, thr))
     assert live.status().score is None and live.forecast() is None          # nothing revealed yet
     for steps in (1, 7, 59, 3, 240, 1000):                                     # uneven ticks, then the rest
         live.advance(steps)
     assert live.done and live.advance(10) == 0
-    batch = twin.score(live.mission, mode=mode, threshold=thr)
+    batch = paper_oddit(twin, mode, thr).score(live.mission)
     got = live.scores
     assert np.array_equal(got["t"].to_numpy(), batch["t"].to_numpy())
     np.testing.assert_allclose(got["score"].to_numpy(), batch["score"].to_numpy(), rtol=1e-5, atol=1e-7)
@@ -68,24 +90,25 @@ def test_status_forecast_and_alarms(twin):
 
 def test_result_matches_experiment_metrics(twin):
     train = simulate(make_plan("rq1", "otter", seed=0).train[:2])
-    thresholds = {(d, "causal"): make_detector(d, twin, "causal").fit(train).threshold_ for d in ("oddit", "reactive")}
+    thresholds = {(d, "causal"): make_detector(d, twin, "causal").fit(train).threshold_ for d in (ODDIT, REACTIVE)}
     before = simulate([SCENARIO])
     env = StateEnvelope("otter", margin=0.0).fit(before[before.t < 300].drop(columns="ood"))   # this mission's normal part
-    cal = Calibration({("paper", d, m): Decision("paper", v) for (d, m), v in thresholds.items()},
-                      tuple(env.lower_), tuple(env.upper_))
-    live = LiveSession(SCENARIO, twin, "causal", twin_path="data/twins/otter-waypoint", envelope=env)
+    cal = TwinCalibration({("paper", d, m): Decision("paper", v) for (d, m), v in thresholds.items()},
+                          {}, tuple(env.lower_), tuple(env.upper_))
+    live_paper = paper_oddit(twin, "causal", thresholds[(ODDIT, "causal")])
+    live = LiveSession(SCENARIO, twin, "causal", twin_path="data/twins/otter-waypoint-quick", envelope=env,
+                       detector=live_paper)
     live.advance(450)                                       # paused inside the disturbance window
-    recs = live.result(cal, ("oddit", "reactive"))
-    assert [r.detector for r in recs] == ["oddit", "reactive"] and all(r.mode == "causal" for r in recs)
+    recs = live.result(cal, (ODDIT, REACTIVE))
+    assert [r.detector for r in recs] == [ODDIT, REACTIVE] and all(r.mode == "causal" for r in recs)
     oddit, reactive = recs
     assert oddit.trace is not None and oddit.trace["t"].max() == 449.0          # only what was revealed
     assert oddit.metrics["n_rows"] == len(live.scores)
-    assert oddit.experiment_id is None and oddit.twin == "data/twins/otter-waypoint"
+    assert oddit.experiment_id is None and oddit.twin == "data/twins/otter-waypoint-quick"
     # expectations computed here from the scores themselves, not by the code under test
     s = live.scores
     first_o = s.loc[(s.t >= live.onset) & (s.alarm == 1), "t"].min()
-    react = make_detector("reactive", twin, "causal")
-    react.threshold_ = thresholds[("reactive", "causal")]
+    react = make_detector(REACTIVE, twin, "causal").set_decision(Decision("paper", thresholds[(REACTIVE, "causal")]))
     rs = react.score(live.revealed)
     first_r = rs.loc[(rs.t >= live.onset) & (rs.alarm == 1), "t"].min()
     ev_o, ev_r = oddit.events[0], reactive.events[0]
@@ -100,22 +123,24 @@ def test_result_matches_experiment_metrics(twin):
     arrival = live.revealed["t"].to_numpy()[out][0]
     assert ev_o["arrival"] == arrival == live.arrival and ev_o["lead_before_arrival"] == arrival - first_o
     assert oddit.metrics["left_envelope"] == 1.0 and oddit.metrics["lead_before_arrival"] == arrival - first_o
-    assert oddit.rule == "paper" and oddit.metrics["threshold"] == thresholds[("oddit", "causal")]
+    assert oddit.rule == "paper" and oddit.metrics["threshold"] == thresholds[(ODDIT, "causal")]
 
 
 def test_twin_that_does_not_fit_the_scenario(twin):
     with pytest.raises(TwinMismatchError, match="twin is for vessel 'otter'.*'remus100'.*pick a remus100 twin"):
         LiveSession(Scenario("remus100", "waypoint", duration=300.0), twin)
-    twin_zz = DigitalTwin.load(twins_dir() / "remus100-zigzag")
+    twin_zz = DigitalTwin.load(twins_dir() / "remus100-zigzag-quick")
     with pytest.raises(TwinMismatchError, match="trained on 'zigzag' missions.*'waypoint' mission"):
         LiveSession(Scenario("remus100", "waypoint", duration=300.0), twin_zz)
 
 
 def test_a_recorded_session_alarms_on_its_own_threshold(twin):
-    """The page passes the mode's stored threshold: plot, banner and alarms all use it."""
-    with pytest.raises(ConfigError, match="needs that mode's decision"):
+    """The page passes the mode's stored decision: plot, banner and alarms all use it."""
+    with pytest.raises(ConfigError, match="needs a detector decided for that mode"):
         LiveSession(SCENARIO, twin, "recorded")          # the causal twin's own threshold is not recorded mode's
-    live = LiveSession(SCENARIO, twin, "recorded", decision=Decision("paper", 0.123))
+    with pytest.raises(ConfigError, match="scores with another twin or in 'causal' mode"):
+        LiveSession(SCENARIO, twin, "recorded", detector=paper_oddit(twin, "causal", 0.123))
+    live = LiveSession(SCENARIO, twin, "recorded", detector=paper_oddit(twin, "recorded", 0.123))
     live.advance(200)
     s = live.scores
     assert live.status().threshold == 0.123
@@ -125,8 +150,8 @@ def test_a_recorded_session_alarms_on_its_own_threshold(twin):
 def test_streamed_alarms_follow_the_decisions_logic(twin):
     """A calibrated decision's on-delay looks back over earlier ticks: streamed in uneven pieces, the
     alarm equals the logic applied to the whole run's exceedances (3 of 5, worked out here)."""
-    thr = float(twin.score(simulate([SCENARIO]))["score"].quantile(0.9))
-    live = LiveSession(SCENARIO, twin, "causal", decision=Decision("calibrated", thr, AlarmLogic(3, 5), 1.0))
+    thr = float(make_scorer(ODDIT, twin).score(simulate([SCENARIO]))["score"].quantile(0.9))
+    live = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", thr, AlarmLogic(3, 5), "calibrated"))
     for steps in (61, 2, 3, 5, 150, 1000):
         live.advance(steps)
     s = live.scores
@@ -147,7 +172,7 @@ def test_banner_says_what_the_twin_knows_in_plain_words(twin):
     """Warming up while the window fills; an alarm says whether a disturbance has started (a threshold
     of 0 makes every second an alarm, so the one before the onset is a false alarm); after an alarm
     the message keeps what happened instead of reading 'normal'."""
-    live = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 0.0))
+    live = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 0.0))
     live.advance(20)
     b = live.banner()
     assert b.level == "warming" and f"in {twin.window - 20} s" in b.text
@@ -157,14 +182,11 @@ def test_banner_says_what_the_twin_knows_in_plain_words(twin):
     live.advance(150)                                   # inside the disturbance window
     b = live.banner()
     assert b.level == "alarm" and "false alarm" not in b.text and "envelope" in b.text
-    quiet = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 1e9))
+    quiet = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 1e9))
     quiet.advance(300)
     assert quiet.banner().level == "ok"
-    after = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 0.0))
-    after.advance(100)
-    after.scores["alarm"] = 0                           # the alarm stopped: what happened stays said
-    after.scores.loc[after.scores.index[:5], "alarm"] = 1
-    after.threshold = 1e9                               # and the score is far below the threshold again
+    after = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (59, 63)))   # an alarm from 59 to 63 s
+    after.advance(100)                                  # the alarm stopped: what happened stays said
     b = after.banner()
     assert b.level == "caution" and "the last alarm ran from t = 59 to 63 s (1 alarm episode so far)" in b.text
     assert "not acknowledged" in b.text
@@ -173,7 +195,7 @@ def test_banner_says_what_the_twin_knows_in_plain_words(twin):
 def test_alert_levels_acknowledgement_and_re_annunciation(twin):
     """Threshold 0 raises the alarm at the first score (t = 59 s); unacknowledged it sounds again
     30 s later; an acknowledgement silences it; a 3-of-5 logic first shows a warning."""
-    live = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", 0.0))
+    live = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 0.0))
     live.advance(60)
     a = live.alert()
     assert a.level == "alarm" and a.sounding and a.needs_ack and a.situation.start == 59.0
@@ -184,23 +206,18 @@ def test_alert_levels_acknowledgement_and_re_annunciation(twin):
     a = live.alert()
     assert a.level == "alarm" and not a.needs_ack and not a.sounding
     assert live.situations()[0].acknowledged == 89.0 and live.situations()[0].annunciations == [59.0]
-    slow = LiveSession(SCENARIO, twin, "causal", decision=Decision("calibrated", 0.0, AlarmLogic(3, 5)))
+    slow = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 0.0, AlarmLogic(3, 5), "calibrated"))
     slow.advance(60)
     assert slow.alert().level == "warning" and slow.banner().level == "warning"
     slow.advance(2)
     assert slow.alert().level == "alarm"
 
 
-def test_debrief_counts_false_alarms_and_the_lead():
+def test_debrief_counts_false_alarms_and_the_lead(twin):
     """Scorecard, on hand-set alarms: one before the onset (false), the first true one at 320 s, and
     the vessel leaving its envelope at 360 s: warned first by 40 s."""
-    path = twins_dir() / "otter-waypoint"
-    tw = DigitalTwin.load(path)
-    live = LiveSession(SCENARIO, tw, "causal", decision=Decision("paper", 1e9))
+    live = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (100, 110), (320, 400)))
     live.advance(500)
-    s = live.scores
-    s.loc[s["t"].between(100, 110), "alarm"] = 1
-    s.loc[s["t"].between(320, 400), "alarm"] = 1
     live.arrival = 360.0
     live.acks = [330.0]
     d = live.debrief()
@@ -211,13 +228,13 @@ def test_debrief_counts_false_alarms_and_the_lead():
 def test_injected_fault_starts_now_and_keeps_the_past(twin):
     """The instructor's fault starts at the next second; the revealed past is what a fresh simulation
     of the faulted scenario gives up to then (the simulator is deterministic before the onset)."""
-    calm = Scenario("otter", "waypoint", seed=3, duration=700.0)
-    live = LiveSession(calm, twin, "causal", decision=Decision("paper", 0.4))
+    calm = Scenario("otter", "waypoint", seed=3, duration=700.0, waypoints=PATH)
+    live = LiveSession(calm, twin, "causal", detector=paper_oddit(twin, "causal", 0.4))
     live.advance(250)
     before = live.scores.copy()
     live.inject(Disturbance("current", 1.0, duration=200.0))
     assert live.onset == 250.0 and live.end == 450.0 and live.scenario.disturbance.kind == "current"
-    fresh = simulate([Scenario("otter", "waypoint", seed=3, duration=700.0,
+    fresh = simulate([Scenario("otter", "waypoint", seed=3, duration=700.0, waypoints=PATH,
                                disturbance=Disturbance("current", 1.0, onset=250.0, duration=200.0))])
     num = [c for c in fresh.columns if c != "disturbance"]
     assert np.array_equal(live.mission[num].to_numpy(), fresh[num].to_numpy())
@@ -231,18 +248,19 @@ def test_injected_fault_starts_now_and_keeps_the_past(twin):
 def test_rewind_is_as_if_advanced_to_there(twin):
     """Pause stops at the instant on screen: a session rewound to k equals one advanced to k."""
     thr = 0.4
-    a = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", thr))
+    a = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", thr))
     for steps in (30, 100, 60, 60):
         a.advance(steps)
     a.rewind(215)
-    b = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", thr))
+    b = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", thr))
     b.advance(215)
     assert a.k == b.k == 215 and a.t == b.t
     assert a.scores["score"].tolist() == b.scores["score"].tolist()
-    # the present's window is forecast again in a batch of one: equal up to float32 round-off
+    # the present's window is forecast in a batch of one either way; compared to float32 round-off
+    # (BLAS kernels differ between CPUs), 1e-5 relative
     np.testing.assert_allclose(a.forecast().to_numpy(), b.forecast().to_numpy(), rtol=1e-5, atol=1e-6)
-    a.rewind(190)                                        # inside the same chunk as the present
-    b2 = LiveSession(SCENARIO, twin, "causal", decision=Decision("paper", thr))
+    a.rewind(190)
+    b2 = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", thr))
     b2.advance(190)
     assert a.scores["t"].tolist() == b2.scores["t"].tolist()
     np.testing.assert_allclose(a.forecast().to_numpy(), b2.forecast().to_numpy(), rtol=1e-5, atol=1e-6)
@@ -260,9 +278,9 @@ def _kept_log(mission, tmp_path, monkeypatch, name="log.csv"):
 
 def test_a_replayed_log_plays_as_the_scenario_it_was_simulated_from(twin, tmp_path, monkeypatch):
     """The log's path (CSV, checks, the uploads folder) changes nothing: same scores, alarms, onset and debrief."""
-    dec = Decision("paper", 0.4)
-    sim = LiveSession(SCENARIO, twin, "causal", decision=dec)
-    log = LiveSession.replay(_kept_log(sim.mission, tmp_path, monkeypatch), twin, "causal", decision=dec)
+    sim = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 0.4))
+    log = LiveSession.replay(_kept_log(sim.mission, tmp_path, monkeypatch), twin, "causal",
+                             detector=paper_oddit(twin, "causal", 0.4))
     assert log.is_log and log.labelled and (log.onset, log.end) == (sim.onset, sim.end) == (300.0, 500.0)
     for steps in (50, 250, 400):
         sim.advance(steps)
@@ -275,13 +293,13 @@ def test_a_replayed_log_plays_as_the_scenario_it_was_simulated_from(twin, tmp_pa
     with pytest.raises(ConfigError, match="cannot be simulated again"):
         log.inject(Disturbance("current", 1.0))
     with pytest.raises(ConfigError, match="no undisturbed counterpart"):
-        log.result(None, ("oddit",))
+        log.result(None, (ODDIT,))
 
 
 def test_an_unlabelled_log_never_calls_an_alarm_false(twin, tmp_path, monkeypatch):
     mission = LiveSession(SCENARIO, twin, "causal").mission.drop(columns=["ood", "disturbance"])
     live = LiveSession.replay(_kept_log(mission, tmp_path, monkeypatch), twin, "causal",
-                              decision=Decision("paper", 0.0))          # every second an alarm
+                              detector=paper_oddit(twin, "causal", 0.0))          # every second an alarm
     live.advance(200)
     assert not live.labelled and not np.isfinite(live.onset)
     text = live.banner().text

@@ -5,7 +5,7 @@ import pytest
 
 from oddit.errors import ConfigError
 from oddit.eval.metrics import alarm_episodes, alarm_spans
-from oddit.twin.alarms import AlarmLogic
+from oddit.detect.decision import AlarmLogic
 
 
 def _on(logic, x):
@@ -63,7 +63,7 @@ def test_bad_settings_are_refused(kw, match):
 
 def test_python_and_compiled_state_machines_agree():
     """Without Numba loaded (a CLI score) the alarm logic runs as Python; it must decide as compiled."""
-    from oddit.twin import alarms
+    from oddit.detect import decision as alarms
 
     rng = np.random.default_rng(0)
     for _ in range(200):

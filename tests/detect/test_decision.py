@@ -4,8 +4,8 @@ import pandas as pd
 import pytest
 
 from oddit.errors import DataError
-from oddit.twin.alarms import AlarmLogic
-from oddit.twin.thresholds import (Decision, allowed_episodes, calibrated_threshold, episodes_per_hour, mean_plus_3std, normal_hours,
+from oddit.detect.decision import AlarmLogic
+from oddit.detect.decision import (Decision, allowed_episodes, calibrated_threshold, episodes_per_hour, mean_plus_3std, normal_hours,
                                    tune_calibrated)
 
 

@@ -1,13 +1,15 @@
-"""One contract for every detector: fit/score/predict, NotFittedError, shapes, OOD scores higher, seeds."""
+"""One contract for every detector (the paper's four, our scorers, checks, holds): fit/score/predict,
+NotFittedError, shapes, OOD scores higher, seeds; and each scorer worked out by hand."""
 import numpy as np
 import pytest
 
-from oddit.twin.detectors import DETECTORS, make_detector
+from oddit.detect.detector import make_detector
+from oddit.detect.registry import PAPER
 from oddit.errors import ConfigError, NotFittedError
 from oddit.twin import DigitalTwin
 
 
-@pytest.fixture(scope="module", params=DETECTORS)
+@pytest.fixture(scope="module", params=PAPER)
 def fitted(request, twin, zigzag_data):
     det = make_detector(request.param, twin)
     with pytest.raises(NotFittedError):
@@ -75,57 +77,52 @@ def test_dtm_e_decides_per_state_and_is_no_multiple_of_dtm_r(twin, zigzag_data):
 
 # ---------------------------------------------------------------- our scorers (SCORERS)
 def test_step_normalized_scores_are_odditys_step_errors_in_z_units(twin, zigzag_data):
-    from oddit.twin.detectors import make_detector
-
     train, fault, _ = zigzag_data
     det = make_detector("oddit-norm", twin).fit(train)
-    e_train = np.stack(twin.score(train, with_step_errors=True, threshold=np.inf)["step_errors"].to_numpy())
+    e_train = np.stack(twin.forecasts(train).frame()["step_errors"].to_numpy())
     mu, sd = e_train.mean(axis=0), e_train.std(axis=0)      # per horizon step, by hand
-    np.testing.assert_allclose(det.step_mean_, mu, rtol=1e-6)
-    e = np.stack(twin.score(fault, with_step_errors=True, threshold=np.inf)["step_errors"].to_numpy())
+    np.testing.assert_allclose(det.scorer.step_mean_, mu, rtol=1e-6)
+    e = np.stack(twin.forecasts(fault).frame()["step_errors"].to_numpy())
     np.testing.assert_allclose(det.score(fault)["score"].to_numpy(), ((e - mu) / sd).max(axis=1), rtol=1e-5, atol=1e-6)
     z = (e_train - mu) / sd
     assert det.threshold_ == pytest.approx(z.mean() + 3 * z.std(), rel=1e-6)
 
 
 def test_innovation_cusum_by_hand():
-    from oddit.twin.detectors import InnovationDetector
+    from oddit.detect.scorers import InnovationScorer
 
-    np.testing.assert_array_equal(InnovationDetector._cusum(np.array([0.5, 2.0, 2.0, 0.0, 0.0, 3.0]), 1.0),
+    np.testing.assert_array_equal(InnovationScorer._cusum(np.array([0.5, 2.0, 2.0, 0.0, 0.0, 3.0]), 1.0),
                                   [0.0, 1.0, 2.0, 1.0, 0.0, 2.0])
-    det = InnovationDetector.__new__(InnovationDetector)
+    det = InnovationScorer.__new__(InnovationScorer)
     det.mean_, det.precision_ = np.zeros(2), np.diag([1.0, 4.0])
     np.testing.assert_allclose(det._chi2(np.array([[1.0, 1.0], [2.0, 0.0]])), [(1 + 4) / 2, 4 / 2])
 
 
 def test_innovation_scores_the_one_step_forecast_against_the_next_state(twin, zigzag_data):
-    from oddit.twin.detectors import make_detector
-
     train, fault, clean = zigzag_data
     det = make_detector("innovation", twin).fit(train)
+    inn = det.scorer
     fc = twin.forecasts(fault)
     (mf,) = fc.missions
-    e = mf.Y[mf.idx[:-1] + 1] - mf.pred[:-1, 0]              # the forecast made at t - 1 against the state at t
-    d = e - det.mean_
-    chi = np.einsum("ni,ij,nj->n", d, det.precision_, d) / e.shape[1]
+    e = mf.Y[mf.rows[:-1] + 1] - mf.pred[:-1, 0]              # the forecast made at t - 1 against the state at t
+    d = e - inn.mean_
+    chi = np.einsum("ni,ij,nj->n", d, inn.precision_, d) / e.shape[1]
     g, want = 0.0, []
     for v in chi:
-        g = max(0.0, g + v - det.k_)
+        g = max(0.0, g + v - inn.k_)
         want.append(g)
     got = det.score(fault, fc)
     np.testing.assert_allclose(got["score"].to_numpy(), want, rtol=1e-6, atol=1e-9)
-    assert got["t"].iloc[0] == fault["t"].iloc[mf.idx[0] + 1]
+    assert got["t"].iloc[0] == fault["t"].iloc[mf.rows[0] + 1]
     # a fault makes the innovations large: the CUSUM climbs far above anything seen on the clean run
     assert got.loc[got.t.between(300, 420), "score"].max() > 3 * det.score(clean)["score"].max()
 
 
 def test_scorers_refuse_to_score_before_fit(twin, zigzag_data):
     from oddit.errors import NotFittedError
-    from oddit.twin.detectors import make_detector
-
     for name in ("oddit-norm", "innovation"):
         with pytest.raises(NotFittedError, match="fit\\(normal missions\\) first"):
-            make_detector(name, twin).raw_scores(zigzag_data[1])
+            make_detector(name, twin).scorer.score(zigzag_data[1])
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +137,7 @@ def sensor_mission():
 
 
 def test_position_residuals_are_the_noise_the_guidance_got(sensor_mission):
-    from oddit.twin.detectors import position_residuals
+    from oddit.detect.checks import position_residuals
 
     df, sc = sensor_mission
     d = position_residuals(df)
@@ -171,14 +168,14 @@ def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission
     assert s.loc[window, "alarm"].all() and s.loc[s["t"] < 200, "score"].max() < 0.01     # metres
     guard = make_detector("oddit-norm+pos", twin).fit(train)
     norm = make_detector("oddit-norm", twin).fit(train)
-    assert guard.threshold_ == norm.threshold_ and guard.scale_ == 0.1     # the tolerance: normal is finer
+    assert guard.threshold_ == norm.threshold_ and guard.scorer.scale_ == 0.1     # the tolerance: normal is finer
     g, n = guard.score(df), norm.score(df)
     assert g.loc[g["t"].between(201, 319), "alarm"].all()
     assert (g["score"].to_numpy() >= n["score"].to_numpy() - 1e-12).all()
     # an actuator fault is oddit-norm's: positions stay consistent to millimetres, within the tolerance
     np.testing.assert_array_equal(guard.score(fault)["score"], norm.score(fault)["score"])
-    again = make_detector("oddit-norm+pos", twin).with_state(guard.state())
-    again.threshold_ = guard.threshold_
+    again = make_detector("oddit-norm+pos", twin).set_decision(guard.decision_)
+    again.scorer.with_state(guard.scorer.state())
     np.testing.assert_allclose(again.score(df)["score"], g["score"], rtol=1e-6)    # kept as JSON float64
 
 
@@ -212,7 +209,7 @@ def test_steering_check_is_causal(twin, zigzag_data, zigzag_scenarios):
     changed = fault.copy()
     after = changed["t"] > 400
     changed.loc[after, ["delta_r", "psi"]] = -changed.loc[after, ["delta_r", "psi"]]
-    a, b = (det.raw_scores(f, twin.forecasts(f, None, zigzag_scenarios[1])) for f in (fault, changed))
+    a, b = (det.scorer.score(f, twin.forecasts(f, None, zigzag_scenarios[1])) for f in (fault, changed))
     upto = a["t"] <= 400
     np.testing.assert_array_equal(a.loc[upto, "score"], b.loc[upto, "score"])
     assert not np.array_equal(a.loc[~upto, "score"], b.loc[~upto, "score"])
@@ -223,7 +220,7 @@ def test_steered_oddit_norm_is_oddit_norm_until_the_rudder_disobeys(twin, zigzag
     ft, ff, fc = (twin.forecasts(d, None, sc) for d, sc in zip(zigzag_data, zigzag_scenarios))
     norm = make_detector("oddit-norm", twin).fit(train, ft)
     steer = make_detector("oddit-norm+steer", twin).fit(train, ft)
-    assert steer.threshold_ == norm.threshold_ and steer.scale_ == pytest.approx(np.radians(1.0))  # the tolerance
+    assert steer.threshold_ == norm.threshold_ and steer.scorer.scale_ == pytest.approx(np.radians(1.0))  # the tolerance
     np.testing.assert_array_equal(steer.score(clean, fc)["score"], norm.score(clean, fc)["score"])
     g, n = steer.score(fault, ff), norm.score(fault, ff)
     on = g["t"].between(301, 419)
@@ -231,33 +228,33 @@ def test_steered_oddit_norm_is_oddit_norm_until_the_rudder_disobeys(twin, zigzag
     np.testing.assert_array_equal(g.loc[g["t"] <= 300, "score"], n.loc[n["t"] <= 300, "score"])
     # 5 deg off against a 1 deg scale: five thresholds at the first sample after the onset
     assert g.loc[g["t"] == 301, "score"].item() >= 0.99 * 5 * steer.threshold_
-    kept = __import__("json").loads(__import__("json").dumps(steer.state()))
-    held = make_detector("oddit-norm+steer+hold", twin).with_state(kept).raw_scores(fault, ff)
+    kept = __import__("json").loads(__import__("json").dumps(steer.scorer.state()))
+    held = make_detector("oddit-norm+steer+hold", twin).scorer.with_state(kept).score(fault, ff)
     np.testing.assert_allclose(held["score"].max(), g["score"].max(), rtol=1e-6)      # kept as JSON floats
     held = make_detector("oddit+steer+hold", twin).fit(train, ft)
-    assert held.threshold_ == twin.threshold_ and held.state()["steering_weight"] == twin.threshold_
+    assert held.threshold_ == twin.threshold_ and held.scorer.state()["steering_weight"] == twin.threshold_
 
 
-def test_steering_check_needs_the_plan_and_a_rudder_pilot(twin, zigzag_data):
+def test_steering_check_needs_the_plan_and_a_rudder_pilot(twin, zigzag_data, zigzag_scenarios):
+    from oddit.detect.registry import CANDIDATES, applicable, needs_plan
     from oddit.errors import ConfigError
-    from oddit.twin.detectors import SCORERS, STEERED, detectors_for
 
     train, fault, _ = zigzag_data
-    with pytest.raises(ConfigError, match="needs the missions' scenarios"):
-        make_detector("steering-check", twin).raw_scores(fault)
-    with pytest.raises(ConfigError, match="needs the missions' scenarios"):
+    with pytest.raises(ConfigError, match="needs the missions' plans"):
+        make_detector("steering-check", twin).scorer.score(fault)
+    with pytest.raises(ConfigError, match="needs the missions' plans"):
         make_detector("oddit-norm+steer", twin).fit(train)
-    assert set(STEERED) == {"steering-check", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold",
-                            "oddit-norm+steer+hold"}
-    assert detectors_for(SCORERS, "mariner", "zigzag") == SCORERS
-    assert detectors_for(SCORERS, "remus100", "zigzag") == SCORERS
+    steered = {"oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold"}
+    assert {n for n in CANDIDATES if needs_plan(n)} == steered and needs_plan("steering-check")
+    assert applicable(CANDIDATES, "mariner", "zigzag") == CANDIDATES
+    assert applicable(CANDIDATES, "remus100", "zigzag") == CANDIDATES
     for vessel, maneuver in (("remus100", "waypoint"), ("otter", "waypoint"), ("npsauv", "waypoint")):
-        assert set(detectors_for(SCORERS, vessel, maneuver)) == set(SCORERS) - set(STEERED)
+        assert set(applicable(CANDIDATES, vessel, maneuver)) == set(CANDIDATES) - steered
     auv = __import__("copy").copy(twin)
     auv.vessel, auv.maneuver = "remus100", "waypoint"
     with pytest.raises(ConfigError, match="runs for mariner waypoint, mariner zigzag, container zigzag, remus100 "
                                           "zigzag, not a remus100 waypoint twin"):
-        make_detector("steering-check", auv).raw_scores(fault, twin.forecasts(fault, None, [None]))
+        make_detector("steering-check", auv).scorer.score(fault, twin.forecasts(fault, None, zigzag_scenarios[1]))
 
 
 def test_steering_check_on_a_zigzag_without_a_servo_is_how_far_the_rudder_passes_its_angle():
@@ -268,7 +265,7 @@ def test_steering_check_on_a_zigzag_without_a_servo_is_how_far_the_rudder_passes
 
     from oddit.sim.scenario import Disturbance, Scenario
     from oddit.sim.simulate import simulate
-    from oddit.twin.detectors import steering_residuals
+    from oddit.detect.checks import steering_residuals
 
     sc = Scenario("remus100", "zigzag", duration=400.0, seed=1, zigzag_delta=math.radians(20),
                   disturbance=Disturbance("actuator", math.radians(45.0), onset=150.0, duration=120.0))
@@ -284,7 +281,7 @@ def _naive_trailing_max(t, s, h):
 
 
 def test_trailing_max_is_the_largest_of_the_last_seconds():
-    from oddit.twin.detectors import trailing_max
+    from oddit.detect.combine import trailing_max
 
     rng = np.random.default_rng(3)
     t = np.cumsum(rng.choice([1.0, 1.0, 2.0, 0.5], 300))           # an uneven clock too
@@ -297,13 +294,14 @@ def test_trailing_max_is_the_largest_of_the_last_seconds():
 def test_held_scorer_holds_its_base_per_mission(twin, zigzag_data):
     """"oddit-norm+hold" = oddit-norm's score held over the last HOLD_S s, mission by mission (a peak
     never crosses into the next mission); threshold and statistics are oddit-norm's."""
-    from oddit.twin.detectors import HOLD_S
+    from oddit.detect.registry import HOLD_S
 
     train, fault, clean = zigzag_data
     two = __import__("pandas").concat([fault, clean.assign(mission=1)], ignore_index=True)
     base = make_detector("oddit-norm", twin).fit(train)
     held = make_detector("oddit-norm+hold", twin).fit(train)
-    assert held.name == "oddit-norm+hold" and held.threshold_ == base.threshold_ and held.state() == base.state()
+    assert held.name == "oddit-norm+hold" and held.threshold_ == base.threshold_
+    assert held.scorer.state() == base.scorer.state()
     b, h = base.score(two), held.score(two)
     assert (h["detector"] == "oddit-norm+hold").all()
     for m in (0, 1):
@@ -313,8 +311,8 @@ def test_held_scorer_holds_its_base_per_mission(twin, zigzag_data):
     # the stuck rudder's swing through the normal range: the held score stays up where the base dips
     during = b["t"].between(300, 420) & (b.mission == 0)
     assert h.loc[during, "score"].min() > b.loc[during, "score"].min()
-    again = make_detector("oddit-norm+hold", twin).with_state(held.state())
-    np.testing.assert_allclose(again.raw_scores(two)["score"], h["score"], rtol=1e-6)
+    again = make_detector("oddit-norm+hold", twin).scorer.with_state(held.scorer.state())
+    np.testing.assert_allclose(again.score(two)["score"], h["score"], rtol=1e-6)
 
 
 def test_held_scorer_is_causal(twin, zigzag_data):

@@ -8,7 +8,7 @@ import pytest
 from oddit.errors import DataError, NotFittedError
 from oddit.sim.scenario import Disturbance, Scenario, make_plan
 from oddit.sim.simulate import simulate
-from oddit.twin.envelope import StateEnvelope, arrival_time, lead_before_arrival
+from oddit.detect.envelope import StateEnvelope, arrival_time, lead_before_arrival
 
 
 def test_bands_and_arrival_by_hand():

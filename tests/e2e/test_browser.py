@@ -100,22 +100,24 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     screenshot(page, "live_paused")
 
     button(page, "Save run").click()
-    saved = page.get_by_text(re.compile(r"Saved as run \d+"))
+    saved = page.get_by_text(re.compile(r"Saved as runs \d+ to \d+"))
     saved.wait_for(timeout=60_000)
-    run_id = int(re.search(r"Saved as run (\d+)", saved.inner_text()).group(1))
+    first, last = map(int, re.search(r"Saved as runs (\d+) to (\d+)", saved.inner_text()).groups())
     wait_for_app_run(page)
     assert_no_exception(page, "/live after Save run")
     screenshot(page, "live_saved")
 
-    # the saved run is on Compare runs: follow the page's own link, which carries ?run=ID
+    # the saved run is on Compare runs: follow the page's own link, which carries ?run=ID of the run shown
     page.get_by_text("Open it in Compare runs").click()
-    page.wait_for_url(re.compile(r"/compare\?.*run=%d" % run_id))
+    page.wait_for_url(re.compile(r"/compare\?.*run=\d+"))
+    run_id = int(re.search(r"run=(\d+)", page.url).group(1))
+    assert first <= run_id <= last
     wait_for_app_run(page)
     assert_no_exception(page, "/compare with a saved run")
     main = page.get_by_test_id("stMain")
-    main.get_by_text("8 of 8 runs").wait_for()                   # ODDIT and the three baselines, both rules
+    main.get_by_text("10 of 10 runs").wait_for()                 # the paper's four and the recommended, both rules
     main.get_by_role("tab", name="Traces on the onset").click()
-    picked = main.get_by_text(re.compile(rf"run {run_id} · otter current 1 · causal · calibrated"))
+    picked = main.get_by_text(re.compile(rf"run {run_id} · [a-z+-]+ · otter current 1 · causal · calibrated"))
     picked.first.wait_for()
     main.locator(".js-plotly-plot:visible").first.wait_for()
     screenshot(page, "compare_after_save")

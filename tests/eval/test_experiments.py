@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from oddit.detect.recommend import recommended_twin
 from oddit.errors import ConfigError
 from oddit.eval.experiments import ExperimentSpec, plan_tasks, run_experiment
 from oddit.eval.report import render, report_tables
@@ -29,10 +30,12 @@ def test_plan_tasks_are_deterministic_and_complete():
     assert sorted({t.magnitude for t in a}) == [2, 3, 4, 5, 6, 7, 8]
     rq4 = plan_tasks(ExperimentSpec("b", "rq4", vessels=("remus100",), n_test=1, zigzag_tests=1))
     assert {t.plan for t in rq4} == {"rq1", "rq2", "rq3"} and len(rq4) == 7 + 12 + 2      # rq3 per current variant
-    assert {(t.current, t.twin.split("/")[-1]) for t in rq4 if t.plan == "rq3"} == {
-        ("observed", "remus100-waypoint"), ("unobserved", "remus100-waypoint-unobserved")}
+    assert {(t.current, t.twin.split("/")[-1]) for t in rq4 if t.plan == "rq3"} == {   # the best installed twins
+        ("observed", recommended_twin("remus100-waypoint").name),
+        ("unobserved", recommended_twin("remus100-waypoint-unobserved").name)}
+    assert ExperimentSpec("d", "rq1").detectors == ("paper", "recommended")          # the default
     assert [t.magnitude for t in plan_tasks(_spec())] == [0.6, 0.8, 1.0]
-    with pytest.raises(ConfigError, match="oddit, dtm-r, dtm-e, reactive"):
+    with pytest.raises(ConfigError, match="its base 'lof' is no scorer.*oddit, dtm-r, dtm-e, reactive"):
         plan_tasks(ExperimentSpec("c", "rq1", detectors=("lof",)))
     with pytest.raises(ConfigError, match="rq1, rq2, rq3, rq4, sweep"):
         plan_tasks(ExperimentSpec("c", "rq9"))
@@ -51,17 +54,19 @@ def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
     assert sorted(runs.mission.unique()) == [0, 1, 2] and len(runs) == 3 * 2 * 2      # 2 detectors x 2 rules
     assert set(runs["rule"]) == {"calibrated", "paper"}
     assert runs.merge(first, on="run_id")["started_x"].equals(runs.merge(first, on="run_id")["started_y"])
-    tables = report_tables(store, eid)
-    rq3 = next(t for name, t in tables.items() if name.startswith("RQ3 ocean current"))
-    assert {"lead", "lead_before_arrival", "warned_before_arrival", "rule", "current"} <= set(rq3.columns)
+    tables = report_tables(store, eid, "oddit")
+    rq3 = next(t for name, t in tables.items() if name.startswith("RQ3 ocean current, oddit"))
+    assert {"lead_median", "lead_n", "lead_before_arrival_median", "lead_before_arrival_n",
+            "lead_beyond_onset_alarm_median", "warned_before_arrival", "rule", "current", "detector",
+            "clean_hours"} <= set(rq3.columns) and set(rq3["detector"]) == {"oddit"}
     assert list(rq3["rule"].astype(str)) == ["calibrated", "paper"]                   # the headline first
     assert "| mode | rule |" in render(tables)
     # the rules differ only in their decisions: the same raw scores, so the same AUROC
     wide = runs.pivot_table(index=["mission", "detector"], columns="rule", values="run_id", aggfunc="first")
     m = store.metrics(experiment_id=eid).pivot_table(index="run_id", columns="name", values="value")
     assert (m.loc[wide["calibrated"], "auroc"].to_numpy() == m.loc[wide["paper"], "auroc"].to_numpy()).all()
-    from oddit.cli import write_figures
-    figs = write_figures(store, eid, tmp_path / "figs")
+    from oddit.cli.experiment import write_figures
+    figs = write_figures(store, eid, tmp_path / "figs", "oddit")
     assert any(f.name == "current-auroc-causal.html" for f in figs)
 
 
@@ -109,7 +114,7 @@ def test_cli_errors(tmp_path):
 def test_a_twin_of_the_other_fidelity_is_refused_before_anything_is_stored(tmp_path):
     store = Store(tmp_path / "f.duckdb")
     spec = _spec(fidelity="mss")             # the shipped otter twin was trained on robust missions
-    assert {Path(t.twin).name for t in plan_tasks(spec)} == {"otter-waypoint"}
+    assert {Path(t.twin).name for t in plan_tasks(spec)} == {recommended_twin("otter-waypoint").name}
     assert all(t.scenario["fidelity"] == "mss" for t in plan_tasks(spec))
     with pytest.raises(ConfigError, match="trained on 'robust'-fidelity missions.*--fidelity mss"):
         run_experiment(spec, store, workers=1)
@@ -193,16 +198,18 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
     import json
     import shutil
 
-    import oddit.eval.calibration as C
+    import oddit.eval.calibrate as C
+    from oddit.detect.calibration import CALIBRATION_FILE
+    from oddit.detect.detector import make_detector
     from oddit.eval import metrics as M
     from oddit.sim.scenario import Scenario, make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import make_detector
     from oddit.twin.installed import twins_dir
 
     folder = tmp_path / "otter-waypoint"
-    shutil.copytree(twins_dir() / "otter-waypoint", folder)
+    shutil.copytree(twins_dir() / "otter-waypoint-quick", folder)
+    (folder / CALIBRATION_FILE).unlink()                    # fitted here, on a small plan
     small = make_plan("rq1", "otter", seed=0, n_train=3, n_val=1, n_val_normal=3, duration=900.0)
     monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
     sweep = {**SWEEP, "values": [1.0]}
@@ -214,18 +221,18 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
     assert sorted(set(zip(runs.detector, runs.rule))) == [
         ("oddit", "calibrated"), ("oddit", "paper"), ("oddit-norm", "calibrated"), ("oddit-norm", "paper"),
         ("oddit-norm+pos", "calibrated"), ("oddit-norm+pos", "paper")]
-    kept = json.loads((folder / C.CALIBRATION_FILE).read_text())["scorers"]["causal"]
+    kept = json.loads((folder / CALIBRATION_FILE).read_text())["scorers"]["causal"]
     assert {"oddit-norm", "oddit-norm+pos"} <= set(kept) and kept["oddit-norm+pos"]["position_scale"] >= 0.1
     twin = DigitalTwin.load(folder)
     mission = simulate([Scenario.from_dict(json.loads(runs.scenario.iat[0]))])
     got = store.metrics(experiment_id=eid)
     for name in ("oddit-norm", "oddit-norm+pos"):
         direct = make_detector(name, twin, "causal").fit(simulate(small.train))
-        s = direct.raw_scores(mission)
+        s = direct.scorer.score(mission)
         want = M.auroc(s["ood"].to_numpy(), s["score"].to_numpy())
         stored = got[(got.detector == name) & (got.name == "auroc")]["value"]
         assert len(stored) == 2 and np.allclose(stored, want, rtol=1e-6), name
-        assert name in render(report_tables(store, eid))
+        assert name in render(report_tables(store, eid, name))
 
 
 def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, monkeypatch, caplog):
@@ -234,14 +241,15 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     scores the experiment's other detectors only."""
     import shutil
 
-    import oddit.eval.calibration as C
+    import oddit.eval.calibrate as C
+    from oddit.detect.calibration import CALIBRATION_FILE
+    from oddit.detect.registry import applicable
     from oddit.sim.scenario import make_plan
-    from oddit.twin.detectors import detectors_for
     from oddit.twin.installed import twins_dir
 
     folder = tmp_path / "mariner-zigzag"
-    shutil.copytree(twins_dir() / "mariner-zigzag", folder)
-    (folder / C.CALIBRATION_FILE).unlink()                  # fitted here, on a small plan
+    shutil.copytree(twins_dir() / "mariner-zigzag-quick", folder)
+    (folder / CALIBRATION_FILE).unlink()                    # fitted here, on a small plan
     small = make_plan("rq2", "mariner", seed=0, duration=700.0, zigzag_runs=1, zigzag_val=1, zigzag_tests=1)
     monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
     sweep = {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator", "parameter": "magnitude",
@@ -253,14 +261,14 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     got = store.metrics(experiment_id=eid)
     delay = got[(got.detector == "oddit-norm+steer") & (got.name == "delay")]["value"]
     assert len(delay) == 1 and delay.iat[0] <= 1.0                        # seconds after the onset
-    assert detectors_for(spec.detectors, "remus100", "waypoint") == ("oddit",)
+    assert applicable(spec.detectors, "remus100", "waypoint") == ("oddit",)
     auv_sweep = {**sweep, "vessel": "remus100", "maneuver": "waypoint"}
     with pytest.raises(ConfigError, match="oddit-norm\\+steer replay the vessel's pilot.*runs for mariner waypoint, "
                                           "mariner zigzag, container zigzag, remus100 zigzag; the remus100 waypoint "
                                           "runs would have no detector: add one without the steering check"):
         plan_tasks(ExperimentSpec("x", "sweep", detectors=("oddit-norm+steer",), sweep=auv_sweep))
     auv = tmp_path / "remus100-waypoint"
-    shutil.copytree(twins_dir() / "remus100-waypoint", auv)
+    shutil.copytree(twins_dir() / "remus100-waypoint-quick", auv)
     with caplog.at_level("WARNING"):
         eid = run_experiment(ExperimentSpec("auv", "sweep", detectors=spec.detectors, rules=("paper",),
                                             sweep=auv_sweep, twins={"remus100-waypoint": str(auv)}), store, workers=1)

@@ -9,7 +9,7 @@ from oddit.errors import DataError
 from oddit.eval.report import run_table
 from oddit.eval.store import RunRecord, Store
 from oddit.eval.studio import decide, load_runs, summary, threshold_for_budget, tradeoff
-from oddit.twin.alarms import AlarmLogic
+from oddit.detect.decision import AlarmLogic
 
 
 def _record(scores: np.ndarray, onset: float, end: float, arrival: float = math.nan) -> RunRecord:
@@ -35,7 +35,7 @@ def runs(tmp_path):
     with Store(tmp_path / "s.duckdb") as st:
         st.save_runs([_record(a, 900.0, 1020.0, arrival=930.0), _record(b, 900.0, 1020.0)])
         table = run_table(st, None)
-        yield load_runs(st, table)
+        yield load_runs(st, table, "oddit")
 
 
 def test_decide_at_a_threshold(runs):
@@ -63,7 +63,7 @@ def test_budget_and_tradeoff(runs):
         threshold_for_budget(runs, -1.0)
 
 
-def test_no_oddit_runs_is_a_clear_error(tmp_path):
+def test_no_runs_of_the_detector_is_a_clear_error(tmp_path):
     with Store(tmp_path / "e.duckdb") as st:
-        with pytest.raises(DataError, match="needs ODDIT runs"):
-            load_runs(st, pd.DataFrame({"detector": ["reactive"], "run_id": [1]}))
+        with pytest.raises(DataError, match="needs runs of oddit with their score traces"):
+            load_runs(st, pd.DataFrame({"detector": ["reactive"], "run_id": [1]}), "oddit")

@@ -74,7 +74,7 @@ def test_oddit_train_resumes_an_interrupted_fit(tmp_path):
     from tests.test_cli import oddit
 
     out = tmp_path / "tw"
-    base = ["train", "--vessel", "mariner", "--maneuver", "zigzag", "--profile", "test", "--out", str(out)]
+    base = ["train", "--vessel", "mariner", "--maneuver", "zigzag", "--profile", "test", "--no-calibrate", "--out", str(out)]
     with pytest.raises(Stop):
         train_twin("mariner", "zigzag", out, profile="test", checkpoint_every=1, progress=_stop_after(5))
     ck = checkpoint_path(out)

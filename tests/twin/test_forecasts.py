@@ -6,7 +6,8 @@ import pandas as pd
 import pytest
 
 from oddit.errors import ConfigError
-from oddit.twin.detectors import DETECTORS, make_detector
+from oddit.detect.detector import make_detector
+from oddit.detect.registry import PAPER as DETECTORS
 
 
 @pytest.fixture(scope="module")

@@ -58,6 +58,9 @@ def test_autoencoder_forward_equals_torch():
 
 
 def test_numbers_do_not_depend_on_the_thread_count():
+    """One or two threads give the same forecasts to float32 round-off: BLAS may split a product's sums
+    differently with another thread count (seen on an AMD EPYC with AVX2: 1e-7 relative), so the test
+    states its tolerance, 1e-5 relative, far below any threshold's margin."""
     torch.manual_seed(0)
     cfg = ReLiNetConfig(3, 2, hidden=8, layers=2)
     fwd = ReLiNetForward(cfg, _state(_randomised(ReLiNet(cfg), 5)))
@@ -71,7 +74,7 @@ def test_numbers_do_not_depend_on_the_thread_count():
         two = fwd(*args)
     finally:
         set_num_threads(2)
-    assert np.array_equal(one, two)
+    np.testing.assert_allclose(one, two, rtol=1e-5, atol=1e-7)
 
 
 def test_misshapen_or_non_finite_weights_are_refused(twin, tmp_path):
@@ -101,4 +104,5 @@ def test_a_twin_saved_with_torch_weights_still_loads(twin, zigzag_data, tmp_path
     (d / "weights.npz").unlink()
     torch.save({"relinet": twin.relinet_.state_dict(), "autoencoder": twin.autoencoder_.state_dict()}, d / "weights.pt")
     old = DigitalTwin.load(d)
-    assert old.score(zigzag_data[1])["score"].tolist() == twin.score(zigzag_data[1])["score"].tolist()
+    assert [e.tolist() for *_, e in old.step_errors(zigzag_data[1])] == \
+        [e.tolist() for *_, e in twin.step_errors(zigzag_data[1])]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from oddit.detect.registry import ODDIT, make_scorer
 from oddit.errors import ConfigError, DataError, TwinMismatchError
 from oddit.sim.scenario import Disturbance, Scenario, make_plan
 from oddit.sim.simulate import simulate
@@ -15,6 +16,11 @@ from oddit.twin.windows import windows
 from oddit.vessels import get_vessel
 
 
+def _scores(twin, missions, plans=None, mode=None):
+    """The paper's ODDIT scores of ``missions`` in ``mode`` (plan mode: with the missions' plans)."""
+    return make_scorer(ODDIT, twin, mode).score(missions, twin.forecasts(missions, mode, plans))
+
+
 @pytest.fixture(scope="module")
 def plan_twin(zigzag_data):
     """A test-profile plan twin on the conftest's mariner zigzags, with their scenarios."""
@@ -22,7 +28,7 @@ def plan_twin(zigzag_data):
     again = [dataclasses.replace(s, initial={"u": round(s.initial["u"] * 0.95, 4)}, seed=s.seed + 1) for s in plan.train]
     scenarios = plan.train + again
     return DigitalTwin("mariner", "zigzag", profile="test", future_controls="plan", seed=0).fit(
-        zigzag_data[0], scenarios=scenarios)
+        zigzag_data[0], plans=scenarios)
 
 
 @pytest.fixture(scope="module")
@@ -78,15 +84,14 @@ def test_plan_scores_never_read_the_future(plan_twin, clean_zigzag):
     t0 = 400
     future = g.copy()
     future.loc[future.t > t0, ["x", "y", "u", "v", "r", "psi", "delta_r"]] *= 1.7
-    a, b = plan_twin.score(g, scenarios=[sc]), plan_twin.score(future, scenarios=[sc])
+    a, b = _scores(plan_twin, g, [sc]), _scores(plan_twin, future, [sc])
     upto = a.t <= t0
     assert upto.sum() > 300
     np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
-    assert (a["mode"] == "plan").all()
 
 
 def test_rollout_with_the_recorded_controls_is_the_forward_pass(plan_twin, zigzag_data):
-    m, g, Y, U = next(plan_twin._arrays(plan_twin._validate(zigzag_data[0])))
+    m, g, Y, U = next(plan_twin.normalised(zigzag_data[0]))
     _, yw, uw, uf = windows(Y, U, 60, 60, "recorded")
     yw, uw, uf = (torch.from_numpy(a[:40]) for a in (yw, uw, uf))
     with torch.no_grad():
@@ -98,35 +103,35 @@ def test_rollout_with_the_recorded_controls_is_the_forward_pass(plan_twin, zigza
 
 def test_a_plan_twin_scores_streamed_as_whole_and_survives_save(plan_twin, clean_zigzag, tmp_path):
     sc, g = clean_zigzag
-    streamed = plan_twin.score(g, scenarios=[sc])
-    whole = plan_twin.score(g, scenarios=[sc], with_forecast=True)
-    np.testing.assert_array_equal(streamed["score"].to_numpy(), whole["score"].to_numpy())
+    (*_, streamed), = plan_twin.step_errors(g, plans=[sc])
+    whole = plan_twin.forecasts(g, plans=[sc]).missions[0].step_errors
+    np.testing.assert_array_equal(streamed, whole.astype(np.float32))
     back = DigitalTwin.load(plan_twin.save(tmp_path / "tw"))
     assert back.future_controls == "plan" and back.threshold_ == plan_twin.threshold_
-    np.testing.assert_array_equal(back.score(g, scenarios=[sc])["score"].to_numpy(), streamed["score"].to_numpy())
+    np.testing.assert_array_equal(next(back.step_errors(g, plans=[sc]))[3], streamed)
     # the plan twin's threshold is mean + 3 std of its *plan* forecasts' step errors on the training windows
     assert plan_twin.threshold_ == pytest.approx(plan_twin.train_errors_.mean() + 3 * plan_twin.train_errors_.std())
 
 
 def test_plan_mode_needs_each_missions_plan(plan_twin, twin, clean_zigzag):
     sc, g = clean_zigzag
-    with pytest.raises(ConfigError, match="needs each mission's plan: pass scenarios="):
-        plan_twin.score(g)
-    with pytest.raises(ConfigError, match="Scenario of mission 0"):
-        plan_twin.score(g, scenarios={3: sc})
+    with pytest.raises(ConfigError, match="needs each mission's plan: pass plans="):
+        plan_twin.forecasts(g)
+    with pytest.raises(ConfigError, match="plan of mission 0"):
+        plan_twin.forecasts(g, plans={3: sc})
     other = Scenario("container", "zigzag", duration=700.0, seed=5)
-    with pytest.raises(TwinMismatchError, match="flown by a container zigzag scenario"):
-        plan_twin.score(g, scenarios=[other])
+    with pytest.raises(TwinMismatchError, match="flown by a container zigzag plan"):
+        plan_twin.forecasts(g, plans=[other])
     with pytest.raises(DataError, match=r"needs column\(s\) x, y"):
-        plan_twin.score(g.drop(columns=["x", "y"]), scenarios=[sc])
-    with pytest.raises(ConfigError, match="pass scenarios="):   # fitting a plan twin checks before training
+        plan_twin.forecasts(g.drop(columns=["x", "y"]), plans=[sc])
+    with pytest.raises(ConfigError, match="pass plans="):   # fitting a plan twin checks before training
         DigitalTwin("mariner", "zigzag", profile="test", future_controls="plan").fit(g)
     auv = DigitalTwin("remus100", "waypoint", profile="test", future_controls="plan")
     with pytest.raises(ConfigError, match="plan mode is not available for the remus100 waypoint pilot"):
         auv.fit(simulate([make_plan("rq1", "remus100", seed=0, duration=300.0).train[0]]))
-    # a causal twin scores in plan mode too (labelled; its own threshold belongs to causal)
-    s = twin.score(g, mode="plan", scenarios=[sc], threshold=math.inf)
-    assert (s["mode"] == "plan").all() and np.isfinite(s["score"]).all()
+    # a causal twin scores in plan mode too
+    s = _scores(twin, g, [sc], mode="plan")
+    assert np.isfinite(s["score"]).all()
 
 
 def test_plan_mode_sees_the_fault_coming_no_earlier_than_it_happens(plan_twin, zigzag_data):
@@ -136,23 +141,25 @@ def test_plan_mode_sees_the_fault_coming_no_earlier_than_it_happens(plan_twin, z
     sc_f = Scenario("mariner", "zigzag", duration=700.0, zigzag_delta=math.radians(20), seed=5,
                     disturbance=Disturbance("actuator", math.radians(45), onset=300.0))
     sc_c = dataclasses.replace(sc_f, disturbance=Disturbance())
-    a = plan_twin.score(fault, scenarios=[sc_f])
-    b = plan_twin.score(clean, scenarios=[sc_c])
+    a = _scores(plan_twin, fault, [sc_f])
+    b = _scores(plan_twin, clean, [sc_c])
     before = a.t < 300
     np.testing.assert_array_equal(a.loc[before, "score"].to_numpy(), b.loc[before, "score"].to_numpy())
     assert a.loc[(a.t >= 300) & (a.t < 420), "score"].max() > b.loc[(b.t >= 300) & (b.t < 420), "score"].max()
 
 
 def test_an_experiment_scores_a_mission_in_plan_mode(plan_twin, zigzag_data, tmp_path):
-    """score_mission (the experiments' worker) passes each frame's scenario to plan mode."""
-    from oddit.eval.experiments import Calibration, score_mission
-    from oddit.twin.thresholds import Decision
+    """score_mission (the experiments' worker) passes each frame's plan to plan mode."""
+    from oddit.detect.calibration import TwinCalibration
+    from oddit.detect.decision import Decision
+    from oddit.eval.experiments import score_mission
 
     sc = Scenario("mariner", "zigzag", duration=700.0, zigzag_delta=math.radians(20), seed=5,
                   disturbance=Disturbance("actuator", math.radians(45), onset=300.0))
-    cal = Calibration({("paper", "oddit", "plan"): Decision("paper", plan_twin.threshold_)})
-    (rec,) = score_mission(plan_twin, sc, zigzag_data[1], zigzag_data[2], ("oddit",), ("plan",), cal,
+    cal = TwinCalibration({("paper", ODDIT, "plan"): Decision("paper", plan_twin.threshold_)})
+    (rec,) = score_mission(plan_twin, sc, zigzag_data[1], zigzag_data[2], (ODDIT,), ("plan",), cal,
                            twin_path=str(tmp_path))
-    want = plan_twin.score(zigzag_data[1], scenarios=[sc])
+    want = _scores(plan_twin, zigzag_data[1], [sc])
     assert rec.mode == "plan" and rec.metrics["n_rows"] == len(want)
-    assert rec.metrics["detected"] == float(want.loc[want.t.between(300, 419), "alarm"].any())
+    on = want.t.between(300, 419)
+    assert rec.metrics["detected"] == float((want.loc[on, "score"] > plan_twin.threshold_).any())

@@ -1,4 +1,4 @@
-"""DigitalTwin: threshold, causality, streaming, persistence, bad input, detection."""
+"""DigitalTwin: threshold, causality, public frames, persistence, bad input, detection."""
 import dataclasses
 import json
 
@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 import torch
 
+from oddit.detect.registry import ODDIT, make_scorer
 from oddit.errors import ConfigError, DataError, NotFittedError, TwinFormatError, TwinMismatchError
 from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
@@ -16,26 +17,39 @@ from oddit.twin.relinet import ReLiNet, ReLiNetConfig
 from oddit.twin.fitting import predictor_loss, run_epoch
 
 
+def _scores(twin, missions, mode=None):
+    """The paper's ODDIT scores of ``missions`` (the largest step error over each forecast)."""
+    return make_scorer(ODDIT, twin, mode).score(missions)
+
+
 def test_threshold_is_mean_plus_three_std(twin):
     e = twin.train_errors_
     assert twin.threshold_ == pytest.approx(e.mean() + 3 * e.std())
     assert twin.metrics_["train_missions"] == 8
 
 
-def test_score_frame(twin, zigzag_data):
-    s = twin.score(zigzag_data[1])
-    assert list(s.columns[:6]) == ["mission", "t", "score", "threshold", "alarm", "mode"]
-    assert s["t"].min() == twin.window - 1 and len(s) == 701 - twin.window + 1
-    assert (s["mode"] == "causal").all() and set(s["alarm"]) <= {0, 1}
-    f = twin.score(zigzag_data[1].iloc[:200], with_forecast=True, with_contributions=True)
-    assert f["forecast"].iloc[0].shape == (60, 4)
+def test_public_frames(twin, zigzag_data):
+    """The twin's per-mission frames: forecasts (rows of the present t), step errors streamed or whole,
+    the forecast in original units and each feature's share of the worst step's error."""
+    fault = zigzag_data[1]
+    fc = twin.forecasts(fault)
+    (mf,) = fc.missions
+    assert mf.rows[0] == twin.window - 1 and len(mf.rows) == 701 - twin.window + 1
+    assert mf.pred.shape == (len(mf.rows), twin.horizon, 4) and mf.step_errors.shape == (len(mf.rows), twin.horizon)
+    (m, g, rows, err), = twin.step_errors(fault)                       # streamed: the same numbers
+    np.testing.assert_array_equal(err, mf.step_errors.astype(np.float32))
+    f = twin.forecasts(fault.iloc[:200]).frame()
+    assert list(f.columns) == ["mission", "t", "ood", "forecast", "step_errors", "contrib"]
+    assert f["forecast"].iloc[0].shape == (60, 4) and f["t"].iloc[0] == twin.window - 1
     np.testing.assert_allclose(np.stack(f["contrib"]).sum(axis=1), 1.0, rtol=1e-5)
+    (_, _, errors), = twin.row_errors(fault)
+    assert errors.shape == (len(fault),) and np.isfinite(errors).all()
 
 
-def test_fault_raises_alarm_inside_window(twin, zigzag_data):
-    s = twin.score(zigzag_data[1])
+def test_fault_raises_the_score_inside_window(twin, zigzag_data):
+    s = _scores(twin, zigzag_data[1])
     inside = s[(s.t >= 300) & (s.t < 420)]
-    assert inside["alarm"].any()
+    assert (inside["score"] > twin.threshold_).any()
     assert s.loc[s.ood == 1, "score"].mean() > 1.5 * s.loc[(s.ood == 0) & (s.t < 300), "score"].mean()
 
 
@@ -43,32 +57,21 @@ def _scores_before_and_after_a_changed_future(twin, clean, t0=400, **kw):
     """Scores of ``clean`` and of a copy changed after t0, and the rows up to t0."""
     future = clean.copy()
     future.loc[future.t > t0, ["u", "v", "r", "psi", "delta_r"]] *= 1.7
-    a, b = twin.score(clean, **kw), twin.score(future, **kw)
+    a, b = _scores(twin, clean, **kw), _scores(twin, future, **kw)
     return a, b, a.t <= t0
 
 
 def test_causal_scoring_never_reads_the_future(twin, zigzag_data):
     a, b, upto = _scores_before_and_after_a_changed_future(twin, zigzag_data[2])
     np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
-    ra, rb, _ = _scores_before_and_after_a_changed_future(twin, zigzag_data[2], mode="recorded", threshold=1.0)
+    ra, rb, _ = _scores_before_and_after_a_changed_future(twin, zigzag_data[2], mode="recorded")
     assert not np.array_equal(ra.loc[upto, "score"], rb.loc[upto, "score"])   # recorded mode does look ahead
-
-
-def test_stream_equals_batch(twin, zigzag_data):
-    df = zigzag_data[1].iloc[:200]
-    batch = twin.score(df)
-    st = twin.stream()
-    got = [r for r in (st.push(row) for _, row in df.iterrows()) if r is not None]
-    assert len(got) == len(batch)
-    np.testing.assert_allclose([r.score for r in got], batch["score"], rtol=1e-5, atol=1e-6)
-    assert [bool(r.alarm) for r in got] == list(batch["alarm"].astype(bool))
-    assert len(st._buf) == twin.window
 
 
 def test_save_load_identical(twin, zigzag_data, tmp_path):
     twin.save(tmp_path / "tw")
     back = DigitalTwin.load(tmp_path / "tw")
-    pd.testing.assert_frame_equal(twin.score(zigzag_data[1]), back.score(zigzag_data[1]))
+    pd.testing.assert_frame_equal(_scores(twin, zigzag_data[1]), _scores(back, zigzag_data[1]))
     man = json.loads((tmp_path / "tw" / "manifest.json").read_text())
     assert man["format_version"] == 1 and man["future_controls"] == "causal" and man["data_hash"]
     assert man["fidelity"] == "robust" and back.fidelity == "robust"
@@ -91,22 +94,23 @@ def test_same_seed_same_twin(zigzag_data):
 def test_mismatch_and_bad_input(twin, zigzag_data, tmp_path):
     remus = simulate([Scenario("remus100", "zigzag", duration=150.0)])
     with pytest.raises(TwinMismatchError, match="remus100"):
-        twin.score(remus)
+        twin.forecasts(remus)
     remus.attrs.clear()
     with pytest.raises(TwinMismatchError, match="p, phi, q, theta, w"):
-        twin.score(remus)
+        twin.forecasts(remus)
     with pytest.raises(TwinMismatchError, match="delta_r"):
-        twin.score(zigzag_data[1].drop(columns="delta_r"))
+        twin.check(zigzag_data[1].drop(columns="delta_r"))
     bad = zigzag_data[1].copy()
     bad.loc[5, "u"] = np.nan
     with pytest.raises(DataError, match="NaN .* u"):
-        twin.score(bad)
+        list(twin.step_errors(bad))
     with pytest.raises(NotFittedError):
-        DigitalTwin("mariner").score(zigzag_data[1])
+        DigitalTwin("mariner").forecasts(zigzag_data[1])
     with pytest.raises(ConfigError, match="causal, recorded"):
-        twin.score(zigzag_data[1], mode="future")
-    with pytest.raises(ConfigError, match="belongs to its own 'causal' mode; to alarm in 'recorded' mode pass threshold="):
-        twin.score(zigzag_data[1], mode="recorded")         # the other mode's threshold is not the twin's
+        twin.forecasts(zigzag_data[1], mode="future")
+    fc = twin.forecasts(zigzag_data[1])
+    with pytest.raises(ConfigError, match="made in 'causal' mode of 701 rows cannot score 701 rows in 'recorded'"):
+        fc.require(twin, zigzag_data[1], "recorded")                  # forecasts of another mode are refused
     with pytest.raises(DataError, match="normal"):
         DigitalTwin("mariner", profile="test").fit(zigzag_data[1])
     with pytest.raises(ConfigError, match="paper, quick, test"):
@@ -164,15 +168,6 @@ def test_stable_variant_eigenvalues_inside_unit_circle():
     assert A.shape == (5, 7, 4, 4) and (eig < 1).all()
 
 
-def test_stream_rejects_bad_samples(twin):
-    st = twin.stream()
-    with pytest.raises(TwinMismatchError, match="delta_r"):
-        st.push({"t": 0.0, "u": 7.0, "v": 0.0, "r": 0.0, "psi": 0.0})
-    with pytest.raises(DataError, match="NaN"):
-        st.push({"t": 0.0, "u": float("nan"), "v": 0.0, "r": 0.0, "psi": 0.0, "delta_r": 0.0})
-    assert st.push({"t": 0.0, "u": 7.0, "v": 0.0, "r": 0.0, "psi": 0.0, "delta_r": 0.0}) is None
-
-
 def test_a_twin_without_the_measured_current(tmp_path):
     """RQ3's second variant: Vc is not an input, so the twin scores missions without a Vc column and
     must notice a current from the motion; the choice is saved with the twin."""
@@ -182,7 +177,7 @@ def test_a_twin_without_the_measured_current(tmp_path):
     assert observed.control_features[-1] == "Vc" and "Vc" not in blind.features
     assert blind.features == observed.features[:-1]
     blind.fit(data)
-    scored = blind.score(data.drop(columns=["Vc", "beta_c"]))
+    scored = _scores(blind, data.drop(columns=["Vc", "beta_c"]))
     assert len(scored) and np.isfinite(scored["score"]).all()
     again = DigitalTwin.load(blind.save(tmp_path / "blind"))
     assert again.current == "unobserved" and again.features == blind.features
@@ -190,7 +185,7 @@ def test_a_twin_without_the_measured_current(tmp_path):
     with pytest.raises(ConfigError, match="observed, unobserved"):
         DigitalTwin("otter", "waypoint", current="guessed")
     with pytest.raises(TwinMismatchError, match="Vc"):
-        observed.fit(data).score(data.drop(columns=["Vc"]))
+        observed.fit(data).forecasts(data.drop(columns=["Vc"]))
 
 
 LOGGED = dataclasses.replace(PROFILES["test"], name="test-logged", stride=1, train_controls="logged")
@@ -216,14 +211,14 @@ def test_logged_training_controls_are_the_recorded_ones(zigzag_data):
 def test_logged_twin_scores_causally(logged_twin, zigzag_data):
     a, b, upto = _scores_before_and_after_a_changed_future(logged_twin, zigzag_data[2])
     np.testing.assert_array_equal(a.loc[upto, "score"].to_numpy(), b.loc[upto, "score"].to_numpy())
-    assert logged_twin.future_controls == "causal" and (a["mode"] == "causal").all()
+    assert logged_twin.future_controls == "causal"
 
 
 def test_logged_twin_threshold_is_on_held_control_forecasts(logged_twin, zigzag_data):
     """Its paper threshold is mean + 3 std of the step errors of the forecasts it is scored with (the
-    control held), over the training windows: here recomputed from score() on the training missions."""
+    control held), over the training windows: here recomputed from its forecasts of the training missions."""
     train = zigzag_data[0]
-    s = logged_twin.score(train, with_step_errors=True, threshold=np.inf)
+    s = logged_twin.forecasts(train).frame(with_forecast=False, with_contributions=False)
     keep = s["t"] <= s["mission"].map(train.groupby("mission")["t"].max()) - logged_twin.horizon   # t + H logged
     err = np.concatenate(s.loc[keep, "step_errors"].to_list())
     assert logged_twin.threshold_ == pytest.approx(err.mean() + 3 * err.std(), rel=1e-4)

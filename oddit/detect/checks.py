@@ -1,0 +1,140 @@
+"""Consistency checks: a measurement held against what the rest of the log says it should be.
+
+A check is a scorer of its own (alone it is named ``position-check`` or ``steering-check``) and a part
+that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.combine.Checked``).
+
+- ``PositionCheck``: the measured position (``x_meas``, ``y_meas``, ``z_meas``: what the guidance
+  used) against the logged motion: each sample's measured displacement minus the one the velocities
+  and attitude give (R(phi, theta, psi) [u v w], Fossen eq. 2.18, trapezoidal over the sample), in
+  metres.  It checks the present measurement: it reacts at once, and it sees only position faults.
+- ``SteeringCheck``: the logged rudder against the one the vessel's own pilot and steering servo give
+  (``PlanRollout.followed``: the mission's plan replayed along the log, a healthy servo law run on its
+  commands from the log's first row), in radians.  A rudder that follows its servo agrees to a
+  quarter of a degree; a stuck one is 5 deg off one second after the fault (the servo's rate), or,
+  if it was already swinging the way the fault drives it, once it passes the commanded angle.  It
+  needs each mission's plan (``MissionPlan``: waypoints or zigzag rule, never the disturbance) and
+  runs where the twin replays a pilot with a rudder (Mariner waypoint and zigzag, container zigzag)
+  and on Remus 100's zigzag, whose servo-less fins never pass the zigzag angle (there: how far past,
+  seen at once).  It sees only steering faults.
+
+Each check's ``tolerance`` is the smallest residual it treats as a fault when folded in (the worst
+normal one sets the scale where it is larger).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..errors import ConfigError, DataError
+from .scorers import Scorer, _concat, score_frame
+
+__all__ = ["PositionCheck", "SteeringCheck", "position_residuals", "steering_residuals", "steering_available",
+           "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE"]
+
+# A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
+# error in a hard turn is centimetres, and a GNSS-grade fix is no finer [m].
+POSITION_TOLERANCE = 0.1
+# A rudder that follows its servo agrees with the replayed pilot to a quarter of a degree (the worst on
+# the normal Mariner and container zigzags: the zigzag's first command falls between two 0.05 s pilot
+# steps, at 5 deg/s); a stuck rudder is 5 deg off one second after its fault (the servo's rate) [rad].
+STEERING_TOLERANCE = math.radians(1.0)
+
+
+def position_residuals(g: pd.DataFrame) -> np.ndarray:
+    """(rows - 1,) [m]: |measured displacement - dead-reckoned displacement| between consecutive rows of
+    one mission; the displacement the motion gives is R(phi, theta, psi) [u v w] (Fossen eq. 2.18,
+    body to NED), trapezoidal over each sample.  Needs ``x_meas``, ``y_meas`` (and ``z_meas`` for the
+    vessels that log depth), as ``oddit simulate`` writes them."""
+    has_z = "z_meas" in g.columns and "w" in g.columns
+    need = ["x_meas", "y_meas", *(["z_meas"] if has_z else [])]
+    missing = [c for c in need if c not in g.columns]
+    if missing:
+        raise DataError(f"the position check needs the measured positions {', '.join(need)} (the position the "
+                        f"guidance used, which `oddit simulate` logs); the data lacks {', '.join(missing)}")
+    col = lambda c: g[c].to_numpy(dtype=float) if c in g.columns else np.zeros(len(g))  # noqa: E731
+    u, v, w, phi, th, psi = (col(c) for c in ("u", "v", "w", "phi", "theta", "psi"))
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th), np.cos(psi), np.sin(psi)
+    vel = [u * cp * ct + v * (cp * st * sf - sp * cf) + w * (sp * sf + cp * cf * st),
+           u * sp * ct + v * (cp * cf + sf * st * sp) + w * (st * sp * cf - cp * sf),
+           -u * st + v * ct * sf + w * ct * cf][:len(need)]
+    dt = np.diff(g["t"].to_numpy(dtype=float))
+    r = [np.diff(col(c)) - 0.5 * (q[1:] + q[:-1]) * dt for c, q in zip(need, vel)]
+    return np.sqrt(np.sum(np.square(r), axis=0))
+
+
+class PositionCheck(Scorer):
+    """The measured position against the logged motion, in metres (see the module docstring)."""
+
+    key, tolerance = "position", POSITION_TOLERANCE
+
+    def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured present
+        W, out = self.twin.window, []
+        for m, g in self.twin.check(missions).groupby("mission", sort=True):
+            if len(g) >= max(W, 2):
+                rows = np.arange(max(W - 1, 1), len(g))
+                out.append(score_frame(m, g, rows, position_residuals(g)[rows - 1]))
+        return _concat(out, self._too_short())
+
+
+def steering_available(vessel: str, maneuver: str) -> bool:
+    """Whether the steering check can run: a rudder (``delta_r``) and either a pilot the twin replays
+    (``oddit.twin.plan.PLAN_PILOTS``) or a zigzag, whose rudder never passes the zigzag angle."""
+    from ..twin.plan import PLAN_PILOTS
+    from ..vessels import get_vessel
+
+    return "delta_r" in get_vessel(vessel).controls and ((vessel, maneuver) in PLAN_PILOTS or maneuver == "zigzag")
+
+
+def steering_pilots() -> str:
+    """The (vessel, manoeuvre) pilots the steering check runs for, in words (for messages)."""
+    from ..sim.pilots import PILOTS
+
+    return ", ".join(f"{v} {m}" for v, m in PILOTS if steering_available(v, m))
+
+
+def steering_residuals(g: pd.DataFrame, plan) -> np.ndarray:
+    """(rows,) [rad] for one mission's rows sorted by t: |logged rudder - where a healthy steering gear
+    would have it| (``PlanRollout.followed``: the vessel's pilot replayed along the log up to the row,
+    its servo law run on the commands from the first row).  ``plan``: the mission's ``MissionPlan``.
+    A zigzag whose pilot the log cannot replay (Remus 100: its yaw turns within a 1 s sample, so the
+    replay misses the switches) has no servo and its rudder never passes the zigzag angle: there, how
+    far the rudder is past it."""
+    from ..twin.plan import PLAN_PILOTS, PlanRollout
+
+    d = g["delta_r"].to_numpy(dtype=float)
+    if (plan.vessel, plan.maneuver) in PLAN_PILOTS:
+        pr = PlanRollout(plan, g)
+        return np.abs(d - pr.followed()[:, pr.vessel.controls.index("delta_r")])
+    return np.maximum(np.abs(d) - min(plan.zigzag_delta, plan.rudder_limit()), 0.0)
+
+
+class SteeringCheck(Scorer):
+    """The logged rudder against the one the vessel's own pilot and steering servo give, in radians
+    (see the module docstring).  It replays each mission's plan, so it scores ``Forecasts`` made with
+    the missions' plans (``twin.forecasts(missions, mode, plans)``)."""
+
+    key, tolerance = "steering", STEERING_TOLERANCE
+    needs_plan = True
+
+    def score(self, missions, forecasts=None):      # the forecasts only for the missions' plans
+        from ..twin.plan import mission_plan
+
+        tw = self.twin
+        if not steering_available(tw.vessel, tw.maneuver):
+            raise ConfigError(f"the steering check replays the vessel's pilot and rudder servo: it runs for "
+                              f"{steering_pilots()}, not a {tw.vessel} {tw.maneuver} twin")
+        if forecasts is None or forecasts.plans is None:
+            raise ConfigError("the steering check replays each mission's plan, so it needs the missions' plans: "
+                              "pass forecasts=twin.forecasts(missions, mode, plans) (each mission's MissionPlan by "
+                              "mission id; a log's: `oddit score --plan FILE`), or use a scorer without the steering "
+                              "check")
+        forecasts = self._forecasts(missions, forecasts)
+        out = []
+        for m, g in tw.check(missions).groupby("mission", sort=True):
+            if len(g) >= tw.window:
+                plan = mission_plan(forecasts.plans, m, tw.vessel, tw.maneuver, "the steering check")
+                rows = np.arange(tw.window - 1, len(g))
+                out.append(score_frame(m, g, rows, steering_residuals(g, plan)[rows]))
+        return _concat(out, self._too_short())

@@ -1,0 +1,172 @@
+"""Detector names: one open grammar over small parts, and the only place a detector's name is written.
+
+A name is ``BASE[+CHECK ...][+hold]``:
+
+- ``BASE``, a scorer (``SCORERS``): the paper's ODDIT and its RQ4 baselines (``PAPER``), our own
+  scorers, and the checks on their own;
+- ``CHECK``, a consistency check folded into the base's score (``CHECKS``; ``combine.Checked``),
+  each at most once and never the one the base already is; written in ``CHECKS`` order (any order
+  is read, the name is given back in that order);
+- ``hold``, the score held at its largest over the last ``HOLD_S`` seconds (``combine.Held``), last.
+
+Every combination of these parts is a detector; anything else is refused with a message naming
+the parts.  Groups stand for several names where a list is asked for: ``paper`` (the paper's four),
+``candidates`` (the ones a twin's recommended detector is chosen among, on validation), ``checks``
+(the checks on their own) and ``recommended`` (each twin's own, read from its calibration).
+
+Adding a scorer is one class (``oddit.detect.scorers.Scorer``) and one line in ``SCORERS``.  The
+classes are named here as ``module:Class`` (a module of this package, or a dotted module path of your
+own) and imported when a scorer is made, so that the names (the CLI's help, the pages' widgets) load
+no NumPy or pandas.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Iterable
+
+from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from ..twin.twin import DigitalTwin
+    from .scorers import Scorer
+
+__all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "GROUPS", "RECOMMENDED",
+           "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "needs_plan",
+           "grammar"]
+
+# name -> its scorer class (module:Class in oddit.detect): the one line a new scorer adds
+SCORERS: dict[str, str] = {
+    "oddit": "scorers:OdditScorer",               # the paper's ODDIT: the DTC on the forecast states
+    "dtm-r": "scorers:ResidualScorer",            # the paper's DTM-R: forecast RMSE against what happened
+    "dtm-e": "scorers:DtmE",                      # the paper's DTM-E: the farthest predicted state from the true one
+    "reactive": "scorers:ReactiveScorer",         # the DTC on the measured present (the paper's reactive reference)
+    "oddit-norm": "scorers:StepNormalizedScorer",  # ODDIT's step errors over each step's normal spread
+    "innovation": "scorers:InnovationScorer",     # one-step innovation chi-square with a CUSUM
+    "position-check": "checks:PositionCheck",     # measured positions against the logged motion [m]
+    "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
+}
+# check part -> the scorer it folds in (a check on its own is that scorer)
+CHECKS: dict[str, str] = {"pos": "position-check", "steer": "steering-check"}
+HOLD = "hold"
+# [s] the peak hold of the "+hold" part: the length with the best validation AUROC over the shipped twins
+# (bench/studies/hold.py -> bench/results/hold.json; test missions unseen)
+HOLD_S = 10.0
+PAPER = ("oddit", "dtm-r", "dtm-e", "reactive")     # the paper's four: ODDIT and its RQ4 baselines
+ODDIT, REACTIVE = PAPER[0], PAPER[3]
+# What a twin's recommended detector is chosen among on validation (oddit.eval.calibrate.recommend): the
+# paper's ODDIT first (the ties keep the earlier), then our scorers.  The set bench/scorers.py chose from
+# before the grammar existed; none was added after seeing test figures.
+CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold", "oddit-norm+pos",
+              "oddit-norm+pos+hold", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold")
+GROUPS: dict[str, tuple[str, ...]] = {"paper": PAPER, "candidates": CANDIDATES, "checks": tuple(CHECKS.values())}
+RECOMMENDED = "recommended"
+
+
+@dataclass(frozen=True)
+class DetectorName:
+    """A parsed detector name: its base scorer, its checks (in ``CHECKS`` order) and whether it is held."""
+
+    base: str
+    checks: tuple[str, ...] = ()
+    hold: bool = False
+
+    @property
+    def name(self) -> str:
+        return "+".join((self.base, *self.checks, *((HOLD,) if self.hold else ())))
+
+    @property
+    def scorers(self) -> tuple[str, ...]:
+        """The base scorer and the scorer of every check."""
+        return (self.base, *(CHECKS[c] for c in self.checks))
+
+
+def grammar() -> str:
+    """The grammar and its parts in words (for help texts and error messages)."""
+    return (f"BASE[+CHECK...][+{HOLD}] with BASE one of {', '.join(SCORERS)} (the paper's: {', '.join(PAPER)}), "
+            f"CHECK one of {', '.join(f'{c} ({s})' for c, s in CHECKS.items())}, +{HOLD} the score held over the last "
+            f"{HOLD_S:g} s; or a group: {', '.join(GROUPS)}, {RECOMMENDED} (each twin's, chosen on validation)")
+
+
+def parse(name: str) -> DetectorName:
+    """``name`` read by the grammar; ConfigError naming the parts when it is not a detector."""
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError(f"a detector name is {grammar()}; got {name!r}")
+    base, *rest = name.strip().split("+")
+    if base not in SCORERS:
+        hint = f" ({base} is a check: add it to a base, e.g. {ODDIT}+{base})" if base in CHECKS else ""
+        raise ConfigError(f"unknown detector {name!r}: its base {base!r} is no scorer{hint}; a detector is {grammar()}")
+    hold = bool(rest) and rest[-1] == HOLD
+    checks = rest[:-1] if hold else rest
+    for c in checks:
+        if c == HOLD:
+            raise ConfigError(f"detector {name!r}: +{HOLD} comes last, once; a detector is {grammar()}")
+        if c not in CHECKS:
+            raise ConfigError(f"detector {name!r}: {c!r} is no check (checks: {', '.join(CHECKS)}); "
+                              f"a detector is {grammar()}")
+        if CHECKS[c] == base:
+            raise ConfigError(f"detector {name!r}: {base} is the {c} check already; fold {c} into another base")
+    if len(set(checks)) < len(checks):
+        raise ConfigError(f"detector {name!r} names a check twice; each check folds in once")
+    return DetectorName(base, tuple(c for c in CHECKS if c in checks), hold)
+
+
+def canonical(name: str) -> str:
+    """``name`` as the registry writes it (checks in ``CHECKS`` order)."""
+    return parse(name).name
+
+
+def expand(names: Iterable[str], recommended: str | None = None) -> tuple[str, ...]:
+    """Names and groups -> detector names, canonical, each once, in order.  ``recommended``: the
+    twin's recommended detector that the group ``recommended`` stands for (None: the group is refused)."""
+    out: list[str] = []
+    for n in names:
+        if n in GROUPS:
+            out += GROUPS[n]
+        elif n == RECOMMENDED:
+            if recommended is None:
+                raise ConfigError(f"{RECOMMENDED!r} stands for a twin's recommended detector, which is read from its "
+                                  "calibration: name a twin, or give detector names")
+            out.append(recommended)
+        else:
+            out.append(canonical(n))
+    return tuple(dict.fromkeys(out))
+
+
+def scorer_class(base: str) -> type[Scorer]:
+    """The class of the registered scorer ``base`` (``module:Class``: a module of this package, or any
+    importable module by its dotted name)."""
+    module, cls = SCORERS[base].split(":")
+    return getattr(importlib.import_module(module if "." in module else f"{__package__}.{module}"), cls)
+
+
+def needs_plan(name: str) -> bool:
+    """Whether the detector replays each mission's plan (a steering check is among its parts)."""
+    return any(scorer_class(s).needs_plan for s in parse(name).scorers)
+
+
+def applicable(names: Iterable[str], vessel: str, maneuver: str | None) -> tuple[str, ...]:
+    """The detectors among ``names`` that can score a (vessel, manoeuvre) twin's missions: those with a
+    steering check only where it runs (``checks.steering_available``)."""
+    from .checks import steering_available
+
+    steer = maneuver is not None and steering_available(vessel, maneuver)
+    return tuple(n for n in names if steer or not needs_plan(n))
+
+
+def make_scorer(name: str, twin: DigitalTwin, mode: str | None = None) -> Scorer:
+    """The scorer ``name`` on ``twin`` in future-controls ``mode`` (None: the twin's own), unfitted."""
+    from .combine import Checked, Held
+
+    spec = parse(name)
+    scorer = scorer_class(spec.base)(twin, mode)
+    scorer.name = spec.base
+    for i, c in enumerate(spec.checks, 1):
+        check = scorer_class(CHECKS[c])(twin, mode)
+        check.name = CHECKS[c]
+        scorer = Checked(scorer, check)
+        scorer.name = DetectorName(spec.base, spec.checks[:i]).name
+    if spec.hold:
+        scorer = Held(scorer, HOLD_S)
+        scorer.name = spec.name
+    return scorer
