@@ -1,6 +1,6 @@
 """Dashboard benchmark with the real Streamlit server and headless Debian chromium (Playwright).
 
-    python bench/app.py [--sessions 5] [--minutes 5] [--out bench/results/app.json]
+    python -m bench.app [--sessions 5] [--minutes 5] [--out bench/results/app.json]
 
 Measures, on the Live twin page:
   * time from pressing *Run* to the first plotted point (the clock moves past 0 s) and to the first
@@ -34,9 +34,8 @@ from pathlib import Path
 
 import psutil
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, stop_server, wait_for_app_run  # noqa: E402
+from bench.common import ROOT
+from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, stop_server, wait_for_app_run
 
 SCENARIO = "vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&speed={speed}"
 CLOCK = re.compile(r"^t = (\d+) s$")

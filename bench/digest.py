@@ -1,13 +1,14 @@
 """Behaviour digest: SHA-256 of simulated CSVs and of every detector's scores for fixed seeds.
 
-    python bench/digest.py --out bench/results/digest.json [--compare OLD.json]
+    python -m bench.digest --out bench/results/digest.json [--compare OLD.json]
 
 A refactor that must not change behaviour (the same seeds give the same CSVs and scores) is
 checked by running this before and after it and comparing the two files (``--compare`` exits 1
 and names every entry that differs).  It covers every vessel and manoeuvre with each disturbance
-it can have, the CLI's CSV writer, and the shipped twins' scores of all four detectors in both
-future-controls modes with their stored thresholds, and two twins trained with the ``test``
-profile (weights, threshold, loss history).
+it can have, the CLI's CSV writer, the shipped twins' scores of the paper's four detectors in both
+future-controls modes with their stored paper thresholds and of each twin's recommended detector
+(causal, calibrated), and two twins trained with the ``test`` profile (weights, threshold, loss
+history).
 """
 from __future__ import annotations
 
@@ -19,16 +20,14 @@ import math
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from oddit.eval.calibration import stored_decisions  # noqa: E402
-from oddit.sim.scenario import Disturbance, Scenario, make_plan, valid_disturbances  # noqa: E402
-from oddit.sim.simulate import simulate  # noqa: E402
-from oddit.twin import DigitalTwin  # noqa: E402
-from oddit.twin.detectors import DETECTORS, make_detector  # noqa: E402
-from oddit.twin.installed import twins_dir  # noqa: E402
-from oddit.vessels import MEASURED, VESSELS  # noqa: E402
+from bench.common import ROOT
+from oddit.detect.calibration import read_calibration
+from oddit.detect.registry import PAPER
+from oddit.sim.scenario import Disturbance, Scenario, generate_waypoints, make_plan, valid_disturbances
+from oddit.sim.simulate import simulate
+from oddit.twin import DigitalTwin
+from oddit.twin.installed import twins_dir
+from oddit.vessels import MEASURED, VESSELS
 
 MAGNITUDE = {"sensor": 5.0, "actuator": math.radians(45.0), "current": 0.65}   # SI
 DURATION = {"waypoint": 900.0, "zigzag": 600.0}
@@ -46,13 +45,16 @@ def _csv(df) -> bytes:
 
 
 def scenarios():
-    """One scenario per vessel, manoeuvre and disturbance kind (onset 300 s), seed 7."""
+    """One scenario per vessel, manoeuvre and disturbance kind (onset 300 s), seed 7; a waypoint mission
+    flies the first path the generator draws from seed 7 (given explicitly: the same missions whatever
+    the default path of a scenario without waypoints is)."""
     for vessel in sorted(VESSELS):
         for maneuver in VESSELS[vessel].maneuvers:
+            wps = {"waypoints": generate_waypoints(vessel, 1, seed=7)[0]} if maneuver == "waypoint" else {}
             for kind in valid_disturbances(vessel, maneuver):
                 d = Disturbance(kind, MAGNITUDE.get(kind, 0.0), onset=300.0 if kind != "none" else None)
                 yield f"{vessel}-{maneuver}-{kind}", Scenario(vessel, maneuver, seed=7, duration=DURATION[maneuver],
-                                                              disturbance=d)
+                                                              disturbance=d, **wps)
 
 
 def fitted_twins():
@@ -75,8 +77,9 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=str(ROOT / "bench" / "results" / "digest.json"))
     p.add_argument("--compare", help="an earlier digest; exit 1 if any entry differs")
     a = p.parse_args(argv)
-    sims, frames, measured = {}, {}, {}
+    sims, frames, measured, plans = {}, {}, {}, {}
     for name, sc in scenarios():
+        plans[name] = sc.plan
         df = simulate([sc])
         df.attrs["vessel"] = sc.vessel
         meas = [c for c in df.columns if c in MEASURED.values()]
@@ -88,20 +91,23 @@ def main(argv=None) -> int:
         if not (folder / "manifest.json").exists():
             continue
         twin = DigitalTwin.load(folder)
-        decisions = stored_decisions(twin, folder, modes=MODES, rule="paper")
+        cal = read_calibration(twin, folder, modes=MODES, rules=("paper",), detectors=PAPER)
+        rec = read_calibration(twin, folder, ("causal",), ("calibrated",))
         for name, df in frames.items():
             if not name.startswith(f"{twin.vessel}-{twin.maneuver}-"):
                 continue
+            det = rec.detector(rec.recommended, twin, "causal", "calibrated")     # with the mission's plan
+            s = det.score(df, twin.forecasts(df, "causal", [plans[name]]))
+            scores[f"{folder.name}/{name}/recommended:{rec.recommended}/causal"] = _sha(
+                s[["t", "score", "alarm"]].to_numpy(dtype=float).tobytes())
             for mode in MODES:
-                for det in DETECTORS:
-                    d = make_detector(det, twin, mode)
-                    d.threshold_ = decisions[(det, mode)].threshold
-                    s = d.score(df)
+                for det in PAPER:
+                    s = cal.detector(det, twin, mode, "paper").score(df)
                     scores[f"{folder.name}/{name}/{det}/{mode}"] = _sha(
                         s[["t", "score", "alarm"]].to_numpy(dtype=float).tobytes())
-                s = twin.score(df, mode=mode, with_forecast=True, threshold=decisions[("oddit", mode)].threshold)
+                f = twin.forecasts(df, mode).frame(with_contributions=False, with_step_errors=False)
                 scores[f"{folder.name}/{name}/forecast/{mode}"] = _sha(
-                    b"".join(f.astype(float).tobytes() for f in s["forecast"]))
+                    b"".join(f.astype(float).tobytes() for f in f["forecast"]))
     fits = {name: _fit_digest(twin) for name, twin in fitted_twins()}
     report = {"simulate_csv_sha256": sims, "measured_positions_sha256": measured, "scores_sha256": scores,
               "fit_sha256": fits}

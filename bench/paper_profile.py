@@ -1,6 +1,6 @@
 """What the `paper` profile costs here: a few epochs of it, timed per phase, extrapolated to 600 + 1000 + 100.
 
-    python bench/paper_profile.py [--vessel remus100] [--epochs 2] [--out bench/results/paper_profile.json]
+    python -m bench.paper_profile [--vessel remus100] [--epochs 2] [--out bench/results/paper_profile.json]
 
 Trains the paper architecture (2 x 256, dropout 0.25, stride 1, batch 256, lr 0.0025) for ``--epochs``
 epochs of each phase on the rq1 (waypoint) or rq2 (zigzag) training missions, and compares its forecast
@@ -18,9 +18,9 @@ from pathlib import Path
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.twin import PROFILES, DigitalTwin
-from oddit.twin.installed import default_twin_path
+from oddit.twin.installed import profile_twins
 
-ROOT = Path(__file__).resolve().parents[1]
+from bench.common import ROOT
 
 
 def main() -> None:
@@ -41,8 +41,8 @@ def main() -> None:
     # the first epoch's gap includes data preparation; take the last epoch of each phase
     per = {"init": dts[e - 1], "pred": dts[2 * e - 1], "ae": dts[3 * e - 1]}
     full = per["init"] * paper.epochs_init + per["pred"] * paper.epochs_pred + per["ae"] * paper.epochs_ae
-    quick_path = default_twin_path(a.vessel, a.maneuver)
-    quick = DigitalTwin.load(quick_path).metrics_ if (quick_path / "manifest.json").is_file() else None
+    quick_path = profile_twins("quick").get(f"{a.vessel}-{a.maneuver}")
+    quick = DigitalTwin.load(quick_path).metrics_ if quick_path is not None else None
     out = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
            "vessel": a.vessel, "maneuver": a.maneuver, "epochs_run_per_phase": e,
            "seconds_per_epoch": per, "train_windows": twin.metrics_["train_windows"],

@@ -1,45 +1,60 @@
 """Reproduce benchmark: wall time of ``oddit reproduce`` (RQ1-RQ4 end to end) on this machine.
 
-    python bench/reproduce.py [--small] [--workers N] [--profile quick|standard] [--detectors LIST]
-                              [--db FILE] [--out bench/results/reproduce.json]
+    python -m bench.reproduce [--small] [--workers N] [--profile recommended|quick|standard] [--detectors LIST]
+                              [--report-detector NAME] [--db FILE] [--out bench/results/reproduce.json]
 
 Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
-it holds and the ODDIT AUROC per RQ and future-controls mode.  Target: <= 2 h for the quick
-profile on the 2-core dev machine; ``--small`` is the demo/CI variant.  ``--detectors`` adds our
-scorers (``oddit-norm``) beside the paper's four; ``by_detector`` then compares them.  ``--profile
-standard`` scores with the shipped standard twins where there are any (quick ones elsewhere).  ``--db`` keeps
-the results database (default: a temporary one), for ``oddit report --detector`` of the other detectors.
-Writes JSON; not a test.
+it holds and, for ``--report-detector`` (default each twin's recommended detector; every key and row
+names it), the AUROC per RQ and future-controls mode and the event figures per rule: recall, delay,
+false alarms per hour over the distinct clean hours (stated), leads as medians with n.  Target: <= 2 h
+on the 2-core dev machine; ``--small`` is the demo/CI variant.  ``--detectors`` (default the paper's four
+and the recommended) sets what is scored; ``by_detector`` compares them.  ``--profile`` picks the twins
+(default the installed one validation ranks best per vessel and manoeuvre).  ``--db`` keeps the results
+database (default: a temporary one), for ``oddit report --detector`` of the other detectors.  Writes JSON;
+not a test.
 """
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from oddit.eval.report import run_table
+from bench.common import ROOT, machine, now
+from oddit.eval.report import distinct_false_alarms, run_table, runs_of
 from oddit.eval.store import Store
 
-ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = {"full": 2 * 3600}
+EVENT = ("detected", "delay", "left_envelope", "warned_before_arrival")
+LEADS = ("lead", "lead_before_arrival", "lead_beyond_onset_alarm")
+
+
+def _events(g):
+    """Event figures of one cell: means, false alarms over the distinct clean hours, median leads with n."""
+    import pandas as pd
+
+    row = {c: round(float(g[c].mean()), 4) for c in EVENT if c in g}
+    row.update({k: round(float(v), 4) for k, v in distinct_false_alarms(g).items()})
+    for c in LEADS:
+        if c in g:
+            row[f"{c}_median"], row[f"{c}_n"] = float(g[c].median()) if g[c].notna().any() else None, int(g[c].count())
+    row["detector"] = ", ".join(sorted(set(g["detector"])))
+    return pd.Series(row)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--small", action="store_true")
     ap.add_argument("--workers", type=int)
-    ap.add_argument("--profile", choices=("quick", "standard"), default="quick",
-                    help="the twins: quick, or standard where one is shipped (`oddit reproduce --profile`)")
-    ap.add_argument("--detectors", help="comma list for `oddit reproduce --detectors` (default the paper's four)")
+    ap.add_argument("--profile", choices=("recommended", "quick", "standard"), default="recommended",
+                    help="the twins (`oddit reproduce --profile`): recommended (default), or one profile's")
+    ap.add_argument("--detectors", help="comma list for `oddit reproduce --detectors` (default paper,recommended)")
     ap.add_argument("--modes", help="comma list for `oddit reproduce --modes` (default causal,recorded)")
-    ap.add_argument("--report-detector", default="oddit", help="whose tables the report and the summary hold")
+    ap.add_argument("--report-detector", default="recommended", help="whose tables the report and the summary hold")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     a = ap.parse_args()
@@ -61,28 +76,26 @@ def main() -> None:
         store = Store(db)
         eid = int(store.experiments()["experiment_id"].max())
         runs = run_table(store, eid)
-        own = runs[runs.detector == a.report_detector]
-        auroc = own.groupby(["disturbance", "mode"])["auroc"].mean().round(4).reset_index().to_dict(orient="records")
-        cols = [c for c in ("detected", "delay", "false_alarms_per_hour", "left_envelope", "warned_before_arrival",
-                            "lead_before_arrival") if c in own]
-        by_rule = (own.groupby(["disturbance", "mode", "rule", "current"])[cols].mean().round(4).reset_index()
-                   .to_dict(orient="records"))
+        own, who = runs_of(runs, a.report_detector)
+        auroc = (own.groupby(["disturbance", "mode", "vessel", "detector"])["auroc"].mean().round(4).reset_index()
+                 .to_dict(orient="records"))
+        by_rule = (own.groupby(["disturbance", "mode", "rule", "current"], observed=True)
+                   .apply(_events, include_groups=False).reset_index().to_dict(orient="records"))
         result = {
-            "benchmark": "reproduce", "variant": variant, "profile": a.profile,
-            "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-            "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+            "benchmark": "reproduce", "variant": variant, "profile": a.profile, "date": now(), "machine": machine(),
             "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant), "missions": int(runs["mission"].nunique()),
             "runs": int(len(runs)), "detectors": sorted(runs.detector.unique()), "modes": sorted(runs["mode"].unique()),
+            "twins": sorted(runs["twin"].unique()),
             "seconds_per_mission": round(wall / max(runs["mission"].nunique(), 1), 2),
-            "summary_detector": a.report_detector,
-            "oddit_mean_auroc": auroc,    # of summary_detector (ODDIT unless --report-detector says otherwise)
-            "oddit_by_rule": by_rule,     # detected, delay [s], false alarms/h, arrival shares, lead before arrival [s]
+            "summary_detector": who,
+            "mean_auroc": auroc,        # of summary_detector, each row naming its detector
+            "by_rule": by_rule,         # detected, delay [s], false alarms/h over distinct clean hours, median leads [s]
         }
-        if a.detectors:                 # every detector side by side: AUROC, TNR@TPR95 and the calibrated decisions
-            keys = ["disturbance", "mode", "current", "detector"]
-            result["by_detector"] = (
-                runs[runs.rule == "calibrated"].groupby(keys)[["auroc", "tnr_at_tpr95", *cols]].mean().round(4)
-                .reset_index().to_dict(orient="records"))
+        keys = ["disturbance", "mode", "current", "detector"]     # every detector side by side, calibrated rule
+        cal = runs[runs.rule == "calibrated"]
+        result["by_detector"] = (cal.groupby(keys)[["auroc", "tnr_at_tpr95"]].mean().round(4)
+                                 .join(cal.groupby(keys).apply(_events, include_groups=False).drop(columns="detector"))
+                                 .reset_index().to_dict(orient="records"))
         result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)
         store.close()
     out.parent.mkdir(parents=True, exist_ok=True)

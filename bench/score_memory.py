@@ -1,12 +1,13 @@
 """Scoring benchmark: peak memory and wall time of ``oddit score`` on long logs, as whole processes.
 
-    python bench/score_memory.py [--out bench/results/score_memory.json] [--big-rows 2000000 | --big-rows 0]
+    python -m bench.score_memory [--out bench/results/score_memory.json] [--big-rows 2000000 | --big-rows 0]
 
-Cases (Remus 100 waypoint missions sailed on past the last waypoint, scored with the shipped
-``remus100-waypoint`` twin, causal mode, calibrated rule):
-  * a 24 h log at 1 Hz (86,400 rows): ``oddit score`` as shipped (windows scored in chunks), and the
-    baseline of holding every window's forecasts at once (``DigitalTwin.forecasts`` then ``score``,
-    what ``oddit score`` did before), in the same run, so the ratio is like for like;
+Cases (Remus 100 waypoint missions sailed on past the last waypoint, scored as ``oddit score --twin
+remus100-waypoint`` does by default: the installed twin validation ranks best, its recommended detector,
+causal mode, calibrated rule; both named in the result):
+  * a 24 h log at 1 Hz (86,400 rows): ``oddit score`` as shipped (step errors streamed in chunks), and
+    the baseline of holding every window's forecasts at once (``DigitalTwin.forecasts`` passed to the
+    same detector), in the same run, so the ratio is like for like;
   * a file of ``--big-rows`` rows (several 24 h missions), which must finish without running out of
     memory (skipped with 0).
 Peak memory is each child process's own maximum resident set size. Targets are the issue's; this is a
@@ -15,31 +16,28 @@ benchmark, not a test: it never fails on a missed target.
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import math
-import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from bench.common import RESULTS, ROOT, machine, now
 TARGETS = {"day_peak_gb": 1.5, "day_wall_s": 60.0}
 TWIN = "remus100-waypoint"
 DAY = 86_400.0
 
 BASELINE = """
 import sys, pandas as pd
+from oddit.detect.calibration import read_calibration
 from oddit.twin import DigitalTwin
-from oddit.twin.installed import resolve_twin
 df = pd.read_parquet(sys.argv[1])
-tw = DigitalTwin.load(resolve_twin(sys.argv[2]))
+tw = DigitalTwin.load(sys.argv[2])
+det = read_calibration(tw, sys.argv[2], detectors=(sys.argv[3],)).detector(sys.argv[3], tw, "causal", "calibrated")
 f = tw.forecasts(df)                          # every window's forecasts held at once (the old way)
-tw.score(df, forecasts=f, threshold=float(sys.argv[3])).to_parquet(sys.argv[4], index=False)
+det.score(df, f).to_parquet(sys.argv[4], index=False)
 """
 
 
@@ -75,22 +73,21 @@ def log_file(path: Path, n_missions: int) -> int:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "score_memory.json"))
+    ap.add_argument("--out", default=str(RESULTS / "score_memory.json"))
     ap.add_argument("--big-rows", type=int, default=2_000_000, help="rows of the big file (0 = skip it)")
     a = ap.parse_args()
-    from oddit.eval.calibration import stored_decisions
-    from oddit.twin import DigitalTwin
-    from oddit.twin.installed import resolve_twin
+    from oddit.detect.calibration import recommendation
+    from oddit.detect.recommend import resolve_twin
 
-    tw = DigitalTwin.load(resolve_twin(TWIN))
-    thr = stored_decisions(tw, resolve_twin(TWIN), ("causal",), rule="calibrated")[("oddit", "causal")].threshold
+    folder = resolve_twin(TWIN)
+    detector = recommendation(folder)["detector"]
     oddit = ["score", "--twin", TWIN]
     with tempfile.TemporaryDirectory(prefix="oddit-score-bench-") as tmp:
         tmp = Path(tmp)
         rows = log_file(tmp / "day.parquet", 1)
         results = {"day": {"rows": rows, "streamed": child(ODDIT, *oddit, "--input", str(tmp / "day.parquet"),
                                                            "--out", str(tmp / "s.parquet"))}}
-        results["day"]["baseline_all_windows"] = child(BASELINE, str(tmp / "day.parquet"), TWIN, str(thr),
+        results["day"]["baseline_all_windows"] = child(BASELINE, str(tmp / "day.parquet"), str(folder), detector,
                                                        str(tmp / "b.parquet"))
         import pandas as pd
 
@@ -105,9 +102,9 @@ def main() -> None:
                               "streamed": child(ODDIT, *oddit, "--input", str(tmp / "big.parquet"), "--out",
                                                 str(tmp / "sb.parquet"))}
     day = results["day"]["streamed"]
-    out = {"benchmark": "score_memory", "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
-           "twin": TWIN, "mode": "causal", "rule": "calibrated", "targets": TARGETS, "results": results,
+    out = {"benchmark": "score_memory", "date": now(), "machine": machine(),
+           "twin": TWIN, "twin_folder": folder.name, "detector": detector, "mode": "causal", "rule": "calibrated",
+           "targets": TARGETS, "results": results,
            "met": {"day_peak": day["peak_gb"] <= TARGETS["day_peak_gb"], "day_wall": day["wall_s"] <= TARGETS["day_wall_s"],
                    "big_finished": "big" in results}}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)

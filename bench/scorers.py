@@ -1,102 +1,91 @@
-"""Scorers beyond the paper, chosen per twin on validation and then measured on test missions.
+"""Every candidate detector of the installed twins on test missions, beside the recommended one.
 
-    python bench/scorers.py [--twins NAME ...] [--workers 2] [--out bench/results/scorers.json]
+    python -m bench.scorers [--twins NAME ...] [--workers 2] [--out bench/results/scorers.json]
 
-For every shipped quick twin (``--twins`` also takes the shipped standard ones), causal mode: ODDIT
-(the paper's, the faithful row), ``oddit-norm`` (step errors normalised per horizon step),
-``innovation`` (one-step chi-square with CUSUM), ``oddit-norm+pos`` (oddit-norm with the position
-check), and ODDIT's, oddit-norm's and oddit-norm+pos's scores held over the last ``HOLD_S`` seconds
-(``oddit+hold``, ``oddit-norm+hold``, ``oddit-norm+pos+hold``); on the twins the steering check
-runs for (Mariner, container, Remus 100 zigzag) also ODDIT and oddit-norm with it (``oddit+steer``,
-``oddit-norm+steer``, and both held), see ``oddit.twin.detectors``.  Each scorer's normal
-statistics are fitted on the twin's training missions; the calibrated 1/h decision (threshold and
-alarm logic) on the plan's validation missions.
-The scorer *chosen* for a twin is the one with the best validation AUROC (then validation recall);
-the test missions (never seen before) are only reported.  Per scorer and plan: AUROC and
-TNR@TPR95 on the test missions, event recall and median delay at 1/h, false-alarm episodes per
-hour on clean copies of the test missions.  Writes JSON; a benchmark, not a test.
+For every installed twin (default: the quick ones; ``--twins`` takes any installed twin's name), causal
+mode: each detector the recommendation chooses among (``oddit.detect.registry.CANDIDATES`` that apply to
+the twin: the paper's ODDIT first, then our scorers), decided by the twin's stored calibrated decision
+(threshold and alarm logic for 1 false-alarm episode per hour, fitted on the plan's validation
+missions) with its stored normal statistics.  The recommended detector and every candidate's validation
+figures are read from the twin's calibration (``oddit calibrate``: best validation AUROC, then recall);
+nothing here chooses, the test missions are only reported.  Per detector and plan: AUROC and TNR@TPR95
+on the test missions, event recall and median delay (with n), false-alarm episodes per hour over the
+*distinct* clean missions (RQ1's seven sigma copies of one path share one clean copy: counted once).
+Writes JSON; a benchmark, not a test.
 """
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
-from pathlib import Path
 
-import numpy as np
+from bench.common import RESULTS, measure, run_all
+from oddit.twin.installed import installed_twins
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from oddit.twin.installed import twins_dir  # noqa: E402
+PLANS = {"waypoint": ("rq1", "rq3"), "zigzag": ("rq2",)}
 
-SCORED = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold", "oddit-norm+pos",
-          "oddit-norm+pos+hold", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold")
-TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
-         "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
-         "remus100-zigzag": ("rq2",), "otter-waypoint-unobserved": ("rq3",), "remus100-waypoint-unobserved": ("rq3",)}
-DEFAULT = list(TWINS)                                             # the quick twins; --twins adds the standard ones
-TWINS |= {f"{t}-standard": plans for t, plans in TWINS.items()                 # the standard twins installed
-          if (twins_dir() / f"{t}-standard" / "manifest.json").is_file()}
+
+def _twins(profile: str | None = None) -> list[str]:
+    return [n for n, m in installed_twins() if m and m["future_controls"] == "causal"
+            and (profile is None or m["profile"]["name"] == profile)]
+
+
+def _distinct(scenarios: list) -> list[int]:
+    """The index of the first mission of every distinct plan (its clean copy stands for the others)."""
+    seen, keep = set(), []
+    for i, s in enumerate(scenarios):
+        key = s.plan.to_json()
+        if key not in seen:
+            seen.add(key)
+            keep.append(i)
+    return keep
 
 
 def run_one(name: str, mode: str = "causal") -> dict:
-    import torch
-
-    torch.set_num_threads(1)
-    from bench.plan import _measure
-    from oddit.eval import metrics as M
-    from oddit.eval.calibration import validation_events
+    from oddit.detect import registry as R
+    from oddit.detect.calibration import read_calibration
     from oddit.sim.scenario import Disturbance, make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import detectors_for, make_detector
-    from oddit.twin.thresholds import tune_calibrated
+    from oddit.twin.inference import set_num_threads
+    from oddit.twin.installed import twins_dir
+    from oddit.vessels import get_vessel
 
-    twin = DigitalTwin.load(twins_dir() / name)
-    own = make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=0)
-    train = simulate(own.train)
-    events = validation_events(twin, 0)
-    normal, disturbed = simulate(own.validation_normal), simulate(events)
-    windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(events)}
-    f_train, f_norm, f_dist = (twin.forecasts(d, mode, sc) for d, sc in
-                               ((train, own.train), (normal, own.validation_normal), (disturbed, events)))
-    scored = detectors_for(SCORED, twin.vessel, twin.maneuver)       # "+steer" where the twin replays a rudder pilot
-    dets, val = {}, {}
-    for d in scored:
-        det = make_detector(d, twin, mode).fit(train, f_train)
-        rn, rd = det.raw_scores(normal, f_norm), det.raw_scores(disturbed, f_dist)
-        dec = tune_calibrated(rn, rd, windows, 1.0)
-        allv = np.r_[rd["score"].to_numpy(), rn["score"].to_numpy()]
-        y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
-        hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), dec.alarm(g), *windows[m]))
-                   for m, g in rd.groupby("mission"))
-        val[d] = {"auroc": M.auroc(y, allv), "recall": hits / len(windows), "threshold": dec.threshold}
-        dets[d] = (det, dec)
-    chosen = max(scored, key=lambda d: (round(val[d]["auroc"], 3), val[d]["recall"]))
-    result = {"twin": name, "mode": mode, "validation": val, "chosen": chosen, "plans": {}}
-    for plan_name in TWINS[name]:
+    set_num_threads(1)
+    folder = twins_dir() / name
+    twin = DigitalTwin.load(folder)
+    names = R.applicable(R.CANDIDATES, twin.vessel, twin.maneuver)
+    cal = read_calibration(twin, folder, (mode,), ("calibrated",), detectors=names)
+    plans = ["rq3"] if twin.current == "unobserved" else \
+        [p for p in PLANS[twin.maneuver] if p != "rq3" or get_vessel(twin.vessel).supports_current]
+    result = {"twin": name, "mode": mode, "recommended": cal.recommended, "validation": cal.validation, "plans": {}}
+    for plan_name in plans:
         test = make_plan(plan_name, twin.vessel, seed=0).test
-        clean_sc = [replace(s, disturbance=Disturbance()) for s in test]
+        keep = _distinct(test)
+        clean_sc = [replace(test[i], disturbance=Disturbance()) for i in keep]
         data, clean = simulate(test), simulate(clean_sc)
         w = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(test)}
         fd, fc = twin.forecasts(data, mode, test), twin.forecasts(clean, mode, clean_sc)
         rows = {}
-        for d, (det, dec) in dets.items():
-            rows[d] = _measure(det.raw_scores(data, fd), dec, det.raw_scores(clean, fc), w)
-        result["plans"][plan_name] = {"events": len(test), "scorers": rows}
+        for d in names:
+            det = cal.detector(d, twin, mode, "calibrated")
+            rows[d] = measure(det, det.scorer.score(data, fd), det.scorer.score(clean, fc), w)
+        result["plans"][plan_name] = {"events": len(test), "distinct_clean_missions": len(keep), "detectors": rows}
     return result
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--twins", nargs="+", default=DEFAULT, choices=list(TWINS))
+    ap.add_argument("--twins", nargs="+", default=None, help="installed twins (default: every quick one)")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "scorers.json"))
+    ap.add_argument("--out", default=str(RESULTS / "scorers.json"))
     a = ap.parse_args(argv)
-    from bench.plan import run_all
-
-    run_all(run_one, a.twins, a.workers, a.out, {"mode": "causal"})
+    twins = a.twins or _twins("quick")
+    unknown = sorted(set(twins) - set(_twins()))
+    if unknown:
+        ap.error(f"not installed causal twins: {', '.join(unknown)}; installed: {', '.join(_twins())}")
+    run_all(run_one, twins, a.workers, a.out, {"mode": "causal"})
     return 0
+
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -1,6 +1,6 @@
 """Simulator benchmark: speed of one-hour missions, single and batched, against the issue's targets.
 
-    python bench/simulate.py [--out bench/results/simulate.json] [--batch 100] [--quick]
+    python -m bench.simulate [--out bench/results/simulate.json] [--batch 100] [--quick]
 
 Writes a JSON report (machine info, compile time, per-vessel figures, targets with pass/fail)
 and prints a short table.  This is a benchmark, not a test: it never fails on a missed target.
@@ -278,7 +278,6 @@ def print_summary(report: dict) -> None:
 def main(argv=None) -> int:
     args = _parse(argv)
     cache_dir = _use_fresh_numba_cache(args.use_cache)
-    sys.path.insert(0, str(ROOT))
     import numba
     import numpy as np
     import pandas as pd

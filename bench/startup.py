@@ -1,12 +1,13 @@
 """Start-up benchmark: whole processes as a user meets them, warm and cold Numba cache.
 
-    python bench/startup.py [--repeats 5] [--out bench/results/startup.json]
+    python -m bench.startup [--repeats 5] [--out bench/results/startup.json]
 
 Times (median of ``--repeats`` runs, each a fresh process):
   * ``oddit --help``;
   * ``oddit simulate`` of a one-hour mission per vessel (zigzag where the vessel has it, so the
     mission really lasts an hour; the waypoint-only vessels end at their last waypoint, reported);
-  * ``oddit score`` of a one-hour Remus 100 zigzag with the shipped twin (ODDIT, and ``--detector oddit-norm+pos``);
+  * ``oddit score`` of a one-hour Remus 100 zigzag with ``--twin remus100-zigzag`` (the installed twin validation
+    ranks best): its recommended detector, the default (with the mission's plan), and the paper's ODDIT;
   * a fresh ``streamlit run app.py`` to the Live twin's first plot in headless Debian chromium
     (the browser is started first; the clock runs from launching the server).
 "Warm" uses the checkout's Numba cache, filled first by ``oddit warmup``; "cold" gives every run
@@ -27,9 +28,9 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, stop_server  # noqa: E402
+from bench.common import ROOT
+from oddit.detect.registry import ODDIT as PAPER_ODDIT
+from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, stop_server
 
 ODDIT = [sys.executable, "-m", "oddit"]
 MISSIONS = {"mariner": "zigzag", "container": "zigzag", "remus100": "zigzag", "npsauv": "waypoint",
@@ -60,12 +61,14 @@ def cli_times(repeats: int, tmp: Path, cold: bool) -> dict:
         cmd = [*ODDIT, "simulate", "--vessel", vessel, "--maneuver", maneuver, "--duration", "3600",
                "--out", str(tmp / f"{vessel}.csv")]
         out["simulate_hour_s"][vessel] = [run(cmd, env()) for _ in range(n)]
-    mission = tmp / "remus100.csv"
-    out["score_hour_s"] = [run([*ODDIT, "score", "--twin", "remus100-zigzag", "--input", str(mission),
-                                "--out", str(tmp / "scores.csv")], env()) for _ in range(n)]
-    out["score_hour_guarded_s"] = [run([*ODDIT, "score", "--twin", "remus100-zigzag", "--input", str(mission),
-                                        "--detector", "oddit-norm+pos", "--out", str(tmp / "scores.csv")], env())
-                                   for _ in range(n)]
+    mission, plan = tmp / "remus100.csv", tmp / "remus100-plan.json"
+    run([*ODDIT, "simulate", "--vessel", "remus100", "--maneuver", "zigzag", "--duration", "3600", "--out",
+         str(mission), "--plan-out", str(plan)], env())
+    out["score_hour_s"] = [run([*ODDIT, "score", "--twin", "remus100-zigzag", "--input", str(mission), "--plan",
+                                str(plan), "--out", str(tmp / "scores.csv")], env()) for _ in range(n)]
+    out["score_hour_paper_oddit_s"] = [run([*ODDIT, "score", "--twin", "remus100-zigzag", "--input", str(mission),
+                                            "--detector", PAPER_ODDIT, "--out", str(tmp / "scores.csv")], env())
+                                       for _ in range(n)]
     import pandas as pd
 
     out["simulated_s"] = {v: float(pd.read_csv(tmp / f"{v}.csv")["t"].max()) for v in MISSIONS}

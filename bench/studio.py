@@ -1,6 +1,6 @@
 """Threshold studio speed: stored ODDIT traces decided again, as the Compare page does.
 
-    python bench/studio.py [--runs 200] [--out bench/results/studio.json]
+    python -m bench.studio [--runs 200] [--out bench/results/studio.json]
 
 A temporary DuckDB file holds ``--runs`` one-hour ODDIT runs (synthetic scores: noise, a few
 false bumps before the onset, a response after it; the figures measure speed, not detection).
@@ -14,7 +14,6 @@ import datetime as dt
 import json
 import os
 import platform
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -22,13 +21,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from oddit.eval import studio  # noqa: E402
-from oddit.eval.report import run_table  # noqa: E402
-from oddit.eval.store import RunRecord, Store  # noqa: E402
-from oddit.twin.alarms import AlarmLogic  # noqa: E402
+from bench.common import ROOT
+from oddit.detect.decision import AlarmLogic
+from oddit.detect.registry import ODDIT
+from oddit.eval import studio
+from oddit.eval.report import run_table
+from oddit.eval.store import RunRecord, Store
 
 
 def _run(rng, i: int, n: int = 3600, onset: float = 1800.0) -> RunRecord:
@@ -43,7 +41,7 @@ def _run(rng, i: int, n: int = 3600, onset: float = 1800.0) -> RunRecord:
     ev = {"onset": onset, "end": onset + 120, "first_alarm": np.nan, "delay": np.nan, "lead": np.nan,
           "detected": False, "arrival": onset + float(rng.integers(10, 90))}
     now = pd.Timestamp.now(tz="UTC")
-    return RunRecord(None, i, "otter", "waypoint", "current", 1.0, "oddit", "causal", "otter-waypoint", "quick", i,
+    return RunRecord(None, i, "otter", "waypoint", "current", 1.0, ODDIT, "causal", "otter-waypoint-quick", "quick", i,
                      {"vessel": "otter"}, {"auroc": 0.5, "threshold": 1.0}, [ev], trace, now, now, rule="paper",
                      current="observed")
 
@@ -61,7 +59,7 @@ def main() -> None:
         st.finish_experiment(eid)
         runs = run_table(st, None)
         t0 = time.perf_counter()
-        sr = studio.load_runs(st, runs)
+        sr = studio.load_runs(st, runs, ODDIT)
         t1 = time.perf_counter()
         updates = []
         for budget in (1.0, 0.5, 2.0):

@@ -1,37 +1,35 @@
 """Twin benchmark: forecast quality and detection of the installed twins on their plans' test missions.
 
-    python bench/twin.py [--twins data/twins] [--out bench/results/twin.json] [--seed 0]
+    python -m bench.twin [--twins data/twins] [--out bench/results/twin.json] [--seed 0]
 
 For every twin: simulate the test missions of its plan(s) (rq1 sensor noise and, where the vessel sees a
 current, rq3; rq2 actuator faults for zigzag twins), never seen in training, and report per plan and
-future-controls mode: AUROC, TNR@TPR95, alarm rate on normal and OOD rows, and the forecast RMSE per
-state on normal rows.  Writes JSON; a benchmark, not a test.
+future-controls mode the paper's ODDIT under the paper rule (the twin itself, what this measures):
+AUROC, TNR@TPR95, alarm rate on normal and OOD rows, and the forecast RMSE per state on normal rows.
+Writes JSON; a benchmark, not a test.
 """
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
-from oddit.eval.calibration import stored_decisions
+from bench.common import RESULTS, ROOT, machine, now
+from oddit.detect.calibration import read_calibration
+from oddit.detect.registry import ODDIT
 from oddit.eval.metrics import auroc, tnr_at_tpr
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.vessels import get_vessel
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--twins", default=str(ROOT / "data" / "twins"))
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "twin.json"))
+    ap.add_argument("--out", default=str(RESULTS / "twin.json"))
     ap.add_argument("--seed", type=int, default=0, help="plan seed (the shipped twins were trained on seed 0)")
     a = ap.parse_args()
     results = []
@@ -42,8 +40,9 @@ def main() -> None:
             test = simulate(make_plan(plan, twin.vessel, seed=a.seed).test)
             for mode in ("causal", "recorded"):
                 t0 = time.perf_counter()
-                thr = stored_decisions(twin, d.parent, (mode,), rule="paper")[("oddit", mode)].threshold
-                s = twin.score(test, mode=mode, with_forecast=True, threshold=thr)   # that mode's paper threshold
+                det = read_calibration(twin, d.parent, (mode,), ("paper",), detectors=(ODDIT,)).detector(ODDIT, twin, mode)
+                fc = twin.forecasts(test, mode)
+                s = det.score(test, fc).assign(forecast=fc.frame(True, False, False)["forecast"])   # that mode's paper threshold
                 elapsed = time.perf_counter() - t0
                 normal = s[s.ood == 0]
                 rmse = {}
@@ -64,14 +63,12 @@ def main() -> None:
                     "alarm_rate_normal": float(s.alarm[s.ood == 0].mean()),
                     "alarm_rate_ood": float(s.alarm[s.ood == 1].mean()),
                     "forecast_rmse_normal": dict(zip(twin.state_features, np.sqrt(se.mean(axis=0)).round(5).tolist())),
-                    "score_seconds": round(elapsed, 2), "threshold": twin.threshold_,
+                    "score_seconds": round(elapsed, 2), "detector": ODDIT, "rule": "paper", "threshold": det.threshold_,
                 })
                 r = results[-1]
                 print(f"{r['twin']:18s} {plan} {mode:8s} AUROC {r['auroc']:.3f} TNR@95 {r['tnr_at_tpr95']:.3f} "
                       f"alarms normal {r['alarm_rate_normal']:.3f} ood {r['alarm_rate_ood']:.3f}")
-    out = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"platform": platform.platform(), "processor": platform.processor()},
-           "results": results}
+    out = {"date": now(), "machine": machine(), "results": results}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1))
     print(f"wrote {a.out}")

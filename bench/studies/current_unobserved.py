@@ -1,10 +1,10 @@
 """Why an unobserved current spike goes undetected at 1 false alarm per hour: what the spike does to
 the state, and whether accumulating a score over time (EWMA, CUSUM) finds it.  Validation only.
 
-    python bench/current_unobserved.py [--workers 2] [--out bench/results/current_unobserved.json]
+    python -m bench.studies.current_unobserved [--workers 2] [--out bench/results/current_unobserved.json]
 
-For the twins that do not see the current (``<vessel>-waypoint-unobserved``) and the plan's validation
-current spikes (0.5 -> 0.65 m/s for 120 s):
+For the quick twins that do not see the current (``<vessel>-waypoint-unobserved-quick``) and the
+plan's validation current spikes (0.5 -> 0.65 m/s for 120 s):
 
 1. the spike's effect on the state: per spike, the largest |disturbed - clean| of u and v inside
    the window (the same mission flown without the spike), against the normal spread (std) of u, v;
@@ -17,18 +17,18 @@ A benchmark, not a test; the test missions are not read.
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from bench.common import RESULTS, run_all
+from oddit.detect import registry as R
+from oddit.detect.scorers import StepNormalizedScorer
 
-TWINS = ("otter-waypoint-unobserved", "remus100-waypoint-unobserved")
-SCORED = ("oddit", "oddit-norm", "reactive")
+TWINS = ("otter-waypoint-unobserved-quick", "remus100-waypoint-unobserved-quick")
+NORM = next(n for n in R.SCORERS if R.scorer_class(n) is StepNormalizedScorer)   # ODDIT's step-normalised variant
+SCORED = (R.ODDIT, NORM, R.REACTIVE)
 LAMBDAS = (0.01, 0.03, 0.1)
 ALLOWANCES = (0.0, 0.5, 1.0)
 
@@ -50,18 +50,18 @@ def _per_mission(df: pd.DataFrame, f) -> pd.DataFrame:
 
 
 def run_one(name: str) -> dict:
-    import torch
-
-    torch.set_num_threads(1)
-    from bench.ensemble import _evaluate
-    from oddit.eval.calibration import _plan, validation_events
+    from bench.studies.ensemble import _evaluate
+    from oddit.detect.detector import make_detector
+    from oddit.detect.scorers import InnovationScorer
+    from oddit.eval.calibrate import _plan, validation_events
     from oddit.sim.scenario import Disturbance
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import InnovationDetector, make_detector
+    from oddit.twin.inference import set_num_threads
     from oddit.twin.installed import twins_dir
 
-    cusum = InnovationDetector._cusum      # the innovation scorer's one-sided CUSUM, g_0 = 0
+    set_num_threads(1)
+    cusum = InnovationScorer._cusum      # the innovation scorer's one-sided CUSUM, g_0 = 0
     twin = DigitalTwin.load(twins_dir() / name)
     plan = _plan(twin, 0)
     events = [s for s in validation_events(twin, 0) if s.disturbance.kind == "current"]
@@ -85,8 +85,8 @@ def run_one(name: str) -> dict:
     rows = {}
     for d in SCORED:
         det = make_detector(d, twin, "causal").fit(train, forecasts["train"])
-        rt = det.raw_scores(train, forecasts["train"])["score"].to_numpy()
-        rn, rd = det.raw_scores(normal, forecasts["normal"]), det.raw_scores(disturbed, forecasts["disturbed"])
+        rt = det.scorer.score(train, forecasts["train"])["score"].to_numpy()
+        rn, rd = det.scorer.score(normal, forecasts["normal"]), det.scorer.score(disturbed, forecasts["disturbed"])
         rows[d] = _evaluate(rn, rd, windows)
         for lam in LAMBDAS:
             rows[f"{d} ewma {lam:g}"] = _evaluate(*(_per_mission(r, lambda x: _ewma(x, lam)) for r in (rn, rd)),
@@ -101,10 +101,9 @@ def run_one(name: str) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "current_unobserved.json"))
+    ap.add_argument("--out", default=str(RESULTS / "current_unobserved.json"))
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args(argv)
-    from bench.plan import run_all
 
     run_all(run_one, a.twins, a.workers, a.out,
             {"benchmark": "current_unobserved", "mode": "causal", "split": "validation only"})

@@ -1,10 +1,12 @@
 """A learned controls forecaster where the vessel's controller can't be run in the twin (the AUVs).
 
-    python bench/learned_controls.py [--twins remus100-zigzag ...] [--workers 2] [--out FILE.json]
+    python -m bench.studies.learned_controls [--twins remus100-zigzag ...] [--workers 2]
+                                             [--out bench/results/learned_controls.json]
 
 Plan mode refuses the AUV pilots (``oddit.twin.plan``: replayed from a 1 s log their heading
 integrators drift from the ones the vessel ran).  The issue's fallback is a forecaster of the
-controls learned from normal data.  Per twin, on the plan's training missions (seed 0):
+controls learned from normal data.  Per vessel and manoeuvre (``TWINS``: the twins are trained here,
+no shipped twin is read), on the plan's training missions (seed 0):
 
 * a quick twin trained on the logged controls (``Profile.train_controls = "logged"``), so its
   forecaster has learned the vessel's response to whatever controls it is fed;
@@ -22,15 +24,12 @@ these horizons: ``held`` (the last control, causal), ``ridge`` and ``mlp`` (lear
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from bench.common import RESULTS, run_all
 
 TWINS = ("remus100-zigzag", "remus100-waypoint", "npsauv-waypoint")
 HIDDEN, EPOCHS, BATCH, LR = 256, 60, 256, 1e-3
@@ -41,7 +40,7 @@ def _windows(twin, missions, stride: int, targets: bool):
     from oddit.twin.windows import window_index, windows
 
     out = []
-    for _, g, Y, U in twin._arrays(twin._validate(missions)):
+    for _, g, Y, U in twin.normalised(missions):
         idx = window_index(len(Y), twin.window, twin.horizon, stride, with_targets=targets)
         if idx.size:
             _, yw, uw, uf = windows(Y, U, twin.window, twin.horizon, "recorded", idx=idx)
@@ -158,12 +157,14 @@ def run_one(name: str) -> dict:
 
     torch.set_num_threads(1)
     from oddit.eval import metrics as M
-    from oddit.eval.calibration import validation_events
+    from oddit.eval.calibrate import validation_events
     from oddit.sim.scenario import make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
+    from oddit.twin.inference import set_num_threads
     from oddit.twin.profiles import PROFILES
 
+    set_num_threads(1)
     vessel, maneuver = name.split("-")
     plan = make_plan("rq2" if maneuver == "zigzag" else "rq1", vessel, seed=0)
     train = simulate(plan.train)
@@ -197,9 +198,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "learned_controls.json"))
+    ap.add_argument("--out", default=str(RESULTS / "learned_controls.json"))
     a = ap.parse_args(argv)
-    from bench.plan import run_all
 
     run_all(run_one, a.twins, a.workers, a.out,
             {"split": "validation only", "statistic": "oddit", "twin_profile": "quick, train_controls=logged",

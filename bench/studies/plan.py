@@ -1,9 +1,10 @@
 """Plan-aware future controls against held ones: does the vessel's own pilot in the twin pay?
 
-    python bench/plan.py [--twins mariner-waypoint otter-waypoint ...] [--workers 2] [--out bench/results/plan.json]
+    python -m bench.studies.plan [--twins mariner-waypoint-quick otter-waypoint-quick ...] [--workers 2]
+                                 [--out bench/results/plan.json]
 
 For each twin: a ``plan`` twin is trained here (quick profile, seed 0, the same training missions
-as the shipped twin; trained on the logged controls, its paper threshold on its plan forecasts)
+as the shipped quick twin; trained on the logged controls, its paper threshold on its plan forecasts)
 and compared on the plan's *test* missions, never seen by a threshold, with:
   * ``causal``: the shipped quick twin (trained and scored with the last control held);
   * ``plan``: the plan twin, its pilot run on its forecast (causal: only what is known at t);
@@ -12,60 +13,31 @@ and compared on the plan's *test* missions, never seen by a threshold, with:
 Per mode, ODDIT's statistic: AUROC and TNR@TPR95 against the point labels; the calibrated 1/h
 decision fitted on the plan's validation missions (threshold and alarm logic, as the shipped twins'
 stored decisions) and, on the test missions, event recall (an alarm inside the 120 s window),
-median delay, and false-alarm episodes per hour on clean copies of the test missions.
-Writes JSON; a benchmark, not a test.
+median delay, and false-alarm episodes per hour on clean copies of the test missions
+(``bench.common.measure``).  Writes JSON; a benchmark, not a test.
 """
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
-import datetime as dt
-import json
-import multiprocessing as mp
-import os
-import platform
-import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
-import numpy as np
+from bench.common import RESULTS, measure, run_all
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-TWINS = {"mariner-waypoint": ("rq1",), "otter-waypoint": ("rq1", "rq3"), "mariner-zigzag": ("rq2",),
-         "container-zigzag": ("rq2",), "remus100-waypoint": ("rq1", "rq3"), "npsauv-waypoint": ("rq1", "rq3"),
-         "remus100-zigzag": ("rq2",)}
-
-
-def _measure(scores, decision, clean, windows) -> dict:
-    from oddit.eval import metrics as M
-    from oddit.twin.thresholds import normal_hours
-
-    out = {"auroc": M.auroc(scores["ood"], scores["score"]),
-           "tnr_at_tpr95": M.tnr_at_tpr(scores["ood"], scores["score"])}
-    hits, delays = 0, []
-    for m, g in scores.groupby("mission"):
-        on, end = windows[m]
-        a = decision.alarm(g)
-        d = M.detection_delay(g["t"].to_numpy(), a, on, end)
-        if np.isfinite(d):
-            hits += 1
-            delays.append(d)
-    a = decision.alarm(clean)
-    fa = sum(M.alarm_episodes(g["t"].to_numpy(), a[clean["mission"].to_numpy() == m]) for m, g in clean.groupby("mission"))
-    out.update(recall=hits / len(windows), median_delay_s=float(np.median(delays)) if delays else None,
-               false_alarms_per_hour=fa / normal_hours(clean), clean_hours=normal_hours(clean),
-               threshold=decision.threshold, logic=decision.logic.describe())
-    return out
+# the shipped quick twins (folders under data/twins) and the plans whose test missions they are scored on
+TWINS = {"mariner-waypoint-quick": ("rq1",), "otter-waypoint-quick": ("rq1", "rq3"), "mariner-zigzag-quick": ("rq2",),
+         "container-zigzag-quick": ("rq2",), "remus100-waypoint-quick": ("rq1", "rq3"),
+         "npsauv-waypoint-quick": ("rq1", "rq3"), "remus100-zigzag-quick": ("rq2",)}
 
 
 def run_one(name: str, profile: str = "quick") -> dict:
     import torch
 
     torch.set_num_threads(1)
-    from oddit.eval.calibration import fit_decisions, stored_decisions
+    from oddit.detect import registry as R
+    from oddit.detect.calibration import read_calibration
+    from oddit.detect.detector import make_detector
+    from oddit.eval.calibrate import fit_decisions
     from oddit.sim.scenario import Disturbance, make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
@@ -76,11 +48,15 @@ def run_one(name: str, profile: str = "quick") -> dict:
     started = time.perf_counter()
     twin = DigitalTwin(shipped.vessel, shipped.maneuver, profile=profile, future_controls="plan", seed=0,
                        current=shipped.current)
-    twin.fit(simulate(plan0.train), scenarios=plan0.train)
+    twin.fit(simulate(plan0.train), plans=plan0.train)
     fit_s = time.perf_counter() - started
     started = time.perf_counter()
-    dec = {**stored_decisions(shipped, twins_dir() / name, ("causal",), rule="calibrated", per_hour=1.0),
-           **fit_decisions(twin, ("oddit",), ("plan", "recorded"), rule="calibrated", per_hour=1.0)}
+    cal = read_calibration(shipped, twins_dir() / name, ("causal",), ("calibrated",), per_hour=1.0,
+                           detectors=(R.ODDIT,))
+    fitted = fit_decisions(twin, (R.ODDIT,), ("plan", "recorded"), rule="calibrated", per_hour=1.0)
+    detectors = {"causal": cal.detector(R.ODDIT, shipped, "causal", "calibrated"),     # the shipped twin's stored one
+                 **{m: make_detector(R.ODDIT, twin, m).set_decision(fitted[(R.ODDIT, m)])
+                    for m in ("plan", "recorded")}}
     cal_s = time.perf_counter() - started
     result = {"twin": name, "vessel": twin.vessel, "maneuver": twin.maneuver, "plan_profile": profile,
               "plan_fit_seconds": round(fit_s, 1), "plan_calibration_seconds": round(cal_s, 1),
@@ -92,42 +68,29 @@ def run_one(name: str, profile: str = "quick") -> dict:
         data, clean = simulate(test), simulate(clean_sc)
         windows = {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(test)}
         rows = {}
-        for mode, tw in (("causal", shipped), ("plan", twin), ("recorded", twin)):
-            t0 = time.perf_counter()
-            s = tw.score(data, mode=mode, scenarios=test, threshold=np.inf)
+        for mode, det in detectors.items():
+            tw = det.scorer.twin
+            t0 = time.perf_counter()       # the forecasts and ODDIT's statistic of the test missions
+            s = det.scorer.score(data, tw.forecasts(data, mode, test) if mode == "plan" else None)
             sc_s = time.perf_counter() - t0
-            c = tw.score(clean, mode=mode, scenarios=clean_sc, threshold=np.inf)
-            rows[mode] = {**_measure(s, dec[("oddit", mode)], c, windows), "score_seconds": round(sc_s, 1),
+            c = det.scorer.score(clean, tw.forecasts(clean, mode, clean_sc) if mode == "plan" else None)
+            rows[mode] = {**measure(det, s, c, windows), "score_seconds": round(sc_s, 1),
                           "test_hours": float(len(s) / 3600)}
         result["plans"][plan_name] = {"events": len(test), "modes": rows}
     return result
 
 
 def main(argv=None) -> int:
+    from oddit.detect import registry as R
+
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--profile", default="quick", help="the plan twins' training profile (the shipped twins are quick)")
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "plan.json"))
+    ap.add_argument("--out", default=str(RESULTS / "plan.json"))
     a = ap.parse_args(argv)
-    run_all(run_one, a.twins, a.workers, a.out, {"detector": "oddit"}, [a.profile] * len(a.twins))
+    run_all(run_one, a.twins, a.workers, a.out, {"detector": R.ODDIT}, [a.profile] * len(a.twins))
     return 0
-
-
-def run_all(fn, twins: list[str], workers: int, out: str, about: dict, *more) -> None:
-    """``fn(twin, *more)`` per twin in spawned worker processes, each result printed as it comes;
-    the JSON (date, machine, the calibrated rule, ``about``, wall time, results) written to ``out``."""
-    started = time.perf_counter()
-    results = []
-    with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
-        for r in ex.map(fn, twins, *more):
-            results.append(r)
-            print(json.dumps(r), flush=True)
-    doc = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
-           "threshold_rule": "calibrated, 1 false-alarm episode per hour, fitted on validation",
-           **about, "seconds": round(time.perf_counter() - started, 1), "results": results}
-    Path(out).write_text(json.dumps(doc, indent=1))
 
 
 if __name__ == "__main__":

@@ -1,32 +1,33 @@
 """Curated demo presets for the Live twin: per vessel, a scenario where its shipped twin warns early.
 
-    python bench/presets.py [--seeds 8] [--out oddit/app/presets.json]
+    python -m bench.studies.presets [--seeds 8] [--out oddit/app/presets.json]
 
-For each vessel's default shipped twin (causal mode, calibrated rule, as the Live page starts), it
-plays every disturbance the vessel can have at its default magnitude, onset 600 s, over seeds
-``1000 ..`` (not the seeds of any plan: the test missions are never touched), exactly as the page
-does (``LiveSession``), and keeps the run with the longest lead before the vessel's state left its
+For each vessel's default manoeuvre (waypoint where it has one), as the Live page plays it by default:
+the installed twin validation ranks best for it, its recommended detector in causal mode with its
+stored calibrated decision and envelope.  It plays every disturbance the vessel can have at its
+default magnitude, onset 600 s, over seeds ``1000 ..`` on ``free_scenario`` missions (a path or zigzag
+of no plan: the test missions are never touched), exactly as the page does (``LiveSession``), and
+keeps the run with the longest lead before the vessel's state left its
 normal envelope among those with no false alarm; where no run has such a lead (the state never
-left its envelope, or the twin was late), the earliest alarm after the onset without a false alarm.  These are demonstrations, chosen by their
-outcome and labelled as such on the page; they are not an evaluation (docs/evaluation.md is).
+left its envelope, or the twin was late), the earliest alarm after the onset without a false alarm.
+These are demonstrations, chosen by their outcome and labelled as such on the page; they are not an
+evaluation (docs/evaluation.md is).
 Writes the presets with what was measured for each.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from oddit.app.live import LiveSession  # noqa: E402
-from oddit.eval.calibration import stored_decisions, stored_envelope  # noqa: E402
-from oddit.sim.scenario import KINDS, Disturbance, Scenario, valid_disturbances  # noqa: E402
-from oddit.twin import DigitalTwin  # noqa: E402
-from oddit.twin.installed import twins_dir  # noqa: E402
-from oddit.vessels import VESSEL_NAMES, get_vessel  # noqa: E402
+from bench.common import ROOT
+from oddit.app.live import LiveSession
+from oddit.detect import registry as R
+from oddit.detect.calibration import read_calibration
+from oddit.detect.recommend import recommended_twin
+from oddit.sim.scenario import KINDS, Disturbance, free_scenario, valid_disturbances
+from oddit.twin import DigitalTwin
+from oddit.vessels import VESSEL_NAMES, get_vessel
 
 ONSET = 600.0
 FIRST_SEED = 1000
@@ -43,11 +44,11 @@ def candidates(vessel: str, seeds: int):
             yield maneuver, kind, mag.default, seed
 
 
-def play(vessel: str, maneuver: str, kind: str, magnitude: float, seed: int, twin, decision, envelope) -> dict:
+def play(vessel: str, maneuver: str, kind: str, magnitude: float, seed: int, twin, detector, envelope) -> dict:
     mag = KINDS[kind].magnitude
-    sc = Scenario(vessel, maneuver, seed=seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                  disturbance=Disturbance(kind, mag.to_si(magnitude), onset=ONSET))
-    live = LiveSession(sc, twin, "causal", decision=decision, envelope=envelope)
+    sc = free_scenario(vessel, maneuver, seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
+                       disturbance=Disturbance(kind, mag.to_si(magnitude), onset=ONSET))
+    live = LiveSession(sc, twin, "causal", detector=detector, envelope=envelope)
     live.advance(live.n)
     d = live.debrief()
     return {"vessel": vessel, "maneuver": maneuver, "disturbance": kind, "magnitude": magnitude, "seed": seed,
@@ -64,13 +65,14 @@ def main() -> None:
     for vessel in VESSEL_NAMES:
         v = get_vessel(vessel)
         maneuver = "waypoint" if "waypoint" in v.maneuvers else v.maneuvers[0]
-        folder = twins_dir() / f"{vessel}-{maneuver}"
+        folder = recommended_twin(f"{vessel}-{maneuver}")
         twin = DigitalTwin.load(folder)
-        decision = stored_decisions(twin, folder, ("causal",), rule="calibrated")[("oddit", "causal")]
-        envelope = stored_envelope(twin, folder)
+        cal = read_calibration(twin, folder, ("causal",), ("calibrated",))
+        detector = cal.detector(cal.recommended, twin, "causal", "calibrated")
+        envelope = cal.envelope(twin.vessel)
         runs = []
         for maneuver, kind, magnitude, seed in candidates(vessel, a.seeds):
-            runs.append(play(vessel, maneuver, kind, magnitude, seed, twin, decision, envelope))
+            runs.append(play(vessel, maneuver, kind, magnitude, seed, twin, detector, envelope))
             tried += 1
             print(json.dumps(runs[-1]), flush=True)
         clean = [r for r in runs if r["warned_first"] and r["false_alarms"] == 0]
@@ -86,9 +88,10 @@ def main() -> None:
         else:
             print(f"{vessel}: no run alarmed without a false alarm in {a.seeds} seeds per disturbance", flush=True)
             continue
-        presets.append(best)
-    out = {"chosen_by": "bench/presets.py (outcome on seeds 1000+, onset 600 s; demonstrations, not an evaluation)",
-           "twin_mode": "causal", "rule": "calibrated", "tried": tried, "presets": presets}
+        presets.append({**best, "twin": folder.name, "detector": detector.name})
+    out = {"chosen_by": "python -m bench.studies.presets (outcome on seeds 1000+ of free_scenario, onset 600 s; "
+                        "demonstrations, not an evaluation)",
+           "twin_mode": "causal", "rule": "calibrated", "detector": R.RECOMMENDED, "tried": tried, "presets": presets}
     Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
     print(f"{len(presets)} presets of {len(VESSEL_NAMES)} vessels -> {a.out}")
 

@@ -1,15 +1,16 @@
 """The steering check on validation missions: what it sees of a stuck rudder, and where AUROC is lost.
 
-    python bench/steering.py [--twins NAME ...] [--workers 2] [--out bench/results/steering.json]
+    python -m bench.studies.steering [--twins NAME ...] [--workers 2] [--out bench/results/steering.json]
 
-For the shipped zigzag twins the steering check runs for (Mariner, container, Remus 100; quick and standard),
-causal mode, on the twin's plan only (training and validation missions; the test missions are never
-read):
-- the steering residual |logged rudder - a healthy steering gear's| (``steering_residuals``) on the
-  normal training and validation missions (its worst, in degrees), and on the validation rudder
-  faults: the share of fault samples above the 1 deg tolerance and the residual one second after
-  the onset;
-- per scorer (ODDIT, oddit-norm, their "+steer" and "+hold" forms), fitted on the training
+For the shipped zigzag twins the steering check runs for (Mariner, container, Remus 100; quick and
+standard), causal mode, on the twin's plan only (training and validation missions; the test missions
+are never read):
+- the steering residual |logged rudder - a healthy steering gear's|
+  (``oddit.detect.checks.steering_residuals``) on the normal training and validation missions (its
+  worst, in degrees), and on the validation rudder faults: the share of fault samples above the
+  1 deg tolerance and the residual one second after the onset;
+- per scorer (ODDIT, oddit-norm, their "+steer" and "+hold" forms: ``SCORED``, the candidates of
+  those two bases without the position check), fitted on the training
   missions: the validation AUROC per fault mission, as the report's RQ2 cells average it (the
   mission's fault samples against its own normal ones), by zigzag angle, and the share of the lost
   AUROC that is the onset sample's (the one sample no causal check can see: the fault acts from
@@ -20,18 +21,18 @@ Writes JSON; a benchmark, not a test.
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from bench.common import RESULTS, run_all
+from oddit.detect import registry as R
 
-TWINS = ("mariner-zigzag", "mariner-zigzag-standard", "container-zigzag", "container-zigzag-standard",
-         "remus100-zigzag", "remus100-zigzag-standard")
-SCORED = ("oddit", "oddit-norm", "oddit+hold", "oddit-norm+hold", "oddit+steer", "oddit-norm+steer",
-          "oddit+steer+hold", "oddit-norm+steer+hold")
+TWINS = ("mariner-zigzag-quick", "mariner-zigzag-standard", "container-zigzag-quick", "container-zigzag-standard",
+         "remus100-zigzag-quick", "remus100-zigzag-standard")
+STEER = next(c for c, s in R.CHECKS.items() if R.scorer_class(s).needs_plan)     # the steering check's part
+# ODDIT and oddit-norm (the candidates' held bases), alone, "+steer", "+hold", "+steer+hold", in candidate order
+_HELD = {R.parse(n).base for n in R.CANDIDATES if R.parse(n).hold}
+SCORED = tuple(n for n in R.CANDIDATES if R.parse(n).base in _HELD and set(R.parse(n).checks) <= {STEER})
 AFTER_S = 30.0           # [s] after the fault's end, counted apart
 
 
@@ -47,22 +48,22 @@ def _losses(s: np.ndarray, y: np.ndarray, onset: np.ndarray, after: np.ndarray) 
 
 
 def run_one(name: str) -> dict:
-    import torch
-
-    torch.set_num_threads(1)
+    from oddit.detect.checks import STEERING_TOLERANCE, steering_residuals
+    from oddit.detect.detector import make_detector
     from oddit.sim.scenario import make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import STEERING_TOLERANCE, make_detector, steering_residuals
+    from oddit.twin.inference import set_num_threads
     from oddit.twin.installed import twins_dir
 
+    set_num_threads(1)
     twin = DigitalTwin.load(twins_dir() / name)
     plan = make_plan("rq2", twin.vessel, seed=0)
     faults = plan.validation_disturbed
     train, normal, disturbed = simulate(plan.train), simulate(plan.validation_normal), simulate(faults)
 
     def residuals(data, scenarios):
-        return {m: steering_residuals(g.sort_values("t"), scenarios[m]) for m, g in data.groupby("mission")}
+        return {m: steering_residuals(g.sort_values("t"), scenarios[m].plan) for m, g in data.groupby("mission")}
 
     normal_worst = max(d.max() for part in (residuals(train, plan.train), residuals(normal, plan.validation_normal))
                        for d in part.values())
@@ -80,7 +81,7 @@ def run_one(name: str) -> dict:
     f_dist = twin.forecasts(disturbed, "causal", faults)
     for name_d in SCORED:
         det = make_detector(name_d, twin, "causal").fit(train, f_train)
-        rd = det.raw_scores(disturbed, f_dist)
+        rd = det.scorer.score(disturbed, f_dist)
         by_delta: dict[str, list] = {}
         for m, g in rd.groupby("mission"):
             sc = faults[m]
@@ -100,9 +101,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "steering.json"))
+    ap.add_argument("--out", default=str(RESULTS / "steering.json"))
     a = ap.parse_args(argv)
-    from bench.plan import run_all
 
     run_all(run_one, a.twins, a.workers, a.out, {"mode": "causal", "split": "validation (the test missions unseen)"})
     return 0

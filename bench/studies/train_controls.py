@@ -1,6 +1,6 @@
 """Held or logged training controls for a causal twin (``Profile.train_controls``), on validation only.
 
-    python bench/train_controls.py [--twins NAME ...] [--workers 2] [--out bench/results/train_controls.json]
+    python -m bench.studies.train_controls [--twins NAME ...] [--workers 2] [--out bench/results/train_controls.json]
 
 Per twin: the shipped quick twin (trained with the last control held, as it is scored) against a
 quick twin trained here on the logged controls (seed 0, the same training missions), both scored
@@ -11,34 +11,38 @@ test missions are never read): ODDIT's and oddit-norm's AUROC, and event recall 
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from bench.common import RESULTS, run_all
+from oddit.detect import registry as R
+from oddit.detect.scorers import StepNormalizedScorer
 
-TWINS = ("mariner-zigzag", "container-zigzag", "remus100-zigzag", "mariner-waypoint", "remus100-waypoint",
-         "npsauv-waypoint", "otter-waypoint")
-SCORED = ("oddit", "oddit-norm")
+# the shipped quick twins (folders under data/twins)
+TWINS = ("mariner-zigzag-quick", "container-zigzag-quick", "remus100-zigzag-quick", "mariner-waypoint-quick",
+         "remus100-waypoint-quick", "npsauv-waypoint-quick", "otter-waypoint-quick")
+NORM = next(n for n in R.SCORERS if R.scorer_class(n) is StepNormalizedScorer)   # ODDIT's step-normalised variant
+SCORED = (R.ODDIT, NORM)
 
 
 def run_one(name: str) -> dict:
     import torch
 
     torch.set_num_threads(1)
+    from oddit.detect.decision import tune_calibrated
+    from oddit.detect.detector import make_detector
     from oddit.eval import metrics as M
-    from oddit.eval.calibration import validation_events
+    from oddit.eval.calibrate import validation_events
     from oddit.sim.scenario import make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
-    from oddit.twin.detectors import make_detector
+    from oddit.twin.inference import set_num_threads
     from oddit.twin.installed import twins_dir
     from oddit.twin.profiles import PROFILES
-    from oddit.twin.thresholds import tune_calibrated
+
+    set_num_threads(1)
 
     held = DigitalTwin.load(twins_dir() / name)
     plan = make_plan("rq2" if held.maneuver == "zigzag" else "rq1", held.vessel, seed=0)
@@ -58,10 +62,10 @@ def run_one(name: str) -> dict:
         rows = {}
         for d in SCORED:
             det = make_detector(d, tw, "causal").fit(train, ft)
-            rn, rd = det.raw_scores(normal, fn), det.raw_scores(disturbed, fd)
-            dec = tune_calibrated(rn, rd, windows, 1.0)
-            hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), dec.alarm(g), *windows[m]))
-                       for m, g in rd.groupby("mission"))
+            rn, rd = det.scorer.score(normal, fn), det.scorer.score(disturbed, fd)
+            decided = det.set_decision(tune_calibrated(rn, rd, windows, 1.0)).decide(rd)
+            hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), g["alarm"].to_numpy(), *windows[m]))
+                       for m, g in decided.groupby("mission"))
             y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
             rows[d] = {"auroc": M.auroc(y, np.r_[rd["score"].to_numpy(), rn["score"].to_numpy()]),
                        "recall_at_1_per_hour": hits / len(windows)}
@@ -73,9 +77,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--twins", nargs="+", default=list(TWINS), choices=list(TWINS))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "train_controls.json"))
+    ap.add_argument("--out", default=str(RESULTS / "train_controls.json"))
     a = ap.parse_args(argv)
-    from bench.plan import run_all
 
     run_all(run_one, a.twins, a.workers, a.out, {"split": "validation only", "mode": "causal", "profile": "quick"})
     return 0

@@ -1,6 +1,7 @@
 """Does a searched standard profile beat quick under other training seeds, or only under the search's?
 
-    python bench/tune_seeds.py --twin NAME [--seeds 1 2] [--workers 2] [--out bench/results/tune_seeds-NAME.json]
+    python -m bench.studies.tune_seeds --twin NAME [--seeds 1 2] [--workers 2]
+                                       [--out bench/results/tune_seeds-NAME.json]
 
 A search picks the trial with the best validation AUROC, so its best value is an optimistic estimate
 of what its profile gives: the training seed alone moves the objective by a few hundredths on some
@@ -13,14 +14,12 @@ Writes JSON; a benchmark, not a test.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from bench.common import RESULTS, machine, now
 
 
 def run_one(twin: str, which: str, seed: int) -> dict:
@@ -30,7 +29,9 @@ def run_one(twin: str, which: str, seed: int) -> dict:
     from oddit.eval.tune import _data, validation_auroc
     from oddit.twin import DigitalTwin
     from oddit.twin import profiles as P
+    from oddit.twin.inference import set_num_threads
 
+    set_num_threads(1)
     vessel, maneuver = twin.split("-")[:2]
     current = "unobserved" if twin.endswith("-unobserved") else "observed"
     profile = P.PROFILES["quick"] if which == "quick" else P.standard_profiles()[twin]
@@ -38,7 +39,7 @@ def run_one(twin: str, which: str, seed: int) -> dict:
     (train, train_sc), _, _ = data
     model = DigitalTwin(vessel, maneuver, profile=profile, future_controls="causal", seed=seed, current=current)
     started = time.perf_counter()
-    model.fit(train, scenarios=train_sc)
+    model.fit(train, plans=train_sc)
     fit_s = time.perf_counter() - started
     return {"profile": which, "seed": seed, "validation_auroc": validation_auroc(model, data, "causal"),
             "fit_seconds": round(fit_s, 1)}
@@ -46,11 +47,8 @@ def run_one(twin: str, which: str, seed: int) -> dict:
 
 def main(argv=None) -> int:
     import concurrent.futures as cf
-    import datetime as dt
     import json
     import multiprocessing as mp
-    import os
-    import platform
 
     from oddit.twin import profiles as P
 
@@ -76,14 +74,13 @@ def main(argv=None) -> int:
             {"profile": "quick", "seed": 0, "validation_auroc": entry["quick_validation_auroc"], "from": "record"}] + runs
     by = {w: [r["validation_auroc"] for r in runs if r["profile"] == w] for w in ("standard", "quick")}
     wins = sum(s > q for s, q in zip(by["standard"], by["quick"]))
-    doc = {"date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-           "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+    doc = {"date": now(), "machine": machine(),
            "twin": a.twin, "mode": "causal", "split": "validation only (plan seed 0)",
            "objective": "ODDIT AUROC on the validation missions", "study": entry["study"],
            "seconds": round(time.perf_counter() - started, 1), "runs": runs,
            "mean": {w: float(np.mean(v)) for w, v in by.items()},
            "standard_beats_quick": f"{wins} of {len(by['quick'])} seeds"}
-    out = Path(a.out or ROOT / "bench" / "results" / f"tune_seeds-{a.twin}.json")
+    out = Path(a.out or RESULTS / f"tune_seeds-{a.twin}.json")
     out.write_text(json.dumps(doc, indent=1) + "\n")
     print(json.dumps({k: doc[k] for k in ("mean", "standard_beats_quick")}))
     return 0
