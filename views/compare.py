@@ -118,7 +118,8 @@ with tabs[2]:
     for (mode, rule), g in view.groupby(["mode", "rule"]):
         if metric in g and g[metric].notna().any():
             st.plotly_chart(metric_boxplot(g, metric, x=x, color="vessel" if x != "vessel" else "detector",
-                                           title=f"{metric} per mission ({mode} future controls, {rule} rule)"),
+                                           title=f"{metric} per mission of {', '.join(sorted(set(g['detector'])))} "
+                                                 f"({mode} future controls, {rule} rule)"),
                             key=f"box-{mode}-{rule}")
 
 with tabs[3]:

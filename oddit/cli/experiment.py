@@ -65,7 +65,7 @@ def add_parsers(sub) -> None:
     r.add_argument("--db", metavar="FILE")
     r.set_defaults(func=cmd_report)
 
-    q = sub.add_parser("reproduce", help="RQ1-RQ4 end to end with the shipped twins, stored and reported")
+    q = sub.add_parser("reproduce", help="RQ1-RQ4 end to end with the installed twins, stored and reported")
     q.add_argument("--profile", default="recommended", choices=PROFILE_CHOICES,
                    help="whose twins: recommended (default) = for each vessel+manoeuvre the installed twin validation "
                         "ranks best; or the installed twins of one profile where there are any, the best ones for the "

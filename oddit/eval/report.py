@@ -65,13 +65,16 @@ def _clean_key(scenario: str) -> str:
 
 
 def runs_of(runs: pd.DataFrame, detector: str) -> tuple[pd.DataFrame, str]:
-    """The runs of ``detector`` (``recommended``: each twin's recommended detector's) and their name in words."""
-    from ..detect.registry import RECOMMENDED, canonical
+    """The runs of ``detector`` (``recommended``: each twin's recommended detector's, or the paper's ODDIT's
+    where no run is marked recommended) and their name in words."""
+    from ..detect.registry import ODDIT, RECOMMENDED, canonical
 
     if detector == RECOMMENDED:
         rec = runs["recommended"] == 1.0 if "recommended" in runs else pd.Series(False, index=runs.index)
+        if not rec.any():          # runs stored before the recommendation, or without it: the paper's ODDIT
+            return runs[runs["detector"] == ODDIT], f"{ODDIT} (no run here is of a recommended detector)"
         names = ", ".join(sorted(runs.loc[rec, "detector"].unique()))
-        return runs[rec], f"each twin's recommended detector ({names or 'none stored'})"
+        return runs[rec], f"each twin's recommended detector ({names})"
     name = canonical(detector)
     return runs[runs["detector"] == name], name
 

@@ -169,13 +169,13 @@ def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_serv
     one on screen, or one a busy browser had not shown yet) and it stays stopped, with the metrics'
     'paused at' time equal to the clock.  How far past the click it stops depends on how far the
     browser lags, so on the machine's load: bench/app.py measures it; here the bound only catches
-    a Pause that was lost (the 3,600 s mission would play to its end in 30 s).  The instant it
+    a Pause that was lost (seed 16's route lasts 1,461 s: from 240 s it would play to its end in 10 s).  The instant it
     stopped at is the server's ('paused at'), not the clock after a quiet spell: a loaded browser
     can sit still for seconds and then draw the instants it had not shown yet."""
     import time
 
     page = oddit_page
-    open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=4&speed=120x")
+    open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=16&speed=120x")
     button(page, "Run").click()
     _wait_clock(page, 240)
     before, _ = clock(page)

@@ -56,6 +56,8 @@ def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
     assert runs.merge(first, on="run_id")["started_x"].equals(runs.merge(first, on="run_id")["started_y"])
     tables = report_tables(store, eid, "oddit")
     rq3 = next(t for name, t in tables.items() if name.startswith("RQ3 ocean current, oddit"))
+    # the default, each twin's recommended detector: none was scored here, so the paper's ODDIT, said so
+    assert any("oddit (no run here is of a recommended detector)" in name for name in report_tables(store, eid))
     assert {"lead_median", "lead_n", "lead_before_arrival_median", "lead_before_arrival_n",
             "lead_beyond_onset_alarm_median", "warned_before_arrival", "rule", "current", "detector",
             "clean_hours"} <= set(rq3.columns) and set(rq3["detector"]) == {"oddit"}
