@@ -262,10 +262,22 @@ if ss.get("live_key") != key:
                 name = R.ODDIT
             else:
                 ss.detector_note = None
-            detector, envelope = cal.detector(name, tw, mode, rule), cal.envelope(vessel)
-            ss.live = (LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission, detector=detector,
-                                   envelope=envelope) if not replaying else
-                       LiveSession.replay(log, tw, mode, twin_path=twin_path, detector=detector, envelope=envelope))
+            envelope = cal.envelope(vessel)
+            if not replaying:
+                ss.live = LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission,
+                                      detector=cal.detector(name, tw, mode, rule), envelope=envelope)
+            else:
+                try:
+                    ss.live = LiveSession.replay(log, tw, mode, twin_path=twin_path,
+                                                 detector=cal.detector(name, tw, mode, rule), envelope=envelope)
+                except OdditError as e:                  # e.g. a log without the measured positions
+                    if name == R.ODDIT:
+                        raise
+                    ss.detector_note = (f"The recommended detector, {name}, cannot score this log ({e}): the "
+                                        f"paper's {R.ODDIT} alarms instead.")
+                    name = R.ODDIT
+                    ss.live = LiveSession.replay(log, tw, mode, twin_path=twin_path,
+                                                 detector=cal.detector(name, tw, mode, rule), envelope=envelope)
             ss.live_why = cal.why() if name == cal.recommended else (
                 f"the paper's {R.ODDIT}: the autoencoder on the forecast alone; the twin's recommended detector is "
                 f"{cal.recommended}" if cal.recommended else f"the paper's {R.ODDIT}")

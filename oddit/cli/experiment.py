@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError, DataError
-from .common import FIDELITY_HELP, csv_list, number, progress_bar
+from .common import csv_list, number, progress_bar
 
 __all__ = ["add_parsers", "write_figures"]
 

@@ -75,9 +75,8 @@ def cmd_detectors(a: argparse.Namespace) -> int:
 
     print(f"A detector is named {R.grammar()}.\n")
     print("Base scorers:")
-    for name, where in R.SCORERS.items():
-        doc = (R.scorer_class(name).__doc__ or "").strip().split("\n")[0]
-        print(f"  {name:<16} {doc}{'  [the paper]' if name in R.PAPER else ''}")
+    for name in R.SCORERS:
+        print(f"  {name:<16} {(R.scorer_class(name).__doc__ or '').strip().splitlines()[0]}")
     print("Checks (+CHECK folds one into the base's score):")
     for short, name in R.CHECKS.items():
         print(f"  +{short:<15} the {name} (alone: {name})")

@@ -65,7 +65,7 @@ def position_residuals(g: pd.DataFrame) -> np.ndarray:
 
 
 class PositionCheck(Scorer):
-    """The measured position against the logged motion, in metres (see the module docstring)."""
+    """The measured position against the logged motion [m] (see the module docstring)."""
 
     key, tolerance = "position", POSITION_TOLERANCE
 
@@ -111,9 +111,10 @@ def steering_residuals(g: pd.DataFrame, plan) -> np.ndarray:
 
 
 class SteeringCheck(Scorer):
-    """The logged rudder against the one the vessel's own pilot and steering servo give, in radians
-    (see the module docstring).  It replays each mission's plan, so it scores ``Forecasts`` made with
-    the missions' plans (``twin.forecasts(missions, mode, plans)``)."""
+    """The logged rudder against where the vessel's own pilot and a healthy servo put it [rad].
+
+    See the module docstring.  It replays each mission's plan, so it scores ``Forecasts`` made with the
+    missions' plans (``twin.forecasts(missions, mode, plans)``)."""
 
     key, tolerance = "steering", STEERING_TOLERANCE
     needs_plan = True

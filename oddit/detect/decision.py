@@ -214,11 +214,13 @@ def episodes_per_hour(scores: pd.DataFrame, threshold: float, logic: AlarmLogic 
     return _episodes(scores, threshold, logic or AlarmLogic()) / max(normal_hours(scores), 1e-12)
 
 
+@cache
 def allowed_episodes(hours: float, per_hour: float, confidence: float = CONFIDENCE) -> int:
     """The most false-alarm episodes ``hours`` of validation may show for the budget to hold on
     unseen hours: the largest k whose Poisson upper confidence bound on the rate, chi2(confidence;
     2k + 2) / 2 / hours, is within ``per_hour``; ``confidence`` 0: simply floor(per_hour x hours).
-    -1 when not even 0 episodes would be enough evidence (too few hours)."""
+    -1 when not even 0 episodes would be enough evidence (too few hours).  Cached: a calibration asks it
+    the same hours for every alarm logic and detector."""
     if not confidence:
         return math.floor(per_hour * hours + 1e-9)
     from scipy.stats import chi2

@@ -135,8 +135,10 @@ def _concat(parts: list[pd.DataFrame], error: DataError) -> pd.DataFrame:
 
 
 class OdditScorer(Scorer):
-    """The paper's ODDIT: the DTC's error of the forecast states; its paper threshold in the twin's own
-    mode is the twin's (mean + 3 std of the step errors of the predicted training states)."""
+    """The paper's ODDIT: the DTC's reconstruction error of the forecast states.
+
+    Its paper threshold in the twin's own mode is the twin's (mean + 3 std of the step errors of the
+    predicted training states)."""
 
     def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "OdditScorer":
         if self.mode_ == self.twin.future_controls:
@@ -160,7 +162,9 @@ class OdditScorer(Scorer):
 
 
 class ResidualScorer(Scorer):
-    """DTM-R (``kind = "rmse"``) or DTM-E (``"euclid"``) on forecast residuals; rows from t = W - 1 + H."""
+    """The paper's DTM-R: the forecast made at t - H against what then happened (RMSE).
+
+    ``kind = "rmse"``; DTM-E (``"euclid"``) is the same residual's farthest state; rows from t = W - 1 + H."""
 
     kind = "rmse"
 
@@ -198,13 +202,13 @@ class ResidualScorer(Scorer):
 
 
 class DtmE(ResidualScorer):
-    """DTM-E: the farthest predicted state from the true one (``ResidualScorer``)."""
+    """The paper's DTM-E: the farthest predicted state from the true one (``ResidualScorer``)."""
 
     kind = "euclid"
 
 
 class ReactiveScorer(Scorer):
-    """The twin's autoencoder on the actual measured step [state, control] at t (reacts, never anticipates)."""
+    """The DTC on the measured present [state, control] at t: the paper's reactive reference (never anticipates)."""
 
     def score(self, missions, forecasts=None):   # forecasts unused: it reacts to the measured present
         W = self.twin.window
@@ -213,9 +217,10 @@ class ReactiveScorer(Scorer):
 
 
 class StepNormalizedScorer(Scorer):
-    """ODDIT's step errors normalised per horizon step by their normal mean and spread (see the module
-    docstring); ``fit`` on normal missions sets ``step_mean_``, ``step_std_`` (H,) and the training
-    values (the per-state z values, decided per state like ODDIT)."""
+    """ODDIT's step errors over each horizon step's normal spread.
+
+    See the module docstring; ``fit`` on normal missions sets ``step_mean_``, ``step_std_`` (H,) and the
+    training values (the per-state z values, decided per state like ODDIT)."""
 
     needs_state = True
 
@@ -247,8 +252,10 @@ class StepNormalizedScorer(Scorer):
 
 
 class InnovationScorer(Scorer):
-    """Chi-square of the one-step innovation with a one-sided CUSUM (see the module docstring);
-    ``fit`` on normal missions sets ``mean_``, ``precision_`` (S^-1) and the allowance ``k_``."""
+    """The one-step innovation's chi-square, accumulated by a one-sided CUSUM.
+
+    See the module docstring; ``fit`` on normal missions sets ``mean_``, ``precision_`` (S^-1) and the
+    allowance ``k_``."""
 
     needs_state = True
 

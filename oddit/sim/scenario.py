@@ -16,7 +16,7 @@ import numpy as np
 from .. import validate as V
 from ..errors import ConfigError
 from ..vessels import get_vessel
-from .mission import (DEFAULT_BETA_C, FIDELITIES, MSS_W_C, NORMAL_CURRENT, ZIGZAG_RUDDER_LIMIT, MissionPlan,
+from .mission import (FIDELITIES, MSS_W_C, ZIGZAG_RUDDER_LIMIT, MissionPlan,
                       check_vertical_current)
 
 __all__ = ["Disturbance", "DisturbanceKind", "Magnitude", "KINDS", "Scenario", "PathSpec", "PATH_DEFAULTS",

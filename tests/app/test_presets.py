@@ -6,7 +6,7 @@ import math
 import pytest
 
 from oddit.app.presets import load_presets
-from oddit.sim.scenario import PLANS, ZIGZAG_ANGLES, Disturbance, free_scenario, make_plan
+from oddit.sim.scenario import PLANS, ZIGZAG_ANGLES, Disturbance, Scenario, free_scenario, make_plan
 from oddit.vessels import VESSELS
 
 PAGE_SEED = 0                     # the Live page's default seed (views/live.py: the Seed widget's value)
@@ -44,10 +44,15 @@ def test_the_live_default_and_the_presets_fly_paths_of_no_plan(vessel):
                                        disturbance=Disturbance(p["disturbance"], 1.0 if p["disturbance"] != "actuator"
                                                                else math.radians(45.0), onset=p["onset"])))
     assert not [s for s in flown if _key(s) in planned]
-    # a default zigzag is the paper's own training run: the page varies it
-    paper_run = make_plan("rq2", vessel, seed=0).train[0] if "zigzag" in VESSELS[vessel].maneuvers else None
-    if paper_run is not None:
-        assert _key(free_scenario(vessel, "zigzag", PAGE_SEED, zigzag_delta=paper_run.zigzag_delta)) != _key(paper_run)
+
+
+@pytest.mark.parametrize("vessel", sorted(v for v in VESSELS if "zigzag" in VESSELS[v].maneuvers))
+def test_a_default_zigzag_is_not_the_papers_training_run(vessel):
+    """A Scenario's default zigzag (heading 0, switching at delta) is the paper's training run: the page varies it."""
+    paper_run = make_plan("rq2", vessel, seed=0).train[0]
+    assert _key(Scenario(vessel, "zigzag", zigzag_delta=paper_run.zigzag_delta, initial=paper_run.initial)) == \
+        _key(paper_run)                                                  # the check can tell them apart
+    assert _key(free_scenario(vessel, "zigzag", PAGE_SEED, zigzag_delta=paper_run.zigzag_delta)) != _key(paper_run)
 
 
 def test_every_vessel_has_a_preset_played_with_its_recommended_twin():

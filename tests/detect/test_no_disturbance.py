@@ -11,7 +11,6 @@ from oddit.detect import registry as R
 from oddit.detect.detector import make_detector
 from oddit.sim.mission import MissionPlan, plan_of
 from oddit.sim.scenario import Disturbance, Scenario
-from oddit.sim.simulate import simulate
 
 
 def test_a_plan_holds_no_disturbance_and_no_seed():

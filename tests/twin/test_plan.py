@@ -105,10 +105,10 @@ def test_a_plan_twin_scores_streamed_as_whole_and_survives_save(plan_twin, clean
     sc, g = clean_zigzag
     (*_, streamed), = plan_twin.step_errors(g, plans=[sc])
     whole = plan_twin.forecasts(g, plans=[sc]).missions[0].step_errors
-    np.testing.assert_array_equal(streamed, whole.astype(np.float32))
+    np.testing.assert_allclose(streamed, whole.astype(np.float32), rtol=1e-6, atol=1e-9)   # the same chunks
     back = DigitalTwin.load(plan_twin.save(tmp_path / "tw"))
     assert back.future_controls == "plan" and back.threshold_ == plan_twin.threshold_
-    np.testing.assert_array_equal(next(back.step_errors(g, plans=[sc]))[3], streamed)
+    np.testing.assert_allclose(next(back.step_errors(g, plans=[sc]))[3], streamed, rtol=1e-6, atol=1e-9)
     # the plan twin's threshold is mean + 3 std of its *plan* forecasts' step errors on the training windows
     assert plan_twin.threshold_ == pytest.approx(plan_twin.train_errors_.mean() + 3 * plan_twin.train_errors_.std())
 

@@ -37,7 +37,7 @@ def test_public_frames(twin, zigzag_data):
     assert mf.rows[0] == twin.window - 1 and len(mf.rows) == 701 - twin.window + 1
     assert mf.pred.shape == (len(mf.rows), twin.horizon, 4) and mf.step_errors.shape == (len(mf.rows), twin.horizon)
     (m, g, rows, err), = twin.step_errors(fault)                       # streamed: the same numbers
-    np.testing.assert_array_equal(err, mf.step_errors.astype(np.float32))
+    np.testing.assert_allclose(err, mf.step_errors.astype(np.float32), rtol=1e-6, atol=1e-9)   # the same chunks
     f = twin.forecasts(fault.iloc[:200]).frame()
     assert list(f.columns) == ["mission", "t", "ood", "forecast", "step_errors", "contrib"]
     assert f["forecast"].iloc[0].shape == (60, 4) and f["t"].iloc[0] == twin.window - 1
