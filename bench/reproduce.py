@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench.common import ROOT, machine, now
+from bench.common import RESULTS, ROOT, machine, now
 from oddit.eval.report import distinct_false_alarms, run_table, runs_of
 from oddit.eval.store import Store
 
@@ -42,8 +42,30 @@ def _events(g):
     for c in LEADS:
         if c in g:
             row[f"{c}_median"], row[f"{c}_n"] = float(g[c].median()) if g[c].notna().any() else None, int(g[c].count())
-    row["detector"] = ", ".join(sorted(set(g["detector"])))
+    if "detector" in g:                   # not where the cell is one detector's (it is in the keys then)
+        row["detector"] = ", ".join(sorted(set(g["detector"])))
     return pd.Series(row)
+
+
+def summarize(store, eid: int, detector: str) -> dict:
+    """The stored experiment's figures: ``detector``'s AUROC and event figures per cell, every detector's
+    side by side under the calibrated rule; every row names its detector."""
+    runs = run_table(store, eid)
+    own, who = runs_of(runs, detector)
+    auroc = (own.groupby(["disturbance", "mode", "vessel", "detector"])["auroc"].mean().round(4).reset_index()
+             .to_dict(orient="records"))
+    by_rule = (own.groupby(["disturbance", "mode", "rule", "current"], observed=True)
+               .apply(_events, include_groups=False).reset_index().to_dict(orient="records"))
+    keys = ["disturbance", "mode", "current", "detector"]     # every detector side by side, calibrated rule
+    cal = runs[runs.rule == "calibrated"]
+    side = (cal.groupby(keys)[["auroc", "tnr_at_tpr95"]].mean().round(4)
+            .join(cal.groupby(keys).apply(_events, include_groups=False)).reset_index().to_dict(orient="records"))
+    return {"missions": int(runs["mission"].nunique()), "runs": int(len(runs)),
+            "detectors": sorted(runs.detector.unique()), "modes": sorted(runs["mode"].unique()),
+            "twins": sorted(runs["twin"].unique()), "summary_detector": who,
+            "mean_auroc": auroc,        # of summary_detector, each row naming its detector
+            "by_rule": by_rule,         # detected, delay [s], false alarms/h over distinct clean hours, median leads [s]
+            "by_detector": side}
 
 
 def main() -> None:
@@ -57,7 +79,16 @@ def main() -> None:
     ap.add_argument("--report-detector", default="recommended", help="whose tables the report and the summary hold")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
+    ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize the last experiment of this results "
+                                                     "database (a kept --db) into --out")
     a = ap.parse_args()
+    if a.summarize:
+        store = Store(a.summarize, read_only=True)
+        eid = int(store.experiments()["experiment_id"].max())
+        result = {"benchmark": "reproduce", "summarized_from": a.summarize, "date": now(), "machine": machine(),
+                  **summarize(store, eid, a.report_detector)}
+        Path(a.out or RESULTS / "reproduce.json").write_text(json.dumps(result, indent=1) + "\n")
+        return
     variant = "small" if a.small else "full"
     out = Path(a.out or ROOT / "bench" / "results" / f"reproduce{'-small' if a.small else ''}.json")
     report = out.with_name(out.stem + "-report.md")      # the paper-style tables of this run, kept
@@ -75,27 +106,10 @@ def main() -> None:
         wall = time.perf_counter() - t0
         store = Store(db)
         eid = int(store.experiments()["experiment_id"].max())
-        runs = run_table(store, eid)
-        own, who = runs_of(runs, a.report_detector)
-        auroc = (own.groupby(["disturbance", "mode", "vessel", "detector"])["auroc"].mean().round(4).reset_index()
-                 .to_dict(orient="records"))
-        by_rule = (own.groupby(["disturbance", "mode", "rule", "current"], observed=True)
-                   .apply(_events, include_groups=False).reset_index().to_dict(orient="records"))
-        result = {
-            "benchmark": "reproduce", "variant": variant, "profile": a.profile, "date": now(), "machine": machine(),
-            "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant), "missions": int(runs["mission"].nunique()),
-            "runs": int(len(runs)), "detectors": sorted(runs.detector.unique()), "modes": sorted(runs["mode"].unique()),
-            "twins": sorted(runs["twin"].unique()),
-            "seconds_per_mission": round(wall / max(runs["mission"].nunique(), 1), 2),
-            "summary_detector": who,
-            "mean_auroc": auroc,        # of summary_detector, each row naming its detector
-            "by_rule": by_rule,         # detected, delay [s], false alarms/h over distinct clean hours, median leads [s]
-        }
-        keys = ["disturbance", "mode", "current", "detector"]     # every detector side by side, calibrated rule
-        cal = runs[runs.rule == "calibrated"]
-        result["by_detector"] = (cal.groupby(keys)[["auroc", "tnr_at_tpr95"]].mean().round(4)
-                                 .join(cal.groupby(keys).apply(_events, include_groups=False).drop(columns="detector"))
-                                 .reset_index().to_dict(orient="records"))
+        summary = summarize(store, eid, a.report_detector)
+        result = {"benchmark": "reproduce", "variant": variant, "profile": a.profile, "date": now(),
+                  "machine": machine(), "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant),
+                  "seconds_per_mission": round(wall / max(summary["missions"], 1), 2), **summary}
         result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)
         store.close()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -255,7 +255,8 @@ def test_compare_follows_the_link_and_explains_unknown_ids(db):
     _ok(at)
     assert at.selectbox(key="experiment").value == exp and len(at.dataframe[0].value) == 6
     titles = [json.loads(c.proto.spec)["layout"].get("title", {}).get("text", "") for c in at.get("plotly_chart")]
-    assert any("auroc per mission (causal" in t for t in titles), titles
+    # the boxplot names the detectors it shows, the future-controls mode and the threshold rule
+    assert any(t.startswith("auroc per mission of oddit, reactive (causal") for t in titles), titles
     at = _page("views/compare.py", {"experiment": "42"})
     _ok(at)
     assert any("No stored experiment '42'" in w.value for w in at.warning)

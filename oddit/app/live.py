@@ -126,8 +126,12 @@ class LiveSession:
         self.k = 0
         self.acks: list[float] = []     # when Acknowledge was pressed [s]
         self._present: tuple[int, pd.DataFrame | None] | None = None
+        self._all: pd.DataFrame | None = None          # the detector's scores of the whole mission, once needed
         self._dated()
-        self._score()
+        head = self.mission.iloc[: twin.window + twin.horizon + 1]
+        if len(head) >= twin.window:                   # what the detector lacks (columns, a plan) is said now
+            self.detector.scorer.score(head.assign(mission=0), twin.forecasts(
+                head.assign(mission=0), mode, None if self._plan() is None else [self._plan()]))
 
     @classmethod
     def replay(cls, log: pd.DataFrame, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
@@ -150,14 +154,18 @@ class LiveSession:
     def is_log(self) -> bool:
         return self.scenario is None
 
-    def _score(self) -> None:
-        """The detector's scores and alarms of the whole mission (see the module docstring)."""
-        plan = self.scenario.plan if self.scenario is not None else self.plan
-        missions = self.mission.assign(mission=0)
-        fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
-        cols = ["t", "score", "alarm", "ood"]
-        self._all = self.detector.score(missions, fc)[cols].reset_index(drop=True)
-        self._present = None
+    def _plan(self) -> MissionPlan | None:
+        """The mission's plan: the scenario's, or the one given with a log."""
+        return self.scenario.plan if self.scenario is not None else self.plan
+
+    def _scored(self) -> pd.DataFrame:
+        """The detector's scores and alarms of the whole mission (see the module docstring), made the
+        first time a present has a score (a page that only opens the session waits for none)."""
+        if self._all is None:
+            missions, plan = self.mission.assign(mission=0), self._plan()
+            fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
+            self._all = self.detector.score(missions, fc)[["t", "score", "alarm", "ood"]].reset_index(drop=True)
+        return self._all
 
     def _dated(self) -> None:
         """Onset, end and OOD arrival [s] of the scenario's disturbance (NaN: none); for a log, the
@@ -225,14 +233,17 @@ class LiveSession:
         self.mission.attrs["vessel"] = scenario.vessel
         self.scenario = scenario
         self._dated()
-        self._score()
+        self._all = self._present = None
 
     # ------------------------------------------------------------------ what the page shows
     @property
     def scores(self) -> pd.DataFrame:
         """Every scored present so far: t, score, alarm (the decision's logic over the whole run: an
         on-delay looks back, a minimum gap joins an alarm to the last one), ood."""
-        return self._all[self._all["t"] <= self.t] if self.k else self._all.iloc[:0]
+        if self.k < self.twin.window:                   # the first score is at the end of the first window
+            return pd.DataFrame({"t": [], "score": [], "alarm": [], "ood": []})
+        s = self._scored()
+        return s[s["t"] <= self.t]
 
     def arrival_so_far(self) -> float | None:
         """When the true state left its normal envelope [s], once the present has reached it."""
@@ -251,7 +262,7 @@ class LiveSession:
             s, row = self.scores, None
             if self.k >= W and len(s) and s["t"].iat[-1] == self.t:
                 chunk = self.mission.iloc[self.k - W: self.k if self.mode == "causal" else min(self.n, self.k + H)]
-                plan = self.scenario.plan if self.scenario is not None else self.plan
+                plan = self._plan()
                 plans = None if plan is None or self.mode != "plan" else [plan]
                 f = self.twin.forecasts(chunk.assign(mission=0), self.mode, plans).frame()
                 row = f[f["t"] == self.t]
