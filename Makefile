@@ -44,6 +44,7 @@ bench: $(STAMP)
 	$(PY) -m bench.scorers --out bench/results/scorers.json
 	$(PY) -m bench.scorers --twins $(addsuffix -standard,$(STANDARD)) --out bench/results/scorers-standard.json
 	$(PY) -m bench.studio --out bench/results/studio.json
+	$(PY) -m bench.check_residuals --out bench/results/check_residuals.json
 
 # Behaviour digest (SHA-256 of simulated CSVs, scores and small fits for fixed seeds): a refactor that must not
 # change behaviour leaves bench/results/digest.json as it is; `make digest` says which entries differ.

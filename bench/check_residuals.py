@@ -1,0 +1,85 @@
+"""Check residuals: how far each consistency check's residual is from zero on normal missions.
+
+    python -m bench.check_residuals [--out bench/results/check_residuals.json]
+
+A check (``oddit.detect.checks``) compares a logged measurement with what the rest of the log says it
+should be.  Where its normal residual is zero, or far below any fault's, the check cannot miss by
+construction, and its figures say more about the simulator than about the detector.  Per vessel and
+manoeuvre with a check, this reports the residual on the normal validation missions (what thresholds
+are chosen on) and on the disturbed test missions' OOD rows (median and 5th percentile: how far a fault
+puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; steering check [rad,
+reported in deg]: ``steering_residuals``.  Writes JSON; not a test.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from bench.common import RESULTS, machine, now
+from oddit.detect.checks import (POSITION_TOLERANCE, STEERING_TOLERANCE, position_residuals, steering_available,
+                                 steering_residuals)
+from oddit.sim.scenario import make_plan
+from oddit.sim.simulate import simulate
+from oddit.vessels import VESSELS
+
+CASES = {"position": ("rq1", "sensor", 1.0, "m"), "steering": ("rq2", "actuator", 180 / math.pi, "deg")}
+
+
+def _residuals(check: str, scenarios: list) -> tuple[np.ndarray, np.ndarray]:
+    """All rows' residuals of the missions and their ``ood`` labels (the first row of each mission has
+    no position residual: it is left out)."""
+    frame = simulate(scenarios)
+    res, ood = [], []
+    for m, g in frame.groupby("mission", sort=True):
+        g = g.sort_values("t")
+        if check == "position":
+            res.append(position_residuals(g))
+            ood.append(g["ood"].to_numpy()[1:])
+        else:
+            res.append(steering_residuals(g, scenarios[m].plan))
+            ood.append(g["ood"].to_numpy())
+    return np.concatenate(res), np.concatenate(ood).astype(bool)
+
+
+def measure(vessel: str, check: str) -> dict:
+    plan_name, kind, scale, unit = CASES[check]
+    plan = make_plan(plan_name, vessel, seed=0)
+    normal, _ = _residuals(check, plan.validation_normal)
+    test = [s for s in plan.test if s.disturbance.kind == kind]
+    faulty, ood = _residuals(check, test)
+    on_fault = faulty[ood]
+    tol = POSITION_TOLERANCE if check == "position" else STEERING_TOLERANCE
+    q = lambda a, p: round(float(np.quantile(a, p)) * scale, 6)  # noqa: E731
+    return {"vessel": vessel, "check": check, "unit": unit, "tolerance": round(tol * scale, 6),
+            "normal_validation": {"missions": len(plan.validation_normal), "rows": int(normal.size),
+                                  "median": q(normal, 0.5), "p99_9": q(normal, 0.999), "max": q(normal, 1.0),
+                                  "share_exactly_zero": round(float(np.mean(normal == 0.0)), 4)},
+            "test_ood_rows": {"disturbance": kind, "missions": len(test), "rows": int(on_fault.size),
+                              "p5": q(on_fault, 0.05), "median": q(on_fault, 0.5)},
+            "fault_p5_over_normal_max": (round(float(np.quantile(on_fault, 0.05) / normal.max()), 1)
+                                         if normal.max() > 0 else None)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default=str(RESULTS / "check_residuals.json"))
+    a = ap.parse_args(argv)
+    rows = []
+    for name, v in sorted(VESSELS.items()):
+        for check, maneuver in (("position", "waypoint"), ("steering", "zigzag")):
+            if maneuver in v.maneuvers and (check == "position" or steering_available(name, maneuver)):
+                rows.append(measure(name, check))
+                print(json.dumps(rows[-1]), flush=True)
+    out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "world": "paper (today's clean one)",
+           "plans": "rq1 (position) and rq2 (steering), seed 0: normal validation missions; test missions' OOD rows",
+           "rows": rows}
+    Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
