@@ -214,8 +214,8 @@ def main() -> None:
                                                         for k, v in r["rules"].items()}), flush=True)
     results.sort(key=lambda r: (r["twin"], r["detector"], r["plan"]))
     summary = {}
-    for kind in ("oddit", "recommended"):          # the paper's ODDIT on every twin; each twin's recommended one
-        rows = [r for r in results if (r["detector"] == R.ODDIT if kind == "oddit" else r["recommended"])]
+    for kind in (R.ODDIT, "recommended"):             # the paper's ODDIT on every twin; each twin's recommended one
+        rows = [r for r in results if (r["detector"] == R.ODDIT if kind == R.ODDIT else r["recommended"])]
         if not rows:
             continue
         per_twin = {r["twin"]: r["rules"] for r in rows}       # false alarms are the twin's: one value each

@@ -3,6 +3,8 @@ import time
 
 import pytest
 
+from oddit.detect import registry as R
+from oddit.detect.calibration import read_file
 from oddit.errors import DataError
 from oddit.eval.experiments import ExperimentSpec
 from oddit.app.jobs import JobManager
@@ -50,6 +52,10 @@ def test_training_job_saves_a_twin_and_cancel_saves_nothing(tmp_path):
     assert job.status == "done", job.error
     twin = DigitalTwin.load(job.result)
     assert twin.vessel == "otter" and twin.manifest()["profile"]["name"] == "test" and job.done == job.total > 0
+    # the job calibrated it: its decisions and its recommended detector, among the otter waypoint candidates
+    saved = read_file(job.result)
+    assert saved.get("calibrated_1_per_hour", {}).get("causal") and saved["recommended"]["detector"] in \
+        R.applicable(R.CANDIDATES, "otter", "waypoint")
 
     stopped = jm.start_training("otter", "waypoint", tmp_path / "never", profile="test", seed=2)
     stopped.cancel()
