@@ -221,7 +221,7 @@ with tabs[5]:
                             sc = Scenario.from_dict(json.loads(row["scenario"]))
                             i = sr.run_ids.index(pick)
                             w = studio.why(appkit.twin(str(folder)), simulate([sc]), thr, logic, float(sr.onset[i]),
-                                           float(sr.end[i]))
+                                           float(sr.end[i]), mode, sc.plan)
                     except OdditError as e:
                         st.info(f"Run {pick} cannot be replayed: {e}")
                         w = False

@@ -79,11 +79,16 @@ def cmd_score(a: argparse.Namespace) -> int:
                               f"{calibrate_command(folder)}, or name a detector with --detector (e.g. {ODDIT}, "
                               "the paper's)")
         name = rec["detector"]
+    which = f"{name}, the twin's recommended detector," if a.detector == RECOMMENDED else name
+    if name not in R.applicable((name,), twin.vessel, twin.maneuver):
+        from ..detect.checks import steering_pilots
+        raise ConfigError(f"{name} cannot score a {twin.vessel} {twin.maneuver} twin: the steering check runs for "
+                          f"{steering_pilots()}; choose a detector without it (e.g. {ODDIT}, the paper's)")
     needs_plan = R.needs_plan(name)
     if needs_plan and plans is None:
-        raise ConfigError(f"{name} replays the vessel's pilot on each mission, which needs the mission's plan: give "
+        raise ConfigError(f"{which} replays the vessel's pilot on each mission, which needs the mission's plan: give "
                           "--plan FILE (written by `oddit simulate --plan-out`), or choose a detector without the "
-                          "steering check")
+                          f"steering check with --detector (e.g. {ODDIT}, the paper's)")
     det = read_calibration(twin, folder, (a.mode,), (a.rule,), a.per_hour, detectors=(name,)).detector(
         name, twin, a.mode, a.rule)
     det.set_decision(replace(det.decision_, logic=alarm_logic(a, det.decision_.logic)))

@@ -51,18 +51,26 @@ def _say(text: str) -> None:
 
 def cmd_calibrate(a: argparse.Namespace) -> int:
     from ..detect import registry as R
+    from ..detect.calibration import recommendation
     from ..detect.recommend import resolve_twin
     from ..eval.calibrate import calibrate
     from ..twin import DigitalTwin
     from ..twin.windows import FUTURE_CONTROLS
 
-    names = R.expand(csv_list(a.detectors)) if a.detectors else None
+    asked = csv_list(a.detectors) if a.detectors else None
     modes = csv_list(a.modes)
     bad = [m for m in modes if m not in FUTURE_CONTROLS]
     if bad or not modes:
         raise ConfigError(f"--modes takes a comma list of {', '.join(FUTURE_CONTROLS)}; got {a.modes!r}")
+    if asked and R.RECOMMENDED in asked and a.no_recommend:
+        raise ConfigError(f"--detectors {R.RECOMMENDED} and --no-recommend contradict each other: the recommended "
+                          "detector is what --no-recommend leaves out")
     folder = resolve_twin(a.twin)
     twin = DigitalTwin.load(folder)
+    names = None
+    if asked:                # 'recommended': the stored one, or (none yet) the one this calibration chooses
+        rec = recommendation(folder)
+        names = R.expand([n for n in asked if n != R.RECOMMENDED or rec], rec and rec["detector"]) or None
     cal = calibrate(twin, folder, names, modes, per_hour=a.per_hour, recommend=not a.no_recommend,
                     progress=lambda text: _say(f"{folder.name}: {text}"))
     print(f"{folder}: {len(cal.detectors)} detectors in {', '.join(modes)} mode under {', '.join(cal.rules)}; "

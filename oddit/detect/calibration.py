@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from ..twin.twin import DigitalTwin
 
 __all__ = ["TwinCalibration", "read_calibration", "read_file", "write_file", "decision_key", "recommendation",
+           "RECOMMENDED_PER_HOUR",
            "calibrate_command", "CALIBRATION_FILE", "CALIBRATION_VERSION", "RECOMMENDATION_RULE"]
 
 log = logging.getLogger(__name__)
@@ -43,6 +44,9 @@ CALIBRATION_FILE = "calibration.json"
 CALIBRATION_VERSION = 6   # bump when a rule changes (5: logic tuned on validation; 6: causal alarm logic)
 RECOMMENDATION_RULE = ("the candidate with the best validation AUROC (to 3 decimals), then validation event recall, "
                        "under the calibrated rule in causal mode; the earlier candidate on a tie")
+# The budget the recommendation is chosen under, whatever budget a run asks for: one choice per twin, so
+# that which detector (and which twin) a name means never depends on the runs made before [per hour].
+RECOMMENDED_PER_HOUR = 1.0
 
 
 def calibrate_command(folder: str | Path, extra: str = "") -> str:
@@ -85,6 +89,11 @@ def write_file(folder: str | Path, saved: dict) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def _budget(rule: str, per_hour: float) -> str:
+    """The ``--per-hour`` option a calibrate command needs for this rule's decisions (for messages)."""
+    return "" if rule == "paper" or per_hour == 1.0 else f" --per-hour {per_hour:g}"
+
+
 def _missing(folder: Path, what: str, extra: str = "") -> NotCalibratedError:
     stale = (folder / CALIBRATION_FILE).exists()
     why = ("its calibration.json belongs to another manifest, seed or version (the twin was trained again)" if stale
@@ -105,6 +114,7 @@ class TwinCalibration:
     envelope_upper: tuple[float, ...] = ()
     recommended: str | None = None
     validation: dict[str, dict] = field(default_factory=dict)
+    per_hour: float = 1.0             # the calibrated decisions' false-alarm budget [per hour]
 
     @property
     def rules(self) -> tuple[str, ...]:
@@ -118,16 +128,16 @@ class TwinCalibration:
         """The detector ``name`` on ``twin`` in ``mode`` with its normal statistics and the decision of
         ``rule`` (default the first rule held: the calibrated one where both are)."""
         rule = rule or self.rules[0]
+        add = f"`oddit calibrate --detectors {name} --modes {mode}{_budget(rule, self.per_hour)}`"
         if (rule, name, mode) not in self.decisions:
             held = sorted({d for r, d, m in self.decisions if r == rule and m == mode})
             raise NotCalibratedError(f"the calibration holds no {rule} decision of {name} in {mode} mode "
-                                     f"(it holds {', '.join(held) or 'none'}); add it with `oddit calibrate "
-                                     f"--detectors {name} --modes {mode}`")
+                                     f"(it holds {', '.join(held) or 'none'}); add it with {add}")
         det = make_detector(name, twin, mode)
         if det.scorer.needs_state:
             if (name, mode) not in self.states:
                 raise NotCalibratedError(f"the calibration holds no normal statistics of {name} in {mode} mode; "
-                                         f"add them with `oddit calibrate --detectors {name} --modes {mode}`")
+                                         f"add them with {add}")
             det.scorer.with_state(self.states[(name, mode)])
         return det.set_decision(self.decisions[(rule, name, mode)])
 
@@ -178,11 +188,13 @@ def read_calibration(twin: DigitalTwin, folder: str | Path, modes: tuple[str, ..
         for m in modes:
             stored = saved.get(decision_key(rule, per_hour), {}).get(m, {})
             names = detectors if detectors is not None else tuple(stored)
+            budget = _budget(rule, per_hour)
             if not names:
-                raise _missing(folder, f"{rule} decisions in {m} mode", f" --modes {m}" if m != "causal" else "")
+                raise _missing(folder, f"{rule} decisions in {m} mode",
+                               (f" --modes {m}" if m != "causal" else "") + budget)
             for d in names:
                 if d not in stored:
-                    raise _missing(folder, f"{rule} decision of {d} in {m} mode", f" --detectors {d} --modes {m}")
+                    raise _missing(folder, f"{rule} decision of {d} in {m} mode", f" --detectors {d} --modes {m}{budget}")
                 decisions[(rule, d, m)] = Decision.from_dict(rule, stored[d])
     states = {}
     for (_, d, m) in decisions:
@@ -196,4 +208,4 @@ def read_calibration(twin: DigitalTwin, folder: str | Path, modes: tuple[str, ..
         raise _missing(folder, "state envelope")
     rec = saved.get("recommended") if isinstance(saved.get("recommended"), dict) else {}
     return TwinCalibration(decisions, states, tuple(env["lower"]), tuple(env["upper"]), rec.get("detector"),
-                           dict(rec.get("validation", {})))
+                           dict(rec.get("validation", {})), per_hour)

@@ -38,10 +38,6 @@ class Checked(Scorer):
         self.base, self.check = base, check
         self.needs_plan = base.needs_plan or check.needs_plan
 
-    @property
-    def parts(self):
-        return (self, *self.base.parts, *self.check.parts)
-
     def state(self) -> dict:
         k = self.check.key
         return {**self.base.state(), f"{k}_scale": self.scale_, f"{k}_weight": self.weight_}
@@ -104,10 +100,6 @@ class Held(Scorer):
         super().__init__(base.twin, base.mode)
         self.base, self.hold_s = base, float(hold_s)
         self.needs_state, self.needs_plan = base.needs_state, base.needs_plan
-
-    @property
-    def parts(self):
-        return (self, *self.base.parts)
 
     def state(self) -> dict:
         return self.base.state()

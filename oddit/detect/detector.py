@@ -93,11 +93,7 @@ class Detector:
         dec = self._decision()
         out = scores.copy()
         out["threshold"] = dec.threshold
-        alarm = np.zeros(len(out), dtype=np.int8)
-        above = out["score"].to_numpy() > dec.threshold
-        for pos in out.groupby("mission", sort=False).indices.values() if len(out) else ():
-            alarm[pos] = dec.logic.apply(above[pos])
-        out["alarm"] = alarm
+        out["alarm"] = dec.logic.apply_frame(out, dec.threshold)
         out["detector"], out["mode"], out["rule"] = self.name, self.mode, dec.rule
         return out
 

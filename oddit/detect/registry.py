@@ -112,7 +112,11 @@ def parse(name: str) -> DetectorName:
 
 
 def canonical(name: str) -> str:
-    """``name`` as the registry writes it (checks in ``CHECKS`` order)."""
+    """``name`` as the registry writes it (checks in ``CHECKS`` order).  A group is refused: it names
+    several detectors, where one is asked for."""
+    if name in GROUPS:
+        raise ConfigError(f"{name!r} is a group of detectors ({', '.join(GROUPS[name])}); one detector is asked for "
+                          "here (groups are for lists: `oddit experiment|reproduce|calibrate --detectors`)")
     return parse(name).name
 
 

@@ -64,11 +64,6 @@ class Scorer:
         """The future-controls mode this scorer scores in."""
         return self.mode or self.twin.future_controls
 
-    @property
-    def parts(self) -> tuple["Scorer", ...]:
-        """This scorer and the ones it is built of (a check's base, a hold's base)."""
-        return (self,)
-
     def fit(self, missions: pd.DataFrame, forecasts: Forecasts | None = None) -> "Scorer":
         """Normal statistics and ``train_values_`` from normal ``missions``; returns self.
         ``forecasts``: the twin's ``forecasts(missions, mode)``, to share one DTM pass."""

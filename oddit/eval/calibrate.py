@@ -27,8 +27,8 @@ from typing import Callable
 import numpy as np
 
 from ..detect import registry as R
-from ..detect.calibration import (RECOMMENDATION_RULE, TwinCalibration, decision_key, read_calibration, read_file,
-                                  write_file)
+from ..detect.calibration import (RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR, TwinCalibration, decision_key,
+                                  read_calibration, read_file, write_file)
 from ..detect.decision import RULES, Decision
 from ..detect.detector import make_detector
 from ..detect.envelope import StateEnvelope
@@ -201,14 +201,18 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
             kept.setdefault(m, {})[d] = det.scorer.fit(data.train, data.forecasts("train", m)).state()
         write_file(folder, saved)
     states = {(d, m): kept[m][d] for m in kept for d in kept[m]}
-    for rule in rules:
-        stored = saved.setdefault(decision_key(rule, per_hour), {})
-        for m in modes:
-            todo = tuple(d for d in names if d not in stored.get(m, {}))
+    fits = [(rule, per_hour, names, modes) for rule in rules]
+    if recommend and per_hour != RECOMMENDED_PER_HOUR:    # the recommendation's own budget, whatever was asked
+        fits.append(("calibrated", RECOMMENDED_PER_HOUR, candidates, ("causal",)))
+    for rule, budget, fit_names, fit_modes in fits:
+        stored = saved.setdefault(decision_key(rule, budget), {})
+        for m in fit_modes:
+            todo = tuple(d for d in fit_names if d not in stored.get(m, {}))
             if not todo:
                 continue
-            say(f"{rule} decisions of {len(todo)} detector(s) in {m} mode")
-            got = fit_decisions(twin, todo, (m,), seed, rule, per_hour, states, data)
+            say(f"{rule} decisions of {len(todo)} detector(s) in {m} mode" +
+                ("" if rule == "paper" else f" ({budget:g} false alarm(s) per hour)"))
+            got = fit_decisions(twin, todo, (m,), seed, rule, budget, states, data)
             stored.setdefault(m, {}).update({d: dec.to_dict() for (d, _), dec in got.items()})
             write_file(folder, saved)
     env = StateEnvelope(twin.vessel)
@@ -220,12 +224,12 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
         write_file(folder, saved)
     if recommend:
         rec = saved.get("recommended") or {}
-        if rec.get("candidates") != list(candidates) or rec.get("per_hour") != per_hour:
+        if rec.get("candidates") != list(candidates) or rec.get("per_hour") != RECOMMENDED_PER_HOUR:
             say(f"the recommended detector among {len(candidates)} candidates, on the validation missions")
-            cal = read_calibration(twin, folder, ("causal",), ("calibrated",), per_hour, seed, candidates)
+            cal = read_calibration(twin, folder, ("causal",), ("calibrated",), RECOMMENDED_PER_HOUR, seed, candidates)
             figures = validation_figures(twin, cal, candidates, seed, data)
             saved["recommended"] = {"detector": choose(figures), "mode": "causal", "rule": "calibrated",
-                                    "per_hour": per_hour, "chosen_by": RECOMMENDATION_RULE,
+                                    "per_hour": RECOMMENDED_PER_HOUR, "chosen_by": RECOMMENDATION_RULE,
                                     "candidates": list(candidates), "validation": figures,
                                     "validation_normal_hours": round(len(data.normal) / 3600.0, 3),
                                     "validation_events": len(data.events)}

@@ -125,15 +125,17 @@ def threshold_for_budget(runs: StudioRuns, per_hour: float, logic: AlarmLogic = 
     return float(cand[lo])
 
 
-def why(twin, mission: pd.DataFrame, threshold: float, logic: AlarmLogic, onset: float, end: float) -> dict | None:
+def why(twin, mission: pd.DataFrame, threshold: float, logic: AlarmLogic, onset: float, end: float,
+        mode: str | None = None, plan=None) -> dict | None:
     """Why ODDIT's first alarm in [onset, end) rose at ``threshold``: the time [s], the three features with
     the largest share of the reconstruction error then, and the first horizon step [s ahead] whose
-    error crossed the threshold.  ``mission``: the run's mission, simulated again from its scenario
-    (deterministic).  None when no alarm comes in the window."""
+    error crossed the threshold.  ``mission``: the run's mission (mission id 0), simulated again from
+    its scenario (deterministic); ``mode``: the runs' future-controls mode (None: the twin's own);
+    ``plan``: the mission's ``MissionPlan`` (plan mode needs it).  None when no alarm comes in the window."""
     from ..detect.registry import ODDIT, make_scorer
 
-    fc = twin.forecasts(mission)
-    det = Detector(make_scorer(ODDIT, twin)).set_decision(Decision("studio", float(threshold), logic))
+    fc = twin.forecasts(mission, mode, None if plan is None else [plan])
+    det = Detector(make_scorer(ODDIT, twin, mode)).set_decision(Decision("studio", float(threshold), logic))
     s = det.score(mission, fc)
     t = s["t"].to_numpy(float)
     hit = np.flatnonzero(s["alarm"].to_numpy().astype(bool) & (t >= onset) & (t < end))

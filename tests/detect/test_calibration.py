@@ -92,8 +92,16 @@ def test_scorer_statistics_come_from_the_training_plan(otter, monkeypatch):
 
 def test_the_recommendation_is_the_best_validation_auroc_then_recall(otter, monkeypatch):
     folder, twin = otter
+    C.calibrate(twin, folder, ("oddit",), ("causal",), per_hour=2.0)     # a run at another budget comes first
+    first = recommendation(folder)
+    assert first["per_hour"] == 1.0                 # the choice is made at 1/h whatever budget is asked
+    assert ("calibrated", "oddit", "causal") in read_calibration(twin, folder, ("causal",), ("calibrated",), 2.0,
+                                                                 detectors=("oddit",)).decisions
     cal = C.calibrate(twin, folder, ("oddit",), ("causal",))
     rec = recommendation(folder)
+    assert rec == first                             # chosen once: the 1/h run finds it made
+    with pytest.raises(NotCalibratedError, match=r"--detectors oddit --modes causal --per-hour 3`"):
+        read_calibration(twin, folder, ("causal",), ("calibrated",), 3.0, detectors=("oddit",))
     assert cal.recommended == rec["detector"] and rec["mode"] == "causal" and rec["rule"] == "calibrated"
     assert rec["candidates"] == ["oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold",
                                  "oddit-norm+pos", "oddit-norm+pos+hold"]    # no steering check on the Otter

@@ -67,3 +67,30 @@ def test_no_runs_of_the_detector_is_a_clear_error(tmp_path):
     with Store(tmp_path / "e.duckdb") as st:
         with pytest.raises(DataError, match="needs runs of oddit with their score traces"):
             load_runs(st, pd.DataFrame({"detector": ["reactive"], "run_id": [1]}), "oddit")
+
+
+def test_why_explains_the_alarm_in_the_runs_own_mode():
+    """The explanation is made from the forecasts of the runs' future-controls mode: its time is the first
+    second in the window whose largest step error (the twin's forecast frame, recorded mode) passes the
+    threshold, and its horizon step the first one over it then."""
+    from oddit.detect.recommend import resolve_twin
+    from oddit.eval.studio import why
+    from oddit.sim.scenario import Disturbance, free_scenario
+    from oddit.sim.simulate import simulate
+    from oddit.twin import DigitalTwin
+
+    twin = DigitalTwin.load(resolve_twin("mariner-zigzag-quick"))
+    sc = free_scenario("mariner", "zigzag", seed=3, duration=900.0,
+                       disturbance=Disturbance("actuator", math.radians(45), onset=400.0))
+    mission = simulate([sc])
+    frame = twin.forecasts(mission, "recorded").frame(with_forecast=False)
+    peak = np.array([np.max(e) for e in frame["step_errors"]])
+    t = frame["t"].to_numpy()
+    thr = 0.5 * float(peak[(t >= 400.0) & (t < 520.0)].max())      # half the fault window's highest peak
+    first = np.flatnonzero((peak > thr) & (t >= 400.0) & (t < 520.0))
+    assert first.size, "the fault must put the recorded-mode forecast over the threshold"
+    w = why(twin, mission, thr, AlarmLogic(), 400.0, 520.0, "recorded", sc.plan)
+    assert w["t"] == pytest.approx(t[first[0]], abs=1e-9)
+    steps = np.asarray(frame["step_errors"].iat[first[0]], dtype=float)
+    assert w["step_s"] == int(np.flatnonzero(steps > thr)[0]) + 1
+    assert len(w["top"]) == 3 and all(f in twin.features for f, _ in w["top"])
