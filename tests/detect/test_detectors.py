@@ -91,8 +91,8 @@ def test_step_normalized_scores_are_odditys_step_errors_in_z_units(twin, zigzag_
 def test_innovation_cusum_by_hand():
     from oddit.detect.scorers import InnovationScorer
 
-    np.testing.assert_array_equal(InnovationScorer._cusum(np.array([0.5, 2.0, 2.0, 0.0, 0.0, 3.0]), 1.0),
-                                  [0.0, 1.0, 2.0, 1.0, 0.0, 2.0])
+    np.testing.assert_allclose(InnovationScorer._cusum(np.array([0.5, 2.0, 2.0, 0.0, 0.0, 3.0]), 1.0),
+                               [0.0, 1.0, 2.0, 1.0, 0.0, 2.0], rtol=0, atol=1e-12)      # worked by hand
     det = InnovationScorer.__new__(InnovationScorer)
     det.mean_, det.precision_ = np.zeros(2), np.diag([1.0, 4.0])
     np.testing.assert_allclose(det._chi2(np.array([[1.0, 1.0], [2.0, 0.0]])), [(1 + 4) / 2, 4 / 2])
