@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test bench clean twins digest
+.PHONY: run test bench clean twins twins-realistic digest
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -65,6 +65,19 @@ UNOBSERVED := remus100 otter
 # under other training seeds it is no better than quick (bench/studies/tune_seeds.py, docs/twin.md).
 STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint remus100-waypoint
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
+# Quick twins of the realistic world (oddit.sim.instruments), named <twin>-quick-realistic: the Mariner's and the
+# Otter's so far (issue 29 is open on the others: the AUVs' and the container's quick fits take 10-90 min each here).
+REALISTIC := mariner-waypoint mariner-zigzag otter-waypoint
+REALISTIC_UNOBSERVED := otter
+twins-realistic: $(STAMP)
+	for tw in $(REALISTIC); do \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --world realistic \
+	    --out data/twins/$$tw-quick-realistic || exit 1; \
+	done
+	for v in $(REALISTIC_UNOBSERVED); do \
+	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
+	    --world realistic --out data/twins/$$v-waypoint-unobserved-quick-realistic || exit 1; \
+	done
 twins: $(STAMP)
 	for tw in $(TWINS); do \
 	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --no-calibrate \

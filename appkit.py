@@ -104,10 +104,10 @@ def warmup_status() -> None:
         st.caption(f"Warm-up failed ({w.error}); pages will load what they need when they need it.")
 
 
-def twins_for(vessel: str, maneuver: str | None, columns=None) -> list[tuple[str, str]]:
+def twins_for(vessel: str, maneuver: str | None, columns=None, world: str | None = None) -> list[tuple[str, str]]:
     """(label, folder) of the installed twins for a vessel and manoeuvre, the one validation ranks best
     for it first (``oddit.detect.recommend``).  ``maneuver`` None: any; ``columns``: only the twins whose
-    features are all among them (a log's)."""
+    features are all among them (a log's); ``world``: only the twins of that world (None: any)."""
     from oddit.detect.recommend import twin_rank
 
     out = []
@@ -116,11 +116,14 @@ def twins_for(vessel: str, maneuver: str | None, columns=None) -> list[tuple[str
             continue
         if columns is not None and not set(man["state_features"]) | set(man["control_features"]) <= set(columns):
             continue
+        if world not in (None, man.get("world", "paper")):
+            continue
         prof = man.get("profile", {}).get("name", "?")
         current = ", current unobserved" if man.get("current") == "unobserved" else ""
         rank = (man.get("future_controls") != "causal", man.get("current") == "unobserved", *twin_rank(twins_dir() / name),
                 prof != "quick", name)
-        out.append((rank, f"{name} ({prof}, {man.get('future_controls', '?')}{current})", str(twins_dir() / name)))
+        label = f"{name} ({prof}, {man.get('future_controls', '?')}{current}, {man.get('world', 'paper')} world)"
+        out.append((rank, label, str(twins_dir() / name)))
     return [(label, folder) for _, label, folder in sorted(out, key=lambda x: x[0])]
 
 

@@ -1,6 +1,6 @@
 """Check residuals: how far each consistency check's residual is from zero on normal missions.
 
-    python -m bench.check_residuals [--out bench/results/check_residuals.json]
+    python -m bench.check_residuals [--out bench/results/check_residuals.json] [--worlds paper,realistic]
 
 A check (``oddit.detect.checks``) compares a logged measurement with what the rest of the log says it
 should be.  Where its normal residual is zero, or far below any fault's, the check cannot miss by
@@ -8,7 +8,9 @@ construction, and its figures say more about the simulator than about the detect
 manoeuvre with a check, this reports the residual on the normal validation missions (what thresholds
 are chosen on) and on the disturbed test missions' OOD rows (median and 5th percentile: how far a fault
 puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; steering check [rad,
-reported in deg]: ``steering_residuals``.  Writes JSON; not a test.
+reported in deg]: ``steering_residuals``.  In both worlds (``oddit.sim.instruments``): in the
+paper's, logged velocities are exact and the checks are near-oracles; in the realistic one the
+instruments' noise is in every residual.  Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -45,16 +47,16 @@ def _residuals(check: str, scenarios: list) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(res), np.concatenate(ood).astype(bool)
 
 
-def measure(vessel: str, check: str) -> dict:
+def measure(vessel: str, check: str, world: str = "paper") -> dict:
     plan_name, kind, scale, unit = CASES[check]
-    plan = make_plan(plan_name, vessel, seed=0)
+    plan = make_plan(plan_name, vessel, seed=0, world=world)
     normal, _ = _residuals(check, plan.validation_normal)
     test = [s for s in plan.test if s.disturbance.kind == kind]
     faulty, ood = _residuals(check, test)
     on_fault = faulty[ood]
     tol = POSITION_TOLERANCE if check == "position" else STEERING_TOLERANCE
     q = lambda a, p: round(float(np.quantile(a, p)) * scale, 6)  # noqa: E731
-    return {"vessel": vessel, "check": check, "unit": unit, "tolerance": round(tol * scale, 6),
+    return {"vessel": vessel, "check": check, "world": world, "unit": unit, "tolerance": round(tol * scale, 6),
             "normal_validation": {"missions": len(plan.validation_normal), "rows": int(normal.size),
                                   "median": q(normal, 0.5), "p99_9": q(normal, 0.999), "max": q(normal, 1.0),
                                   "share_exactly_zero": round(float(np.mean(normal == 0.0)), 4)},
@@ -67,14 +69,16 @@ def measure(vessel: str, check: str) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(RESULTS / "check_residuals.json"))
+    ap.add_argument("--worlds", default="paper,realistic", help="comma list of paper,realistic (default both)")
     a = ap.parse_args(argv)
     rows = []
-    for name, v in sorted(VESSELS.items()):
-        for check, maneuver in (("position", "waypoint"), ("steering", "zigzag")):
-            if maneuver in v.maneuvers and (check == "position" or steering_available(name, maneuver)):
-                rows.append(measure(name, check))
-                print(json.dumps(rows[-1]), flush=True)
-    out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "world": "paper (today's clean one)",
+    for world in a.worlds.split(","):
+        for name, v in sorted(VESSELS.items()):
+            for check, maneuver in (("position", "waypoint"), ("steering", "zigzag")):
+                if maneuver in v.maneuvers and (check == "position" or steering_available(name, maneuver)):
+                    rows.append(measure(name, check, world))
+                    print(json.dumps(rows[-1]), flush=True)
+    out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "worlds": a.worlds.split(","),
            "plans": "rq1 (position) and rq2 (steering), seed 0: normal validation missions; test missions' OOD rows",
            "rows": rows}
     Path(a.out).write_text(json.dumps(out, indent=1) + "\n")

@@ -23,7 +23,8 @@ from pathlib import Path
 from bench.common import ROOT
 from oddit.detect.calibration import read_calibration
 from oddit.detect.registry import PAPER
-from oddit.sim.scenario import Disturbance, Scenario, generate_waypoints, make_plan, valid_disturbances
+from oddit.sim.scenario import (Disturbance, Scenario, generate_waypoints, magnitude_of, make_plan,
+                                valid_disturbances)
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
 from oddit.twin.installed import twins_dir
@@ -52,7 +53,9 @@ def scenarios():
         for maneuver in VESSELS[vessel].maneuvers:
             wps = {"waypoints": generate_waypoints(vessel, 1, seed=7)[0]} if maneuver == "waypoint" else {}
             for kind in valid_disturbances(vessel, maneuver):
-                d = Disturbance(kind, MAGNITUDE.get(kind, 0.0), onset=300.0 if kind != "none" else None)
+                m = magnitude_of(kind)
+                d = Disturbance(kind, MAGNITUDE.get(kind, m.to_si(m.default) if m else 0.0),
+                                onset=300.0 if kind != "none" else None)
                 yield f"{vessel}-{maneuver}-{kind}", Scenario(vessel, maneuver, seed=7, duration=DURATION[maneuver],
                                                               disturbance=d, **wps)
 
@@ -83,7 +86,8 @@ def main(argv=None) -> int:
         df = simulate([sc])
         df.attrs["vessel"] = sc.vessel
         meas = [c for c in df.columns if c in MEASURED.values()]
-        sims[name] = _sha(_csv(df.drop(columns=meas)))       # the motion, as before measured positions were logged
+        sims[name] = _sha(_csv(df.drop(columns=[*meas, "world"])))   # the motion, as before measured positions and
+        # the world were logged (every mission here is of the paper world)
         measured[name] = _sha(df[meas].to_numpy().tobytes())
         frames[name] = df
     scores = {}
@@ -117,9 +121,13 @@ def main(argv=None) -> int:
     print(f"{len(sims)} simulated missions, {len(scores)} score digests, {len(fits)} fits -> {out}")
     if a.compare:
         old = json.loads(Path(a.compare).read_text())
-        diff = [f"{sec}/{k}" for sec in report for k in set(report[sec]) | set(old.get(sec, {}))
-                if report[sec].get(k) != old.get(sec, {}).get(k)]
-        print(f"compared with {a.compare}: {len(diff)} differ" + "".join(f"\n  {d}" for d in sorted(diff)))
+        both = [(sec, k) for sec in report for k in set(report[sec]) & set(old.get(sec, {}))]
+        diff = [f"{sec}/{k}" for sec, k in both if report[sec][k] != old[sec][k]]
+        gone = [f"{sec}/{k}" for sec in old for k in set(old[sec]) - set(report.get(sec, {}))]
+        added = sum(len(set(report[sec]) - set(old.get(sec, {}))) for sec in report)
+        print(f"compared with {a.compare}: {len(diff)} of {len(both)} common entries differ, {len(gone)} gone, "
+              f"{added} added" + "".join(f"\n  {d}" for d in sorted(diff + gone)))
+        diff += gone
         return 1 if diff else 0
     return 0
 

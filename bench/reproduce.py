@@ -1,7 +1,8 @@
 """Reproduce benchmark: wall time of ``oddit reproduce`` (RQ1-RQ4 end to end) on this machine.
 
     python -m bench.reproduce [--small] [--workers N] [--profile recommended|quick|standard] [--detectors LIST]
-                              [--report-detector NAME] [--db FILE] [--out bench/results/reproduce.json]
+                              [--report-detector NAME] [--world paper|realistic] [--vessels LIST] [--db FILE]
+                              [--out bench/results/reproduce.json]
 
 Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
 it holds and, for ``--report-detector`` (default each twin's recommended detector; every key and row
@@ -77,6 +78,9 @@ def main() -> None:
     ap.add_argument("--detectors", help="comma list for `oddit reproduce --detectors` (default paper,recommended)")
     ap.add_argument("--modes", help="comma list for `oddit reproduce --modes` (default causal,recorded)")
     ap.add_argument("--report-detector", default="recommended", help="whose tables the report and the summary hold")
+    ap.add_argument("--world", choices=("paper", "realistic"), default="paper",
+                    help="`oddit reproduce --world` (default paper)")
+    ap.add_argument("--vessels", help="comma list for `oddit reproduce --vessel` (default all)")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize the last experiment of this results "
@@ -100,14 +104,16 @@ def main() -> None:
                "--out", str(report), *(["--small"] if a.small else []),
                *(["--workers", str(a.workers)] if a.workers else []),
                *(["--detectors", a.detectors] if a.detectors else []),
-               *(["--modes", a.modes] if a.modes else []), "--report-detector", a.report_detector]
+               *(["--modes", a.modes] if a.modes else []), "--report-detector", a.report_detector,
+               "--world", a.world, *[x for v in (a.vessels.split(",") if a.vessels else []) for x in ("--vessel", v)]]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         wall = time.perf_counter() - t0
         store = Store(db)
         eid = int(store.experiments()["experiment_id"].max())
         summary = summarize(store, eid, a.report_detector)
-        result = {"benchmark": "reproduce", "variant": variant, "profile": a.profile, "date": now(),
+        result = {"benchmark": "reproduce", "variant": variant, "profile": a.profile, "world": a.world,
+                  "vessels": a.vessels.split(",") if a.vessels else "all", "date": now(),
                   "machine": machine(), "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant),
                   "seconds_per_mission": round(wall / max(summary["missions"], 1), 2), **summary}
         result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)

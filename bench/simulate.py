@@ -1,4 +1,4 @@
-"""Simulator benchmark: speed of one-hour missions, single and batched, against the issue's targets.
+"""Simulator benchmark: speed of one-hour missions, single and batched, in both worlds, against the targets.
 
     python -m bench.simulate [--out bench/results/simulate.json] [--batch 100] [--quick]
 
@@ -11,6 +11,8 @@ Notes
   separately.  Unless NUMBA_CACHE_DIR is already set, the script points Numba at a fresh
   temporary cache so that the figure is a cold compile and does not depend on (or touch) the
   on-disk cache of the checkout; ``--use-cache`` keeps Numba's default cache location.
+* Every figure is measured in both worlds (``paper``; ``realistic``: instruments and the random-walk
+  current on), in the same process, so ``realistic_over_paper`` is the instruments' cost.
 * Wall times are end to end through ``oddit.sim.simulate.simulate`` (packing, kernel, DataFrame).
 * Waypoint missions stop at the last waypoint, so they use a generated path with many more
   waypoints than the default (``PathSpec`` with ``n_waypoints`` raised); the simulated seconds
@@ -51,7 +53,9 @@ TARGETS = {
     "peak_rss_mb_max": 2048.0,
     "one_mission_x_realtime_min": 700.0,
     "batch_x_realtime_min": 6000.0,
+    "realistic_one_mission_x_realtime_min": 1e4,     # issue 29: at least 10^4 x real time with the instruments on
 }
+WORLDS = ("paper", "realistic")
 
 
 def _parse(argv):
@@ -129,12 +133,13 @@ def _timed(scenarios) -> tuple[float, float, float]:
     return wall, float(ends.sum()), float(ends.min())
 
 
-def _one_mission(vessel: str, maneuver: str, duration: float, seed: int):
+def _one_mission(vessel: str, maneuver: str, duration: float, seed: int, world: str = "paper"):
     from oddit.sim.scenario import Scenario
 
     if maneuver == "waypoint":
-        return Scenario(vessel, "waypoint", duration=duration, waypoints=_long_paths(vessel, 1, seed)[0], seed=seed)
-    return Scenario(vessel, "zigzag", duration=duration, seed=seed)
+        return Scenario(vessel, "waypoint", duration=duration, waypoints=_long_paths(vessel, 1, seed)[0], seed=seed,
+                        world=world)
+    return Scenario(vessel, "zigzag", duration=duration, seed=seed, world=world)
 
 
 def _disturbance(kind: str, rng):
@@ -149,7 +154,7 @@ def _disturbance(kind: str, rng):
     return Disturbance()
 
 
-def _batch_scenarios(vessel: str, n: int, seed: int):
+def _batch_scenarios(vessel: str, n: int, seed: int, world: str = "paper"):
     """n one-hour missions of the vessel's batch manoeuvre, cycling through the disturbances it can have."""
     import numpy as np
 
@@ -165,10 +170,11 @@ def _batch_scenarios(vessel: str, n: int, seed: int):
         d = _disturbance(kinds[i % len(kinds)], rng)
         s = int(rng.integers(2**31))
         if maneuver == "waypoint":
-            out.append(Scenario(vessel, "waypoint", duration=MISSION_S, waypoints=paths[i], disturbance=d, seed=s))
+            out.append(Scenario(vessel, "waypoint", duration=MISSION_S, waypoints=paths[i], disturbance=d, seed=s,
+                                world=world))
         else:
             u0 = get_vessel(vessel).default_initial.get("u", 1.0)
-            out.append(Scenario(vessel, "zigzag", duration=MISSION_S, disturbance=d, seed=s,
+            out.append(Scenario(vessel, "zigzag", duration=MISSION_S, disturbance=d, seed=s, world=world,
                                 zigzag_delta=float(rng.choice(ZIGZAG_ANGLES)),
                                 initial={"u": round(float(u0 * (1 + 0.1 * rng.uniform(-1, 1))), 4)}))
     return out, kinds
@@ -180,6 +186,7 @@ def warm_up(seed: int) -> dict:
     t_all = time.perf_counter()
     for vessel, maneuver in PAIRS:
         wall, _, _ = _timed([_one_mission(vessel, maneuver, WARMUP_S, seed)])
+        _timed([_one_mission(vessel, maneuver, WARMUP_S, seed, "realistic")])    # the same kernel, warm
         compile_s[f"{vessel}/{maneuver}"] = round(wall, 3)
         print(f"  warm-up {vessel}/{maneuver}: {wall:.2f} s", flush=True)
     return {"per_pair_s": compile_s, "total_s": round(time.perf_counter() - t_all, 3),
@@ -187,20 +194,25 @@ def warm_up(seed: int) -> dict:
 
 
 def single_missions(seed: int, repeats: int) -> list[dict]:
-    """One one-hour mission per (vessel, manoeuvre), the median wall time of ``repeats`` runs."""
+    """One one-hour mission per (vessel, manoeuvre) and world, the median wall time of ``repeats`` runs."""
     rows = []
     for vessel, maneuver in PAIRS:
-        sc = _one_mission(vessel, maneuver, MISSION_S, seed)
-        runs = [_timed([sc]) for _ in range(repeats)]
-        wall = statistics.median(r[0] for r in runs)
-        sim = runs[0][1]
-        ratio, per_hour = sim / wall, wall * 3600.0 / sim
-        rows.append({"vessel": vessel, "maneuver": maneuver, "wall_s": round(wall, 4),
-                     "wall_s_all": [round(r[0], 4) for r in runs], "sim_s": sim,
-                     "x_realtime": round(ratio, 1), "wall_per_sim_hour_s": round(per_hour, 4),
-                     "pass_wall_per_hour": per_hour <= TARGETS["one_mission_wall_per_sim_hour_s_max"],
-                     "pass_x_realtime": ratio >= TARGETS["one_mission_x_realtime_min"]})
-        print(f"  single {vessel}/{maneuver}: {wall:.3f} s wall, {sim:.0f} s simulated, {ratio:.0f}x", flush=True)
+        for world in WORLDS:
+            sc = _one_mission(vessel, maneuver, MISSION_S, seed, world)
+            runs = [_timed([sc]) for _ in range(repeats)]
+            wall = statistics.median(r[0] for r in runs)
+            sim = runs[0][1]
+            ratio, per_hour = sim / wall, wall * 3600.0 / sim
+            target = TARGETS["realistic_one_mission_x_realtime_min" if world == "realistic" else "one_mission_x_realtime_min"]
+            rows.append({"vessel": vessel, "maneuver": maneuver, "world": world, "wall_s": round(wall, 4),
+                         "wall_s_all": [round(r[0], 4) for r in runs], "sim_s": sim,
+                         "x_realtime": round(ratio, 1), "wall_per_sim_hour_s": round(per_hour, 4),
+                         "pass_wall_per_hour": per_hour <= TARGETS["one_mission_wall_per_sim_hour_s_max"],
+                         "pass_x_realtime": ratio >= target})
+            print(f"  single {vessel}/{maneuver} ({world}): {wall:.3f} s wall, {sim:.0f} s simulated, {ratio:.0f}x",
+                  flush=True)
+        paper, real = rows[-2], rows[-1]
+        real["realistic_over_paper_wall_per_sim_hour"] = round(real["wall_per_sim_hour_s"] / paper["wall_per_sim_hour_s"], 3)
     return rows
 
 
@@ -220,22 +232,24 @@ def _one_by_one(scs, batch_wall: float, batch_sim: float) -> dict:
 
 
 def batches(seed: int, n: int) -> tuple[list[dict], dict | None]:
-    """Per vessel, ``n`` missions in one simulate call; and the one-by-one baseline for BASELINE_VESSEL."""
+    """Per vessel and world, ``n`` missions in one simulate call; and the one-by-one baseline (paper
+    world) for BASELINE_VESSEL."""
     rows, baseline = [], None
     for vessel in ("mariner", "container", "remus100", "npsauv", "otter"):
-        scs, kinds = _batch_scenarios(vessel, n, seed)
-        wall, sim, sim_min = _timed(scs)
-        ratio = sim / wall
-        rows.append({"vessel": vessel, "maneuver": BATCH_MANEUVER[vessel], "n_missions": len(scs),
-                     "disturbances": {k: sum(s.disturbance.kind == k for s in scs) for k in kinds},
-                     "wall_s": round(wall, 3), "sim_s": sim, "sim_s_min_mission": sim_min,
-                     "x_realtime": round(ratio, 1), "missions_per_s": round(len(scs) / wall, 2),
-                     "pass_wall": wall <= TARGETS["batch_wall_s_max"],
-                     "pass_x_realtime": ratio >= TARGETS["batch_x_realtime_min"]})
-        print(f"  batch {vessel}/{BATCH_MANEUVER[vessel]} x{len(scs)}: {wall:.2f} s wall, {sim:.0f} s simulated, "
-              f"{ratio:.0f}x, {len(scs) / wall:.1f} missions/s", flush=True)
-        if vessel == BASELINE_VESSEL:
-            baseline = _one_by_one(scs, wall, sim)
+        for world in WORLDS:
+            scs, kinds = _batch_scenarios(vessel, n, seed, world)
+            wall, sim, sim_min = _timed(scs)
+            ratio = sim / wall
+            rows.append({"vessel": vessel, "maneuver": BATCH_MANEUVER[vessel], "world": world, "n_missions": len(scs),
+                         "disturbances": {k: sum(s.disturbance.kind == k for s in scs) for k in kinds},
+                         "wall_s": round(wall, 3), "sim_s": sim, "sim_s_min_mission": sim_min,
+                         "x_realtime": round(ratio, 1), "missions_per_s": round(len(scs) / wall, 2),
+                         "pass_wall": wall <= TARGETS["batch_wall_s_max"],
+                         "pass_x_realtime": ratio >= TARGETS["batch_x_realtime_min"]})
+            print(f"  batch {vessel}/{BATCH_MANEUVER[vessel]} x{len(scs)} ({world}): {wall:.2f} s wall, {sim:.0f} s "
+                  f"simulated, {ratio:.0f}x, {len(scs) / wall:.1f} missions/s", flush=True)
+            if vessel == BASELINE_VESSEL and world == "paper":
+                baseline = _one_by_one(scs, wall, sim)
     return rows, baseline
 
 
@@ -261,12 +275,13 @@ def print_summary(report: dict) -> None:
     print(f"\n{'vessel/manoeuvre':22s} {'1-mission x':>11s} {'s/sim-h':>8s}  pass")
     for r in report["single_mission"]:
         ok = r["pass_wall_per_hour"] and r["pass_x_realtime"]
-        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['x_realtime']:11.0f} {r['wall_per_sim_hour_s']:8.3f}  "
+        print(f"{r['vessel'] + '/' + r['maneuver'] + ' ' + r['world'][0]:22s} {r['x_realtime']:11.0f} "
+              f"{r['wall_per_sim_hour_s']:8.3f}  "
               f"{'PASS' if ok else 'FAIL'}")
     print(f"\n{'vessel (batch)':22s} {'wall s':>8s} {'x real':>8s} {'miss/s':>8s}  pass")
     for r in report["batch"]:
         ok = r["pass_wall"] and r["pass_x_realtime"]
-        print(f"{r['vessel'] + '/' + r['maneuver']:22s} {r['wall_s']:8.2f} {r['x_realtime']:8.0f} "
+        print(f"{r['vessel'] + '/' + r['maneuver'] + ' ' + r['world'][0]:22s} {r['wall_s']:8.2f} {r['x_realtime']:8.0f} "
               f"{r['missions_per_s']:8.2f}  {'PASS' if ok else 'FAIL'}")
     if report["baseline_one_by_one"]:
         print(f"\nbatch speed-up over one-by-one ({BASELINE_VESSEL}): {report['baseline_one_by_one']['batch_speedup']}x")

@@ -42,7 +42,7 @@ SAMPLE_S = 1.0                    # the twins' sample time [s]
 _DEGREES_LIKE = {"phi": np.pi / 2, "theta": np.pi / 2, "delta_r": np.pi / 2, "delta_s": np.pi / 2,
                  "delta_bp": np.pi / 2, "delta_bs": np.pi / 2, "beta_c": 2 * np.pi + 0.1}
 _RATE_LIMIT = 2.0                 # |p|, |q|, |r| above 2 rad/s (115 deg/s): deg/s, not rad/s
-_OPTIONAL = ("mission", "ood", "disturbance", "wp", "z", "Vc", "beta_c", "U", "x_meas", "y_meas", "z_meas")
+_OPTIONAL = ("mission", "ood", "disturbance", "world", "wp", "z", "Vc", "beta_c", "U", "x_meas", "y_meas", "z_meas")
 
 
 def uploads_dir() -> Path:

@@ -337,7 +337,7 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
     assert any("No experiment started" in c.value for c in at.caption)
     at.selectbox(key="plan").set_value("sweep").run()
     _by_label(at.selectbox, "Vessel").set_value("otter").run()
-    assert _by_label(at.selectbox, "Disturbance").options == ["sensor", "current"]
+    assert _by_label(at.selectbox, "Disturbance").options == ["sensor", "gnss-jump", "gnss-drift", "current", "thruster"]
     _by_label(at.selectbox, "Disturbance").set_value("current").run()
     _by_label(at.text_input, "Values (comma separated)").set_value("0.8, x").run()
     _ok(at)

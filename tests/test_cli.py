@@ -28,7 +28,7 @@ def oddit(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 def canonical_columns(vessel: str) -> list[str]:
     v = get_vessel(vessel)
     return ["mission", "t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ()), "ood", "wp",
-            *(f"{c}_meas" for c in ("x", "y", "z") if c in v.outputs), "disturbance"]
+            *(f"{c}_meas" for c in ("x", "y", "z") if c in v.outputs), "disturbance", "world"]
 
 
 # ---------------------------------------------------------------- simulate
@@ -46,14 +46,16 @@ def test_simulate_writes_csv(tmp_path):
 
 @pytest.mark.parametrize("vessel,maneuver,kind,extra", [
     ("otter", "waypoint", "current", {"vc_noise": 0.02}), ("remus100", "waypoint", "sensor", {}),
-    ("mariner", "zigzag", "actuator", {}), ("npsauv", "waypoint", "none", {})])
+    ("mariner", "zigzag", "actuator", {}), ("npsauv", "waypoint", "none", {}),
+    ("otter", "waypoint", "thruster", {"world": "realistic"}), ("mariner", "zigzag", "rudder-stuck", {"world": "realistic"})])
 def test_simulate_csv_is_what_pandas_writes(vessel, maneuver, kind, extra, tmp_path):
     """The CLI writes a mission's CSV without pandas; the bytes are pandas' to_csv of simulate()."""
     from oddit.cli.simulate import write_missions_csv as _write_missions_csv
     from oddit.sim.scenario import Disturbance
     from oddit.sim.simulate import simulate, simulate_arrays
 
-    mag = {"sensor": 5.0, "actuator": math.radians(45.0), "current": 0.65, "none": 0.0}[kind]
+    mag = {"sensor": 5.0, "actuator": math.radians(45.0), "current": 0.65, "none": 0.0, "thruster": 0.5,
+           "rudder-stuck": 0.0}[kind]
     sc = Scenario(vessel, maneuver, duration=400.0, seed=3, disturbance=Disturbance(kind, mag, onset=150.0), **extra)
     _write_missions_csv(simulate_arrays([sc]), str(tmp_path / "m.csv"))
     assert (tmp_path / "m.csv").read_text() == simulate([sc]).to_csv(index=False)
@@ -134,7 +136,34 @@ BAD = {
     "sail on a zigzag": (
         ["--vessel", "remus100", "--maneuver", "zigzag", "--sail-on"],
         ["--sail-on is for waypoint missions"]),
+    "noise rate in the realistic world": (
+        ["--vessel", "otter", "--maneuver", "waypoint", "--world", "realistic", "--disturbance", "sensor",
+         "--noise-rate", "1"],
+        ["--noise-rate", "--world paper"]),
+    "magnitude of a kind that takes none": (
+        ["--vessel", "mariner", "--maneuver", "zigzag", "--disturbance", "rudder-stuck", "--magnitude", "3"],
+        ["rudder-stuck takes no --magnitude"]),
+    "unknown disturbance": (
+        ["--vessel", "mariner", "--maneuver", "zigzag", "--disturbance", "rudder-jam"],
+        ["invalid choice: 'rudder-jam'", "rudder-stuck"]),
+    "vc noise in the realistic world": (
+        ["--vessel", "otter", "--maneuver", "waypoint", "--world", "realistic", "--vc-noise", "0.01"],
+        ["--vc-noise is the paper world's"]),
 }
+
+
+def test_simulate_realistic_world_and_its_kinds(tmp_path):
+    out = tmp_path / "real.csv"
+    r = oddit("simulate", "--vessel", "mariner", "--maneuver", "zigzag", "--world", "realistic", "--disturbance",
+              "rudder-offset", "--magnitude", "5", "--onset", "100", "--duration", "300", "--out", out)
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(out)
+    assert set(df["world"]) == {"realistic"} and set(df["disturbance"]) == {"rudder-offset"}
+    assert {"u_true", "psi_true", "delta_r_true"} <= set(df.columns)
+    h = oddit("simulate", "--help")
+    for kind in ("sensor", "gnss-jump", "gnss-freeze", "gnss-drift", "rudder-stuck", "rudder-rate", "rudder-offset",
+                 "thruster", "current", "actuator"):
+        assert f"{kind}:" in " ".join(h.stdout.split()), kind
 
 
 def test_simulate_mss_fidelity_sails_on(tmp_path):
@@ -429,3 +458,29 @@ def test_score_with_our_scorer_alarms_on_a_bad_position_sensor(tmp_path):
     bad = oddit("score", "--twin", "otter-waypoint", "--input", tmp_path / "no_meas.csv", "--detector",
                 "oddit-norm+pos", "--out", out)
     assert bad.returncode == 2 and "needs the measured positions" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_score_refuses_a_log_of_the_other_world_unless_asked(tmp_path):
+    import os
+    import shutil
+
+    twins = tmp_path / "twins"
+    shutil.copytree(ROOT / "data" / "twins" / "otter-waypoint-quick", twins / "otter-waypoint-quick")
+    log = tmp_path / "real.csv"
+    assert oddit("simulate", "--vessel", "otter", "--maneuver", "waypoint", "--world", "realistic", "--duration", "300",
+                 "--out", log).returncode == 0
+    env = {**os.environ, "ODDIT_TWINS": str(twins)}
+
+    def score(*args):
+        return subprocess.run([sys.executable, "-m", "oddit", "score", "--input", log, "--out", tmp_path / "s.csv",
+                               *map(str, args)], cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+
+    r = score("--twin", "otter-waypoint")
+    assert r.returncode == 2 and "no installed twin of the realistic world for 'otter-waypoint'" in r.stderr, r.stderr
+    assert "otter-waypoint-quick" in r.stderr and "--world realistic" in r.stderr
+    r = score("--twin", "otter-waypoint-quick")
+    assert r.returncode == 2 and "realistic world given to a twin of the paper world" in r.stderr, r.stderr
+    assert "--any-world" in r.stderr and not (tmp_path / "s.csv").exists()
+    r = score("--twin", "otter-waypoint-quick", "--any-world", "--detector", "oddit")
+    assert r.returncode == 0, r.stderr
+    assert len(pd.read_csv(tmp_path / "s.csv")) > 0

@@ -35,7 +35,7 @@ def _csv(df: pd.DataFrame) -> bytes:
 def test_a_simulated_mission_is_already_canonical(mission):
     out, notes = logs.check_log(mission, "otter")
     assert notes == ()
-    cols = [c for c in mission.columns if c != "disturbance"]
+    cols = [c for c in mission.columns if c not in ("disturbance", "world")]
     np.testing.assert_array_equal(out[cols].to_numpy(dtype=float), mission[cols].to_numpy(dtype=float))
     assert out.attrs["vessel"] == "otter"
 

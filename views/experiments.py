@@ -11,7 +11,8 @@ from oddit.detect import registry as R
 from oddit.detect.decision import RULES
 from oddit.errors import OdditError
 from oddit.eval.experiments import DEFAULT_DETECTORS, SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
-from oddit.sim.scenario import valid_disturbances
+from oddit.sim.instruments import WORLDS
+from oddit.sim.scenario import magnitude_of, valid_disturbances
 from oddit.twin.installed import installed_twins, profile_twins
 from oddit.vessels import VESSELS
 
@@ -33,6 +34,10 @@ profile = c[1].selectbox("Twins", profiles, help="recommended: for each vessel a
                                                 "validation ranks best; a profile: its installed twins, the best "
                                                 "ones where it has none")
 seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
+world = st.radio("World", list(WORLDS), horizontal=True, key="world",
+                 help="paper: the paper's clean world; realistic: every logged value through the vessel's instruments, "
+                      "a random-walk current, faults inside the normal range (docs/simulator.md). The twins must be "
+                      "of the same world")
 c = st.columns(3)
 OFFERED = [*R.GROUPS, R.RECOMMENDED, *R.expand(R.GROUPS)]
 detectors = c[0].multiselect("Detectors", OFFERED, default=list(DEFAULT_DETECTORS),
@@ -49,7 +54,7 @@ if plan == "sweep":
     c = st.columns(4)
     vessel = c[0].selectbox("Vessel", sorted(VESSELS), format_func=lambda n: VESSELS[n].title)
     maneuver = c[1].selectbox("Manoeuvre", VESSELS[vessel].maneuvers)
-    kinds = [k for k in valid_disturbances(vessel, maneuver) if k != "none"]
+    kinds = [k for k in valid_disturbances(vessel, maneuver) if magnitude_of(k, world) is not None]   # swept kinds
     kind = c[2].selectbox("Disturbance", kinds)
     params = [p for p in SWEEP_PARAMETERS if p != "Vc" or VESSELS[vessel].supports_current]
     parameter = c[3].selectbox("Parameter", params, help="magnitude: sigma [m] / rudder angle [deg] / current [m/s]")
@@ -78,12 +83,13 @@ else:
 
 # The installed twins of the chosen profile (the spec names them, so a stored experiment says what it used).
 # RQ3 runs both current variants: the twin that reads the measured current and the one that does not.
-twins = {} if profile == RECOMMENDED_TWINS else {k: str(p) for k, p in profile_twins(profile).items()}
+twins = {} if profile == RECOMMENDED_TWINS else {k: str(p) for k, p in profile_twins(profile, world=world).items()}
 SECONDS_PER_MISSION = appkit.measured_seconds_per_mission()   # bench/results/reproduce.json, 2 modes, 2 rules
 spec = ExperimentSpec(name.strip() or plan, plan, vessels=vessels, detectors=tuple(detectors),
                       modes=tuple(modes), seed=seed, n_test=n_test, zigzag_tests=zz, twins=twins, sweep=sweep,
                       rules=tuple(r for r in RULES if r in rules),
-                      currents=tuple(c for c in ("observed", "unobserved") if c in currents) or ("observed",))
+                      currents=tuple(c for c in ("observed", "unobserved") if c in currents) or ("observed",),
+                      world=world)
 problem = OdditError("this choice makes no missions (no installed twin for any of them)")
 try:
     tasks = plan_tasks(spec)

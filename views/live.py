@@ -18,7 +18,9 @@ from oddit.detect.decision import RULES
 from oddit.errors import OdditError
 from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
                               timeline_figure, trajectory_figure)
-from oddit.sim.scenario import FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, free_scenario, valid_disturbances
+from oddit.sim.instruments import WORLDS, log_world
+from oddit.sim.scenario import (FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, free_scenario, magnitude_of,
+                                valid_disturbances)
 from oddit.sim.simulate import simulate
 from oddit import logs
 from oddit.app.presets import load_presets
@@ -30,7 +32,8 @@ STEP = 10                       # samples per press of Step
 FOLLOW_S = 300                  # seconds of the past in follow mode
 SPEEDS = ["1x", "5x", "10x", "30x", "60x", "120x", "max"]
 DEFAULT_VESSEL = "remus100"                                                  # what a fresh page shows
-MAGNITUDE_KEY = {"sensor": "sigma", "actuator": "angle", "current": "vc"}    # URL parameter of each magnitude
+MAGNITUDE_KEY = {"sensor": "sigma", "actuator": "angle", "current": "vc", "gnss-jump": "jump", "gnss-drift": "drift",
+                 "rudder-rate": "rate_fraction", "rudder-offset": "offset", "thruster": "thrust"}  # URL parameter of each magnitude
 ss = st.session_state
 
 
@@ -71,13 +74,18 @@ OWN = "(your own scenario)"
 SOURCES = ["Simulate", "Replay a log"]
 
 
+def _magnitude_key(kind: str, world: str) -> str:
+    """The URL parameter of a kind's magnitude (the realistic sensor's, a multiple of nominal, has its own)."""
+    return MAGNITUDE_KEY[kind] + ("_k" if magnitude_of(kind, world) is not KINDS[kind].magnitude else "")
+
+
 def _apply_preset() -> None:
     """A demo preset sets the scenario widgets (they carry it into the URL)."""
     p = PRESETS.get(ss.get("preset"))
     if p is None:
         return
-    ss.vessel, ss.maneuver, ss.disturbance = p["vessel"], p["maneuver"], p["disturbance"]
-    ss[MAGNITUDE_KEY[p["disturbance"]]] = float(p["magnitude"])
+    ss.vessel, ss.maneuver, ss.disturbance, ss.world = p["vessel"], p["maneuver"], p["disturbance"], p.get("world", "paper")
+    ss[_magnitude_key(p["disturbance"], ss.world)] = float(p["magnitude"])
     ss.random_onset, ss.onset, ss.seed = False, float(p["onset"]), float(p["seed"])
 
 
@@ -120,6 +128,7 @@ with st.sidebar:
     if replaying:
         vessel, maneuver, v = log_info.vessel, None, get_vessel(log_info.vessel)
         kind, mag, magnitude, rate, zz, seed, fidelity, onset = "none", None, 0.0, None, None, None, None, None
+        world = log_world(log)
     else:
         if PRESETS:
             st.selectbox("Demo preset", [OWN, *PRESETS], key="preset", on_change=_apply_preset,
@@ -135,17 +144,22 @@ with st.sidebar:
         maneuvers = list(v.maneuvers)
         _keep_valid("maneuver", maneuvers)
         maneuver = st.selectbox("Manoeuvre", maneuvers, key="maneuver", bind="query-params")
+        world = st.radio("World", list(WORLDS), key="world", bind="query-params", horizontal=True,
+                         help="paper: the paper's clean world (exact instruments, a constant current). realistic: "
+                              "every logged value through the vessel's instruments (GNSS or USBL, gyro, speed log "
+                              "or DVL, ...), a random-walk current, the pilot steering on the measurements; "
+                              "docs/simulator.md")
         kinds = list(valid_disturbances(vessel, maneuver))
         _keep_valid("disturbance", kinds, kinds[1] if len(kinds) > 1 else kinds[0])
         kind = st.selectbox("Disturbance", kinds, index=1 if len(kinds) > 1 else 0, key="disturbance",
                             bind="query-params", help="; ".join(f"{k}: {KINDS[k].label}" for k in kinds))
         st.caption(KINDS[kind].label)
-        magnitude, mag = 0.0, KINDS[kind].magnitude
+        magnitude, mag = 0.0, magnitude_of(kind, world)
         if mag is not None:
             magnitude = st.number_input(f"{mag.label} [{mag.unit}]", mag.lo, mag.hi, mag.default, mag.step,
-                                        key=MAGNITUDE_KEY[kind], bind="query-params")
+                                        key=_magnitude_key(kind, world), bind="query-params")
         rate = None
-        if kind == "sensor":
+        if kind == "sensor" and world == "paper":
             held = st.toggle("GNSS-like fixes at 1 Hz", value=False, key="fixes_1hz", bind="query-params",
                              help="off (the paper's): a fresh noise sample at every 0.05 s step; on: one fix per "
                                   "second, held in between (moves the vessel more, easier to detect)")
@@ -170,10 +184,10 @@ with st.sidebar:
     mode = st.radio("Future controls", ["causal", "recorded"], key="mode", bind="query-params", horizontal=True,
                     help="causal: the twin holds the last control over the horizon (deployable). "
                          "recorded: it reads the logged next controls (the paper's set-up; sees the future).")
-    twins = appkit.twins_for(vessel, maneuver, columns=log.columns if replaying else None)
+    twins = appkit.twins_for(vessel, maneuver, columns=log.columns if replaying else None, world=world)
     if not twins:
-        st.error(f"No twin is installed for {v.title} ({maneuver}). Train one on the Twins page "
-                 "or run `make twins`." if not replaying else
+        st.error(f"No twin of the {world} world is installed for {v.title} ({maneuver}). Train one on the Twins "
+                 "page, run `make twins`, or choose the other world." if not replaying else
                  f"No installed {v.title} twin takes the columns of this log (a twin that takes the measured "
                  "current needs a Vc column). Train one on it on the Twins page.")
         st.stop()
@@ -226,7 +240,7 @@ scenario, waypoints = None, None
 if not replaying:
     try:
         scenario = free_scenario(vessel, maneuver, seed, duration=3600.0 if maneuver == "waypoint" else 1200.0,
-                                 disturbance=Disturbance() if instructor else fault, fidelity=fidelity,
+                                 disturbance=Disturbance() if instructor else fault, fidelity=fidelity, world=world,
                                  **({"zigzag_delta": math.radians(zz)} if zz else {}))
     except OdditError as e:     # e.g. an onset whose window does not fit the time limit (names the valid range)
         st.error(f"This scenario is not possible: {e}")

@@ -10,6 +10,7 @@ import streamlit as st
 import appkit
 from oddit import logs
 from oddit.errors import OdditError
+from oddit.sim.instruments import WORLDS
 from oddit.sim.scenario import FIDELITIES
 from oddit.twin import PROFILES
 from oddit.detect.calibration import recommendation
@@ -41,7 +42,9 @@ for name, man in installed_twins():
     m, rec = man.get("metrics", {}), recommendation(twins_dir() / name)
     rows.append({"twin": name, "vessel": man["vessel"], "maneuver": man.get("maneuver"),
                  "recommended detector": rec["detector"] if rec else "not calibrated (oddit calibrate)",
-                 "best for": variant_name(man) if recommended_twin(variant_name(man)) == twins_dir() / name else "",
+                 "best for": variant_name(man) if recommended_twin(variant_name(man), world=man.get("world", "paper"))
+                 == twins_dir() / name else "",
+                 "world": man.get("world", "paper"),
                  "profile": man["profile"]["name"], "future controls": man["future_controls"],
                  "current": man.get("current", "observed"), "closed loop": man.get("fidelity", "robust"),
                  "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],
@@ -85,7 +88,7 @@ profile = c[2].selectbox("Profile", [p for p in PROFILES if p != "paper"], key="
                               "missions are simulated first, so it still takes a minute or more); quick: the shipped "
                               "twins' profile, a few minutes on 2 cores. paper: use `oddit train --profile paper` "
                               "on a GPU machine")
-c = st.columns(5)
+c = st.columns(6)
 mode = c[0].radio("Future controls", ["causal", "recorded"], horizontal=True, key="train_mode")
 current = c[1].radio("Measured current Vc", ["observed", "unobserved"], horizontal=True, key="train_current",
                      help="observed: Vc is a twin input (the paper's); unobserved: the twin must notice a current "
@@ -93,16 +96,20 @@ current = c[1].radio("Measured current Vc", ["observed", "unobserved"], horizont
 fidelity = c[2].radio("Closed loop", list(FIDELITIES), horizontal=True, key="train_fidelity",
                       help="the training missions' closed-loop choices: robust (ours, the shipped twins') or mss "
                            "(the MSS SIM scripts'); see docs/simulator.md")
-seed = int(c[3].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
-suffix = ("" if current == "observed" else "-unobserved") + ("" if fidelity == "robust" else f"-{fidelity}")
-name = c[4].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}", key="train_name")
+world = c[3].radio("World", list(WORLDS), horizontal=True, key="train_world",
+                   help="paper: the paper's clean world; realistic: missions logged through the vessel's instruments "
+                        "with a random-walk current (docs/simulator.md). The twin refuses data of the other world")
+seed = int(c[4].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
+suffix = (("" if current == "observed" else "-unobserved") + ("" if fidelity == "robust" else f"-{fidelity}")
+          + ("" if world == "paper" else f"-{world}"))
+name = c[5].text_input("Name", placeholder=f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}", key="train_name")
 if st.button("Train", type="primary"):
     name = (name or f"{vessel}-{maneuver}-{profile}-{mode}-s{seed}{suffix}").strip().lower()
     if problem := _name_problem(name):
         st.error(problem)
     else:
         job = appkit.get_jobs().start_training(vessel, maneuver, twins_dir() / name, profile, mode, seed, current,
-                                               fidelity)
+                                               fidelity, world=world)
         st.toast(f"Training {name} in the background (job {job.id})")
 
 st.subheader("Train on your own logs")

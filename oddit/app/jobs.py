@@ -126,7 +126,8 @@ class JobManager:
 
     def start_training(self, vessel: str, maneuver: str, out: str | Path, profile: str = "quick",
                        mode: str = "causal", seed: int = 0, current: str = "observed",
-                       fidelity: str = "robust", data=None, trained_on: str | None = None) -> Job:
+                       fidelity: str = "robust", data=None, trained_on: str | None = None,
+                       world: str = "paper") -> Job:
         """Train and save a twin, then fit its calibration (``oddit.eval.calibrate``: its decisions on the
         validation missions and its recommended detector, which the pages read); the job's result is its
         folder.  Cancel stops the training between epochs (nothing saved).  ``data``: train on these
@@ -136,11 +137,12 @@ class JobManager:
 
         def target(job: Job):
             twin = train_twin(vessel, maneuver, out, profile=profile, mode=mode, seed=seed, progress=job.progress,
-                              current=current, fidelity=fidelity, data=data, trained_on=trained_on)
+                              current=current, fidelity=fidelity, data=data, trained_on=trained_on, world=world)
             calibrate(twin, out, modes=(twin.future_controls,))
             return str(out)
 
         extra = ("" if current == "observed" else f", current {current}") + \
             ("" if fidelity == "robust" else f", {fidelity} closed loop") + \
+            ("" if world == "paper" else f", {world} world") + \
             ("" if data is None else f", on {trained_on or 'your data'}")
         return self._start("train", f"train {vessel}-{maneuver} ({profile}, {mode}, seed {seed}{extra})", target)

@@ -7,13 +7,50 @@ import os
 import sys
 from pathlib import Path
 
+from .. import validate as V
 from ..errors import ConfigError, DataError
 
 __all__ = ["number", "read_table", "check_out", "write_atomic", "write_table", "progress_bar", "alarm_logic",
-           "csv_list", "MAGNITUDE_HELP", "FIDELITY_HELP"]
+           "csv_list", "MAGNITUDE_HELP", "FIDELITY_HELP", "WORLD_HELP",
+           "disturbance_help", "disturbance_magnitude"]
 
-MAGNITUDE_HELP = ("disturbance magnitude: sensor noise sigma [m] (paper 2..8), actuator fault rudder angle "
-                  "[deg] (paper 40/45/50), current speed in the window [m/s] (paper 0.65)")
+MAGNITUDE_HELP = ("disturbance magnitude in the unit --disturbance's help gives: sensor noise sigma [m] (paper "
+                  "2..8; realistic world: the fix error in multiples of nominal, 2..8), actuator fault rudder angle "
+                  "[deg] (paper 40/45/50), current speed in the window [m/s] (paper 0.65; realistic: the random-walk "
+                  "current plus the excess over nominal), ...; default: each kind's own")
+WORLD_HELP = ("paper (default: the paper's clean world, exact instruments, a constant current) or realistic "
+              "(every logged value through the vessel's instruments, random-walk current, the pilot steering on "
+              "the measurements; docs/simulator.md)")
+
+
+def disturbance_help() -> str:
+    """Every disturbance kind in words with its magnitude's unit and default (``--disturbance``'s help)."""
+    from ..sim.scenario import KINDS, REALISTIC_SENSOR
+
+    parts = []
+    for k in KINDS.values():
+        m = k.magnitude
+        unit = f" [{m.unit}, default {m.default:g}]" if m else ""
+        if k.name == "sensor":
+            unit += f" (realistic: {REALISTIC_SENSOR.unit}, default {REALISTIC_SENSOR.default:g})"
+        parts.append(f"{k.name}: {k.label}{unit}")
+    return "the out-of-distribution episode (default none): " + "; ".join(parts)
+
+
+def disturbance_magnitude(kind: str, typed: float | None, world: str) -> float:
+    """``--magnitude`` as typed (in the kind's unit; None: its default) -> the SI value a Disturbance holds."""
+    from ..sim.scenario import magnitude_of
+
+    m = magnitude_of(kind, world)
+    if m is None:
+        if typed not in (None, 0):
+            raise ConfigError(f"--disturbance {kind} takes no --magnitude; drop it")
+        return 0.0
+    value = m.default if typed is None else typed
+    if m.degrees:
+        lo = -90.0 if kind == "rudder-offset" else 0.0
+        V.finite(f"--magnitude of {kind} ({m.label})", value, lo, 90.0, "deg", lo_open=True, hi_open=True)
+    return m.to_si(value)
 
 
 def number(text: str) -> float:

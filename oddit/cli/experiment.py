@@ -31,7 +31,8 @@ def add_parsers(sub) -> None:
     e.add_argument("--n-test", type=int, default=10, help="test paths per vessel (sweeps: paths per value)")
     e.add_argument("--zigzag-tests", type=int, default=3, help="rq2 fault runs per (delta, extreme angle)")
     e.add_argument("--maneuver", default="waypoint", choices=["waypoint", "zigzag"], help="sweep manoeuvre")
-    e.add_argument("--disturbance", default="sensor", choices=["sensor", "actuator", "current"], help="sweep kind")
+    e.add_argument("--disturbance", default="sensor", metavar="KIND",
+                   help="sweep kind (default sensor): any kind with a magnitude that `oddit simulate --help` lists")
     e.add_argument("--sweep-parameter", choices=["magnitude", "onset", "Vc"])
     e.add_argument("--values", help="sweep values, comma separated (sensor sigma m, angle deg, Vc m/s, onset s)")
     e.add_argument("--seed", type=int, default=0)
@@ -45,6 +46,9 @@ def add_parsers(sub) -> None:
     e.add_argument("--fidelity", default="robust", choices=["robust", "mss"],
                    help="closed-loop setting of the test missions; the twins must have been trained on it "
                         "(default robust, as the shipped twins)")
+    e.add_argument("--world", default="paper", choices=["paper", "realistic"],
+                   help="world of the test missions (default paper); the twins must be of it (the default ones are "
+                        "the installed twins of that world)")
     e.add_argument("--profile", default="recommended", choices=PROFILE_CHOICES,
                    help="whose twins: recommended (default) = for each vessel+manoeuvre the installed twin validation "
                         "ranks best; or the installed twins of one profile where there are any, the best ones for the "
@@ -70,6 +74,11 @@ def add_parsers(sub) -> None:
                    help="whose twins: recommended (default) = for each vessel+manoeuvre the installed twin validation "
                         "ranks best; or the installed twins of one profile where there are any, the best ones for the "
                         "rest")
+    q.add_argument("--world", default="paper", choices=["paper", "realistic"],
+                   help="world of the missions (default paper: the paper's tables, its values beside ours); realistic "
+                        "needs twins of that world")
+    q.add_argument("--vessel", action="append", choices=VESSEL_NAMES,
+                   help="repeatable: only these vessels (default all; e.g. where the world's twins are installed)")
     q.add_argument("--small", action="store_true", help="2 test paths per vessel and 1 fault run per angle pair")
     q.add_argument("--modes", default="causal,recorded",
                    help="comma list of causal,recorded,plan (default causal,recorded; plan: the Mariner, container "
@@ -111,7 +120,8 @@ def cmd_experiment(a: argparse.Namespace) -> int:
                               csv_list(a.detectors) or DEFAULT_DETECTORS, csv_list(a.modes) or ("causal",), a.seed,
                               a.n_test, a.zigzag_tests, sweep=sweep, rules=csv_list(a.rules) or ("calibrated", "paper"),
                               per_hour=a.per_hour, currents=csv_list(a.currents) or ("observed", "unobserved"),
-                              noise_rate_hz=a.noise_rate, fidelity=a.fidelity, twins=_profile_twins(a.profile))
+                              noise_rate_hz=a.noise_rate, fidelity=a.fidelity, world=a.world,
+                              twins=_profile_twins(a.profile, a.world))
         spec.validate()
     store = Store(a.db) if a.db else Store()
     bar = progress_bar("missions")
@@ -142,7 +152,7 @@ def cmd_report(a: argparse.Namespace) -> int:
     return 0
 
 
-def _profile_twins(profile: str) -> dict[str, str]:
+def _profile_twins(profile: str, world: str = "paper") -> dict[str, str]:
     """An experiment's twins for ``--profile``: none for recommended (each vessel+manoeuvre's best installed
     twin); else that profile's installed twins where there are any, the best installed ones for the rest
     (said on stderr)."""
@@ -150,9 +160,9 @@ def _profile_twins(profile: str) -> dict[str, str]:
 
     if profile == "recommended":
         return {}
-    twins = {k: str(p) for k, p in profile_twins(profile).items()}
+    twins = {k: str(p) for k, p in profile_twins(profile, world=world).items()}
     if not twins:
-        raise ConfigError(f"no {profile}-profile twin is installed; train one with `oddit train --profile "
+        raise ConfigError(f"no {profile}-profile twin of the {world} world is installed; train one with `oddit train --profile "
                           f"{profile} --out data/twins/<vessel>-<manoeuvre>-{profile}` (standard: after "
                           "`oddit tune`), or use --profile recommended")
     print(f"{profile} twins: {', '.join(sorted(twins))}; the best installed twins for the rest", file=sys.stderr)
@@ -166,11 +176,13 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     from ..eval.report import render, report_tables
     from ..eval.store import Store
 
-    twins = _profile_twins(a.profile)
+    twins = _profile_twins(a.profile, a.world)
     small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
     spec = ExperimentSpec("reproduce" + (f" ({a.profile})" if a.profile != "recommended" else "")
+                          + (f" ({a.world} world)" if a.world != "paper" else "")
                           + (" (small)" if a.small else ""), "rq4", modes=csv_list(a.modes),
-                          detectors=csv_list(a.detectors) or DEFAULT_DETECTORS, seed=a.seed, twins=twins, **small)
+                          detectors=csv_list(a.detectors) or DEFAULT_DETECTORS, seed=a.seed, twins=twins,
+                          world=a.world, vessels=tuple(a.vessel or ()), **small)
     spec.validate()                           # a bad --modes fails before the database is opened
     if a.report_detector != RECOMMENDED and canonical(a.report_detector) not in expand(spec.detectors, RECOMMENDED):
         raise ConfigError(f"--report-detector {a.report_detector} is not among the detectors scored "

@@ -18,7 +18,8 @@ def add_parsers(sub) -> None:
                                    "recommended detector (chosen on validation) unless --detector names another.")
     c.add_argument("--twin", required=True, metavar="DIR|NAME",
                    help="a twin folder, an installed twin's name (e.g. otter-waypoint-quick) or a vessel+manoeuvre "
-                        "name (e.g. otter-waypoint: the installed twin validation ranks best; see `oddit twins`)")
+                        "name (e.g. otter-waypoint: the installed twin of the log's world that validation ranks best; "
+                        "see `oddit twins`)")
     c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
     c.add_argument("--detector", default=RECOMMENDED, metavar="NAME",
@@ -41,6 +42,9 @@ def add_parsers(sub) -> None:
                    help="seconds without an exceedance before the alarm clears (default: the rule's; paper 0)")
     c.add_argument("--min-gap", type=int, metavar="S",
                    help="an alarm within S seconds of the last one's end joins it (default: the rule's; paper 0)")
+    c.add_argument("--any-world", action="store_true",
+                   help="score a log whose world column names another world than the twin's (refused otherwise: a "
+                        "paper twin has never seen instrument noise, a realistic one reads exact logs as odd)")
     c.add_argument("--out", required=True, metavar="FILE")
     c.set_defaults(func=cmd_score)
 
@@ -60,6 +64,7 @@ def cmd_score(a: argparse.Namespace) -> int:
     from ..detect.calibration import read_calibration, recommendation
     from ..detect.decision import AlarmLogic
     from ..detect.recommend import resolve_twin
+    from ..sim.instruments import log_world
     from ..sim.mission import read_plans
     from ..twin import DigitalTwin
 
@@ -69,8 +74,10 @@ def cmd_score(a: argparse.Namespace) -> int:
         raise ConfigError(f"--per-hour is a number of false-alarm episodes per hour >= 0; got {a.per_hour!r}")
     check_out(a.out)
     plans = read_plans(a.plan) if a.plan else None
-    folder = resolve_twin(a.twin)
+    data = read_table(a.input)
+    folder = resolve_twin(a.twin, log_world(data))
     twin = DigitalTwin.load(folder)
+    twin.any_world = a.any_world
     if name == RECOMMENDED:
         rec = recommendation(folder)
         if rec is None:
@@ -89,10 +96,10 @@ def cmd_score(a: argparse.Namespace) -> int:
         raise ConfigError(f"{which} replays the vessel's pilot on each mission, which needs the mission's plan: give "
                           "--plan FILE (written by `oddit simulate --plan-out`), or choose a detector without the "
                           f"steering check with --detector (e.g. {ODDIT}, the paper's)")
+    twin.check(data)                          # another vessel's or world's data fails before any calibration read
     det = read_calibration(twin, folder, (a.mode,), (a.rule,), a.per_hour, detectors=(name,)).detector(
         name, twin, a.mode, a.rule)
     det.set_decision(replace(det.decision_, logic=alarm_logic(a, det.decision_.logic)))
-    data = read_table(a.input)
     forecasts = twin.forecasts(data, a.mode, _plans_by_mission(plans, data)) if needs_plan else None
     df = det.score(data, forecasts)           # no forecasts: each scorer streams its own, memory bounded
     write_table(df, a.out)

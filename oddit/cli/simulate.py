@@ -9,12 +9,15 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ConfigError
-from .common import FIDELITY_HELP, MAGNITUDE_HELP, check_out, number, read_table, write_atomic, write_table
+from .common import (FIDELITY_HELP, MAGNITUDE_HELP, WORLD_HELP, check_out, disturbance_help, disturbance_magnitude,
+                     number, read_table, write_atomic, write_table)
 
 __all__ = ["add_parsers", "write_missions_csv", "parse_initial"]
 
 
 def add_parsers(sub) -> None:
+    from ..sim.instruments import WORLDS
+    from ..sim.scenario import DISTURBANCES
     from ..vessels import VESSEL_NAMES      # names only: no kernels are loaded for --help
 
     s = sub.add_parser("simulate", help="simulate one mission (closed loop, or open loop with --controls)",
@@ -23,7 +26,8 @@ def add_parsers(sub) -> None:
     s.add_argument("--maneuver", choices=["waypoint", "zigzag"], help="required unless --controls is given")
     s.add_argument("--rudder", type=number, metavar="DEG", help="zigzag rudder angle delta [deg] (default 20)")
     s.add_argument("--switch", type=number, metavar="DEG", help="zigzag switching heading psi [deg] (default = rudder)")
-    s.add_argument("--disturbance", default="none", choices=["none", "sensor", "actuator", "current"])
+    s.add_argument("--world", default="paper", choices=WORLDS, help=WORLD_HELP)
+    s.add_argument("--disturbance", default="none", choices=DISTURBANCES, metavar="KIND", help=disturbance_help())
     s.add_argument("--magnitude", type=number, help=MAGNITUDE_HELP)
     s.add_argument("--onset", type=number, metavar="S", help="disturbance onset [s] (default: drawn from --seed)")
     s.add_argument("--current", type=number, metavar="M_S", help="normal current speed [m/s] (default 0.5 where supported)")
@@ -63,6 +67,7 @@ def add_parsers(sub) -> None:
     d.add_argument("--n-val-normal", type=int, default=30, help="normal validation paths, the first --n-val of "
                    "them the disturbed missions' paths (rq1/rq3, default 30: about 10 normal hours)")
     d.add_argument("--fidelity", default="robust", choices=["robust", "mss"], help=FIDELITY_HELP)
+    d.add_argument("--world", default="paper", choices=WORLDS, help=WORLD_HELP)
     d.add_argument("--out", required=True, metavar="DIR")
     d.set_defaults(func=cmd_dataset)
 
@@ -96,13 +101,13 @@ def write_missions_csv(missions, path: str) -> None:
 
     def write(tmp: Path) -> None:
         with open(tmp, "w", newline="") as fh:
-            fh.write(",".join(("mission", *cols, "disturbance")) + "\n")
+            fh.write(",".join(("mission", *cols, "disturbance", "world")) + "\n")
             for m in missions:
                 text = m.values.astype(str)
                 text[np.isnan(m.values)] = ""
                 for j in whole:
                     text[:, j] = m.values[:, j].astype(np.int64).astype(str)
-                head, tail = f"{m.mission},", f",{m.disturbance}\n"
+                head, tail = f"{m.mission},", f",{m.disturbance},{m.world}\n"
                 fh.writelines(head + ",".join(row) + tail for row in text.tolist())
 
     write_atomic(path, write)
@@ -130,8 +135,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     if a.controls:
         if a.disturbance != "none":
             raise ConfigError("--controls (open loop) cannot be combined with --disturbance; drop one")
-        if a.vc_noise is not None or a.noise_rate is not None or a.fidelity != "robust" or a.sail_on:
-            raise ConfigError("--vc-noise, --noise-rate, --fidelity and --sail-on are closed-loop settings; an "
+        if (a.vc_noise is not None or a.noise_rate is not None or a.fidelity != "robust" or a.sail_on
+                or a.world != "paper"):
+            raise ConfigError("--vc-noise, --noise-rate, --fidelity, --world and --sail-on are closed-loop settings; an "
                               "open-loop run (--controls) records the current you give exactly and has no autopilot")
         df = simulate_open_loop(v.name, read_table(a.controls), initial=initial, duration=a.duration,
                                 Vc=a.current or 0.0, beta_c=math.radians(a.current_dir),
@@ -140,16 +146,12 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         if a.maneuver is None:
             raise ConfigError(f"--maneuver is required without --controls; {v.name} supports "
                               f"{', '.join(v.maneuvers)}")
-        mag = a.magnitude
-        if a.disturbance != "none" and mag is None:
-            mag = {"sensor": 5.0, "actuator": 45.0, "current": 0.65}[a.disturbance]
-        if a.disturbance == "actuator":          # typed in degrees: checked in degrees, kept in radians
-            V.finite("--magnitude of an actuator fault (rudder angle)", mag, 0.0, 90.0, "deg", lo_open=True,
-                     hi_open=True)
-            mag = math.radians(mag)
-        if a.noise_rate is not None and a.disturbance != "sensor":
-            raise ConfigError("--noise-rate sets how sensor noise is drawn; use it with --disturbance sensor")
-        dist = Disturbance(a.disturbance, mag or 0.0, onset=a.onset,
+        mag = disturbance_magnitude(a.disturbance, a.magnitude, a.world)
+        if a.noise_rate is not None and (a.disturbance != "sensor" or a.world != "paper"):
+            raise ConfigError("--noise-rate sets how the paper world's sensor noise is drawn; use it with "
+                              "--disturbance sensor --world paper (the realistic world's fixes come at the "
+                              "instruments' own rate)")
+        dist = Disturbance(a.disturbance, mag, onset=a.onset,
                            **({"rate_hz": a.noise_rate} if a.noise_rate is not None else {}))
         kw = {}
         if a.rudder is not None:
@@ -162,12 +164,15 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         if a.current is not None:
             kw["Vc"] = a.current
         if a.vc_noise is not None:
+            if a.world != "paper":
+                raise ConfigError("--vc-noise is the paper world's current noise; the realistic world measures the "
+                                  "current with the vessel's current sensor (docs/simulator.md)")
             kw["vc_noise"] = a.vc_noise
         if a.sail_on and a.maneuver != "waypoint":
             raise ConfigError("--sail-on is for waypoint missions; a zigzag always runs until --duration")
         sc = Scenario(v.name, a.maneuver, duration=a.duration or 3600.0, initial=initial,
                       beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, fidelity=a.fidelity,
-                      w_c=a.vertical_current, stop_at_last_waypoint=not a.sail_on, **kw)
+                      world=a.world, w_c=a.vertical_current, stop_at_last_waypoint=not a.sail_on, **kw)
         if a.plan_out:
             write_atomic(a.plan_out, lambda tmp: tmp.write_text(json.dumps(sc.plan.to_dict(), indent=1) + "\n"),
                          (".json",), "--plan-out")
@@ -188,7 +193,7 @@ def cmd_dataset(a: argparse.Namespace) -> int:
     from ..sim.simulate import simulate
 
     plan = make_plan(a.plan, a.vessel, seed=a.seed, n_train=a.n_train, n_test=a.n_test, n_val=a.n_val,
-                     n_val_normal=a.n_val_normal, fidelity=a.fidelity)
+                     n_val_normal=a.n_val_normal, fidelity=a.fidelity, world=a.world)
     out = Path(a.out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {a.out} is a file; the dataset is a folder (train/validation/test.parquet, "
@@ -205,7 +210,7 @@ def cmd_dataset(a: argparse.Namespace) -> int:
         write_table(df, str(out / f"{part}.parquet"))
         print(f"{part}: {len(scs)} missions, {len(df)} rows")
     manifest = {"format": 2, "plan": plan.name, "vessel": plan.vessel, "seed": a.seed, "oddit": __version__,
-                "fidelity": a.fidelity,
+                "fidelity": a.fidelity, "world": a.world,
                 **{part: [s.to_dict() for s in scs] for part, scs in parts}}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
     print(f"wrote {out}/train.parquet, validation.parquet, test.parquet, manifest.json")

@@ -39,6 +39,9 @@ def add_parsers(sub) -> None:
     t.add_argument("--fidelity", choices=["robust", "mss"],
                    help="closed-loop setting of the training missions (default robust; with --data, the one its "
                         "manifest.json names), recorded in the twin's manifest")
+    t.add_argument("--world", choices=["paper", "realistic"],
+                   help="world of the training missions (default paper; with --data, the one its manifest.json or "
+                        "world column names), recorded in the twin's manifest; the twin refuses data of the other")
     t.add_argument("--checkpoint-every", type=int, metavar="N",
                    help="save the fit's state every N epochs to OUT.checkpoint.pt (removed once the twin is saved)")
     t.add_argument("--resume", action="store_true",
@@ -76,32 +79,42 @@ def add_parsers(sub) -> None:
     u.set_defaults(func=cmd_tune)
 
 
-def _dataset_fidelity(manifest: Path) -> str | None:
-    """The fidelity an `oddit dataset` manifest names ("robust" for those written before the setting); None
-    where there is no readable dataset manifest."""
+def _dataset_setting(manifest: Path, key: str, before: str) -> str | None:
+    """The setting ``key`` an `oddit dataset` manifest names (``before`` for those written before the
+    setting); None where there is no readable dataset manifest."""
     try:
         man = json.loads(manifest.read_text())
     except (OSError, ValueError):
         return None
     if not isinstance(man, dict) or "plan" not in man:
         return None
-    return man.get("fidelity", "robust")
+    return man.get(key, before)
+
+
+def _agree(option: str, given: str | None, named: str | None, where: str) -> str | None:
+    """The setting a --data file implies: ``given`` unless ``named`` (by its manifest or column) differs."""
+    if named is not None and given is not None and named != given:
+        raise ConfigError(f"--{option} {given} but {where} says its missions are of {option} {named!r}; drop "
+                          f"--{option} or give {named}")
+    return given or named
 
 
 def cmd_train(a: argparse.Namespace) -> int:
     from ..twin.train import train_twin
 
-    data, fidelity = None, a.fidelity
+    from ..sim.instruments import log_world
+
+    data, fidelity, world = None, a.fidelity, a.world
     if a.data:
         path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
         data = read_table(str(path))
-        named = _dataset_fidelity(path.parent / "manifest.json")
-        if named is not None and fidelity is not None and named != fidelity:
-            raise ConfigError(f"--fidelity {fidelity} but the dataset's manifest.json says its missions were "
-                              f"simulated with fidelity {named!r}; drop --fidelity or give {named}")
-        fidelity = fidelity or named
+        manifest = path.parent / "manifest.json"
+        fidelity = _agree("fidelity", fidelity, _dataset_setting(manifest, "fidelity", "robust"),
+                          "the dataset's manifest.json")
+        world = _agree("world", world, _dataset_setting(manifest, "world", "paper"), "the dataset's manifest.json")
+        world = _agree("world", world, log_world(data), "the data's world column")
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
-                      data=data, current=a.current, fidelity=fidelity or "robust",
+                      data=data, current=a.current, fidelity=fidelity or "robust", world=world or "paper",
                       checkpoint_every=a.checkpoint_every, resume=a.resume, device=a.device,
                       train_controls=a.train_controls,
                       progress=progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))

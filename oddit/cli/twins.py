@@ -121,7 +121,7 @@ def cmd_twins(a: argparse.Namespace) -> int:
     rows = []
     for name, m in found:
         if m is None:
-            rows.append((name, "?", "?", "?", "?", "?", "unreadable manifest", ""))
+            rows.append((name, "?", "?", "?", "?", "?", "?", "unreadable manifest", ""))
             _say(f"{name}: {why[name]}")
             continue
         rec = recommendation(root / name)
@@ -130,11 +130,12 @@ def cmd_twins(a: argparse.Namespace) -> int:
         else:
             v = rec["validation"][rec["detector"]]
             shown = f"{rec['detector']} (validation AUROC {v['auroc']:.3f}, recall {v['recall']:.2f})"
-        best = recommended_twin(variant_name(m), root)
+        world = m.get("world", "paper")
+        best = recommended_twin(variant_name(m), root, world)
         rows.append((name, m["vessel"], m.get("maneuver") or "-", str(m["profile"].get("name", "?")),
-                     m["future_controls"], f"{m['threshold']:.4f}", shown,
-                     variant_name(m) if best is not None and best.name == name else ""))
-    head = ("name", "vessel", "maneuver", "profile", "mode", "threshold", "recommended detector", "best for")
+                     m["future_controls"], world, f"{m['threshold']:.4f}", shown,
+                     f"{variant_name(m)} ({world})" if best is not None and best.name == name else ""))
+    head = ("name", "vessel", "maneuver", "profile", "mode", "world", "threshold", "recommended detector", "best for")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     for r in [head, *rows]:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())

@@ -8,6 +8,11 @@ widened by ``margin`` of its normal range on both sides. A sample is outside whe
 outside its band. The heading ``psi`` is left out: on a waypoint mission it takes any value, so it
 bounds nothing.
 
+A realistic-world log holds what the instruments report; its true states are in ``*_true``
+columns (``oddit.sim.instruments``), and the envelope reads those where they exist (fitted and
+evaluated on the truth, never on instrument noise). They are evaluation only: no twin or detector
+reads them.
+
 Arrival of an event = the first time at or after the onset, and before the window ends plus
 ``after_s``, at which the state is outside. Lead before arrival = arrival - first alarm (positive:
 the twin warned before the vessel got there). An event whose state never leaves has no arrival.
@@ -21,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError, NotFittedError
+from ..sim.instruments import true_column
 from ..vessels import get_vessel
 
 __all__ = ["StateEnvelope", "arrival_time", "lead_before_arrival"]
@@ -56,10 +62,11 @@ class StateEnvelope:
         return ((X < self.lower_) | (X > self.upper_)).any(axis=1)
 
     def _values(self, missions: pd.DataFrame) -> np.ndarray:
-        missing = [f for f in self.features if f not in missions]
+        cols = [true_column(f) if true_column(f) in missions else f for f in self.features]
+        missing = [f for f in cols if f not in missions]
         if missing:
             raise DataError(f"the {self.vessel} envelope needs column(s) {', '.join(missing)}")
-        return missions[list(self.features)].to_numpy(dtype=float)
+        return missions[cols].to_numpy(dtype=float)
 
 
 def arrival_time(t, outside, onset: float, end: float, after_s: float = 120.0) -> float:

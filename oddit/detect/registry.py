@@ -31,7 +31,8 @@ if TYPE_CHECKING:
     from ..twin.twin import DigitalTwin
     from .scorers import Scorer
 
-__all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "GROUPS", "RECOMMENDED",
+__all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "MODEL_BASED", "GROUPS",
+           "RECOMMENDED",
            "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "needs_plan",
            "grammar"]
 
@@ -43,6 +44,8 @@ SCORERS: dict[str, str] = {
     "reactive": "scorers:ReactiveScorer",         # the DTC on the measured present (the paper's reactive reference)
     "oddit-norm": "scorers:StepNormalizedScorer",  # ODDIT's step errors over each step's normal spread
     "innovation": "scorers:InnovationScorer",     # one-step innovation chi-square with a CUSUM
+    "ekf": "ekf:EkfScorer",                       # model-based baseline: the vessel's EKF, NIS / m (chi-square)
+    "ekf-cusum": "ekf:EkfCusumScorer",            # the same EKF's NIS accumulated by a CUSUM
     "position-check": "checks:PositionCheck",     # measured positions against the logged motion [m]
     "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
 }
@@ -59,7 +62,11 @@ ODDIT, REACTIVE = PAPER[0], PAPER[3]
 # before the grammar existed; none was added after seeing test figures.
 CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold", "oddit-norm+pos",
               "oddit-norm+pos+hold", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold")
-GROUPS: dict[str, tuple[str, ...]] = {"paper": PAPER, "candidates": CANDIDATES, "checks": tuple(CHECKS.values())}
+# The model-based baseline (issue 29's RQ4 reference for the realistic world): an EKF on the vessel's own
+# model and nominal instruments.  A reference, not a candidate: it knows the model exactly.
+MODEL_BASED = ("ekf", "ekf-cusum")
+GROUPS: dict[str, tuple[str, ...]] = {"paper": PAPER, "candidates": CANDIDATES, "checks": tuple(CHECKS.values()),
+                                      "model": MODEL_BASED}
 RECOMMENDED = "recommended"
 
 

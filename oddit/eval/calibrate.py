@@ -56,14 +56,16 @@ def validate_rule(rule: str, per_hour: float) -> None:
 
 def default_detectors(twin: DigitalTwin) -> tuple[str, ...]:
     """What ``oddit calibrate`` fits for a twin by default: the paper's four, the candidates and the
-    checks on their own, those that apply to its vessel and manoeuvre."""
-    return R.applicable(R.expand(("paper", "candidates", "checks")), twin.vessel, twin.maneuver)
+    checks on their own, those that apply to its vessel and manoeuvre; for a twin of the realistic
+    world also the model-based baseline (the EKF, RQ4's reference there)."""
+    groups = ("paper", "candidates", "checks", *(("model",) if twin.world == "realistic" else ()))
+    return R.applicable(R.expand(groups), twin.vessel, twin.maneuver)
 
 
 def _plan(twin: DigitalTwin, seed: int):
-    """The twin's own plan, simulated with the closed-loop fidelity it was trained on."""
+    """The twin's own plan, simulated with the closed-loop fidelity and in the world it was trained on."""
     return make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed,
-                     fidelity=getattr(twin, "fidelity", "robust"))
+                     fidelity=twin.fidelity, world=twin.world)
 
 
 def validation_events(twin: DigitalTwin, seed: int) -> list:
@@ -71,7 +73,7 @@ def validation_events(twin: DigitalTwin, seed: int) -> list:
     twin of a vessel that sees a current also RQ3's current spikes (the same normal validation paths)."""
     out = list(_plan(twin, seed).validation_disturbed)
     if twin.maneuver != "zigzag" and get_vessel(twin.vessel).supports_current:
-        out += make_plan("rq3", twin.vessel, seed=seed, fidelity=getattr(twin, "fidelity", "robust")).validation_disturbed
+        out += make_plan("rq3", twin.vessel, seed=seed, fidelity=twin.fidelity, world=twin.world).validation_disturbed
     return out
 
 

@@ -23,7 +23,8 @@ import pandas as pd
 
 from ..errors import ConfigError
 from .. import validate as V
-from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, make_plan
+from ..sim.instruments import check_world
+from ..sim.scenario import FIDELITIES, KINDS, PLANS, Disturbance, Scenario, magnitude_of, make_plan
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
 from ..detect import registry as R
@@ -73,6 +74,8 @@ class ExperimentSpec:
         a number = GNSS-like fixes at that rate, held in between
     fidelity : closed-loop setting of the test missions (``Scenario.fidelity``); every twin must have
         been trained on missions of the same setting
+    world : "paper" | "realistic" (``oddit.sim.instruments``): the world of the test missions; every
+        twin must be of the same world (the default twins are the installed ones of that world)
     """
 
     name: str
@@ -90,6 +93,7 @@ class ExperimentSpec:
     currents: tuple[str, ...] = ("observed", "unobserved")
     noise_rate_hz: float | None = None
     fidelity: str = "robust"
+    world: str = "paper"
 
     def validate(self) -> None:
         if self.plan not in EXPERIMENT_PLANS:
@@ -118,6 +122,10 @@ class ExperimentSpec:
             raise ConfigError(f"noise_rate_hz is a rate of sensor fixes [Hz] > 0, or None for every step; got {r!r}")
         if self.fidelity not in FIDELITIES:
             raise ConfigError(f"unknown fidelity {self.fidelity!r}; expected one of {', '.join(FIDELITIES)}")
+        check_world(self.world)
+        if self.world == "realistic" and self.noise_rate_hz is not None:
+            raise ConfigError("noise_rate_hz is the paper world's sensor-noise option; the realistic world's fixes "
+                              "come at the instruments' own rate")
         for c in self.currents:
             if c not in CURRENT_OBSERVATION:
                 raise ConfigError(f"unknown current variant {c!r}; expected one of {', '.join(CURRENT_OBSERVATION)}")
@@ -126,6 +134,10 @@ class ExperimentSpec:
             if sw.get("parameter") not in SWEEP_PARAMETERS:
                 raise ConfigError(f"sweep parameter must be one of {', '.join(SWEEP_PARAMETERS)}; "
                                   f"got {sw.get('parameter')!r}")
+            kind = sw.get("disturbance", "sensor")
+            if kind not in KINDS or magnitude_of(kind, self.world) is None:
+                ok = ", ".join(k for k in KINDS if magnitude_of(k, self.world) is not None)
+                raise ConfigError(f"a sweep's disturbance is a kind with a magnitude, one of {ok}; got {kind!r}")
             if not sw.get("values"):
                 raise ConfigError("a sweep needs a non-empty list of values")
             if len(sw["values"]) > V.MAX_PATHS:
@@ -189,7 +201,7 @@ def _twin_for(spec: ExperimentSpec, vessel: str, maneuver: str, current: str = "
     """The spec's twin of a vessel+manoeuvre name, else the installed one validation ranks best (a
     folder that does not exist where none is installed: its load says so)."""
     key = f"{vessel}-{maneuver}" + ("" if current == "observed" else f"-{current}")
-    return spec.twins.get(key) or str(recommended_twin(key) or twins_dir() / key)
+    return spec.twins.get(key) or str(recommended_twin(key, world=spec.world) or twins_dir() / key)
 
 
 def plan_tasks(spec: ExperimentSpec) -> list[Task]:
@@ -232,11 +244,12 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
         sw = spec.sweep
         vessel, maneuver, kind = sw["vessel"], sw.get("maneuver", "waypoint"), sw.get("disturbance", "sensor")
         base = make_plan("rq2" if maneuver == "zigzag" else "rq1", vessel, seed=spec.seed,
-                         n_test=int(sw.get("n_paths", 3)), zigzag_tests=1, fidelity=spec.fidelity)
+                         n_test=int(sw.get("n_paths", 3)), zigzag_tests=1, fidelity=spec.fidelity,
+                         world=spec.world)
         paths = base.test[:: len(base.test) // int(sw.get("n_paths", 3)) or 1][: int(sw.get("n_paths", 3))]
         for value in sw["values"]:
             for j, sc in enumerate(paths):
-                spec_m = KINDS[kind].magnitude
+                spec_m = magnitude_of(kind, spec.world)          # validate() refused a kind without one
                 mag = float(sw.get("magnitude", value if sw["parameter"] == "magnitude" else spec_m.default))
                 mag_si = spec_m.to_si(mag)
                 onset = float(value) if sw["parameter"] == "onset" else None
@@ -247,7 +260,7 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
     for vessel in spec.vessels or plan_vessels(spec.plan):
         for plan in _plans_for(vessel, spec.plan):
             p = make_plan(plan, vessel, seed=spec.seed, n_test=spec.n_test, zigzag_tests=spec.zigzag_tests,
-                          noise_rate_hz=spec.noise_rate_hz, fidelity=spec.fidelity)
+                          noise_rate_hz=spec.noise_rate_hz, fidelity=spec.fidelity, world=spec.world)
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
             currents = spec.currents if plan == "rq3" else ("observed",)
             for current in currents:
@@ -258,7 +271,8 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
                     continue
                 for sc in p.test:
                     d = sc.disturbance
-                    mag = KINDS[d.kind].magnitude.from_si(d.magnitude)
+                    m = magnitude_of(d.kind, spec.world)
+                    mag = m.from_si(d.magnitude) if m else 0.0
                     tasks.append(Task(len(tasks), plan, sc.to_dict(), twin, round(mag, 6), current))
     return tasks
 
@@ -337,7 +351,8 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
     started = started or datetime.now(timezone.utc)
     if magnitude is None:
         d = sc.disturbance
-        magnitude = round(KINDS[d.kind].magnitude.from_si(d.magnitude) if d.kind != "none" else 0.0, 6)
+        m = magnitude_of(d.kind, sc.world)
+        magnitude = round(m.from_si(d.magnitude) if m is not None else 0.0, 6)
     onset = sc.onset()
     end = onset + sc.disturbance.duration
     env = calibration.envelope(sc.vessel)
@@ -386,7 +401,8 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
                 records.append(RunRecord(
                     None, mission_index, sc.vessel, sc.maneuver, sc.disturbance.kind, magnitude, name, mode,
                     twin_path, profile, sc.seed, sc.to_dict(), metrics,
-                    [ev], trace, started, datetime.now(timezone.utc), rule=rule, current=current))
+                    [ev], trace, started, datetime.now(timezone.utc), rule=rule, current=current,
+                    world=sc.world))
     return records
 
 
@@ -402,16 +418,21 @@ def _calibrations(spec: ExperimentSpec, tasks: list[Task]) -> dict[str, TwinCali
 
 
 def _check_twin_fidelity(spec: ExperimentSpec, tasks: list[Task]) -> None:
-    """A twin trained on missions of another closed-loop fidelity than the experiment's is refused
-    (read from the manifests, before anything is stored or computed)."""
+    """A twin trained on missions of another closed-loop fidelity or world than the experiment's is
+    refused (read from the manifests, before anything is stored or computed)."""
     from ..errors import TwinFormatError
     from ..twin.manifest import read_manifest
 
     for tw in sorted({t.twin for t in tasks}):
         try:
-            fid = read_manifest(tw).get("fidelity", "robust")
+            man = read_manifest(tw)
         except TwinFormatError:
             continue                    # a missing or broken twin fails with its own message on load
+        fid, world = man.get("fidelity", "robust"), man.get("world", "paper")
+        if world != spec.world:
+            raise ConfigError(f"twin {tw} is of the {world} world but the experiment runs {spec.world} missions; "
+                              f"train one with `oddit train --world {spec.world}` and give it in the spec's twins, "
+                              f"or run the experiment with world {world!r}")
         if fid != spec.fidelity:
             raise ConfigError(f"twin {tw} was trained on {fid!r}-fidelity missions but the experiment runs "
                               f"{spec.fidelity!r} ones; train one with `oddit train --fidelity {spec.fidelity}` and give "

@@ -8,7 +8,9 @@ table.  Leads are medians with their n (the events that have one), and the lead 
 as lead - (arrival - onset), what an alarm gains over one at the onset itself.  False alarms per
 hour are counted over the *distinct* clean missions of a cell (RQ1's seven sigma copies of one path
 share one clean copy: its hours count once), with those hours stated.  AUROC and TNR@TPR95 are
-threshold-free, so the statistics on them (Spearman, Kruskal-Wallis) are computed once.
+threshold-free, so the statistics on them (Spearman, Kruskal-Wallis) are computed once.  Each cell's
+mean AUROC comes with a 95 % bootstrap interval over its missions (``BOOTSTRAP`` resamples, seeded),
+and every title names the world the missions were simulated in (``oddit.sim.instruments``).
 """
 from __future__ import annotations
 
@@ -25,13 +27,25 @@ from . import paper_values as P
 from . import stats as S
 from .store import Store
 
-__all__ = ["run_table", "runs_of", "distinct_false_alarms", "report_tables", "render"]
+__all__ = ["run_table", "runs_of", "distinct_false_alarms", "report_tables", "render", "bootstrap_interval"]
 
 MEAN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "delay", "left_envelope", "warned_before_arrival")
 MEDIAN_METRICS = ("lead", "lead_before_arrival", "lead_beyond_onset_alarm")     # given as median with n
 PERCENT = ("auroc", "tnr_at_tpr95", "detected", "left_envelope", "warned_before_arrival")
 _ODDIT, _DTM_R, _DTM_E, _REACTIVE = PAPER
 METHOD_PAIRS = ((_ODDIT, _DTM_R), (_ODDIT, _DTM_E), (_DTM_R, _DTM_E), (_ODDIT, _REACTIVE))     # the paper's RQ4
+BOOTSTRAP = 2000           # resamples of a cell's missions for its AUROC interval
+
+
+def bootstrap_interval(values, level: float = 0.95, n: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``values`` (NaN dropped; NaNs for fewer than 2)."""
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if len(x) < 2:
+        return math.nan, math.nan
+    means = np.random.default_rng(seed).choice(x, size=(n, len(x)), replace=True).mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
 
 
 def run_table(store: Store, experiment_id: int | None) -> pd.DataFrame:
@@ -107,6 +121,11 @@ def _main(df: pd.DataFrame, by: list[str], paper: dict | None, key) -> pd.DataFr
     for c in MEDIAN_METRICS:
         if c in df:
             out[f"{c}_median"], out[f"{c}_n"] = g[c].median(), g[c].count()
+    if "auroc" in out:
+        ci = g["auroc"].agg(lambda a: bootstrap_interval(a))
+        at = out.columns.get_loc("auroc") + 1
+        out.insert(at, "auroc_ci95_hi", [100 * c[1] for c in ci])
+        out.insert(at, "auroc_ci95_lo", [100 * c[0] for c in ci])
     out.insert(0, "missions", g.size())
     if "detector" in df and "detector" not in by:
         out.insert(0, "detector", g["detector"].agg(lambda d: ", ".join(sorted(set(d)))))
@@ -202,6 +221,9 @@ def report_tables(store: Store, experiment_id: int, detector: str = "recommended
     runs["rule"] = pd.Categorical(runs["rule"], [r for r in ("calibrated", "paper") if r in set(runs["rule"])]
                                   + sorted(set(runs["rule"]) - {"calibrated", "paper"}))
     own, who = runs_of(runs, detector)
+    worlds = sorted(set(runs["world"])) if "world" in runs else ["paper"]
+    who = f"{who}, {' and '.join(worlds)} world"
+    sigma = "sigma [m]" if worlds == ["paper"] else "sigma [m] (paper world) or x nominal (realistic)"
     once = own[own.rule == own.rule.cat.categories[0]]     # threshold-free statistics: one rule's runs
     t: dict[str, pd.DataFrame] = {}
 
@@ -210,9 +232,9 @@ def report_tables(store: Store, experiment_id: int, detector: str = "recommended
 
     sensor, sensor1 = own[own.disturbance == "sensor"], once[once.disturbance == "sensor"]
     if len(sensor):
-        t[f"RQ1 sensor noise, {who} (vessel x sigma [m])"] = _main(sensor, ["mode", "rule", "vessel", "magnitude"],
+        t[f"RQ1 sensor noise, {who} (vessel x {sigma})"] = _main(sensor, ["mode", "rule", "vessel", "magnitude"],
                                                                    P.RQ1_SENSOR, lambda i: (i[2], int(round(i[3]))))
-        t[f"RQ1 Spearman (sigma vs metric), {who}"] = named(_spearman(sensor1, "magnitude"))
+        t[f"RQ1 Spearman (magnitude vs metric), {who}"] = named(_spearman(sensor1, "magnitude"))
         t[f"RQ1 appendix: vessels compared, {who}"] = named(_pairs_between(sensor1, "vessel", ["mode"]))
         t[f"RQ1 appendix: magnitudes compared, {who}"] = named(_pairs_between(sensor1, "magnitude", ["mode", "vessel"]))
     act, act1 = own[own.disturbance == "actuator"], once[once.disturbance == "actuator"]
@@ -230,8 +252,9 @@ def report_tables(store: Store, experiment_id: int, detector: str = "recommended
             cur, ["mode", "rule", "current", "vessel"], P.RQ3_CURRENT, lambda i: i[3])
         t[f"RQ3 appendix: vessels compared, {who}"] = named(_pairs_between(cur1, "vessel", ["mode", "current"]))
     if runs.detector.nunique() > 1:
-        t["RQ4 methods compared (pooled chi-square with Cohen's h; per-mission Wilcoxon with A12)"] = _rq4(runs)
-        t["Detectors side by side"] = _main(runs, ["mode", "rule", "disturbance", "current", "vessel", "detector"],
+        t[f"RQ4 methods compared (pooled chi-square with Cohen's h; per-mission Wilcoxon with A12), "
+          f"{' and '.join(worlds)} world"] = _rq4(runs)
+        t[f"Detectors side by side, {' and '.join(worlds)} world"] = _main(runs, ["mode", "rule", "disturbance", "current", "vessel", "detector"],
                                             None, None)
     return {k: v for k, v in t.items() if v is not None and len(v)}
 

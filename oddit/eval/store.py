@@ -74,11 +74,14 @@ MIGRATIONS: list[tuple[int, list[str]]] = [
         "DROP TABLE IF EXISTS twins",
         "DROP SEQUENCE IF EXISTS twin_seq",
     ]),
+    (5, [   # the world a run's missions were simulated in (oddit.sim.instruments); runs before it: paper
+        "ALTER TABLE runs ADD COLUMN world TEXT DEFAULT 'paper'",
+    ]),
 ]
 SCHEMA_VERSION = MIGRATIONS[-1][0]
 TRACE_COLUMNS = ("t", "score", "threshold", "alarm", "ood", "x", "y", "z", "psi")
 RUN_FILTERS = ("experiment_id", "vessel", "maneuver", "disturbance", "magnitude", "detector", "mode", "twin",
-               "profile", "rule", "current")
+               "profile", "rule", "current", "world")
 
 
 def default_path() -> Path:
@@ -112,6 +115,7 @@ class RunRecord:
     finished: datetime | None = None
     rule: str = "paper"            # the threshold rule its alarms were decided under
     current: str = "observed"      # did the twin get the measured current? (vessels that see one)
+    world: str = "paper"           # the world its missions were simulated in (oddit.sim.instruments)
 
 
 def _op(method):
@@ -314,11 +318,11 @@ class Store:
         trace = None if run.trace is None else run.trace.reindex(columns=list(TRACE_COLUMNS))
         run_id = self.con.execute(
             "INSERT INTO runs (experiment_id, mission, vessel, maneuver, disturbance, magnitude, detector, mode,"
-            " twin, profile, seed, scenario, code_version, started, finished, rule, current)"
-            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
+            " twin, profile, seed, scenario, code_version, started, finished, rule, current, world)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING run_id",
             [run.experiment_id, run.mission, run.vessel, run.maneuver, run.disturbance, run.magnitude,
              run.detector, run.mode, run.twin, run.profile, run.seed, json.dumps(run.scenario), __version__,
-             run.started or _now(), run.finished or _now(), run.rule, run.current]).fetchall()[0][0]
+             run.started or _now(), run.finished or _now(), run.rule, run.current, run.world]).fetchall()[0][0]
         for name, value in run.metrics.items():
             self.con.execute("INSERT INTO metrics VALUES (?, ?, ?)", [run_id, name, _float(value)])
         for ev in run.events:

@@ -21,6 +21,7 @@ import numpy as np
 from .. import validate as V
 from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
+from .instruments import DEFAULT_WORLD, check_world
 
 __all__ = ["MissionPlan", "plan_of", "read_plans", "ZIGZAG_RUDDER_LIMIT", "NORMAL_CURRENT", "DEFAULT_BETA_C",
            "FIDELITIES", "MSS_W_C", "W_C_MAX", "check_vertical_current"]
@@ -62,6 +63,9 @@ class MissionPlan:
     guidance : overrides of the pilot's settings (see ``oddit.sim.pilots.GUIDANCE_DEFAULTS``).
     fidelity : closed-loop choices, ``"robust"`` (ours) or ``"mss"`` (the MSS SIM scripts'; docs/simulator.md).
     w_c : vertical current in BODY heave [m/s] (AUVs only); None = 0 (robust) or the SIM scripts' 0.1 m/s (mss).
+    world : ``"paper"`` (exact instruments, a constant current) or ``"realistic"`` (the vessel's
+        instrument suite and a random-walk current; ``oddit.sim.instruments``). The pilot steers on
+        what the instruments say, so the world is part of the plan.
     """
 
     vessel: str
@@ -78,6 +82,7 @@ class MissionPlan:
     guidance: dict[str, float] = field(default_factory=dict)
     fidelity: str = "robust"
     w_c: float | None = None
+    world: str = DEFAULT_WORLD
 
     def __post_init__(self) -> None:
         self._check_pilot()
@@ -113,6 +118,7 @@ class MissionPlan:
             raise ConfigError(f"unknown fidelity {self.fidelity!r}; expected one of {', '.join(FIDELITIES)}")
         if self.w_c is not None:
             check_vertical_current(self.vessel, self.w_c)
+        check_world(self.world)
         unknown = set(self.initial) - set(v.outputs)
         if unknown:
             raise ConfigError(f"unknown initial value(s) {sorted(unknown)} for {self.vessel}; "

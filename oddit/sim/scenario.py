@@ -16,13 +16,15 @@ import numpy as np
 from .. import validate as V
 from ..errors import ConfigError
 from ..vessels import get_vessel
+from .instruments import WORLDS, check_world
 from .mission import (FIDELITIES, MSS_W_C, ZIGZAG_RUDDER_LIMIT, MissionPlan,
                       check_vertical_current)
 
 __all__ = ["Disturbance", "DisturbanceKind", "Magnitude", "KINDS", "Scenario", "PathSpec", "PATH_DEFAULTS",
            "generate_waypoints", "valid_disturbances", "DataPlan", "make_plan", "PLANS", "DISTURBANCES",
            "ZIGZAG_RUDDER_LIMIT", "FIDELITIES", "MSS_R_SWITCH", "MSS_W_C", "check_vertical_current", "MissionPlan",
-           "free_scenario", "PLAN_PATHS", "FREE_PATHS"]
+           "free_scenario", "PLAN_PATHS", "FREE_PATHS", "magnitude_of", "POSITION_KINDS", "RUDDER_KINDS",
+           "SENSOR_MULTIPLES"]
 SPIKE_CURRENT = 0.65                      # current during an RQ3 spike [m/s]
 VC_NOISE = 0.004                          # std of the measured current speed (the paper's rows: 0.5005, 0.4974, 0.5050) [m/s]
 W_PLUS_H = 120.0                          # twin window + horizon: earliest useful onset [s]
@@ -70,21 +72,51 @@ KINDS: dict[str, DisturbanceKind] = {k.name: k for k in (
     DisturbanceKind("actuator", "actuator fault (rudder stuck hard over)",
                     Magnitude("Faulty rudder angle", "deg", 36.0, 80.0, 45.0, 1.0, degrees=True)),
     DisturbanceKind("current", "ocean-current spike", Magnitude("Current during the spike", "m/s", 0.55, 1.5, 0.65, 0.05)),
+    DisturbanceKind("gnss-jump", "position fix jumps", Magnitude("Jump", "m", 1.0, 100.0, 10.0, 1.0)),
+    DisturbanceKind("gnss-freeze", "position fix frozen"),
+    DisturbanceKind("gnss-drift", "position fix drifts away", Magnitude("Drift rate", "m/s", 0.01, 1.0, 0.1, 0.01)),
+    DisturbanceKind("rudder-stuck", "rudder stuck at its present angle"),
+    DisturbanceKind("rudder-rate", "rudder slowed to a fraction of its rate",
+                    Magnitude("Rate, fraction of nominal", "x", 0.05, 0.9, 0.25, 0.05)),
+    DisturbanceKind("rudder-offset", "rudder offset from its command",
+                    Magnitude("Offset", "deg", 1.0, 20.0, 5.0, 0.5, degrees=True)),
+    DisturbanceKind("thruster", "propeller at a fraction of its thrust (the Otter's left one)",
+                    Magnitude("Thrust, fraction of nominal", "x", 0.0, 0.9, 0.5, 0.05)),
 )}
 DISTURBANCES = tuple(KINDS)
+# the sensor disturbance in the realistic world: the position fix's error at k x the suite's nominal
+REALISTIC_SENSOR = Magnitude("Position error, multiple of nominal", "x nominal", 1.5, 10.0, 4.0, 0.5)
+POSITION_KINDS = ("sensor", "gnss-jump", "gnss-freeze", "gnss-drift")
+RUDDER_KINDS = ("actuator", "rudder-stuck", "rudder-rate", "rudder-offset")
+THRUSTER_VESSELS = ("npsauv", "otter", "remus100")
+# valid magnitudes [SI] per kind, beyond the offered range: (lo, hi, unit, lo open, hi open); None: no magnitude
+_MAGNITUDE_RANGE = {"sensor": (0.0, 1000.0, "m (paper) or x nominal (realistic)", True, False),
+                    "current": (0.0, 5.0, "m/s", True, False), "gnss-jump": (0.0, 10_000.0, "m", True, False),
+                    "gnss-drift": (0.0, 10.0, "m/s", True, False), "rudder-rate": (0.0, 1.0, "x nominal", True, True),
+                    "thruster": (0.0, 1.0, "x nominal", False, True)}
+
+
+def magnitude_of(kind: str, world: str = "paper") -> Magnitude | None:
+    """How a kind's magnitude is entered in a world (the sensor's is a multiple of nominal in ``realistic``)."""
+    if kind == "sensor" and world == "realistic":
+        return REALISTIC_SENSOR
+    return KINDS[kind].magnitude
 
 
 @dataclass(frozen=True)
 class Disturbance:
     """An out-of-distribution episode.
 
-    kind : "none" | "sensor" | "actuator" | "current"
-    magnitude : sensor: noise std sigma [m]; actuator: extreme rudder angle [rad];
-        current: current speed during the window [m/s].
+    kind : one of ``DISTURBANCES`` (``oddit simulate --help`` lists them in words).
+    magnitude : sensor: noise std sigma [m] (paper world) or the position error's multiple of the
+        nominal instruments' (realistic); actuator: extreme rudder angle [rad]; current: current speed
+        during the window [m/s] (realistic: the random-walk current plus magnitude - nominal);
+        gnss-jump [m]; gnss-drift [m/s]; rudder-rate and thruster: a fraction of nominal (0-1);
+        rudder-offset [rad]; gnss-freeze and rudder-stuck take none (0).
     onset : start of the window [s]; None draws it from the scenario seed.
     duration : length of the window [s].
-    rate_hz : sensor noise: None (default, the paper) draws a fresh sample at every integration
-        step; a number draws GNSS-like fixes at that rate [Hz], each held until the next.
+    rate_hz : sensor noise (paper world): None (default, the paper) draws a fresh sample at every
+        integration step; a number draws GNSS-like fixes at that rate [Hz], each held until the next.
     """
 
     kind: str = "none"
@@ -98,14 +130,19 @@ class Disturbance:
             raise ConfigError(f"unknown disturbance {self.kind!r}; expected one of {', '.join(DISTURBANCES)}")
         if self.kind == "none":
             return
-        if self.kind == "actuator":
-            m = self.magnitude
-            if isinstance(m, bool) or not isinstance(m, (int, float)) or not (0 < m < math.pi / 2):
+        m = self.magnitude
+        if self.kind in ("actuator", "rudder-offset"):
+            lo = 0.0 if self.kind == "actuator" else -math.pi / 2
+            if isinstance(m, bool) or not isinstance(m, (int, float)) or not (lo < m < math.pi / 2) or m == 0:
                 shown = f"{math.degrees(m):g} deg ({m:g} rad)" if isinstance(m, (int, float)) else repr(m)
-                raise ConfigError(f"an actuator fault's magnitude is a rudder angle in (0, 90) deg; got {shown}")
-        else:
-            hi, unit = {"sensor": (1000.0, "m"), "current": (5.0, "m/s")}[self.kind]
-            V.finite(f"the {self.kind} disturbance's magnitude", self.magnitude, 0.0, hi, unit, lo_open=True)
+                what = ("an actuator fault's magnitude is a rudder angle in (0, 90) deg" if self.kind == "actuator"
+                        else "a rudder offset is an angle in (-90, 90) deg, not 0")
+                raise ConfigError(f"{what}; got {shown}")
+        elif self.kind in _MAGNITUDE_RANGE:
+            lo, hi, unit, lo_open, hi_open = _MAGNITUDE_RANGE[self.kind]
+            V.finite(f"the {self.kind} disturbance's magnitude", m, lo, hi, unit, lo_open=lo_open, hi_open=hi_open)
+        elif m != 0:
+            raise ConfigError(f"the {self.kind} disturbance takes no magnitude (give 0); got {m!r}")
         V.finite("disturbance duration", self.duration, 0.0, V.MAX_DURATION_S, "s", lo_open=True)
         if self.rate_hz is not None:
             V.finite("sensor noise rate_hz", self.rate_hz, 0.0, 1000.0, "Hz", lo_open=True)
@@ -114,12 +151,14 @@ class Disturbance:
 
 
 def valid_disturbances(vessel: str, maneuver: str) -> tuple[str, ...]:
-    """Disturbance kinds a (vessel, manoeuvre) mission can have: sensor noise needs the waypoint
-    guidance (it acts on the measured positions), an actuator fault a rudder, a current spike a
-    vessel whose model sees the current."""
+    """Disturbance kinds a (vessel, manoeuvre) mission can have: the position-fix kinds need the
+    waypoint guidance (they act on the measured positions it steers by), the rudder kinds a rudder,
+    a thruster fault a propeller the model sets the thrust of, a current spike a vessel whose model
+    sees the current.  Every kind exists in both worlds."""
     v = get_vessel(vessel)
-    return ("none", *(("sensor",) if maneuver == "waypoint" else ()),
-            *(("actuator",) if "delta_r" in v.controls else ()), *(("current",) if v.supports_current else ()))
+    return ("none", *(POSITION_KINDS if maneuver == "waypoint" else ()),
+            *(RUDDER_KINDS if "delta_r" in v.controls else ()), *(("current",) if v.supports_current else ()),
+            *(("thruster",) if vessel in THRUSTER_VESSELS else ()))
 
 
 @dataclass(frozen=True)
@@ -130,8 +169,9 @@ class Scenario(MissionPlan):
     waypoints : as the plan's; None draws a path from the seed (``generate_waypoints``).
     R_switch : as the plan's; None takes the vessel's path default (MSS's with fidelity "mss").
     duration : time limit [s]; a waypoint mission ends earlier at its last waypoint.
-    vc_noise : std of the noise on the *measured* current speed in the ``Vc`` column [m/s] (the
-        physics sees the true current); 0 records it exactly. Only for vessels that see a current.
+    vc_noise : paper world: std of the noise on the *measured* current speed in the ``Vc`` column
+        [m/s] (the physics sees the true current); 0 records it exactly. Only for vessels that see a
+        current. The realistic world measures the current with the vessel's current sensor instead.
     disturbance : the out-of-distribution episode (``Disturbance``; "none" by default).
     seed : every random draw of the mission (the path when none is given, onset, noise).
     stop_at_last_waypoint : end a waypoint mission at its last waypoint (once no disturbance is to
@@ -164,11 +204,17 @@ class Scenario(MissionPlan):
                 ok = ", ".join(n for n, w in sorted(VESSELS.items()) if w.supports_current)
                 raise ConfigError(f"vessel {self.vessel!r} has no ocean current; the current disturbance needs "
                                   f"one of {ok}")
-            if d.kind == "actuator":
+            if d.kind in RUDDER_KINDS:
                 ok = ", ".join(n for n, w in sorted(VESSELS.items()) if "delta_r" in w.controls)
-                raise ConfigError(f"vessel {self.vessel!r} has no rudder; the actuator disturbance needs one of {ok}")
-            raise ConfigError("sensor noise acts on the positions the waypoint guidance sees; "
+                raise ConfigError(f"vessel {self.vessel!r} has no rudder; the {d.kind} disturbance needs one of {ok}")
+            if d.kind == "thruster":
+                raise ConfigError(f"the thruster disturbance needs one of {', '.join(THRUSTER_VESSELS)}; "
+                                  f"got {self.vessel!r}")
+            raise ConfigError(f"the {d.kind} disturbance acts on the positions the waypoint guidance sees; "
                               f"use maneuver 'waypoint' (got {self.maneuver!r})")
+        if d.kind == "sensor" and d.rate_hz is not None and self.world == "realistic":
+            raise ConfigError("rate_hz is the paper world's sensor-noise option; in the realistic world the "
+                              "position fixes come at the instruments' own rate (oddit.sim.instruments)")
         if d.kind != "none" and d.onset is not None and d.onset + d.duration > self.duration:
             raise ConfigError(f"the disturbance window ({d.onset:g} s + {d.duration:g} s) must end within the "
                               f"mission's time limit of {self.duration:g} s: valid onsets are 0 to "
@@ -196,7 +242,8 @@ class Scenario(MissionPlan):
         return min(self.duration, self.path_length() / PATH_DEFAULTS[self.vessel].cruise_speed)
 
     def rng(self, stream: int) -> np.random.Generator:
-        """Independent random stream ``stream`` of this scenario (0: onset, 1: sensor noise, 2: measured current)."""
+        """Independent random stream ``stream`` of this scenario (0: onset, 1: sensor noise or a fix's jump or
+        drift direction, 2: measured current (paper world), 3: the realistic world's instruments and sea)."""
         return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(stream,)))
 
     def onset(self) -> float:
@@ -320,6 +367,7 @@ class DataPlan:
 
 
 SENSOR_SIGMAS = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)          # [m]
+SENSOR_MULTIPLES = SENSOR_SIGMAS   # realistic world: the fix error at 2..8 x nominal, beside the paper's sigma rows
 ZIGZAG_ANGLES = tuple(math.radians(a) for a in (10, 15, 20, 30))   # normal delta [rad]
 EXTREME_ANGLES = tuple(math.radians(a) for a in (40, 45, 50))      # faulty rudder [rad]
 PLANS = ("rq1", "rq2", "rq3")
@@ -351,7 +399,7 @@ def _sub_seed(seed: int, *key: int) -> int:
 def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: int = 10,
               duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3,
               n_val: int = 7, zigzag_val: int = 8, n_val_normal: int = 30, noise_rate_hz: float | None = None,
-              vc_noise: float = VC_NOISE, fidelity: str = "robust") -> DataPlan:
+              vc_noise: float = VC_NOISE, fidelity: str = "robust", world: str = "paper") -> DataPlan:
     """The paper's data recipes (paper section 4.3), seeded, with a validation split of our own.
 
     rq1: ``n_train`` normal waypoint paths; ``n_test`` other paths, each once per sigma in 2..8 m.
@@ -370,6 +418,9 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     Noise: ``noise_rate_hz`` None draws sensor noise at every integration step (the paper's), a
     number holds fixes at that rate; ``vc_noise`` is the std of the measured current [m/s].
     ``fidelity``: the closed-loop choices of every mission (``Scenario.fidelity``).
+    ``world``: ``"paper"`` or ``"realistic"`` (``oddit.sim.instruments``): the same paths, seeds and
+    onsets; in the realistic world rq1's sensor rows are the fix error at 2..8 x nominal (the
+    paper's sigma rows beside them) and ``noise_rate_hz`` does not apply.
     """
     v = get_vessel(vessel)
     if name not in PLANS:
@@ -395,8 +446,13 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
                           "expected one of npsauv, otter, remus100")
     if fidelity not in FIDELITIES:
         raise ConfigError(f"unknown fidelity {fidelity!r}; expected one of {', '.join(FIDELITIES)}")
+    check_world(world)
+    if world == "realistic" and noise_rate_hz is not None:
+        raise ConfigError("noise_rate_hz is the paper world's sensor-noise option; the realistic world's fixes "
+                          "come at the instruments' own rate")
     kw = {"vc_noise": vc_noise} if v.supports_current else {}
     kw["fidelity"] = fidelity
+    kw["world"] = world
     if name in ("rq1", "rq3"):
         paths = generate_waypoints(vessel, n_train + n_test, seed=seed)
         kw |= {} if duration is None else {"duration": duration}

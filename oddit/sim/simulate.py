@@ -19,17 +19,20 @@ from numba import njit, prange
 
 from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
-from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_VC
+from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_THRUST, ENV_VC, ENV_WC
 from ..vessels.columns import MEASURED
+from .instruments import CURRENT_WALK, RUDDER_RATE, SUITES, true_column
 
 if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["simulate", "simulate_arrays", "MissionArrays", "simulate_open_loop", "batch_runner", "open_loop_runner",
-           "H_DEFAULT"]
+           "propagate", "H_DEFAULT"]
 
 H_DEFAULT = 0.05  # integration step [s]
-KIND_CODES = {"none": 0, "sensor": 1, "actuator": 2, "current": 3}
+INSTRUMENT_STREAM = 3   # the scenario random stream the realistic world's instruments and sea draw from
+KIND_CODES = {"none": 0, "sensor": 1, "actuator": 2, "current": 3, "gnss-jump": 4, "gnss-freeze": 5,
+              "gnss-drift": 6, "rudder-stuck": 7, "rudder-rate": 8, "rudder-offset": 9, "thruster": 10}
 
 
 # The kernels below are templates: each (vessel, manoeuvre) gets its own copy with the vessel's and
@@ -57,54 +60,170 @@ def _rk4_step(x, u, env, h, work):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
+def _quantise(value, quantum):
+    return np.floor(value / quantum + 0.5) * quantum if quantum > 0.0 else value
+
+
 def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
-                 kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, stop_at_last, rec):
+                 kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, stop_at_last, rec,
+                 realistic, seed, dpar, ins, posp, curp, i_rud, n_out):
     """One closed-loop mission; returns the number of rows written to ``rec``.
 
-    rec row: [t, outputs..., (Vc, beta_c,) ood, leg]
+    rec row: [t, outputs as logged..., (Vc, beta_c,) ood, leg, measured positions (x, y[, z])...,
+    and in the realistic world the true outputs..., (true Vc, beta_c)].
+
+    realistic : instruments (``ins`` per output: sigma, quantum, bias walk; ``posp``: position fix
+        kind 0 GNSS / 1 USBL, fix sigma, steps between fixes, dead-reckoning walk, z sigma) and the
+        random-walk current (``curp``: CurrentWalk, then the current sensor's two sigmas); the pilot
+        steers on the measurements.  Noise comes from a stream seeded by ``seed`` and drawn in an
+        order no disturbance changes.  paper: the true outputs, as before the worlds existed.
+    dpar : [direction of a position jump or drift (rad), nominal rudder rate (rad/s)].
     """
-    n_out = rec.shape[1] - 3 - (2 if has_current else 0)
     y = np.zeros(n_out)
+    ym = np.zeros(n_out)
+    nz = np.zeros(n_out)
+    bias = np.zeros(n_out)
     pm = np.zeros(3)
+    perr = np.zeros(3)
+    held = np.zeros(3)
     work = np.zeros((5, x.size))
     env_k = env.copy()
     vc_normal = env[ENV_VC]
+    beta_normal = env[ENV_BETA_C]
+    wc_normal = env[ENV_WC]
     dmax_normal = env[ENV_DELTA_MAX]
+    n_pos = 3 if has_z else 2
+    sqrt_h = np.sqrt(h)
+    vc_rw, beta_rw, wc_rw = vc_normal, beta_normal, wc_normal
+    vc_m, beta_m = 0.0, 0.0
+    usbl = posp[0] > 0.5
+    fix_steps = max(int(posp[2]), 1)
+    if realistic:
+        np.random.seed(seed)
+    was_active = False
+    stuck = 0.0
     n_rec = 0
     stop_at_next_record = False
     for k in range(n_steps + 1):
         t = k * h
         active = (t >= t_on) and (t < t_off)
-        env_k[ENV_VC] = magnitude if (active and kind == 3) else vc_normal
+        first = active and not was_active
+        was_active = active
+        # ---- the sea
+        if realistic and has_current:
+            tau = curp[0]
+            vc_rw += -(vc_rw - vc_normal) * h / tau + curp[1] * sqrt_h * np.random.standard_normal()
+            vc_rw = min(max(vc_rw, max(vc_normal - curp[2], 0.0)), vc_normal + curp[2])
+            beta_rw += -(beta_rw - beta_normal) * h / tau + curp[3] * sqrt_h * np.random.standard_normal()
+            beta_rw = min(max(beta_rw, beta_normal - curp[4]), beta_normal + curp[4])
+            n_w = np.random.standard_normal()
+            if has_z:
+                wc_rw += -(wc_rw - wc_normal) * h / tau + curp[5] * sqrt_h * n_w
+                wc_rw = min(max(wc_rw, wc_normal - curp[6]), wc_normal + curp[6])
+            env_k[ENV_VC] = vc_rw + (magnitude - vc_normal) if (active and kind == 3) else vc_rw
+            env_k[ENV_BETA_C] = beta_rw
+            env_k[ENV_WC] = wc_rw
+            vc_m = env_k[ENV_VC] + curp[7] * np.random.standard_normal()
+            beta_m = env_k[ENV_BETA_C] + curp[8] * np.random.standard_normal()
+        else:
+            env_k[ENV_VC] = magnitude if (active and kind == 3) else vc_normal
         env_k[ENV_DELTA_MAX] = dmax_normal
+        env_k[ENV_THRUST] = magnitude if (active and kind == 10) else 1.0
         _outputs(x, u, env_k, y)
-        pm[0] = y[0]
-        pm[1] = y[1]
-        pm[2] = y[2] if has_z else 0.0
-        if active and kind == 1:
-            j = min(int((t - t_on) * noise_rate + 1e-6), noise.shape[0] - 1)
-            pm[0] += noise[j, 0]
-            pm[1] += noise[j, 1]
-            pm[2] += noise[j, 2]
-        _pilot(t, y, pm, cs, cp, wps, n_wp, h, u)
+        # ---- the instruments
+        if realistic:
+            for i in range(n_pos, n_out):
+                nz[i] = ins[i, 0] * np.random.standard_normal()
+                if ins[i, 2] > 0.0:
+                    bias[i] += ins[i, 2] * sqrt_h * np.random.standard_normal()
+                ym[i] = _quantise(y[i] + nz[i] + bias[i], ins[i, 1])
+            if usbl:
+                perr[0] += posp[3] * sqrt_h * np.random.standard_normal()
+                perr[1] += posp[3] * sqrt_h * np.random.standard_normal()
+                perr[2] = posp[4] * np.random.standard_normal()          # depth sensor, every step
+            if k % fix_steps == 0:
+                e0, e1, e2 = np.random.standard_normal(), np.random.standard_normal(), np.random.standard_normal()
+                perr[0] = posp[1] * e0
+                perr[1] = posp[1] * e1
+                if not usbl:
+                    perr[2] = posp[4] * e2                                # GNSS height, held like the fix
+            s = magnitude if (active and kind == 1) else 1.0               # sensor: k x nominal error
+            pm[0] = y[0] + s * perr[0]
+            pm[1] = y[1] + s * perr[1]
+            pm[2] = y[2] + perr[2] if has_z else 0.0
+        else:
+            pm[0] = y[0]
+            pm[1] = y[1]
+            pm[2] = y[2] if has_z else 0.0
+            if active and kind == 1:
+                j = min(int((t - t_on) * noise_rate + 1e-6), noise.shape[0] - 1)
+                pm[0] += noise[j, 0]
+                pm[1] += noise[j, 1]
+                pm[2] += noise[j, 2]
+        if active and kind == 4:                                           # a jump of the fix
+            pm[0] += magnitude * np.cos(dpar[0])
+            pm[1] += magnitude * np.sin(dpar[0])
+        elif active and kind == 5:                                         # a frozen fix
+            if first:
+                held[0], held[1], held[2] = pm[0], pm[1], pm[2]
+            pm[0], pm[1] = held[0], held[1]
+        elif active and kind == 6:                                         # a slow drift [m/s]
+            pm[0] += magnitude * (t - t_on) * np.cos(dpar[0])
+            pm[1] += magnitude * (t - t_on) * np.sin(dpar[0])
+        if realistic:
+            for i in range(n_pos):
+                ym[i] = pm[i]
+            _pilot(t, ym, pm, cs, cp, wps, n_wp, h, u)
+        else:
+            _pilot(t, y, pm, cs, cp, wps, n_wp, h, u)
+        # ---- actuator faults, on the commands
         if active and kind == 2:
             # actuator fault: the rudder goes hard over past the normal limit, sign of the command
             s = 1.0 if u[0] >= 0.0 else -1.0
             u[0] = s * magnitude
             env_k[ENV_DELTA_MAX] = magnitude
+        elif active and kind == 7:                                         # stuck at its present angle
+            if first:
+                stuck = y[i_rud]
+            u[0] = stuck
+        elif active and kind == 8:                                         # slowed to a fraction of its rate
+            if first:
+                stuck = y[i_rud]
+            d_max = magnitude * dpar[1] * h
+            stuck += min(max(u[0] - stuck, -d_max), d_max)
+            u[0] = stuck
+        elif active and kind == 9:                                         # an offset [rad]
+            u[0] += magnitude
         if k % rec_every == 0:
             _outputs(x, u, env_k, y)
             row = rec[n_rec]
             row[0] = t
-            for i in range(n_out):
-                row[1 + i] = y[i]
+            if realistic:
+                for i in range(n_pos):
+                    row[1 + i] = pm[i]
+                for i in range(n_pos, n_out):
+                    row[1 + i] = _quantise(y[i] + nz[i] + bias[i], ins[i, 1])
+            else:
+                for i in range(n_out):
+                    row[1 + i] = y[i]
             c = 1 + n_out
             if has_current:
-                row[c] = env_k[ENV_VC]
-                row[c + 1] = env_k[ENV_BETA_C]
+                row[c] = vc_m if realistic else env_k[ENV_VC]
+                row[c + 1] = beta_m if realistic else env_k[ENV_BETA_C]
                 c += 2
             row[c] = 1.0 if active else 0.0
             row[c + 1] = cs[0]
+            c += 2
+            for i in range(n_pos):
+                row[c + i] = pm[i]
+            c += n_pos
+            if realistic:
+                for i in range(n_out):
+                    row[c + i] = y[i]
+                c += n_out
+                if has_current:
+                    row[c] = env_k[ENV_VC]
+                    row[c + 1] = env_k[ENV_BETA_C]
             n_rec += 1
             if stop_at_next_record or k == n_steps:
                 break
@@ -115,13 +234,15 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
 
 
 def _run_batch(X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
-               KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, STOP, REC):
+               KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, STOP, REC,
+               REALISTIC, SEED, DPAR, INS, POSP, CURP, i_rud, n_out):
     """Missions in parallel (one ``_mission`` each); the number of rows each wrote."""
     n_rec = np.zeros(X.shape[0], dtype=np.int64)
     for i in prange(X.shape[0]):
         n_rec[i] = _mission(X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
-                                N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
-                                noise_rate, has_current, has_z, STOP[i], REC[i])
+                            N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
+                            noise_rate, has_current, has_z, STOP[i], REC[i],
+                            REALISTIC[i], SEED[i], DPAR[i], INS, POSP, CURP, i_rud, n_out)
     return n_rec
 
 
@@ -155,7 +276,8 @@ def batch_runner(vessel: str, maneuver: str):
     from .pilots import get_pilot
 
     v, pilot, tag = get_vessel(vessel), get_pilot(vessel, maneuver), f"{vessel}_{maneuver}_{_sources_tag()}"
-    mission = njit(cache=True)(_bind(_run_mission, f"_mission_{tag}", _outputs=v.output_kernel,
+    quantise = njit(cache=True)(_bind(_quantise, f"_quantise_{tag}"))
+    mission = njit(cache=True)(_bind(_run_mission, f"_mission_{tag}", _outputs=v.output_kernel, _quantise=quantise,
                                      _pilot=pilot.kernel, _rk4=_rk4_for(vessel)))
     return njit(parallel=True, cache=True)(_bind(_run_batch, f"_batch_{tag}", _mission=mission))
 
@@ -184,8 +306,12 @@ def _group_arrays(scenarios, h: float, record_every: float):
     T_ON = np.full(n, np.inf)
     T_OFF = np.full(n, np.inf)
     MAG = np.zeros(n)
-    # sensor noise: a fresh sample every step (rate None, the paper's), or fixes held at rate_hz
-    rates = {sc.disturbance.rate_hz for sc in scenarios if sc.disturbance.kind == "sensor"}
+    REALISTIC = np.array([sc.world == "realistic" for sc in scenarios], dtype=np.bool_)
+    SEED = np.array([int(np.random.SeedSequence(sc.seed, spawn_key=(INSTRUMENT_STREAM,)).generate_state(1)[0])
+                     for sc in scenarios], dtype=np.int64)
+    DPAR = np.zeros((n, 2))
+    # sensor noise (paper world): a fresh sample every step (rate None, the paper's), or fixes held at rate_hz
+    rates = {sc.disturbance.rate_hz for sc in scenarios if sc.disturbance.kind == "sensor" and sc.world == "paper"}
     if len(rates) > 1:
         raise ConfigError("all sensor disturbances of one batch must share rate_hz; "
                           f"got {', '.join(sorted('every step' if r is None else f'{r:g} Hz' for r in rates))}")
@@ -206,22 +332,39 @@ def _group_arrays(scenarios, h: float, record_every: float):
         N_STEPS[i] = int(round(sc.duration / h))
         d = sc.disturbance
         KIND[i] = KIND_CODES[d.kind]
+        DPAR[i, 1] = RUDDER_RATE.get(v.name, 0.0)
         if d.kind != "none":
             T_ON[i] = sc.onset()
             T_OFF[i] = T_ON[i] + d.duration
             MAG[i] = d.magnitude
-            if d.kind == "sensor":
+            if d.kind == "sensor" and sc.world == "paper":
                 NOISE[i] = d.magnitude * sc.rng(1).standard_normal((n_noise, 3))
                 if "z" not in v.outputs:
                     NOISE[i, :, 2] = 0.0
+            if d.kind in ("gnss-jump", "gnss-drift"):
+                DPAR[i, 0] = sc.rng(1).uniform(-np.pi, np.pi)
+    suite = SUITES[v.name]
+    INS = np.zeros((len(v.outputs), 3))
+    for j, c in enumerate(v.outputs):
+        if c not in ("x", "y", "z"):
+            INS[j] = suite.channel(c)
+    usbl = suite.position == "usbl"
+    POSP = np.array([1.0 if usbl else 0.0, suite.fix_sigma_m, round(suite.fix_period_s / h), suite.dr_walk,
+                     suite.depth_sigma if usbl else 2.0 * suite.fix_sigma_m])   # surface: GNSS height ~ 2x horizontal
+    CURP = np.r_[CURRENT_WALK.as_array(), suite.current_sigma, suite.current_dir_sigma]
     n_rec = int(N_STEPS.max() // rec_every) + 2
-    columns = ["t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ()), "ood", "wp"]
-    REC = np.zeros((n, n_rec, len(columns)))
+    logged = ["t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ())]
+    pos = [c for c in ("x", "y", "z") if c in v.outputs]
+    columns = [*logged, "ood", "wp", *(MEASURED[c] for c in pos)]
+    true_cols = [true_column(c) for c in logged[1:]]
+    REC = np.zeros((n, n_rec, len(columns) + (len(true_cols) if REALISTIC.any() else 0)))
+    i_rud = v.outputs.index("delta_r") if "delta_r" in v.outputs else -1
     args = (X, U, ENV, CS, CP, WPS,
             np.asarray(n_wp, dtype=np.int64), h, N_STEPS, rec_every, KIND, T_ON, T_OFF, MAG, NOISE,
             noise_rate, v.supports_current, "z" in v.outputs,
-            np.array([sc.stop_at_last_waypoint for sc in scenarios], dtype=np.bool_), REC)
-    return args, columns
+            np.array([sc.stop_at_last_waypoint for sc in scenarios], dtype=np.bool_), REC,
+            REALISTIC, SEED, DPAR, INS, POSP, CURP, i_rud, len(v.outputs))
+    return args, columns, true_cols
 
 
 class MissionArrays(NamedTuple):
@@ -229,24 +372,11 @@ class MissionArrays(NamedTuple):
     (``oddit simulate`` writes them to CSV directly: importing pandas costs more than an hour's run)."""
 
     mission: int                 # index in the scenarios
-    columns: tuple[str, ...]     # t, the vessel's outputs, [Vc, beta_c], ood, wp, x_meas, y_meas, [z_meas]
+    columns: tuple[str, ...]     # t, the vessel's outputs, [Vc, beta_c], ood, wp, x_meas, y_meas, [z_meas],
+                                 # and in the realistic world the true values: u_true, ..., [Vc_true, beta_c_true]
     values: np.ndarray           # (rows, columns) float64; ood and wp hold whole numbers
     disturbance: str             # its kind
-
-
-def _measured_positions(values: np.ndarray, columns, args, j: int) -> np.ndarray:
-    """The position the guidance used at each recorded row of mission ``j`` of a batch: the true one plus
-    the sensor noise sample the kernel added at that instant (the same index rule as ``_run_mission``)."""
-    pos = [columns.index(c) for c in ("x", "y", "z") if c in columns]
-    out = values[:, pos].copy()
-    a = dict(zip(_run_batch.__code__.co_varnames[:_run_batch.__code__.co_argcount], args))   # the kernel's names
-    KIND, T_ON, NOISE, noise_rate = a["KIND"][j], a["T_ON"][j], a["NOISE"][j], a["noise_rate"]
-    if KIND == KIND_CODES["sensor"]:
-        active = values[:, columns.index("ood")] > 0.5
-        t = values[active, 0]
-        k = np.minimum(((t - T_ON) * noise_rate + 1e-6).astype(np.int64), NOISE.shape[0] - 1)
-        out[active] += NOISE[k][:, :len(pos)]
-    return out
+    world: str = "paper"         # paper | realistic (oddit.sim.instruments)
 
 
 def simulate_arrays(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> list[MissionArrays]:
@@ -265,17 +395,17 @@ def simulate_arrays(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.
         groups.setdefault((sc.vessel, sc.maneuver), []).append(i)
     out: list = [None] * len(scenarios)
     for idx in groups.values():
-        args, columns = _group_arrays([scenarios[i] for i in idx], h, record_every)
-        measured = [MEASURED[c] for c in ("x", "y", "z") if c in columns]
+        args, columns, true_cols = _group_arrays([scenarios[i] for i in idx], h, record_every)
         n_rec = batch_runner(scenarios[idx[0]].vessel, scenarios[idx[0]].maneuver)(*args)
-        REC = args[-1]
+        REC = args[19]
         for j, i in enumerate(idx):
             sc = scenarios[i]
-            values = REC[j, :n_rec[j]].copy()
-            if "Vc" in columns and sc.vc_noise > 0:     # the current as measured: the physics saw the true one
+            realistic = sc.world == "realistic"
+            values = REC[j, :n_rec[j], :len(columns) + (len(true_cols) if realistic else 0)].copy()
+            if "Vc" in columns and sc.vc_noise > 0 and not realistic:   # the current as measured: the physics saw the true one
                 values[:, columns.index("Vc")] += sc.vc_noise * sc.rng(2).standard_normal(len(values))
-            values = np.c_[values, _measured_positions(values, columns, args, j)]
-            out[i] = MissionArrays(i, (*columns, *measured), values, sc.disturbance.kind)
+            out[i] = MissionArrays(i, (*columns, *(true_cols if realistic else ())), values, sc.disturbance.kind,
+                                   sc.world)
     return out
 
 
@@ -313,12 +443,38 @@ def simulate(scenarios, *, h: float = H_DEFAULT, record_every: float = 1.0) -> p
         df["wp"] = df["wp"].astype(np.int16)
         df.insert(0, "mission", m.mission)
         df["disturbance"] = m.disturbance
+        df["world"] = m.world
         frames.append(df)
     out = pd.concat(frames, ignore_index=True)
     vessels = {sc.vessel for sc in scenarios}
     if len(vessels) == 1:
         out.attrs["vessel"] = vessels.pop()
     return out
+
+
+def _propagate(X, U, E, h, n_steps):
+    """Advance every row of X in place by ``n_steps`` RK4 steps of h, its inputs U[i] held."""
+    work = np.zeros((5, X.shape[1]))
+    for i in range(X.shape[0]):
+        for _ in range(n_steps):
+            _rk4(X[i], U[i], E[i], h, work)
+
+
+@functools.cache
+def _propagate_for(vessel: str):
+    return njit(cache=True)(_bind(_propagate, f"_propagate_{vessel}_{_sources_tag()}", _rk4=_rk4_for(vessel)))
+
+
+def propagate(vessel: str, X: np.ndarray, U: np.ndarray, env: np.ndarray, seconds: float,
+              h: float = H_DEFAULT) -> np.ndarray:
+    """Model states X (n, n_states) advanced by ``seconds`` with their commands U (n, n_controls) and
+    environments env (n, ENV_SIZE) held, by RK4 steps of at most h [s] (a model-based observer's
+    prediction, ``oddit.detect.ekf``); returns a new array."""
+    n_steps = max(1, int(np.ceil(seconds / h - 1e-9)))
+    X = np.array(X, dtype=float, order="C")
+    _propagate_for(vessel)(X, np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(env, dtype=float),
+                           seconds / n_steps, n_steps)
+    return X
 
 
 def _open_loop(x, env, T_CMD, CMD, h, n_steps, rec_every, rec):

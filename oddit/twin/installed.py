@@ -2,7 +2,10 @@
 
 A shipped folder is named ``<vessel>-<manoeuvre>[-unobserved]-<profile>`` (``otter-waypoint-quick``,
 ``otter-waypoint-standard``).  The name without the profile, ``variant_name`` (``otter-waypoint``), is
-the vessel+manoeuvre name that stands for the best of them (``oddit.detect.recommend``).
+the vessel+manoeuvre name that stands for the best of them (``oddit.detect.recommend``).  A twin of
+the realistic world (``oddit.sim.instruments``) carries ``-realistic`` after its profile
+(``otter-waypoint-quick-realistic``); the vessel+manoeuvre name stands for the best twin of the
+data's world.
 """
 from __future__ import annotations
 
@@ -40,13 +43,14 @@ def variant_name(manifest: dict) -> str:
     return f"{manifest['vessel']}-{manifest.get('maneuver')}" + ("" if current == "observed" else f"-{current}")
 
 
-def profile_twins(profile: str, root: Path | None = None) -> dict[str, Path]:
-    """The installed causal twins of a training profile by their vessel+manoeuvre name
+def profile_twins(profile: str, root: Path | None = None, world: str = "paper") -> dict[str, Path]:
+    """The installed causal twins of a training profile and world by their vessel+manoeuvre name
     (``mariner-zigzag``, ``otter-waypoint-unobserved``), e.g. the ``standard`` ones: what an experiment
     of that profile uses; the first folder in name order wins."""
     out: dict[str, Path] = {}
     root = root or twins_dir()
     for name, m in installed_twins(root):
-        if m and m.get("profile", {}).get("name") == profile and m.get("future_controls") == "causal":
+        if (m and m.get("profile", {}).get("name") == profile and m.get("future_controls") == "causal"
+                and m.get("world", "paper") == world):
             out.setdefault(variant_name(m), root / name)
     return out

@@ -101,7 +101,8 @@ def check_manifest(man, d: Path) -> dict:
                               f"n_controls {net.get('n_controls')!r}) do not match its {len(states)} state and "
                               f"{len(controls)} control features")
     _need(man, "data_hash", str, d, "the training data's hash")
-    for key, valid in (("current", ("observed", "unobserved")), ("fidelity", ("robust", "mss"))):
+    for key, valid in (("current", ("observed", "unobserved")), ("fidelity", ("robust", "mss")),
+                       ("world", ("paper", "realistic"))):
         if key in man and man[key] not in valid:
             raise TwinFormatError(f"manifest.json in {d}: {key} {man[key]!r}; expected one of {', '.join(valid)}")
     return man

@@ -18,13 +18,13 @@ __all__ = ["train_twin", "checkpoint_path"]
 
 def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quick", mode: str = "causal",
                seed: int = 0, plan: str | None = None, data: pd.DataFrame | None = None,
-               progress: Progress = None, current: str = "observed", fidelity: str = "robust",
+               progress: Progress = None, current: str = "observed", fidelity: str = "robust", world: str = "paper",
                checkpoint_every: int | None = None, resume: bool = False, device: str = "cpu",
                trained_on: str | None = None, train_controls: str | None = None) -> DigitalTwin:
     """Fit a twin on ``data`` or on the training missions of ``plan`` (rq1 waypoint / rq2 zigzag,
     seeded), then save it atomically to ``out``. ``current``: is the measured Vc a twin input?
     ``fidelity``: the closed-loop setting the plan's missions are simulated with (or, for ``data``,
-    the one they were), recorded in the manifest.
+    the one they were), recorded in the manifest; ``world`` likewise (``oddit.sim.instruments``).
 
     ``checkpoint_every``: save the fit's state to ``checkpoint_path(out)`` every N epochs; ``resume``
     continues from that file (an interrupted ``paper`` fit loses at most N epochs).  The file is
@@ -67,11 +67,11 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
         need = "zigzag" if plan == "rq2" else "waypoint"
         if need != maneuver:
             raise ConfigError(f"plan {plan!r} is a {need} plan; use maneuver {need!r} or another plan")
-        scenarios = make_plan(plan, v.name, seed=seed, fidelity=fidelity).train
+        scenarios = make_plan(plan, v.name, seed=seed, fidelity=fidelity, world=world).train
         data = simulate(scenarios)
         trained_on = trained_on or f"plan {plan}, seed {seed}: {len(scenarios)} simulated normal missions"
     twin = DigitalTwin(v.name, maneuver, profile=profile, future_controls=mode, seed=seed, current=current,
-                       fidelity=fidelity)
+                       fidelity=fidelity, world=world)
     use = checkpoint_every is not None or resume
     twin.trained_on_ = trained_on or "a data file"
     twin.fit(data, progress=progress, plans=scenarios, checkpoint=ck if use else None,

@@ -83,11 +83,18 @@ class DigitalTwin:
     fidelity : "robust" | "mss"
         The simulator's closed-loop setting of the training missions (``Scenario.fidelity``),
         recorded in the manifest; twins saved before the setting existed read as "robust".
+    world : "paper" | "realistic"
+        The world of the training missions (``oddit.sim.instruments``), recorded in the manifest
+        (older twins read as "paper").  Data whose ``world`` column names the other world is refused
+        (``check``) unless ``any_world`` is set True on purpose (``oddit score --any-world``); a log
+        without the column (a real vessel's) is of no stated world and accepted.
     """
 
     def __init__(self, vessel: str, maneuver: str | None = None, profile: str | Profile = "quick",
                  future_controls: str = "causal", reduce: str = "max", window: int = W_DEFAULT,
-                 horizon: int = H_DEFAULT, seed: int = 0, current: str = "observed", fidelity: str = "robust"):
+                 horizon: int = H_DEFAULT, seed: int = 0, current: str = "observed", fidelity: str = "robust",
+                 world: str = "paper"):
+        from ..sim.instruments import check_world
         from ..sim.scenario import FIDELITIES
 
         get_vessel(vessel).twin_controls(current)      # a clear error for an unknown vessel or option
@@ -95,6 +102,8 @@ class DigitalTwin:
             raise ConfigError(f"unknown fidelity {fidelity!r}; expected one of {', '.join(FIDELITIES)}")
         self.current = current
         self.fidelity = fidelity
+        self.world = check_world(world)
+        self.any_world = False
         self.vessel = vessel
         self.maneuver = maneuver
         self.profile = profile
@@ -132,6 +141,12 @@ class DigitalTwin:
         other = missions.attrs.get("vessel")
         if other and other != self.vessel:
             raise TwinMismatchError(f"data of vessel {other!r} given to a {self.vessel} twin")
+        if "world" in missions.columns and not self.any_world:
+            worlds = sorted(set(missions["world"].astype(str)) - {self.world})
+            if worlds:
+                raise TwinMismatchError(f"data of the {', '.join(worlds)} world given to a twin of the {self.world} "
+                                        f"world: use a {worlds[0]} twin (`oddit twins` lists each twin's world), or "
+                                        "score it on purpose with `oddit score --any-world`")
         missing = [c for c in ("t", *self.features) if c not in missions.columns]
         if missing:
             raise TwinMismatchError(f"data lacks column(s) {', '.join(missing)} that the {self.vessel} twin needs "
@@ -471,7 +486,7 @@ class DigitalTwin:
             "vessel": self.vessel, "maneuver": self.maneuver, "profile": prof.to_dict(),
             "future_controls": self.future_controls, "reduce": self.reduce,
             "window": self.window, "horizon": self.horizon, "seed": self.seed, "current": self.current,
-            "fidelity": self.fidelity,
+            "fidelity": self.fidelity, "world": self.world,
             "state_features": list(self.state_features), "control_features": list(self.control_features),
             "scaler": self.scaler_.to_dict(), "threshold": self.threshold_, "threshold_rule": "mean+3std",
             "relinet": self.relinet_config_.to_dict(), "data_hash": self.data_hash_,
@@ -503,7 +518,7 @@ class DigitalTwin:
             prof = man["profile"]
             twin = cls(man["vessel"], man.get("maneuver"), Profile(**prof), man["future_controls"], man["reduce"],
                        man["window"], man["horizon"], man["seed"], man.get("current", "observed"),
-                       man.get("fidelity", "robust"))
+                       man.get("fidelity", "robust"), man.get("world", "paper"))
             if list(twin.features) != man["state_features"] + man["control_features"]:
                 raise TwinFormatError(f"twin in {d} lists features that do not match vessel {man['vessel']}")
             twin.weights_ = _read_weights(d)

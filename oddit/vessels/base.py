@@ -20,13 +20,15 @@ from numba import njit, prange
 from ..errors import ConfigError
 from .columns import NAMES, UNITS
 
-__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_WC", "ENV_SIZE", "CURRENT_OBSERVATION"]
+__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_WC", "ENV_THRUST", "ENV_SIZE", "CURRENT_OBSERVATION"]
 
 ENV_VC = 0         # current speed Vc [m/s]
 ENV_BETA_C = 1     # current direction beta_c, the NED direction it flows toward [rad]
 ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag and faults)
 ENV_WC = 3         # vertical current w_c in BODY heave [m/s] (the AUVs, as MSS's w_c; 0 for surface vessels)
-ENV_SIZE = 4
+ENV_THRUST = 4     # fraction of its nominal thrust a propeller gives (1 normally; the "thruster" fault lowers it:
+                   # the Otter's left propeller, the AUVs' propeller; unused by the ships)
+ENV_SIZE = 5
 CURRENT_OBSERVATION = ("observed", "unobserved")   # does a twin get the measured current Vc as an input?
 
 
@@ -142,13 +144,14 @@ class Vessel:
         return f"{name + ' ' if name else ''}{column}{f' [{unit}]' if unit else ''}"
 
     def env(self, Vc: float = 0.0, beta_c: float = 0.0, delta_max: float | None = None,
-            w_c: float = 0.0) -> np.ndarray:
-        """Environment vector for the kernels [m/s, rad, rad, m/s]."""
+            w_c: float = 0.0, thrust: float = 1.0) -> np.ndarray:
+        """Environment vector for the kernels [m/s, rad, rad, m/s, -]."""
         e = np.zeros(ENV_SIZE)
         e[ENV_VC] = Vc
         e[ENV_BETA_C] = beta_c
         e[ENV_DELTA_MAX] = self.delta_max if delta_max is None else delta_max
         e[ENV_WC] = w_c
+        e[ENV_THRUST] = thrust
         return e
 
     def _broadcast(self, x, u, env):
@@ -167,8 +170,8 @@ class Vessel:
         x : ndarray of shape (n_missions, n_states)
         u : ndarray of shape (n_missions, n_controls) or (n_controls,)
             Actuator commands (rad, rpm), positive rudder gives positive yaw rate.
-        env : ndarray of shape (n_missions, 4) or (4,), optional
-            [Vc, beta_c, delta_max, w_c]; default: no current, MSS rudder limit.
+        env : ndarray of shape (n_missions, 5) or (5,), optional
+            [Vc, beta_c, delta_max, w_c, thrust fraction]; default: no current, MSS rudder limit.
 
         Returns
         -------

@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import Rzyx, Tzyx, gvect, pose_outputs_6dof, sat, state_from_canonical
-from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, ENV_WC, Vessel
+from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_THRUST, ENV_VC, ENV_WC, Vessel
 
 __all__ = ["NPSAUV", "rhs", "outputs", "B_DELTA", "M_DIAG"]
 
@@ -234,7 +234,7 @@ def rhs(x, u, env, xdot):
 
     # propulsion (ground surge in the advance ratio, as in MSS: needs u > 0)
     prop = K_PROP * n_p / (uu + EPS_PROP)
-    X_prop = CD0_PROP * (abs(prop) * prop - 1.0)
+    X_prop = CD0_PROP * (abs(prop) * prop * env[ENV_THRUST] - 1.0)   # thrust fraction (a "thruster" fault)
     Ct = CT_K * abs(prop) * prop
     eps = -1.0 + np.sign(n_p) / np.sign(uu + EPS_PROP) * \
         (np.sqrt(max(Ct + 1.0, 0.0)) - 1.0) / (np.sqrt(CT_K + 1.0) - 1.0 + EPS_PROP)

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import Hmtrx as _Hmtrx, Rzyx, Smtrx as _Smtrx, Tzyx, cross_flow_drag, hoerner, pose_outputs_6dof, state_from_canonical
-from .base import ENV_BETA_C, ENV_VC, Vessel
+from .base import ENV_BETA_C, ENV_THRUST, ENV_VC, Vessel
 
 __all__ = ["OTTER", "rhs", "outputs"]
 
@@ -128,12 +128,12 @@ def _thrust(n):
 
 @njit(cache=True)
 def rhs(x, u, env, xdot):
-    """Otter state derivative; x (12,), u (2,) = [n_left, n_right] [rpm], env (3,)."""
+    """Otter state derivative; x (12,), u (2,) = [n_left, n_right] [rpm], env (ENV_SIZE,)."""
     uu, vv, ww, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     phi, theta, psi = x[9], x[10], x[11]
     n1 = min(max(u[0] * RPM2RAD, N_MIN), N_MAX)             # [rad/s]
     n2 = min(max(u[1] * RPM2RAD, N_MIN), N_MAX)
-    T1 = _thrust(n1)
+    T1 = _thrust(n1) * env[ENV_THRUST]                   # the left propeller's thrust fraction (a "thruster" fault)
     T2 = _thrust(n2)
 
     Vc, beta_c = env[ENV_VC], env[ENV_BETA_C]

@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import Rzyx, Tzyx, cross_flow_drag, cylinder_drag, gRvect, gravity, pose_outputs_6dof, sat, state_from_canonical
-from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_VC, ENV_WC, Vessel
+from .base import ENV_BETA_C, ENV_DELTA_MAX, ENV_THRUST, ENV_VC, ENV_WC, Vessel
 
 __all__ = ["REMUS100", "rhs", "outputs"]
 
@@ -196,7 +196,7 @@ def rhs(x, u, env, xdot):
     X_s = -0.5 * RHO * U_rv2 * A_S * CL_DS * delta_s**2
     Y_r = -0.5 * RHO * U_rh2 * A_R * CL_DR * delta_r
     Z_s = -0.5 * RHO * U_rv2 * A_S * CL_DS * delta_s
-    tau[0] += (1 - T_PROP) * X_prop + X_r + X_s
+    tau[0] += (1 - T_PROP) * (X_prop * env[ENV_THRUST]) + X_r + X_s
     tau[1] += Y_r
     tau[2] += Z_s
     tau[3] += K_prop / 10.0

@@ -125,6 +125,22 @@ def test_a_twin_of_the_other_fidelity_is_refused_before_anything_is_stored(tmp_p
         plan_tasks(_spec(fidelity="octave"))
 
 
+def test_a_twin_of_the_other_world_is_refused_before_anything_is_stored(tmp_path):
+    store = Store(tmp_path / "w.duckdb")
+    paper_twin = str(recommended_twin("otter-waypoint"))              # a twin of the paper world
+    spec = _spec(world="realistic", twins={"otter-waypoint": paper_twin})
+    assert all(t.scenario["world"] == "realistic" for t in plan_tasks(spec))
+    with pytest.raises(ConfigError, match="is of the paper world but the experiment runs realistic missions"):
+        run_experiment(spec, store, workers=1)
+    assert store.experiments().empty
+    with pytest.raises(ConfigError, match="unknown world 'moon'"):
+        plan_tasks(_spec(world="moon"))
+    with pytest.raises(ConfigError, match="a sweep's disturbance is a kind with a magnitude.*rudder-offset"):
+        plan_tasks(ExperimentSpec("s", "sweep", world="realistic",
+                                  sweep={"vessel": "mariner", "maneuver": "zigzag", "disturbance": "rudder-stuck",
+                                         "parameter": "onset", "values": [300]}))
+
+
 def test_readers_take_turns_with_a_sweep_writing_in_another_process(tmp_path):
     """While `oddit experiment` writes, a read-only Store (what `oddit report` opens) still opens and
     reads the experiment's progress: the writer holds the file only per operation, readers wait."""

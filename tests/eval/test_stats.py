@@ -1,5 +1,7 @@
 """Statistics against known values (scipy, scikit-posthocs and hand computations)."""
 
+import math
+
 import pytest
 from scipy import stats as sps
 
@@ -85,3 +87,13 @@ def test_rq4_says_better_only_when_significant_and_not_negligible():
     tiny = t.loc[("oddit", "dtm-e")]                                # 0.1 % apart, either way
     assert tiny["magnitude"] == "negligible" and tiny["comparison"] == "no difference"
     assert tiny["wilcoxon_p"] > 0.05 and tiny["per_mission"] == "no difference"
+
+
+def test_bootstrap_interval_of_a_mean_matches_the_normal_approximation():
+    """100 values of 0 and 1: the mean's standard error is 0.05, so the 95 % interval is about 0.5 +- 0.098."""
+    from oddit.eval.report import bootstrap_interval
+
+    lo, hi = bootstrap_interval([0.0, 1.0] * 50)
+    assert lo == pytest.approx(0.5 - 1.96 * 0.05, abs=0.015) and hi == pytest.approx(0.5 + 1.96 * 0.05, abs=0.015)
+    assert bootstrap_interval([0.7] * 10) == pytest.approx((0.7, 0.7))
+    assert all(map(math.isnan, bootstrap_interval([0.3, float("nan")])))

@@ -49,8 +49,19 @@ def test_migrates_from_empty_and_from_previous_version(tmp_path):
         assert runs.loc[0, "vessel"] == "mariner" and "note" in runs.columns
         # runs stored before the calibrated rule were decided by the paper's, with the current observed
         assert runs.loc[0, "rule"] == "paper" and runs.loc[0, "current"] == "observed"
+        assert runs.loc[0, "world"] == "paper"                    # runs before the worlds: the paper's
         with st.session() as con:
             assert {"arrival", "lead_before_arrival"} <= set(con.execute("SELECT * FROM events").df().columns)
+
+
+def test_a_run_keeps_its_world(tmp_path):
+    with Store(tmp_path / "w.duckdb") as st:
+        exp = st.create_experiment("worlds")
+        real = _run(exp, 0)
+        real.world = "realistic"
+        st.save_runs([real, _run(exp, 1)])
+        assert list(st.runs(world="realistic")["mission"]) == [0]
+        assert list(st.runs(world="paper")["mission"]) == [1]
 
 
 def test_aborted_run_leaves_nothing(tmp_path):

@@ -295,17 +295,22 @@ def test_open_loop_otter_matches_mss():
     _assert_matches(df, ref)
 
 
+POSITION = ("sensor", "gnss-jump", "gnss-freeze", "gnss-drift")
+RUDDER = ("actuator", "rudder-stuck", "rudder-rate", "rudder-offset")
+MAGNITUDE = {"sensor": 4.0, "actuator": 0.6, "current": 0.65, "gnss-jump": 5.0, "gnss-freeze": 0.0,
+             "gnss-drift": 0.1, "rudder-stuck": 0.0, "rudder-rate": 0.3, "rudder-offset": 0.05, "thruster": 0.5}
+
+
 @pytest.mark.parametrize("vessel, maneuver, kinds", [
-    ("mariner", "waypoint", ("none", "sensor", "actuator")),
-    ("mariner", "zigzag", ("none", "actuator")),
-    ("otter", "waypoint", ("none", "sensor", "current")),
-    ("remus100", "zigzag", ("none", "actuator", "current")),
-    ("npsauv", "waypoint", ("none", "sensor", "actuator", "current")),
+    ("mariner", "waypoint", ("none", *POSITION, *RUDDER)),
+    ("mariner", "zigzag", ("none", *RUDDER)),
+    ("otter", "waypoint", ("none", *POSITION, "current", "thruster")),
+    ("remus100", "zigzag", ("none", *RUDDER, "current", "thruster")),
+    ("npsauv", "waypoint", ("none", *POSITION, *RUDDER, "current", "thruster")),
 ])
 def test_valid_disturbances_agree_with_scenario_validation(vessel, maneuver, kinds):
     assert valid_disturbances(vessel, maneuver) == kinds
-    for kind in ("sensor", "actuator", "current"):
-        magnitude = {"sensor": 4.0, "actuator": 0.6, "current": 0.65}[kind]
+    for kind, magnitude in MAGNITUDE.items():
         make = lambda: Scenario(vessel, maneuver, disturbance=Disturbance(kind, magnitude))  # noqa: E731
         if kind in kinds:
             make()

@@ -100,7 +100,7 @@ def test_zigzag_overshoots_finite_and_repeatable(vessel):
 def test_one_hour_is_finite_and_bounded(vessel, maneuver):
     sc = Scenario(vessel, maneuver, duration=3600.0, seed=7)
     df = simulate([sc])
-    vals = df.drop(columns=["disturbance"]).to_numpy(dtype=float)
+    vals = df.drop(columns=["disturbance", "world"]).to_numpy(dtype=float)
     assert np.isfinite(vals).all()
     assert df["u"].abs().max() < 12.0
     angles = [c for c in ("phi", "theta") if c in VESSELS[vessel].outputs]   # what this vessel reports
