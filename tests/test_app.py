@@ -79,6 +79,20 @@ def test_live_offers_only_valid_combinations(db):
             assert all(vessel in opt for opt in at.selectbox(key="twin").options)
 
 
+def test_live_realistic_world_offers_its_own_twins_only(db):
+    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "world": "realistic",
+                                 "disturbance": "thruster", "seed": "3"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.scenario.world == "realistic" and live.twin.world == "realistic"
+    assert live.scenario.disturbance.kind == "thruster"
+    assert at.selectbox(key="twin").options and all(o.endswith("-realistic") for o in at.selectbox(key="twin").options)
+    assert any("realistic world" in c.value for c in at.caption)
+    none = _page("views/live.py", {"vessel": "container", "maneuver": "zigzag", "world": "realistic"})
+    _ok(none)
+    assert any("No twin of the realistic world is installed for" in e.value for e in none.error)
+
+
 def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
                                  "vc": "1.0", "random_onset": "false", "onset": "600", "seed": "3"})

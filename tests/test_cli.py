@@ -203,6 +203,7 @@ def test_dataset_rq1_otter(tmp_path):
     train, test = pd.read_parquet(out / "train.parquet"), pd.read_parquet(out / "test.parquet")
     manifest = json.loads((out / "manifest.json").read_text())
     assert (manifest["plan"], manifest["vessel"], manifest["seed"], manifest["fidelity"]) == ("rq1", "otter", 3, "robust")
+    assert manifest["world"] == "paper"
     assert len(manifest["train"]) == 1 and len(manifest["test"]) == 7
 
     plan = make_plan("rq1", "otter", seed=3, n_train=1, n_test=1, n_val=2, n_val_normal=2)
@@ -220,6 +221,21 @@ def test_dataset_rq1_otter(tmp_path):
         m = test[test["mission"] == i]
         t_ood = m.loc[m["ood"] == 1, "t"]
         assert t_ood.min() == sc.onset() and len(t_ood) == 120
+
+
+def test_a_realistic_dataset_records_its_world_and_training_keeps_to_it(tmp_path):
+    out = tmp_path / "real"
+    r = oddit("dataset", "--plan", "rq1", "--vessel", "otter", "--world", "realistic", "--n-train", "1", "--n-test",
+              "1", "--n-val", "1", "--n-val-normal", "1", "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "manifest.json").read_text())["world"] == "realistic"
+    train = pd.read_parquet(out / "train.parquet")
+    assert set(train["world"]) == {"realistic"} and "u_true" in train.columns
+    r = oddit("train", "--vessel", "otter", "--maneuver", "waypoint", "--data", out, "--world", "paper", "--out",
+              tmp_path / "tw")
+    assert r.returncode == 2 and "--world paper but the dataset's manifest.json says its missions are of world " \
+        "'realistic'" in r.stderr, r.stderr
+    assert not (tmp_path / "tw").exists()
 
 
 def test_train_score_and_twins(tmp_path):

@@ -32,7 +32,8 @@ def add_parsers(sub) -> None:
                                    "twin's plan: minutes.")
     c.add_argument("--twin", required=True, metavar="DIR|NAME", help="a twin folder, a twin's or a vessel+manoeuvre name")
     c.add_argument("--detectors", help=f"comma list of detectors or groups ({grammar()}); default the paper's four, "
-                                       "the candidates and the checks on their own")
+                                       "the candidates and the checks on their own, and for a twin of the realistic "
+                                       "world the model-based baseline (model)")
     c.add_argument("--modes", default="causal,recorded", help="comma list of future-controls modes (default both)")
     c.add_argument("--per-hour", type=number, default=1.0, metavar="N",
                    help="false-alarm episodes per hour of the calibrated rule (default 1)")

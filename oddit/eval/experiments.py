@@ -135,9 +135,13 @@ class ExperimentSpec:
                 raise ConfigError(f"sweep parameter must be one of {', '.join(SWEEP_PARAMETERS)}; "
                                   f"got {sw.get('parameter')!r}")
             kind = sw.get("disturbance", "sensor")
-            if kind not in KINDS or magnitude_of(kind, self.world) is None:
+            if kind not in KINDS or kind == "none":
+                raise ConfigError(f"a sweep's disturbance is one of {', '.join(k for k in KINDS if k != 'none')}; "
+                                  f"got {kind!r}")
+            if magnitude_of(kind, self.world) is None and sw.get("parameter") == "magnitude":
                 ok = ", ".join(k for k in KINDS if magnitude_of(k, self.world) is not None)
-                raise ConfigError(f"a sweep's disturbance is a kind with a magnitude, one of {ok}; got {kind!r}")
+                raise ConfigError(f"{kind} has no magnitude to sweep: sweep its onset, or a kind with a magnitude "
+                                  f"({ok})")
             if not sw.get("values"):
                 raise ConfigError("a sweep needs a non-empty list of values")
             if len(sw["values"]) > V.MAX_PATHS:
@@ -249,9 +253,10 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
         paths = base.test[:: len(base.test) // int(sw.get("n_paths", 3)) or 1][: int(sw.get("n_paths", 3))]
         for value in sw["values"]:
             for j, sc in enumerate(paths):
-                spec_m = magnitude_of(kind, spec.world)          # validate() refused a kind without one
-                mag = float(sw.get("magnitude", value if sw["parameter"] == "magnitude" else spec_m.default))
-                mag_si = spec_m.to_si(mag)
+                spec_m = magnitude_of(kind, spec.world)          # None: a kind without one (not swept over it)
+                mag = 0.0 if spec_m is None else float(
+                    sw.get("magnitude", value if sw["parameter"] == "magnitude" else spec_m.default))
+                mag_si = 0.0 if spec_m is None else spec_m.to_si(mag)
                 onset = float(value) if sw["parameter"] == "onset" else None
                 kw = {"Vc": float(value)} if sw["parameter"] == "Vc" else {}
                 s = replace(sc, disturbance=Disturbance(kind, mag_si, onset=onset), seed=sc.seed + j, **kw)

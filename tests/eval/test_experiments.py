@@ -135,10 +135,13 @@ def test_a_twin_of_the_other_world_is_refused_before_anything_is_stored(tmp_path
     assert store.experiments().empty
     with pytest.raises(ConfigError, match="unknown world 'moon'"):
         plan_tasks(_spec(world="moon"))
-    with pytest.raises(ConfigError, match="a sweep's disturbance is a kind with a magnitude.*rudder-offset"):
-        plan_tasks(ExperimentSpec("s", "sweep", world="realistic",
-                                  sweep={"vessel": "mariner", "maneuver": "zigzag", "disturbance": "rudder-stuck",
-                                         "parameter": "onset", "values": [300]}))
+    stuck = {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "rudder-stuck", "values": [300, 500],
+             "n_paths": 1}
+    with pytest.raises(ConfigError, match="rudder-stuck has no magnitude to sweep: sweep its onset.*rudder-offset"):
+        plan_tasks(ExperimentSpec("s", "sweep", world="realistic", sweep={**stuck, "parameter": "magnitude"}))
+    tasks = plan_tasks(ExperimentSpec("s", "sweep", world="realistic", sweep={**stuck, "parameter": "onset"}))
+    assert [t.scenario["disturbance"]["onset"] for t in tasks] == [300, 500]
+    assert {t.scenario["disturbance"]["kind"] for t in tasks} == {"rudder-stuck"}
 
 
 def test_readers_take_turns_with_a_sweep_writing_in_another_process(tmp_path):
