@@ -72,11 +72,13 @@ REALISTIC_UNOBSERVED := otter
 twins-realistic: $(STAMP)
 	for tw in $(REALISTIC); do \
 	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --world realistic \
-	    --out data/twins/$$tw-quick-realistic || exit 1; \
+	    --no-calibrate --out data/twins/$$tw-quick-realistic || exit 1; \
+	  $(VENV)/bin/oddit calibrate --twin data/twins/$$tw-quick-realistic || exit 1; \
 	done
 	for v in $(REALISTIC_UNOBSERVED); do \
 	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
-	    --world realistic --out data/twins/$$v-waypoint-unobserved-quick-realistic || exit 1; \
+	    --world realistic --no-calibrate --out data/twins/$$v-waypoint-unobserved-quick-realistic || exit 1; \
+	  $(VENV)/bin/oddit calibrate --twin data/twins/$$v-waypoint-unobserved-quick-realistic || exit 1; \
 	done
 twins: $(STAMP)
 	for tw in $(TWINS); do \

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import ConfigError
 
 __all__ = ["WORLDS", "DEFAULT_WORLD", "check_world", "InstrumentSuite", "CurrentWalk", "SUITES", "CURRENT_WALK",
-           "RUDDER_RATE", "TRUE_SUFFIX", "true_column", "log_world"]
+           "WindModel", "WIND", "RUDDER_RATE", "TRUE_SUFFIX", "true_column", "log_world"]
 
 WORLDS = ("paper", "realistic")
 DEFAULT_WORLD = "paper"
@@ -144,6 +144,39 @@ class CurrentWalk:
 
 
 CURRENT_WALK = CurrentWalk()
+
+
+@dataclass(frozen=True)
+class WindModel:
+    """The realistic world's wind on a surface vessel (the loads: oddit.vessels.wind).
+
+    Each mission draws its mean speed uniformly within ``spread`` of ``mean_speed`` [m/s] (relative)
+    and its direction uniformly; gusts are a first-order Gauss-Markov process about the mean
+    (stationary sigma ``gust_intensity`` x the mean speed, time constant ``gust_tau_s`` [s]), a
+    stand-in for a gust spectrum (Harris, NORSOK) that keeps the speed's variance and its minute-long
+    correlation; the direction wanders as a random walk of ``dir_sigma`` [rad/sqrt(s)] within
+    ``dir_bound`` [rad] of the mission's mean.  The wind is not measured: no twin reads it.
+    """
+
+    mean_speed: float
+    spread: float = 0.5
+    gust_intensity: float = 0.15
+    gust_tau_s: float = 20.0
+    dir_sigma: float = 0.002
+    dir_bound: float = 15.0 * _DEG
+
+    def as_array(self) -> np.ndarray:
+        return np.array([1.0, self.mean_speed, self.spread, self.gust_intensity, self.gust_tau_s, self.dir_sigma,
+                         self.dir_bound])
+
+
+# Beaufort 4 (moderate breeze, 5.5-7.9 m/s) about the ships, Beaufort 3 (gentle, 3.4-5.4 m/s) about the Otter,
+# the weather a small USV works in; the AUVs run submerged, out of the wind.
+WIND: dict[str, WindModel] = {
+    "mariner": WindModel(mean_speed=7.0),
+    "container": WindModel(mean_speed=7.0),
+    "otter": WindModel(mean_speed=4.0),
+}
 
 # Nominal rudder rate [rad/s], what a "rudder-rate" fault takes a fraction of: the Mariner's and the
 # container ship's servo limit in their MSS models; MSS applies the AUVs' fins at once, so for them

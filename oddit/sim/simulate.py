@@ -19,9 +19,9 @@ from numba import njit, prange
 
 from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
-from ..vessels.base import ENV_BETA_C, ENV_DELTA_MAX, ENV_SIZE, ENV_THRUST, ENV_VC, ENV_WC
+from ..vessels.base import ENV_BETA_C, ENV_BETA_W, ENV_DELTA_MAX, ENV_SIZE, ENV_THRUST, ENV_VC, ENV_VW, ENV_WC
 from ..vessels.columns import MEASURED
-from .instruments import CURRENT_WALK, RUDDER_RATE, SUITES, true_column
+from .instruments import CURRENT_WALK, RUDDER_RATE, SUITES, WIND, true_column
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -66,15 +66,16 @@ def _quantise(value, quantum):
 
 def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
                  kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, stop_at_last, rec,
-                 realistic, seed, dpar, ins, posp, curp, i_rud, n_out):
+                 realistic, seed, dpar, ins, posp, curp, windp, i_rud, n_out):
     """One closed-loop mission; returns the number of rows written to ``rec``.
 
     rec row: [t, outputs as logged..., (Vc, beta_c,) ood, leg, measured positions (x, y[, z])...,
-    and in the realistic world the true outputs..., (true Vc, beta_c)].
+    and in the realistic world the true outputs..., (true Vc, beta_c), (true wind speed, direction)].
 
     realistic : instruments (``ins`` per output: sigma, quantum, bias walk; ``posp``: position fix
         kind 0 GNSS / 1 USBL, fix sigma, steps between fixes, dead-reckoning walk, z sigma) and the
-        random-walk current (``curp``: CurrentWalk, then the current sensor's two sigmas); the pilot
+        random-walk current (``curp``: CurrentWalk, then the current sensor's two sigmas), the wind
+        (``windp``: WindModel.as_array, its first entry 0 for a vessel out of the wind); the pilot
         steers on the measurements.  Noise comes from a stream seeded by ``seed`` and drawn in an
         order no disturbance changes.  paper: the true outputs, as before the worlds existed.
     dpar : [direction of a position jump or drift (rad), nominal rudder rate (rad/s)].
@@ -98,8 +99,15 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
     vc_m, beta_m = 0.0, 0.0
     usbl = posp[0] > 0.5
     fix_steps = max(int(posp[2]), 1)
+    has_wind = realistic and windp[0] > 0.0
+    vw_mean, beta_w, beta_w_mean, gust = 0.0, 0.0, 0.0, 0.0
     if realistic:
         np.random.seed(seed)
+        if has_wind:                                                   # the mission's mean wind, then a gust
+            vw_mean = windp[1] * (1.0 - windp[2] + 2.0 * windp[2] * np.random.random_sample())
+            beta_w_mean = np.pi * (2.0 * np.random.random_sample() - 1.0)
+            beta_w = beta_w_mean
+            gust = windp[3] * vw_mean * np.random.standard_normal()
     was_active = False
     stuck = 0.0
     n_rec = 0
@@ -127,6 +135,13 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
             beta_m = env_k[ENV_BETA_C] + curp[8] * np.random.standard_normal()
         else:
             env_k[ENV_VC] = magnitude if (active and kind == 3) else vc_normal
+        if has_wind:
+            ag = h / windp[4]
+            gust += -gust * ag + windp[3] * vw_mean * np.sqrt(2.0 * ag) * np.random.standard_normal()
+            beta_w += windp[5] * sqrt_h * np.random.standard_normal()
+            beta_w = min(max(beta_w, beta_w_mean - windp[6]), beta_w_mean + windp[6])
+            env_k[ENV_VW] = max(vw_mean + gust, 0.0)
+            env_k[ENV_BETA_W] = beta_w
         env_k[ENV_DELTA_MAX] = dmax_normal
         env_k[ENV_THRUST] = magnitude if (active and kind == 10) else 1.0
         _outputs(x, u, env_k, y)
@@ -224,6 +239,10 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
                 if has_current:
                     row[c] = env_k[ENV_VC]
                     row[c + 1] = env_k[ENV_BETA_C]
+                    c += 2
+                if windp[0] > 0.0:
+                    row[c] = env_k[ENV_VW]
+                    row[c + 1] = env_k[ENV_BETA_W]
             n_rec += 1
             if stop_at_next_record or k == n_steps:
                 break
@@ -235,14 +254,14 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
 
 def _run_batch(X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
                KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, STOP, REC,
-               REALISTIC, SEED, DPAR, INS, POSP, CURP, i_rud, n_out):
+               REALISTIC, SEED, DPAR, INS, POSP, CURP, WINDP, i_rud, n_out):
     """Missions in parallel (one ``_mission`` each); the number of rows each wrote."""
     n_rec = np.zeros(X.shape[0], dtype=np.int64)
     for i in prange(X.shape[0]):
         n_rec[i] = _mission(X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
                             N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
                             noise_rate, has_current, has_z, STOP[i], REC[i],
-                            REALISTIC[i], SEED[i], DPAR[i], INS, POSP, CURP, i_rud, n_out)
+                            REALISTIC[i], SEED[i], DPAR[i], INS, POSP, CURP, WINDP, i_rud, n_out)
     return n_rec
 
 
@@ -352,18 +371,19 @@ def _group_arrays(scenarios, h: float, record_every: float):
     POSP = np.array([1.0 if usbl else 0.0, suite.fix_sigma_m, round(suite.fix_period_s / h), suite.dr_walk,
                      suite.depth_sigma if usbl else 2.0 * suite.fix_sigma_m])   # surface: GNSS height ~ 2x horizontal
     CURP = np.r_[CURRENT_WALK.as_array(), suite.current_sigma, suite.current_dir_sigma]
+    WINDP = WIND[v.name].as_array() if v.name in WIND else np.zeros(7)
     n_rec = int(N_STEPS.max() // rec_every) + 2
     logged = ["t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ())]
     pos = [c for c in ("x", "y", "z") if c in v.outputs]
     columns = [*logged, "ood", "wp", *(MEASURED[c] for c in pos)]
-    true_cols = [true_column(c) for c in logged[1:]]
+    true_cols = [true_column(c) for c in (*logged[1:], *(("Vw", "beta_w") if v.name in WIND else ()))]
     REC = np.zeros((n, n_rec, len(columns) + (len(true_cols) if REALISTIC.any() else 0)))
     i_rud = v.outputs.index("delta_r") if "delta_r" in v.outputs else -1
     args = (X, U, ENV, CS, CP, WPS,
             np.asarray(n_wp, dtype=np.int64), h, N_STEPS, rec_every, KIND, T_ON, T_OFF, MAG, NOISE,
             noise_rate, v.supports_current, "z" in v.outputs,
             np.array([sc.stop_at_last_waypoint for sc in scenarios], dtype=np.bool_), REC,
-            REALISTIC, SEED, DPAR, INS, POSP, CURP, i_rud, len(v.outputs))
+            REALISTIC, SEED, DPAR, INS, POSP, CURP, WINDP, i_rud, len(v.outputs))
     return args, columns, true_cols
 
 
@@ -373,7 +393,8 @@ class MissionArrays(NamedTuple):
 
     mission: int                 # index in the scenarios
     columns: tuple[str, ...]     # t, the vessel's outputs, [Vc, beta_c], ood, wp, x_meas, y_meas, [z_meas],
-                                 # and in the realistic world the true values: u_true, ..., [Vc_true, beta_c_true]
+                                 # and in the realistic world the true values: u_true, ..., [Vc_true, beta_c_true],
+                                 # [Vw_true, beta_w_true] (the surface vessels' wind)
     values: np.ndarray           # (rows, columns) float64; ood and wp hold whole numbers
     disturbance: str             # its kind
     world: str = "paper"         # paper | realistic (oddit.sim.instruments)

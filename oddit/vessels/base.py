@@ -20,7 +20,8 @@ from numba import njit, prange
 from ..errors import ConfigError
 from .columns import NAMES, UNITS
 
-__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_WC", "ENV_THRUST", "ENV_SIZE", "CURRENT_OBSERVATION"]
+__all__ = ["Vessel", "ENV_VC", "ENV_BETA_C", "ENV_DELTA_MAX", "ENV_WC", "ENV_THRUST", "ENV_VW", "ENV_BETA_W", "ENV_SIZE",
+           "CURRENT_OBSERVATION"]
 
 ENV_VC = 0         # current speed Vc [m/s]
 ENV_BETA_C = 1     # current direction beta_c, the NED direction it flows toward [rad]
@@ -28,7 +29,9 @@ ENV_DELTA_MAX = 2  # rudder saturation limit in force [rad] (raised for zigzag a
 ENV_WC = 3         # vertical current w_c in BODY heave [m/s] (the AUVs, as MSS's w_c; 0 for surface vessels)
 ENV_THRUST = 4     # fraction of its nominal thrust a propeller gives (1 normally; the "thruster" fault lowers it:
                    # the Otter's left propeller, the AUVs' propeller; unused by the ships)
-ENV_SIZE = 5
+ENV_VW = 5         # true wind speed V_w [m/s] (the surface vessels in the realistic world; 0: no wind load)
+ENV_BETA_W = 6     # wind direction beta_w, the NED direction it blows toward [rad] (oddit.vessels.wind)
+ENV_SIZE = 7
 CURRENT_OBSERVATION = ("observed", "unobserved")   # does a twin get the measured current Vc as an input?
 
 
@@ -144,14 +147,16 @@ class Vessel:
         return f"{name + ' ' if name else ''}{column}{f' [{unit}]' if unit else ''}"
 
     def env(self, Vc: float = 0.0, beta_c: float = 0.0, delta_max: float | None = None,
-            w_c: float = 0.0, thrust: float = 1.0) -> np.ndarray:
-        """Environment vector for the kernels [m/s, rad, rad, m/s, -]."""
+            w_c: float = 0.0, thrust: float = 1.0, Vw: float = 0.0, beta_w: float = 0.0) -> np.ndarray:
+        """Environment vector for the kernels [m/s, rad, rad, m/s, -, m/s, rad]."""
         e = np.zeros(ENV_SIZE)
         e[ENV_VC] = Vc
         e[ENV_BETA_C] = beta_c
         e[ENV_DELTA_MAX] = self.delta_max if delta_max is None else delta_max
         e[ENV_WC] = w_c
         e[ENV_THRUST] = thrust
+        e[ENV_VW] = Vw
+        e[ENV_BETA_W] = beta_w
         return e
 
     def _broadcast(self, x, u, env):

@@ -27,13 +27,17 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import sat, state_from_canonical
-from .base import ENV_DELTA_MAX, Vessel
+from .base import ENV_BETA_W, ENV_DELTA_MAX, ENV_VW, Vessel
+from .wind import blendermann_load, relative_wind, wind_area
 
 __all__ = ["CONTAINER", "rhs", "outputs"]
 
 # --- main dimensions and limits (MSS container.m) ---
 L_PP = 175.0                 # length between perpendiculars [m]
 RHO = 1025.0                 # water density [kg/m^3]
+# Wind (the realistic world): Blendermann's "container ship, loaded" with above-water areas estimated for the
+# S175 with a deck load (beam 25.4 m x 20 m frontal, 186 m overall x 15 m lateral, centroid 5 m aft), docs/simulator.md.
+WIND_AREA = wind_area("container ship, loaded", AFw=500.0, ALw=2800.0, s_L=-5.0, L_oa=186.0)
 G = 9.81                     # acceleration of gravity [m/s^2]
 NABLA = 21222.0              # displaced volume [m^3]
 A_R = 33.0376                # rudder area [m^2]
@@ -175,6 +179,13 @@ def rhs(x, u, env, xdot):
     N = (N_V * vp + N_R * rp + N_P * pp + N_PHI * phi + N_VVV * v2 * vp + N_RRR * r2 * rp
          + N_VVR * v2 * rp + N_VRR * vp * r2 + N_VVPHI * v2 * phi + N_VPHIPHI * vp * phi2
          + N_RRPHI * r2 * phi + N_RPHIPHI * rp * phi2 + (X_R + A_H * X_H) * FNc)
+    if env[ENV_VW] > 0.0:                              # wind load, dimensional, into the prime system (X, Y, N)
+        gamma_r, V_r = relative_wind(x[0], x[1], psi, env[ENV_VW], env[ENV_BETA_W])
+        Xw, Yw, Nw = blendermann_load(gamma_r, V_r, WIND_AREA)
+        q = 0.5 * RHO * L_PP * L_PP * U * U
+        X += Xw / q
+        Y += Yw / q
+        N += Nw / (q * L_PP)
 
     s1 = U * U / L_PP
     s2 = s1 / L_PP

@@ -21,13 +21,18 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import sat, state_from_canonical
-from .base import ENV_DELTA_MAX, Vessel
+from .base import ENV_BETA_W, ENV_DELTA_MAX, ENV_VW, Vessel
+from .wind import blendermann_load, relative_wind, wind_area
 
 __all__ = ["MARINER", "rhs", "outputs"]
 
 # --- main data and limits (MSS mariner.m) ---
 L_PP = 160.93                # length between perpendiculars [m]
 U0 = 7.7175                  # nominal speed, origin of the surge perturbation [m/s]
+RHO_WATER = 1025.0           # water density of the prime system [kg/m^3]
+# Wind (the realistic world): Blendermann's "cargo vessel, loaded" with above-water areas estimated for a
+# C4 Mariner (beam 23.2 m x 15 m frontal, 172 m overall x 11 m lateral, centroid 5 m aft), docs/simulator.md.
+WIND_AREA = wind_area("cargo vessel, loaded", AFw=350.0, ALw=1900.0, s_L=-5.0, L_oa=171.8)
 DELTA_MAX = np.deg2rad(40.0)  # MSS rudder limit [rad]
 DDELTA_MAX = np.deg2rad(5.0)  # rudder rate limit [rad/s]
 U_MIN = 1e-3                 # speed floor of the guard [m/s]
@@ -99,7 +104,7 @@ DET22 = M22 * M33 - M23 * M32
 
 @njit(cache=True)
 def rhs(x, u, env, xdot):
-    """Mariner state derivative; x (7,), u (1,) [rad], env (3,)."""
+    """Mariner state derivative; x (7,), u (1,) [rad], env (ENV_SIZE,)."""
     us, vs, psi = x[0], x[1], x[5]
     U = max(np.sqrt(us * us + vs * vs), U_MIN)
     d_model = -x[6]                                    # MSS rudder sign
@@ -123,6 +128,14 @@ def rhs(x, u, env, xdot):
     N = (N_V * vp + N_R * rp + N_VVV * vp**3 + N_VVR * vp * vp * rp + N_VU * vp * up + N_RU * rp * up
          + N_D * d + N_DDD * d * d2 + N_UD * up * d + N_UUD * up * up * d + N_VDD * vp * d2
          + N_VVD * vp * vp * d + (N_0 + N_0U * up + N_0UU * up * up))
+
+    if env[ENV_VW] > 0.0:                              # wind load, dimensional, into the prime system
+        gamma_r, V_r = relative_wind(us, vs, psi, env[ENV_VW], env[ENV_BETA_W])
+        Xw, Yw, Nw = blendermann_load(gamma_r, V_r, WIND_AREA)
+        q = 0.5 * RHO_WATER * L_PP * L_PP * U * U
+        X += Xw / q
+        Y += Yw / q
+        N += Nw / (q * L_PP)
 
     s1 = U * U / L_PP
     cpsi, spsi = np.cos(psi), np.sin(psi)

@@ -26,7 +26,8 @@ import numpy as np
 from numba import njit
 
 from ._kinematics import Hmtrx as _Hmtrx, Rzyx, Smtrx as _Smtrx, Tzyx, cross_flow_drag, hoerner, pose_outputs_6dof, state_from_canonical
-from .base import ENV_BETA_C, ENV_THRUST, ENV_VC, Vessel
+from .base import ENV_BETA_C, ENV_BETA_W, ENV_THRUST, ENV_VC, ENV_VW, Vessel
+from .wind import blendermann_load, relative_wind, wind_area
 
 __all__ = ["OTTER", "rhs", "outputs"]
 
@@ -35,6 +36,9 @@ G_ACC = 9.81                 # acceleration of gravity [m/s^2]
 RHO = 1025.0                 # water density [kg/m^3]
 L_OTTER = 2.0                # length [m]
 B_OTTER = 1.08               # beam [m]
+# Wind (the realistic world): MSS's Otter has no wind model; a stand-in, Blendermann's "speed boat" with the
+# hull and payload above water estimated at 0.35 m high (1.08 m x 0.35 m frontal, 2 m x 0.35 m lateral), docs/simulator.md.
+WIND_AREA = wind_area("speed boat", AFw=0.38, ALw=0.70, s_L=0.0, L_oa=2.0)
 M_HULL = 55.0                # hull mass [kg]
 R_G_HULL = np.array([0.2, 0.0, -0.2])  # hull CG w.r.t. CO [m]
 R44 = 0.4 * B_OTTER          # roll radius of gyration [m]
@@ -157,6 +161,12 @@ def rhs(x, u, env, xdot):
     f[4] = -D_DIAG[4] * q
     f[5] = Y_PONT * (T1 - T2) - D_DIAG[5] * (1.0 + 10.0 * abs(r)) * r
     cross_flow_drag(L_OTTER, DRAFT, CD_2D, nu_r, f)         # sway, heave, pitch, yaw strips
+    if env[ENV_VW] > 0.0:                                  # wind load on the surge, sway and yaw (3 DOF, as MSS)
+        gamma_r, V_r = relative_wind(uu, vv, psi, env[ENV_VW], env[ENV_BETA_W])
+        Xw, Yw, Nw = blendermann_load(gamma_r, V_r, WIND_AREA)
+        f[0] += Xw
+        f[1] += Yw
+        f[5] += Nw
 
     # rigid-body Coriolis about the CG moved to the CO, applied to nu_r
     gx, gy, gz = R_G[0], R_G[1], R_G[2]

@@ -264,3 +264,82 @@ def test_the_suites_are_no_quieter_than_the_mss_sim_scripts(vessel, floor):
     s = SUITES[vessel]
     assert s.fix_sigma_m >= floor["x"]
     assert s.channel("psi")[0] >= floor["psi"] and s.channel("r")[0] >= floor["r"]
+
+
+# ---------------------------------------------------------------- wind
+def test_blendermann_beam_and_head_wind_by_hand():
+    """A beam wind's sway force is 1/2 rho_a V^2 CD_t A_L and a head wind's surge force
+    -1/2 rho_a V^2 CD_l,AF(bow) A_F (Blendermann 1994: den = 1 at 0 and 90 deg); container ship,
+    loaded: CD_t 0.90, CD_l,AF bow 0.55 (MSS blendermann94.m, row 4)."""
+    from oddit.vessels.wind import blendermann_load, wind_area
+
+    p = wind_area("container ship, loaded", AFw=500.0, ALw=2800.0, s_L=-5.0, L_oa=186.0)
+    q = 0.5 * 1.224 * 10.0 ** 2
+    X, Y, N = blendermann_load(0.0, 10.0, p)
+    assert X == pytest.approx(-q * 0.55 * 500.0, rel=1e-12) and Y == 0.0 and N == 0.0
+    X, Y, N = blendermann_load(math.pi / 2, 10.0, p)
+    assert abs(X) < 1e-9 and Y == pytest.approx(q * 0.90 * 2800.0, rel=1e-12)
+    assert N == pytest.approx(-5.0 / 186.0 * q * 0.90 * 2800.0 * 186.0, rel=1e-12)   # CN = s_L/L_oa CY at 90 deg
+
+
+def test_wind_loads_mirror_port_and_starboard():
+    from oddit.vessels.wind import blendermann_load, relative_wind, wind_area
+
+    p = wind_area("cargo vessel, loaded", AFw=350.0, ALw=1900.0, s_L=-5.0, L_oa=171.8)
+    for g in (0.3, 1.2, 2.5):
+        a, b = blendermann_load(g, 8.0, p), blendermann_load(-g, 8.0, p)
+        assert a[0] == pytest.approx(b[0]) and a[1] == pytest.approx(-b[1]) and a[2] == pytest.approx(-b[2])
+    # at rest, heading north, a wind blowing toward the west comes from starboard: pushed to port (Y < 0)
+    gamma_r, V_r = relative_wind(0.0, 0.0, 0.0, 8.0, -math.pi / 2)
+    assert V_r == pytest.approx(8.0) and gamma_r == pytest.approx(-math.pi / 2)
+    assert blendermann_load(gamma_r, V_r, p)[1] < 0.0
+
+
+@pytest.mark.parametrize("vessel", ["mariner", "container", "otter"])
+def test_a_beam_wind_pushes_a_surface_vessel_to_leeward(vessel):
+    from oddit.vessels.base import ENV_VW
+
+    v = get_vessel(vessel)
+    x = v.x0(u=v.default_initial.get("u", 1.0))
+    u = np.zeros(len(v.controls))
+    calm = v.rhs(x, u, v.env())
+    windy = v.rhs(x, u, v.env(Vw=10.0, beta_w=-math.pi / 2))     # from starboard, heading north
+    i_v = v.states.index("v")
+    assert windy[0, i_v] < calm[0, i_v]
+    assert v.env()[ENV_VW] == 0.0                                  # the paper world's default: no wind
+
+
+def test_realistic_surface_vessels_log_the_true_wind_and_auvs_none(otter_real):
+    from oddit.sim.instruments import WIND
+
+    m = WIND["otter"]
+    w = otter_real["Vw_true"].to_numpy()
+    assert (w >= 0.0).all()
+    assert m.mean_speed * (1 - m.spread) - 4 * m.gust_intensity * m.mean_speed < w.mean() \
+        < m.mean_speed * (1 + m.spread) + 4 * m.gust_intensity * m.mean_speed
+    # gusts: a relative spread of the order of the intensity (0.15), over ~20 s
+    assert 0.05 < w.std() / w.mean() < 0.4
+    b = otter_real["beta_w_true"].to_numpy()
+    assert b.max() - b.min() <= 2 * m.dir_bound + 1e-9
+    auv = simulate(Scenario("remus100", "waypoint", duration=60.0, seed=1, world="realistic"))
+    assert not [c for c in auv.columns if c.startswith(("Vw", "beta_w"))]
+
+
+def test_wind_changes_the_realistic_track_but_not_the_paper_world():
+    """The same realistic mission with its wind (as simulated) and without (the loads switched off by
+    a zero-speed wind model) differs; the paper world has no wind to switch."""
+    import oddit.sim.simulate as simulate_module
+    from oddit.sim.instruments import WIND, WindModel
+
+    sc = Scenario("otter", "waypoint", duration=600.0, seed=2, world="realistic")
+    windy = simulate(sc)
+    saved = dict(WIND)
+    try:
+        WIND["otter"] = WindModel(mean_speed=0.0)
+        calm = simulate(sc)
+    finally:
+        WIND.clear()
+        WIND.update(saved)
+    assert simulate_module.WIND is WIND
+    n = min(len(windy), len(calm))
+    assert np.abs(windy["x_true"].to_numpy()[:n] - calm["x_true"].to_numpy()[:n]).max() > 0.5
