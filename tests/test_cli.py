@@ -149,6 +149,12 @@ BAD = {
     "vc noise in the realistic world": (
         ["--vessel", "otter", "--maneuver", "waypoint", "--world", "realistic", "--vc-noise", "0.01"],
         ["--vc-noise is the paper world's"]),
+    "waves in the paper world": (
+        ["--vessel", "otter", "--maneuver", "waypoint", "--waves"],
+        ["waves are an option of the realistic world's surface vessels", "mariner, container, otter"]),
+    "waves on an AUV": (
+        ["--vessel", "remus100", "--maneuver", "waypoint", "--world", "realistic", "--waves"],
+        ["waves are an option of the realistic world's surface vessels", "'remus100'"]),
 }
 
 

@@ -27,6 +27,8 @@ def add_parsers(sub) -> None:
     s.add_argument("--rudder", type=number, metavar="DEG", help="zigzag rudder angle delta [deg] (default 20)")
     s.add_argument("--switch", type=number, metavar="DEG", help="zigzag switching heading psi [deg] (default = rudder)")
     s.add_argument("--world", default="paper", choices=WORLDS, help=WORLD_HELP)
+    s.add_argument("--waves", action="store_true",
+                   help="realistic world, surface vessels: add first-order wave-induced motion (docs/simulator.md)")
     s.add_argument("--disturbance", default="none", choices=DISTURBANCES, metavar="KIND", help=disturbance_help())
     s.add_argument("--magnitude", type=number, help=MAGNITUDE_HELP)
     s.add_argument("--onset", type=number, metavar="S", help="disturbance onset [s] (default: drawn from --seed)")
@@ -136,8 +138,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         if a.disturbance != "none":
             raise ConfigError("--controls (open loop) cannot be combined with --disturbance; drop one")
         if (a.vc_noise is not None or a.noise_rate is not None or a.fidelity != "robust" or a.sail_on
-                or a.world != "paper"):
-            raise ConfigError("--vc-noise, --noise-rate, --fidelity, --world and --sail-on are closed-loop settings; an "
+                or a.world != "paper" or a.waves):
+            raise ConfigError("--vc-noise, --noise-rate, --fidelity, --world, --waves and --sail-on are closed-loop "
+                              "settings; an "
                               "open-loop run (--controls) records the current you give exactly and has no autopilot")
         df = simulate_open_loop(v.name, read_table(a.controls), initial=initial, duration=a.duration,
                                 Vc=a.current or 0.0, beta_c=math.radians(a.current_dir),
@@ -172,7 +175,8 @@ def cmd_simulate(a: argparse.Namespace) -> int:
             raise ConfigError("--sail-on is for waypoint missions; a zigzag always runs until --duration")
         sc = Scenario(v.name, a.maneuver, duration=a.duration or 3600.0, initial=initial,
                       beta_c=math.radians(a.current_dir), disturbance=dist, seed=a.seed, fidelity=a.fidelity,
-                      world=a.world, w_c=a.vertical_current, stop_at_last_waypoint=not a.sail_on, **kw)
+                      world=a.world, waves=a.waves, w_c=a.vertical_current, stop_at_last_waypoint=not a.sail_on,
+                      **kw)
         if a.plan_out:
             write_atomic(a.plan_out, lambda tmp: tmp.write_text(json.dumps(sc.plan.to_dict(), indent=1) + "\n"),
                          (".json",), "--plan-out")

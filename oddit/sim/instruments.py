@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import ConfigError
 
 __all__ = ["WORLDS", "DEFAULT_WORLD", "check_world", "InstrumentSuite", "CurrentWalk", "SUITES", "CURRENT_WALK",
-           "WindModel", "WIND", "RUDDER_RATE", "TRUE_SUFFIX", "true_column", "log_world"]
+           "WindModel", "WIND", "WaveMotion", "WAVES", "RUDDER_RATE", "TRUE_SUFFIX", "true_column", "log_world"]
 
 WORLDS = ("paper", "realistic")
 DEFAULT_WORLD = "paper"
@@ -176,6 +176,35 @@ WIND: dict[str, WindModel] = {
     "mariner": WindModel(mean_speed=7.0),
     "container": WindModel(mean_speed=7.0),
     "otter": WindModel(mean_speed=4.0),
+}
+
+@dataclass(frozen=True)
+class WaveMotion:
+    """First-order wave-induced motion, the option ``waves`` of a realistic surface mission.
+
+    Fossen's (2021, ch. 10.2.4) linear approximation of a wave spectrum: each of north, east and
+    heading gets a motion ``xi`` from white noise through K / (s^2 + 2 lambda w0 s + w0^2), scaled to
+    the stationary sigma given (``pos_sigma`` [m] on north and east, ``psi_sigma`` [rad]); its rate
+    goes into u, v (rotated into BODY) and r.  By superposition the motion adds to the vessel's true
+    outputs (and so to what its instruments read) and does not feed back into its low-frequency
+    dynamics.  w0 [rad/s] is the sea's peak frequency, lam the relative damping (0.05-0.2).
+    """
+
+    w0: float
+    pos_sigma: float
+    psi_sigma: float
+    lam: float = 0.1
+
+    def as_array(self) -> np.ndarray:
+        return np.array([1.0, self.w0, self.lam, self.pos_sigma, self.psi_sigma])
+
+
+# A moderate sea (significant height about 2 m, peak period 8 s) for the ships; a short chop (0.5 m, 4 s)
+# for the 2 m Otter, which follows the waves far more (docs/simulator.md).
+WAVES: dict[str, WaveMotion] = {
+    "mariner": WaveMotion(w0=2 * math.pi / 8.0, pos_sigma=0.3, psi_sigma=0.2 * _DEG),
+    "container": WaveMotion(w0=2 * math.pi / 8.0, pos_sigma=0.3, psi_sigma=0.2 * _DEG),
+    "otter": WaveMotion(w0=2 * math.pi / 4.0, pos_sigma=0.15, psi_sigma=2.0 * _DEG),
 }
 
 # Nominal rudder rate [rad/s], what a "rudder-rate" fault takes a fraction of: the Mariner's and the

@@ -66,6 +66,8 @@ class MissionPlan:
     world : ``"paper"`` (exact instruments, a constant current) or ``"realistic"`` (the vessel's
         instrument suite and a random-walk current; ``oddit.sim.instruments``). The pilot steers on
         what the instruments say, so the world is part of the plan.
+    waves : realistic world, surface vessels: add first-order wave-induced motion to the vessel's
+        position, heading and velocities (``oddit.sim.instruments.WAVES``); off by default.
     """
 
     vessel: str
@@ -83,6 +85,7 @@ class MissionPlan:
     fidelity: str = "robust"
     w_c: float | None = None
     world: str = DEFAULT_WORLD
+    waves: bool = False
 
     def __post_init__(self) -> None:
         self._check_pilot()
@@ -119,6 +122,14 @@ class MissionPlan:
         if self.w_c is not None:
             check_vertical_current(self.vessel, self.w_c)
         check_world(self.world)
+        if not isinstance(self.waves, bool):
+            raise ConfigError(f"waves must be true or false; got {self.waves!r}")
+        if self.waves:
+            from .instruments import WAVES
+
+            if self.world != "realistic" or self.vessel not in WAVES:
+                raise ConfigError(f"waves are an option of the realistic world's surface vessels "
+                                  f"({', '.join(WAVES)}); got world {self.world!r}, vessel {self.vessel!r}")
         unknown = set(self.initial) - set(v.outputs)
         if unknown:
             raise ConfigError(f"unknown initial value(s) {sorted(unknown)} for {self.vessel}; "

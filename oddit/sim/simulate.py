@@ -21,7 +21,7 @@ from ..errors import ConfigError, DataError
 from ..vessels import get_vessel
 from ..vessels.base import ENV_BETA_C, ENV_BETA_W, ENV_DELTA_MAX, ENV_SIZE, ENV_THRUST, ENV_VC, ENV_VW, ENV_WC
 from ..vessels.columns import MEASURED
-from .instruments import CURRENT_WALK, RUDDER_RATE, SUITES, WIND, true_column
+from .instruments import CURRENT_WALK, RUDDER_RATE, SUITES, WAVES, WIND, true_column
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -64,9 +64,22 @@ def _quantise(value, quantum):
     return np.floor(value / quantum + 0.5) * quantum if quantum > 0.0 else value
 
 
+def _waves_into(y, xi, wix):
+    """Add the first-order wave motion ``xi`` (north, its rate, east, its rate, heading, its rate) to
+    the outputs y at indices wix (x, y, psi, u, v, r): positions and heading, and their rates with the
+    north/east ones rotated into BODY."""
+    c, s = np.cos(y[wix[2]]), np.sin(y[wix[2]])
+    y[wix[0]] += xi[0]
+    y[wix[1]] += xi[2]
+    y[wix[2]] += xi[4]
+    y[wix[3]] += c * xi[1] + s * xi[3]
+    y[wix[4]] += -s * xi[1] + c * xi[3]
+    y[wix[5]] += xi[5]
+
+
 def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
                  kind, t_on, t_off, magnitude, noise, noise_rate, has_current, has_z, stop_at_last, rec,
-                 realistic, seed, dpar, ins, posp, curp, windp, i_rud, n_out):
+                 realistic, seed, dpar, ins, posp, curp, windp, waves, wavp, wix, i_rud, n_out):
     """One closed-loop mission; returns the number of rows written to ``rec``.
 
     rec row: [t, outputs as logged..., (Vc, beta_c,) ood, leg, measured positions (x, y[, z])...,
@@ -75,7 +88,9 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
     realistic : instruments (``ins`` per output: sigma, quantum, bias walk; ``posp``: position fix
         kind 0 GNSS / 1 USBL, fix sigma, steps between fixes, dead-reckoning walk, z sigma) and the
         random-walk current (``curp``: CurrentWalk, then the current sensor's two sigmas), the wind
-        (``windp``: WindModel.as_array, its first entry 0 for a vessel out of the wind); the pilot
+        (``windp``: WindModel.as_array, its first entry 0 for a vessel out of the wind) and, with
+        ``waves``, first-order wave motion on the outputs (``wavp``: WaveMotion.as_array; ``wix``: the
+        output indices of x, y, psi, u, v, r); the pilot
         steers on the measurements.  Noise comes from a stream seeded by ``seed`` and drawn in an
         order no disturbance changes.  paper: the true outputs, as before the worlds existed.
     dpar : [direction of a position jump or drift (rad), nominal rudder rate (rad/s)].
@@ -108,6 +123,14 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
             beta_w_mean = np.pi * (2.0 * np.random.random_sample() - 1.0)
             beta_w = beta_w_mean
             gust = windp[3] * vw_mean * np.random.standard_normal()
+    xi = np.zeros(6)
+    with_waves = realistic and waves
+    w0, lam = wavp[1], wavp[2]
+    if with_waves:                                                     # start in the stationary motion
+        for j in range(3):
+            sig = wavp[3] if j < 2 else wavp[4]
+            xi[2 * j] = sig * np.random.standard_normal()
+            xi[2 * j + 1] = w0 * sig * np.random.standard_normal()
     was_active = False
     stuck = 0.0
     n_rec = 0
@@ -142,9 +165,17 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
             beta_w = min(max(beta_w, beta_w_mean - windp[6]), beta_w_mean + windp[6])
             env_k[ENV_VW] = max(vw_mean + gust, 0.0)
             env_k[ENV_BETA_W] = beta_w
+        if with_waves:                                                 # K / (s^2 + 2 lam w0 s + w0^2), semi-implicit Euler
+            for j in range(3):
+                sig = wavp[3] if j < 2 else wavp[4]
+                xi[2 * j + 1] += (h * (-w0 * w0 * xi[2 * j] - 2.0 * lam * w0 * xi[2 * j + 1])
+                                  + sig * np.sqrt(4.0 * lam * w0 ** 3) * sqrt_h * np.random.standard_normal())
+                xi[2 * j] += h * xi[2 * j + 1]
         env_k[ENV_DELTA_MAX] = dmax_normal
         env_k[ENV_THRUST] = magnitude if (active and kind == 10) else 1.0
         _outputs(x, u, env_k, y)
+        if with_waves:
+            _waves_into(y, xi, wix)
         # ---- the instruments
         if realistic:
             for i in range(n_pos, n_out):
@@ -211,6 +242,8 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
             u[0] += magnitude
         if k % rec_every == 0:
             _outputs(x, u, env_k, y)
+            if with_waves:
+                _waves_into(y, xi, wix)
             row = rec[n_rec]
             row[0] = t
             if realistic:
@@ -254,14 +287,15 @@ def _run_mission(x, u, env, cs, cp, wps, n_wp, h, n_steps, rec_every,
 
 def _run_batch(X, U, ENV, CS, CP, WPS, NWP, h, N_STEPS, rec_every,
                KIND, T_ON, T_OFF, MAG, NOISE, noise_rate, has_current, has_z, STOP, REC,
-               REALISTIC, SEED, DPAR, INS, POSP, CURP, WINDP, i_rud, n_out):
+               REALISTIC, SEED, DPAR, INS, POSP, CURP, WINDP, WAVES_ON, WAVP, WIX, i_rud, n_out):
     """Missions in parallel (one ``_mission`` each); the number of rows each wrote."""
     n_rec = np.zeros(X.shape[0], dtype=np.int64)
     for i in prange(X.shape[0]):
         n_rec[i] = _mission(X[i], U[i], ENV[i], CS[i], CP[i], WPS[i], NWP[i], h,
                             N_STEPS[i], rec_every, KIND[i], T_ON[i], T_OFF[i], MAG[i], NOISE[i],
                             noise_rate, has_current, has_z, STOP[i], REC[i],
-                            REALISTIC[i], SEED[i], DPAR[i], INS, POSP, CURP, WINDP, i_rud, n_out)
+                            REALISTIC[i], SEED[i], DPAR[i], INS, POSP, CURP, WINDP, WAVES_ON[i], WAVP, WIX,
+                            i_rud, n_out)
     return n_rec
 
 
@@ -296,8 +330,9 @@ def batch_runner(vessel: str, maneuver: str):
 
     v, pilot, tag = get_vessel(vessel), get_pilot(vessel, maneuver), f"{vessel}_{maneuver}_{_sources_tag()}"
     quantise = njit(cache=True)(_bind(_quantise, f"_quantise_{tag}"))
+    waves_into = njit(cache=True)(_bind(_waves_into, f"_waves_into_{tag}"))
     mission = njit(cache=True)(_bind(_run_mission, f"_mission_{tag}", _outputs=v.output_kernel, _quantise=quantise,
-                                     _pilot=pilot.kernel, _rk4=_rk4_for(vessel)))
+                                     _waves_into=waves_into, _pilot=pilot.kernel, _rk4=_rk4_for(vessel)))
     return njit(parallel=True, cache=True)(_bind(_run_batch, f"_batch_{tag}", _mission=mission))
 
 
@@ -372,6 +407,10 @@ def _group_arrays(scenarios, h: float, record_every: float):
                      suite.depth_sigma if usbl else 2.0 * suite.fix_sigma_m])   # surface: GNSS height ~ 2x horizontal
     CURP = np.r_[CURRENT_WALK.as_array(), suite.current_sigma, suite.current_dir_sigma]
     WINDP = WIND[v.name].as_array() if v.name in WIND else np.zeros(7)
+    WAVES_ON = np.array([sc.waves for sc in scenarios], dtype=np.bool_)
+    WAVP = WAVES[v.name].as_array() if v.name in WAVES else np.zeros(5)
+    WIX = np.array([v.outputs.index(c) if c in v.outputs else 0 for c in ("x", "y", "psi", "u", "v", "r")],
+                   dtype=np.int64)
     n_rec = int(N_STEPS.max() // rec_every) + 2
     logged = ["t", *v.outputs, *(("Vc", "beta_c") if v.supports_current else ())]
     pos = [c for c in ("x", "y", "z") if c in v.outputs]
@@ -383,7 +422,7 @@ def _group_arrays(scenarios, h: float, record_every: float):
             np.asarray(n_wp, dtype=np.int64), h, N_STEPS, rec_every, KIND, T_ON, T_OFF, MAG, NOISE,
             noise_rate, v.supports_current, "z" in v.outputs,
             np.array([sc.stop_at_last_waypoint for sc in scenarios], dtype=np.bool_), REC,
-            REALISTIC, SEED, DPAR, INS, POSP, CURP, WINDP, i_rud, len(v.outputs))
+            REALISTIC, SEED, DPAR, INS, POSP, CURP, WINDP, WAVES_ON, WAVP, WIX, i_rud, len(v.outputs))
     return args, columns, true_cols
 
 

@@ -343,3 +343,31 @@ def test_wind_changes_the_realistic_track_but_not_the_paper_world():
     assert simulate_module.WIND is WIND
     n = min(len(windy), len(calm))
     assert np.abs(windy["x_true"].to_numpy()[:n] - calm["x_true"].to_numpy()[:n]).max() > 0.5
+
+
+# ---------------------------------------------------------------- waves (an option)
+@pytest.mark.parametrize("vessel", ["otter", "mariner"])
+def test_wave_motion_has_its_sigma_at_the_sea_s_frequency(vessel):
+    """The second difference at 1 s of a narrow-band motion of sigma s at w0 has a sigma near
+    s (2 - 2 cos w0): with waves the true north, east and heading show it; without, the smooth
+    low-frequency motion gives well under half of it."""
+    from oddit.sim.instruments import WAVES
+
+    w = WAVES[vessel]
+    scale = 2.0 - 2.0 * math.cos(w.w0)
+    for waves, lo, hi in ((True, 0.7, 1.5), (False, 0.0, 0.45)):
+        df = simulate(Scenario(vessel, "waypoint", duration=1800.0, seed=3, world="realistic", waves=waves,
+                               stop_at_last_waypoint=False))
+        for col, sigma in (("x_true", w.pos_sigma), ("y_true", w.pos_sigma), ("psi_true", w.psi_sigma)):
+            x = df[col].to_numpy()
+            ratio = np.diff(np.unwrap(x) if col == "psi_true" else x, 2).std() / (sigma * scale)
+            assert lo <= ratio <= hi, (waves, col, ratio)
+
+
+def test_waves_are_refused_outside_the_realistic_surface_world():
+    with pytest.raises(ConfigError, match="realistic world's surface vessels"):
+        Scenario("otter", "waypoint", waves=True)
+    with pytest.raises(ConfigError, match="remus100"):
+        Scenario("remus100", "waypoint", world="realistic", waves=True)
+    with pytest.raises(ConfigError, match="true or false"):
+        Scenario("otter", "waypoint", world="realistic", waves="yes")
