@@ -2,7 +2,7 @@
 
     python -m bench.reproduce [--small] [--workers N] [--profile recommended|quick|standard] [--detectors LIST]
                               [--report-detector NAME] [--world paper|realistic] [--vessels LIST] [--db FILE]
-                              [--out bench/results/reproduce.json]
+                              [--eval-seeds 0,1,2] [--out bench/results/reproduce.json]
 
 Runs the real CLI in a fresh DuckDB file, then reads back from the store how many missions and runs
 it holds and, for ``--report-detector`` (default each twin's recommended detector; every key and row
@@ -11,8 +11,11 @@ false alarms per hour over the distinct clean hours (stated), leads as medians w
 on the 2-core dev machine; ``--small`` is the demo/CI variant.  ``--detectors`` (default the paper's four
 and the recommended) sets what is scored; ``by_detector`` compares them.  ``--profile`` picks the twins
 (default the installed one validation ranks best per vessel and manoeuvre).  ``--db`` keeps the results
-database (default: a temporary one), for ``oddit report --detector`` of the other detectors.  Writes JSON;
-not a test.
+database (default: a temporary one), for ``oddit report --detector`` of the other detectors.
+``--eval-seeds`` repeats the reproduction over evaluation seeds (fresh test missions, the same twins and
+calibrations; ``oddit reproduce --eval-seed``) and adds ``across_eval_seeds``: per cell each seed's mean
+AUROC, their median, and a 95 % bootstrap interval over the pooled missions; recall, false alarms per
+hour over every seed's distinct clean hours, and median leads with n.  Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ import time
 from pathlib import Path
 
 from bench.common import RESULTS, ROOT, machine, now
-from oddit.eval.report import distinct_false_alarms, run_table, runs_of
+from oddit.eval.report import bootstrap_interval, distinct_false_alarms, run_table, runs_of
 from oddit.eval.store import Store
 
 TARGET_S = {"full": 2 * 3600}
@@ -69,6 +72,41 @@ def summarize(store, eid: int, detector: str) -> dict:
             "by_detector": side}
 
 
+def across_eval_seeds(store, eids: dict[int, int], detector: str) -> list[dict]:
+    """Per (disturbance, mode, vessel, current, detector) cell over evaluation seeds (``eids``: seed ->
+    experiment; current: the RQ3 twin variant, observed elsewhere)."""
+    import numpy as np
+    import pandas as pd
+
+    frames = []
+    for k, eid in eids.items():
+        own, _ = runs_of(run_table(store, eid), detector)
+        frames.append(own.assign(eval_seed=k))
+    runs = pd.concat(frames, ignore_index=True)
+    runs = runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
+    out = []
+    keys = ["disturbance", "mode", "vessel", "current", "detector"]
+    runs["current"] = runs["current"].fillna("observed") if "current" in runs else "observed"
+    for key, g in runs.groupby(keys, observed=True):
+        per_seed = g.groupby("eval_seed")["auroc"].mean()
+        lo, hi = bootstrap_interval(g["auroc"])
+        fa = [distinct_false_alarms(s) for _, s in g.groupby("eval_seed")]
+        hours = float(np.nansum([f["clean_hours"] for f in fa]))
+        alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
+        row = dict(zip(keys, key))
+        row.update({"eval_seeds": sorted(int(k) for k in per_seed.index), "missions": int(len(g)),
+                    "auroc_by_seed": [round(float(x), 4) for x in per_seed], "auroc_median": round(float(per_seed.median()), 4),
+                    "auroc_ci95": [round(lo, 4), round(hi, 4)],
+                    "detected": round(float(g["detected"].mean()), 4) if "detected" in g else None,
+                    "false_alarms_per_hour": round(alarms / hours, 4) if hours else None, "clean_hours": round(hours, 2)})
+        for c in LEADS:
+            if c in g:
+                row[f"{c}_median"] = float(g[c].median()) if g[c].notna().any() else None
+                row[f"{c}_n"] = int(g[c].count())
+        out.append(row)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--small", action="store_true")
@@ -82,6 +120,7 @@ def main() -> None:
                     help="`oddit reproduce --world` (default paper)")
     ap.add_argument("--vessels", help="comma list for `oddit reproduce --vessel` (default all)")
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
+    ap.add_argument("--eval-seeds", help="comma list of evaluation seeds (`oddit reproduce --eval-seed`; default 0)")
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize the last experiment of this results "
                                                      "database (a kept --db) into --out")
@@ -100,23 +139,34 @@ def main() -> None:
         ap.error(f"--db {a.db} exists already; name a new file")
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(a.db) if a.db else Path(tmp) / "bench.duckdb"
+        seeds = [int(k) for k in a.eval_seeds.split(",")] if a.eval_seeds else [0]
         cmd = [sys.executable, "-m", "oddit", "reproduce", "--profile", a.profile, "--db", str(db),
-               "--out", str(report), *(["--small"] if a.small else []),
+               *(["--small"] if a.small else []),
                *(["--workers", str(a.workers)] if a.workers else []),
                *(["--detectors", a.detectors] if a.detectors else []),
                *(["--modes", a.modes] if a.modes else []), "--report-detector", a.report_detector,
                "--world", a.world, *[x for v in (a.vessels.split(",") if a.vessels else []) for x in ("--vessel", v)]]
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        eids = {}
+        for k in seeds:                      # one experiment per evaluation seed, in one database
+            rep = report if k == seeds[0] else report.with_name(f"{report.stem}-eval{k}.md")
+            subprocess.run([*cmd, "--out", str(rep), "--eval-seed", str(k)], check=True, cwd=ROOT,
+                           env={**os.environ, "PYTHONUNBUFFERED": "1"})
+            with Store(db, read_only=True) as s:
+                eids[k] = int(s.experiments()["experiment_id"].max())
         wall = time.perf_counter() - t0
         store = Store(db)
-        eid = int(store.experiments()["experiment_id"].max())
+        eid = eids[seeds[0]]
         summary = summarize(store, eid, a.report_detector)
         result = {"benchmark": "reproduce", "variant": variant, "profile": a.profile, "world": a.world,
                   "vessels": a.vessels.split(",") if a.vessels else "all", "date": now(),
                   "machine": machine(), "wall_s": round(wall, 1), "target_s": TARGET_S.get(variant),
                   "seconds_per_mission": round(wall / max(summary["missions"], 1), 2), **summary}
         result["report"] = str(report.relative_to(ROOT)) if report.is_relative_to(ROOT) else str(report)
+        result["eval_seeds"] = seeds                     # the figures above are the first seed's
+        if len(seeds) > 1:
+            result["by_eval_seed"] = {str(k): summarize(store, e, a.report_detector) for k, e in eids.items()}
+            result["across_eval_seeds"] = across_eval_seeds(store, eids, a.report_detector)
         store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))

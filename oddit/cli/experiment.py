@@ -12,6 +12,8 @@ from .common import csv_list, number, progress_bar
 __all__ = ["add_parsers", "write_figures"]
 
 PROFILE_CHOICES = ["recommended", "quick", "standard", "test", "paper"]
+EVAL_SEED_HELP = ("evaluation seed: 0 (default) = the plan's own test missions; K >= 1 = a fresh draw of them "
+                  "(new paths, runs, seeds and onsets), the twins and their calibrations unchanged")
 
 
 def add_parsers(sub) -> None:
@@ -36,6 +38,7 @@ def add_parsers(sub) -> None:
     e.add_argument("--sweep-parameter", choices=["magnitude", "onset", "Vc"])
     e.add_argument("--values", help="sweep values, comma separated (sensor sigma m, angle deg, Vc m/s, onset s)")
     e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--eval-seed", type=int, default=0, metavar="K", help=EVAL_SEED_HELP)
     e.add_argument("--rules", help="comma list of calibrated,paper: the threshold rules every run is decided under "
                                    "(default both, the calibrated one the headline)")
     e.add_argument("--per-hour", type=number, default=1.0, metavar="N",
@@ -89,6 +92,7 @@ def add_parsers(sub) -> None:
     q.add_argument("--report-detector", default="recommended", metavar="NAME",
                    help="whose per-cell tables the report shows (default recommended: each twin's; or one of --detectors)")
     q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--eval-seed", type=int, default=0, metavar="K", help=EVAL_SEED_HELP)
     q.add_argument("--workers", type=int)
     q.add_argument("--out", metavar="FILE", help="report file (default reports/reproduce-ID.md)")
     q.add_argument("--db", metavar="FILE")
@@ -121,7 +125,7 @@ def cmd_experiment(a: argparse.Namespace) -> int:
                               a.n_test, a.zigzag_tests, sweep=sweep, rules=csv_list(a.rules) or ("calibrated", "paper"),
                               per_hour=a.per_hour, currents=csv_list(a.currents) or ("observed", "unobserved"),
                               noise_rate_hz=a.noise_rate, fidelity=a.fidelity, world=a.world,
-                              twins=_profile_twins(a.profile, a.world))
+                              eval_seed=a.eval_seed, twins=_profile_twins(a.profile, a.world))
         spec.validate()
     store = Store(a.db) if a.db else Store()
     bar = progress_bar("missions")
@@ -180,9 +184,10 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     small = {"n_test": 2, "zigzag_tests": 1} if a.small else {}
     spec = ExperimentSpec("reproduce" + (f" ({a.profile})" if a.profile != "recommended" else "")
                           + (f" ({a.world} world)" if a.world != "paper" else "")
+                          + (f" (evaluation seed {a.eval_seed})" if a.eval_seed else "")
                           + (" (small)" if a.small else ""), "rq4", modes=csv_list(a.modes),
                           detectors=csv_list(a.detectors) or DEFAULT_DETECTORS, seed=a.seed, twins=twins,
-                          world=a.world, vessels=tuple(a.vessel or ()), **small)
+                          world=a.world, eval_seed=a.eval_seed, vessels=tuple(a.vessel or ()), **small)
     spec.validate()                           # a bad --modes fails before the database is opened
     if a.report_detector != RECOMMENDED and canonical(a.report_detector) not in expand(spec.detectors, RECOMMENDED):
         raise ConfigError(f"--report-detector {a.report_detector} is not among the detectors scored "

@@ -76,6 +76,8 @@ class ExperimentSpec:
         been trained on missions of the same setting
     world : "paper" | "realistic" (``oddit.sim.instruments``): the world of the test missions; every
         twin must be of the same world (the default twins are the installed ones of that world)
+    eval_seed : 0 = the plan's own test missions; k >= 1 = a fresh draw of them (``make_plan``), the
+        twins and their calibrations unchanged: repeat an experiment over evaluation seeds
     """
 
     name: str
@@ -94,6 +96,7 @@ class ExperimentSpec:
     noise_rate_hz: float | None = None
     fidelity: str = "robust"
     world: str = "paper"
+    eval_seed: int = 0
 
     def validate(self) -> None:
         if self.plan not in EXPERIMENT_PLANS:
@@ -105,6 +108,7 @@ class ExperimentSpec:
         for v in self.vessels:
             get_vessel(v)
         V.seed(self.seed)
+        V.seed(self.eval_seed, "eval_seed (evaluation seed)")
         V.count("n_test (test paths per vessel)", self.n_test, 1)
         V.count("zigzag_tests (fault runs per rudder angle and extreme angle)", self.zigzag_tests, 1, 100)
         if not self.modes or not self.detectors:
@@ -249,7 +253,7 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
         vessel, maneuver, kind = sw["vessel"], sw.get("maneuver", "waypoint"), sw.get("disturbance", "sensor")
         base = make_plan("rq2" if maneuver == "zigzag" else "rq1", vessel, seed=spec.seed,
                          n_test=int(sw.get("n_paths", 3)), zigzag_tests=1, fidelity=spec.fidelity,
-                         world=spec.world)
+                         world=spec.world, eval_seed=spec.eval_seed)
         paths = base.test[:: len(base.test) // int(sw.get("n_paths", 3)) or 1][: int(sw.get("n_paths", 3))]
         for value in sw["values"]:
             for j, sc in enumerate(paths):
@@ -265,7 +269,8 @@ def _tasks(spec: ExperimentSpec) -> list[Task]:
     for vessel in spec.vessels or plan_vessels(spec.plan):
         for plan in _plans_for(vessel, spec.plan):
             p = make_plan(plan, vessel, seed=spec.seed, n_test=spec.n_test, zigzag_tests=spec.zigzag_tests,
-                          noise_rate_hz=spec.noise_rate_hz, fidelity=spec.fidelity, world=spec.world)
+                          noise_rate_hz=spec.noise_rate_hz, fidelity=spec.fidelity, world=spec.world,
+                          eval_seed=spec.eval_seed)
             maneuver = "zigzag" if plan == "rq2" else "waypoint"
             currents = spec.currents if plan == "rq3" else ("observed",)
             for current in currents:

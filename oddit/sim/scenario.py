@@ -399,7 +399,8 @@ def _sub_seed(seed: int, *key: int) -> int:
 def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: int = 10,
               duration: float | None = None, zigzag_runs: int = 5, zigzag_tests: int = 3,
               n_val: int = 7, zigzag_val: int = 8, n_val_normal: int = 30, noise_rate_hz: float | None = None,
-              vc_noise: float = VC_NOISE, fidelity: str = "robust", world: str = "paper") -> DataPlan:
+              vc_noise: float = VC_NOISE, fidelity: str = "robust", world: str = "paper",
+              eval_seed: int = 0) -> DataPlan:
     """The paper's data recipes (paper section 4.3), seeded, with a validation split of our own.
 
     rq1: ``n_train`` normal waypoint paths; ``n_test`` other paths, each once per sigma in 2..8 m.
@@ -421,11 +422,15 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     ``world``: ``"paper"`` or ``"realistic"`` (``oddit.sim.instruments``): the same paths, seeds and
     onsets; in the realistic world rq1's sensor rows are the fix error at 2..8 x nominal (the
     paper's sigma rows beside them) and ``noise_rate_hz`` does not apply.
+    ``eval_seed``: 0 (default) gives the plan's own test missions; k >= 1 draws them afresh (new test
+    paths or zigzag runs, new seeds and onsets, from ``seed`` and k) and leaves the training and
+    validation missions as they are: evaluation seeds for one twin and one calibration.
     """
     v = get_vessel(vessel)
     if name not in PLANS:
         raise ConfigError(f"unknown plan {name!r}; expected one of {', '.join(PLANS)}")
     V.seed(seed)
+    V.seed(eval_seed, "eval_seed (evaluation seed)")
     V.count("n_train (normal training paths)", n_train, 1)
     V.count("n_test (test paths)", n_test)
     V.count("n_val (disturbed validation missions)", n_val)
@@ -451,21 +456,24 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
         raise ConfigError("noise_rate_hz is the paper world's sensor-noise option; the realistic world's fixes "
                           "come at the instruments' own rate")
     kw = {"vc_noise": vc_noise} if v.supports_current else {}
+    tkey = (5, eval_seed) if eval_seed else (1,)          # the test missions' seeds
     kw["fidelity"] = fidelity
     kw["world"] = world
     if name in ("rq1", "rq3"):
         paths = generate_waypoints(vessel, n_train + n_test, seed=seed)
+        test_paths = generate_waypoints(vessel, n_test, seed=_sub_seed(seed, 4, eval_seed)) if eval_seed \
+            else paths[n_train:]
         kw |= {} if duration is None else {"duration": duration}
         train = [Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 0, i), **kw)
                  for i, p in enumerate(paths[:n_train])]
         test = []
-        for j, p in enumerate(paths[n_train:]):
+        for j, p in enumerate(test_paths):
             if name == "rq1":
                 for sigma in SENSOR_SIGMAS:
-                    test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j, int(sigma)),
+                    test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, *tkey, j, int(sigma)),
                                          disturbance=Disturbance("sensor", sigma, rate_hz=noise_rate_hz), **kw))
             else:
-                test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, 1, j),
+                test.append(Scenario(vessel, "waypoint", waypoints=p, seed=_sub_seed(seed, *tkey, j),
                                      disturbance=Disturbance("current", SPIKE_CURRENT), **kw))
         val = []
         n_paths = max(n_val, n_val_normal)
@@ -490,7 +498,7 @@ def make_plan(name: str, vessel: str, seed: int = 0, n_train: int = 20, n_test: 
     train, test, val = [], [], []
     for a, delta in enumerate(ZIGZAG_ANGLES):
         train += [run(delta, _sub_seed(seed, 0, a, i), paper=i == 0) for i in range(zigzag_runs)]
-        test += [run(delta, _sub_seed(seed, 1, a, e, i), disturbance=Disturbance("actuator", extreme))
+        test += [run(delta, _sub_seed(seed, *tkey, a, e, i), disturbance=Disturbance("actuator", extreme))
                  for e, extreme in enumerate(EXTREME_ANGLES) for i in range(zigzag_tests)]
         val += [run(delta, _sub_seed(seed, 2, a, i)) for i in range(zigzag_val)]
         val += [run(delta, _sub_seed(seed, 3, a, e), disturbance=Disturbance("actuator", extreme))

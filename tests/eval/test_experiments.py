@@ -41,6 +41,16 @@ def test_plan_tasks_are_deterministic_and_complete():
         plan_tasks(ExperimentSpec("c", "rq9"))
 
 
+def test_an_evaluation_seed_draws_other_test_missions_for_the_same_cells():
+    base = plan_tasks(ExperimentSpec("a", "rq1", vessels=("otter",), n_test=2))
+    other = plan_tasks(ExperimentSpec("a", "rq1", vessels=("otter",), n_test=2, eval_seed=1))
+    assert len(other) == len(base) and [t.twin for t in other] == [t.twin for t in base]
+    assert [t.scenario["disturbance"] for t in other] == [t.scenario["disturbance"] for t in base]
+    assert not {t.scenario["seed"] for t in other} & {t.scenario["seed"] for t in base}
+    with pytest.raises(ConfigError, match="eval_seed"):
+        ExperimentSpec("a", "rq1", eval_seed=-2).validate()
+
+
 def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
     store = Store(tmp_path / "x.duckdb")
     cancel = threading.Event()

@@ -396,3 +396,21 @@ def test_measured_current_is_noisy_and_the_physics_sees_the_true_one():
     pd.testing.assert_frame_equal(noisy.drop(columns="Vc"), exact.drop(columns="Vc"))   # the motion is the same
     with pytest.raises(ConfigError, match="vc_noise is the std of the measured current"):
         Scenario("remus100", "waypoint", vc_noise=float("nan"))
+
+
+@pytest.mark.parametrize("plan, vessel", [("rq1", "otter"), ("rq2", "mariner"), ("rq3", "remus100")])
+def test_evaluation_seeds_draw_fresh_test_missions_and_keep_the_rest(plan, vessel):
+    p = make_plan(plan, vessel, seed=4)
+    assert make_plan(plan, vessel, seed=4, eval_seed=0) == p
+    e1, e2 = make_plan(plan, vessel, seed=4, eval_seed=1), make_plan(plan, vessel, seed=4, eval_seed=2)
+    for e in (e1, e2):
+        assert e.train == p.train and e.validation == p.validation
+        assert len(e.test) == len(p.test)
+        assert [s.disturbance for s in e.test] == [s.disturbance for s in p.test]       # the same cells
+    seen = {s.seed for s in (*p.train, *p.validation, *p.test)}
+    assert not ({s.seed for s in e1.test} & seen) and not ({s.seed for s in e1.test} & {s.seed for s in e2.test})
+    if plan != "rq2":                                      # new paths too, none of them trained on
+        fresh = {json.dumps(s.waypoints) for s in e1.test}
+        assert not (fresh & {json.dumps(s.waypoints) for s in (*p.train, *p.validation, *p.test)})
+    with pytest.raises(ConfigError, match="eval_seed"):
+        make_plan(plan, vessel, eval_seed=-1)
