@@ -85,7 +85,8 @@ def _apply_preset() -> None:
     if p is None:
         return
     ss.vessel, ss.maneuver, ss.disturbance, ss.world = p["vessel"], p["maneuver"], p["disturbance"], p.get("world", "paper")
-    ss[_magnitude_key(p["disturbance"], ss.world)] = float(p["magnitude"])
+    if p["disturbance"] in MAGNITUDE_KEY:                 # rudder-stuck and gnss-freeze take none
+        ss[_magnitude_key(p["disturbance"], ss.world)] = float(p["magnitude"])
     ss.random_onset, ss.onset, ss.seed = False, float(p["onset"]), float(p["seed"])
 
 
