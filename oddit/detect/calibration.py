@@ -5,7 +5,7 @@ the detector's score into an alarm (``paper``: mean + 3 std on the twin's normal
 ``calibrated``: threshold and alarm logic on its validation missions, for a false-alarm budget per
 hour), the normal statistics of the scorers that need them, the vessel's normal state envelope
 (which dates OOD arrival), and the **recommended** detector: the candidate
-(``registry.CANDIDATES``) with the best validation AUROC, then validation event recall, under the
+(``registry.candidates_for(world)``) with the best validation AUROC, then validation event recall, under the
 calibrated rule in causal mode, with every candidate's validation figures.  Test missions are never
 read.  ``oddit calibrate`` (``oddit.eval.calibrate``) fits and writes it; reading it simulates
 nothing, and a twin without one (or a file made for another manifest, or lacking what is asked)

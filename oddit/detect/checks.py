@@ -7,6 +7,10 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
   used) against the logged motion: each sample's measured displacement minus the one the velocities
   and attitude give (R(phi, theta, psi) [u v w], Fossen eq. 2.18, trapezoidal over the sample), in
   metres.  It checks the present measurement: it reacts at once, and it sees only position faults.
+- ``PositionRmsCheck``: the same residual as a root mean square over the last ``RMS_WINDOW`` samples
+  [m].  Where the fixes are noisy (the realistic world's GNSS or USBL) one sample's residual is the fix
+  noise of two fixes and its normal tail is long; over half a minute the noise averages out, so a fix
+  noisier than nominal (2x and up) stands out after some seconds, at the price of that delay.
 - ``SteeringCheck``: the logged rudder against the one the vessel's own pilot and steering servo give
   (``PlanRollout.followed``: the mission's plan replayed along the log, a healthy servo law run on its
   commands from the log's first row), in radians.  A rudder that follows its servo agrees to a
@@ -30,8 +34,8 @@ import pandas as pd
 from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
-__all__ = ["PositionCheck", "SteeringCheck", "position_residuals", "steering_residuals", "steering_available",
-           "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE"]
+__all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "position_residuals", "steering_residuals",
+           "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW"]
 
 # A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
 # error in a hard turn is centimetres, and a GNSS-grade fix is no finer [m].
@@ -40,6 +44,10 @@ POSITION_TOLERANCE = 0.1
 # the normal Mariner and container zigzags: the zigzag's first command falls between two 0.05 s pilot
 # steps, at 5 deg/s); a stuck rudder is 5 deg off one second after its fault (the servo's rate) [rad].
 STEERING_TOLERANCE = math.radians(1.0)
+# Samples (1 s each) the position RMS check averages over: half a minute, set a priori as a trade between
+# its delay and how far the normal fix noise averages out (a chi-square of 2 x 30 degrees of freedom has
+# a relative spread of 18 %).
+RMS_WINDOW = 30
 
 
 def position_residuals(g: pd.DataFrame) -> np.ndarray:
@@ -76,6 +84,25 @@ class PositionCheck(Scorer):
                 rows = np.arange(max(W - 1, 1), len(g))
                 out.append(score_frame(m, g, rows, position_residuals(g)[rows - 1]))
         return _concat(out, self._too_short())
+
+
+class PositionRmsCheck(Scorer):
+    """The position residual's root mean square over the last ``RMS_WINDOW`` samples [m] (causal; see
+    the module docstring).  Scored from the row where a full window of residuals lies behind it."""
+
+    key, tolerance = "position_rms", POSITION_TOLERANCE
+
+    def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
+        W, N, out = self.twin.window, RMS_WINDOW, []
+        for m, g in self.twin.check(missions).groupby("mission", sort=True):
+            first = max(W - 1, N)
+            if len(g) > first:
+                # residual i spans rows i, i + 1: row k's window is residuals k - N .. k - 1 (summed directly:
+                # a difference of running sums loses the quiet minutes after a noisy one to rounding)
+                sq = np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g)), N).sum(axis=1)
+                rows = np.arange(first, len(g))
+                out.append(score_frame(m, g, rows, np.sqrt(sq[rows - N] / N)))
+        return _concat(out, self._too_short(f" and {N + 1} rows for the position RMS"))
 
 
 def steering_available(vessel: str, maneuver: str) -> bool:

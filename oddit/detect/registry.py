@@ -31,8 +31,8 @@ if TYPE_CHECKING:
     from ..twin.twin import DigitalTwin
     from .scorers import Scorer
 
-__all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "MODEL_BASED", "GROUPS",
-           "RECOMMENDED",
+__all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "REALISTIC_CANDIDATES",
+           "MODEL_BASED", "GROUPS", "RECOMMENDED", "candidates_for", "checks_for",
            "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "needs_plan",
            "grammar"]
 
@@ -47,10 +47,11 @@ SCORERS: dict[str, str] = {
     "ekf": "ekf:EkfScorer",                       # model-based baseline: the vessel's EKF, NIS / m (chi-square)
     "ekf-cusum": "ekf:EkfCusumScorer",            # the same EKF's NIS accumulated by a CUSUM
     "position-check": "checks:PositionCheck",     # measured positions against the logged motion [m]
+    "position-rms": "checks:PositionRmsCheck",    # the same residual's RMS over the last 30 samples [m]
     "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
 }
 # check part -> the scorer it folds in (a check on its own is that scorer)
-CHECKS: dict[str, str] = {"pos": "position-check", "steer": "steering-check"}
+CHECKS: dict[str, str] = {"pos": "position-check", "rms": "position-rms", "steer": "steering-check"}
 HOLD = "hold"
 # [s] the peak hold of the "+hold" part: the length with the best validation AUROC over the shipped twins
 # (bench/studies/hold.py -> bench/results/hold.json; test missions unseen)
@@ -62,6 +63,9 @@ ODDIT, REACTIVE = PAPER[0], PAPER[3]
 # before the grammar existed; none was added after seeing test figures.
 CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hold", "oddit-norm+pos",
               "oddit-norm+pos+hold", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold")
+# The realistic world's twins choose among these and three with the position RMS check, which only noisy
+# fixes call for (added before any realistic-world test figure of them was seen; docs/detectors.md).
+REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "oddit-norm+pos+rms+hold")
 # The model-based baseline (issue 29's RQ4 reference for the realistic world): an EKF on the vessel's own
 # model and nominal instruments.  A reference, not a candidate: it knows the model exactly.
 MODEL_BASED = ("ekf", "ekf-cusum")
@@ -163,6 +167,17 @@ def applicable(names: Iterable[str], vessel: str, maneuver: str | None) -> tuple
 
     steer = maneuver is not None and steering_available(vessel, maneuver)
     return tuple(n for n in names if steer or not needs_plan(n))
+
+
+def candidates_for(world: str) -> tuple[str, ...]:
+    """What a twin of ``world`` chooses its recommended detector among (before ``applicable``)."""
+    return REALISTIC_CANDIDATES if world == "realistic" else CANDIDATES
+
+
+def checks_for(world: str) -> tuple[str, ...]:
+    """The checks on their own that a twin of ``world`` is calibrated for: all of them in the realistic
+    world; in the paper world, whose fixes are exact or the paper's per-step noise, all but the RMS one."""
+    return GROUPS["checks"] if world == "realistic" else tuple(c for c in GROUPS["checks"] if c != "position-rms")
 
 
 def make_scorer(name: str, twin: DigitalTwin, mode: str | None = None) -> Scorer:

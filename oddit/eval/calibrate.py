@@ -9,7 +9,7 @@ closed-loop fidelity it was trained on; test missions are never simulated here):
   hour), on the *validation* missions: the normal ones for the budget, the disturbed ones (sensor noise
   or rudder faults, and current spikes where the vessel sees a current) to choose the alarm logic;
 - the state envelope, on the training missions;
-- the **recommended** detector: of ``registry.CANDIDATES`` that apply to the twin, the one with the best
+- the **recommended** detector: of ``registry.candidates_for(twin.world)`` that apply to the twin, the one with the best
   validation AUROC (the disturbed validation missions' point labels against the normal validation
   missions, all scored 0 there), to 3 decimals, then the best validation event recall at its
   calibrated decision, in causal mode; every candidate's figures are kept beside it.
@@ -55,11 +55,12 @@ def validate_rule(rule: str, per_hour: float) -> None:
 
 
 def default_detectors(twin: DigitalTwin) -> tuple[str, ...]:
-    """What ``oddit calibrate`` fits for a twin by default: the paper's four, the candidates and the
+    """What ``oddit calibrate`` fits for a twin by default: the paper's four, its world's candidates and
     checks on their own, those that apply to its vessel and manoeuvre; for a twin of the realistic
     world also the model-based baseline (the EKF, RQ4's reference there)."""
-    groups = ("paper", "candidates", "checks", *(("model",) if twin.world == "realistic" else ()))
-    return R.applicable(R.expand(groups), twin.vessel, twin.maneuver)
+    w = twin.world
+    names = (*R.PAPER, *R.candidates_for(w), *R.checks_for(w), *(R.MODEL_BASED if w == "realistic" else ()))
+    return R.applicable(tuple(dict.fromkeys(names)), twin.vessel, twin.maneuver)
 
 
 def _plan(twin: DigitalTwin, seed: int):
@@ -186,7 +187,7 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
         from ..detect.checks import steering_pilots
         raise ConfigError(f"{', '.join(left)} cannot score a {twin.vessel} {twin.maneuver} twin: the steering check "
                           f"runs for {steering_pilots()}")
-    candidates = R.applicable(R.CANDIDATES, twin.vessel, twin.maneuver)
+    candidates = R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver)
     if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
         names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
         rules = tuple(dict.fromkeys(("calibrated", *rules)))

@@ -1,8 +1,11 @@
 """One contract for every detector (the paper's four, our scorers, checks, holds): fit/score/predict,
 NotFittedError, shapes, OOD scores higher, seeds; and each scorer worked out by hand."""
+import math
+
 import numpy as np
 import pytest
 
+from oddit.detect import registry as R
 from oddit.detect.detector import make_detector
 from oddit.detect.registry import PAPER
 from oddit.errors import ConfigError, NotFittedError
@@ -177,6 +180,24 @@ def test_position_check_and_guarded_oddit_norm(twin, zigzag_data, sensor_mission
     again = make_detector("oddit-norm+pos", twin).set_decision(guard.decision_)
     again.scorer.with_state(guard.scorer.state())
     np.testing.assert_allclose(again.score(df)["score"], g["score"], rtol=1e-6)    # kept as JSON float64
+
+
+def test_position_rms_check_is_the_residuals_rms_over_its_window(twin, sensor_mission):
+    """By hand: at row k the RMS of the position residuals of rows k - 29 .. k (each spans a row and
+    the one before); with the paper's 6 m noise from 200 s, 30 s later the whole window is noisy."""
+    from oddit.detect.checks import RMS_WINDOW, position_residuals
+
+    df, _ = sensor_mission
+    d = position_residuals(df)
+    s = make_detector("position-rms", twin).scorer.score(df)
+    t = df["t"].to_numpy()
+    k = 400                                                         # a row well past the first full window
+    want = math.sqrt(sum(x * x for x in d[k - RMS_WINDOW:k]) / RMS_WINDOW)
+    assert s.loc[s["t"] == t[k], "score"].item() == pytest.approx(want, rel=1e-9)
+    assert s["t"].iloc[0] == t[max(twin.window - 1, RMS_WINDOW)]    # a full window behind its first score
+    assert s.loc[s["t"] < 200, "score"].max() < 0.01 and s.loc[s["t"].between(231, 320), "score"].min() > 6.0
+    guard = make_detector("oddit-norm+pos+rms", twin)
+    assert guard.name == "oddit-norm+pos+rms" and R.parse("oddit-norm+rms+pos").name == "oddit-norm+pos+rms"
 
 
 # ---------------------------------------------------------------- the steering check ("+steer" scorers)
