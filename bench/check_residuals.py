@@ -7,8 +7,8 @@ should be.  Where its normal residual is zero, or far below any fault's, the che
 construction, and its figures say more about the simulator than about the detector.  Per vessel and
 manoeuvre with a check, this reports the residual on the normal validation missions (what thresholds
 are chosen on) and on the disturbed test missions' OOD rows (median and 5th percentile: how far a fault
-puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; steering check [rad,
-reported in deg]: ``steering_residuals``.  In both worlds (``oddit.sim.instruments``): in the
+puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; position RMS check
+[m]: ``position_rms`` (30 samples); steering check [rad, reported in deg]: ``steering_residuals``.  In both worlds (``oddit.sim.instruments``): in the
 paper's, logged velocities are exact and the checks are near-oracles; in the realistic one the
 instruments' noise is in every residual.  Writes JSON; not a test.
 """
@@ -22,25 +22,36 @@ from pathlib import Path
 import numpy as np
 
 from bench.common import RESULTS, machine, now
-from oddit.detect.checks import (POSITION_TOLERANCE, STEERING_TOLERANCE, position_residuals, steering_available,
-                                 steering_residuals)
+from oddit.detect.checks import (POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, position_residuals, position_rms,
+                                 steering_available, steering_residuals)
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.vessels import VESSELS
 
-CASES = {"position": ("rq1", "sensor", 1.0, "m"), "steering": ("rq2", "actuator", 180 / math.pi, "deg")}
+CASES = {"position": ("rq1", "sensor", 1.0, "m"), "position_rms": ("rq1", "sensor", 1.0, "m"),
+         "steering": ("rq2", "actuator", 180 / math.pi, "deg")}
 
 
-def _residuals(check: str, scenarios: list) -> tuple[np.ndarray, np.ndarray]:
+_FRAMES: dict = {}     # (vessel, world, plan, part) -> its simulated missions: the two position checks share them
+
+
+def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.ndarray]:
     """All rows' residuals of the missions and their ``ood`` labels (the first row of each mission has
-    no position residual: it is left out)."""
-    frame = simulate(scenarios)
+    no position residual, and the first ``RMS_WINDOW`` no RMS: they are left out)."""
+    if key not in _FRAMES:
+        for k in [k for k in _FRAMES if k[:3] != key[:3]]:      # keep one plan's missions at a time
+            del _FRAMES[k]
+        _FRAMES[key] = simulate(scenarios)
+    frame = _FRAMES[key]
     res, ood = [], []
     for m, g in frame.groupby("mission", sort=True):
         g = g.sort_values("t")
         if check == "position":
             res.append(position_residuals(g))
             ood.append(g["ood"].to_numpy()[1:])
+        elif check == "position_rms":
+            res.append(position_rms(g))
+            ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
         else:
             res.append(steering_residuals(g, scenarios[m].plan))
             ood.append(g["ood"].to_numpy())
@@ -50,11 +61,11 @@ def _residuals(check: str, scenarios: list) -> tuple[np.ndarray, np.ndarray]:
 def measure(vessel: str, check: str, world: str = "paper") -> dict:
     plan_name, kind, scale, unit = CASES[check]
     plan = make_plan(plan_name, vessel, seed=0, world=world)
-    normal, _ = _residuals(check, plan.validation_normal)
+    normal, _ = _residuals(check, plan.validation_normal, (vessel, world, plan_name, "normal"))
     test = [s for s in plan.test if s.disturbance.kind == kind]
-    faulty, ood = _residuals(check, test)
+    faulty, ood = _residuals(check, test, (vessel, world, plan_name, "test"))
     on_fault = faulty[ood]
-    tol = POSITION_TOLERANCE if check == "position" else STEERING_TOLERANCE
+    tol = STEERING_TOLERANCE if check == "steering" else POSITION_TOLERANCE
     q = lambda a, p: round(float(np.quantile(a, p)) * scale, 6)  # noqa: E731
     return {"vessel": vessel, "check": check, "world": world, "unit": unit, "tolerance": round(tol * scale, 6),
             "normal_validation": {"missions": len(plan.validation_normal), "rows": int(normal.size),
@@ -74,8 +85,8 @@ def main(argv=None) -> int:
     rows = []
     for world in a.worlds.split(","):
         for name, v in sorted(VESSELS.items()):
-            for check, maneuver in (("position", "waypoint"), ("steering", "zigzag")):
-                if maneuver in v.maneuvers and (check == "position" or steering_available(name, maneuver)):
+            for check, maneuver in (("position", "waypoint"), ("position_rms", "waypoint"), ("steering", "zigzag")):
+                if maneuver in v.maneuvers and (check != "steering" or steering_available(name, maneuver)):
                     rows.append(measure(name, check, world))
                     print(json.dumps(rows[-1]), flush=True)
     out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "worlds": a.worlds.split(","),

@@ -34,7 +34,7 @@ import pandas as pd
 from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
-__all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "position_residuals", "steering_residuals",
+__all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "position_residuals", "position_rms", "steering_residuals",
            "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW"]
 
 # A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
@@ -72,6 +72,14 @@ def position_residuals(g: pd.DataFrame) -> np.ndarray:
     return np.sqrt(np.sum(np.square(r), axis=0))
 
 
+def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW) -> np.ndarray:
+    """(rows - window,) [m]: element j is the RMS of the ``window`` position residuals up to row
+    j + window (residual i spans rows i and i + 1), causal."""
+    # summed window by window: a difference of running sums loses the quiet minutes after a noisy one to rounding
+    sq = np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g)), window).sum(axis=1)
+    return np.sqrt(sq / window)
+
+
 class PositionCheck(Scorer):
     """The measured position against the logged motion [m] (see the module docstring)."""
 
@@ -97,11 +105,8 @@ class PositionRmsCheck(Scorer):
         for m, g in self.twin.check(missions).groupby("mission", sort=True):
             first = max(W - 1, N)
             if len(g) > first:
-                # residual i spans rows i, i + 1: row k's window is residuals k - N .. k - 1 (summed directly:
-                # a difference of running sums loses the quiet minutes after a noisy one to rounding)
-                sq = np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g)), N).sum(axis=1)
                 rows = np.arange(first, len(g))
-                out.append(score_frame(m, g, rows, np.sqrt(sq[rows - N] / N)))
+                out.append(score_frame(m, g, rows, position_rms(g)[rows - N]))
         return _concat(out, self._too_short(f" and {N + 1} rows for the position RMS"))
 
 
