@@ -36,7 +36,8 @@ profile = c[1].selectbox("Twins", profiles, help="recommended: for each vessel a
 seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
 world = st.radio("World", list(WORLDS), horizontal=True, key="world",
                  help="paper: the paper's clean world; realistic: every logged value through the vessel's instruments, "
-                      "a random-walk current, faults inside the normal range (docs/simulator.md). The twins must be "
+                      "a random-walk current, wind on the surface vessels, faults inside the normal range "
+                      "(docs/simulator.md). The twins must be "
                       "of the same world")
 c = st.columns(3)
 OFFERED = [*R.GROUPS, R.RECOMMENDED, *R.expand(R.GROUPS)]

@@ -148,7 +148,8 @@ with st.sidebar:
         world = st.radio("World", list(WORLDS), key="world", bind="query-params", horizontal=True,
                          help="paper: the paper's clean world (exact instruments, a constant current). realistic: "
                               "every logged value through the vessel's instruments (GNSS or USBL, gyro, speed log "
-                              "or DVL, ...), a random-walk current, the pilot steering on the measurements; "
+                              "or DVL, ...), a random-walk current, a gusting wind on the surface vessels, "
+                              "the pilot steering on the measurements; "
                               "docs/simulator.md")
         kinds = list(valid_disturbances(vessel, maneuver))
         _keep_valid("disturbance", kinds, kinds[1] if len(kinds) > 1 else kinds[0])

@@ -98,7 +98,8 @@ fidelity = c[2].radio("Closed loop", list(FIDELITIES), horizontal=True, key="tra
                            "(the MSS SIM scripts'); see docs/simulator.md")
 world = c[3].radio("World", list(WORLDS), horizontal=True, key="train_world",
                    help="paper: the paper's clean world; realistic: missions logged through the vessel's instruments "
-                        "with a random-walk current (docs/simulator.md). The twin refuses data of the other world")
+                        "with a random-walk current and a gusting wind on the surface vessels (docs/simulator.md). "
+                        "The twin refuses data of the other world")
 seed = int(c[4].number_input("Seed", 0, 1_000_000, 1, key="train_seed"))
 suffix = (("" if current == "observed" else "-unobserved") + ("" if fidelity == "robust" else f"-{fidelity}")
           + ("" if world == "paper" else f"-{world}"))

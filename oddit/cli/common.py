@@ -19,8 +19,8 @@ MAGNITUDE_HELP = ("disturbance magnitude in the unit --disturbance's help gives:
                   "[deg] (paper 40/45/50), current speed in the window [m/s] (paper 0.65; realistic: the random-walk "
                   "current plus the excess over nominal), ...; default: each kind's own")
 WORLD_HELP = ("paper (default: the paper's clean world, exact instruments, a constant current) or realistic "
-              "(every logged value through the vessel's instruments, random-walk current, the pilot steering on "
-              "the measurements; docs/simulator.md)")
+              "(every logged value through the vessel's instruments, random-walk current, gusting wind on the "
+              "surface vessels, the pilot steering on the measurements; docs/simulator.md)")
 
 
 def disturbance_help() -> str:
