@@ -99,6 +99,7 @@ class PositionRmsCheck(Scorer):
     the module docstring).  Scored from the row where a full window of residuals lies behind it."""
 
     key, tolerance = "position_rms", POSITION_TOLERANCE
+    fold = "normal_max"      # folded in, its worst normal residual maps to the base's worst normal score
 
     def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
         W, N, out = self.twin.window, RMS_WINDOW, []

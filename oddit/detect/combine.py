@@ -1,9 +1,13 @@
 """Combinators: a scorer with a check folded in (``Checked``), a scorer held over the last seconds (``Held``).
 
-- ``Checked(base, check)`` (``BASE+pos``, ``BASE+steer``): the base's score, unless the check's
-  residual d passes the worst one of the normal training missions (d_max, at least the check's
+- ``Checked(base, check)`` (``BASE+pos``, ``BASE+steer``, ``BASE+rms``): the base's score, unless the
+  check's residual d passes the worst one of the normal training missions (d_max, at least the check's
   tolerance: 10 cm, 1 deg); then the larger of it and theta * d / d_max, theta being the base's own
-  paper threshold.  The twin's forecast for what the check cannot see, the check for a sensor or a
+  paper threshold, or, for a check whose ``fold`` is ``"normal_max"`` (the position RMS check), the
+  base's largest score on the normal training missions.  The paper threshold suits checks whose faults
+  are orders past their normal residuals (the paper world's); where a fault is a few times the normal
+  noise (the realistic world's fixes), a residual just past its normal worst must still pass a
+  calibrated threshold set near the base's normal peaks, which the paper threshold is far below.  The twin's forecast for what the check cannot see, the check for a sensor or a
   steering gear the vessel should no longer trust; while the check agrees the score is the base's
   exactly.
 - ``Held(base)`` (``BASE+hold``): the base's score held at its largest over the last ``HOLD_S``
@@ -28,8 +32,8 @@ __all__ = ["Checked", "Held", "trailing_max", "held_scores"]
 class Checked(Scorer):
     """``base``'s score with a consistency check folded in (see the module docstring).  ``fit`` fits the
     base, then sets ``scale_``, the check's worst residual on the normal missions (at least its
-    ``tolerance``), and ``weight_``, the base's paper threshold, which a residual of ``scale_`` maps
-    to; the paper threshold stays the base's."""
+    ``tolerance``), and ``weight_``, the base's paper threshold (or its normal maximum, by the check's
+    ``fold``), which a residual of ``scale_`` maps to; the paper threshold stays the base's."""
 
     needs_state = True
 
@@ -51,14 +55,17 @@ class Checked(Scorer):
         self.base.fit(missions, forecasts)           # the base's statistics and threshold
         d = self.check.score(missions, forecasts)["score"].to_numpy()
         self.scale_ = max(float(d.max()), self.check.tolerance)
-        self.weight_ = float(self.base.paper_threshold())
+        if getattr(self.check, "fold", "paper_threshold") == "normal_max":
+            self.weight_ = float(np.max(self.base.score(missions, forecasts)["score"].to_numpy()))
+        else:
+            self.weight_ = float(self.base.paper_threshold())
         self.train_values_ = self.score(missions, forecasts)["score"].to_numpy()
         return self
 
     def paper_threshold(self) -> float:
         if not hasattr(self, "weight_"):
             raise NotFittedError(f"{self.name} scales the {self.check.name} by the normal missions': fit first")
-        return self.weight_
+        return float(self.base.paper_threshold())
 
     def score(self, missions, forecasts=None):
         z = self.base.score(missions, forecasts)

@@ -200,6 +200,22 @@ def test_position_rms_check_is_the_residuals_rms_over_its_window(twin, sensor_mi
     assert guard.name == "oddit-norm+pos+rms" and R.parse("oddit-norm+rms+pos").name == "oddit-norm+pos+rms"
 
 
+def test_the_rms_check_folds_in_at_the_base_s_normal_peak(twin, zigzag_data, sensor_mission):
+    """+rms maps its worst normal residual to the base's largest normal score (not its paper threshold,
+    as +pos does), and leaves the paper threshold the base's."""
+    train, _, _ = zigzag_data
+    df, _ = sensor_mission
+    base = make_detector("oddit-norm", twin).fit(train)
+    rms = make_detector("oddit-norm+rms", twin).fit(train)
+    pos = make_detector("oddit-norm+pos", twin).fit(train)
+    peak = base.score(train)["score"].max()
+    assert rms.scorer.weight_ == pytest.approx(peak, rel=1e-9) and pos.scorer.weight_ == base.threshold_
+    assert rms.threshold_ == base.threshold_ and peak > base.threshold_
+    s, b = rms.score(df), base.score(df)
+    noisy = s["t"].between(231, 320)
+    assert (s.loc[noisy, "score"] > peak).all() and (s["score"].to_numpy() >= b["score"].to_numpy() - 1e-12).all()
+
+
 # ---------------------------------------------------------------- the steering check ("+steer" scorers)
 SERVO_RATE = np.radians(5.0)       # the Mariner's steering gear: at most 5 deg/s (Fossen's mariner.m)
 
