@@ -1,12 +1,11 @@
 """The Live twin's default scenario and its demo presets fly missions of no plan: no training, validation
 or test mission of any plan the twins were trained, calibrated or tested on has their path or zigzag."""
 import json
-import math
 
 import pytest
 
 from oddit.app.presets import load_presets
-from oddit.sim.scenario import PLANS, ZIGZAG_ANGLES, Disturbance, Scenario, free_scenario, make_plan
+from oddit.sim.scenario import PLANS, ZIGZAG_ANGLES, Disturbance, Scenario, free_scenario, magnitude_of, make_plan
 from oddit.vessels import VESSELS
 
 PAGE_SEED = 0                     # the Live page's default seed (views/live.py: the Seed widget's value)
@@ -40,9 +39,11 @@ def test_the_live_default_and_the_presets_fly_paths_of_no_plan(vessel):
             flown.append(free_scenario(vessel, maneuver, seed, **kw))
     for p in load_presets():
         if p["vessel"] == vessel:
-            flown.append(free_scenario(vessel, p["maneuver"], p["seed"],
-                                       disturbance=Disturbance(p["disturbance"], 1.0 if p["disturbance"] != "actuator"
-                                                               else math.radians(45.0), onset=p["onset"])))
+            world = p.get("world", "paper")
+            mag = magnitude_of(p["disturbance"], world)
+            flown.append(free_scenario(vessel, p["maneuver"], p["seed"], world=world,
+                                       disturbance=Disturbance(p["disturbance"], 0.0 if mag is None else
+                                                               mag.to_si(p["magnitude"]), onset=p["onset"])))
     assert not [s for s in flown if _key(s) in planned]
 
 
