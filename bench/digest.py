@@ -5,7 +5,7 @@
 A refactor that must not change behaviour (the same seeds give the same CSVs and scores) is
 checked by running this before and after it and comparing the two files (``--compare`` exits 1
 and names every entry that differs).  It covers every vessel and manoeuvre with each disturbance
-it can have, the CLI's CSV writer, the shipped twins' scores of the paper's four detectors in both
+it can have in both worlds, the CLI's CSV writer, the shipped twins' scores of the paper's four detectors in both
 future-controls modes with their stored paper thresholds and of each twin's recommended detector
 (causal, calibrated), and two twins trained with the ``test`` profile (weights, threshold, loss
 history).
@@ -45,10 +45,12 @@ def _csv(df) -> bytes:
     return buf.getvalue().encode()
 
 
-def scenarios():
+def scenarios(world: str = "paper"):
     """One scenario per vessel, manoeuvre and disturbance kind (onset 300 s), seed 7; a waypoint mission
     flies the first path the generator draws from seed 7 (given explicitly: the same missions whatever
-    the default path of a scenario without waypoints is)."""
+    the default path of a scenario without waypoints is).  The realistic world's are named with a
+    ``realistic/`` prefix (its sensor magnitude, 5, is a multiple of nominal there)."""
+    prefix = "" if world == "paper" else f"{world}/"
     for vessel in sorted(VESSELS):
         for maneuver in VESSELS[vessel].maneuvers:
             wps = {"waypoints": generate_waypoints(vessel, 1, seed=7)[0]} if maneuver == "waypoint" else {}
@@ -56,8 +58,8 @@ def scenarios():
                 m = magnitude_of(kind)
                 d = Disturbance(kind, MAGNITUDE.get(kind, m.to_si(m.default) if m else 0.0),
                                 onset=300.0 if kind != "none" else None)
-                yield f"{vessel}-{maneuver}-{kind}", Scenario(vessel, maneuver, seed=7, duration=DURATION[maneuver],
-                                                              disturbance=d, **wps)
+                yield f"{prefix}{vessel}-{maneuver}-{kind}", Scenario(vessel, maneuver, seed=7, world=world,
+                                                                      duration=DURATION[maneuver], disturbance=d, **wps)
 
 
 def fitted_twins():
@@ -81,13 +83,13 @@ def main(argv=None) -> int:
     p.add_argument("--compare", help="an earlier digest; exit 1 if any entry differs")
     a = p.parse_args(argv)
     sims, frames, measured, plans = {}, {}, {}, {}
-    for name, sc in scenarios():
+    for name, sc in (*scenarios("paper"), *scenarios("realistic")):
         plans[name] = sc.plan
         df = simulate([sc])
         df.attrs["vessel"] = sc.vessel
         meas = [c for c in df.columns if c in MEASURED.values()]
-        sims[name] = _sha(_csv(df.drop(columns=[*meas, "world"])))   # the motion, as before measured positions and
-        # the world were logged (every mission here is of the paper world)
+        # a paper mission's motion as before measured positions and the world were logged; a realistic one's whole
+        sims[name] = _sha(_csv(df.drop(columns=[*meas, "world"]) if sc.world == "paper" else df))
         measured[name] = _sha(df[meas].to_numpy().tobytes())
         frames[name] = df
     scores = {}
@@ -97,8 +99,9 @@ def main(argv=None) -> int:
         twin = DigitalTwin.load(folder)
         cal = read_calibration(twin, folder, modes=MODES, rules=("paper",), detectors=PAPER)
         rec = read_calibration(twin, folder, ("causal",), ("calibrated",))
+        own = ("" if twin.world == "paper" else f"{twin.world}/") + f"{twin.vessel}-{twin.maneuver}-"
         for name, df in frames.items():
-            if not name.startswith(f"{twin.vessel}-{twin.maneuver}-"):
+            if not name.startswith(own):        # its vessel, manoeuvre and world
                 continue
             det = rec.detector(rec.recommended, twin, "causal", "calibrated")     # with the mission's plan
             s = det.score(df, twin.forecasts(df, "causal", [plans[name]]))
