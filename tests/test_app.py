@@ -507,7 +507,8 @@ def test_live_replays_a_kept_log_with_a_chosen_twin(db, uploads):
     assert live.is_log and live.n == len(mission) and live.onset == 300.0
     assert any("log sea trial.csv" in c.value and "labelled disturbance from t = 300 s" in c.value for c in at.caption)
     from oddit.twin.installed import twins_dir
-    otters = sorted(m.parent.name for m in twins_dir().glob("otter-waypoint*/manifest.json"))   # every one fits the log
+    otters = sorted(m.parent.name for m in twins_dir().glob("otter-waypoint*/manifest.json")    # every one of the
+                    if json.loads(m.read_text()).get("world", "paper") == "paper")               # log's world fits it
     assert {"otter-waypoint-quick", "otter-waypoint-unobserved-quick"} <= set(otters)
     assert sorted(at.selectbox(key="twin").options) == otters
     assert at.selectbox(key="twin").options[0] == recommended_twin("otter-waypoint").name     # the best one first
