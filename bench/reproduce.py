@@ -107,6 +107,46 @@ def across_eval_seeds(store, eids: dict[int, int], detector: str) -> list[dict]:
     return out
 
 
+def false_alarms_by_twin(store, eids: dict[int, int], detector: str) -> list[dict]:
+    """Per twin, false alarms per hour under the calibrated rule over every clean mission it met in any
+    cell of any evaluation seed, each distinct mission counted once per seed (``distinct_false_alarms``)."""
+    import numpy as np
+    import pandas as pd
+
+    runs = pd.concat([runs_of(run_table(store, e), detector)[0].assign(eval_seed=k) for k, e in eids.items()],
+                     ignore_index=True)
+    runs = runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
+    out = []
+    for twin, g in runs.groupby("twin"):
+        fa = [distinct_false_alarms(s) for _, s in g.groupby("eval_seed")]
+        hours = float(np.nansum([f["clean_hours"] for f in fa]))
+        alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
+        out.append({"twin": twin, "detector": ", ".join(sorted(set(g["detector"]))),
+                    "eval_seeds": sorted(int(k) for k in g["eval_seed"].unique()),
+                    "false_alarms_per_hour": round(alarms / hours, 4) if hours else None, "clean_hours": round(hours, 2)})
+    return out
+
+
+SIDE_DETECTORS = ("oddit", "reactive", "ekf", "ekf-cusum")    # reported beside the summary detector, where run
+
+
+def seeded_figures(store, eids: dict[int, int], detector: str) -> dict:
+    """The figures over evaluation seeds: per cell for ``detector`` and for each side detector that was
+    run, and per twin the false alarms over all its distinct clean hours."""
+    ran = set(run_table(store, next(iter(eids.values())))["detector"])
+    return {"across_eval_seeds": across_eval_seeds(store, eids, detector),
+            "across_eval_seeds_by_detector": {d: across_eval_seeds(store, eids, d) for d in SIDE_DETECTORS if d in ran},
+            "false_alarms_by_twin": false_alarms_by_twin(store, eids, detector)}
+
+
+def experiments_by_seed(store) -> dict[int, int]:
+    """Evaluation seed -> the last stored experiment run with it (its config's ``eval_seed``, 0 if none)."""
+    out = {}
+    for _, e in store.experiments().sort_values("experiment_id").iterrows():
+        out[int(json.loads(e["config"]).get("eval_seed", 0) or 0)] = int(e["experiment_id"])
+    return dict(sorted(out.items()))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--small", action="store_true")
@@ -122,14 +162,17 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="default bench/results/reproduce[-small].json")
     ap.add_argument("--eval-seeds", help="comma list of evaluation seeds (`oddit reproduce --eval-seed`; default 0)")
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
-    ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize the last experiment of this results "
-                                                     "database (a kept --db) into --out")
+    ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize this results database (a kept --db) "
+                                                     "into --out, the last experiment of each evaluation seed")
     a = ap.parse_args()
     if a.summarize:
         store = Store(a.summarize, read_only=True)
-        eid = int(store.experiments()["experiment_id"].max())
+        eids = experiments_by_seed(store)
         result = {"benchmark": "reproduce", "summarized_from": a.summarize, "date": now(), "machine": machine(),
-                  **summarize(store, eid, a.report_detector)}
+                  **summarize(store, eids[min(eids)], a.report_detector), "eval_seeds": list(eids)}
+        if len(eids) > 1:
+            result["by_eval_seed"] = {str(k): summarize(store, e, a.report_detector) for k, e in eids.items()}
+            result.update(seeded_figures(store, eids, a.report_detector))
         Path(a.out or RESULTS / "reproduce.json").write_text(json.dumps(result, indent=1) + "\n")
         return
     variant = "small" if a.small else "full"
@@ -166,7 +209,7 @@ def main() -> None:
         result["eval_seeds"] = seeds                     # the figures above are the first seed's
         if len(seeds) > 1:
             result["by_eval_seed"] = {str(k): summarize(store, e, a.report_detector) for k, e in eids.items()}
-            result["across_eval_seeds"] = across_eval_seeds(store, eids, a.report_detector)
+            result.update(seeded_figures(store, eids, a.report_detector))
         store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
