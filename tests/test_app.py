@@ -15,6 +15,7 @@ from streamlit.testing.v1 import AppTest
 
 from oddit.detect.calibration import recommendation
 from oddit.detect.recommend import recommended_twin
+from oddit.sim.instruments import APP_WORLD
 from oddit.sim.scenario import valid_disturbances
 from oddit.eval.store import RunRecord, Store
 from oddit.vessels import VESSELS
@@ -88,13 +89,28 @@ def test_live_realistic_world_offers_its_own_twins_only(db):
     assert live.scenario.disturbance.kind == "thruster"
     assert at.selectbox(key="twin").options and all(o.endswith("-realistic") for o in at.selectbox(key="twin").options)
     assert any("realistic world" in c.value for c in at.caption)
-    none = _page("views/live.py", {"vessel": "container", "maneuver": "zigzag", "world": "realistic"})
+
+
+def test_live_opens_in_the_realistic_world_and_names_a_missing_twin(db, tmp_path, monkeypatch):
+    """A link without world= plays APP_WORLD with its twin; a vessel without one of that world says so."""
+    at = _page("views/live.py", {"vessel": "mariner", "maneuver": "waypoint", "disturbance": "sensor", "seed": "1"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert APP_WORLD == "realistic" and at.radio(key="world").value == APP_WORLD
+    assert live.scenario.world == APP_WORLD and live.twin.world == APP_WORLD
+    import shutil
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
+    shutil.copytree(ROOT / "data" / "twins" / "container-zigzag-quick", tmp_path / "twins" / "container-zigzag-quick")
+    none = _page("views/live.py", {"vessel": "container", "maneuver": "zigzag"})
     _ok(none)
     assert any("No twin of the realistic world is installed for" in e.value for e in none.error)
+    paper = _page("views/live.py", {"vessel": "container", "maneuver": "zigzag", "world": "paper"})
+    _ok(paper)
+    assert not paper.error and paper.session_state["live"].twin.world == "paper"
 
 
 def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
-    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
+    at = _page("views/live.py", {"world": "paper", "vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
                                  "vc": "1.0", "random_onset": "false", "onset": "600", "seed": "3"})
     _ok(at)
     live = at.session_state["live"]
@@ -153,7 +169,8 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
 def test_live_step_moves_on_without_scoring_every_detector(db):
     """Step redraws the twin's own scores only; the run's metrics (all detectors, both rules) come on
     request, on Pause or at the end."""
-    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
                                  "random_onset": "false", "onset": "300", "seed": "3"})
     at.session_state["live"].advance(100)
     [step] = [b for b in at.button if b.label == "Step"]
@@ -177,30 +194,35 @@ def test_live_step_moves_on_without_scoring_every_detector(db):
 
 
 def test_live_bad_link_values_are_named(db):
-    at = _page("views/live.py", {"vessel": "mariner", "maneuver": "waypoint", "disturbance": "current",
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "mariner", "maneuver": "waypoint", "disturbance": "current",
                                  "sigma": "99", "seed": "-5"})
     _ok(at)
     [note] = [c.value for c in at.caption if c.value.startswith("From the link")]
     assert "disturbance=current is not possible here; showing disturbance=sensor" in note
     assert "sigma=99" in note and "seed=-5 is not possible here; showing seed=0" in note
-    good = _page("views/live.py", {"vessel": "otter", "disturbance": "current", "vc": "1.0", "seed": "3"})
+    good = _page("views/live.py", {"world": "paper",
+                                   "vessel": "otter", "disturbance": "current", "vc": "1.0", "seed": "3"})
     assert not [c for c in good.caption if c.value.startswith("From the link")]
 
 
 def test_live_bad_link_parameters_fall_back(db):
-    at = _page("views/live.py", {"vessel": "submarine", "maneuver": "zigzag", "disturbance": "current",
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "submarine", "maneuver": "zigzag", "disturbance": "current",
                                  "twin": "otter-waypoint", "speed": "1000x"})
     _ok(at)
     assert at.selectbox(key="vessel").value == "remus100"
     assert at.session_state["live"].twin.vessel == "remus100"
-    at = _page("views/live.py", {"vessel": "mariner", "disturbance": "current", "twin": "otter-waypoint"})
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "mariner", "disturbance": "current", "twin": "otter-waypoint"})
     _ok(at)
     assert at.selectbox(key="disturbance").value in valid_disturbances("mariner", at.selectbox(key="maneuver").value)
     assert at.session_state["live"].twin.vessel == "mariner"
 
 
 def test_live_out_of_range_link_numbers_are_refused(db):
-    at = _page("views/live.py", {"vessel": "otter", "disturbance": "sensor", "sigma": "99", "seed": "-5"})
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "otter", "disturbance": "sensor", "sigma": "99", "seed": "-5"})
     _ok(at)
     sigma = at.number_input(key="sigma").value
     assert 0.5 <= sigma <= 10.0 and at.number_input(key="seed").value >= 0
@@ -208,7 +230,7 @@ def test_live_out_of_range_link_numbers_are_refused(db):
 
 
 def test_live_impossible_onset_is_explained(db):
-    at = _page("views/live.py", {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
+    at = _page("views/live.py", {"world": "paper", "vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator",
                                  "random_onset": "false", "onset": "3000"})
     _ok(at)
     assert any("not possible" in e.value and "valid onsets are 0 to 1080 s" in e.value for e in at.error), \
@@ -218,7 +240,7 @@ def test_live_impossible_onset_is_explained(db):
 def test_live_accepts_an_onset_past_the_estimated_end(db):
     """Otter seed 0 reaches its last waypoint at about 1560 s; an onset of 1000 s is valid (it was refused
     as 'after about 920 s' by a length estimate), and the window is in the mission."""
-    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
+    at = _page("views/live.py", {"world": "paper", "vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
                                  "vc": "1.0", "random_onset": "false", "onset": "1000", "seed": "0"})
     _ok(at)
     assert not at.error, [e.value for e in at.error]
@@ -229,14 +251,15 @@ def test_live_accepts_an_onset_past_the_estimated_end(db):
 def test_live_mss_closed_loop_from_a_link(db):
     """?fidelity=mss runs the MSS closed loop (the scenario says so) and warns that the shipped twin was
     trained on the robust one."""
-    at = _page("views/live.py", {"vessel": "npsauv", "maneuver": "waypoint", "disturbance": "sensor",
+    at = _page("views/live.py", {"world": "paper", "vessel": "npsauv", "maneuver": "waypoint", "disturbance": "sensor",
                                  "fidelity": "mss", "seed": "2"})
     _ok(at)
     live = at.session_state["live"]
     assert live.scenario.fidelity == "mss" and live.scenario.vertical_current() == 0.1
     assert any("trained on missions of the robust closed loop" in w.value for w in at.warning), \
         [w.value for w in at.warning]
-    robust = _page("views/live.py", {"vessel": "npsauv", "maneuver": "waypoint", "disturbance": "sensor", "seed": "2"})
+    robust = _page("views/live.py", {"world": "paper",
+                                     "vessel": "npsauv", "maneuver": "waypoint", "disturbance": "sensor", "seed": "2"})
     assert robust.session_state["live"].scenario.fidelity == "robust"
     assert not any("closed loop" in w.value for w in robust.warning)
 
@@ -380,7 +403,8 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
 
 def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     """Before, a recorded session plotted the causal twin's threshold and tabled another."""
-    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
                                  "mode": "recorded", "seed": "1"})
     _ok(at)
     live = at.session_state["live"]
@@ -389,7 +413,8 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     cal = stored["calibrated_1_per_hour"]["recorded"][rec]           # the default rule: calibrated
     assert live.mode == "recorded" and live.threshold == cal["threshold"] and live.decision.rule == "calibrated"
     assert live.decision.logic.to_dict() == cal["logic"] and live.detector.name == rec
-    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
                                  "mode": "recorded", "seed": "1", "rule": "paper", "detector": "oddit"})
     _ok(at)
     live = at.session_state["live"]
@@ -400,7 +425,8 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
 def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     """Trainer mode: the mission starts calm, the instructor's button starts the fault at the present,
     the alarm asks for an acknowledgement, the debrief says whether the twin warned first."""
-    at = _page("views/live.py", {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
+    at = _page("views/live.py", {"world": "paper",
+                                 "vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "vc": "1.0",
                                  "seed": "3", "trainer": "true", "rule": "paper"})
     _ok(at)
     live = at.session_state["live"]
@@ -446,7 +472,7 @@ def test_live_demo_preset_sets_the_scenario(db):
 
     presets = load_presets()
     assert {p["vessel"] for p in presets} == set(VESSELS), "a vessel without a demo preset"
-    p = next(p for p in presets if p["vessel"] == "otter")
+    p = next(p for p in presets if p["vessel"] == "otter" and p.get("world", "paper") == APP_WORLD)
     at = _page("views/live.py")
     at.selectbox(key="preset").select(p["name"]).run()
     _ok(at)

@@ -11,7 +11,7 @@ from oddit.detect import registry as R
 from oddit.detect.decision import RULES
 from oddit.errors import OdditError
 from oddit.eval.experiments import DEFAULT_DETECTORS, SWEEP_PARAMETERS, ExperimentSpec, plan_tasks, plan_vessels
-from oddit.sim.instruments import WORLDS
+from oddit.sim.instruments import APP_WORLD, WORLDS
 from oddit.sim.scenario import magnitude_of, valid_disturbances
 from oddit.twin.installed import installed_twins, profile_twins
 from oddit.vessels import VESSELS
@@ -34,7 +34,7 @@ profile = c[1].selectbox("Twins", profiles, help="recommended: for each vessel a
                                                 "validation ranks best; a profile: its installed twins, the best "
                                                 "ones where it has none")
 seed = int(c[2].number_input("Seed", 0, 1_000_000, 0))
-world = st.radio("World", list(WORLDS), horizontal=True, key="world",
+world = st.radio("World", list(WORLDS), index=WORLDS.index(APP_WORLD), horizontal=True, key="world",
                  help="paper: the paper's clean world; realistic: every logged value through the vessel's instruments, "
                       "a random-walk current, wind on the surface vessels, faults inside the normal range "
                       "(docs/simulator.md). The twins must be "

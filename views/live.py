@@ -18,7 +18,7 @@ from oddit.detect.decision import RULES
 from oddit.errors import OdditError
 from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
                               timeline_figure, trajectory_figure)
-from oddit.sim.instruments import WORLDS, log_world
+from oddit.sim.instruments import APP_WORLD, WORLDS, log_world
 from oddit.sim.scenario import (FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, free_scenario, magnitude_of,
                                 valid_disturbances)
 from oddit.sim.simulate import simulate
@@ -69,7 +69,7 @@ if "link_asked" not in ss:          # the link this session was opened with, che
 # seed and onset are whole numbers held by float widgets: Streamlit's int widgets raise on a link with
 # seed=1e400 (OverflowError in its URL binding); a float widget clamps such a value into its range
 SEED_MAX, ONSET_RANGE = 1_000_000.0, (120.0, 3000.0)
-PRESETS = {p["name"]: p for p in load_presets()}
+PRESETS = {p["name"]: p for p in sorted(load_presets(), key=lambda p: p.get("world", "paper") != APP_WORLD)}  # the app's world first
 OWN = "(your own scenario)"
 SOURCES = ["Simulate", "Replay a log"]
 
@@ -145,7 +145,7 @@ with st.sidebar:
         maneuvers = list(v.maneuvers)
         _keep_valid("maneuver", maneuvers)
         maneuver = st.selectbox("Manoeuvre", maneuvers, key="maneuver", bind="query-params")
-        world = st.radio("World", list(WORLDS), key="world", bind="query-params", horizontal=True,
+        world = st.radio("World", list(WORLDS), index=WORLDS.index(APP_WORLD), key="world", bind="query-params", horizontal=True,
                          help="paper: the paper's clean world (exact instruments, a constant current). realistic: "
                               "every logged value through the vessel's instruments (GNSS or USBL, gyro, speed log "
                               "or DVL, ...), a random-walk current, a gusting wind on the surface vessels, "

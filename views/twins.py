@@ -10,7 +10,7 @@ import streamlit as st
 import appkit
 from oddit import logs
 from oddit.errors import OdditError
-from oddit.sim.instruments import WORLDS
+from oddit.sim.instruments import APP_WORLD, WORLDS
 from oddit.sim.scenario import FIDELITIES
 from oddit.twin import PROFILES
 from oddit.detect.calibration import recommendation
@@ -96,7 +96,7 @@ current = c[1].radio("Measured current Vc", ["observed", "unobserved"], horizont
 fidelity = c[2].radio("Closed loop", list(FIDELITIES), horizontal=True, key="train_fidelity",
                       help="the training missions' closed-loop choices: robust (ours, the shipped twins') or mss "
                            "(the MSS SIM scripts'); see docs/simulator.md")
-world = c[3].radio("World", list(WORLDS), horizontal=True, key="train_world",
+world = c[3].radio("World", list(WORLDS), index=WORLDS.index(APP_WORLD), horizontal=True, key="train_world",
                    help="paper: the paper's clean world; realistic: missions logged through the vessel's instruments "
                         "with a random-walk current and a gusting wind on the surface vessels (docs/simulator.md). "
                         "The twin refuses data of the other world")

@@ -18,11 +18,12 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["WORLDS", "DEFAULT_WORLD", "check_world", "InstrumentSuite", "CurrentWalk", "SUITES", "CURRENT_WALK",
+__all__ = ["WORLDS", "DEFAULT_WORLD", "APP_WORLD", "check_world", "InstrumentSuite", "CurrentWalk", "SUITES", "CURRENT_WALK",
            "WindModel", "WIND", "WaveMotion", "WAVES", "RUDDER_RATE", "TRUE_SUFFIX", "true_column", "log_world"]
 
 WORLDS = ("paper", "realistic")
-DEFAULT_WORLD = "paper"
+DEFAULT_WORLD = "paper"     # the library's and the CLI's: the paper's tables reproduce by default
+APP_WORLD = "realistic"    # the app's, its demo presets' and the README headline's: what a real crew would meet
 TRUE_SUFFIX = "_true"     # a realistic log's true states, for evaluation only: no twin or detector reads them
 _DEG = math.pi / 180.0
 
