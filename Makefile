@@ -65,10 +65,11 @@ UNOBSERVED := remus100 otter
 # under other training seeds it is no better than quick (bench/studies/tune_seeds.py, docs/twin.md).
 STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint remus100-waypoint
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
-# Quick twins of the realistic world (oddit.sim.instruments), named <twin>-quick-realistic: the Mariner's and the
-# Otter's so far (issue 29 is open on the others: the AUVs' and the container's quick fits take 10-90 min each here).
-REALISTIC := mariner-waypoint mariner-zigzag otter-waypoint
-REALISTIC_UNOBSERVED := otter
+# Quick twins of the realistic world (oddit.sim.instruments; the app's world), named <twin>-quick-realistic, one per
+# vessel and manoeuvre and the unobserved-current variants; each trains in 5-15 min and calibrates in 10-30 min
+# on 2 cores (the times in docs/twin.md).
+REALISTIC := $(TWINS)
+REALISTIC_UNOBSERVED := $(UNOBSERVED)
 twins-realistic: $(STAMP)
 	for tw in $(REALISTIC); do \
 	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --world realistic \
