@@ -337,11 +337,15 @@ def test_twins_page_offers_valid_training_only_and_trains_in_background(db, tmp_
     at.text_input(key="train_name").set_value("otter-waypoint-quick")
     [b for b in at.button if b.label == "Train"][0].click().run()
     assert any("exists already" in e.value for e in at.error)
-    # a real (test-profile) training job into a temporary twins folder
+    # a real (test-profile) training job into a temporary twins folder; the form opens in the app's world,
+    # and this job trains in the paper one, whose missions simulate fastest
+    assert at.radio(key="train_world").value == APP_WORLD
+    at.radio(key="train_world").set_value("paper").run()
     monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
     _train_test_twin(at, "train", "Train", "otter-try")
     manifest = json.loads((tmp_path / "twins" / "otter-try" / "manifest.json").read_text())
     assert manifest["current"] == "unobserved" and "Vc" not in manifest["control_features"]
+    assert manifest["world"] == "paper"
 
 
 def _train_test_twin(at: AppTest, prefix: str, button: str, name: str, timeout_s: float = 300.0):
@@ -420,6 +424,27 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     live = at.session_state["live"]
     assert live.threshold == stored["paper"]["recorded"]["oddit"]["threshold"] and live.detector.name == "oddit"
     assert live.threshold != live.twin.threshold_
+
+
+def test_live_trainer_mode_in_the_realistic_world(db):
+    """The app's world in front of a class: a realistic sensor fault (a multiple of the GNSS noise) is
+    briefed in its own unit, injected at the instant shown and debriefed."""
+    at = _page("views/live.py", {"vessel": "mariner", "maneuver": "waypoint", "disturbance": "sensor",
+                                 "sigma_k": "4", "seed": "3", "trainer": "true"})
+    _ok(at)
+    live = at.session_state["live"]
+    assert (live.scenario.world, live.twin.world, live.scenario.disturbance.kind) == (APP_WORLD, APP_WORLD, "none")
+    assert any("Brief." in i.value and "(4 x nominal)" in i.value for i in at.info)
+    live.advance(200)
+    [b for b in at.button if b.label == "Inject the fault now"][0].click().run()
+    live = at.session_state["live"]
+    assert live.onset == 200.0 and (live.scenario.disturbance.kind, live.scenario.disturbance.magnitude) == ("sensor", 4.0)
+    live.advance(400)
+    at.session_state["running"] = True
+    at.run()
+    [b for b in at.button if b.label == "Pause"][0].click().run()
+    _ok(at)
+    assert not at.error and any(m.label == "Warned first?" for m in at.metric)
 
 
 def test_live_trainer_mode_injects_the_fault_and_debriefs(db):

@@ -9,7 +9,9 @@ st.markdown(
     "A digital twin of each vessel (a ReLiNet forecaster and an autoencoder on its forecasts) predicts the next "
     "minute of the voyage and warns when that future leaves what the twin has seen: *before* the vessel gets there.  \n"
     "Five simulated vessels (Mariner, Container, Remus 100, NPS AUV, Otter); sensor noise, rudder faults and "
-    "current spikes as disturbances; every experiment stored and comparable.")
+    "current spikes as disturbances; every experiment stored and comparable.  \n"
+    "The pages open in the *realistic* world (noisy instruments, a wandering current, gusting wind, faults inside "
+    "the normal range); the paper's clean world is one click away on each.")
 c = st.columns(4)
 c[0].page_link("views/live.py", label="Live twin", icon=":material/sailing:",
                help="Play a scenario and watch the twin warn before the disturbance")

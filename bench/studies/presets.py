@@ -66,7 +66,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "oddit" / "app" / "presets.json"))
     a = ap.parse_args()
     vessels = a.vessels.split(",") if a.vessels else list(VESSEL_NAMES)
-    presets, tried = [], 0
+    presets, tried_of = [], {}
     world_tag = "" if a.world == "paper" else f" ({a.world} world)"
     for vessel in vessels:
         v = get_vessel(vessel)
@@ -79,7 +79,7 @@ def main() -> None:
         runs = []
         for maneuver, kind, magnitude, seed in candidates(vessel, a.seeds, a.world):
             runs.append(play(vessel, maneuver, kind, magnitude, seed, twin, detector, envelope, a.world))
-            tried += 1
+            tried_of[vessel] = tried_of.get(vessel, 0) + 1
             print(json.dumps(runs[-1]), flush=True)
         clean = [r for r in runs if r["warned_first"] and r["false_alarms"] == 0]
         led = [r for r in clean if r["lead_s"] is not None]
@@ -101,11 +101,14 @@ def main() -> None:
         old = {}
     kept = [p for p in old.get("presets", [])
             if p.get("world", "paper") != a.world or p.get("vessel") not in vessels]
-    tried_by = {**old.get("tried_by_world", {"paper": old.get("tried", 0)}), a.world: tried}
+    by_vessel = old.get("tried_by_world_vessel", {})       # runs played per world and vessel, for the runs kept
+    by_vessel[a.world] = {**by_vessel.get(a.world, {}), **tried_of}
+    tried_by = {**old.get("tried_by_world", {"paper": old.get("tried", 0)}),
+                **{w: sum(n.values()) for w, n in by_vessel.items()}}
     out = {"chosen_by": "python -m bench.studies.presets (outcome on seeds 1000+ of free_scenario, onset 600 s; "
                         "demonstrations, not an evaluation)",
            "twin_mode": "causal", "rule": "calibrated", "detector": R.RECOMMENDED, "tried": sum(tried_by.values()),
-           "tried_by_world": tried_by, "presets": [*kept, *presets]}
+           "tried_by_world": tried_by, "tried_by_world_vessel": by_vessel, "presets": [*kept, *presets]}
     Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
     print(f"{len(presets)} {a.world}-world presets of {len(vessels)} vessels -> {a.out}")
 

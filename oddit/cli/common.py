@@ -18,9 +18,9 @@ MAGNITUDE_HELP = ("disturbance magnitude in the unit --disturbance's help gives:
                   "2..8; realistic world: the fix error in multiples of nominal, 2..8), actuator fault rudder angle "
                   "[deg] (paper 40/45/50), current speed in the window [m/s] (paper 0.65; realistic: the random-walk "
                   "current plus the excess over nominal), ...; default: each kind's own")
-WORLD_HELP = ("paper (default: the paper's clean world, exact instruments, a constant current) or realistic "
+WORLD_HELP = ("paper (the CLI's default: the paper's clean world, exact instruments, a constant current) or realistic "
               "(every logged value through the vessel's instruments, random-walk current, gusting wind on the "
-              "surface vessels, the pilot steering on the measurements; docs/simulator.md)")
+              "surface vessels, the pilot steering on the measurements; the app's default; docs/simulator.md)")
 
 
 def disturbance_help() -> str:

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from oddit.app.presets import load_presets
+from oddit.sim.instruments import APP_WORLD, WORLDS
 from oddit.sim.scenario import PLANS, ZIGZAG_ANGLES, Disturbance, Scenario, free_scenario, magnitude_of, make_plan
 from oddit.vessels import VESSELS
 
@@ -56,7 +57,10 @@ def test_a_default_zigzag_is_not_the_papers_training_run(vessel):
     assert _key(free_scenario(vessel, "zigzag", PAGE_SEED, zigzag_delta=paper_run.zigzag_delta)) != _key(paper_run)
 
 
-def test_every_vessel_has_a_preset_played_with_its_recommended_twin():
-    presets = load_presets()
+@pytest.mark.parametrize("world", WORLDS)
+def test_every_vessel_has_a_preset_of_each_world_played_with_its_recommended_twin(world):
+    """The app opens in APP_WORLD, so a class sees that world's presets first; the paper's stay."""
+    presets = [p for p in load_presets() if p.get("world", "paper") == world]
     assert {p["vessel"] for p in presets} == set(VESSELS)
     assert all(p.get("twin") and p.get("detector") for p in presets)
+    assert all(p["twin"].endswith("-realistic") == (world == "realistic") for p in presets)   # the world's own twins

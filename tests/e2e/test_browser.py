@@ -26,7 +26,7 @@ PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
 # current spike keeps the Otter twin in alarm for the whole 120 s window. A tick advances at most two
 # ticks' worth (60 simulated s) however slow the machine, so the banner is drawn at least twice in it
 SCENARIO = ("vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&random_onset=false&onset=300&seed=3"
-            "&speed=60x")
+            "&speed=60x&world=paper")
 ALARM_TEXT = "OOD predicted within the next"
 FIRST_ALARM = re.compile(r"first alarm in the window at t = \d+ s")
 CLOCK_RE = re.compile(r"\bt = (\d+) s of (\d+) s")
@@ -175,7 +175,7 @@ def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_serv
     import time
 
     page = oddit_page
-    open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=16&speed=120x")
+    open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=16&speed=120x&world=paper")
     button(page, "Run").click()
     _wait_clock(page, 240)
     before, _ = clock(page)
@@ -200,7 +200,7 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     page = oddit_page
     page.set_viewport_size({"width": 1280, "height": 720})
     open_page(page, streamlit_server, "live?vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&seed=3"
-                                      "&speed=60x&trainer=true")
+                                      "&speed=60x&trainer=true&world=paper")
     page.get_by_text("Calm so far: the instructor injects the fault").wait_for()
     button(page, "Run").click()
     _wait_clock(page, 150)
@@ -254,6 +254,17 @@ def test_upload_a_log_and_replay_it(oddit_page, streamlit_server, tmp_path):
     assert_no_exception(page, "/live replaying an uploaded log")
     assert len(list((streamlit_server.db.parent / "uploads").glob("sea_trial-otter-*.parquet"))) == 1
     screenshot(page, "live_replay_upload")
+
+
+def test_a_fresh_live_page_opens_in_the_realistic_world(oddit_page, streamlit_server):
+    """The app's world is the realistic one (issue 29): a link that names none plays it, with a twin of it."""
+    page = oddit_page
+    open_page(page, streamlit_server, "live")
+    sidebar = page.get_by_test_id("stSidebar")
+    sidebar.get_by_text(re.compile(r"-realistic \(quick, causal, realistic world\)")).first.wait_for()
+    assert sidebar.get_by_role("radio", name="realistic").first.is_checked()
+    assert not sidebar.get_by_role("radio", name="paper").first.is_checked()
+    assert_no_exception(page, "/live in the realistic world")
 
 
 @pytest.mark.parametrize("path,title", PAGES, ids=[t for _, t in PAGES])

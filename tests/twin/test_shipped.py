@@ -10,6 +10,7 @@ from oddit.detect import registry as R
 from oddit.detect.calibration import CALIBRATION_FILE, read_calibration
 from oddit.detect.recommend import recommended_twin, resolve_twin, twin_rank
 from oddit.errors import ConfigError
+from oddit.sim.instruments import APP_WORLD
 from oddit.sim.pilots import PILOTS
 from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
@@ -27,6 +28,20 @@ def test_every_pilot_has_a_shipped_quick_twin(vessel, maneuver):
     assert (man["vessel"], man["maneuver"], man["profile"]["name"], man["future_controls"]) == \
         (vessel, maneuver, "quick", "causal")
     (_, _, rows, err), = twin.step_errors(simulate([Scenario(vessel, maneuver, duration=240.0, seed=123)]))
+    assert len(rows) == 241 - 59 and np.isfinite(err).all()
+
+
+@pytest.mark.parametrize("vessel,maneuver", sorted(PILOTS))
+def test_every_pilot_has_a_shipped_quick_twin_of_the_realistic_world(vessel, maneuver):
+    """The app opens in the realistic world (APP_WORLD): every vessel and manoeuvre it offers has a twin
+    of that world, which a realistic mission's name resolves to."""
+    path = twins_dir() / f"{vessel}-{maneuver}-quick-realistic"
+    twin = DigitalTwin.load(path)
+    assert (twin.vessel, twin.maneuver, twin.world, twin.manifest()["future_controls"]) == \
+        (vessel, maneuver, APP_WORLD, "causal")
+    assert resolve_twin(f"{vessel}-{maneuver}", world=APP_WORLD).name.endswith("-realistic")
+    mission = simulate([Scenario(vessel, maneuver, duration=240.0, seed=123, world=APP_WORLD)])
+    (_, _, rows, err), = twin.step_errors(mission)
     assert len(rows) == 241 - 59 and np.isfinite(err).all()
 
 
