@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 from bench.common import RESULTS, ROOT, machine, now
+from oddit.detect import registry as R
 from oddit.eval.report import bootstrap_interval, distinct_false_alarms, run_table, runs_of
 from oddit.eval.store import Store
 
@@ -127,7 +128,7 @@ def false_alarms_by_twin(store, eids: dict[int, int], detector: str) -> list[dic
     return out
 
 
-SIDE_DETECTORS = ("oddit", "reactive", "ekf", "ekf-cusum")    # reported beside the summary detector, where run
+SIDE_DETECTORS = (R.ODDIT, R.REACTIVE, *R.MODEL_BASED)    # reported beside the summary detector, where run
 
 
 def seeded_figures(store, eids: dict[int, int], detector: str) -> dict:
