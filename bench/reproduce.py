@@ -73,33 +73,44 @@ def summarize(store, eid: int, detector: str) -> dict:
             "by_detector": side}
 
 
+def _seeded_runs(store, eids: dict[int, int], detector: str):
+    """``detector``'s runs of every evaluation seed's experiment (``eids``: seed -> experiment), with an
+    ``eval_seed`` column; the calibrated rule's where it was run."""
+    import pandas as pd
+
+    runs = pd.concat([runs_of(run_table(store, e), detector)[0].assign(eval_seed=k) for k, e in eids.items()],
+                     ignore_index=True)
+    return runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
+
+
+def _false_alarms_over_seeds(g) -> tuple[float | None, float]:
+    """(false alarms per hour, clean hours) of runs over evaluation seeds: each seed's distinct clean
+    missions (``distinct_false_alarms``), the seeds' missions all counted (each seed draws new ones)."""
+    import numpy as np
+
+    fa = [distinct_false_alarms(s) for _, s in g.groupby("eval_seed")]
+    hours = float(np.nansum([f["clean_hours"] for f in fa]))
+    alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
+    return (round(alarms / hours, 4) if hours else None), round(hours, 2)
+
+
 def across_eval_seeds(store, eids: dict[int, int], detector: str) -> list[dict]:
     """Per (disturbance, mode, vessel, current, detector) cell over evaluation seeds (``eids``: seed ->
     experiment; current: the RQ3 twin variant, observed elsewhere)."""
-    import numpy as np
-    import pandas as pd
-
-    frames = []
-    for k, eid in eids.items():
-        own, _ = runs_of(run_table(store, eid), detector)
-        frames.append(own.assign(eval_seed=k))
-    runs = pd.concat(frames, ignore_index=True)
-    runs = runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
+    runs = _seeded_runs(store, eids, detector)
     out = []
     keys = ["disturbance", "mode", "vessel", "current", "detector"]
     runs["current"] = runs["current"].fillna("observed") if "current" in runs else "observed"
     for key, g in runs.groupby(keys, observed=True):
         per_seed = g.groupby("eval_seed")["auroc"].mean()
         lo, hi = bootstrap_interval(g["auroc"])
-        fa = [distinct_false_alarms(s) for _, s in g.groupby("eval_seed")]
-        hours = float(np.nansum([f["clean_hours"] for f in fa]))
-        alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
+        rate, hours = _false_alarms_over_seeds(g)
         row = dict(zip(keys, key))
         row.update({"eval_seeds": sorted(int(k) for k in per_seed.index), "missions": int(len(g)),
                     "auroc_by_seed": [round(float(x), 4) for x in per_seed], "auroc_median": round(float(per_seed.median()), 4),
                     "auroc_ci95": [round(lo, 4), round(hi, 4)],
                     "detected": round(float(g["detected"].mean()), 4) if "detected" in g else None,
-                    "false_alarms_per_hour": round(alarms / hours, 4) if hours else None, "clean_hours": round(hours, 2)})
+                    "false_alarms_per_hour": rate, "clean_hours": hours})
         for c in LEADS:
             if c in g:
                 row[f"{c}_median"] = float(g[c].median()) if g[c].notna().any() else None
@@ -111,20 +122,13 @@ def across_eval_seeds(store, eids: dict[int, int], detector: str) -> list[dict]:
 def false_alarms_by_twin(store, eids: dict[int, int], detector: str) -> list[dict]:
     """Per twin, false alarms per hour under the calibrated rule over every clean mission it met in any
     cell of any evaluation seed, each distinct mission counted once per seed (``distinct_false_alarms``)."""
-    import numpy as np
-    import pandas as pd
-
-    runs = pd.concat([runs_of(run_table(store, e), detector)[0].assign(eval_seed=k) for k, e in eids.items()],
-                     ignore_index=True)
-    runs = runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
+    runs = _seeded_runs(store, eids, detector)
     out = []
     for twin, g in runs.groupby("twin"):
-        fa = [distinct_false_alarms(s) for _, s in g.groupby("eval_seed")]
-        hours = float(np.nansum([f["clean_hours"] for f in fa]))
-        alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
+        rate, hours = _false_alarms_over_seeds(g)
         out.append({"twin": twin, "detector": ", ".join(sorted(set(g["detector"]))),
                     "eval_seeds": sorted(int(k) for k in g["eval_seed"].unique()),
-                    "false_alarms_per_hour": round(alarms / hours, 4) if hours else None, "clean_hours": round(hours, 2)})
+                    "false_alarms_per_hour": rate, "clean_hours": hours})
     return out
 
 
