@@ -52,10 +52,24 @@ def _events(g):
     return pd.Series(row)
 
 
-def summarize(store, eid: int, detector: str) -> dict:
-    """The stored experiment's figures: ``detector``'s AUROC and event figures per cell, every detector's
-    side by side under the calibrated rule; every row names its detector."""
-    runs = run_table(store, eid)
+def seed_runs(store, eids: list[int]):
+    """The runs of one evaluation seed's experiments (one per vessel or group of vessels run with it),
+    ``mission`` numbered through them (each experiment numbers its own from 0)."""
+    import pandas as pd
+
+    parts = [run_table(store, e) for e in eids]
+    runs = pd.concat(parts, ignore_index=True)
+    start = 0
+    for e, p in zip(eids, parts):              # experiment ids ascending: a stable numbering
+        runs.loc[runs["experiment_id"] == e, "mission"] += start
+        start += int(p["mission"].max()) + 1
+    return runs
+
+
+def summarize(store, eids: list[int], detector: str) -> dict:
+    """The figures of one evaluation seed's experiments: ``detector``'s AUROC and event figures per cell,
+    every detector's side by side under the calibrated rule; every row names its detector."""
+    runs = seed_runs(store, eids)
     own, who = runs_of(runs, detector)
     auroc = (own.groupby(["disturbance", "mode", "vessel", "detector"])["auroc"].mean().round(4).reset_index()
              .to_dict(orient="records"))
@@ -73,12 +87,12 @@ def summarize(store, eid: int, detector: str) -> dict:
             "by_detector": side}
 
 
-def _seeded_runs(store, eids: dict[int, int], detector: str):
-    """``detector``'s runs of every evaluation seed's experiment (``eids``: seed -> experiment), with an
+def _seeded_runs(store, eids: dict[int, list[int]], detector: str):
+    """``detector``'s runs of every evaluation seed's experiments (``eids``: seed -> experiments), with an
     ``eval_seed`` column; the calibrated rule's where it was run."""
     import pandas as pd
 
-    runs = pd.concat([runs_of(run_table(store, e), detector)[0].assign(eval_seed=k) for k, e in eids.items()],
+    runs = pd.concat([runs_of(seed_runs(store, e), detector)[0].assign(eval_seed=k) for k, e in eids.items()],
                      ignore_index=True)
     return runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
 
@@ -94,9 +108,9 @@ def _false_alarms_over_seeds(g) -> tuple[float | None, float]:
     return (round(alarms / hours, 4) if hours else None), round(hours, 2)
 
 
-def across_eval_seeds(store, eids: dict[int, int], detector: str) -> list[dict]:
+def across_eval_seeds(store, eids: dict[int, list[int]], detector: str) -> list[dict]:
     """Per (disturbance, mode, vessel, current, detector) cell over evaluation seeds (``eids``: seed ->
-    experiment; current: the RQ3 twin variant, observed elsewhere)."""
+    experiments; current: the RQ3 twin variant, observed elsewhere)."""
     runs = _seeded_runs(store, eids, detector)
     out = []
     keys = ["disturbance", "mode", "vessel", "current", "detector"]
@@ -119,7 +133,7 @@ def across_eval_seeds(store, eids: dict[int, int], detector: str) -> list[dict]:
     return out
 
 
-def false_alarms_by_twin(store, eids: dict[int, int], detector: str) -> list[dict]:
+def false_alarms_by_twin(store, eids: dict[int, list[int]], detector: str) -> list[dict]:
     """Per twin, false alarms per hour under the calibrated rule over every clean mission it met in any
     cell of any evaluation seed, each distinct mission counted once per seed (``distinct_false_alarms``)."""
     runs = _seeded_runs(store, eids, detector)
@@ -135,21 +149,28 @@ def false_alarms_by_twin(store, eids: dict[int, int], detector: str) -> list[dic
 SIDE_DETECTORS = (R.ODDIT, R.REACTIVE, *R.MODEL_BASED)    # reported beside the summary detector, where run
 
 
-def seeded_figures(store, eids: dict[int, int], detector: str) -> dict:
+def seeded_figures(store, eids: dict[int, list[int]], detector: str) -> dict:
     """The figures over evaluation seeds: per cell for ``detector`` and for each side detector that was
     run, and per twin the false alarms over all its distinct clean hours."""
-    ran = set(run_table(store, next(iter(eids.values())))["detector"])
+    ran = set(seed_runs(store, next(iter(eids.values())))["detector"])
     return {"across_eval_seeds": across_eval_seeds(store, eids, detector),
             "across_eval_seeds_by_detector": {d: across_eval_seeds(store, eids, d) for d in SIDE_DETECTORS if d in ran},
             "false_alarms_by_twin": false_alarms_by_twin(store, eids, detector)}
 
 
-def experiments_by_seed(store) -> dict[int, int]:
-    """Evaluation seed -> the last stored experiment run with it (its config's ``eval_seed``, 0 if none)."""
-    out = {}
+def experiments_by_seed(store) -> dict[int, list[int]]:
+    """Evaluation seed -> its experiments: for each vessel, the last stored experiment run with that seed
+    (its config's ``eval_seed``, 0 if none) and that vessel, so that vessels run apart add up and a rerun
+    replaces the earlier one."""
+    last: dict[tuple[int, str], int] = {}
     for _, e in store.experiments().sort_values("experiment_id").iterrows():
-        out[int(json.loads(e["config"]).get("eval_seed", 0) or 0)] = int(e["experiment_id"])
-    return dict(sorted(out.items()))
+        config = json.loads(e["config"])
+        for v in config.get("vessels") or ["all"]:
+            last[int(config.get("eval_seed", 0) or 0), v] = int(e["experiment_id"])
+    out: dict[int, set[int]] = {}
+    for (k, _), eid in last.items():
+        out.setdefault(k, set()).add(eid)
+    return {k: sorted(v) for k, v in sorted(out.items())}
 
 
 def main() -> None:
@@ -168,7 +189,7 @@ def main() -> None:
     ap.add_argument("--eval-seeds", help="comma list of evaluation seeds (`oddit reproduce --eval-seed`; default 0)")
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize this results database (a kept --db) "
-                                                     "into --out, the last experiment of each evaluation seed")
+                                                     "into --out, per evaluation seed the last experiment of each vessel")
     a = ap.parse_args()
     if a.summarize:
         store = Store(a.summarize, read_only=True)
@@ -201,7 +222,7 @@ def main() -> None:
             subprocess.run([*cmd, "--out", str(rep), "--eval-seed", str(k)], check=True, cwd=ROOT,
                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
             with Store(db, read_only=True) as s:
-                eids[k] = int(s.experiments()["experiment_id"].max())
+                eids[k] = [int(s.experiments()["experiment_id"].max())]
         wall = time.perf_counter() - t0
         store = Store(db)
         eid = eids[seeds[0]]
