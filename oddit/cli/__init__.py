@@ -1,5 +1,5 @@
 """Command-line interface: ``oddit simulate | dataset | train | tune | calibrate | score | twins | detectors |
-experiment | report | reproduce | warmup``; each command's parser lives beside its handler.
+experiment | report | reproduce | warmup | vessel-card``; each command's parser lives beside its handler.
 
 Degrees appear only here (rudder angles, actuator-fault angles); everything is converted to SI and
 radians at this edge.  Bad input exits with code 2 and a one-line message naming the option and what
@@ -13,12 +13,12 @@ import sys
 
 from .. import __version__
 from ..errors import OdditError
-from . import experiment, score, simulate, train, twins, warmup
+from . import card, experiment, score, simulate, train, twins, warmup
 
 __all__ = ["main", "build_parser"]
 
 log = logging.getLogger("oddit")
-COMMANDS = (simulate, train, score, twins, experiment, warmup)     # each adds its commands' parsers
+COMMANDS = (simulate, train, score, twins, experiment, warmup, card)     # each adds its commands' parsers
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -59,6 +59,8 @@ class Vessel:
     ----------
     name : str
         Registry key (``"remus100"``).
+    length_m : float
+        Length [m] (between perpendiculars for the ships): what tolerances and injected faults scale with.
     title : str
         Human-readable name.
     dof : int
@@ -102,6 +104,7 @@ class Vessel:
     """
 
     name: str
+    length_m: float
     title: str
     dof: int
     states: tuple[str, ...]

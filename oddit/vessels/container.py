@@ -234,6 +234,7 @@ def x0(**canonical: float) -> np.ndarray:
 
 CONTAINER = Vessel(
     name="container",
+    length_m=L_PP,
     title="Container ship (Son & Nomoto)",
     dof=4,
     states=_STATES,

@@ -174,6 +174,7 @@ def x0(**canonical: float) -> np.ndarray:
 
 MARINER = Vessel(
     name="mariner",
+    length_m=L_PP,
     title="Mariner-class cargo vessel",
     dof=3,
     states=_STATES,

@@ -367,6 +367,7 @@ def x0(**canonical: float) -> np.ndarray:
 
 NPSAUV = Vessel(
     name="npsauv",
+    length_m=L_AUV,
     title="NPS AUV",
     dof=6,
     states=_STATES,

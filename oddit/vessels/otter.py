@@ -263,6 +263,7 @@ def x0(**canonical: float) -> np.ndarray:
 
 OTTER = Vessel(
     name="otter",
+    length_m=L_OTTER,
     title="Maritime Robotics Otter USV",
     dof=6,
     states=_STATES,

@@ -248,6 +248,7 @@ def x0(**canonical: float) -> np.ndarray:
 
 REMUS100 = Vessel(
     name="remus100",
+    length_m=L_AUV,
     title="Remus 100 AUV",
     dof=6,
     states=_STATES,
