@@ -37,7 +37,7 @@ import pandas as pd
 from .errors import ConfigError, DataError
 from .vessels.columns import NAMES, UNITS
 
-__all__ = ["VesselCard", "load_card", "save_card", "card_toml", "draft_card", "builtin_card", "convert",
+__all__ = ["VesselCard", "load_card", "card_from", "save_card", "card_toml", "draft_card", "builtin_card", "convert",
            "UNIT_FACTORS", "RESAMPLE_METHODS"]
 
 # unit as written -> (canonical unit, factor to it); lower case, spaces removed
@@ -223,6 +223,18 @@ def load_card(path: str | Path) -> VesselCard:
     except (tomllib.TOMLDecodeError, ValueError, UnicodeDecodeError) as e:
         raise ConfigError(f"cannot read vessel card {p.name!r}: {e}") from None
     return VesselCard.from_dict(d, where=f"vessel card {p.name!r}")
+
+
+def card_from(spec: str) -> VesselCard:
+    """``--card``: a card file, or the name of a simulated vessel (its own card)."""
+    from .vessels import VESSEL_NAMES
+
+    if spec in VESSEL_NAMES and not Path(spec).is_file():
+        return builtin_card(spec)
+    if not Path(spec).is_file():
+        raise ConfigError(f"--card {spec!r} is neither a card file nor a simulated vessel "
+                          f"({', '.join(VESSEL_NAMES)}); draft a card with `oddit vessel-card --from LOG`")
+    return load_card(spec)
 
 
 def _toml_str(s: str) -> str:

@@ -31,7 +31,7 @@ from .cards import VesselCard, convert
 from .errors import DataError
 from .vessels.columns import NAMES, UNITS
 
-__all__ = ["ReadReport", "read_with_card", "resample_segment"]
+__all__ = ["ReadReport", "read_with_card", "resample_segment", "log_seconds"]
 
 _ANGLES = {c for c, u in UNITS.items() if u == "rad"} - {"psi", "beta_c"}   # bounded angles [rad]
 _RATES = {c for c, u in UNITS.items() if u == "rad/s"}
@@ -83,11 +83,9 @@ def _numeric(df: pd.DataFrame, card: VesselCard, rep: ReadReport) -> pd.DataFram
         if c == "mission":
             out[c] = raw.astype(str)
             continue
-        if c == "t" and not pd.api.types.is_numeric_dtype(raw):
-            stamp = pd.to_datetime(raw, errors="coerce", utc=True)
-            if stamp.notna().mean() > 0.5:             # date-times: seconds since the first
-                out[c] = (stamp - stamp.min()).dt.total_seconds()
-                continue
+        if c == "t":
+            out[c] = log_seconds(df, card)
+            continue
         values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
         if not np.isfinite(values).any():
             raise DataError(f"column {col!r} ({c}) holds no number; card {card.name!r} maps it to "
@@ -95,6 +93,19 @@ def _numeric(df: pd.DataFrame, card: VesselCard, rep: ReadReport) -> pd.DataFram
         out[c] = convert(values, c, card.unit(c))
     _plausible(out, card)
     return out
+
+
+def log_seconds(df: pd.DataFrame, card: VesselCard) -> np.ndarray:
+    """The log's time column in seconds (NaN where it is not a time): numbers in the card's unit of
+    time, or date-times as seconds since the first."""
+    raw = df[card.columns["t"]]
+    values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+    if np.isfinite(values).mean() > 0.5 or pd.api.types.is_numeric_dtype(raw):
+        return convert(values, "t", card.unit("t"))
+    stamp = pd.to_datetime(raw, errors="coerce", utc=True, format="mixed")
+    if stamp.notna().mean() > 0.5:
+        return (stamp - stamp.min()).dt.total_seconds().to_numpy(dtype=float)
+    raise DataError(f"column {card.columns['t']!r} (t) holds no time: give seconds, or date-times")
 
 
 def _plausible(out: pd.DataFrame, card: VesselCard) -> None:

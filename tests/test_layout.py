@@ -7,7 +7,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "oddit"
 # rooms in data-flow order: a module may import its own room and the rooms before it, never after
-ORDER = ["__init__", "errors", "validate", "vessels", "cards", "resample", "sim", "twin", "detect", "eval", "logs", "app", "cli", "__main__"]
+ORDER = ["__init__", "errors", "validate", "vessels", "cards", "resample", "inject", "sim", "twin", "detect", "eval", "logs", "app", "cli", "__main__"]
 
 
 def _module(path: Path) -> str:
