@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -149,6 +149,14 @@ class VesselCard:
         """A canonical column in words with the log's own name, e.g. ``heading psi (log: "hdg [deg]")``."""
         words = NAMES.get(column, column)
         return f"{words} {column} (log: {self.columns.get(column, '?')!r}, in {self.unit(column) or 'no unit'})"
+
+    def canonical(self) -> "VesselCard":
+        """This card for the frame ``read_with_card`` makes of its logs: canonical names and units, a
+        ``mission`` column, and the positions as measured (``x_meas``...; what faults are injected into)."""
+        from .vessels.columns import MEASURED
+
+        cols = {c: MEASURED.get(c, c) if c in self.positions else c for c in ("mission", *self.columns)}
+        return replace(self, columns=cols, units={})
 
     def to_dict(self) -> dict:
         d = {"name": self.name, "length_m": float(self.length_m), "columns": dict(self.columns),

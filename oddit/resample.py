@@ -29,7 +29,7 @@ import pandas as pd
 
 from .cards import VesselCard, convert
 from .errors import DataError
-from .vessels.columns import NAMES, UNITS
+from .vessels.columns import MEASURED, NAMES, UNITS
 
 __all__ = ["ReadReport", "read_with_card", "resample_segment", "log_seconds"]
 
@@ -151,7 +151,8 @@ def read_with_card(df: pd.DataFrame, card: VesselCard, source: str = "log") -> t
     """The log ``df`` in canonical columns on the card's grid, one ``mission`` per segment, and a report.
 
     ``mission`` names are ``source`` (or the log's own mission label), with ``/k`` for the k-th segment
-    of a mission split by gaps; ``t`` keeps the log's own times [s]."""
+    of a mission split by gaps, and ``source`` the mission it came from; ``t`` keeps the log's own times [s].  The positions are copied to
+    ``x_meas``, ``y_meas`` (``z_meas``): a log's positions are what its instruments measured."""
     rep = ReadReport(rows=len(df), method=card.resample)
     num = _numeric(df, card, rep)
     if "mission" not in num.columns:
@@ -190,12 +191,14 @@ def read_with_card(df: pd.DataFrame, card: VesselCard, source: str = "log") -> t
                 rep.short_segments += 1
                 continue
             name = str(m) if len(pieces) == 1 else f"{m}/{j}"
-            frames.append(pd.DataFrame({"mission": name, "t": grid, **res}))
+            frames.append(pd.DataFrame({"mission": name, "source": str(m), "t": grid, **res}))
     if not frames:
         raise DataError(f"no usable stretch of log {source!r}: every mission is shorter than two samples after "
                         f"dropping {rep.missing_rows} row(s) with missing values and splitting at gaps over "
                         f"{card.gap_s:g} s")
     out = pd.concat(frames, ignore_index=True)
+    for c in card.positions:           # a log's positions are what its instruments measured (the position check's)
+        out[MEASURED[c]] = out[c]
     rep.segments = len(frames)
     rep.step_s = float(np.median(np.concatenate(steps))) if steps else float("nan")
     rep.hours = round(len(out) * card.sample_s / 3600, 4)

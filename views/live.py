@@ -278,7 +278,7 @@ if ss.get("live_key") != key:
                 name = R.ODDIT
             else:
                 ss.detector_note = None
-            envelope = cal.envelope(vessel)
+            envelope = cal.envelope(tw)
             if not replaying:
                 ss.live = LiveSession(scenario, tw, mode, twin_path=twin_path, mission=mission,
                                       detector=cal.detector(name, tw, mode, rule), envelope=envelope)

@@ -20,7 +20,8 @@ def add_parsers(sub) -> None:
                    help="a twin folder, an installed twin's name (e.g. otter-waypoint-quick) or a vessel+manoeuvre "
                         "name (e.g. otter-waypoint: the installed twin of the log's world that validation ranks best; "
                         "see `oddit twins`)")
-    c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes")
+    c.add_argument("--input", required=True, metavar="FILE", help="missions (.csv/.parquet) as `oddit simulate` writes; "
+                                                                  "for a card twin, a log in its card's own columns and units")
     c.add_argument("--mode", default="causal", choices=["causal", "recorded"])
     c.add_argument("--detector", default=RECOMMENDED, metavar="NAME",
                    help=f"whose score and alarm: {RECOMMENDED} (default; the twin's, chosen on its validation missions, "
@@ -78,6 +79,15 @@ def cmd_score(a: argparse.Namespace) -> int:
     folder = resolve_twin(a.twin, log_world(data))
     twin = DigitalTwin.load(folder)
     twin.any_world = a.any_world
+    if twin.card is not None:                 # a card vessel's log, in its own column names and units
+        import sys
+        from pathlib import Path
+
+        from ..resample import read_with_card
+
+        data, rep = read_with_card(data, twin.card, Path(a.input).stem)
+        for note in rep.notes():
+            print(f"{Path(a.input).name}: {note}", file=sys.stderr)
     if name == RECOMMENDED:
         rec = recommendation(folder)
         if rec is None:
@@ -87,10 +97,8 @@ def cmd_score(a: argparse.Namespace) -> int:
                               "the paper's)")
         name = rec["detector"]
     which = f"{name}, the twin's recommended detector," if a.detector == RECOMMENDED else name
-    if name not in R.applicable((name,), twin.vessel, twin.maneuver):
-        from ..detect.checks import steering_pilots
-        raise ConfigError(f"{name} cannot score a {twin.vessel} {twin.maneuver} twin: the steering check runs for "
-                          f"{steering_pilots()}; choose a detector without it (e.g. {ODDIT}, the paper's)")
+    if why := R.unavailable_why(name, twin.vessel, twin.maneuver):
+        raise ConfigError(f"{why}; choose a detector without it (e.g. {ODDIT}, the paper's)")
     needs_plan = R.needs_plan(name)
     if needs_plan and plans is None:
         raise ConfigError(f"{which} replays the vessel's pilot on each mission, which needs the mission's plan: give "

@@ -16,12 +16,19 @@ def add_parsers(sub) -> None:
     from ..vessels import VESSEL_NAMES
 
     t = sub.add_parser("train", help="train a digital twin on normal missions",
-                       description="Train a twin (ReLiNet + autoencoder) and save it as a folder.")
-    t.add_argument("--vessel", required=True, choices=VESSEL_NAMES)
-    t.add_argument("--maneuver", required=True, choices=["waypoint", "zigzag"])
+                       description="Train a twin (ReLiNet + autoencoder) and save it as a folder: of a simulated vessel "
+                                   "(--vessel, --maneuver) on its plan's simulated missions or a --data file, or of a "
+                                   "vessel of your own (--card) on its normal logs (--data LOG_OR_DIR ...), split by "
+                                   "mission into training and validation and calibrated on them (docs/cards.md).")
+    t.add_argument("--vessel", choices=VESSEL_NAMES, help="a simulated vessel (or --card)")
+    t.add_argument("--maneuver", choices=["waypoint", "zigzag"], help="the simulated vessel's manoeuvre")
+    t.add_argument("--card", metavar="CARD", help="a vessel card (TOML, `oddit vessel-card`): a vessel ODDIT does not "
+                                                  "simulate, trained on --data logs alone (no plan mode, no steering check)")
     t.add_argument("--plan", choices=["rq1", "rq2", "rq3"], help="simulate this plan's training missions "
                    "(default rq1 for waypoint, rq2 for zigzag)")
-    t.add_argument("--data", metavar="DIR", help="train on DIR/train.parquet (from `oddit dataset`) or a file")
+    t.add_argument("--data", metavar="DIR", nargs="+",
+                   help="train on DIR/train.parquet (from `oddit dataset`) or a file; with --card: one or more CSV or "
+                        "Parquet logs or folders of them, each file one or more missions")
     t.add_argument("--profile", default="quick", choices=["paper", "standard", "quick", "test"],
                    help="training hyper-parameters (default quick); standard = this twin's, chosen by `oddit tune`")
     t.add_argument("--mode", default="causal", choices=["causal", "recorded", "plan"],
@@ -99,13 +106,54 @@ def _agree(option: str, given: str | None, named: str | None, where: str) -> str
     return given or named
 
 
+def _train_card(a: argparse.Namespace) -> int:
+    from ..cards import load_card
+    from ..twin.card_twin import train_card_twin
+
+    given = [o for o in ("vessel", "maneuver", "plan", "fidelity", "world", "train_controls") if getattr(a, o)]
+    if given:
+        raise ConfigError(f"--card trains a vessel of your own on its logs; drop --{', --'.join(given)}"
+                          .replace("_", "-"))
+    if a.mode == "plan":
+        raise ConfigError("--mode plan runs a simulated vessel's pilot; a card vessel trains causal or recorded")
+    if not a.data:
+        raise ConfigError("--card needs --data: the vessel's normal logs (CSV or Parquet files, or folders of them)")
+    card = load_card(a.card)
+    twin = train_card_twin(card, a.data, a.out, profile=a.profile, mode=a.mode, seed=a.seed, current=a.current,
+                           progress=progress_bar(f"train {card.name} ({a.profile})", "epoch"),
+                           say=lambda text: print(text, file=sys.stderr))
+    print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
+          f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
+    return _calibrate_after(a, twin)
+
+
+def _calibrate_after(a: argparse.Namespace, twin) -> int:
+    if a.no_calibrate:
+        print(f"not calibrated (--no-calibrate): before scoring with it, run `oddit calibrate --twin {a.out}`")
+        return 0
+    from ..eval.calibrate import calibrate
+
+    cal = calibrate(twin, a.out, modes=(twin.future_controls,), progress=lambda text: print(f"calibrating: {text}",
+                                                                                            file=sys.stderr))
+    print(f"calibrated on the validation missions; recommended detector {cal.why()}")
+    return 0
+
+
 def cmd_train(a: argparse.Namespace) -> int:
     from ..twin.train import train_twin
 
     from ..sim.instruments import log_world
 
+    if a.card:
+        return _train_card(a)
+    if not (a.vessel and a.maneuver):
+        raise ConfigError("give --vessel and --maneuver (a simulated vessel), or --card with --data (a vessel of "
+                          "your own)")
+    if a.data and len(a.data) > 1:
+        raise ConfigError("--data takes one dataset folder or file for a simulated vessel; several logs go with --card")
     data, fidelity, world = None, a.fidelity, a.world
     if a.data:
+        a.data = a.data[0]
         path = Path(a.data) / "train.parquet" if Path(a.data).is_dir() else Path(a.data)
         data = read_table(str(path))
         manifest = path.parent / "manifest.json"
@@ -120,15 +168,7 @@ def cmd_train(a: argparse.Namespace) -> int:
                       progress=progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
-    if a.no_calibrate:
-        print(f"not calibrated (--no-calibrate): before scoring with it, run `oddit calibrate --twin {a.out}`")
-        return 0
-    from ..eval.calibrate import calibrate
-
-    cal = calibrate(twin, a.out, modes=(twin.future_controls,), progress=lambda text: print(f"calibrating: {text}",
-                                                                                            file=sys.stderr))
-    print(f"calibrated on the validation missions; recommended detector {cal.why()}")
-    return 0
+    return _calibrate_after(a, twin)
 
 
 def cmd_tune(a: argparse.Namespace) -> int:

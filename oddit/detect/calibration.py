@@ -141,10 +141,11 @@ class TwinCalibration:
             det.scorer.with_state(self.states[(name, mode)])
         return det.set_decision(self.decisions[(rule, name, mode)])
 
-    def envelope(self, vessel: str) -> StateEnvelope | None:
+    def envelope(self, twin) -> StateEnvelope | None:
+        """The twin's fitted state envelope (None where none is stored)."""
         if not self.envelope_lower:
             return None
-        env = StateEnvelope(vessel)
+        env = StateEnvelope.of(twin)
         env.lower_, env.upper_ = np.asarray(self.envelope_lower), np.asarray(self.envelope_upper)
         return env
 
@@ -204,7 +205,7 @@ def read_calibration(twin: DigitalTwin, folder: str | Path, modes: tuple[str, ..
                 raise _missing(folder, f"normal statistics of {d} in {m} mode", f" --detectors {d} --modes {m}")
             states[(d, m)] = st
     env = saved.get("envelope")
-    if not (isinstance(env, dict) and env.get("features") == list(StateEnvelope(twin.vessel).features)):
+    if not (isinstance(env, dict) and env.get("features") == list(StateEnvelope.of(twin).features)):
         raise _missing(folder, "state envelope")
     rec = saved.get("recommended") if isinstance(saved.get("recommended"), dict) else {}
     return TwinCalibration(decisions, states, tuple(env["lower"]), tuple(env["upper"]), rec.get("detector"),

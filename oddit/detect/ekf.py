@@ -144,6 +144,7 @@ class EkfScorer(Scorer):
     """NIS / m of the vessel's EKF (see the module docstring); ``fit`` sets the Q scale."""
 
     needs_state = True
+    needs_model = True
 
     def state(self) -> dict:
         return {"q_scale": self.q_scale_}

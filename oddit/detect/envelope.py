@@ -39,10 +39,17 @@ class StateEnvelope:
     vessel: str
     q: float = 0.0
     margin: float = 0.05
+    states: tuple[str, ...] | None = None     # the state features; None: the simulated vessel's
+
+    @classmethod
+    def of(cls, twin) -> "StateEnvelope":
+        """The envelope of ``twin``'s state features (a card vessel's too)."""
+        return cls(twin.vessel, states=tuple(twin.state_features))
 
     @property
     def features(self) -> tuple[str, ...]:
-        return tuple(f for f in get_vessel(self.vessel).feature_states if f != "psi")
+        states = self.states if self.states is not None else get_vessel(self.vessel).feature_states
+        return tuple(f for f in states if f != "psi")
 
     def fit(self, missions: pd.DataFrame) -> "StateEnvelope":
         """Bands from normal missions (rows with ood = 1 are refused: they are not normal)."""

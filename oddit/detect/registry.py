@@ -34,6 +34,7 @@ if TYPE_CHECKING:
 __all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "REALISTIC_CANDIDATES",
            "MODEL_BASED", "GROUPS", "RECOMMENDED", "candidates_for", "checks_for",
            "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "needs_plan",
+           "needs_model", "unavailable_why",
            "grammar"]
 
 # name -> its scorer class (module:Class in oddit.detect): the one line a new scorer adds
@@ -160,13 +161,33 @@ def needs_plan(name: str) -> bool:
     return any(scorer_class(s).needs_plan for s in parse(name).scorers)
 
 
-def applicable(names: Iterable[str], vessel: str, maneuver: str | None) -> tuple[str, ...]:
-    """The detectors among ``names`` that can score a (vessel, manoeuvre) twin's missions: those with a
-    steering check only where it runs (``checks.steering_available``)."""
-    from .checks import steering_available
+def needs_model(name: str) -> bool:
+    """Whether the detector runs the simulated vessel's own model (the EKF baseline)."""
+    return any(scorer_class(s).needs_model for s in parse(name).scorers)
 
-    steer = maneuver is not None and steering_available(vessel, maneuver)
-    return tuple(n for n in names if steer or not needs_plan(n))
+
+def unavailable_why(name: str, vessel: str, maneuver: str | None) -> str | None:
+    """Why ``name`` cannot score a (vessel, manoeuvre) twin's missions, or None where it can: a steering
+    check runs only where ``checks.steering_available``; a card vessel (one ODDIT does not simulate) has
+    no model for the EKF and no pilot to replay."""
+    from ..vessels import VESSEL_NAMES
+    from .checks import steering_available, steering_pilots
+
+    simulated = vessel in VESSEL_NAMES
+    if not simulated and needs_model(name):
+        return f"{name} runs the vessel's own model, and {vessel!r} is a card vessel, which ODDIT does not simulate"
+    if needs_plan(name) and not simulated:
+        return (f"{name} replays the vessel's pilot on the mission's plan, and {vessel!r} is a card vessel, whose "
+                "pilot ODDIT does not have")
+    if needs_plan(name) and not (maneuver is not None and steering_available(vessel, maneuver)):
+        return f"{name} cannot score a {vessel} {maneuver} twin: the steering check runs for {steering_pilots()}"
+    return None
+
+
+def applicable(names: Iterable[str], vessel: str, maneuver: str | None) -> tuple[str, ...]:
+    """The detectors among ``names`` that can score a (vessel, manoeuvre) twin's missions
+    (``unavailable_why`` says why the others cannot)."""
+    return tuple(n for n in names if unavailable_why(n, vessel, maneuver) is None)
 
 
 def candidates_for(world: str) -> tuple[str, ...]:

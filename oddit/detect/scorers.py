@@ -54,6 +54,7 @@ class Scorer:
     name = ""                 # set by the registry
     needs_state = False       # scoring needs normal statistics fitted on normal missions (``state``)
     needs_plan = False        # scoring replays each mission's plan (``Forecasts`` made with plans)
+    needs_model = False       # scoring runs the simulated vessel's own model (none for a card vessel)
 
     def __init__(self, twin: DigitalTwin, mode: str | None = None):
         self.twin = twin

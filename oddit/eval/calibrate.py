@@ -14,17 +14,25 @@ closed-loop fidelity it was trained on; test missions are never simulated here):
   missions, all scored 0 there), to 3 decimals, then the best validation event recall at its
   calibrated decision, in causal mode; every candidate's figures are kept beside it.
 
+A twin of a card vessel (``oddit.cards``; one ODDIT does not simulate) is calibrated the same way on
+its own logs, kept in its folder by ``oddit.twin.card_twin``: the training split for the statistics,
+the validation split for the budget, and the validation missions with sensor faults injected
+(``log_events``: GNSS noise of 0.1 ship length, each control reading frozen, each angle control's
+reading biased 10 deg) to choose the alarm logic and the recommended detector.  Nothing is simulated.
+
 Everything lands in the twin's ``calibration.json`` (``oddit.detect.calibration``); what is stored
 already is kept, so a second run only fits what is new.
 """
 from __future__ import annotations
 
 import logging
+import math
 from functools import cached_property
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
+import pandas as pd
 
 from ..detect import registry as R
 from ..detect.calibration import (RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR, TwinCalibration, decision_key,
@@ -32,10 +40,10 @@ from ..detect.calibration import (RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR, Twi
 from ..detect.decision import RULES, Decision
 from ..detect.detector import make_detector
 from ..detect.envelope import StateEnvelope
-from ..errors import ConfigError
+from ..errors import ConfigError, DataError
 from ..sim.scenario import make_plan
 from ..twin import DigitalTwin
-from ..vessels import get_vessel
+from ..vessels import UNITS, get_vessel
 from . import metrics as M
 
 __all__ = ["calibrate", "fit_decisions", "validation_events", "validation_figures", "choose", "default_detectors",
@@ -76,6 +84,66 @@ def validation_events(twin: DigitalTwin, seed: int) -> list:
     if twin.maneuver != "zigzag" and get_vessel(twin.vessel).supports_current:
         out += make_plan("rq3", twin.vessel, seed=seed, fidelity=twin.fidelity, world=twin.world).validation_disturbed
     return out
+
+
+EVENT_S = 300.0                   # how long an injected validation fault of a card twin lasts (or to the mission's end) [s]
+
+
+def log_events(validation: pd.DataFrame, twin: DigitalTwin, seed: int) -> tuple[pd.DataFrame, dict, list[str]]:
+    """The card twin's disturbed validation missions: each validation mission with one injected sensor
+    fault per kind (GNSS noise of sigma 0.1 ship length where the card has positions; each control
+    reading frozen; each angle control's reading biased 10 deg), the onset seeded after the first
+    window and a minute before the end.  Returns the frame (missions 0..n-1, with ``ood``), their
+    (onset, end) windows [s] and what each is, in words."""
+    from ..inject import inject
+
+    card = twin.card.canonical()
+    kinds = ([("gnss-noise", None, 0.1 * card.length_m)] if card.positions else []) + \
+        [("control-freeze", c, 0.0) for c in card.controls] + \
+        [("control-bias", c, math.radians(10.0)) for c in card.controls if UNITS.get(c) == "rad"]
+    rng = np.random.default_rng(seed)
+    frames, windows, what = [], {}, []
+    first = twin.window + twin.horizon
+    for m, g in validation.groupby("mission", sort=True):
+        t = g["t"].to_numpy()
+        if len(t) < first + 120:
+            continue
+        for kind, control, size in kinds:
+            onset = float(rng.uniform(t[first] - t[0], t[-60] - t[0]))
+            end = min(onset + EVENT_S, t[-1] - t[0] + 1.0)
+            k = len(frames)
+            f = inject(g, card, kind, onset, size, control, end - onset, seed=int(rng.integers(2**31)))
+            frames.append(f.assign(mission=k))
+            windows[k] = (t[0] + onset, t[0] + end)
+            what.append(f"{kind}{f' {control}' if control else ''} on {m} from {onset:.0f} s")
+    if not frames:
+        raise DataError(f"no validation mission is long enough ({first + 120} s) to inject a fault into")
+    out = pd.concat(frames, ignore_index=True)
+    out.attrs["vessel"] = twin.vessel
+    return out, windows, what
+
+
+class _LogMissions:
+    """A card twin's missions: the training and validation splits kept in its folder, the disturbed
+    validation missions made by ``log_events``, and their forecasts per mode (no plans)."""
+
+    def __init__(self, twin: DigitalTwin, folder: Path, seed: int):
+        from ..twin.card_twin import SPLITS
+
+        self.twin, self.seed, self._fc = twin, seed, {}
+        missing = [n for n in SPLITS if not (Path(folder) / n).is_file()]
+        if missing:
+            raise ConfigError(f"card twin {Path(folder).name!r} lacks {', '.join(missing)} (its training and validation "
+                              "logs, which `oddit train --card` keeps in its folder): train it again")
+        self.train, self.normal = (pd.read_parquet(Path(folder) / n) for n in SPLITS)
+        for part in (self.train, self.normal):
+            part.attrs["vessel"] = twin.vessel
+        self.disturbed, self.windows, self.events = log_events(self.normal, twin, seed)
+
+    def forecasts(self, part: str, mode: str):
+        if (part, mode) not in self._fc:
+            self._fc[(part, mode)] = self.twin.forecasts(getattr(self, part), mode)
+        return self._fc[(part, mode)]
 
 
 class _Missions:
@@ -182,17 +250,15 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
     for r in rules:
         validate_rule(r, per_hour)
     names = default_detectors(twin) if detectors is None else R.expand(detectors)
-    left = [n for n in names if n not in R.applicable((n,), twin.vessel, twin.maneuver)]
+    left = [why for n in names if (why := R.unavailable_why(n, twin.vessel, twin.maneuver))]
     if left:
-        from ..detect.checks import steering_pilots
-        raise ConfigError(f"{', '.join(left)} cannot score a {twin.vessel} {twin.maneuver} twin: the steering check "
-                          f"runs for {steering_pilots()}")
+        raise ConfigError("; ".join(left))
     candidates = R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver)
     if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
         names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
         rules = tuple(dict.fromkeys(("calibrated", *rules)))
     say = progress or (lambda text: log.info("%s: %s", folder.name, text))
-    data = _Missions(twin, seed)
+    data = _Missions(twin, seed) if twin.card is None else _LogMissions(twin, folder, seed)
     saved = read_file(folder, seed)
     kept = saved.setdefault("scorers", {})
     need = [(d, m) for m in modes for d in names if make_detector(d, twin, m).scorer.needs_state
@@ -218,7 +284,7 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
             got = fit_decisions(twin, todo, (m,), seed, rule, budget, states, data)
             stored.setdefault(m, {}).update({d: dec.to_dict() for (d, _), dec in got.items()})
             write_file(folder, saved)
-    env = StateEnvelope(twin.vessel)
+    env = StateEnvelope.of(twin)
     if not (isinstance(saved.get("envelope"), dict) and saved["envelope"].get("features") == list(env.features)):
         say("state envelope on the training missions")
         env.fit(data.train)

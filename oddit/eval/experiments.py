@@ -365,7 +365,7 @@ def score_mission(twin: DigitalTwin, sc: Scenario, mission: pd.DataFrame, clean:
         magnitude = round(m.from_si(d.magnitude) if m is not None else 0.0, 6)
     onset = sc.onset()
     end = onset + sc.disturbance.duration
-    env = calibration.envelope(sc.vessel)
+    env = calibration.envelope(twin)
     arrival = arrival_time(mission["t"], env.outside(mission), onset, end) if env is not None else math.nan
     current = getattr(twin, "current", "observed") if get_vessel(sc.vessel).supports_current else "observed"
     profile = twin.manifest()["profile"]["name"]

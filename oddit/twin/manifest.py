@@ -65,8 +65,11 @@ def check_manifest(man, d: Path) -> dict:
     if man.get("format_version") != FORMAT_VERSION:
         raise TwinFormatError(f"twin format version {man.get('format_version')!r} in {d}; "
                               f"this oddit reads version {FORMAT_VERSION}")
-    vessel = _need(man, "vessel", str, d, f"one of {', '.join(VESSEL_NAMES)}")
-    if vessel not in VESSEL_NAMES:
+    vessel = _need(man, "vessel", str, d, f"one of {', '.join(VESSEL_NAMES)}, or a card vessel's name")
+    if "card" in man:                  # a card vessel: its name is the card's
+        if not (isinstance(man["card"], dict) and man["card"].get("name") == vessel):
+            raise TwinFormatError(f"manifest.json in {d}: 'card' must be the card of vessel {vessel!r}")
+    elif vessel not in VESSEL_NAMES:
         raise TwinFormatError(f"manifest.json in {d}: unknown vessel {vessel!r}; expected one of {', '.join(VESSEL_NAMES)}")
     if man.get("maneuver") is not None and not isinstance(man["maneuver"], str):
         raise TwinFormatError(f"manifest.json in {d}: 'maneuver' must be a text or null; got {man['maneuver']!r:.80}")

@@ -88,16 +88,38 @@ class DigitalTwin:
         (older twins read as "paper").  Data whose ``world`` column names the other world is refused
         (``check``) unless ``any_world`` is set True on purpose (``oddit score --any-world``); a log
         without the column (a real vessel's) is of no stated world and accepted.
+    card : VesselCard or None
+        A vessel ODDIT does not simulate (``oddit.cards``): its features are the card's states and
+        controls (and its current where the card has one and ``current`` is observed), ``vessel`` is
+        the card's name; it trains and scores on logs read through the card, and has no plan mode.
     """
 
     def __init__(self, vessel: str, maneuver: str | None = None, profile: str | Profile = "quick",
                  future_controls: str = "causal", reduce: str = "max", window: int = W_DEFAULT,
                  horizon: int = H_DEFAULT, seed: int = 0, current: str = "observed", fidelity: str = "robust",
-                 world: str = "paper"):
+                 world: str = "paper", card=None):
+        from ..cards import VesselCard
         from ..sim.instruments import check_world
         from ..sim.scenario import FIDELITIES
+        from ..vessels import VESSEL_NAMES
+        from ..vessels.base import CURRENT_OBSERVATION
 
-        get_vessel(vessel).twin_controls(current)      # a clear error for an unknown vessel or option
+        if card is not None:
+            if not isinstance(card, VesselCard):
+                raise ConfigError(f"card must be a VesselCard (oddit.cards.load_card); got {type(card).__name__}")
+            if card.name in VESSEL_NAMES:
+                raise ConfigError(f"card {card.name!r} carries a simulated vessel's name: name the card's vessel "
+                                  f"otherwise, or train a {card.name} twin without a card")
+            if current not in CURRENT_OBSERVATION:
+                raise ConfigError(f"unknown current observation {current!r}; expected one of "
+                                  f"{', '.join(CURRENT_OBSERVATION)}")
+            if future_controls == "plan":
+                raise ConfigError(f"plan mode runs the vessel's own pilot, which card vessel {card.name!r} has not "
+                                  "(ODDIT does not simulate it); train it causal or recorded")
+            vessel = card.name
+        else:
+            get_vessel(vessel).twin_controls(current)      # a clear error for an unknown vessel or option
+        self.card = card
         if fidelity not in FIDELITIES:
             raise ConfigError(f"unknown fidelity {fidelity!r}; expected one of {', '.join(FIDELITIES)}")
         self.current = current
@@ -116,15 +138,20 @@ class DigitalTwin:
     # ------------------------------------------------------------------ features and data
     @property
     def name(self) -> str:
-        """The twin's conventional name, as the shipped folders: ``vessel-maneuver[-unobserved]``."""
-        return f"{self.vessel}-{self.maneuver}" + ("" if self.current == "observed" else f"-{self.current}")
+        """The twin's conventional name, as the shipped folders: ``vessel-maneuver[-unobserved]`` (a card
+        vessel's: ``vessel[-unobserved]``)."""
+        base = self.vessel if self.card is not None else f"{self.vessel}-{self.maneuver}"
+        return base + ("" if self.current == "observed" else f"-{self.current}")
 
     @property
     def state_features(self) -> tuple[str, ...]:
-        return get_vessel(self.vessel).feature_states
+        return self.card.states if self.card is not None else get_vessel(self.vessel).feature_states
 
     @property
     def control_features(self) -> tuple[str, ...]:
+        if self.card is not None:
+            c = self.card
+            return c.controls + ((c.current,) if c.current and self.current == "observed" else ())
         return get_vessel(self.vessel).twin_controls(self.current)
 
     @property
@@ -137,7 +164,6 @@ class DigitalTwin:
         A frame without a ``mission`` column is one mission, 0."""
         if not isinstance(missions, pd.DataFrame):
             raise DataError("missions must be a DataFrame with columns mission, t and the twin's features")
-        v = get_vessel(self.vessel)
         other = missions.attrs.get("vessel")
         if other and other != self.vessel:
             raise TwinMismatchError(f"data of vessel {other!r} given to a {self.vessel} twin")
@@ -152,8 +178,9 @@ class DigitalTwin:
             raise TwinMismatchError(f"data lacks column(s) {', '.join(missing)} that the {self.vessel} twin needs "
                                     f"(features: {', '.join(self.features)})")
         # a canonical vessel column this vessel does not report (UNITS names every canonical column)
-        extra = sorted((set(UNITS) & set(missions.columns)) - set(v.outputs) - {"t", "U", "Vc", "beta_c"}
-                       - {MEASURED[c] for c in v.outputs if c in MEASURED})
+        v = get_vessel(self.vessel) if self.card is None else None
+        extra = [] if v is None else sorted((set(UNITS) & set(missions.columns)) - set(v.outputs)
+                                            - {"t", "U", "Vc", "beta_c"} - {MEASURED[c] for c in v.outputs if c in MEASURED})
         if extra:
             raise TwinMismatchError(f"data has column(s) {', '.join(extra)} that a {self.vessel} does not have; "
                                     f"is it another vessel's? ({self.vessel} columns: {', '.join(v.outputs)})")
@@ -198,7 +225,6 @@ class DigitalTwin:
 
         _check_choice("future_controls mode", self.future_controls, FUTURE_CONTROLS)
         _check_choice("reduce", self.reduce, REDUCE)
-        get_vessel(self.vessel)
         prof = self.profile_ = get_profile(self.profile, self.name)   # standard: this twin's searched values
         started = time.perf_counter()
         if self.future_controls == "plan":        # every mission's plan, before the minutes of training
@@ -492,6 +518,7 @@ class DigitalTwin:
             "relinet": self.relinet_config_.to_dict(), "data_hash": self.data_hash_,
             "metrics": self.metrics_, "history": self.history_,
             "trained_on": getattr(self, "trained_on_", None),
+            **({"card": self.card.to_dict()} if self.card is not None else {}),
         }
 
     def save(self, directory: str | os.PathLike) -> Path:
@@ -515,10 +542,13 @@ class DigitalTwin:
         d = Path(directory)
         man = read_manifest(d)              # every field checked, with the file and field named
         try:
+            from ..cards import VesselCard
+
             prof = man["profile"]
+            card = VesselCard.from_dict(man["card"], where=f"the card in {d}/manifest.json") if "card" in man else None
             twin = cls(man["vessel"], man.get("maneuver"), Profile(**prof), man["future_controls"], man["reduce"],
                        man["window"], man["horizon"], man["seed"], man.get("current", "observed"),
-                       man.get("fidelity", "robust"), man.get("world", "paper"))
+                       man.get("fidelity", "robust"), man.get("world", "paper"), card=card)
             if list(twin.features) != man["state_features"] + man["control_features"]:
                 raise TwinFormatError(f"twin in {d} lists features that do not match vessel {man['vessel']}")
             twin.weights_ = _read_weights(d)

@@ -60,7 +60,7 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     cal = read_calibration(twin, twins_dir() / name, ("causal", "recorded"), detectors=names)
     assert len(cal.decisions) == 2 * 2 * len(names) and all(np.isfinite(d.threshold) for d in cal.decisions.values())
     assert cal.decisions[("paper", R.ODDIT, "causal")].threshold == pytest.approx(twin.threshold_)   # own mode
-    env = cal.envelope(twin.vessel)
+    env = cal.envelope(twin)
     assert (env.lower_ < env.upper_).all()
     assert cal.recommended in R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver)
     v = cal.validation
