@@ -362,6 +362,11 @@ def draft_card(df: pd.DataFrame, name: str = "my-vessel", length_m: float = 10.0
             if guess:
                 units[hit] = guess
             notes[hit] = why
+    for c, measured in (("x", "x_meas"), ("y", "y_meas"), ("z", "z_meas")):
+        if measured in df.columns and columns.get(c) == c:     # an `oddit simulate` log: the position measured
+            taken = (taken - {c}) | {measured}
+            columns[c] = measured
+            notes[c] = f"{measured}: the measured position (a real vessel's log holds only that)"
     if "r" in columns and "r" not in units_stated and {"psi", "t"} <= set(columns):
         if judged := _rate_unit_from_heading(df, columns, units):
             units["r"], notes["r"] = judged

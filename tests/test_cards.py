@@ -13,7 +13,7 @@ import pytest
 from oddit.cards import VesselCard, builtin_card, card_toml, draft_card, load_card, save_card
 from oddit.errors import ConfigError, DataError
 from oddit.resample import read_with_card
-from oddit.vessels import VESSEL_NAMES, get_vessel
+from oddit.vessels import UNITS, VESSEL_NAMES, get_vessel
 
 ISSUE_CARD = textwrap.dedent("""\
     name = "my-vessel"
@@ -115,6 +115,20 @@ def test_a_card_is_drafted_from_a_logs_header_and_values():
     assert card.unit("r") == "deg/s" and "against the heading" in notes["r"]     # judged from the turn
     assert card.states == ("u", "v", "r", "psi") and card.controls == ("delta_r", "n") and card.current is None
     assert "notes" in notes["(unmapped)"] and "length" in notes["length_m"]
+
+
+@pytest.mark.parametrize("vessel, maneuver", [("otter", "waypoint"), ("mariner", "zigzag"), ("remus100", "waypoint")])
+def test_a_card_drafted_from_a_simulated_log_is_the_vessels_own(vessel, maneuver):
+    from oddit.sim.scenario import Scenario
+    from oddit.sim.simulate import simulate
+
+    log = simulate([Scenario(vessel, maneuver, seed=1, duration=200.0, world="realistic")])
+    card, notes = draft_card(log, name="x", length_m=2.0)
+    own = builtin_card(vessel)
+    assert (card.states, card.controls, card.current) == (own.states, own.controls, own.current)
+    assert card.columns["x"] == "x_meas" and card.columns["y"] == "y_meas"      # what its instruments said
+    assert card.units == {c: UNITS[c] for c in card.columns if c not in ("mission", "ood")}
+    assert "x_true" in notes["(unmapped)"]
 
 
 def test_drafting_without_a_time_column_says_what_to_name_it():
