@@ -38,7 +38,7 @@ def add_parsers(sub) -> None:
     t.add_argument("--train-controls", choices=["held", "logged"],
                    help="the horizon controls a causal twin's forecaster trains on (default: the profile's; quick "
                         "and paper: held, as it is scored; logged: it learns the vessel's response, still scored "
-                        "causal)")
+                        "causal; a --card twin: logged, for its response check)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
                    help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "
@@ -110,7 +110,7 @@ def _train_card(a: argparse.Namespace) -> int:
     from ..cards import load_card
     from ..twin.card_twin import train_card_twin
 
-    given = [o for o in ("vessel", "maneuver", "plan", "fidelity", "world", "train_controls") if getattr(a, o)]
+    given = [o for o in ("vessel", "maneuver", "plan", "fidelity", "world") if getattr(a, o)]
     if given:
         raise ConfigError(f"--card trains a vessel of your own on its logs; drop --{', --'.join(given)}"
                           .replace("_", "-"))
@@ -121,7 +121,7 @@ def _train_card(a: argparse.Namespace) -> int:
     card = load_card(a.card)
     twin = train_card_twin(card, a.data, a.out, profile=a.profile, mode=a.mode, seed=a.seed, current=a.current,
                            progress=progress_bar(f"train {card.name} ({a.profile})", "epoch"),
-                           say=lambda text: print(text, file=sys.stderr))
+                           say=lambda text: print(text, file=sys.stderr), train_controls=a.train_controls)
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
     return _calibrate_after(a, twin)

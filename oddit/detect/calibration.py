@@ -37,13 +37,19 @@ if TYPE_CHECKING:
 
 __all__ = ["TwinCalibration", "read_calibration", "read_file", "write_file", "decision_key", "recommendation",
            "RECOMMENDED_PER_HOUR",
-           "calibrate_command", "CALIBRATION_FILE", "CALIBRATION_VERSION", "RECOMMENDATION_RULE"]
+           "calibrate_command", "CALIBRATION_FILE", "CALIBRATION_VERSION", "RECOMMENDATION_RULE",
+           "CARD_RECOMMENDATION_RULE"]
 
 log = logging.getLogger(__name__)
 CALIBRATION_FILE = "calibration.json"
 CALIBRATION_VERSION = 6   # bump when a rule changes (5: logic tuned on validation; 6: causal alarm logic)
 RECOMMENDATION_RULE = ("the candidate with the best validation AUROC (to 3 decimals), then validation event recall, "
                        "under the calibrated rule in causal mode; the earlier candidate on a tie")
+# A card vessel's twin is validated on faults injected into its own logs, each kind once per mission: what
+# its user needs is which of them the alarm catches at the budget, so recall comes first there.
+CARD_RECOMMENDATION_RULE = ("the candidate with the best validation event recall (the injected faults caught at the "
+                            "budget), then validation AUROC (to 3 decimals), under the calibrated rule in causal "
+                            "mode; the earlier candidate on a tie")
 # The budget the recommendation is chosen under, whatever budget a run asks for: one choice per twin, so
 # that which detector (and which twin) a name means never depends on the runs made before [per hour].
 RECOMMENDED_PER_HOUR = 1.0
@@ -115,6 +121,7 @@ class TwinCalibration:
     recommended: str | None = None
     validation: dict[str, dict] = field(default_factory=dict)
     per_hour: float = 1.0             # the calibrated decisions' false-alarm budget [per hour]
+    chosen_by: str | None = None      # the rule the recommended detector was chosen by, in words
 
     @property
     def rules(self) -> tuple[str, ...]:
@@ -161,7 +168,7 @@ class TwinCalibration:
         o = self.validation.get(ODDIT)
         if o and self.recommended != ODDIT:
             text += f" (the paper's {ODDIT}: {100 * o['auroc']:.1f} %, {100 * o['recall']:.0f} %)"
-        return text + f"; chosen as {RECOMMENDATION_RULE}, among {len(self.validation)} candidates"
+        return text + f"; chosen as {self.chosen_by or RECOMMENDATION_RULE}, among {len(self.validation)} candidates"
 
 
 def recommendation(folder: str | Path, seed: int = 0) -> dict | None:
@@ -209,4 +216,4 @@ def read_calibration(twin: DigitalTwin, folder: str | Path, modes: tuple[str, ..
         raise _missing(folder, "state envelope")
     rec = saved.get("recommended") if isinstance(saved.get("recommended"), dict) else {}
     return TwinCalibration(decisions, states, tuple(env["lower"]), tuple(env["upper"]), rec.get("detector"),
-                           dict(rec.get("validation", {})), per_hour)
+                           dict(rec.get("validation", {})), per_hour, rec.get("chosen_by"))

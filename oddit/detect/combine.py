@@ -41,6 +41,7 @@ class Checked(Scorer):
         super().__init__(base.twin, base.mode)
         self.base, self.check = base, check
         self.needs_plan = base.needs_plan or check.needs_plan
+        self.forecast_mode = base.forecast_mode       # the checks read no forecast
 
     def state(self) -> dict:
         k = self.check.key
@@ -107,6 +108,7 @@ class Held(Scorer):
         super().__init__(base.twin, base.mode)
         self.base, self.hold_s = base, float(hold_s)
         self.needs_state, self.needs_plan = base.needs_state, base.needs_plan
+        self.forecast_mode = base.forecast_mode
 
     def state(self) -> dict:
         return self.base.state()

@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from .scorers import Scorer
 
 __all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "REALISTIC_CANDIDATES",
+           "CARD_CANDIDATES",
            "MODEL_BASED", "GROUPS", "RECOMMENDED", "candidates_for", "checks_for",
            "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "needs_plan",
            "needs_model", "unavailable_why",
@@ -45,6 +46,7 @@ SCORERS: dict[str, str] = {
     "reactive": "scorers:ReactiveScorer",         # the DTC on the measured present (the paper's reactive reference)
     "oddit-norm": "scorers:StepNormalizedScorer",  # ODDIT's step errors over each step's normal spread
     "innovation": "scorers:InnovationScorer",     # one-step innovation chi-square with a CUSUM
+    "response": "scorers:ResponseScorer",         # the recorded-mode forecast 30 s out against the motion, CUSUM
     "ekf": "ekf:EkfScorer",                       # model-based baseline: the vessel's EKF, NIS / m (chi-square)
     "ekf-cusum": "ekf:EkfCusumScorer",            # the same EKF's NIS accumulated by a CUSUM
     "position-check": "checks:PositionCheck",     # measured positions against the logged motion [m]
@@ -67,6 +69,10 @@ CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hol
 # The realistic world's twins choose among these and three with the position RMS check, which only noisy
 # fixes call for (added before any realistic-world test figure of them was seen; docs/detectors.md).
 REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "oddit-norm+pos+rms+hold")
+# A card vessel's twin (one ODDIT does not simulate: no steering check) also chooses among the response
+# check's, its stand-in for the steering check.  Added after the first card-vessel test figures showed no
+# candidate detecting a biased rudder reading (bench/results/card_vessel-container.json; docs/cards.md).
+CARD_CANDIDATES = (*REALISTIC_CANDIDATES, "response", "response+rms", "response+pos+rms+hold")
 # The model-based baseline (issue 29's RQ4 reference for the realistic world): an EKF on the vessel's own
 # model and nominal instruments.  A reference, not a candidate: it knows the model exactly.
 MODEL_BASED = ("ekf", "ekf-cusum")
@@ -190,8 +196,11 @@ def applicable(names: Iterable[str], vessel: str, maneuver: str | None) -> tuple
     return tuple(n for n in names if unavailable_why(n, vessel, maneuver) is None)
 
 
-def candidates_for(world: str) -> tuple[str, ...]:
-    """What a twin of ``world`` chooses its recommended detector among (before ``applicable``)."""
+def candidates_for(world: str, card: bool = False) -> tuple[str, ...]:
+    """What a twin of ``world`` (``card``: of a card vessel) chooses its recommended detector among
+    (before ``applicable``)."""
+    if card:
+        return CARD_CANDIDATES
     return REALISTIC_CANDIDATES if world == "realistic" else CANDIDATES
 
 

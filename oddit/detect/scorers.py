@@ -20,6 +20,12 @@ given by the registry (``oddit.detect.registry``), the one place names are writt
   innovations, accumulated by a one-sided CUSUM g_t = max(0, g_{t-1} + chi2_t - k) with k = mean +
   0.5 std of the normal chi-square: small persistent shifts (a current) add up.  It compares with the
   present state, so it reacts and never anticipates.
+- ``ResponseScorer``: the response check, the innovation's statistic ``RESPONSE_S`` steps out: the state
+  at t against the forecast made at t - K with the controls *logged* over (t - K, t] (recorded mode; the
+  forecaster's step k reads the controls up to its own step only, so at t it reads nothing later than
+  t: causal).  A control reading that no longer says what the actuator does (frozen, biased) drives a
+  forecast the motion does not follow; over K seconds the difference grows past the normal model
+  error.  It stands in, for a vessel ODDIT does not simulate, for the steering check's pilot and servo.
 
 Each scorer's ``fit`` on normal missions sets the normal statistics it needs (``state()``, kept in
 the twin's calibration) and ``train_values_``, the training values the paper rule takes mean + 3 std
@@ -39,7 +45,11 @@ if TYPE_CHECKING:          # the twin's types only: scoring needs no torch
     from ..twin.twin import DigitalTwin, Forecasts
 
 __all__ = ["Scorer", "OdditScorer", "ResidualScorer", "ReactiveScorer", "StepNormalizedScorer", "InnovationScorer",
-           "DtmE", "score_frame"]
+           "ResponseScorer", "DtmE", "score_frame", "RESPONSE_S"]
+
+# [s] how far ahead the response check compares forecast and motion: half the horizon, set a priori (as
+# the position RMS check's 30 s) between a bias's effect, which grows with it, and the normal model error
+RESPONSE_S = 30
 
 
 class Scorer:
@@ -55,6 +65,7 @@ class Scorer:
     needs_state = False       # scoring needs normal statistics fitted on normal missions (``state``)
     needs_plan = False        # scoring replays each mission's plan (``Forecasts`` made with plans)
     needs_model = False       # scoring runs the simulated vessel's own model (none for a card vessel)
+    forecast_mode = None      # the future-controls mode of the forecasts it reads, where not the one it scores in
 
     def __init__(self, twin: DigitalTwin, mode: str | None = None):
         self.twin = twin
@@ -301,3 +312,24 @@ class InnovationScorer(Scorer):
         return _concat([score_frame(m, g, rows, self._cusum(self._chi2(e.astype(float)), self.k_))
                         for m, g, rows, e in self._innovations(missions, forecasts) if len(rows)],
                        self._too_short(" and one more"))
+
+
+class ResponseScorer(InnovationScorer):
+    """The response check (see the module docstring): ``InnovationScorer``'s chi-square and CUSUM on
+    the error of the recorded-mode forecast ``RESPONSE_S`` steps out, made of its own recorded-mode
+    forecasts whatever mode it is asked to score in (they are causal at the step it reads)."""
+
+    forecast_mode = "recorded"
+
+    def _forecasts(self, missions, forecasts):
+        if forecasts is not None and forecasts.mode == "recorded":
+            return forecasts.require(self.twin, missions, "recorded")
+        return self.twin.forecasts(missions, "recorded")
+
+    def _innovations(self, missions, forecasts):
+        k = min(RESPONSE_S, self.twin.horizon)
+        for f in self._forecasts(missions, forecasts):
+            keep = f.rows + k < len(f.Y)
+            rows = f.rows[keep] + k                                  # the forecast made at t - k is checked at t
+            yield f.mission, f.frame, rows, f.Y[rows] - f.pred[keep, k - 1]
+

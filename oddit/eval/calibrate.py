@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from ..detect import registry as R
-from ..detect.calibration import (RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR, TwinCalibration, decision_key,
+from ..detect.calibration import (CARD_RECOMMENDATION_RULE, RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR, TwinCalibration, decision_key,
                                   read_calibration, read_file, write_file)
 from ..detect.decision import RULES, Decision
 from ..detect.detector import make_detector
@@ -67,7 +67,8 @@ def default_detectors(twin: DigitalTwin) -> tuple[str, ...]:
     checks on their own, those that apply to its vessel and manoeuvre; for a twin of the realistic
     world also the model-based baseline (the EKF, RQ4's reference there)."""
     w = twin.world
-    names = (*R.PAPER, *R.candidates_for(w), *R.checks_for(w), *(R.MODEL_BASED if w == "realistic" else ()))
+    names = (*R.PAPER, *R.candidates_for(w, twin.card is not None), *R.checks_for(w),
+             *(R.MODEL_BASED if w == "realistic" else ()))
     return R.applicable(tuple(dict.fromkeys(names)), twin.vessel, twin.maneuver)
 
 
@@ -201,14 +202,15 @@ def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...], modes: tuple[st
         for d in detectors:
             det = make_detector(d, twin, m)
             if rule == "paper":
-                out[(d, m)] = det.fit(data.train, data.forecasts("train", m)).decision_
+                out[(d, m)] = det.fit(data.train, data.forecasts("train", det.scorer.forecast_mode or m)).decision_
                 continue
             if det.scorer.needs_state:
                 if not states or (d, m) not in states:
                     raise ConfigError(f"{d} needs its normal statistics in {m} mode to be calibrated")
                 det.scorer.with_state(states[(d, m)])
             det.calibrate(data.normal, data.disturbed, data.windows, per_hour,
-                          (data.forecasts("normal", m), data.forecasts("disturbed", m)))
+                          (data.forecasts("normal", det.scorer.forecast_mode or m),
+                           data.forecasts("disturbed", det.scorer.forecast_mode or m)))
             out[(d, m)] = det.decision_
     return out
 
@@ -223,8 +225,9 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
     out = {}
     for d in detectors:
         det = calibration.detector(d, twin, "causal", "calibrated")
-        rn = det.scorer.score(data.normal, data.forecasts("normal", "causal"))
-        rd = det.decide(det.scorer.score(data.disturbed, data.forecasts("disturbed", "causal")))
+        mode = det.scorer.forecast_mode or "causal"
+        rn = det.scorer.score(data.normal, data.forecasts("normal", mode))
+        rd = det.decide(det.scorer.score(data.disturbed, data.forecasts("disturbed", mode)))
         y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
         hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), g["alarm"].to_numpy(), *windows[m]))
                    for m, g in rd.groupby("mission"))
@@ -233,8 +236,11 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
     return out
 
 
-def choose(figures: dict[str, dict]) -> str:
-    """The recommended detector among ``figures`` (in candidate order): ``RECOMMENDATION_RULE``."""
+def choose(figures: dict[str, dict], card: bool = False) -> str:
+    """The recommended detector among ``figures`` (in candidate order): ``RECOMMENDATION_RULE``, or for a
+    card vessel's twin ``CARD_RECOMMENDATION_RULE``."""
+    if card:
+        return max(figures, key=lambda d: (figures[d]["recall"], round(figures[d]["auroc"], 3)))
     return max(figures, key=lambda d: (round(figures[d]["auroc"], 3), figures[d]["recall"]))
 
 
@@ -253,7 +259,7 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
     left = [why for n in names if (why := R.unavailable_why(n, twin.vessel, twin.maneuver))]
     if left:
         raise ConfigError("; ".join(left))
-    candidates = R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver)
+    candidates = R.applicable(R.candidates_for(twin.world, twin.card is not None), twin.vessel, twin.maneuver)
     if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
         names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
         rules = tuple(dict.fromkeys(("calibrated", *rules)))
@@ -267,7 +273,8 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
         say(f"normal statistics of {len(need)} scorer(s) on the training missions")
         for d, m in need:
             det = make_detector(d, twin, m)
-            kept.setdefault(m, {})[d] = det.scorer.fit(data.train, data.forecasts("train", m)).state()
+            kept.setdefault(m, {})[d] = det.scorer.fit(data.train, data.forecasts("train", det.scorer.forecast_mode
+                                                                                 or m)).state()
         write_file(folder, saved)
     states = {(d, m): kept[m][d] for m in kept for d in kept[m]}
     fits = [(rule, per_hour, names, modes) for rule in rules]
@@ -297,8 +304,10 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
             say(f"the recommended detector among {len(candidates)} candidates, on the validation missions")
             cal = read_calibration(twin, folder, ("causal",), ("calibrated",), RECOMMENDED_PER_HOUR, seed, candidates)
             figures = validation_figures(twin, cal, candidates, seed, data)
-            saved["recommended"] = {"detector": choose(figures), "mode": "causal", "rule": "calibrated",
-                                    "per_hour": RECOMMENDED_PER_HOUR, "chosen_by": RECOMMENDATION_RULE,
+            card = twin.card is not None
+            saved["recommended"] = {"detector": choose(figures, card), "mode": "causal", "rule": "calibrated",
+                                    "per_hour": RECOMMENDED_PER_HOUR,
+                                    "chosen_by": CARD_RECOMMENDATION_RULE if card else RECOMMENDATION_RULE,
                                     "candidates": list(candidates), "validation": figures,
                                     "validation_normal_hours": round(len(data.normal) / 3600.0, 3),
                                     "validation_events": len(data.events)}

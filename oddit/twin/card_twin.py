@@ -11,6 +11,7 @@ folder (``train.parquet``, ``validation.parquet``), where its calibration reads 
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,15 +20,19 @@ import pandas as pd
 from ..cards import VesselCard
 from ..errors import ConfigError, DataError
 from ..resample import read_with_card
-from .profiles import get_profile
+from .profiles import TRAIN_CONTROLS, get_profile
 from .twin import DigitalTwin, Progress
 
 __all__ = ["read_logs", "split_missions", "train_card_twin", "validation_hours_needed", "SPLITS",
-           "VALIDATION_SHARE"]
+           "VALIDATION_SHARE", "CARD_TRAIN_CONTROLS"]
 
 log = logging.getLogger(__name__)
 SPLITS = ("train.parquet", "validation.parquet")       # in the twin's folder
 VALIDATION_SHARE = 1 / 3                               # of the missions, at least one
+# A card twin's forecaster learns its vessel's response to the logged controls (the response check reads
+# it; on the container's logs renamed, validation caught 3 of 3 rudder-reading biases so, 1 of 3 trained
+# on held controls), and is scored causal as ever.
+CARD_TRAIN_CONTROLS = "logged"
 _SUFFIXES = (".csv", ".parquet")
 
 
@@ -112,19 +117,24 @@ def validation_hours_needed(per_hour: float = 1.0) -> float:
 
 def train_card_twin(card: VesselCard, paths, out: str | Path, profile: str = "quick", mode: str = "causal",
                     seed: int = 0, current: str = "observed", progress: Progress = None,
-                    say=print) -> DigitalTwin:
+                    say=print, train_controls: str | None = None) -> DigitalTwin:
     """Fit a twin of ``card``'s vessel on the normal logs ``paths`` (split by mission), save it to ``out``
     with both splits beside it, and return it.  ``say`` gets what reading and splitting did, and a
     warning where the validation split is too short for a budget of 1 false alarm per hour."""
     if profile == "standard":
         raise ConfigError("the standard profiles are searched per simulated twin; a card vessel trains with "
                           "quick, paper or test")
+    prof = get_profile(profile, card.name)
+    train_controls = train_controls or CARD_TRAIN_CONTROLS
+    if train_controls is not None:
+        if train_controls not in TRAIN_CONTROLS:
+            raise ConfigError(f"unknown training controls {train_controls!r}; expected one of {', '.join(TRAIN_CONTROLS)}")
+        prof = replace(prof, train_controls=train_controls)
     frame, notes = read_logs(paths, card)
     for n in notes:
         say(n)
-    twin = DigitalTwin(card.name, None, profile=profile, future_controls=mode, seed=seed, current=current,
+    twin = DigitalTwin(card.name, None, profile=prof, future_controls=mode, seed=seed, current=current,
                        world="realistic", card=card)
-    get_profile(profile, twin.name)
     train, validation, words = split_missions(frame, seed, twin.window + twin.horizon)
     say(words)
     need = validation_hours_needed(1.0)
