@@ -21,6 +21,7 @@ import re
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -30,8 +31,12 @@ from .validate import MAX_DURATION_S
 from .vessels import VESSEL_NAMES, get_vessel
 from .vessels.columns import UNITS
 
+if TYPE_CHECKING:
+    from .cards import VesselCard
+
 __all__ = ["MAX_BYTES", "MAX_ROWS", "LIMITS", "LogInfo", "read_log", "check_log", "guess_vessel", "save_log",
-           "stored_logs", "load_log", "uploads_dir", "normal_only", "training_data"]
+           "stored_logs", "load_log", "uploads_dir", "normal_only", "training_data", "save_card_logs", "card_vessels",
+           "card_vessels_dir"]
 
 MAX_BYTES = 50 * 2**20           # one uploaded file [bytes]; the app's upload limit says the same
 MAX_ROWS = 2_000_000              # rows of one log after resampling (about 23 days at 1 Hz)
@@ -339,3 +344,68 @@ def training_data(names: list[str], vessel: str, current: str = "observed",
     what = (f"uploaded logs {', '.join(names)} ({out['mission'].nunique()} missions, {hours:.2f} h; "
             "taken as normal)")
     return out, what
+
+
+# ---------------------------------------------------------------- a vessel of your own (oddit.cards)
+def card_vessels_dir() -> Path:
+    """Where a card vessel's uploads are kept: ``uploads_dir()/cards/<vessel>/`` (its card and its logs)."""
+    return uploads_dir() / "cards"
+
+
+def save_card_logs(files: list[tuple[str, bytes]], card_text: str | None = None,
+                   name: str = "my-vessel") -> tuple["VesselCard", Path, list[str]]:
+    """Keep a card vessel's uploaded logs (``files``: (file name, bytes)) with its card in
+    ``card_vessels_dir()/<card name>/``, each log checked by reading it through the card; without
+    ``card_text`` (the card's TOML) one is drafted from the first log and the notes say what was guessed.
+    Returns the card, its folder and the notes.  Nothing is kept when a file or the card is refused."""
+    import shutil
+    import tomllib
+
+    from .cards import VesselCard, card_toml, draft_card
+    from .resample import read_with_card
+
+    if not files:
+        raise DataError("give at least one log of the vessel (CSV or Parquet)")
+    frames = [(Path(f).name, read_log(data, f)) for f, data in files]
+    notes: list[str] = []
+    if card_text:
+        try:
+            card = VesselCard.from_dict(tomllib.loads(card_text), where="the uploaded card")
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"the uploaded card is not TOML: {e}") from None
+    else:
+        card, guessed = draft_card(frames[0][1], name=name)
+        notes += [f"card drafted from {frames[0][0]}: {k}: {v}" for k, v in guessed.items()]
+    for fname, df in frames:
+        try:
+            _, rep = read_with_card(df, card, source=Path(fname).stem)
+        except DataError as e:
+            raise DataError(f"{fname}: {e}") from None
+        notes += [f"{fname}: {n}" for n in rep.notes()]
+    folder = card_vessels_dir() / card.name
+    part = folder.with_name(f".{card.name}.part")
+    shutil.rmtree(part, ignore_errors=True)
+    (part / "logs").mkdir(parents=True)
+    for (fname, _), (_, data) in zip(frames, files):
+        (part / "logs" / (_SAFE.sub("_", Path(fname).stem).strip("_")[:60] + Path(fname).suffix.lower())).write_bytes(data)
+    (part / "card.toml").write_text(card_toml(card))
+    if folder.exists():               # the vessel's earlier uploads: kept beside the new ones
+        for old in (folder / "logs").glob("*"):
+            if not (part / "logs" / old.name).exists():
+                shutil.copy2(old, part / "logs" / old.name)
+        shutil.rmtree(folder)
+    os.replace(part, folder)
+    return card, folder, notes
+
+
+def card_vessels() -> list[tuple["VesselCard", Path, int]]:
+    """Every kept card vessel: (its card, its folder, how many logs), by name; unreadable ones left out."""
+    from .cards import load_card
+
+    out = []
+    for f in sorted(card_vessels_dir().glob("*/card.toml")):
+        try:
+            out.append((load_card(f), f.parent, len(list((f.parent / "logs").glob("*")))))
+        except (ConfigError, OSError):
+            continue
+    return out

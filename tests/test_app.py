@@ -588,3 +588,49 @@ def test_twins_page_trains_a_twin_on_uploaded_logs(db, uploads, tmp_path, monkey
     manifest = json.loads((tmp_path / "twins" / "otter-trial" / "manifest.json").read_text())
     assert manifest["trained_on"].startswith(f"uploaded logs {calm.name} (2 missions")
     assert manifest["metrics"]["train_missions"] == 2 and "Vc" not in manifest["control_features"]
+
+
+def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_path, monkeypatch):
+    """A card vessel's logs kept with a drafted card (oddit.logs.save_card_logs), trained from the page in
+    the background, listed with its validation hours and false alarms."""
+    from oddit import logs
+    from oddit.sim.scenario import free_scenario
+    from oddit.sim.simulate import simulate
+
+    runs = simulate([free_scenario("mariner", "zigzag", seed=700 + k, duration=600.0, world="realistic")
+                     for k in range(3)])
+    files = [(f"trial{k}.csv", g.drop(columns=["mission"]).rename(columns={"psi": "heading", "delta_r": "rudder"})
+              .to_csv(index=False).encode()) for k, (_, g) in enumerate(runs.groupby("mission"))]
+    from oddit.errors import DataError
+
+    with pytest.raises(DataError, match="trial9.csv"):                          # a refused file keeps nothing
+        logs.save_card_logs([*files, ("trial9.csv", b"t,heading\n0,0\n")], name="my-ship")
+    assert not logs.card_vessels()
+    card, folder, notes = logs.save_card_logs(files, name="my-ship")
+    assert card.columns["psi"] == "heading" and card.columns["delta_r"] == "rudder"
+    assert any("card drafted from trial0.csv" in n for n in notes)
+    at = _page("views/twins.py")
+    _ok(at)
+    assert at.selectbox(key="card_pick").value == "my-ship"
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
+    at.selectbox(key="card_profile").set_value("test")
+    at.text_input(key="card_name").set_value("my-ship-try")
+    [b for b in at.button if b.label == "Train on its logs"][0].click().run()
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    from appkit import get_jobs
+
+    job = next(j for j in get_jobs().jobs() if j.kind == "train")
+    deadline = time.monotonic() + 600.0
+    while job.running and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert job.status == "done", job.error
+    assert "on its own logs" in job.label
+    man = json.loads((tmp_path / "twins" / "my-ship-try" / "manifest.json").read_text())
+    assert man["card"]["name"] == "my-ship" and "2 training mission(s)" in man["trained_on"]
+    at = _page("views/twins.py")
+    _ok(at)
+    table = at.dataframe[0].value
+    row = table[table["twin"] == "my-ship-try"].iloc[0]
+    assert row["vessel"] == "my-ship" and row["validation h"] == pytest.approx(600 / 3600, abs=0.01)
+    assert row["validation FA/h"] >= 0

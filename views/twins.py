@@ -50,7 +50,10 @@ for name, man in installed_twins():
                  "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],
                  "forecast NRMSE": m.get("forecast_nrmse_mean"), "train missions": m.get("train_missions"),
                  "fit [s]": m.get("fit_seconds"), "seed": man["seed"],
-                 "trained on": man.get("trained_on") or ""})
+                 "trained on": man.get("trained_on") or "",
+                 "validation h": rec.get("validation_normal_hours") if rec else None,
+                 "validation FA/h": (rec.get("validation", {}).get(rec["detector"], {}).get("false_alarms_per_hour")
+                                     if rec else None)})
 table = pd.DataFrame(rows)
 if table.empty:
     st.info("No twin installed: train one below or run `make twins`.")
@@ -150,6 +153,54 @@ else:
                 st.toast(f"Training {log_name} on {len(picked)} log(s) in the background (job {job.id})")
             except OdditError as e:
                 st.error(f"Cannot train on these logs: {e}")
+
+
+st.subheader("A vessel of your own")
+st.caption("A vessel ODDIT does not simulate, learnt from its normal logs alone (docs/cards.md): its vessel card says "
+           "which column is which quantity and its unit (no card: one is drafted from the first log's header; check "
+           "it). The logs are split by mission into training and validation, and the twin is calibrated on them with "
+           "sensor faults injected into the validation logs; nothing is simulated. Plan mode, the steering check and "
+           "the EKF need the simulator and are not offered.")
+with st.form("card_upload", clear_on_submit=True, border=False):
+    c = st.columns([2, 3])
+    card_file = c[0].file_uploader("Vessel card (.toml, optional)", type=["toml"], key="card_file")
+    card_logs = c[1].file_uploader("Its normal logs", type=["csv", "parquet"], accept_multiple_files=True,
+                                   key="card_logs", help=logs.LIMITS.split(", sampled")[0] + " each; any sampling, "
+                                                         "gaps split a mission (docs/cards.md)")
+    if st.form_submit_button("Check and keep them") and card_logs:
+        try:
+            card, _, notes = logs.save_card_logs([(f.name, f.getvalue()) for f in card_logs],
+                                                 card_file.getvalue().decode() if card_file else None)
+            st.session_state.update(card_kept=card.name, card_notes=notes, card_error=None)
+        except (OdditError, UnicodeDecodeError) as e:
+            st.session_state.update(card_error=f"Nothing was kept: {e}", card_notes=())
+if st.session_state.get("card_error"):
+    st.error(st.session_state["card_error"])
+for note in st.session_state.get("card_notes") or ():
+    st.caption(f"Kept; {note}.")
+kept_cards = {card.name: (card, folder, n) for card, folder, n in logs.card_vessels()}
+if kept_cards:
+    c = st.columns([3, 1, 1, 2])
+    cv = c[0].selectbox("Vessel", list(kept_cards), key="card_pick",
+                        format_func=lambda n: f"{n} ({kept_cards[n][2]} log(s), {kept_cards[n][0].length_m:g} m)",
+                        index=list(kept_cards).index(st.session_state["card_kept"])
+                        if st.session_state.get("card_kept") in kept_cards else 0)
+    card_profile = c[1].selectbox("Profile", [p for p in PROFILES if p not in ("paper", "standard")], key="card_profile")
+    card_seed = int(c[2].number_input("Seed", 0, 1_000_000, 0, key="card_seed"))
+    card_name = c[3].text_input("Name", placeholder=f"{cv}-{card_profile}-s{card_seed}", key="card_name")
+    with st.expander(f"The card of {cv}"):
+        from oddit.cards import card_toml
+
+        st.code(card_toml(kept_cards[cv][0]), language="toml")
+    if st.button("Train on its logs", type="primary"):
+        card_name = (card_name or f"{cv}-{card_profile}-s{card_seed}").strip().lower()
+        if problem := _name_problem(card_name):
+            st.error(problem)
+        else:
+            card, folder, _ = kept_cards[cv]
+            job = appkit.get_jobs().start_card_training(card, folder / "logs", twins_dir() / card_name, card_profile,
+                                                        card_seed)
+            st.toast(f"Training {card_name} on {cv}'s logs in the background (job {job.id})")
 
 
 def _saved(job, cols) -> None:

@@ -146,3 +146,18 @@ class JobManager:
             ("" if world == "paper" else f", {world} world") + \
             ("" if data is None else f", on {trained_on or 'your data'}")
         return self._start("train", f"train {vessel}-{maneuver} ({profile}, {mode}, seed {seed}{extra})", target)
+
+    def start_card_training(self, card, logs: str | Path, out: str | Path, profile: str = "quick",
+                            seed: int = 0) -> Job:
+        """Train a card vessel's twin on its kept logs (``oddit.twin.card_twin``: split by mission) and fit its
+        calibration on them (nothing simulated); the job's result is the twin's folder."""
+        from ..eval.calibrate import calibrate
+        from ..twin.card_twin import train_card_twin
+
+        def target(job: Job):
+            twin = train_card_twin(card, [logs], out, profile=profile, seed=seed, progress=job.progress,
+                                   say=lambda text: None)
+            calibrate(twin, out, modes=(twin.future_controls,))
+            return str(out)
+
+        return self._start("train", f"train {card.name} ({profile}, causal, seed {seed}, on its own logs)", target)

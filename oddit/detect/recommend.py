@@ -39,9 +39,9 @@ def twin_rank(folder: str | Path) -> tuple:
 
 def variant_twins(name: str, root: Path | None = None, world: str | None = None) -> list[tuple[str, dict]]:
     """(folder name, manifest) of the installed causal twins a vessel+manoeuvre ``name`` stands for
-    (of ``world`` only, when given)."""
+    (of ``world`` only, when given; a card vessel's twins are of their logs' world, whatever is asked)."""
     return [(n, m) for n, m in installed_twins(root) if m and variant_name(m) == name
-            and m.get("future_controls") == "causal" and world in (None, m.get("world", "paper"))]
+            and m.get("future_controls") == "causal" and (world in (None, m.get("world", "paper")) or "card" in m)]
 
 
 def recommended_twin(name: str, root: Path | None = None, world: str = DEFAULT_WORLD) -> Path | None:

@@ -219,7 +219,8 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
                        seed: int = 0, missions: _Missions | None = None) -> dict[str, dict]:
     """Per detector, causal mode, its calibrated decision: validation AUROC (the disturbed validation
     missions' point labels, the normal validation missions all 0), event recall (an alarm inside the
-    disturbance window) and the threshold."""
+    disturbance window), the threshold, and the false-alarm episodes per hour on the normal validation
+    missions (which the budget was fitted on: a check of the fit, not a test figure)."""
     data = missions or _Missions(twin, seed)
     windows = data.windows
     out = {}
@@ -227,12 +228,15 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
         det = calibration.detector(d, twin, "causal", "calibrated")
         mode = det.scorer.forecast_mode or "causal"
         rn = det.scorer.score(data.normal, data.forecasts("normal", mode))
+        dn, join = det.decide(rn), det.decision_.logic.min_gap
+        episodes = sum(M.alarm_episodes(g["t"].to_numpy(), g["alarm"].to_numpy(), join) for _, g in dn.groupby("mission"))
         rd = det.decide(det.scorer.score(data.disturbed, data.forecasts("disturbed", mode)))
         y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
         hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), g["alarm"].to_numpy(), *windows[m]))
                    for m, g in rd.groupby("mission"))
         out[d] = {"auroc": M.auroc(y, np.r_[rd["score"].to_numpy(), rn["score"].to_numpy()]),
-                  "recall": hits / len(windows), "threshold": det.threshold_}
+                  "recall": hits / len(windows), "threshold": det.threshold_,
+                  "false_alarms_per_hour": episodes / max(len(rn) / 3600.0, 1e-9)}
     return out
 
 

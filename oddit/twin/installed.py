@@ -38,9 +38,11 @@ def installed_twins(root: Path | None = None, errors: dict[str, str] | None = No
 
 def variant_name(manifest: dict) -> str:
     """The vessel+manoeuvre name of a twin's manifest: ``vessel-maneuver`` and ``-unobserved`` for a
-    twin without the measured current as an input (``mariner-zigzag``, ``otter-waypoint-unobserved``)."""
+    twin without the measured current as an input (``mariner-zigzag``, ``otter-waypoint-unobserved``); a
+    card vessel's twin (``oddit.cards``): its vessel's name (``harbour-ship``)."""
     current = manifest.get("current", "observed")
-    return f"{manifest['vessel']}-{manifest.get('maneuver')}" + ("" if current == "observed" else f"-{current}")
+    base = manifest["vessel"] if "card" in manifest else f"{manifest['vessel']}-{manifest.get('maneuver')}"
+    return base + ("" if current == "observed" else f"-{current}")
 
 
 def profile_twins(profile: str, root: Path | None = None, world: str = "paper") -> dict[str, Path]:

@@ -167,3 +167,21 @@ def test_the_cli_trains_a_card_twin_and_refuses_impossible_combinations(logs, tm
         main(["train", "--card", card, "--out", str(tmp_path / "no")])
     assert "--card needs --data" in capsys.readouterr().err
     assert not (tmp_path / "no").exists()
+
+
+def test_an_installed_card_twin_is_listed_and_found_by_its_vessels_name(card_twin, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from oddit.cli import main
+    from oddit.detect.recommend import resolve_twin
+    from oddit.twin.installed import installed_twins, variant_name
+
+    twin, out, _ = card_twin
+    calibrate(twin, out, modes=("causal",))
+    monkeypatch.setenv("ODDIT_TWINS", str(tmp_path))
+    shutil.copytree(out, tmp_path / "harbour-ship-quick")
+    (name, man), = installed_twins()
+    assert name == "harbour-ship-quick" and variant_name(man) == "harbour-ship"
+    assert resolve_twin("harbour-ship") == tmp_path / "harbour-ship-quick"       # a log of no stated world
+    assert main(["twins"]) == 0
+    assert "harbour-ship-quick" in capsys.readouterr().out
