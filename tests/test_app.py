@@ -352,15 +352,21 @@ def _train_test_twin(at: AppTest, prefix: str, button: str, name: str, timeout_s
     """Train a test-profile twin without the measured current from the Twins page's form whose widget
     keys start with ``prefix``; returns the job once it has ended (polled with a generous limit), which
     must have succeeded."""
-    from appkit import get_jobs
-
     at.selectbox(key=f"{prefix}_profile").set_value("test")
     at.radio(key=f"{prefix}_current").set_value("unobserved")
     at.text_input(key=f"{prefix}_name").set_value(name)
     [b for b in at.button if b.label == button][0].click().run()
     _ok(at)
     assert not at.error, [e.value for e in at.error]
-    job = next(j for j in get_jobs().jobs() if j.kind == "train")
+    return _finished_job("train", timeout_s)
+
+
+def _finished_job(kind: str, timeout_s: float = 300.0):
+    """The app's first background job of ``kind``, once it has ended (polled with a generous limit), which
+    must have succeeded."""
+    from appkit import get_jobs
+
+    job = next(j for j in get_jobs().jobs() if j.kind == kind)
     deadline = time.monotonic() + timeout_s
     while job.running and time.monotonic() < deadline:
         time.sleep(0.5)
@@ -393,12 +399,7 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
     _by_label(at.button, "Start").click().run()
     _ok(at)
     assert not at.error, [e.value for e in at.error]
-    from appkit import get_jobs
-    job = next(j for j in get_jobs().jobs() if j.kind == "experiment")
-    deadline = time.monotonic() + 300
-    while job.running and time.monotonic() < deadline:
-        time.sleep(0.5)
-    assert job.status == "done", job.error
+    job = _finished_job("experiment")
     with Store(db) as st:
         runs = st.runs(experiment_id=job.result)
         assert len(runs) == 4 and set(runs.detector) == {"oddit", "reactive"} and set(runs["mode"]) == {"causal"}
@@ -618,13 +619,7 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     [b for b in at.button if b.label == "Train on its logs"][0].click().run()
     _ok(at)
     assert not at.error, [e.value for e in at.error]
-    from appkit import get_jobs
-
-    job = next(j for j in get_jobs().jobs() if j.kind == "train")
-    deadline = time.monotonic() + 600.0
-    while job.running and time.monotonic() < deadline:
-        time.sleep(0.5)
-    assert job.status == "done", job.error
+    job = _finished_job("train", 600.0)
     assert "on its own logs" in job.label
     man = json.loads((tmp_path / "twins" / "my-ship-try" / "manifest.json").read_text())
     assert man["card"]["name"] == "my-ship" and "2 training mission(s)" in man["trained_on"]

@@ -1,5 +1,6 @@
 """Command-line interface: ``oddit simulate | dataset | train | tune | calibrate | score | twins | detectors |
-experiment | report | reproduce | warmup | vessel-card``; each command's parser lives beside its handler.
+experiment | report | reproduce | warmup | vessel-card | inject``; each command's parser lives beside its
+handler.
 
 Degrees appear only here (rudder angles, actuator-fault angles); everything is converted to SI and
 radians at this edge.  Bad input exits with code 2 and a one-line message naming the option and what

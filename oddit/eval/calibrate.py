@@ -35,8 +35,8 @@ import numpy as np
 import pandas as pd
 
 from ..detect import registry as R
-from ..detect.calibration import (CARD_RECOMMENDATION_RULE, RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR, TwinCalibration, decision_key,
-                                  read_calibration, read_file, write_file)
+from ..detect.calibration import (CARD_RECOMMENDATION_RULE, RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR,
+                                  TwinCalibration, decision_key, read_calibration, read_file, write_file)
 from ..detect.decision import RULES, Decision
 from ..detect.detector import make_detector
 from ..detect.envelope import StateEnvelope
@@ -229,7 +229,8 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
         mode = det.scorer.forecast_mode or "causal"
         rn = det.scorer.score(data.normal, data.forecasts("normal", mode))
         dn, join = det.decide(rn), det.decision_.logic.min_gap
-        episodes = sum(M.alarm_episodes(g["t"].to_numpy(), g["alarm"].to_numpy(), join) for _, g in dn.groupby("mission"))
+        episodes = sum(M.alarm_episodes(g["t"].to_numpy(), g["alarm"].to_numpy(), join)
+                       for _, g in dn.groupby("mission"))
         rd = det.decide(det.scorer.score(data.disturbed, data.forecasts("disturbed", mode)))
         y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
         hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), g["alarm"].to_numpy(), *windows[m]))
