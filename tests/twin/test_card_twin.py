@@ -185,3 +185,16 @@ def test_an_installed_card_twin_is_listed_and_found_by_its_vessels_name(card_twi
     assert resolve_twin("harbour-ship") == tmp_path / "harbour-ship-quick"       # a log of no stated world
     assert main(["twins"]) == 0
     assert "harbour-ship-quick" in capsys.readouterr().out
+
+
+def test_logs_with_a_labelled_fault_are_refused_for_training(logs, tmp_path):
+    folder, held = logs
+    labelled = VesselCard(**{**CARD.__dict__, "columns": {**CARD.columns, "ood": "fault"}})
+    held[0].assign(fault=(held[0]["time_s"] > 300).astype(int)).to_csv(tmp_path / "faulty.csv", index=False)
+    with pytest.raises(DataError, match="faulty.csv has .* seconds labelled ood = 1; a twin trains on normal logs only"):
+        read_logs([tmp_path / "faulty.csv"], labelled)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(DataError, match="holds no .csv or .parquet log"):
+        read_logs([tmp_path / "empty"], CARD)
+    with pytest.raises(DataError, match="no log at"):
+        read_logs([tmp_path / "missing.csv"], CARD)
