@@ -116,7 +116,6 @@ def inject(log: pd.DataFrame, card: VesselCard, kind: str, onset: float, magnitu
     mission = log[card.columns["mission"]].astype(str).to_numpy() if "mission" in card.columns \
         else np.zeros(len(log), dtype=object)
     rng = np.random.default_rng(seed)
-    ood = np.zeros(len(log), dtype=bool)
     frames = pd.DataFrame({"t": t, "mission": mission}).groupby("mission", sort=False)["t"]
     since = t - frames.transform("min").to_numpy()                  # seconds from the mission's start
     active = since >= onset
@@ -125,7 +124,6 @@ def inject(log: pd.DataFrame, card: VesselCard, kind: str, onset: float, magnitu
     if not active.any():
         longest = float(np.nanmax(frames.transform("max").to_numpy() - frames.transform("min").to_numpy()))
         raise ConfigError(f"--onset {onset:g} s is after the end of every mission (the longest lasts {longest:g} s)")
-    ood |= active
     for c, canon in zip(cols, targets):
         x = pd.to_numeric(out[c], errors="coerce").to_numpy(dtype=float).copy()
         per_log_unit = UNIT_FACTORS[card.unit(canon).lower().replace(" ", "")][1] if kind.startswith("gnss") \
@@ -148,5 +146,5 @@ def inject(log: pd.DataFrame, card: VesselCard, kind: str, onset: float, magnitu
                     x[rows] += magnitude * (since[rows] - onset) / 60.0
         out[c] = x
     prior = out["ood"].to_numpy() if "ood" in out.columns else 0
-    out["ood"] = (ood | (np.asarray(prior) == 1)).astype(np.int8)
+    out["ood"] = (active | (np.asarray(prior) == 1)).astype(np.int8)
     return out

@@ -70,7 +70,7 @@ class ReadReport:
         return out
 
 
-def _numeric(df: pd.DataFrame, card: VesselCard, rep: ReadReport) -> pd.DataFrame:
+def _numeric(df: pd.DataFrame, card: VesselCard) -> pd.DataFrame:
     """The mapped columns under canonical names, as floats in canonical units (NaN where not a number)."""
     missing = [c for c, col in card.columns.items() if col not in df.columns]
     if missing:
@@ -154,7 +154,7 @@ def read_with_card(df: pd.DataFrame, card: VesselCard, source: str = "log") -> t
     of a mission split by gaps, and ``source`` the mission it came from; ``t`` keeps the log's own times [s].  The positions are copied to
     ``x_meas``, ``y_meas`` (``z_meas``): a log's positions are what its instruments measured."""
     rep = ReadReport(rows=len(df), method=card.resample)
-    num = _numeric(df, card, rep)
+    num = _numeric(df, card)
     if "mission" not in num.columns:
         num.insert(0, "mission", source)
     value_cols = [c for c in num.columns if c not in ("mission", "t")]
