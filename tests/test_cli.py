@@ -285,11 +285,12 @@ def test_train_score_and_twins(tmp_path):
 def test_train_controls_option(tmp_path):
     out = tmp_path / "mz"
     r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
-                        "--profile", "test", "--train-controls", "logged", "--no-calibrate", "--out", str(out)], cwd=ROOT,
-                       capture_output=True, text=True)
+                        "--profile", "test", "--train-controls", "logged", "--heading", "absolute", "--no-calibrate",
+                        "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     man = json.loads((out / "manifest.json").read_text())
     assert man["profile"]["train_controls"] == "logged" and man["future_controls"] == "causal"
+    assert man["profile"]["heading"] == "absolute"                   # the paper's feature, kept selectable
     r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "mariner", "--maneuver", "zigzag",
                         "--profile", "test", "--mode", "plan", "--train-controls", "held", "--out",
                         str(tmp_path / "p")], cwd=ROOT, capture_output=True, text=True)

@@ -37,13 +37,13 @@ HIDDEN, EPOCHS, BATCH, LR = 256, 60, 256, 1e-3
 
 def _windows(twin, missions, stride: int, targets: bool):
     """Per mission: (rows idx, ood labels, y window, u window, logged future controls), normalised."""
-    from oddit.twin.windows import window_index, windows
+    from oddit.twin.windows import window_index
 
     out = []
     for _, g, Y, U in twin.normalised(missions):
         idx = window_index(len(Y), twin.window, twin.horizon, stride, with_targets=targets)
         if idx.size:
-            _, yw, uw, uf = windows(Y, U, twin.window, twin.horizon, "recorded", idx=idx)
+            _, yw, uw, uf = twin.cut_windows(Y, U, "recorded", idx=idx)
             ood = g["ood"].to_numpy()[idx] if "ood" in g.columns else np.zeros(len(idx))
             out.append((idx, ood, yw, uw, uf))
     return out

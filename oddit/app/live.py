@@ -295,7 +295,7 @@ class LiveSession:
         present = self._present_frame()
         if present is None:
             return None
-        return pd.Series(np.asarray(present["contrib"].iat[0]), index=list(self.twin.features))
+        return pd.Series(np.asarray(present["contrib"].iat[0]), index=list(self.twin.dtc_features))
 
     # ------------------------------------------------------------------ alerts
     def acknowledge(self) -> None:

@@ -39,6 +39,10 @@ def add_parsers(sub) -> None:
                    help="the horizon controls a causal twin's forecaster trains on (default: the profile's; quick "
                         "and paper: held, as it is scored; logged: it learns the vessel's response, still scored "
                         "causal; a --card twin: logged, for its response check)")
+    t.add_argument("--heading", choices=["absolute", "relative"],
+                   help="how the twin sees the heading (default: the profile's; quick, standard and test: relative, "
+                        "heading-invariant: psi only through its change within the window; paper: absolute, the "
+                        "paper's feature)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
                    help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "
@@ -121,7 +125,8 @@ def _train_card(a: argparse.Namespace) -> int:
     card = load_card(a.card)
     twin = train_card_twin(card, a.data, a.out, profile=a.profile, mode=a.mode, seed=a.seed, current=a.current,
                            progress=progress_bar(f"train {card.name} ({a.profile})", "epoch"),
-                           say=lambda text: print(text, file=sys.stderr), train_controls=a.train_controls)
+                           say=lambda text: print(text, file=sys.stderr), train_controls=a.train_controls,
+                           heading=a.heading)
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")
     return _calibrate_after(a, twin)
@@ -164,7 +169,7 @@ def cmd_train(a: argparse.Namespace) -> int:
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
                       data=data, current=a.current, fidelity=fidelity or "robust", world=world or "paper",
                       checkpoint_every=a.checkpoint_every, resume=a.resume, device=a.device,
-                      train_controls=a.train_controls,
+                      train_controls=a.train_controls, heading=a.heading,
                       progress=progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")

@@ -142,7 +142,7 @@ def why(twin, mission: pd.DataFrame, threshold: float, logic: AlarmLogic, onset:
     if not hit.size:
         return None
     row = fc.frame(with_forecast=False).iloc[int(hit[0])]
-    share = pd.Series(np.asarray(row["contrib"], dtype=float), index=list(twin.features)).sort_values(ascending=False)
+    share = pd.Series(np.asarray(row["contrib"], dtype=float), index=list(twin.dtc_features)).sort_values(ascending=False)
     over = np.flatnonzero(np.asarray(row["step_errors"], dtype=float) > threshold)
     return {"t": float(s["t"].iat[int(hit[0])]), "score": float(s["score"].iat[int(hit[0])]),
             "top": list(share.head(3).items()), "step_s": int(over[0]) + 1 if over.size else None}

@@ -20,7 +20,7 @@ import pandas as pd
 from ..cards import VesselCard
 from ..errors import ConfigError, DataError
 from ..resample import read_with_card
-from .profiles import TRAIN_CONTROLS, get_profile
+from .profiles import TRAIN_CONTROLS, check_heading, get_profile
 from .twin import DigitalTwin, Progress
 
 __all__ = ["read_logs", "split_missions", "train_card_twin", "validation_hours_needed", "SPLITS",
@@ -117,7 +117,7 @@ def validation_hours_needed(per_hour: float = 1.0) -> float:
 
 def train_card_twin(card: VesselCard, paths, out: str | Path, profile: str = "quick", mode: str = "causal",
                     seed: int = 0, current: str = "observed", progress: Progress = None,
-                    say=print, train_controls: str | None = None) -> DigitalTwin:
+                    say=print, train_controls: str | None = None, heading: str | None = None) -> DigitalTwin:
     """Fit a twin of ``card``'s vessel on the normal logs ``paths`` (split by mission), save it to ``out``
     with both splits beside it, and return it.  ``say`` gets what reading and splitting did, and a
     warning where the validation split is too short for a budget of 1 false alarm per hour."""
@@ -130,6 +130,8 @@ def train_card_twin(card: VesselCard, paths, out: str | Path, profile: str = "qu
         if train_controls not in TRAIN_CONTROLS:
             raise ConfigError(f"unknown training controls {train_controls!r}; expected one of {', '.join(TRAIN_CONTROLS)}")
         prof = replace(prof, train_controls=train_controls)
+    if heading is not None:
+        prof = replace(prof, heading=check_heading(heading))
     frame, notes = read_logs(paths, card)
     for n in notes:
         say(n)

@@ -10,10 +10,20 @@ from pathlib import Path
 from ..errors import ConfigError
 from .inference import AE_WIDTHS
 
-__all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE", "TRAIN_CONTROLS"]
+__all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE", "TRAIN_CONTROLS", "HEADINGS",
+           "check_heading"]
 
 STANDARD_FILE = Path(__file__).with_name("standard_profiles.json")
 TRAIN_CONTROLS = ("held", "logged")     # Profile.train_controls
+HEADINGS = ("absolute", "relative")     # Profile.heading
+
+
+def check_heading(heading: str) -> str:
+    """``heading`` if it is one of HEADINGS, else a ConfigError naming them."""
+    if heading not in HEADINGS:
+        raise ConfigError(f"unknown heading {heading!r}; expected one of {', '.join(HEADINGS)} (absolute: the paper's "
+                          "feature; relative: heading-invariant)")
+    return heading
 
 
 @dataclass(frozen=True)
@@ -28,6 +38,11 @@ class Profile:
         ``logged``: the recorded ones, so the forecaster learns the vessel's response to its controls
         and, scored with the held control, forecasts what holding it would do.  Scoring stays causal
         either way.  Recorded and plan twins always train on the logged controls.
+    heading : how the twin sees the heading psi. ``absolute``: as logged, the paper's feature (a vessel
+        sailing a heading it never sailed in training looks OOD for that alone; every twin saved before
+        the field); ``relative``: heading-invariant, psi only through its change within the window
+        (psi - psi_t, t the present sample) in the forecaster, and not at all in the autoencoder, so
+        no score depends on where north is.
     """
 
     name: str
@@ -44,12 +59,15 @@ class Profile:
     dropout: float = 0.0
     ae_widths: tuple[int, ...] = AE_WIDTHS
     train_controls: str = "held"
+    heading: str = "absolute"
 
     def __post_init__(self):
         object.__setattr__(self, "ae_widths", tuple(int(w) for w in self.ae_widths))   # JSON gives a list
         if self.train_controls not in TRAIN_CONTROLS:
             raise ConfigError(f"profile {self.name!r}: train_controls {self.train_controls!r}; expected one of "
                               f"{', '.join(TRAIN_CONTROLS)}")
+        if self.heading not in HEADINGS:
+            raise ConfigError(f"profile {self.name!r}: heading {self.heading!r}; expected one of {', '.join(HEADINGS)}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -59,19 +77,20 @@ PROFILES = {
     "paper": Profile("paper", hidden=256, layers=2, lr=0.0025, batch=256, epochs_init=600, epochs_pred=1000,
                      stride=1, epochs_ae=100, lr_ae=0.001, batch_ae=128, dropout=0.25),
     "quick": Profile("quick", hidden=64, layers=2, lr=0.0025, batch=128, epochs_init=30, epochs_pred=60,
-                     stride=10, epochs_ae=30, lr_ae=0.002, batch_ae=256),
+                     stride=10, epochs_ae=30, lr_ae=0.002, batch_ae=256, heading="relative"),
     "test": Profile("test", hidden=16, layers=1, lr=0.005, batch=64, epochs_init=2, epochs_pred=4,
-                    stride=30, epochs_ae=4, lr_ae=0.005, batch_ae=256),
+                    stride=30, epochs_ae=4, lr_ae=0.005, batch_ae=256, heading="relative"),
 }
 
 
 def standard_profiles(path: Path | None = None) -> dict[str, Profile]:
-    """The searched ``standard`` profiles by twin name (e.g. ``mariner-waypoint``)."""
+    """The searched ``standard`` profiles by twin name (e.g. ``mariner-waypoint``); an entry searched
+    before the heading setting trains heading-invariant (``relative``) like the quick profile."""
     path = path or STANDARD_FILE
     if not path.exists():
         return {}
     names = {f.name for f in fields(Profile)}
-    return {twin: Profile(**{k: v for k, v in entry["profile"].items() if k in names})
+    return {twin: Profile(**{"heading": "relative", **{k: v for k, v in entry["profile"].items() if k in names}})
             for twin, entry in json.loads(path.read_text()).items()}
 
 

@@ -158,6 +158,61 @@ class DigitalTwin:
     def features(self) -> tuple[str, ...]:
         return self.state_features + self.control_features
 
+    @property
+    def heading(self) -> str:
+        """How the twin sees psi (``Profile.heading``): "absolute" (the paper's) or "relative"."""
+        prof = getattr(self, "profile_", None) or get_profile(self.profile, self.name)
+        return prof.heading
+
+    @property
+    def _psi(self) -> int | None:
+        """The column of psi among the state features of a heading-invariant twin, else None."""
+        return self.state_features.index("psi") if self.heading == "relative" and "psi" in self.state_features \
+            else None
+
+    @property
+    def dtc_features(self) -> tuple[str, ...]:
+        """The autoencoder's inputs, in order: every feature, bar psi in a heading-invariant twin."""
+        p = self._psi
+        return self.features if p is None else self.features[:p] + self.features[p + 1:]
+
+    def _dtc_input(self, Y: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """[states, controls] along the last axis without psi where the twin is heading-invariant."""
+        p = self._psi
+        if p is not None:
+            Y = np.delete(Y, p, axis=-1)
+        return np.concatenate([Y, U.astype(Y.dtype, copy=False)], axis=-1)
+
+    def _heading_ref(self, Y: np.ndarray, idx: np.ndarray) -> np.ndarray | None:
+        """(n,) per present row t, what the window frame subtracts from a normalised psi:
+        (psi_t - lo)/sc + lo/sc, so a window's psi reads (psi - psi_t - lo)/sc on the scale of the
+        relative headings seen in training (``_relative_range``); None for an absolute twin."""
+        p = self._psi
+        if p is None:
+            return None
+        return Y[idx, p] + np.float32(self.scaler_.data_min_[p] / self.scaler_.scale_[p])
+
+    def cut_windows(self, Y, U, mode: str, stride: int = 1, with_targets: bool = False, idx=None):
+        """``windows.windows`` of one mission's normalised arrays, in the twin's frame: a heading-invariant
+        twin's psi relative to the present sample's."""
+        out = windows(Y, U, self.window, self.horizon, mode, stride, with_targets, idx)
+        ref = self._heading_ref(Y, out[0]) if out[0].size else None
+        if ref is not None:
+            p = self._psi
+            out[1][..., p] -= ref[:, None]
+            if with_targets:
+                out[4][..., p] -= ref[:, None]
+        return out
+
+    def _absolute(self, pred: np.ndarray, Y: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Forecasts (n, H, n_states) of the windows at ``idx`` from the twin's frame back to the
+        normalised scale of ``Y`` (a heading-invariant twin's psi: plus the present heading)."""
+        ref = self._heading_ref(Y, idx)
+        if ref is not None and len(pred):
+            pred = pred.copy()
+            pred[..., self._psi] += ref[:, None]
+        return pred
+
     def check(self, missions: pd.DataFrame) -> pd.DataFrame:
         """``missions`` sorted by mission and t, after raising the error that scoring them would raise
         (another vessel's data, a missing feature column, NaN, time going back), before any work.
@@ -197,12 +252,34 @@ class DigitalTwin:
         _check_time(df)
         return df.sort_values(["mission", "t"], kind="stable")
 
+    def _raw(self, g: pd.DataFrame) -> np.ndarray:
+        """One mission's feature values (n, n_features) in SI units; a heading-invariant twin's psi
+        unwrapped (a wrapped log's 2 pi jumps are no change of heading)."""
+        X = g[list(self.features)].to_numpy(dtype=float, copy=True)
+        if self._psi is not None:
+            X[:, self._psi] = np.unwrap(X[:, self._psi])
+        return X
+
     def _arrays(self, df: pd.DataFrame):
         """Per mission: (mission id, frame, normalised Y, normalised U)."""
         ny = len(self.state_features)
         for m, g in df.groupby("mission", sort=True):
-            Z = self.scaler_.transform(g[list(self.features)].to_numpy(dtype=float)).astype(np.float32)
+            Z = self.scaler_.transform(self._raw(g)).astype(np.float32)
             yield m, g, Z[:, :ny], Z[:, ny:]
+
+    def _relative_range(self, df: pd.DataFrame) -> tuple[float, float]:
+        """The least and greatest psi - psi_t [rad] over every training window and horizon (t - W + 1 ..
+        t + H about each present t): a heading-invariant twin's scale for psi."""
+        p, W, H = self._psi, self.window, self.horizon
+        lo, hi = 0.0, 0.0
+        for _, g in df.groupby("mission", sort=True):
+            psi = self._raw(g)[:, p]
+            if len(psi) < W + H:
+                continue
+            span = np.lib.stride_tricks.sliding_window_view(psi, W + H)
+            d = span - span[:, W - 1:W]
+            lo, hi = min(lo, float(d.min())), max(hi, float(d.max()))
+        return lo, hi
 
     # ------------------------------------------------------------------ fit
     def fit(self, missions: pd.DataFrame, progress: Progress = None, plans=None,
@@ -292,12 +369,14 @@ class DigitalTwin:
         if "ood" in df.columns and df["ood"].any():
             raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
         X = df[list(self.features)].to_numpy(dtype=float)
-        self.scaler_ = MinMaxScaler().fit(X)
         self.data_hash_ = hashlib.sha256(np.ascontiguousarray(X).tobytes()).hexdigest()[:16]
+        self.scaler_ = MinMaxScaler().fit(X)
+        if self._psi is not None:                     # psi is read relative to the present: scaled as such
+            self.scaler_.data_min_[self._psi], self.scaler_.data_max_[self._psi] = self._relative_range(df)
         W, H = self.window, self.horizon
         arrays = list(self._arrays(df))
         mode = _training_controls(self.future_controls, prof)
-        parts = [windows(Y, U, W, H, mode, prof.stride, with_targets=True) for _, _, Y, U in arrays]
+        parts = [self.cut_windows(Y, U, mode, prof.stride, with_targets=True) for _, _, Y, U in arrays]
         parts = [p for p in parts if p[0].size]
         if not parts:
             raise DataError(f"training missions are shorter than window + horizon = {W + H} samples")
@@ -306,7 +385,7 @@ class DigitalTwin:
         from .fitting import TrainingSet
 
         yw, uw, uf, yf = (torch.from_numpy(np.concatenate([p[i] for p in parts])) for i in range(1, 5))
-        rows = torch.from_numpy(np.concatenate([np.c_[Y, U] for _, _, Y, U in arrays]))
+        rows = torch.from_numpy(np.concatenate([self._dtc_input(Y, U) for _, _, Y, U in arrays]))
         return TrainingSet(yw, uw, uf, yf, rows, int(df["mission"].nunique()))
 
     def _calibrate(self, data: "TrainingSet", plan_missions: pd.DataFrame | None = None, plans=None,
@@ -353,8 +432,7 @@ class DigitalTwin:
             w = self.weights_
             cfg = self.relinet_config_
             self._forward = (ReLiNetForward(cfg, w["relinet"]),
-                             AutoencoderForward(w["autoencoder"], cfg.n_outputs + cfg.n_controls,
-                                                self.profile_.ae_widths))
+                             AutoencoderForward(w["autoencoder"], len(self.dtc_features), self.profile_.ae_widths))
         return self._forward
 
     @property
@@ -375,8 +453,7 @@ class DigitalTwin:
         """The DTC autoencoder as a torch module; built from ``weights_`` on first use."""
         if self.__dict__.get("_autoencoder") is None:
             from .autoencoder import Autoencoder
-            cfg = self.relinet_config_
-            self._autoencoder = _torch_module(Autoencoder(cfg.n_outputs + cfg.n_controls, self.profile_.ae_widths),
+            self._autoencoder = _torch_module(Autoencoder(len(self.dtc_features), self.profile_.ae_widths),
                                               self.weights_["autoencoder"])
         return self._autoencoder
 
@@ -399,15 +476,16 @@ class DigitalTwin:
         return PlanRollout(mission_plan(plans, m, self.vessel, self.maneuver), g)
 
     def _forecast_errors(self, g: pd.DataFrame, Y, U, idx, mode: str, plan=None):
-        """Forecasts, autoencoder residuals and the horizon controls fed (normalised) of the windows
-        at rows ``idx`` of one mission, in future-controls ``mode`` (``plan``: a ``PlanRollout``)."""
-        _, yw, uw, uf = windows(Y, U, self.window, self.horizon, "causal" if mode == "plan" else mode, idx=idx)
+        """Forecasts (in the twin's frame: ``_absolute`` takes them back), autoencoder residuals and the
+        horizon controls fed (normalised) of the windows at rows ``idx`` of one mission, in
+        future-controls ``mode`` (``plan``: a ``PlanRollout``)."""
+        _, yw, uw, uf = self.cut_windows(Y, U, "causal" if mode == "plan" else mode, idx=idx)
         if mode == "plan":
-            uf = self._plan_controls(yw, uw, idx, U, plan)
+            uf = self._plan_controls(yw, uw, idx, Y, U, plan)
         pred, resid = self._step_errors(yw, uw, uf)
         return pred, resid, uf
 
-    def _plan_controls(self, yw, uw, idx, U, plan) -> np.ndarray:
+    def _plan_controls(self, yw, uw, idx, Y, U, plan) -> np.ndarray:
         """The horizon's controls (n, H, n_controls, normalised) from the vessel's pilot run on the
         forecast, in the _CHUNK slices of the forward passes."""
         v, ny = get_vessel(self.vessel), len(self.state_features)
@@ -419,7 +497,8 @@ class DigitalTwin:
             batch = plan.start(idx[sl])
             held = U[idx[sl]]                                      # Vc and any non-actuator input: held at t
 
-            def next_controls(k, y, batch=batch, held=held):
+            def next_controls(k, y, batch=batch, held=held, rows=idx[sl]):
+                y = self._absolute(y[:, None], Y, rows)[:, 0]      # the pilot steers on absolute heading
                 applied = batch.advance(y.astype(float) * sc[:ny] + lo[:ny], self.state_features)
                 u = held.copy()
                 for j, c in enumerate(cols):
@@ -435,7 +514,7 @@ class DigitalTwin:
         """Forecasts and autoencoder residuals, both computed in the same _CHUNK slices, so a mission
         scored whole and one scored chunk by chunk (``_streamed_scores``) give identical numbers."""
         pred = self._predict_chunks(yw, uw, uf)
-        z = np.concatenate([pred, uf.astype(np.float32, copy=False)], axis=-1)
+        z = self._dtc_input(pred, uf)
         ae = self.forward_[1]
         rec = np.concatenate([ae(z[i:i + _CHUNK]) for i in range(0, len(z), _CHUNK)]) if len(z) else z
         return pred, z - rec
@@ -451,7 +530,7 @@ class DigitalTwin:
         row [state, control], normalised units): the reactive reference the paper compares with."""
         ae = self.forward_[1]
         for m, g, Y, U in self.normalised(missions):
-            z = np.c_[Y, U]
+            z = self._dtc_input(Y, U)
             yield m, g, np.linalg.norm(z - ae(z), axis=-1)
 
     def step_errors(self, missions: pd.DataFrame, mode: str | None = None,
@@ -497,7 +576,7 @@ class DigitalTwin:
             if idx.size:
                 plan = self._plan_of(m, g, plans) if mode == "plan" else None
                 pred, resid, _ = self._forecast_errors(g, Y, U, idx, mode, plan)
-                out.append(MissionForecast(m, g, idx, pred, resid, Y, U))
+                out.append(MissionForecast(m, g, idx, self._absolute(pred, Y, idx), resid, Y, U))
         if plans is not None:
             items = plans.items() if isinstance(plans, dict) else enumerate(plans)
             plans = {k: plan_of(p) for k, p in items}
@@ -671,8 +750,8 @@ def _check_time(df: pd.DataFrame) -> None:
 
 class MissionForecast(NamedTuple):
     """One mission's forecasts: ``frame`` (its rows, sorted by t), ``rows`` (n,) the rows of the present
-    t, ``pred`` (n, H, n_states) normalised forecasts, ``resid`` (n, H, n_features) autoencoder input
-    minus reconstruction, ``Y`` and ``U`` the mission's normalised states and controls."""
+    t, ``pred`` (n, H, n_states) normalised forecasts (on ``Y``'s scale), ``resid`` (n, H, len(dtc_features))
+    autoencoder input minus reconstruction, ``Y`` and ``U`` the mission's normalised states and controls."""
 
     mission: object
     frame: pd.DataFrame

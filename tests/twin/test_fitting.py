@@ -1,4 +1,6 @@
 """The named steps of DigitalTwin.fit, each on its own: prepare, initializer, predictor, DTC, calibrate."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -30,8 +32,10 @@ def _linear_set(n=192, W=20, H=30, seed=0) -> TrainingSet:
 
 def test_prepare_scales_on_training_data_and_cuts_windows(zigzag_data):
     train = zigzag_data[0]
-    twin = DigitalTwin("mariner", "zigzag", profile="test")
-    data = twin._prepare(train, PROFILES["test"])
+    absolute = replace(PROFILES["test"], heading="absolute")
+    twin = DigitalTwin("mariner", "zigzag", profile=absolute)
+    twin.profile_ = absolute
+    data = twin._prepare(train, absolute)
     X = train[list(twin.features)].to_numpy(dtype=float)
     np.testing.assert_allclose(twin.scaler_.data_min_, X.min(axis=0))
     n_y, n_u = len(twin.state_features), len(twin.control_features)
@@ -43,6 +47,33 @@ def test_prepare_scales_on_training_data_and_cuts_windows(zigzag_data):
     assert len(data.yw) == per_mission * data.n_missions
     # causal rule: the horizon's controls are the present control held
     torch.testing.assert_close(data.uf, data.uw[:, -1:].expand_as(data.uf))
+
+
+def test_a_heading_invariant_twin_sees_psi_relative_to_the_present(zigzag_data):
+    """The test profile's heading = "relative": psi scaled on psi - psi_t over each window and horizon
+    (found here by a plain loop), 0 at the present sample, and left out of the autoencoder's rows."""
+    train = zigzag_data[0]
+    twin = DigitalTwin("mariner", "zigzag", profile="test")
+    twin.profile_ = PROFILES["test"]
+    assert twin.heading == "relative"
+    data = twin._prepare(train, PROFILES["test"])
+    p = twin.state_features.index("psi")
+    lo = hi = 0.0
+    for _, g in train.groupby("mission"):
+        psi = g["psi"].to_numpy()
+        for t in range(59, len(psi) - 60):
+            d = psi[t - 59:t + 61] - psi[t]
+            lo, hi = min(lo, d.min()), max(hi, d.max())
+    np.testing.assert_allclose([twin.scaler_.data_min_[p], twin.scaler_.data_max_[p]], [lo, hi], rtol=1e-9)
+    others = [i for i in range(len(twin.features)) if i != p]
+    X = train[list(twin.features)].to_numpy(dtype=float)
+    np.testing.assert_allclose(twin.scaler_.data_min_[others], X.min(axis=0)[others])
+    at_present = data.yw[:, -1, p].numpy() * twin.scaler_.scale_[p] + twin.scaler_.data_min_[p]
+    np.testing.assert_allclose(at_present, 0.0, atol=1e-5)             # float32 on a scale of radians
+    assert data.yf[..., p].min() >= -1e-6 and data.yf[..., p].max() <= 1 + 1e-6
+    n_y, n_u = len(twin.state_features), len(twin.control_features)
+    assert data.rows.shape == (len(train), n_y - 1 + n_u) and twin.dtc_features == tuple(
+        f for f in twin.features if f != "psi")
 
 
 def test_prepare_refuses_disturbed_or_short_data(zigzag_data):
@@ -106,7 +137,8 @@ def test_calibrate_threshold_from_the_training_forecasts(twin, zigzag_data):
     twin._calibrate(data)
     with torch.no_grad():
         pred = twin.relinet_(data.yw, data.uw, data.uf)
-        z = torch.cat([pred, data.uf], dim=-1)
+        keep = [i for i, f in enumerate(twin.state_features) if f != "psi"]   # a heading-invariant DTC
+        z = torch.cat([pred[..., keep], data.uf], dim=-1)
         err = torch.sqrt(((z - twin.autoencoder_(z)) ** 2).sum(dim=-1)).numpy().ravel()
     assert twin.threshold_ == pytest.approx(float(err.mean() + 3 * err.std()), rel=1e-5)
     assert twin.metrics_["train_windows"] == len(data.yw)

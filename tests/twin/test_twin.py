@@ -47,10 +47,13 @@ def test_public_frames(twin, zigzag_data):
 
 
 def test_fault_raises_the_score_inside_window(twin, zigzag_data):
-    s = _scores(twin, zigzag_data[1])
+    """Against the same mission without the fault, over the same seconds (the fault's zigzag leaves the
+    training headings, which a heading-invariant twin does not see: its motion must tell)."""
+    s, clean = _scores(twin, zigzag_data[1]), _scores(twin, zigzag_data[2])
     inside = s[(s.t >= 300) & (s.t < 420)]
     assert (inside["score"] > twin.threshold_).any()
-    assert s.loc[s.ood == 1, "score"].mean() > 1.5 * s.loc[(s.ood == 0) & (s.t < 300), "score"].mean()
+    active = (s.ood == 1).to_numpy()
+    assert s.loc[active, "score"].mean() > 1.5 * clean.loc[active, "score"].mean()
 
 
 def _scores_before_and_after_a_changed_future(twin, clean, t0=400, **kw):
@@ -233,3 +236,51 @@ def test_train_controls_saved_and_old_twins_read_held(logged_twin, tmp_path):
     assert DigitalTwin.load(tmp_path / "tw").profile_.train_controls == "held"
     with pytest.raises(ConfigError, match="train_controls 'future'; expected one of held, logged"):
         dataclasses.replace(PROFILES["test"], train_controls="future")
+
+
+def _turned(missions, angle):
+    """The same missions sailed ``angle`` [rad] further clockwise, heading written wrapped to (-pi, pi]
+    (the positions are not twin features)."""
+    out = missions.copy()
+    out["psi"] = np.angle(np.exp(1j * (out["psi"] + angle)))
+    return out
+
+
+def test_a_heading_invariant_twin_scores_every_heading_alike(twin, zigzag_data):
+    """The test profile's twin (heading = relative) gives the same step errors, row errors and forecasts
+    (turned by the same angle) on a mission sailed on any other heading, wrapped or not; a twin of the
+    paper's absolute heading does not (the issue it solves)."""
+    fault = zigzag_data[1]
+    assert twin.heading == "relative" and "psi" not in twin.dtc_features
+    for angle in (2.0, -3.0, 40.0):
+        turned = _turned(fault, angle)
+        (*_, a), = twin.step_errors(fault)
+        (*_, b), = twin.step_errors(turned)
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-4)           # float32 on headings of a few radians
+        (*_, ra), = twin.row_errors(fault)
+        (*_, rb), = twin.row_errors(turned)
+        np.testing.assert_allclose(rb, ra, rtol=0, atol=1e-6)
+        fa, fb = (np.stack(twin.forecasts(m).frame()["forecast"]) for m in (fault, turned))
+        p = twin.state_features.index("psi")
+        d = np.angle(np.exp(1j * (fb[..., p] - fa[..., p] - angle)))  # the forecast heading, turned alike
+        np.testing.assert_allclose(d, 0.0, atol=1e-3)
+        others = [i for i in range(fa.shape[-1]) if i != p]
+        np.testing.assert_allclose(fb[..., others], fa[..., others], rtol=0, atol=1e-4)
+    absolute = DigitalTwin("mariner", "zigzag", profile=dataclasses.replace(PROFILES["test"], heading="absolute"),
+                           seed=0).fit(zigzag_data[0])
+    (*_, a), = absolute.step_errors(fault)
+    (*_, b), = absolute.step_errors(_turned(fault, 2.0))
+    assert np.abs(b - a).max() > 0.1
+
+
+def test_the_heading_setting_is_kept_and_checked(twin, tmp_path):
+    twin.save(tmp_path / "tw")
+    man = json.loads((tmp_path / "tw" / "manifest.json").read_text())
+    assert man["profile"]["heading"] == "relative"
+    assert DigitalTwin.load(tmp_path / "tw").heading == "relative"
+    del man["profile"]["heading"]                                   # a twin saved before the setting
+    (tmp_path / "tw" / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(TwinFormatError):          # its autoencoder takes psi: the weights do not fit an absolute twin
+        DigitalTwin.load(tmp_path / "tw")
+    with pytest.raises(ConfigError, match="heading 'north'.*absolute, relative"):
+        dataclasses.replace(PROFILES["test"], heading="north")
