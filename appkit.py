@@ -168,6 +168,24 @@ def mission_log(name: str):
     return _mission_log(name, p.stat().st_mtime if p.exists() else 0.0)
 
 
+@st.cache_data(show_spinner="Reading the log through its vessel card…", max_entries=8)
+def _card_log(name: str, mtime: float):
+    from oddit.logs import load_card_log
+
+    return load_card_log(name)
+
+
+def card_log(name: str):
+    """A card vessel's kept log read through its card (``oddit.logs.load_card_log``), cached until it
+    or its card changes."""
+    from oddit.logs import CARD_LOG, card_vessels_dir
+
+    vessel, file = name[len(CARD_LOG):].split("/", 1)
+    folder = card_vessels_dir() / vessel
+    stamp = sum(p.stat().st_mtime for p in (folder / "card.toml", folder / "logs" / file) if p.exists())
+    return _card_log(name, stamp)
+
+
 def job_card(job: Job, progress_text: str, finished: Callable[[Job, st.delta_generator.DeltaGenerator], None]) -> None:
     """One background job in a bordered card: its label and status; while it runs, a progress bar
     (``progress_text`` formatted with ``done`` and ``total``) and Cancel; its error if it failed;

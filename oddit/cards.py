@@ -37,7 +37,7 @@ import pandas as pd
 from .errors import ConfigError, DataError
 from .vessels.columns import NAMES, UNITS
 
-__all__ = ["VesselCard", "load_card", "card_from", "save_card", "card_toml", "draft_card", "builtin_card", "convert",
+__all__ = ["VesselCard", "CardVessel", "load_card", "card_from", "save_card", "card_toml", "draft_card", "builtin_card", "convert",
            "UNIT_FACTORS", "RESAMPLE_METHODS"]
 
 # unit as written -> (canonical unit, factor to it); lower case, spaces removed
@@ -193,6 +193,40 @@ class VesselCard:
                    positions=tuple(feats.get("positions", ("x", "y"))), current=feats.get("current"),
                    sample_s=sample_s, gap_s=gap_s,
                    resample=str(log.get("resample", "mean")))
+
+
+@dataclass(frozen=True)
+class CardVessel:
+    """What the pages ask of a vessel (``oddit.vessels.base.Vessel``'s title, describe, plot_states,
+    underwater, limits) for a card vessel, whose frames are in canonical columns and units."""
+
+    card: VesselCard
+
+    @property
+    def name(self) -> str:
+        return self.card.name
+
+    @property
+    def title(self) -> str:
+        return f"{self.card.name} (your vessel card, {self.card.length_m:g} m)"
+
+    @property
+    def plot_states(self) -> tuple[str, ...]:
+        return tuple(c for c in ("u", "r", "psi") if c in self.card.states) or self.card.states[:3]
+
+    @property
+    def underwater(self) -> bool:
+        return "z" in self.card.columns
+
+    @property
+    def limits(self) -> dict[str, float]:
+        return {}                      # a card states no actuator limits: dials scale on the log's range
+
+    @staticmethod
+    def describe(column: str) -> str:
+        from .vessels.base import Vessel
+
+        return Vessel.describe(column)
 
 
 def _unit_problem(column: str, unit: str) -> str | None:

@@ -409,3 +409,34 @@ def card_vessels() -> list[tuple["VesselCard", Path, int]]:
         except (ConfigError, OSError):
             continue
     return out
+
+
+CARD_LOG = "card:"        # a card vessel's kept log is named card:<vessel>/<file>
+
+
+def card_logs() -> list[str]:
+    """The names (``card:<vessel>/<file>``) of every kept card vessel's logs, by vessel and file."""
+    return [f"{CARD_LOG}{card.name}/{p.name}" for card, folder, _ in card_vessels()
+            for p in sorted((folder / "logs").glob("*")) if p.suffix.lower() in (".csv", ".parquet")]
+
+
+def load_card_log(name: str) -> tuple[LogInfo, pd.DataFrame, "VesselCard"]:
+    """A card vessel's kept log (``card_logs``) read through its card (``oddit.resample.read_with_card``):
+    its description, its frame in canonical columns and units (one ``mission`` per segment between
+    gaps) and the card."""
+    from .resample import read_with_card
+
+    kept = card_logs()
+    if name not in kept:
+        raise ConfigError(f"no kept card-vessel log {name!r}; kept: {', '.join(kept) or '(none)'}")
+    vessel, file = name[len(CARD_LOG):].split("/", 1)
+    card, folder, _ = next(c for c in card_vessels() if c[0].name == vessel)
+    path = folder / "logs" / file
+    frame, rep = read_with_card(read_log(path.read_bytes(), file), card, source=path.stem)
+    t = frame.groupby("mission", sort=False)["t"]
+    info = LogInfo(name, file, card.name, int(frame["mission"].nunique()), len(frame),
+                   round(float((t.max() - t.min() + card.sample_s).sum()) / 3600, 4), "ood" in frame.columns,
+                   "ood" in frame.columns and not (frame["ood"] == 1).any(), tuple(rep.notes()),
+                   datetime.fromtimestamp(path.stat().st_mtime, timezone.utc).isoformat(timespec="seconds"))
+    frame.attrs["vessel"] = card.name
+    return info, frame, card

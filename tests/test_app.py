@@ -629,3 +629,27 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     row = table[table["twin"] == "my-ship-try"].iloc[0]
     assert row["vessel"] == "my-ship" and row["validation h"] == pytest.approx(600 / 3600, abs=0.01)
     assert row["validation FA/h"] >= 0
+    # the card vessel's log replayed on the Live twin with its card twin, a GNSS fault injected at the instant shown
+    name = f"{logs.CARD_LOG}my-ship/trial2.csv"
+    assert name in logs.card_logs()
+    at = _page("views/live.py", {"source": "Replay a log", "log": name, "log_fault": "gnss-noise"})
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    live = at.session_state["live"]
+    assert live.is_log and live.twin.card is not None and live.twin.card.name == "my-ship"
+    assert at.selectbox(key="twin").options == ["my-ship-try"]
+    assert any("my-ship (your vessel card" in c.value for c in at.caption)
+    before = live.mission[["x_meas", "y_meas"]].to_numpy().copy()
+    live.advance(200)
+    [inject] = [b for b in at.button if b.label == "Inject the fault now"]
+    inject.click().run()
+    _ok(at)
+    live = at.session_state["live"]
+    assert live.onset == pytest.approx(live.t + 1.0) and live.injected[0] == "gnss-noise"
+    after = live.mission[["x_meas", "y_meas"]].to_numpy()
+    k = live.k                                                               # rows revealed: untouched
+    np.testing.assert_array_equal(after[:k], before[:k])
+    assert (live.mission["ood"].iloc[k:] == 1).all() and (live.mission["ood"].iloc[:k] == 0).all()
+    moved = np.hypot(*(after[k:] - before[k:]).T)               # sigma 0.1 L on each axis: median 1.18 sigma
+    assert np.median(moved) == pytest.approx(0.1 * card.length_m * np.sqrt(2 * np.log(2)), rel=0.15)
+    assert [b for b in at.button if b.label.startswith("Fault injected at")]

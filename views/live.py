@@ -23,8 +23,10 @@ from oddit.sim.scenario import (FIDELITIES, KINDS, ZIGZAG_ANGLES, Disturbance, f
                                 valid_disturbances)
 from oddit.sim.simulate import simulate
 from oddit import logs
+from oddit.cards import CardVessel, builtin_card
+from oddit.inject import KINDS as INJECT_KINDS
 from oddit.app.presets import load_presets
-from oddit.vessels import VESSEL_NAMES, get_vessel
+from oddit.vessels import UNITS, VESSEL_NAMES, get_vessel
 
 TICK = 0.5                      # wall seconds between updates while running
 MAX_STEPS = 600                 # samples per tick at the fastest playback
@@ -91,16 +93,24 @@ def _apply_preset() -> None:
 
 
 def log_sidebar():
-    """Upload a log or pick a kept one, and its mission: (LogInfo, the mission's frame); (None, None)
-    while no log is kept."""
+    """Upload a log or pick a kept one (a simulated vessel's, or a card vessel's from the Twins page),
+    and its mission: (LogInfo, the mission's frame, the card vessel or None); (None, None, None) while
+    no log is kept."""
     st.subheader("Mission log")
     appkit.log_upload("log")
-    kept = {i.name: i for i in logs.stored_logs()}
+    kept = {i.name: i.describe() for i in logs.stored_logs()}
+    kept |= {n: f"{n.split('/', 1)[1]}: {n[len(logs.CARD_LOG):].split('/')[0]} (vessel card)" for n in logs.card_logs()}
     if not kept:
-        return None, None
+        return None, None, None
     _keep_valid("log", list(kept))
-    name = st.selectbox("Log", list(kept), format_func=lambda n: kept[n].describe(), key="log", bind="query-params")
-    info, frame = appkit.mission_log(name)
+    name = st.selectbox("Log", list(kept), format_func=kept.get, key="log", bind="query-params",
+                        help="logs kept here, and the logs of the vessels of your own kept on the Twins page "
+                             "(read through their vessel card)")
+    card = None
+    if name.startswith(logs.CARD_LOG):
+        info, frame, card = appkit.card_log(name)
+    else:
+        info, frame = appkit.mission_log(name)
     missions = list(pd.unique(frame["mission"]))
     pick = missions[0]
     if len(missions) > 1:
@@ -109,7 +119,31 @@ def log_sidebar():
         pick = missions[labels.index(st.selectbox("Mission", labels, key="log_mission", bind="query-params"))]
     one = frame[frame["mission"] == pick].reset_index(drop=True)
     one.attrs["vessel"] = info.vessel
-    return info, one
+    return info, one, card
+
+
+def log_fault_sidebar(card):
+    """The fault an instructor may inject into a replayed log (``oddit.inject``: a sensor fault, not the
+    motion): (kind, magnitude in metres or the control's canonical unit, control) or None."""
+    kind = st.selectbox("Fault to inject", ["none", *INJECT_KINDS], key="log_fault", bind="query-params",
+                        help="written into the log from the moment you press 'Inject the fault now': what the "
+                             "instruments report changes, not the motion (docs/cards.md)")
+    if kind == "none":
+        return None
+    st.caption(INJECT_KINDS[kind])
+    control, magnitude = None, 0.0
+    if kind.startswith("control"):
+        control = st.selectbox("Control", list(card.controls), key="log_fault_control", format_func=CardVessel.describe)
+    if kind.startswith("gnss") and kind != "gnss-freeze":
+        magnitude = st.number_input("Magnitude [m]", 0.1, 1000.0, round(0.1 * card.length_m, 1), key="log_fault_m",
+                                    help=f"metres; 0.1 ship length = {0.1 * card.length_m:g} m")
+    elif kind in ("control-bias", "control-drift"):
+        angle = UNITS.get(control) == "rad"
+        unit = "deg" if angle else UNITS.get(control, "")
+        value = st.number_input(f"Magnitude [{unit}{' per min' if kind == 'control-drift' else ''}]", -1000.0,
+                                1000.0, 10.0, key="log_fault_bias")
+        magnitude = math.radians(value) if angle else value
+    return kind, magnitude, control
 
 
 top = st.container()                # the main area's first lines (the sidebar's code below may write here)
@@ -119,7 +153,7 @@ with st.sidebar:
                            "canonical columns) replayed with a twin")
     replaying = source == SOURCES[1]
     if replaying:
-        log_info, log = log_sidebar()
+        log_info, log, log_card = log_sidebar()
     if replaying and log_info is None:
         top.title("Live twin")
         top.info(f"Replay a log: upload one in the sidebar ({logs.LIMITS}). The canonical columns are those "
@@ -127,9 +161,11 @@ with st.sidebar:
                 f"(`{logs.uploads_dir()}`).", icon=":material/upload_file:")
         st.stop()
     if replaying:
-        vessel, maneuver, v = log_info.vessel, None, get_vessel(log_info.vessel)
+        vessel, maneuver = log_info.vessel, None
+        v = CardVessel(log_card) if log_card is not None else get_vessel(vessel)
         kind, mag, magnitude, rate, zz, seed, fidelity, onset = "none", None, 0.0, None, None, None, None, None
         world = log_world(log)
+        log_fault = log_fault_sidebar(log_card or builtin_card(vessel))
     else:
         if PRESETS:
             st.selectbox("Demo preset", [OWN, *PRESETS], key="preset", on_change=_apply_preset,
@@ -213,7 +249,7 @@ with st.sidebar:
     trainer = st.toggle("Trainer mode", value=False, key="trainer", bind="query-params",
                         help="a presenter's layout for 1280x720 (collapse this sidebar): large type, the bridge "
                              "chart and instruments, the instructor injects the fault, a debrief scorecard")
-    instructor = False
+    instructor = replaying and log_fault is not None
     if trainer and kind != "none" and not replaying:
         instructor = st.toggle("The instructor injects the fault", value=True, key="inject", bind="query-params",
                                help="the mission starts calm; press 'Inject the fault now' at the moment you choose")
@@ -362,7 +398,10 @@ def reset():
 
 def inject():
     try:
-        L.inject(fault)
+        if replaying:
+            L.inject_log_fault(*log_fault)
+        else:
+            L.inject(fault)
         ss.inject_error = None
     except OdditError as e:
         ss.inject_error = str(e)
@@ -414,10 +453,11 @@ def controls() -> bool:
                 type="primary" if alert.needs_ack else "secondary",
                 help="acknowledge the alarm: it stops sounding again every 30 s (bridge alert management)")
     if instructor:
-        done = math.isfinite(L.onset)
-        b[6].button("Inject the fault now" if not done else f"Fault injected at {L.onset:.0f} s", on_click=inject,
+        done = math.isfinite(L.onset) and (not replaying or L.injected is not None or L.onset <= L.t)
+        b[6].button("Inject the fault now" if not done else f"Fault {'injected' if not replaying or L.injected else 'labelled'}"
+                    f" at {L.onset:.0f} s", on_click=inject,
                     disabled=done or L.done, type="primary", width="stretch",
-                    help=f"{KINDS[kind].label} from the next second on")
+                    help=f"{INJECT_KINDS[log_fault[0]] if replaying else KINDS[kind].label} from the next second on")
     if ss.get("inject_error"):
         st.error(f"The fault cannot be injected now: {ss.inject_error}")
     return save

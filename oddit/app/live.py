@@ -125,6 +125,7 @@ class LiveSession:
         self.envelope = envelope
         self.k = 0
         self.acks: list[float] = []     # when Acknowledge was pressed [s]
+        self.injected: tuple | None = None     # a fault injected into a replayed log: (kind, magnitude, control)
         self._present: tuple[int, pd.DataFrame | None] | None = None
         self._all: pd.DataFrame | None = None          # the detector's scores of the whole mission, once needed
         self._dated()
@@ -232,6 +233,39 @@ class LiveSession:
         self.mission["disturbance"] = new["disturbance"]
         self.mission.attrs["vessel"] = scenario.vessel
         self.scenario = scenario
+        self._dated()
+        self._all = self._present = None
+
+    def log_card(self):
+        """The card of the replayed log's frame (canonical columns and units): the card twin's own, or
+        the simulated vessel's (``oddit.cards.builtin_card``); positions as measured where the log has them."""
+        from ..cards import builtin_card
+        from ..vessels.columns import MEASURED
+
+        card = self.twin.card or builtin_card(self.twin.vessel, self.twin.current)
+        cols = {c: c for c in ("mission", *card.columns)}
+        cols.update({c: MEASURED[c] for c in card.positions if MEASURED.get(c) in self.mission.columns})
+        return replace(card, columns=cols, units={})
+
+    def inject_log_fault(self, kind: str, magnitude: float = 0.0, control: str | None = None, seed: int = 0) -> None:
+        """The instructor's fault in a replayed log, from the next second on (``oddit.inject``): what the
+        instruments report changes, not the motion (a GNSS fix noisy, jumped or frozen; a control reading
+        frozen, biased or drifting).  ``magnitude`` in metres for the GNSS kinds, in the control's
+        canonical unit (rad, rpm) for the control kinds.  The revealed past and its scores do not change
+        (every scorer is causal); the rows from the onset are labelled ood."""
+        from ..inject import inject
+
+        if self.scenario is not None:
+            raise ConfigError("a simulated scenario's fault is a disturbance of the simulation: use inject")
+        if np.isfinite(self.onset) and self.onset <= self.t:
+            raise ConfigError(f"a fault started at t = {self.onset:.0f} s already; reset the run to inject another")
+        if self.done:
+            raise ConfigError("the log has ended; reset the run to inject a fault")
+        t0 = float(self.mission["t"].iat[0])
+        out = inject(self.mission, self.log_card(), kind, onset=self.t + 1.0 - t0, magnitude=magnitude,
+                     control=control, seed=seed)
+        out.attrs["vessel"] = self.vessel
+        self.mission, self.labelled, self.injected = out, True, (kind, magnitude, control)
         self._dated()
         self._all = self._present = None
 
