@@ -5,7 +5,10 @@ radians, propellers in rpm): ``t`` [s], the positions ``x``, ``y``, the vessel's
 its controls (``Vc`` where a twin takes the measured current).  Optional: ``mission`` (several
 missions in one file; default one), ``ood`` (1 while a disturbance is known to be active: the
 labels that date an onset) and ``disturbance``, ``wp``, ``z``.  The twins work on 1 s samples: a
-log sampled faster on a regular grid is interpolated to 1 s; a gap is refused.
+log sampled faster on a regular grid is interpolated to 1 s.  As a vessel card's log is (``oddit.resample``,
+docs/cards.md), nothing a careful user would keep is refused: a row with an empty, NaN or text value is
+dropped, a gap longer than 2.5 samples (and 1.5 s) splits its mission in two (``mission/1``, ``mission/2``: no
+window spans it), and the notes say what was dropped or split.
 
 Logs are kept in one folder only, ``uploads_dir()`` (``$ODDIT_UPLOADS`` or the checkout's
 ``data/uploads``), as the checked Parquet beside a small JSON description; nothing is written
@@ -145,18 +148,19 @@ def check_log(df: pd.DataFrame, vessel: str) -> tuple[pd.DataFrame, tuple[str, .
     numeric = [c for c in df.columns if c in UNITS or c in ("ood", "wp")]
     out = df.copy()
     for c in numeric:
-        col = pd.to_numeric(out[c], errors="coerce")
-        bad = col.isna() & out[c].notna()
-        if bad.any():
-            i = int(np.flatnonzero(bad.to_numpy())[0])
-            raise DataError(f"column {c} must hold numbers ({UNITS.get(c, '0/1')}); row {i} holds {out[c].iat[i]!r}")
-        out[c] = col.astype(float)
-    vals = out[numeric].to_numpy()
-    if not np.isfinite(vals).all():
-        bad_cols = [c for c, ok in zip(numeric, np.isfinite(vals).all(axis=0)) if not ok]
-        first = int(np.flatnonzero(~np.isfinite(vals).all(axis=1))[0])
-        raise DataError(f"empty, NaN or infinite values in column(s) {', '.join(bad_cols)} (first at row {first}); "
-                        "every value must be a finite number (no gap policy: drop or fill such rows first)")
+        out[c] = pd.to_numeric(out[c], errors="coerce").astype(float)
+    bad = ~np.isfinite(out[numeric].to_numpy())          # empty, NaN, infinite or text: the row is dropped
+    if bad.any():
+        per_column = {c: int(n) for c, n in zip(numeric, bad.sum(axis=0)) if n}
+        rows = bad.any(axis=1)
+        if rows.mean() > 0.5:
+            c = max(per_column, key=per_column.get)
+            i = int(np.flatnonzero(bad[:, numeric.index(c)])[0])
+            raise DataError(f"column {c} must hold finite numbers ({UNITS.get(c, '0/1')}); {per_column[c]} of "
+                            f"{len(out)} rows do not (row {i} holds {df[c].iat[i]!r}), more than half the log")
+        out = out[~rows]
+        notes.append(f"dropped {int(rows.sum())} row(s) with empty, NaN, infinite or non-numeric values ("
+                     + ", ".join(f"{c}: {n}" for c, n in per_column.items()) + ")")
     if "mission" not in out.columns:
         out.insert(0, "mission", 0)
     if "ood" in out.columns and not out["ood"].isin((0.0, 1.0)).all():
@@ -171,7 +175,9 @@ def check_log(df: pd.DataFrame, vessel: str) -> tuple[pd.DataFrame, tuple[str, .
                             f"deg/s; the log must give it in rad/s (at most {_RATE_LIMIT:g} rad/s for these vessels)")
     frames = []
     for m, g in out.groupby("mission", sort=False):
-        frames.append(_one_mission(g, m, notes))
+        frames += _one_mission(g, m, notes)
+    if len(frames) > out["mission"].nunique():       # a gap split a mission: every mission named as text
+        frames = [f.assign(mission=f["mission"].astype(str)) for f in frames]
     out = pd.concat(frames, ignore_index=True)
     if len(out) > MAX_ROWS:
         raise DataError(f"the log has {len(out):,} rows at 1 s; the limit is {MAX_ROWS:,} "
@@ -182,9 +188,40 @@ def check_log(df: pd.DataFrame, vessel: str) -> tuple[pd.DataFrame, tuple[str, .
     return out, tuple(dict.fromkeys(notes))
 
 
-def _one_mission(g: pd.DataFrame, m, notes: list[str]) -> pd.DataFrame:
-    """One mission sorted by time, its heading unwrapped and its samples put on the 1 s grid."""
+def _one_mission(g: pd.DataFrame, m, notes: list[str]) -> list[pd.DataFrame]:
+    """One mission sorted by time, split at gaps (``_segments``), each part's heading unwrapped and its
+    samples put on the 1 s grid."""
     g = g.sort_values("t", kind="stable")
+    t = g["t"].to_numpy()
+    if len(t) >= 2 and not (np.diff(t) <= 0).any():
+        parts = _segments(g, m, notes)
+        if len(parts) > 1:
+            return [_on_grid(p, f"{m}/{k}", notes) for k, p in enumerate(parts, 1)]
+    return [_on_grid(g, m, notes)]
+
+
+def _segments(g: pd.DataFrame, m, notes: list[str]) -> list[pd.DataFrame]:
+    """A mission cut at every gap longer than max(1.5 s, 2.5 samples), as a vessel card's log is
+    (``oddit.resample``): no window spans a gap.  Parts too short to keep are dropped, and said."""
+    t = g["t"].to_numpy()
+    dt = np.diff(t)
+    limit = max(1.5 * SAMPLE_S, 2.5 * float(np.median(dt)))
+    cuts = np.flatnonzero(dt > limit) + 1
+    if not cuts.size:
+        return [g]
+    bounds = [0, *cuts, len(g)]
+    parts = [p for a, b in zip(bounds[:-1], bounds[1:]) if len(p := g.iloc[a:b]) >= 2]
+    notes.append(f"mission {m!r}: {cuts.size} gap(s) longer than {limit:g} s (the first after t = {t[cuts[0] - 1]:g} s) "
+                 f"split it into {len(parts)} missions ({m}/1 ...)"
+                 + (f"; {cuts.size + 1 - len(parts)} part(s) of one sample dropped" if len(parts) < cuts.size + 1 else ""))
+    if not parts:
+        raise DataError(f"mission {m!r} is all gaps: no two samples within {limit:g} s of each other")
+    return parts
+
+
+def _on_grid(g: pd.DataFrame, m, notes: list[str]) -> pd.DataFrame:
+    """One gap-free mission, its heading unwrapped and its samples put on the 1 s grid."""
+    g = g.assign(mission=m) if g["mission"].iat[0] != m else g
     t = g["t"].to_numpy()
     if len(t) < 2:
         raise DataError(f"mission {m!r} has {len(t)} row; a log needs at least two samples per mission")
@@ -199,10 +236,6 @@ def _one_mission(g: pd.DataFrame, m, notes: list[str]) -> pd.DataFrame:
     if step > SAMPLE_S * 1.01:
         raise DataError(f"mission {m!r} is sampled every {step:g} s; the twins need a sample every {SAMPLE_S:g} s "
                         "(or faster, which is interpolated to 1 s)")
-    if (gap := float(dt.max())) > max(1.5 * SAMPLE_S, 2.5 * step):
-        i = int(np.argmax(dt))
-        raise DataError(f"mission {m!r} has a gap of {gap:g} s after t = {t[i]:g} s; the log must be "
-                        "continuous (no gap policy: split it into two missions at the gap)")
     psi = g["psi"].to_numpy()
     turn = np.abs(np.angle(np.exp(1j * np.diff(psi)))) / dt         # heading change per second [rad/s]
     if float(turn.max()) > _RATE_LIMIT:

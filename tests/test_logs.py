@@ -68,10 +68,10 @@ def test_a_heading_kept_in_0_to_2pi_is_made_continuous(wrap):
     (lambda d: d.assign(phi=np.degrees(d["phi"]) + 100), ["column phi", "looks like degrees", "radians"]),
     (lambda d: d.assign(r=np.degrees(d["r"]) * 40), ["column r", "deg/s", "rad/s"]),
     (lambda d: d.assign(psi=np.degrees(d["psi"])), ["psi", "times faster than the yaw rate", "degrees"]),
-    (lambda d: d.assign(u=d["u"].astype(str).where(d.index != 5, "fast")), ["column u must hold numbers", "row 5"]),
-    (lambda d: d.assign(v=d["v"].where(d.index != 7)), ["column(s) v", "row 7", "finite"]),
+    (lambda d: d.assign(u="fast"), ["column u must hold finite numbers", "'fast'"]),
+    (lambda d: d.assign(v=d["v"].where(d.index > 800)), ["column v must hold finite numbers", "row 0",
+                                                         "more than half"]),
     (lambda d: d.iloc[::2], ["sampled every 2 s", "1 s"]),
-    (lambda d: d.drop(index=range(100, 110)), ["gap of 11 s", "t = 99 s", "split it"]),
     (lambda d: pd.concat([d.iloc[:5], d.iloc[4:]]), ["repeats the time t = 4 s"]),
     (lambda d: d.assign(ood=d["ood"] * 2), ["column ood", "0 or 1"]),
     (lambda d: d.assign(delta_r=0.0), ["delta_r", "does not have"]),
@@ -84,6 +84,26 @@ def test_bad_logs_are_refused_by_name(mission, change, words):
     for w in words:
         assert w in str(e.value), (w, str(e.value))
     pd.testing.assert_frame_equal(bad, before)             # nothing of the input is changed
+
+
+def test_a_log_with_gaps_and_bad_rows_is_kept_as_a_careful_user_would(mission):
+    """As a vessel card's log: a NaN and a text row dropped and counted, a 10 s gap splits the mission
+    in two (no window spans it); every kept value is the log's own."""
+    log = mission.copy()
+    log["u"] = log["u"].astype(object)
+    log.loc[7, "v"], log.loc[30, "u"] = np.nan, "fast"
+    log = log.drop(index=range(100, 110))
+    out, notes = logs.check_log(log, "otter")
+    assert list(pd.unique(out["mission"])) == ["0/1", "0/2"]
+    grid = mission["t"].drop(index=range(100, 110)).to_numpy()     # a lost second is filled on the 1 s grid
+    np.testing.assert_array_equal(out["t"].to_numpy(), grid)
+    kept = mission.drop(index=[7, 30, *range(100, 110)])
+    at = np.isin(grid, kept["t"])
+    np.testing.assert_allclose(out["v"].to_numpy()[at], kept["v"].to_numpy(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out.loc[out["t"] == 7.0, "v"], 0.5 * (mission["v"][6] + mission["v"][8]), atol=1e-12)
+    assert out.loc[out["mission"] == "0/2", "t"].iat[0] == 110.0
+    assert any("dropped 2 row(s)" in n and "u: 1" in n and "v: 1" in n for n in notes)
+    assert any("1 gap(s) longer than 2.5 s" in n and "t = 99 s" in n and "into 2 missions" in n for n in notes)
 
 
 def test_an_unknown_vessel_names_the_valid_ones(mission):
