@@ -66,8 +66,9 @@ UNOBSERVED := remus100 otter
 STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otter-waypoint remus100-waypoint
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 # Quick twins of the realistic world (oddit.sim.instruments; the app's world), named <twin>-quick-realistic, one per
-# vessel and manoeuvre and the unobserved-current variants; each trains in 5-15 min and calibrates in 10-30 min
-# on 2 cores (the times in docs/twin.md).
+# vessel and manoeuvre and the unobserved-current variants, heading-invariant (the quick profile's heading =
+# relative); each trains in 5-15 min and calibrates in 7-30 min on 2 cores (the times in docs/twin.md).
+# The paper world's twins (make twins) keep the paper's absolute heading: they reproduce the paper's tables.
 REALISTIC := $(TWINS)
 REALISTIC_UNOBSERVED := $(UNOBSERVED)
 twins-realistic: $(STAMP)
@@ -83,15 +84,15 @@ twins-realistic: $(STAMP)
 	done
 twins: $(STAMP)
 	for tw in $(TWINS); do \
-	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --no-calibrate \
-	    --out data/twins/$$tw-quick || exit 1; \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --heading absolute \
+	    --no-calibrate --out data/twins/$$tw-quick || exit 1; \
 	done
 	for v in $(UNOBSERVED); do \
 	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
-	    --no-calibrate --out data/twins/$$v-waypoint-unobserved-quick || exit 1; \
+	    --heading absolute --no-calibrate --out data/twins/$$v-waypoint-unobserved-quick || exit 1; \
 	done
 	for tw in $(STANDARD); do \
-	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile standard --seed 0 --no-calibrate \
-	    --out data/twins/$$tw-standard || exit 1; \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile standard --seed 0 --heading absolute \
+	    --no-calibrate --out data/twins/$$tw-standard || exit 1; \
 	done
 	$(VENV)/bin/oddit twins --fit-thresholds

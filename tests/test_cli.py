@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import math
 import subprocess
 import sys
@@ -256,6 +257,7 @@ def test_train_score_and_twins(tmp_path):
     r = subprocess.run([sys.executable, "-m", "oddit", "twins", "--dir", str(out.parent)], cwd=ROOT,
                        capture_output=True, text=True)
     assert "mariner" in r.stdout and "test" in r.stdout and "not calibrated (oddit calibrate)" in r.stdout
+    assert re.search(r"^mz +mariner +zigzag +test +relative +causal", r.stdout, re.M), r.stdout
     mission = tmp_path / "m.csv"
     subprocess.run([sys.executable, "-m", "oddit", "simulate", "--vessel", "mariner", "--maneuver", "zigzag",
                     "--duration", "300", "--out", str(mission)], cwd=ROOT, check=True, capture_output=True)

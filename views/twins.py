@@ -45,7 +45,8 @@ for name, man in installed_twins():
                  "best for": variant_name(man) if recommended_twin(variant_name(man), world=man.get("world", "paper"))
                  == twins_dir() / name else "",
                  "world": man.get("world", "paper"),
-                 "profile": man["profile"]["name"], "future controls": man["future_controls"],
+                 "profile": man["profile"]["name"], "heading": man["profile"].get("heading", "absolute"),
+                 "future controls": man["future_controls"],
                  "current": man.get("current", "observed"), "closed loop": man.get("fidelity", "robust"),
                  "W [s]": man["window"], "H [s]": man["horizon"], "threshold": man["threshold"],
                  "forecast NRMSE": m.get("forecast_nrmse_mean"), "train missions": m.get("train_missions"),

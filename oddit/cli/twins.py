@@ -122,7 +122,7 @@ def cmd_twins(a: argparse.Namespace) -> int:
     rows = []
     for name, m in found:
         if m is None:
-            rows.append((name, "?", "?", "?", "?", "?", "?", "unreadable manifest", ""))
+            rows.append((name, "?", "?", "?", "?", "?", "?", "?", "unreadable manifest", ""))
             _say(f"{name}: {why[name]}")
             continue
         rec = recommendation(root / name)
@@ -134,9 +134,10 @@ def cmd_twins(a: argparse.Namespace) -> int:
         world = m.get("world", "paper")
         best = recommended_twin(variant_name(m), root, world)
         rows.append((name, m["vessel"], m.get("maneuver") or "-", str(m["profile"].get("name", "?")),
-                     m["future_controls"], world, f"{m['threshold']:.4f}", shown,
+                     str(m["profile"].get("heading", "absolute")), m["future_controls"], world, f"{m['threshold']:.4f}", shown,
                      f"{variant_name(m)} ({world})" if best is not None and best.name == name else ""))
-    head = ("name", "vessel", "maneuver", "profile", "mode", "world", "threshold", "recommended detector", "best for")
+    head = ("name", "vessel", "maneuver", "profile", "heading", "mode", "world", "threshold", "recommended detector",
+            "best for")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     for r in [head, *rows]:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
