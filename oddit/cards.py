@@ -37,7 +37,7 @@ import pandas as pd
 from .errors import ConfigError, DataError
 from .vessels.columns import NAMES, UNITS
 
-__all__ = ["VesselCard", "CardVessel", "load_card", "card_from", "save_card", "card_toml", "draft_card", "builtin_card", "convert",
+__all__ = ["VesselCard", "CardVessel", "card_rows", "card_from_rows", "TABLE_ROLES", "load_card", "card_from", "save_card", "card_toml", "draft_card", "builtin_card", "convert",
            "UNIT_FACTORS", "RESAMPLE_METHODS"]
 
 # unit as written -> (canonical unit, factor to it); lower case, spaces removed
@@ -252,6 +252,47 @@ def convert(values: np.ndarray, column: str, unit: str) -> np.ndarray:
     if not want or not unit:
         return values
     return values * UNIT_FACTORS[unit.strip().lower().replace(" ", "")][1]
+
+
+# ---------------------------------------------------------------- a card as a table (the app's form)
+TABLE_ROLES = ("time", "state", "control", "position", "current", "label", "other")
+
+
+def card_rows(card: VesselCard) -> list[dict]:
+    """One row per mapped column: quantity (canonical name), log column, unit (as in the log), role."""
+    def role(c: str) -> str:
+        return ("time" if c == "t" else "state" if c in card.states else "control" if c in card.controls
+                else "position" if c in card.positions else "current" if c == card.current
+                else "label" if c in _LABELS else "other")
+
+    return [{"quantity": c, "log column": col, "unit": card.unit(c), "role": role(c)} for c, col in card.columns.items()]
+
+
+def card_from_rows(card: VesselCard, rows: list[dict], length_m: float | None = None) -> VesselCard:
+    """``card`` with the mapping, units and roles of ``rows`` (``card_rows``'s form, edited) and its
+    length; ConfigError naming the row or the card's problem (``VesselCard``'s checks)."""
+    columns, units, roles = {}, {}, {r: [] for r in TABLE_ROLES}
+    for i, r in enumerate(rows, 1):
+        q, col = str(r.get("quantity") or "").strip(), str(r.get("log column") or "").strip()
+        if not q and not col:
+            continue                                  # an empty row of the editor
+        if not q or not col:
+            raise ConfigError(f"row {i}: give both the quantity and its log column (got {q or '-'!r}, {col or '-'!r})")
+        if q in columns:
+            raise ConfigError(f"row {i}: quantity {q!r} is mapped twice")
+        role = str(r.get("role") or "other")
+        if role not in TABLE_ROLES:
+            raise ConfigError(f"row {i}: role {role!r}; expected one of {', '.join(TABLE_ROLES)}")
+        columns[q] = col
+        unit = str(r.get("unit") or "").strip()
+        if unit and unit != _canonical_unit(q):
+            units[q] = unit
+        roles[role].append(q)
+    if len(roles["current"]) > 1:
+        raise ConfigError(f"only one column can be the current; got {', '.join(roles['current'])}")
+    return replace(card, length_m=card.length_m if length_m is None else float(length_m), columns=columns,
+                   units=units, states=tuple(roles["state"]), controls=tuple(roles["control"]),
+                   positions=tuple(roles["position"]), current=(roles["current"] or [None])[0])
 
 
 # ---------------------------------------------------------------- files

@@ -431,6 +431,41 @@ def save_card_logs(files: list[tuple[str, bytes]], card_text: str | None = None,
     return card, folder, notes
 
 
+def card_log_columns(vessel: str) -> list[str]:
+    """The columns of a kept card vessel's first log (what its card may map), in the log's order."""
+    logs_ = sorted((card_vessels_dir() / vessel / "logs").glob("*"))
+    if not logs_:
+        return []
+    p = logs_[0]
+    if p.suffix.lower() == ".parquet":
+        import pyarrow.parquet as pq
+
+        return [str(c) for c in pq.read_schema(p).names]
+    return [str(c) for c in pd.read_csv(p, nrows=0).columns]
+
+
+def replace_card(card: "VesselCard") -> list[str]:
+    """Keep ``card`` as the card of the kept vessel of its name, once every kept log of it reads through
+    it (``oddit.resample.read_with_card``; the error names the file); returns what reading them did."""
+    from .cards import card_toml
+    from .resample import read_with_card
+
+    folder = card_vessels_dir() / card.name
+    if not (folder / "card.toml").is_file():
+        raise ConfigError(f"no kept vessel {card.name!r}; kept: {', '.join(c.name for c, _, _ in card_vessels()) or '(none)'}")
+    notes = []
+    for p in sorted((folder / "logs").glob("*")):
+        try:
+            _, rep = read_with_card(read_log(p.read_bytes(), p.name), card, source=p.stem)
+        except DataError as e:
+            raise DataError(f"{p.name}: {e}") from None
+        notes += [f"{p.name}: {n}" for n in rep.notes()]
+    part = folder / ".card.toml.part"
+    part.write_text(card_toml(card))
+    os.replace(part, folder / "card.toml")
+    return notes
+
+
 def card_vessels() -> list[tuple["VesselCard", Path, int]]:
     """Every kept card vessel: (its card, its folder, how many logs), by name; unreadable ones left out."""
     from .cards import load_card

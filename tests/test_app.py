@@ -613,6 +613,20 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     at = _page("views/twins.py")
     _ok(at)
     assert at.selectbox(key="card_pick").value == "my-ship"
+    # the drafted card corrected in the form: the length (the drafter cannot know it), saved once every log reads
+    at.number_input(key="card_length_my-ship").set_value(160.0)
+    [b for b in at.button if b.label == "Save the card"][0].click().run()
+    _ok(at)
+    assert not at.error, [e.value for e in at.error]
+    assert logs.card_vessels()[0][0].length_m == 160.0
+    assert any("card saved" in c.value for c in at.caption)
+    from dataclasses import replace
+
+    from oddit.errors import DataError
+    wrong = replace(logs.card_vessels()[0][0], columns={**card.columns, "u": "speed"})    # no such column in the logs
+    with pytest.raises(DataError, match="trial0.csv"):
+        logs.replace_card(wrong)
+    assert logs.card_vessels()[0][0].columns["u"] == card.columns["u"]                 # refused: the card kept
     monkeypatch.setenv("ODDIT_TWINS", str(tmp_path / "twins"))
     at.selectbox(key="card_profile").set_value("test")
     at.text_input(key="card_name").set_value("my-ship-try")
@@ -637,6 +651,7 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     assert not at.error, [e.value for e in at.error]
     live = at.session_state["live"]
     assert live.is_log and live.twin.card is not None and live.twin.card.name == "my-ship"
+    assert live.twin.card.length_m == 160.0                               # trained with the corrected card
     assert at.selectbox(key="twin").options == ["my-ship-try"]
     assert any("my-ship (your vessel card" in c.value for c in at.caption)
     before = live.mission[["x_meas", "y_meas"]].to_numpy().copy()
@@ -651,5 +666,5 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     np.testing.assert_array_equal(after[:k], before[:k])
     assert (live.mission["ood"].iloc[k:] == 1).all() and (live.mission["ood"].iloc[:k] == 0).all()
     moved = np.hypot(*(after[k:] - before[k:]).T)               # sigma 0.1 L on each axis: median 1.18 sigma
-    assert np.median(moved) == pytest.approx(0.1 * card.length_m * np.sqrt(2 * np.log(2)), rel=0.15)
+    assert np.median(moved) == pytest.approx(0.1 * live.twin.card.length_m * np.sqrt(2 * np.log(2)), rel=0.15)
     assert [b for b in at.button if b.label.startswith("Fault injected at")]

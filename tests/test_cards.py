@@ -73,6 +73,27 @@ def test_the_issues_card_reads_and_survives_a_round_trip(tmp_path):
     assert load_card(tmp_path / "again.toml") == card
 
 
+def test_a_card_edited_as_a_table_is_the_card_the_edit_says():
+    """The Twins page's form: card_rows -> edited rows -> card_from_rows."""
+    from oddit.cards import card_from_rows, card_rows
+
+    rows = card_rows(CARD)
+    assert card_from_rows(CARD, rows) == CARD                          # unchanged: the same card
+    assert {r["quantity"]: r["role"] for r in rows}["t"] == "time" and rows[3]["unit"] == "kn"
+    edited = [dict(r) for r in rows if r["quantity"] != "v"]            # sway not logged after all
+    next(r for r in edited if r["quantity"] == "psi")["unit"] = "rad"   # the heading was in radians
+    edited.append({"quantity": "Vc", "log column": "notes", "unit": "", "role": "current"})
+    card = card_from_rows(CARD, edited, length_m=14.5)
+    assert card.length_m == 14.5 and "v" not in card.columns and card.states == ("u", "r", "psi")
+    assert "psi" not in card.units and card.unit("psi") == "rad" and card.current == "Vc"
+    with pytest.raises(ConfigError, match="row 2: quantity 'x' is mapped twice"):
+        card_from_rows(CARD, [rows[1], rows[1]])
+    with pytest.raises(ConfigError, match="row 1: give both the quantity and its log column"):
+        card_from_rows(CARD, [{"quantity": "u", "log column": "", "role": "state"}])
+    with pytest.raises(ConfigError, match="\\[features\\] states is empty"):
+        card_from_rows(CARD, [r for r in rows if r["role"] != "state"])
+
+
 @pytest.mark.parametrize("vessel", VESSEL_NAMES)
 def test_each_simulated_vessel_has_a_card_of_its_own(vessel, tmp_path):
     card = builtin_card(vessel)

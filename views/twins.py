@@ -189,10 +189,32 @@ if kept_cards:
     card_profile = c[1].selectbox("Profile", [p for p in PROFILES if p not in ("paper", "standard")], key="card_profile")
     card_seed = int(c[2].number_input("Seed", 0, 1_000_000, 0, key="card_seed"))
     card_name = c[3].text_input("Name", placeholder=f"{cv}-{card_profile}-s{card_seed}", key="card_name")
-    with st.expander(f"The card of {cv}"):
-        from oddit.cards import card_toml
+    with st.expander(f"The card of {cv}: check it, correct it"):
+        from oddit.cards import TABLE_ROLES, card_from_rows, card_rows, card_toml
+        from oddit.vessels.columns import UNITS
 
-        st.code(card_toml(kept_cards[cv][0]), language="toml")
+        card, folder, _ = kept_cards[cv]
+        header = logs.card_log_columns(cv)
+        with st.form(f"card_form_{cv}", border=False):
+            length = st.number_input("Length [m]", 0.1, 1000.0, float(card.length_m), key=f"card_length_{cv}",
+                                     help="the vessel's length: injected GNSS faults of 0.1 L scale with it")
+            table = st.data_editor(
+                pd.DataFrame(card_rows(card)), num_rows="dynamic", hide_index=True, key=f"card_table_{cv}",
+                column_config={
+                    "quantity": st.column_config.SelectboxColumn("quantity", options=[*UNITS, "mission", "ood"],
+                                                                 required=True, help="the canonical name"),
+                    "log column": st.column_config.SelectboxColumn("log column", options=header, required=True,
+                                                                   help="the log's own column (the first log's header)"),
+                    "unit": st.column_config.TextColumn("unit", help="as in the log: deg, kn, rps, ... (converted on read)"),
+                    "role": st.column_config.SelectboxColumn("role", options=list(TABLE_ROLES), required=True)})
+            if st.form_submit_button("Save the card"):
+                try:
+                    notes = logs.replace_card(card_from_rows(card, table.to_dict("records"), length))
+                    st.session_state.update(card_kept=cv, card_notes=["card saved", *notes], card_error=None)
+                    st.rerun()
+                except OdditError as e:
+                    st.error(f"The card was not saved: {e}")
+        st.code(card_toml(card), language="toml")
     if st.button("Train on its logs", type="primary"):
         card_name = (card_name or f"{cv}-{card_profile}-s{card_seed}").strip().lower()
         if problem := _name_problem(card_name):
