@@ -155,7 +155,7 @@ def _measure_detector(name, twin, cal, detector, n_test, clean_h) -> list[dict]:
     for plan_name in plans:
         zz = plan_name == "rq2"
         plan = make_plan(plan_name, twin.vessel, seed=0, n_test=n_test, zigzag_tests=5 if zz else 3)
-        disturbed, onsets, arrivals = _arrivals(det, cal.envelope(twin.vessel), plan)
+        disturbed, onsets, arrivals = _arrivals(det, cal.envelope(twin), plan)
         rows = {"paper": _at(det, paper, disturbed, onsets, arrivals, clean)}
         rows.update({k: _at(det, dec, disturbed, onsets, arrivals, clean) for k, dec in decisions.items()})
         r = {"twin": name, "detector": detector, "recommended": detector == cal.recommended, "plan": plan_name,
@@ -168,7 +168,7 @@ def _measure_detector(name, twin, cal, detector, n_test, clean_h) -> list[dict]:
         if plan_name == "rq1":          # the 1 Hz held-fix noise model beside the per-step one (half the paths)
             held = make_plan("rq1", twin.vessel, seed=0, n_test=max(n_test // 2, 1))
             held = replace(held, test=[replace(s, disturbance=replace(s.disturbance, rate_hz=1.0)) for s in held.test])
-            d1, o1, a1 = _arrivals(det, cal.envelope(twin.vessel), held)
+            d1, o1, a1 = _arrivals(det, cal.envelope(twin), held)
             r["sensor_noise_1hz"] = {"test_missions": len(held.test),
                                      "auroc": round(M.auroc(d1["ood"], d1["score"]), 4),
                                      "calibrated_1_per_hour": _at(det, stored, d1, o1, a1, clean),

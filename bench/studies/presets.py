@@ -75,7 +75,7 @@ def main() -> None:
         twin = DigitalTwin.load(folder)
         cal = read_calibration(twin, folder, ("causal",), ("calibrated",))
         detector = cal.detector(cal.recommended, twin, "causal", "calibrated")
-        envelope = cal.envelope(twin.vessel)
+        envelope = cal.envelope(twin)
         runs = []
         for maneuver, kind, magnitude, seed in candidates(vessel, a.seeds, a.world):
             runs.append(play(vessel, maneuver, kind, magnitude, seed, twin, detector, envelope, a.world))
