@@ -46,6 +46,14 @@ def test_every_pilot_has_a_shipped_quick_twin_of_the_realistic_world(vessel, man
 
 
 @pytest.mark.parametrize("name", SHIPPED)
+def test_the_realistic_twins_are_heading_invariant_and_the_papers_keep_its_heading(name):
+    """The app's world's twins see the heading only as its change (docs/twin.md); the paper world's
+    reproduce the paper, with its absolute heading."""
+    man = json.loads((twins_dir() / name / "manifest.json").read_text())
+    assert man["profile"].get("heading", "absolute") == ("relative" if man.get("world") == "realistic" else "absolute")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     """Every shipped twin brings both rules' decisions in both modes for every detector that can score it
     (the steering ones where its pilot has a rudder), its envelope and its recommended detector, valid
