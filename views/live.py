@@ -135,7 +135,7 @@ def log_fault_sidebar(card):
     if kind.startswith("control"):
         control = st.selectbox("Control", list(card.controls), key="log_fault_control", format_func=CardVessel.describe)
     if kind.startswith("gnss") and kind != "gnss-freeze":
-        magnitude = st.number_input("Magnitude [m]", 0.1, 1000.0, round(0.1 * card.length_m, 1), key="log_fault_m",
+        magnitude = st.number_input("Magnitude [m]", 0.1, 1000.0, max(0.1, round(0.1 * card.length_m, 1)), key="log_fault_m",
                                     help=f"metres; 0.1 ship length = {0.1 * card.length_m:g} m")
     elif kind in ("control-bias", "control-drift"):
         angle = UNITS.get(control) == "rad"
