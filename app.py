@@ -9,7 +9,9 @@ import streamlit as st
 
 import appkit
 
-st.set_page_config(page_title="ODDIT", page_icon=str(appkit.ICON), layout="wide")
+# a trainer's link (?trainer=true) opens the presenter screen with the sidebar collapsed
+st.set_page_config(page_title="ODDIT", page_icon=str(appkit.ICON), layout="wide",
+                   initial_sidebar_state="collapsed" if st.query_params.get("trainer") == "true" else "auto")
 st.logo(str(appkit.LOGO), icon_image=str(appkit.ICON), size="large")
 appkit.warmup()        # the twin's code and the simulator's kernels load in the background from the first view on
 

@@ -23,7 +23,8 @@ from oddit.vessels import VESSELS
 ROOT = Path(__file__).resolve().parents[1]
 APP = str(ROOT / "app.py")
 PAGES = ["views/home.py", "views/live.py", "views/experiments.py", "views/compare.py", "views/twins.py"]
-ALARM = "OOD predicted within the next"
+ALARM = "the twin expects abnormal motion within the next"
+WARNED = "Warned before the vessel left its normal motion?"
 
 
 @pytest.fixture
@@ -119,9 +120,17 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     while live.first_alarm() is None and not live.done:        # the page's step function, a tick at a time
         live.advance(20)
     assert live.first_alarm() is not None, "no alarm in the disturbance window"
+    live.rewind(int((live.mission["t"] <= live.first_alarm()).sum()))    # the first alarm second: a warning
     at.run()
     _ok(at)
-    assert any(ALARM in e.value for e in at.error), "no alarm banner while the twin alarms"
+    assert any(e.value.startswith("Warning: " + ALARM) for e in at.warning), "no warning at the first alarm"
+    for _ in range(60):                 # the ladder: an alarm once the warning has held 10 s
+        if live.alert().level == "alarm":
+            break
+        live.advance(1)
+    at.run()
+    _ok(at)
+    assert any(e.value.startswith("Alarm: " + ALARM) for e in at.error), "no alarm banner while the twin alarms"
     shapes = _figure(at, "The twin's score and forecast, on one time axis")["layout"].get("shapes", [])
     [threshold] = [s for s in shapes if s.get("name") == "threshold"]
     assert threshold["y0"] == pytest.approx(live.threshold) and live.decision.rule == "calibrated"
@@ -138,7 +147,6 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     [save] = [b for b in at.button if b.label == "Save run"]
     save.click().run()
     _ok(at)
-    assert any("Saved as runs" in s.value for s in at.success)
     with Store(db) as st:
         runs = st.runs()
         assert len(runs) == 10 and runs["experiment_id"].isna().all()              # 5 detectors x 2 rules
@@ -149,9 +157,10 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
             runs.loc[runs.detector.isin(["oddit", rec]), "run_id"])        # the paper's ODDIT and the shown one
         m = st.metrics(run_ids=[shown]).set_index("name")["value"]
         assert m["partial"] == 1.0 and m["run_end_t"] == live.t and m["recommended"] == 1.0   # saved while paused
+    assert any(f"run {shown} is the run you played ({rec}, calibrated rule, causal" in s.value for s in at.success)
     # Save is idempotent: the button is off for this instant (the page also refuses a second save of it)
     [save] = [b for b in at.button if b.label == "Save run"]
-    assert save.disabled and any("Saved as runs" in s.value and "paused" in s.value for s in at.success)
+    assert save.disabled and any("Saved with" in s.value and "paused" in s.value for s in at.success)
     at.run()
     assert len(Store(db).runs()) == 10
     oddit = shown
@@ -166,6 +175,25 @@ def test_live_seeded_scenario_alarms_inside_the_window_and_saves(db):
     assert not table["twin"].astype(str).str.contains("/").any()
 
 
+def test_a_saved_run_is_the_record_of_what_was_played(db):
+    """Played under the paper rule with the paper's ODDIT: the run the page names (and links) is the
+    paper rule's ODDIT record, not the calibrated one beside it."""
+    at = _page("views/live.py", {"world": "paper", "vessel": "otter", "maneuver": "waypoint", "disturbance": "current",
+                                 "vc": "1.0", "random_onset": "false", "onset": "300", "seed": "3", "rule": "paper",
+                                 "detector": "oddit"})
+    at.session_state["live"].advance(400)
+    at.run()
+    [save] = [b for b in at.button if b.label == "Save run"]
+    save.click().run()
+    _ok(at)
+    [msg] = [s.value for s in at.success if "is the run you played" in s.value]
+    played = int(re.search(r"run (\d+) is the run you played \(oddit, paper rule, causal", msg).group(1))
+    with Store(db) as st:
+        runs = st.runs().set_index("run_id")
+    assert (runs.loc[played, "detector"], runs.loc[played, "rule"], runs.loc[played, "mode"]) == ("oddit", "paper", "causal")
+    assert set(runs["rule"]) == {"paper", "calibrated"}               # both were stored; the link names the played one
+
+
 def test_live_step_moves_on_without_scoring_every_detector(db):
     """Step redraws the twin's own scores only; the run's metrics (all detectors, both rules) come on
     request, on Pause or at the end."""
@@ -178,7 +206,7 @@ def test_live_step_moves_on_without_scoring_every_detector(db):
     _ok(at)
     assert at.session_state["live"].k == 110 and at.session_state["result"] is None
     labels = {m.label for m in at.metric}
-    assert "Detection delay" not in labels and "Warned first?" in labels     # the debrief, not every detector
+    assert "Detection delay" not in labels and WARNED in labels     # the debrief, not every detector
     [score] = [b for b in at.button if b.label == "Score the run so far"]
     score.click().run()                  # 110 s: too short for the residual detectors, and the page says so
     _ok(at)
@@ -427,6 +455,12 @@ def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
     assert live.threshold != live.twin.threshold_
 
 
+def _debrief(at) -> dict[str, str]:
+    """The trainer's debrief panel as {question: answer}."""
+    text = " ".join(m.value for m in at.markdown if "oddit-debrief" in m.value)
+    return dict(re.findall(r"<tr><td>(.*?)</td><td><b>(.*?)</b></td></tr>", text))
+
+
 def test_live_trainer_mode_in_the_realistic_world(db):
     """The app's world in front of a class: a realistic sensor fault (a multiple of the GNSS noise) is
     briefed in its own unit, injected at the instant shown and debriefed."""
@@ -435,8 +469,10 @@ def test_live_trainer_mode_in_the_realistic_world(db):
     _ok(at)
     live = at.session_state["live"]
     assert (live.scenario.world, live.twin.world, live.scenario.disturbance.kind) == (APP_WORLD, APP_WORLD, "none")
-    assert any("Brief." in i.value and "(4 x nominal)" in i.value for i in at.info)
+    assert any("Brief." in i.value and "GNSS position noisy (4x its usual error)" in i.value for i in at.info)
     live.advance(200)
+    at.run()                            # t = 199 s on screen
+    live.advance(30)                    # a tick still being drawn when the click comes: taken back
     [b for b in at.button if b.label == "Inject the fault now"][0].click().run()
     live = at.session_state["live"]
     assert live.onset == 200.0 and (live.scenario.disturbance.kind, live.scenario.disturbance.magnitude) == ("sensor", 4.0)
@@ -445,7 +481,8 @@ def test_live_trainer_mode_in_the_realistic_world(db):
     at.run()
     [b for b in at.button if b.label == "Pause"][0].click().run()
     _ok(at)
-    assert not at.error and any(m.label == "Warned first?" for m in at.metric)
+    assert not at.error and _debrief(at)[WARNED]
+    assert not at.dataframe and not at.metric                    # tables and AUROC are the tester's
 
 
 def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
@@ -463,9 +500,12 @@ def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     assert [t["title"]["text"] for t in dials[0]["data"] if t["type"] == "indicator"] == [
         "Port prop. [rpm]", "Stbd prop. [rpm]"]
     heading = dials[0]["layout"]["annotations"][0]["text"]
-    assert re.fullmatch(r"Heading \d{3}° · \d+\.\d kn \(\d+\.\d\d m/s\)", heading), heading
-    assert any("Brief." in i.value and "the instructor will inject" in i.value for i in at.info)
+    assert re.fullmatch(r"Heading \d{3}° · \d+\.\d kn", heading), heading                # a room reads knots
+    assert dials[0]["layout"]["annotations"][0]["font"]["size"] >= 24
+    brief = next(i.value for i in at.info if "Brief." in i.value)
+    assert "current surge to 1.9 kn" in brief and "the instructor injects it" in brief and re.search(r"heading \d{3}°", brief)
     live.advance(200)
+    at.run()                            # the page draws t = 199 s: the instant the instructor clicks at
     [inject] = [b for b in at.button if b.label == "Inject the fault now"]
     inject.click().run()
     _ok(at)
@@ -486,8 +526,9 @@ def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     [pause] = [b for b in at.button if b.label == "Pause"]
     pause.click().run()
     _ok(at)
-    labels = {m.label: m.value for m in at.metric}
-    assert labels["Warned first?"] in ("yes", "no") and labels["False alarms"].isdigit()
+    labels = _debrief(at)
+    assert re.match(r"yes|no|the vessel never left|the vessel has not left", labels[WARNED]) and \
+        labels["False alarms"].isdigit()
     assert any("How to read this" in e.label for e in at.expander)
 
 
@@ -507,7 +548,7 @@ def test_live_demo_preset_sets_the_scenario(db):
     assert live.scenario.disturbance.kind == p["disturbance"] and live.onset == p["onset"]
     live.advance(live.n)
     d = live.debrief()
-    assert d.warned_first and d.false_alarms == 0 and d.lead == p["lead_s"]
+    assert d.envelope == "yes" and d.false_alarms == 0 and d.lead == p["lead_s"]
 
 
 def test_compare_threshold_studio_recomputes_over_stored_runs(db):
@@ -656,6 +697,7 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     assert any("my-ship (your vessel card" in c.value for c in at.caption)
     before = live.mission[["x_meas", "y_meas"]].to_numpy().copy()
     live.advance(200)
+    at.run()                                                                 # drawn at t = 199 s
     [inject] = [b for b in at.button if b.label == "Inject the fault now"]
     inject.click().run()
     _ok(at)

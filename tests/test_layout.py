@@ -95,10 +95,13 @@ def test_readme_layout_matches_the_tree():
 
 
 def test_pages_hold_no_vessel_facts():
-    """Vessel names, feature lists and disturbance magnitudes come from the library, not from views/."""
+    """Vessel names, feature lists and disturbance magnitudes come from the library, not from the pages
+    (views/ and the Live twin's parts in livepage/)."""
     from oddit.vessels import VESSELS
 
-    for page in sorted((ROOT / "views").glob("*.py")):
+    pages = sorted((ROOT / "views").glob("*.py")) + sorted((ROOT / "livepage").glob("*.py"))
+    assert len(pages) >= 10
+    for page in pages:
         tree = ast.parse(page.read_text())
         defaults = {id(n.value) for n in ast.walk(tree) if isinstance(n, ast.Assign)
                     and any(isinstance(t, ast.Name) and t.id == "DEFAULT_VESSEL" for t in n.targets)}

@@ -54,7 +54,7 @@ def play(vessel: str, maneuver: str, kind: str, magnitude: float, seed: int, twi
     live.advance(live.n)
     d = live.debrief()
     return {"vessel": vessel, "maneuver": maneuver, "disturbance": kind, "magnitude": magnitude, "seed": seed,
-            "onset": ONSET, "world": world, "warned_first": d.warned_first, "lead_s": d.lead, "false_alarms": d.false_alarms,
+            "onset": ONSET, "world": world, "warned_first": d.envelope == "yes", "lead_s": d.lead, "false_alarms": d.false_alarms,
             "first_alarm_s": d.first_alarm, "arrival_s": d.arrival}
 
 

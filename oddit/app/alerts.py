@@ -2,16 +2,20 @@
 
 The priority at the present is the highest that applies:
 
-- **alarm**: the alarm logic of the session's decision (``Decision.logic``) holds the alarm on: the
-  twin forecasts an out-of-distribution state. It must be acknowledged; until it is, it sounds
-  again every ``REANNUNCIATE_S`` seconds (re-annunciation);
-- **warning**: the score is above the threshold, but the alarm logic has not (yet) confirmed it
-  (its k of n seconds); with the paper's rule every exceedance is an alarm at once;
+- **alarm**: the alarm logic of the session's decision (``Decision.logic``) has held the alarm on
+  for at least ``WARNING_MIN_S`` seconds: the twin forecasts an out-of-distribution state. It must
+  be acknowledged; until it is, it sounds again every ``REANNUNCIATE_S`` seconds (re-annunciation);
+- **warning**: the score is above the threshold, but the alarm logic has not (yet) confirmed it (its
+  k of n seconds), or it has for less than ``WARNING_MIN_S`` seconds: every situation opens with a
+  warning that a class can see (most calibrated decisions confirm at the first second, 1 of 1);
+  a situation that clears within it stays a warning and needs no acknowledgement;
 - **caution**: the score is above ``CAUTION_FRACTION`` of the threshold (approaching it), or the
   last alarm has cleared without being acknowledged.
 
 One alert per situation: alarm spans that the logic's ``min_gap`` joins are one situation, with one
-acknowledgement. Times are simulated seconds: a replay runs at up to 120x, and 30 wall seconds
+acknowledgement (which may come during its warning). The detector's alarm times (its metrics, the
+debrief's "warned at") are the situation's start: the ladder changes what the bridge sounds, not
+when the twin warned. Times are simulated seconds: a replay runs at up to 120x, and 30 wall seconds
 there would be an hour of voyage.
 """
 from __future__ import annotations
@@ -20,26 +24,34 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Situation", "AlertState", "situations", "alert_state", "LEVELS", "REANNUNCIATE_S", "CAUTION_FRACTION"]
+__all__ = ["Situation", "AlertState", "situations", "alert_state", "LEVELS", "REANNUNCIATE_S", "CAUTION_FRACTION",
+           "WARNING_MIN_S"]
 
 LEVELS = ("none", "caution", "warning", "alarm")    # lowest to highest priority
 REANNUNCIATE_S = 30.0        # an unacknowledged alarm sounds again after this many seconds [s]
 CAUTION_FRACTION = 0.8       # a score above this share of the threshold is a caution: approaching it
+WARNING_MIN_S = 10.0         # every situation is a warning for at least its first 10 s before it is an alarm [s]
 
 
 @dataclass
 class Situation:
     """One alarm situation: its alarm spans joined by the logic's minimum gap."""
 
-    start: float                          # first alarm second [s]
+    start: float                          # first alarm second [s]: when the twin warned
     end: float                            # last alarm second so far [s]
     active: bool                          # the alarm is on at the present
     acknowledged: float | None = None     # when it was acknowledged [s], None: not (yet)
-    annunciations: list[float] = field(default_factory=list)   # when it sounded: at start, then every 30 s
+    annunciations: list[float] = field(default_factory=list)   # when the alarm sounded: at alarm_at, then every 30 s
+    alarm_at: float | None = None         # when the warning became an alarm [s]; None: it has not (or never did)
 
     @property
     def unacknowledged(self) -> bool:
         return self.acknowledged is None
+
+    @property
+    def escalated(self) -> bool:
+        """The warning became an alarm (it lasted ``WARNING_MIN_S``)."""
+        return self.alarm_at is not None
 
 
 @dataclass(frozen=True)
@@ -53,10 +65,12 @@ class AlertState:
     needs_ack: bool
 
 
-def situations(t, alarm, min_gap: float = 0.0, acks=(), now: float | None = None) -> list[Situation]:
+def situations(t, alarm, min_gap: float = 0.0, acks=(), now: float | None = None,
+               warning_s: float = WARNING_MIN_S) -> list[Situation]:
     """The alarm situations of a timeline ``t`` [s] with 0/1 ``alarm`` up to ``now`` (default the last
     t): alarm spans joined when at most ``min_gap`` quiet seconds part them; ``acks``: the times the
-    operator pressed Acknowledge (each acknowledges the unacknowledged situation alarmed at or before it)."""
+    operator pressed Acknowledge (each acknowledges the unacknowledged situation alarmed at or before it);
+    ``warning_s``: how long a situation is a warning before it is an alarm [s]."""
     t = np.asarray(t, dtype=float)
     a = np.asarray(alarm).astype(bool)
     if now is None:
@@ -79,10 +93,14 @@ def situations(t, alarm, min_gap: float = 0.0, acks=(), now: float | None = None
         nxt = out[k + 1].start if k + 1 < len(out) else np.inf
         mine = [x for x in pending if sit.start <= x < nxt]
         sit.acknowledged = mine[0] if mine else None
-        stop = min(sit.acknowledged if sit.acknowledged is not None else np.inf, sit.end if not sit.active else now)
-        n = int(np.floor((stop - sit.start) / REANNUNCIATE_S + 1e-9)) + 1
-        sit.annunciations = [sit.start + i * REANNUNCIATE_S for i in range(max(n, 1))
-                             if sit.acknowledged is None or sit.start + i * REANNUNCIATE_S < sit.acknowledged]
+        last = sit.end if not sit.active else now
+        sit.alarm_at = sit.start + warning_s if last >= sit.start + warning_s - 1e-9 else None
+        if sit.alarm_at is None:
+            continue                    # a warning only: nothing sounded
+        stop = min(sit.acknowledged if sit.acknowledged is not None else np.inf, last)
+        n = int(np.floor((stop - sit.alarm_at) / REANNUNCIATE_S + 1e-9)) + 1
+        sit.annunciations = [sit.alarm_at + i * REANNUNCIATE_S for i in range(max(n, 1))
+                             if sit.acknowledged is None or sit.alarm_at + i * REANNUNCIATE_S < sit.acknowledged]
     return out
 
 
@@ -91,9 +109,12 @@ def alert_state(score: float | None, threshold: float, alarm_now: bool, now: flo
     """The level at the present second ``now`` from its score and alarm and the situations so far."""
     last = sits[-1] if sits else None
     if alarm_now and last is not None and last.active:
-        return AlertState("alarm", last, now in last.annunciations, last.unacknowledged)
+        if last.escalated and now >= last.alarm_at:
+            return AlertState("alarm", last, now in last.annunciations, last.unacknowledged)
+        return AlertState("warning", last, False, False)
     if score is not None and score > threshold:
         return AlertState("warning", last, False, False)
-    if (score is not None and score > CAUTION_FRACTION * threshold) or (last is not None and last.unacknowledged):
-        return AlertState("caution", last, False, last is not None and last.unacknowledged)
+    cleared = last is not None and last.escalated and last.unacknowledged     # an alarm ended, not acknowledged
+    if (score is not None and score > CAUTION_FRACTION * threshold) or cleared:
+        return AlertState("caution", last, False, cleared)
     return AlertState("none", last, False, False)

@@ -33,9 +33,11 @@ from ..sim.mission import MissionPlan
 from ..sim.scenario import Disturbance, Scenario
 from ..sim.simulate import simulate
 from ..twin import DigitalTwin
-from .alerts import AlertState, Situation, alert_state, situations
+from .alerts import WARNING_MIN_S, AlertState, Situation, alert_state, situations
+from .debrief import Debrief, debrief
+from .words import fault_name, log_fault_name, side
 
-__all__ = ["LiveSession", "LiveStatus", "Banner", "Debrief"]
+__all__ = ["LiveSession", "LiveStatus", "Banner"]
 
 
 @dataclass(frozen=True)
@@ -60,21 +62,6 @@ class Banner:
     text: str
 
 
-@dataclass(frozen=True)
-class Debrief:
-    """The run so far, for a trainer's scorecard: did the twin warn before the vessel left its normal
-    envelope, by how much, how many false alarms (situations raised before any disturbance), and how
-    long the first true alarm waited for its acknowledgement [s]."""
-
-    onset: float | None
-    first_alarm: float | None
-    arrival: float | None
-    warned_first: bool | None           # None: nothing to warn of yet (no disturbance, or no arrival and no alarm)
-    lead: float | None                  # arrival - first alarm [s]; positive = warned before
-    false_alarms: int | None            # None: an unlabelled log (nothing says which alarms were false)
-    acknowledged_after: float | None
-
-
 class LiveSession:
     """One scenario with one twin and one detector, advanced by ``advance(n)``; bounded by the mission's length.
 
@@ -84,13 +71,16 @@ class LiveSession:
 
     def __init__(self, scenario: Scenario | None, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
                  mission: pd.DataFrame | None = None, detector: Detector | None = None,
-                 envelope: StateEnvelope | None = None, plan: MissionPlan | None = None):
+                 envelope: StateEnvelope | None = None, plan: MissionPlan | None = None,
+                 reference: Detector | None = None):
         """``mission``: ``simulate([scenario])`` if the caller has it already (the page draws its track
         while the twin loads); otherwise it is simulated here.  ``scenario`` None: ``mission`` is a
         log (use ``replay``).  ``detector``: whose score and alarm the session shows, decided (the
         twin's calibration, ``oddit.detect.calibration``); default the paper's ODDIT with the twin's own
         threshold, right for its own mode.  ``envelope``: the vessel's normal state envelope, to date the
-        OOD arrival (None: not shown).  ``plan``: a log's mission plan, for a detector that replays it."""
+        OOD arrival (None: not shown).  ``plan``: a log's mission plan, for a detector that replays it.
+        ``reference``: the reactive check the debrief compares the twin with (decided like ``detector``;
+        None: not compared)."""
         vessel = scenario.vessel if scenario is not None else (mission.attrs.get("vessel") if mission is not None
                                                                else None)
         if scenario is None and mission is None:
@@ -111,7 +101,7 @@ class LiveSession:
             raise ConfigError(f"the session's detector scores with another twin or in {detector.mode!r} mode; give "
                               f"one of this twin in {mode!r} mode")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
-        self.vessel, self.detector, self.plan = twin.vessel, detector, plan
+        self.vessel, self.detector, self.plan, self.reference = twin.vessel, detector, plan, reference
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
         self.mission.attrs["vessel"] = self.vessel
         self.labelled = scenario is not None or "ood" in self.mission.columns
@@ -128,6 +118,8 @@ class LiveSession:
         self.injected: tuple | None = None     # a fault injected into a replayed log: (kind, magnitude, control)
         self._present: tuple[int, pd.DataFrame | None] | None = None
         self._all: pd.DataFrame | None = None          # the detector's scores of the whole mission, once needed
+        self._fc = None                                # the twin's forecasts of the whole mission, with _all
+        self._ref: pd.DataFrame | None = None          # the reference's scores of the whole mission, once needed
         self._dated()
         head = self.mission.iloc[: twin.window + twin.horizon + 1]
         if len(head) >= twin.window:                   # what the detector lacks (columns, a plan) is said now
@@ -137,10 +129,10 @@ class LiveSession:
     @classmethod
     def replay(cls, log: pd.DataFrame, twin: DigitalTwin, mode: str = "causal", twin_path: str = "",
                detector: Detector | None = None, envelope: StateEnvelope | None = None,
-               plan: MissionPlan | None = None) -> "LiveSession":
+               plan: MissionPlan | None = None, reference: Detector | None = None) -> "LiveSession":
         """Play one mission of a user's log (``oddit.logs.check_log``'s canonical frame) with ``twin``."""
         return cls(None, twin, mode, twin_path=twin_path, mission=log, detector=detector, envelope=envelope,
-                   plan=plan)
+                   plan=plan, reference=reference)
 
     @property
     def decision(self) -> Decision:
@@ -164,9 +156,21 @@ class LiveSession:
         first time a present has a score (a page that only opens the session waits for none)."""
         if self._all is None:
             missions, plan = self.mission.assign(mission=0), self._plan()
-            fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
-            self._all = self.detector.score(missions, fc)[["t", "score", "alarm", "ood"]].reset_index(drop=True)
+            self._fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
+            self._all = self.detector.score(missions, self._fc)[["t", "score", "alarm", "ood"]].reset_index(drop=True)
         return self._all
+
+    def reference_first_alarm(self) -> float | None:
+        """The reference (reactive) check's first alarm in the disturbance window so far [s] (None: none
+        yet, no reference, or no disturbance)."""
+        if self.reference is None or not np.isfinite(self.onset) or self.k < self.twin.window:
+            return None
+        if self._ref is None:
+            self._scored()
+            self._ref = self.reference.score(self.mission.assign(mission=0), self._fc)[["t", "alarm"]]
+        r = self._ref[self._ref["t"] <= self.t]
+        fa = M.first_alarm(r["t"], r["alarm"], self.onset, self.end)
+        return None if np.isnan(fa) else fa
 
     def _dated(self) -> None:
         """Onset, end and OOD arrival [s] of the scenario's disturbance (NaN: none); for a log, the
@@ -234,7 +238,7 @@ class LiveSession:
         self.mission.attrs["vessel"] = scenario.vessel
         self.scenario = scenario
         self._dated()
-        self._all = self._present = None
+        self._all = self._present = self._ref = None
 
     def log_card(self):
         """The card of the replayed log's frame (canonical columns and units): the card twin's own, or
@@ -267,7 +271,7 @@ class LiveSession:
         out.attrs["vessel"] = self.vessel
         self.mission, self.labelled, self.injected = out, True, (kind, magnitude, control)
         self._dated()
-        self._all = self._present = None
+        self._all = self._present = self._ref = None
 
     # ------------------------------------------------------------------ what the page shows
     @property
@@ -332,10 +336,12 @@ class LiveSession:
         return pd.Series(np.asarray(present["contrib"].iat[0]), index=list(self.twin.dtc_features))
 
     # ------------------------------------------------------------------ alerts
-    def acknowledge(self) -> None:
-        """The operator acknowledges the alarm at the present (``oddit.app.alerts``)."""
-        if self.t not in self.acks:
-            self.acks.append(self.t)
+    def acknowledge(self, at: float | None = None) -> None:
+        """The operator acknowledges the alarm at the present, or at ``at`` [s] (the instant on screen,
+        where the page has drawn ahead of it) (``oddit.app.alerts``)."""
+        when = self.t if at is None else min(float(at), self.t)
+        if when not in self.acks:
+            self.acks.append(when)
 
     def situations(self) -> list[Situation]:
         """The alarm situations so far, with their acknowledgements and annunciations."""
@@ -348,77 +354,123 @@ class LiveSession:
         return alert_state(st.score, st.threshold, st.alarm, st.t, self.situations())
 
     def debrief(self) -> Debrief:
-        """The scorecard of the run so far."""
-        sits, fa, arrived = self.situations(), self.first_alarm(), self.arrival_so_far()
-        started = np.isfinite(self.onset) and self.onset <= self.t
-        false = sum(1 for x in sits if not started or x.start < self.onset) if self.labelled else None
-        if not started or (fa is None and arrived is None):
-            warned = None
-        else:
-            warned = fa is not None and (arrived is None or fa <= arrived)
-        first = next((x for x in sits if fa is not None and x.start <= fa <= x.end), None)
-        return Debrief(float(self.onset) if started else None, fa, arrived, warned,
-                       None if fa is None or arrived is None else arrived - fa, false,
-                       None if first is None or first.acknowledged is None else first.acknowledged - first.start)
+        """The scorecard of the run so far (``oddit.app.debrief``: each situation counted once)."""
+        arrived = self.arrival_so_far()
+        return debrief(self.situations(), now=self.t, onset=float(self.onset), end=float(self.end),
+                       detect_from=float(self.detect_from), first_alarm=self.first_alarm(), arrival=arrived,
+                       labelled=self.labelled, done=self.done, reactive_alarm=self.reference_first_alarm())
+
+    def fault_words(self) -> str:
+        """The disturbance of the run as a crew names it (``oddit.app.words``): the scenario's, the
+        instructor's fault in a log, or the log's labelled one."""
+        if self.scenario is not None:
+            d = self.scenario.disturbance
+            turning = None
+            if d.kind in ("actuator", "rudder-stuck") and np.isfinite(self.onset) and self.onset < self.t:
+                m = self.mission
+                r = m.loc[(m["t"] >= self.onset) & (m["t"] <= self.t), "r"]
+                turning = side(float(r.mean())) if len(r) else None
+            return fault_name(d.kind, d.magnitude, getattr(self.scenario, "world", "paper"), self.vessel, turning)
+        if self.injected is not None:
+            from ..vessels import UNITS
+
+            kind, magnitude, control = self.injected
+            return log_fault_name(kind, magnitude, control, UNITS.get(control, ""))
+        return "the log's labelled disturbance"
+
+    def fault_active(self) -> bool:
+        """A known disturbance is active at the present."""
+        return bool(self.labelled and np.isfinite(self.onset) and self.onset <= self.t < self.end)
+
+    def state_normal(self) -> bool | None:
+        """The vessel's present state lies inside its normal envelope (None: no envelope)."""
+        if self.envelope is None or not self.k:
+            return None
+        return not bool(self.envelope.outside(self.mission.iloc[[self.k - 1]])[0])
 
     def banner(self) -> Banner:
-        """The twin's message at the present, in plain words: warming up while its window fills; an alarm
-        says since when and whether a disturbance has started (before it: a false alarm) and whether the
-        vessel's state has left its normal envelope yet (not yet: the warning is ahead of the vessel);
-        once an alarm has ended, what happened stays said (caution) instead of reading 'normal'."""
+        """The twin's message at the present, in a bridge's words: warming up while its window fills; a
+        warning, then an alarm (``oddit.app.alerts``), saying whether a disturbance has started (before
+        the window opens: a false alarm) and whether the vessel's motion has left its normal envelope
+        yet (not yet: the warning is ahead of it); back to normal only once the forecast and the
+        present state are both normal, and never while a known fault is still active."""
         st, W, H = self.status(), self.twin.window, self.twin.horizon
         if st.score is None:
             left = max(W - self.k, 0)
             return Banner("warming", f"Twin warming up: its first forecast comes in {left} s (it needs {W} s of "
                                      "the vessel's recent motion)")
-        spans = self.alarm_episodes()
         alert = self.alert()
         if st.alarm:
-            since = alert.situation.start if alert.situation is not None else st.t
-            text = (f"OOD predicted within the next {H} s: the twin's forecast leaves what it saw in training "
-                    f"(from t+{st.ood_in:.0f} s; alarm since t = {since:.0f} s)" if st.ood_in is not None else
-                    f"OOD predicted within the next {H} s (alarm since t = {since:.0f} s)")
-            if not self.labelled:
-                text += ". The log has no labels, so whether a disturbance is behind it is not known"
-            elif not np.isfinite(self.onset) or st.t < self.onset:
-                text += (". No disturbance has started: a false alarm" if self.scenario is not None else
-                         ". The log labels no disturbance before now: a false alarm")
+            sit = alert.situation
+            since = sit.start if sit is not None else st.t
+            ahead = f" (from {st.ood_in:.0f} s ahead)" if st.ood_in is not None else ""
+            if alert.level == "alarm":
+                text = f"Alarm: the twin expects abnormal motion within the next {H} s{ahead}; warned since t = {since:.0f} s"
             else:
-                arrived = self.arrival_so_far()
-                fa = self.first_alarm()
-                text += (". The vessel's state is still inside its normal envelope: the warning is ahead of it"
-                         if arrived is None else
-                         f". The vessel's state left its normal envelope at t = {arrived:.0f} s, "
-                         + (f"{arrived - fa:.0f} s after the twin warned (lead {arrived - fa:.0f} s)"
-                            if fa is not None and fa <= arrived else "before the twin warned"))
+                grow = max(since + WARNING_MIN_S - st.t, 0.0)
+                text = (f"Warning: the twin expects abnormal motion within the next {H} s{ahead}; an alarm in "
+                        f"{grow:.0f} s if it holds")
+            if not self.labelled:
+                text += ". The log has no labels, so whether a fault is behind it is not known"
+            elif not np.isfinite(self.onset) or st.t < self.detect_from:
+                text += (". No fault has started: a false alarm" if self.scenario is not None else
+                         ". The log labels no fault before now: a false alarm")
+            elif st.t < self.onset:
+                text += (f". The recorded controls ahead already show the fault that starts at t = "
+                         f"{self.onset:.0f} s: the twin foresees it")
+            else:
+                arrived, fa = self.arrival_so_far(), self.first_alarm()
+                text += (". The vessel's motion is still normal: the warning is ahead of it" if arrived is None else
+                         f". The vessel's motion left its normal range at t = {arrived:.0f} s, "
+                         + (f"{arrived - fa:.0f} s after the twin warned" if fa is not None and fa <= arrived
+                            else "before the twin warned"))
             if alert.needs_ack:
-                text += ". Acknowledge the alarm" + (" (sounding again)" if len(alert.situation.annunciations) > 1
+                text += ". Acknowledge the alarm" + (" (sounding again)" if len(sit.annunciations) > 1
                                                      and alert.sounding else "")
-            return Banner("alarm", text)
+            return Banner(alert.level, text)
         if alert.level == "warning":
-            return Banner("warning", f"Twin: the forecast is above the threshold since this second; the alarm "
-                                     f"rises if it stays there ({self.decision.logic.describe()})")
-        if spans:
+            return Banner("warning", f"Warning: the twin's forecast is above its threshold; the alarm rises if it "
+                                     f"stays there ({self.decision.logic.describe()})")
+        spans = self.alarm_episodes()
+        fault, normal = self.fault_active(), self.state_normal()
+        active = (f"the fault is still active for {self.end - st.t:.0f} s ({self.fault_words()})" if fault else "")
+        if spans:                   # after an alarm: back to normal only once nothing says otherwise
             a, b = spans[-1]
             n = len(spans)
-            return Banner("caution", f"Twin: the forecast is normal again; the last alarm ran from t = {a:.0f} to "
-                                     f"{b:.0f} s ({n} alarm episode{'s' if n > 1 else ''} so far)"
-                                     + ("; it was not acknowledged" if alert.needs_ack else ""))
+            last = (f"the last alarm ran from t = {a:.0f} to {b:.0f} s ({n} alarm episode{'s' if n > 1 else ''} "
+                    "so far)" + ("; it was not acknowledged" if alert.needs_ack else ""))
+            if fault:
+                return Banner("caution", f"The forecast is below the threshold, but {active}: not back to normal; {last}")
+            if normal is False:
+                return Banner("caution", "The forecast is below the threshold, but the vessel's motion is still "
+                                         f"outside its normal range: not back to normal; {last}")
+            return Banner("caution" if alert.needs_ack else "ok",
+                          f"Back to normal: the forecast and the vessel's motion are normal; {last}")
         if alert.level == "caution":
-            return Banner("caution", "Twin: the forecast is approaching the threshold (above "
-                                     f"{100 * st.score / st.threshold:.0f} % of it)")
-        return Banner("ok", "Twin: the forecast looks normal")
+            return Banner("caution", "Caution: the twin's forecast is approaching its threshold ("
+                                     f"{100 * st.score / st.threshold:.0f} % of it)" + (f"; {active}" if fault else ""))
+        if normal is False:
+            return Banner("caution", f"The twin expects normal motion, but the vessel's motion is outside its normal "
+                                     "range" + (f"; {active}" if fault else ""))
+        return Banner("ok", f"The twin expects normal motion for the next {H} s" + (f"; {active}" if fault else ""))
 
     def alarm_episodes(self) -> list[tuple[float, float]]:
         """(start, end) [s] of every run of consecutive alarms so far."""
         return M.alarm_spans(self.scores["t"], self.scores["alarm"])
 
+    @property
+    def detect_from(self) -> float:
+        """The first second an alarm is about the disturbance [s] (NaN: none): its onset, or in
+        ``recorded`` mode the onset less the horizon, since the twin then reads the recorded controls
+        of the next H seconds and foresees the fault (the onset it predicts)."""
+        return self.onset - self.twin.horizon if self.mode == "recorded" else self.onset
+
     def first_alarm(self) -> float | None:
-        """Time [s] of the first alarm at or after the onset, within the disturbance window."""
+        """Time [s] of the first alarm in the disturbance window [detect_from, end)."""
         s = self.scores
         if not len(s) or not np.isfinite(self.onset):
             return None
-        fa = M.first_alarm(s["t"], s["alarm"], self.onset, self.end)
+        fa = M.first_alarm(s["t"], s["alarm"], self.detect_from, self.end)
         return None if np.isnan(fa) else fa
 
     # ------------------------------------------------------------------ after the run

@@ -138,10 +138,10 @@ def _break_where_heading_wraps(t, column: str, values):
 
 
 def bridge_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, alarm_t: float | None = None,
-                  height: int = 520) -> go.Figure:
+                  height: int = 520, glyph: int | None = None) -> go.Figure:
     """The chart as on a bridge: north up, the track so far, numbered waypoints (WP1 = the first
     target), a start marker, the disturbed stretch, the first alarm, and the vessel as an arrow
-    pointing along its heading."""
+    pointing along its heading, ``glyph`` px (default 26), drawn above the alarm's mark."""
     past = mission.iloc[:k]
     fig = go.Figure()
     if waypoints:
@@ -165,10 +165,11 @@ def bridge_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, 
             a = past[past["t"] == alarm_t]
             if len(a):
                 fig.add_trace(go.Scatter(x=a["y"], y=a["x"], mode="markers", name="first alarm",
-                                         marker=dict(color=ALARM_COLOR, size=14, symbol="x")))
+                                         marker=dict(color=ALARM_COLOR, size=14, symbol="x-thin",
+                                                     line=dict(color=ALARM_COLOR, width=3))))
         now = past.iloc[-1]
         fig.add_trace(go.Scatter(x=[now["y"]], y=[now["x"]], mode="markers", name="vessel (arrow = heading)",
-                                 marker=dict(size=26, symbol="arrow", angle=float(np.degrees(now["psi"])) % 360.0,
+                                 marker=dict(size=glyph or 26, symbol="arrow", angle=float(np.degrees(now["psi"])) % 360.0,
                                              color="#2ca02c", line=dict(color="#145214", width=1))))
     fig.update_layout(xaxis_title="East [m]", yaxis_title="North [m]", yaxis_scaleanchor="x", height=height,
                       margin=dict(l=10, r=10, t=30, b=10), uirevision="bridge", title="Chart (north up)",
@@ -195,12 +196,15 @@ def compass_figure(heading_rad: float, course_rad: float | None = None, size: in
 
 
 def bridge_instruments(heading_rad: float, speed_ms: float, gauges: list[tuple[str, float, float, float]],
-                       height: int = 190) -> go.Figure:
+                       height: int = 190, large: bool = False) -> go.Figure:
     """A bridge's instrument row: a compass card with the heading in degrees and the speed in knots,
     then one dial per actuator: ``gauges`` = (label, value, low, high) in display units (rudder in
     degrees, + = starboard; propellers in rpm).  A two-sided dial has a needle from its centre, a
-    rudder's port half red and starboard half green."""
+    rudder's port half red and starboard half green.  ``large``: type for a room (numbers 32 px,
+    labels and the heading line 24 px, ranges 16 px)."""
     from plotly.subplots import make_subplots
+
+    big = (16, 18, 32, 24) if large else (9, 13, 22, 14)       # ticks, dial labels, dial numbers, heading line [px]
 
     hdg = float(np.degrees(heading_rad)) % 360.0
     n = 1 + len(gauges)
@@ -215,18 +219,23 @@ def bridge_instruments(heading_rad: float, speed_ms: float, gauges: list[tuple[s
         two_sided = lo < 0 < hi         # a needle from the centre: port/astern left, starboard/ahead right
         rudder = "rudder" in label.lower()
         gauge = dict(axis=dict(range=[lo, hi], tickvals=[0.0] if two_sided else [lo, hi], tickformat=".0f",
-                               tickfont=dict(size=9)),
+                               tickfont=dict(size=big[0])),
                      bar=dict(color="rgba(0,0,0,0)" if two_sided else "#0b5d8c", thickness=0.35))
         if two_sided:
             gauge["steps"] = [dict(range=[lo, 0], color="#f6c9c9" if rudder else "#e4e4e4"),
                               dict(range=[0, hi], color="#c9ecc9" if rudder else "#d4e6f4")]
             gauge["threshold"] = dict(line=dict(color="#1b2a36", width=4), thickness=0.95, value=float(value))
-        fig.add_trace(go.Indicator(mode="gauge+number", value=float(value), title=dict(text=label, font=dict(size=13)),
-                                   number=dict(valueformat=".0f", font=dict(size=22)), gauge=gauge), row=1, col=i)
-    fig.update_layout(height=height, showlegend=False, margin=dict(l=25, r=25, t=50, b=18),
-                      annotations=[dict(text=f"Heading {hdg:03.0f}° · {speed_ms * KNOTS_PER_MS:.1f} kn "
-                                             f"({speed_ms:.2f} m/s)", x=0.0, xref="paper", xanchor="left",
-                                        y=1.3, yref="paper", showarrow=False, font=dict(size=14))])
+        fig.add_trace(go.Indicator(mode="gauge+number", value=float(value),
+                                   title=dict(text=label, font=dict(size=big[1])),
+                                   number=dict(valueformat=".0f", font=dict(size=big[2])), gauge=gauge), row=1, col=i)
+    fig.update_traces(selector=dict(type="indicator"), title_align="center")
+    fig.update_layout(height=height, showlegend=False, margin=dict(l=25, r=25, t=75 if large else 50, b=12 if large else 18),
+                      font=dict(size=big[0]),
+                      annotations=[dict(text=f"Heading {hdg:03.0f}° · {speed_ms * KNOTS_PER_MS:.1f} kn"
+                                             + ("" if large else f" ({speed_ms:.2f} m/s)"), x=0.0, xref="paper",
+                                        xanchor="left", y=1.62 if large else 1.3, yref="paper", showarrow=False,
+                                        font=dict(size=big[3]))])
+    fig.update_polars(angularaxis_tickfont_size=big[1])
     return fig
 
 

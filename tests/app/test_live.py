@@ -178,38 +178,49 @@ def test_banner_says_what_the_twin_knows_in_plain_words(twin):
     assert b.level == "warming" and f"in {twin.window - 20} s" in b.text
     live.advance(200)                                   # t = 219 s, before the onset at 300 s
     b = live.banner()
-    assert b.level == "alarm" and "OOD predicted within the next 60 s" in b.text and "a false alarm" in b.text
+    assert b.level == "alarm" and "abnormal motion within the next 60 s" in b.text and "a false alarm" in b.text
     live.advance(150)                                   # inside the disturbance window
     b = live.banner()
-    assert b.level == "alarm" and "false alarm" not in b.text and "envelope" in b.text
+    assert b.level == "alarm" and "false alarm" not in b.text and "the warning is ahead of it" in b.text
     quiet = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 1e9))
     quiet.advance(300)
     assert quiet.banner().level == "ok"
-    after = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (59, 63)))   # an alarm from 59 to 63 s
+    after = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (59, 80)))   # an alarm from 59 to 80 s
     after.advance(100)                                  # the alarm stopped: what happened stays said
     b = after.banner()
-    assert b.level == "caution" and "the last alarm ran from t = 59 to 63 s (1 alarm episode so far)" in b.text
-    assert "not acknowledged" in b.text
+    assert b.level == "caution" and "the last alarm ran from t = 59 to 80 s (1 alarm episode so far)" in b.text
+    assert "not acknowledged" in b.text and b.text.startswith("Back to normal")
+    brief = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (59, 63)))   # shorter than a warning's 10 s
+    brief.advance(100)
+    assert brief.banner().level == "ok" and "not acknowledged" not in brief.banner().text
 
 
 def test_alert_levels_acknowledgement_and_re_annunciation(twin):
-    """Threshold 0 raises the alarm at the first score (t = 59 s); unacknowledged it sounds again
-    30 s later; an acknowledgement silences it; a 3-of-5 logic first shows a warning."""
+    """Threshold 0 raises the detector's alarm at the first score (t = 59 s): a warning for 10 s, then
+    the alarm (69 s); unacknowledged it sounds again 30 s later; an acknowledgement silences it; a
+    3-of-5 logic shows a warning before it confirms (59-60 s), and its situation (from 61 s) is a
+    warning for 10 s more."""
     live = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 0.0))
     live.advance(60)
     a = live.alert()
-    assert a.level == "alarm" and a.sounding and a.needs_ack and a.situation.start == 59.0
-    live.advance(30)                                    # t = 89 s: the first re-annunciation
-    assert live.alert().sounding and live.situations()[0].annunciations == [59.0, 89.0]
+    assert a.level == "warning" and not a.needs_ack and a.situation.start == 59.0
+    assert live.banner().level == "warning" and "an alarm in 10 s if it holds" in live.banner().text
+    live.advance(10)                                    # t = 69 s: the alarm
+    a = live.alert()
+    assert a.level == "alarm" and a.sounding and a.needs_ack and live.banner().level == "alarm"
+    live.advance(30)                                    # t = 99 s: the first re-annunciation
+    assert live.alert().sounding and live.situations()[0].annunciations == [69.0, 99.0]
     live.acknowledge()
     live.advance(40)
     a = live.alert()
     assert a.level == "alarm" and not a.needs_ack and not a.sounding
-    assert live.situations()[0].acknowledged == 89.0 and live.situations()[0].annunciations == [59.0]
+    assert live.situations()[0].acknowledged == 99.0 and live.situations()[0].annunciations == [69.0]
     slow = LiveSession(SCENARIO, twin, "causal", detector=paper_oddit(twin, "causal", 0.0, AlarmLogic(3, 5), "calibrated"))
     slow.advance(60)
-    assert slow.alert().level == "warning" and slow.banner().level == "warning"
+    assert slow.alert().level == "warning" and slow.banner().level == "warning" and not len(slow.situations())
     slow.advance(2)
+    assert slow.alert().level == "warning" and slow.situations()[0].start == 61.0
+    slow.advance(10)
     assert slow.alert().level == "alarm"
 
 
@@ -221,8 +232,76 @@ def test_debrief_counts_false_alarms_and_the_lead(twin):
     live.arrival = 360.0
     live.acks = [330.0]
     d = live.debrief()
-    assert d.false_alarms == 1 and d.first_alarm == 320.0 and d.warned_first is True and d.lead == 40.0
-    assert d.acknowledged_after == 10.0 and d.onset == 300.0
+    assert d.false_alarms == 1 and d.first_alarm == 320.0 and d.envelope == "yes" and d.lead == 40.0
+    assert d.acknowledged_after == 10.0 and d.onset == 300.0 and d.delay == 20.0
+    assert [e.verdict for e in d.episodes] == ["false alarm", "the detection"] and d.disturbance == "active"
+    assert dict(d.lines())["Warned before the vessel left its normal motion?"] == "yes, 40 s before"
+
+
+def test_an_episode_is_counted_once(twin):
+    """An alarm from 280 s running past the onset (300 s) is the detection, not also a false alarm;
+    the same alarm ending before the onset is a false alarm, and the run then missed."""
+    across = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (280, 350)))
+    across.advance(600)
+    d = across.debrief()
+    assert d.false_alarms == 0 and d.first_alarm == 300.0 and [e.verdict for e in d.episodes] == ["the detection"]
+    early = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (280, 290)))
+    early.advance(600)
+    d = early.debrief()
+    assert d.false_alarms == 1 and d.first_alarm is None and d.disturbance == "over" and d.detection == "missed"
+
+
+def test_recorded_mode_judges_a_warning_against_the_onset_it_predicts(twin):
+    """With the recorded controls of the next 60 s, an alarm from 250 s foresees the onset at 300 s:
+    the detection, 50 s before the onset, not a false alarm (banner and debrief agree); the causal
+    twin's same alarm is a false alarm."""
+    sc = Given(twin, "recorded")
+    sc.name, sc.spans = "given", ((250, 290),)
+    seen = LiveSession(SCENARIO, twin, "recorded", detector=Detector(sc).set_decision(Decision("paper", 0.5)))
+    seen.advance(261)
+    assert seen.detect_from == 240.0 and "foresees it" in seen.banner().text and "false alarm" not in seen.banner().text
+    seen.advance(400)
+    d = seen.debrief()
+    assert d.false_alarms == 0 and d.delay == -50.0 and d.detection.startswith("50 s before the onset")
+    blind = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (250, 290)))
+    blind.advance(261)
+    assert "a false alarm" in blind.banner().text
+    blind.advance(400)
+    assert blind.debrief().false_alarms == 1
+
+
+def test_a_run_without_a_disturbance_says_so(twin):
+    calm = Scenario("otter", "waypoint", seed=3, duration=400.0, waypoints=PATH)
+    live = LiveSession(calm, twin, "causal", detector=given(twin, (100, 130)))
+    live.advance(1000)
+    d = live.debrief()
+    assert d.detection == "no disturbance" and d.envelope == "no disturbance" and d.false_alarms == 1
+    assert dict(d.lines())["Detection"] == "no disturbance"
+
+
+def test_the_twin_against_the_reactive_check(twin):
+    """The reference alarms at 330 s, the twin at 320 s: 10 s before it; a reference at 310 s: 10 s
+    after it.  Never left: the disturbance is over and the state never left its envelope."""
+    for ref, words in (((330, 400), "10 s before the reactive check"), ((310, 400), "10 s after the reactive check")):
+        live = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (320, 400)), reference=given(twin, ref))
+        live.advance(600)
+        live.arrival = np.nan
+        d = live.debrief()
+        assert d.reactive == words and d.envelope == "never left"
+        assert dict(d.lines())["Warned before the vessel left its normal motion?"] == \
+            "the vessel never left its normal envelope"
+
+
+def test_not_back_to_normal_while_the_fault_is_active(twin):
+    """An alarm from 310 to 330 s under a current spike active to 500 s: at 350 s the banner says the
+    fault is still active, in a crew's words, and not 'back to normal'; after the window, it is."""
+    live = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (310, 330)))
+    live.advance(351)
+    b = live.banner()
+    assert b.level == "caution" and "not back to normal" in b.text and "current surge to 1.9 kn" in b.text
+    assert "150 s" in b.text                            # 500 - 350
+    live.advance(200)
+    assert live.banner().text.startswith("Back to normal")
 
 
 def test_injected_fault_starts_now_and_keeps_the_past(twin):
@@ -304,7 +383,7 @@ def test_an_unlabelled_log_never_calls_an_alarm_false(twin, tmp_path, monkeypatc
     assert not live.labelled and not np.isfinite(live.onset)
     text = live.banner().text
     assert live.banner().level == "alarm" and "false alarm" not in text and "no labels" in text
-    assert live.debrief().false_alarms is None and live.debrief().warned_first is None
+    assert live.debrief().false_alarms is None and live.debrief().envelope == "not known"
     assert set(live.log_summary()) == {"scored_s", "alarm_s", "alarm_episodes"}
 
 

@@ -27,7 +27,7 @@ PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
 # ticks' worth (60 simulated s) however slow the machine, so the banner is drawn at least twice in it
 SCENARIO = ("vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&random_onset=false&onset=300&seed=3"
             "&speed=60x&world=paper")
-ALARM_TEXT = "OOD predicted within the next"
+ALARM_TEXT = "the twin expects abnormal motion within the next"
 FIRST_ALARM = re.compile(r"first alarm in the window at t = \d+ s")
 CLOCK_RE = re.compile(r"\bt = (\d+) s of (\d+) s")
 RUN_TIMEOUT_MS = 120_000          # Run until the alarm (twin load + simulation + scoring on 2 cores)
@@ -100,18 +100,19 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
     screenshot(page, "live_paused")
 
     button(page, "Save run").click()
-    saved = page.get_by_text(re.compile(r"Saved as runs \d+ to \d+"))
+    saved = page.get_by_text(re.compile(r"runs \d+ to \d+ hold every detector"))
     saved.wait_for(timeout=60_000)
-    first, last = map(int, re.search(r"Saved as runs (\d+) to (\d+)", saved.inner_text()).groups())
+    played, first, last = map(int, re.search(r"run (\d+) is the run you played .* runs (\d+) to (\d+) hold",
+                                             saved.inner_text()).groups())
     wait_for_app_run(page)
     assert_no_exception(page, "/live after Save run")
     screenshot(page, "live_saved")
 
     # the saved run is on Compare runs: follow the page's own link, which carries ?run=ID of the run shown
-    page.get_by_text("Open it in Compare runs").click()
+    page.get_by_text(f"Open run {played} in Compare runs").click()
     page.wait_for_url(re.compile(r"/compare\?.*run=\d+"))
     run_id = int(re.search(r"run=(\d+)", page.url).group(1))
-    assert first <= run_id <= last
+    assert run_id == played and first <= run_id <= last
     wait_for_app_run(page)
     assert_no_exception(page, "/compare with a saved run")
     main = page.get_by_test_id("stMain")
@@ -194,9 +195,35 @@ def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_serv
     screenshot(page, "live_paused_120x")
 
 
+PRESENTER = ["banner", "fig_track", "fig_instruments", "fig_timeline"]          # keyed elements (st-key-<key>)
+PRESENTER_BUTTONS = ["Run", "Pause", "Step", "Reset", "Acknowledge"]
+
+
+def assert_on_one_screen(page, width: int, height: int, extra_buttons=()) -> None:
+    """The presenter screen: the banner, the bridge chart, the instruments, the score timeline and the
+    buttons each lie inside the viewport and below Streamlit's header; the sidebar is collapsed;
+    the numbers a class reads (clock, score, banner) are at least 24 px."""
+    header = page.get_by_test_id("stHeader").bounding_box()
+    top = header["y"] + header["height"]
+    boxes = {k: page.locator(f".st-key-{k}").first.bounding_box() for k in PRESENTER}
+    boxes |= {b: button(page, b).bounding_box() for b in [*PRESENTER_BUTTONS, *extra_buttons]}
+    for name, box in boxes.items():
+        assert box is not None, f"{name} is not on the page"
+        assert box["y"] >= top - 0.5 and box["y"] + box["height"] <= height + 0.5, \
+            f"{name} at y {box['y']:.0f}-{box['y'] + box['height']:.0f}: outside {top:.0f}-{height} at {width}x{height}"
+        assert box["x"] >= 0 and box["x"] + box["width"] <= width + 0.5, f"{name} runs off the side at {width}x{height}"
+    side = page.get_by_test_id("stSidebar").bounding_box()
+    assert side is None or side["x"] + side["width"] <= 0.5, f"the sidebar is open: {side}"
+    sizes = page.evaluate("""() => [...document.querySelectorAll(
+        "[data-testid='stMain'] .oddit-big, .st-key-banner [data-testid='stAlert'] p")]
+        .map(e => parseFloat(getComputedStyle(e).fontSize))""")
+    assert sizes and min(sizes) >= 24, f"presenter type below 24 px: {sizes}"
+
+
 def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
-    """Trainer mode at 1280x720: calm start, the instructor injects the current spike, the twin alarms,
-    the alarm is acknowledged, Pause shows the debrief scorecard."""
+    """Trainer mode at 1280x720: one presenter screen; calm start, the instructor injects the current
+    spike at the instant on screen, the twin warns and then alarms, the alarm is acknowledged, Pause
+    shows the debrief panel, whose fault window starts where the button said."""
     page = oddit_page
     page.set_viewport_size({"width": 1280, "height": 720})
     open_page(page, streamlit_server, "live?vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&seed=3"
@@ -204,9 +231,19 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     page.get_by_text("Calm so far: the instructor injects the fault").wait_for()
     button(page, "Run").click()
     _wait_clock(page, 150)
+    assert_on_one_screen(page, 1280, 720, ["Inject the fault now"])
+    screenshot(page, "trainer_1280x720")
+    shown, _ = clock(page)
     _human_click(page, "Inject the fault now")
-    page.get_by_role("button", name=re.compile(r"Fault injected at \d+ s")).wait_for(timeout=RUN_TIMEOUT_MS)
-    page.get_by_text(ALARM_TEXT).first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
+    injected = page.get_by_role("button", name=re.compile(r"Fault injected at \d+ s"))
+    injected.wait_for(timeout=RUN_TIMEOUT_MS)
+    onset = int(re.search(r"at (\d+) s", injected.inner_text()).group(1))
+    # from the instant the server had drawn when the click came: the one on screen, or one a busy
+    # browser had not shown yet (bench/app.py measures the offset; here only a lost instant fails)
+    assert shown + 1 <= onset <= shown + 600, f"clicked at t = {shown} s on screen, the fault starts at {onset} s"
+    page.get_by_text("Warning: " + ALARM_TEXT).first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
+    screenshot(page, "trainer_warning")
+    page.get_by_text("Alarm: " + ALARM_TEXT).first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
     screenshot(page, "trainer_alarm")
     ack = button(page, "Acknowledge")
     if ack.is_enabled():
@@ -214,10 +251,26 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     pause = button(page, "Pause")
     if pause.is_enabled():
         _human_click(page, "Pause")
-    page.get_by_text("Warned first?").wait_for(timeout=METRICS_TIMEOUT_MS)
+    page.get_by_text("Warned before the vessel left its normal motion?").wait_for(timeout=METRICS_TIMEOUT_MS)
     wait_for_app_run(page, METRICS_TIMEOUT_MS)
     assert_no_exception(page, "/live trainer debrief")
+    panel = page.locator(".st-key-debrief")
+    assert f"from t = {onset} s" in panel.inner_text(), panel.inner_text()
+    panel.scroll_into_view_if_needed()
     screenshot(page, "trainer_debrief")
+
+
+def test_the_presenter_screen_at_1920x1080(oddit_page, streamlit_server):
+    page = oddit_page
+    page.set_viewport_size({"width": 1920, "height": 1080})
+    open_page(page, streamlit_server, "live?vessel=mariner&maneuver=zigzag&disturbance=actuator&seed=2"
+                                      "&speed=60x&trainer=true&world=paper")
+    button(page, "Run").click()
+    _wait_clock(page, 100)
+    assert_on_one_screen(page, 1920, 1080, ["Inject the fault now"])
+    screenshot(page, "trainer_1920x1080")
+    _human_click(page, "Pause")
+    assert_no_exception(page, "/live trainer 1920x1080")
 
 
 def test_upload_a_log_and_replay_it(oddit_page, streamlit_server, tmp_path):
