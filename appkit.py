@@ -127,6 +127,9 @@ def twins_for(vessel: str, maneuver: str | None, columns=None, world: str | None
     return [(label, folder) for _, label, folder in sorted(out, key=lambda x: x[0])]
 
 
+UPLOAD_MB = int(st.get_option("server.maxUploadSize"))      # what reaches the server (.streamlit/config.toml)
+
+
 def log_upload(key: str) -> None:
     """The upload form for a mission log (``oddit.logs``): checked and kept in the uploads folder, or
     a clear error; ``st.session_state[key]`` then names the kept log."""
@@ -141,12 +144,17 @@ def log_upload(key: str) -> None:
                                      "`oddit simulate` writes them (SI, rad, rpm); optional: mission, ood (1 = a "
                                      "disturbance is active: dates the onset)")
         vessel = st.selectbox("Vessel of the log", [auto, *sorted(VESSEL_NAMES)], key=f"{key}_vessel")
-        if st.form_submit_button("Check and keep it") and file is not None:
-            try:
-                info = save_log(file.getvalue(), file.name, None if vessel == auto else vessel)
-                ss[key], ss[f"{key}_notes"], ss[f"{key}_error"] = info.name, info.notes, None
-            except OdditError as e:
-                ss[f"{key}_error"], ss[f"{key}_notes"] = f"{file.name} was not kept: {e}", ()
+        if st.form_submit_button("Check and keep it"):          # a new attempt: the last one's message goes
+            ss[f"{key}_error"], ss[f"{key}_notes"] = None, ()
+            if file is None:
+                ss[f"{key}_error"] = ("No file was received: choose one first. A file over the browser's "
+                                      f"{UPLOAD_MB} MB upload limit is refused before it is sent ({LIMITS}).")
+            else:
+                try:
+                    info = save_log(file.getvalue(), file.name, None if vessel == auto else vessel)
+                    ss[key], ss[f"{key}_notes"] = info.name, info.notes
+                except OdditError as e:
+                    ss[f"{key}_error"] = f"{file.name} was not kept: {e}"
     if ss.get(f"{key}_error"):
         st.error(ss[f"{key}_error"])
     for note in ss.get(f"{key}_notes") or ():

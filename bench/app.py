@@ -7,15 +7,19 @@ Measures, on the Live twin page:
     twin score on screen, at the default 60x and at the fastest playback;
   * simulated seconds shown per wall second at the fastest playback and at 60x (from the on-screen clock);
   * Pause: how many simulated seconds the clock still moves after the click, in nominal ticks of
-    the page's timer (speed x 0.5 s) and in page updates as seen on screen (an update carries up to
-    two ticks' worth when the machine draws slower than a tick), at 60x, 120x and max;
+    the page's timer (speed x 0.5 s) and in page updates as seen on screen (an update carries at
+    most one tick's worth: a machine that draws slower than a tick plays slower), at 60x, 120x and
+    max, on an idle machine and with a second process loading one core;
+  * Inject (trainer mode): the fault's onset against the clock on screen at the click, at 60x and
+    120x, idle and loaded as above;
   * Step: wall seconds from the click until the clock shows the 10 s step;
   * a vessel switch (otter -> remus100 in the sidebar) until the new mission is ready, warm;
+  * Compare's threshold studio: a new false-alarm budget typed until its figures are drawn again;
   * server memory (RSS of the streamlit process, started as `make run` starts it) while
     ``--sessions`` browser tabs each replay live scenarios at 60x for ``--minutes``, sampled every
     2 s: peak, the growth from the first to the second half of the run, and the fitted slope.
 Targets: first plot <= 2 s; >= 60 simulated s per wall s at max, 60x within 10 %; Pause within one
-tick; Step <= 0.3 s; RSS <= 1.5 GB with 5 sessions, not growing (``--minutes 0`` skips the memory run).
+tick and inject offset <= 1 s (issue 31: both also under load); Step <= 0.3 s; the studio <= 1 s; RSS <= 1.5 GB with 5 sessions, not growing (``--minutes 0`` skips the memory run).
 Writes JSON; not a test.
 """
 from __future__ import annotations
@@ -41,8 +45,12 @@ SCENARIO = "vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&
 CLOCK = re.compile(r"^t = (\d+) s$")
 SCORE = re.compile(r"score \d+\.\d+ / threshold")
 TARGETS = {"first_plot_s": 2.0, "sim_seconds_per_wall_second": 60.0, "rss_mb": 1536.0, "step_s": 0.3,
-           "pause_ticks": 1.0, "rate_60x_tolerance": 0.10, "vessel_switch_s": 3.0}
-TICK_S, MAX_STEPS = 0.5, 600      # views/live.py: the timer's period and the samples per tick at max
+           "pause_ticks": 1.0, "rate_60x_tolerance": 0.10, "vessel_switch_s": 3.0, "inject_offset_s": 1.0,
+           "studio_update_s": 1.0}
+TICK_S, MAX_STEPS = 0.5, 600      # livepage/widgets.py: the timer's period and the samples per tick at max
+TRAINER = ("vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&speed={speed}&trainer=true"
+           "&world=paper")
+TRAINER_CLOCK = re.compile(r"^t = (\d+) s of \d+ s")
 
 
 def clock(page) -> int:
@@ -106,6 +114,19 @@ def _stable_clock(page, quiet_s: float = 2.0, limit_s: float = 60.0) -> tuple[in
     return last, moved_at - t0
 
 
+def click_at_clock(page, where: str, pattern: str, label: str) -> int | None:
+    """Read the clock on screen (the first ``where`` element whose text matches ``pattern``) and click
+    the button ``label`` in one go, in the page (no round trip between the two): the clock [s] at the
+    click, None where the button is missing or off."""
+    return page.evaluate("""([where, pattern, label]) => {
+        const clock = [...document.querySelectorAll(where)].find(s => new RegExp(pattern).test(s.innerText.trim()));
+        const button = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === label);
+        if (!clock || !button || button.disabled) return null;
+        button.click();
+        return parseInt(clock.innerText.trim().slice(4));
+    }""", [where, pattern, label])
+
+
 def pause_overshoot(page, url: str, speed: str, seed: int) -> dict:
     """Run for 8 s, then Pause: simulated seconds the clock moves on after the click (the shown clock
     at the click against where it stops), also in ticks of the page's timer."""
@@ -120,14 +141,7 @@ def pause_overshoot(page, url: str, speed: str, seed: int) -> dict:
         time.sleep(0.03)
     steps = sorted(b - a for a, b in zip(seen, seen[1:]) if b > a)
     per_update = steps[len(steps) // 2] if steps else None
-    # read the clock on screen and click Pause in one go, in the page (no round trip between the two)
-    before = page.evaluate("""() => {
-        const clock = [...document.querySelectorAll('strong')].find(s => /^t = \\d+ s$/.test(s.innerText.trim()));
-        const pause = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === 'Pause');
-        if (!pause || pause.disabled) return null;
-        pause.click();
-        return parseInt(clock.innerText.trim().slice(4));
-    }""")
+    before = click_at_clock(page, "strong", r"^t = \d+ s$", "Pause")
     if before is None:
         return {"speed": speed, "skipped": f"the mission ended before the click (t = {clock(page)} s)"}
     stopped, settle_s = _stable_clock(page)
@@ -137,6 +151,48 @@ def pause_overshoot(page, url: str, speed: str, seed: int) -> dict:
             "sim_s_per_update_on_screen": per_update,
             "overshoot_updates": None if not per_update else round((stopped - before) / per_update, 2),
             "stopped_after_wall_s": round(settle_s, 2)}
+
+
+class CoreLoad:
+    """A second process spinning on one core for as long as the ``with`` block lasts."""
+
+    def __enter__(self):
+        import subprocess
+
+        self.proc = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.kill()
+        self.proc.wait(timeout=30)
+
+
+def trainer_clock(page) -> int:
+    el = page.locator(".oddit-big", has_text=TRAINER_CLOCK).first
+    return int(TRAINER_CLOCK.match(el.inner_text(timeout=30_000).strip()).group(1))
+
+
+def inject_offset(page, url: str, speed: str, seed: int) -> dict:
+    """Trainer mode: run for 8 s, then read the clock on screen and click 'Inject the fault now' in one
+    go in the page; the offset is the fault's onset (the button's "Fault injected at N s") minus that
+    clock (the next second: 1 s)."""
+    page.goto(f"{url}/live?{TRAINER.format(seed=seed, speed=speed)}", wait_until="domcontentloaded")
+    wait_for_app_run(page, 120_000)
+    page.locator(".oddit-big", has_text=TRAINER_CLOCK).first.wait_for(timeout=120_000)
+    run_button(page).click()
+    time.sleep(8.0)
+    before = click_at_clock(page, ".oddit-big", r"^t = \d+ s of", "Inject the fault now")
+    if before is None:
+        return {"speed": speed, "skipped": "no enabled inject button"}
+    done = page.get_by_role("button", name=re.compile(r"Fault injected at \d+ s"))
+    done.wait_for(timeout=60_000)
+    onset = int(re.search(r"at (\d+) s", done.inner_text()).group(1))
+    return {"speed": speed, "clock_at_click": before, "onset": onset, "offset_s": onset - before}
+
+
+def under_load(fn, *args) -> dict:
+    with CoreLoad():
+        return {**fn(*args), "load": "a second process spinning on one core"}
 
 
 def step_seconds(page, url: str, presses: int = 5) -> dict:
@@ -185,6 +241,35 @@ def vessel_switch(page, url: str, to: str = "remus100", title: str = "Remus 100"
     main.get_by_text(re.compile(rf"^{title}.* · seed ")).first.wait_for(timeout=120_000)
     main.get_by_text(re.compile(r"^t = 0 s$")).first.wait_for(timeout=120_000)
     return {"from": "otter", "to": to, "seconds": round(time.perf_counter() - t0, 3)}
+
+
+def studio_update(page, url: str, budgets=(0.0, 5.0, 0.5, 2.0)) -> dict:
+    """Compare's threshold studio: wall seconds from a new false-alarm budget typed in the browser
+    until the studio shows the figures recomputed for it (its "recomputed in" caption is drawn
+    again), over the runs of one saved live mission (played at max, then saved)."""
+    open_live(page, url, 3, "max")
+    run_button(page).click()
+    page.get_by_text(re.compile(r"This run \(finished\)")).wait_for(timeout=180_000)
+    wait_for_app_run(page, 180_000)
+    page.get_by_test_id("stMain").get_by_role("button", name="Save run", exact=True).click()
+    link = page.get_by_text(re.compile(r"Open run \d+ in Compare runs"))
+    link.wait_for(timeout=120_000)
+    link.click()
+    wait_for_app_run(page, 120_000)
+    main = page.get_by_test_id("stMain")
+    main.get_by_role("tab", name="Threshold studio").click()
+    main.get_by_text(re.compile(r"runs \(causal\), recomputed in \d+\.\d+ s")).wait_for(timeout=120_000)
+    box = main.get_by_label("False alarms per hour")
+    times = []
+    for b in budgets:
+        box.fill(f"{b:g}")
+        t0 = time.perf_counter()
+        box.press("Enter")
+        # the caption names the budget its figures were recomputed for
+        main.get_by_text(re.compile(rf"recomputed in \d+\.\d+ s for a budget of {re.escape(f'{b:g}')}/h")).wait_for(
+            timeout=60_000)
+        times.append(round(time.perf_counter() - t0, 3))
+    return {"budgets_per_hour": list(budgets), "seconds": times, "median_s": sorted(times)[len(times) // 2]}
 
 
 def rss_mb(proc: psutil.Process) -> float:
@@ -249,6 +334,8 @@ def main() -> None:
     ap.add_argument("--sessions", type=int, default=5)
     ap.add_argument("--minutes", type=float, default=5.0)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "app.json"))
+    ap.add_argument("--only-studio", action="store_true",
+                    help="measure the threshold studio's update alone and write it into --out's existing JSON")
     a = ap.parse_args()
     reason = ensure_chromium()
     if reason:
@@ -263,14 +350,30 @@ def main() -> None:
                                              headless=True, chromium_sandbox=False, args=CHROMIUM_ARGS)
                 page = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
                 open_live(page, server.url, 0, "60x")            # warm-up: loads torch and the twin once
+                if a.only_studio:
+                    studio = studio_update(page, server.url)
+                    browser.close()
+                    old = json.loads(Path(a.out).read_text())
+                    old["studio_update"] = {**studio, "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")}
+                    old["targets"] = TARGETS
+                    old["met"]["studio_update"] = studio["median_s"] <= TARGETS["studio_update_s"]
+                    Path(a.out).write_text(json.dumps(old, indent=1))
+                    print(json.dumps(old["studio_update"], indent=1))
+                    return
                 first = [time_to_first_plot(page, server.url, speed, seed)
                          for speed, seed in (("60x", 1), ("max", 2), ("60x", 3), ("max", 4))]
                 rate = fastest_rate(page, server.url)
                 rate60 = rate_at(page, server.url, "60x")
                 pauses = [pause_overshoot(page, server.url, speed, seed)
                           for speed, seed in (("60x", 7), ("120x", 8), ("max", 9))]
+                pauses += [under_load(pause_overshoot, page, server.url, speed, seed)
+                           for speed, seed in (("60x", 17), ("120x", 18))]
+                injects = [inject_offset(page, server.url, speed, seed) for speed, seed in (("60x", 3), ("120x", 4))]
+                injects += [under_load(inject_offset, page, server.url, speed, seed)
+                            for speed, seed in (("60x", 13), ("120x", 14))]
                 steps = step_seconds(page, server.url)
                 switch = [vessel_switch(page, server.url) for _ in range(2)]
+                studio = studio_update(page, server.url)
                 page.context.close()
                 idle_mb = rss_mb(psutil.Process(server.proc.pid))
                 mem = (memory_under_load(browser, server.url, server.proc.pid, a.sessions, a.minutes)
@@ -284,7 +387,7 @@ def main() -> None:
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
         "scenario": SCENARIO.format(seed="N", speed="S"), "targets": TARGETS,
         "first_plot": first, "worst_first_plot_s": worst_first, "fastest": rate, "rate_60x": rate60,
-        "pause": pauses, "step": steps, "vessel_switch": switch, "server_rss_idle_mb": round(idle_mb, 1),
+        "pause": pauses, "inject": injects, "step": steps, "studio_update": studio, "vessel_switch": switch, "server_rss_idle_mb": round(idle_mb, 1),
         "memory": mem,
         "met": {"first_plot": worst_first <= TARGETS["first_plot_s"],
                 "rate": (rate["sim_seconds_per_wall_second"] or 0) >= TARGETS["sim_seconds_per_wall_second"],
@@ -292,7 +395,9 @@ def main() -> None:
                 "pause": all(p["overshoot_ticks"] <= TARGETS["pause_ticks"] for p in pauses if "skipped" not in p),
                 "pause_updates": all((p["overshoot_updates"] or 0) <= TARGETS["pause_ticks"]
                                      for p in pauses if "skipped" not in p),
+                "inject": all(i["offset_s"] <= TARGETS["inject_offset_s"] for i in injects if "skipped" not in i),
                 "step": steps["median_s"] <= TARGETS["step_s"],
+                "studio_update": studio["median_s"] <= TARGETS["studio_update_s"],
                 "vessel_switch": max(x["seconds"] for x in switch) <= TARGETS["vessel_switch_s"],
                 **({"rss": mem["peak_rss_mb"] <= TARGETS["rss_mb"],
                     "not_growing": mem["growth_mb"] <= 0.1 * mem["first_half_mean_mb"]} if mem else {})},

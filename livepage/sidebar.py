@@ -13,6 +13,7 @@ from oddit import logs
 from oddit.app.presets import load_presets
 from oddit.cards import CardVessel, builtin_card
 from oddit.detect import registry as R
+from oddit.detect.calibration import calibrated_modes
 from oddit.detect.decision import RULES
 from oddit.inject import KINDS as INJECT_KINDS
 from oddit.sim.instruments import APP_WORLD, WORLDS, log_world
@@ -247,9 +248,6 @@ def sidebar(top) -> Choice:
                                "canonical columns) replayed with a twin")
         c = _log(top) if source == SOURCES[1] else _scenario(top)
         st.subheader("Twin")
-        c.mode = st.radio("Future controls", ["causal", "recorded"], key="mode", bind="query-params", horizontal=True,
-                          help="causal: the twin holds the last control over the horizon (deployable). "
-                               "recorded: it reads the logged next controls (the paper's set-up; sees the future).")
         twins = appkit.twins_for(c.vessel, c.maneuver, columns=c.log.columns if c.replaying else None, world=c.world)
         if not twins:
             st.error(f"No twin of the {c.world} world is installed for {c.v.title} ({c.maneuver}). Train one on the "
@@ -263,6 +261,13 @@ def sidebar(top) -> Choice:
         c.twin_path = dict(zip(names, (p for _, p in twins)))[c.twin_name]
         c.twin_label = dict(zip(names, (lab for lab, _ in twins)))[c.twin_name]
         st.caption(c.twin_label)
+        modes = [m for m in calibrated_modes(c.twin_path) if m != "plan" or not c.replaying] or ["causal"]
+        keep_valid("mode", modes)
+        c.mode = st.radio("Future controls", modes, key="mode", bind="query-params", horizontal=True,
+                          help="causal: the twin holds the last control over the horizon (deployable). "
+                               "recorded: it reads the logged next controls (the paper's set-up; sees the future). "
+                               "plan (where the twin is calibrated for it): the vessel's pilot replayed on the "
+                               "mission's plan over the forecast. Only the modes this twin is calibrated in.")
         # bound radios show their raw values: the URL carries exactly what the widget shows
         c.detector = st.radio("Detector", [R.RECOMMENDED, R.ODDIT], key="detector", bind="query-params", horizontal=True,
                               help=f"{R.RECOMMENDED}: the detector chosen for this twin on its validation missions "

@@ -22,6 +22,7 @@ from .sidebar import FOLLOW_S, Choice
 TICK = 0.5                      # wall seconds between updates while running
 MAX_STEPS = 600                 # samples per tick at the fastest playback
 STEP = 10                       # samples per press of Step
+WARNING_TICK_S = int(WARNING_MIN_S // 5)   # simulated seconds per tick while a warning stands
 ss = st.session_state
 
 
@@ -86,11 +87,12 @@ def acknowledge(L) -> None:
 def _steps_this_tick(speed: str) -> int:
     if speed == "max":
         return MAX_STEPS
-    # at most two ticks' worth per update: on a loaded machine playback slows down rather than jumps
-    # (a jump of minutes would skip what the trainees should see, an alarm among them)
+    # at most one tick's worth per update: on a loaded machine playback slows down rather than jumps
+    # (a jump of minutes would skip what the trainees should see, an alarm among them); the page
+    # says the speed it achieves
     rate = float(speed.rstrip("x"))
     now = time.perf_counter()
-    ss.carry = min(ss.get("carry", 0.0) + rate * (now - ss.get("last_tick", now)), 2 * rate * TICK)
+    ss.carry = min(ss.get("carry", 0.0) + rate * (now - ss.get("last_tick", now)), rate * TICK)
     ss.last_tick = now
     n = int(ss.carry)
     ss.carry -= n
@@ -99,12 +101,13 @@ def _steps_this_tick(speed: str) -> int:
 
 def play_tick(L, speed: str) -> None:
     """One tick of playback.  It never jumps over a warning: a tick that would run past the start of a
-    new alarm situation stops at its first second, and a warning plays at most half its minimum per
-    tick, so the class sees the warning before the alarm at any speed."""
+    new alarm situation stops at its first second, and a warning plays at most WARNING_TICK_S per
+    tick (its 10 s then last at least 5 ticks, 2.5 wall seconds), so the class sees the warning before
+    the alarm at any speed."""
     n = _steps_this_tick(speed)
     before = len(L.situations())
     if L.alert().level == "warning":
-        n = min(n, int(WARNING_MIN_S // 2))
+        n = min(n, WARNING_TICK_S)
     L.advance(n)
     sits = L.situations()
     if len(sits) > before:

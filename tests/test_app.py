@@ -57,12 +57,28 @@ def _figure(at: AppTest, title: str) -> dict:
     raise AssertionError(f"no plotly chart titled {title!r} on the page; there are {titles}")
 
 
+def _visible_text(at: AppTest) -> str:
+    """Every text element the page shows (titles, markdown, captions, alerts)."""
+    kinds = ("title", "header", "subheader", "markdown", "caption", "info", "warning", "success", "error")
+    return "\n".join(str(e.value) for k in kinds for e in getattr(at, k))
+
+
 @pytest.mark.parametrize("page", PAGES)
 def test_every_page_renders(db, page):
     at = _page(page)
     _ok(at)
     assert at.title and not at.error, [e.value for e in at.error]
     assert db.exists() or page in ("views/home.py", "views/live.py", "views/twins.py")
+    text = _visible_text(at)                    # no server path on any page
+    assert str(ROOT) not in text and str(db.parent) not in text and "/tmp/" not in text
+
+
+def test_the_replay_intro_names_no_server_path(db, tmp_path, monkeypatch):
+    monkeypatch.setenv("ODDIT_UPLOADS", str(tmp_path / "no-logs-yet"))
+    at = _page("views/live.py", {"source": "Replay a log"})
+    _ok(at)
+    text = _visible_text(at)
+    assert "Replay a log" in text and str(ROOT) not in text and str(db.parent) not in text
 
 
 def test_live_offers_only_valid_combinations(db):
@@ -432,6 +448,28 @@ def test_experiments_page_runs_a_sweep_in_the_background(db):
         runs = st.runs(experiment_id=job.result)
         assert len(runs) == 4 and set(runs.detector) == {"oddit", "reactive"} and set(runs["mode"]) == {"causal"}
         assert set(runs["rule"]) == {"calibrated", "paper"}                 # both rules by default
+    # a cancelled job's card offers Resume at once (no rerun of the page needed), which stores the rest
+    from appkit import get_jobs
+    from oddit.eval.experiments import ExperimentSpec
+
+    sweep = {"vessel": "otter", "maneuver": "waypoint", "disturbance": "current", "parameter": "magnitude",
+             "values": [0.8], "n_paths": 1}
+    stopped = get_jobs().start_experiment(ExperimentSpec("stopped", "sweep", detectors=("oddit",), sweep=sweep))
+    stopped.cancel()                                    # before its first mission: nothing stored
+    deadline = time.monotonic() + 300
+    while stopped.running and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert stopped.status == "cancelled"
+    at.run()
+    [resume] = [b for b in at.button if b.label == "Resume" and b.key == f"resume-job-{stopped.id}"]
+    resume.click().run()
+    _ok(at)
+    resumed = next(j for j in get_jobs().jobs() if j.label.startswith(f"resume #{stopped.result}"))
+    while resumed.running and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert resumed.status == "done", resumed.error
+    with Store(db) as st:
+        assert st.experiment(stopped.result)["status"] == "done" and len(st.runs(experiment_id=stopped.result)) == 2
 
 
 def test_live_recorded_mode_alarms_on_the_recorded_threshold(db):
@@ -527,7 +565,7 @@ def test_live_trainer_mode_injects_the_fault_and_debriefs(db):
     pause.click().run()
     _ok(at)
     labels = _debrief(at)
-    assert re.match(r"yes|no|the vessel never left|the vessel has not left", labels[WARNED]) and \
+    assert re.match(r"yes|no|its motion never left|its motion has not left", labels[WARNED]) and \
         labels["False alarms"].isdigit()
     assert any("How to read this" in e.label for e in at.expander)
 

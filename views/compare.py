@@ -157,7 +157,10 @@ with tabs[4]:
         st.caption("No OOD arrivals here: in these runs the vessel's true state never left its normal envelope "
                    "(e.g. sensor noise, which the vessel's state does not show), or the runs predate the measure.")
 
-with tabs[5]:
+
+@st.fragment
+def threshold_studio(view: pd.DataFrame) -> None:
+    """The studio reruns alone when one of its widgets changes (not the whole page's tables and plots)."""
     st.caption("A detector's stored score traces decided again at another threshold or false-alarm budget, here and now. "
                "False alarms are counted before each run's onset (its normal part). A threshold chosen here is "
                "chosen on these runs: an exploration, not a calibration (that is fitted on validation missions).")
@@ -167,11 +170,16 @@ with tabs[5]:
         st.info("No runs with score traces in this selection (the paper's ODDIT and each twin's recommended detector "
                 "keep theirs).")
     else:
-        c = st.columns(5)
+        c = st.columns(6)
         who = c[0].selectbox("Detector", names, key="studio_detector")
-        modes = sorted(traced.loc[traced["detector"] == who, "mode"].dropna().unique().tolist())
+        mine = traced[traced["detector"] == who]
+        twins = list(dict.fromkeys(mine["twin"].astype(str)))
+        # one twin at a time: each twin's scores live on its own scale (its own threshold)
+        twin = c[5].selectbox("Twin", twins, key="studio_twin") if len(twins) > 1 else twins[0]
+        mine = mine[mine["twin"].astype(str) == twin]
+        modes = sorted(mine["mode"].dropna().unique().tolist())
         mode = c[4].selectbox("Future controls", modes, key="studio_mode") if len(modes) > 1 else modes[0]
-        one = traced[(traced["detector"] == who) & (traced["mode"] == mode)]
+        one = mine[mine["mode"] == mode]
         one = one[one["rule"] == one["rule"].iloc[0]]        # the same trace is stored once per rule: one each
         by = c[1].radio("Choose", ["false-alarm budget", "threshold"], key="studio_by", horizontal=True)
         logic = c[2].selectbox("Alarm logic", list(LOGIC_CANDIDATES), format_func=lambda x: x.describe(),
@@ -202,7 +210,9 @@ with tabs[5]:
                         else f"{summ['median_lead_before_arrival_s']:+.0f} s")
             k[4].metric("False alarms / h", f"{summ['false_alarms_per_hour']:.2f}",
                         help=f"{summ['false_alarms']} episodes in {sr.normal_hours:.1f} h before the onsets")
-            st.caption(f"{summ['runs']} runs ({mode}), recomputed in {took:.2f} s")
+            st.caption(f"{summ['runs']} runs ({mode}), recomputed in {took:.2f} s"
+                   + (f" for a budget of {budget:g}/h" if by == "false-alarm budget" else "")
+                   + (f"; twin {twin}" if len(twins) > 1 else ""))
             st.plotly_chart(tradeoff_figure(curve, thr), key="studio_curve")
             st.dataframe(per_run, hide_index=True, width="stretch", key="studio_runs")
             detected = per_run[per_run["detected"]]["run_id"].astype(int).tolist()
@@ -236,3 +246,7 @@ with tabs[5]:
                                 if w["step_s"] else "no single step crossed it (the alarm logic joined seconds)")
                         st.markdown(f"First alarm at **t = {w['t']:.0f} s** (score {w['score']:.3f}): {step}. "
                                     f"Largest shares of the error then: {feats}.")
+
+
+with tabs[5]:
+    threshold_studio(view)

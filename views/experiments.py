@@ -119,10 +119,20 @@ if st.button("Start", type="primary",
         st.error(f"Cannot start: {e}")
 
 
+def _resume(experiment_id: int) -> None:
+    try:
+        appkit.get_jobs().start_experiment(resume=experiment_id)
+    except OdditError as e:
+        st.session_state.resume_error = str(e)
+
+
 def _open_in_compare(job, cols) -> None:
     if job.result:
         cols[1].page_link("views/compare.py", label="Compare", icon=":material/compare:",
                           query_params={"experiment": str(job.result)})
+    if job.status == "cancelled" and job.result:        # stopped: its missions so far are stored, go on from there
+        cols[1].button("Resume", key=f"resume-job-{job.id}", on_click=_resume, args=(int(job.result),),
+                       help="run the missions this experiment has not stored yet")
 
 
 @st.fragment(run_every=1.0)
@@ -133,6 +143,8 @@ def job_list() -> None:
         st.caption("No experiment started in this app yet.")
     for j in jobs:
         appkit.job_card(j, "{done} / {total} missions", _open_in_compare)
+    if st.session_state.get("resume_error"):
+        st.error(st.session_state.pop("resume_error"))
 
 
 job_list()

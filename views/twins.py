@@ -30,7 +30,7 @@ def _name_problem(name: str) -> str | None:
     return None
 
 st.title("Twins")
-st.caption(f"Installed in `{twins_dir()}`. A twin = ReLiNet forecaster + autoencoder on its forecasts + a threshold "
+st.caption(f"Installed in this server's twins folder. A twin = ReLiNet forecaster + autoencoder on its forecasts + a threshold "
            "(mean + 3 std of the training step errors). Its recommended detector is chosen on its validation missions; "
            "'best for' names the vessel+manoeuvre it stands for (the installed twin validation ranks best).")
 rows, manifests = [], {}
@@ -119,7 +119,7 @@ if st.button("Train", type="primary"):
 
 st.subheader("Train on your own logs")
 st.caption("Normal missions only (no disturbance: a log whose ood labels mark one is refused; an unlabelled log is "
-           f"taken as normal). {logs.LIMITS}. Uploads are kept in `{logs.uploads_dir()}` only. The twin's own "
+           f"taken as normal). {logs.LIMITS}. Uploads are kept in this server's data folder only. The twin's own "
            "threshold (the paper rule) comes from these logs; its calibrated rule is fitted on simulated validation "
            "missions of the vessel and manoeuvre, so for logs of another source prefer the paper rule.")
 appkit.log_upload("train_log")

@@ -89,8 +89,8 @@ class Debrief:
             return (f"no: {-self.lead:.0f} s after it left" if self.lead is not None else
                     "no: it left without an alarm")
         if self.envelope == "not yet":
-            return "the vessel has not left it yet" + ("; the twin has warned" if self.first_alarm is not None else "")
-        return {"never left": "the vessel never left its normal envelope",
+            return "its motion has not left its normal range yet" + ("; the twin has warned" if self.first_alarm is not None else "")
+        return {"never left": "its motion never left its normal range",
                 "no disturbance": "no disturbance", "not known": "not known (unlabelled log)"}[self.envelope]
 
     def lines(self) -> list[tuple[str, str]]:

@@ -10,8 +10,10 @@ also reads the logged controls of the next H seconds.  The twin's forecast of th
 plots' horizon) is made for the present's window alone.
 
 A session may also replay a user's log (``LiveSession.replay``, ``oddit.logs``): the same playback and
-scoring, dated by the log's ``ood`` labels where it has them; a log cannot be re-simulated, so a
-fault cannot be injected into it and its false alarms are those before its labelled onset.
+scoring, dated by the log's ``ood`` labels where it has them; a log cannot be re-simulated, so the
+instructor's fault there is an instrument fault written into it (``inject_log_fault``), and its
+false alarms are those before its labelled onset.  The alert ladder, the banner's words and the
+debrief's verdicts are ``oddit.app.alerts``, ``oddit.app.words`` and ``oddit.app.debrief``.
 
 The library side of the dashboard's *Live twin* page (no Streamlit here).
 """
@@ -450,7 +452,7 @@ class LiveSession:
             return Banner("caution", "Caution: the twin's forecast is approaching its threshold ("
                                      f"{100 * st.score / st.threshold:.0f} % of it)" + (f"; {active}" if fault else ""))
         if normal is False:
-            return Banner("caution", f"The twin expects normal motion, but the vessel's motion is outside its normal "
+            return Banner("caution", "The twin expects normal motion, but the vessel's motion is outside its normal "
                                      "range" + (f"; {active}" if fault else ""))
         return Banner("ok", f"The twin expects normal motion for the next {H} s" + (f"; {active}" if fault else ""))
 

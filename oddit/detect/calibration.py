@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from ..twin.twin import DigitalTwin
 
 __all__ = ["TwinCalibration", "read_calibration", "read_file", "write_file", "decision_key", "recommendation",
+           "calibrated_modes",
            "RECOMMENDED_PER_HOUR",
            "calibrate_command", "CALIBRATION_FILE", "CALIBRATION_VERSION", "RECOMMENDATION_RULE",
            "CARD_RECOMMENDATION_RULE"]
@@ -176,6 +177,15 @@ def recommendation(folder: str | Path, seed: int = 0) -> dict | None:
     the twin has no calibration with a recommendation."""
     got = read_file(folder, seed).get("recommended")
     return got if isinstance(got, dict) and isinstance(got.get("detector"), str) else None
+
+
+def calibrated_modes(folder: str | Path, per_hour: float = 1.0, seed: int = 0) -> tuple[str, ...]:
+    """The future-controls modes whose calibrated decisions the twin folder holds (in the twin's order:
+    causal, recorded, plan)."""
+    from ..twin.windows import FUTURE_CONTROLS
+
+    held = read_file(folder, seed).get(decision_key("calibrated", per_hour), {})
+    return tuple(m for m in FUTURE_CONTROLS if held.get(m))
 
 
 def read_calibration(twin: DigitalTwin, folder: str | Path, modes: tuple[str, ...] = ("causal",),

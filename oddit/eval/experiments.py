@@ -49,6 +49,7 @@ EXPERIMENT_PLANS = (*PLANS, "rq4", "sweep")
 SWEEP_PARAMETERS = ("magnitude", "onset", "Vc")
 DEFAULT_DETECTORS = ("paper", R.RECOMMENDED)    # the paper's four and each twin's recommended detector
 DASK_TIMEOUT_S = 15          # how long to try reaching a --cluster scheduler before a clear error [s]
+CANCEL_POLL_S = 0.25        # how often a running sweep looks at its cancel flag [s]
 Progress = Callable[[int, int], None] | None
 
 
@@ -534,16 +535,18 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
             store_result(run_task(*a))
     else:
         ctx = mp.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
-            futures = [pool.submit(run_task, *a) for a in args]
-            try:
-                for fut in cf.as_completed(futures):
+        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+        pending = {pool.submit(run_task, *a) for a in args}
+        try:
+            # the cancel flag is polled, not read between results: a Cancel stops the sweep within a
+            # poll, and the missions then running are dropped (finished missions are all stored)
+            while pending and not (cancel is not None and cancel.is_set()):
+                finished, pending = cf.wait(pending, timeout=CANCEL_POLL_S, return_when=cf.FIRST_COMPLETED)
+                for fut in finished:
                     store_result(fut.result())
-                    if cancel is not None and cancel.is_set():
-                        break
-            finally:
-                for f in futures:
-                    f.cancel()
+        finally:
+            stopped = cancel is not None and cancel.is_set()
+            pool.shutdown(wait=not stopped, cancel_futures=True)    # cancelled: the workers' last missions end alone
     cancelled = cancel is not None and cancel.is_set()
     store.finish_experiment(experiment_id, "cancelled" if cancelled else
                             ("done" if len(store.done_missions(experiment_id)) == len(tasks) else "partial"))

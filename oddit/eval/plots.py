@@ -43,8 +43,13 @@ def _color_map(df: pd.DataFrame, color: str) -> dict | None:
 def metric_boxplot(runs: pd.DataFrame, metric: str = "auroc", x: str = "magnitude",
                    color: str = "vessel", title: str | None = None) -> go.Figure:
     """Boxplots of a per-mission metric (one observation = one test mission), like the paper's figures.
-    Detectors are never pooled into one box: with several, and colour not the detector, one panel each."""
+    Detectors are never pooled into one box: with several, and colour not the detector, one panel each;
+    nor are twins: where a vessel's runs come from several twins (the observed- and unobserved-current
+    variants), each twin is its own colour."""
     df = runs.dropna(subset=[metric]).copy()
+    if color == "vessel" and {"vessel", "twin"} <= set(df) and (df.groupby("vessel")["twin"].nunique() > 1).any():
+        df["vessel · twin"] = df["vessel"].astype(str) + " · " + df["twin"].astype(str).str.rstrip("/").str.split("/").str[-1]
+        color = "vessel · twin"
     if metric in ("auroc", "tnr_at_tpr95"):
         df[metric] = 100 * df[metric]
     import plotly.express as px   # here, not at import: it costs 0.4 s that the Live twin does not need
@@ -247,7 +252,9 @@ def timeline_figure(scores: pd.DataFrame, past: pd.DataFrame, forecast: pd.DataF
     """The twin's score and the chosen states on one time axis.  ``follow_s``: show only the last
     ``follow_s`` seconds and the horizon ahead (None: the whole mission so far); the horizon
     t..t+H is shaded and the forecast drawn in it with a band of +- ``spread`` (the twin's forecast
-    RMSE per state on its training data).  Angles in degrees, heading 0-360 (``display_values``)."""
+    RMSE per state on its training data).  Angles in degrees, heading 0-360 (``display_values``).  A
+    state's axis spans what was measured, widened by its own range on each side: a forecast that runs
+    further away is cut at the edge."""
     from plotly.subplots import make_subplots
 
     describe = describe or (lambda c: c)
@@ -301,6 +308,12 @@ def timeline_figure(scores: pd.DataFrame, past: pd.DataFrame, forecast: pd.DataF
                                      legendgroup="f"), row=i, col=1)
         label = describe(s).rsplit(" [", 1)[0]
         fig.update_yaxes(title_text=f"{label} [{unit}]" if unit else label, row=i, col=1)
+        seen = np.asarray(y, dtype=float)
+        seen = seen[np.isfinite(seen)]
+        if seen.size and s != "psi":    # a forecast that runs away is cut at the axis, not scaled into view
+            lo, hi = float(seen.min()), float(seen.max())
+            pad = max(hi - lo, 1e-3 * max(abs(lo), abs(hi), 1.0))
+            fig.update_yaxes(range=[lo - pad, hi + pad], row=i, col=1)
     if len(past):
         fig.add_vline(x=now, line=dict(color="#2ca02c", width=1))
     x1 = now + horizon
@@ -355,7 +368,10 @@ def metric_bars(df: pd.DataFrame, metric: str, x: str = "vessel", color: str = "
 
 def tradeoff_figure(curve: pd.DataFrame, threshold: float | None = None) -> go.Figure:
     """Median delay against false alarms per hour over thresholds (``studio.tradeoff``), recall in the
-    hover; the chosen threshold marked."""
+    hover; the chosen threshold marked.  The points are joined in order of their false-alarm rate (a
+    rate is not monotone in the threshold where a higher one splits an episode in two, so joined in
+    threshold order the line would cross itself)."""
+    curve = curve.sort_values(["false_alarms_per_hour", "median_delay_s"], kind="stable").reset_index(drop=True)
     fig = go.Figure(go.Scatter(x=curve["false_alarms_per_hour"], y=curve["median_delay_s"], mode="lines+markers",
                                name="thresholds", marker=dict(color=curve["recall"], colorscale="Viridis", cmin=0,
                                                               cmax=1, showscale=True,

@@ -289,7 +289,7 @@ def test_the_twin_against_the_reactive_check(twin):
         d = live.debrief()
         assert d.reactive == words and d.envelope == "never left"
         assert dict(d.lines())["Warned before the vessel left its normal motion?"] == \
-            "the vessel never left its normal envelope"
+            "its motion never left its normal range"
 
 
 def test_not_back_to_normal_while_the_fault_is_active(twin):

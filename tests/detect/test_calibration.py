@@ -140,3 +140,22 @@ def test_bad_rule_budget_or_detector(otter):
     (folder / CALIBRATION_FILE).write_text('{"paper": {"causal": {"oddit": {"threshold": "high"}}}}')
     with pytest.raises(NotCalibratedError):                 # a foreign file is never trusted
         read_calibration(twin, folder, ("causal",), ("paper",))
+
+
+def test_calibrated_modes_are_the_ones_the_file_holds(tmp_path):
+    """The Live page offers the modes a twin is calibrated in: a copy of a shipped twin holds causal and
+    recorded; with plan decisions added to its file, plan too (in the twin's order)."""
+    import json
+    import shutil
+
+    from oddit.detect.calibration import CALIBRATION_FILE, calibrated_modes, decision_key
+    from oddit.twin.installed import twins_dir
+
+    folder = tmp_path / "twin"
+    shutil.copytree(twins_dir() / "mariner-zigzag-quick", folder)
+    assert calibrated_modes(folder) == ("causal", "recorded")
+    data = json.loads((folder / CALIBRATION_FILE).read_text())
+    key = decision_key("calibrated", 1.0)
+    data[key] = {"plan": data[key]["causal"], **data[key]}
+    (folder / CALIBRATION_FILE).write_text(json.dumps(data))
+    assert calibrated_modes(folder) == ("causal", "recorded", "plan")

@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from .conftest import exception_texts, open_page, screenshot, wait_for_app_run
+from .conftest import ARTIFACTS, exception_texts, open_page, screenshot, wait_for_app_run
 
 pytestmark = [
     pytest.mark.e2e,
@@ -23,8 +23,8 @@ pytestmark = [
 PAGES = [("", "Home"), ("live", "Live twin"), ("experiments", "Experiments"),
          ("compare", "Compare runs"), ("twins", "Twins")]
 # 60x: the onset (300 s) comes after ~5 s of wall time; under the default (calibrated) rule a 1 m/s
-# current spike keeps the Otter twin in alarm for the whole 120 s window. A tick advances at most two
-# ticks' worth (60 simulated s) however slow the machine, so the banner is drawn at least twice in it
+# current spike keeps the Otter twin in alarm for the whole 120 s window. A tick advances at most one
+# tick's worth (30 simulated s) however slow the machine, so the banner is drawn at least four times in it
 SCENARIO = ("vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&random_onset=false&onset=300&seed=3"
             "&speed=60x&world=paper")
 ALARM_TEXT = "the twin expects abnormal motion within the next"
@@ -203,10 +203,25 @@ def assert_on_one_screen(page, width: int, height: int, extra_buttons=()) -> Non
     """The presenter screen: the banner, the bridge chart, the instruments, the score timeline and the
     buttons each lie inside the viewport and below Streamlit's header; the sidebar is collapsed;
     the numbers a class reads (clock, score, banner) are at least 24 px."""
+    import time
+
+    def box_of(loc):
+        """The element's box once it is drawn (a tick may be replacing it: poll, generous limit)."""
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                box = loc.bounding_box(timeout=5_000)
+            except Exception:                   # noqa: BLE001 - detached while being redrawn
+                box = None
+            if box is not None:
+                return box
+            time.sleep(0.1)
+        return None
+
     header = page.get_by_test_id("stHeader").bounding_box()
     top = header["y"] + header["height"]
-    boxes = {k: page.locator(f".st-key-{k}").first.bounding_box() for k in PRESENTER}
-    boxes |= {b: button(page, b).bounding_box() for b in [*PRESENTER_BUTTONS, *extra_buttons]}
+    boxes = {k: box_of(page.locator(f".st-key-{k}").first) for k in PRESENTER}
+    boxes |= {b: box_of(button(page, b)) for b in [*PRESENTER_BUTTONS, *extra_buttons]}
     for name, box in boxes.items():
         assert box is not None, f"{name} is not on the page"
         assert box["y"] >= top - 0.5 and box["y"] + box["height"] <= height + 0.5, \
@@ -221,28 +236,40 @@ def assert_on_one_screen(page, width: int, height: int, extra_buttons=()) -> Non
 
 
 def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
-    """Trainer mode at 1280x720: one presenter screen; calm start, the instructor injects the current
-    spike at the instant on screen, the twin warns and then alarms, the alarm is acknowledged, Pause
-    shows the debrief panel, whose fault window starts where the button said."""
+    """Trainer mode: one presenter screen at 1280x720 and at 1920x1080 while playing; the brief in knots;
+    calm start, paused, the instructor injects the current spike at the instant on screen (it starts
+    the next second; bench/app.py measures the click while playing), played on, the twin warns and
+    then alarms, the alarm is acknowledged, Pause shows the debrief panel, whose fault window starts
+    where the button said."""
     page = oddit_page
     page.set_viewport_size({"width": 1280, "height": 720})
     open_page(page, streamlit_server, "live?vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&seed=3"
                                       "&speed=60x&trainer=true&world=paper")
     page.get_by_text("Calm so far: the instructor injects the fault").wait_for()
+    brief = page.get_by_test_id("stAlert").filter(has_text="Brief.")                      # the brief, in knots
+    brief.wait_for()
+    assert "current surge to 1.9 kn" in brief.inner_text() and "Press Run" in brief.inner_text()
     button(page, "Run").click()
-    _wait_clock(page, 150)
+    _wait_clock(page, 90)
     assert_on_one_screen(page, 1280, 720, ["Inject the fault now"])
     screenshot(page, "trainer_1280x720")
-    shown, _ = clock(page)
+    page.set_viewport_size({"width": 1920, "height": 1080})
+    page.wait_for_timeout(1000)                                       # the charts take the new width
+    assert_on_one_screen(page, 1920, 1080, ["Inject the fault now"])
+    screenshot(page, "trainer_1920x1080")
+    page.set_viewport_size({"width": 1280, "height": 720})
+    button(page, "Pause").click()                                    # the instructor stops to set the scene
+    page.get_by_text(re.compile(r"Debrief \(paused at t = \d+ s\)")).wait_for(timeout=METRICS_TIMEOUT_MS)
+    shown = _settled_clock(page)
     _human_click(page, "Inject the fault now")
     injected = page.get_by_role("button", name=re.compile(r"Fault injected at \d+ s"))
     injected.wait_for(timeout=RUN_TIMEOUT_MS)
     onset = int(re.search(r"at (\d+) s", injected.inner_text()).group(1))
-    # from the instant the server had drawn when the click came: the one on screen, or one a busy
-    # browser had not shown yet (bench/app.py measures the offset; here only a lost instant fails)
-    assert shown + 1 <= onset <= shown + 600, f"clicked at t = {shown} s on screen, the fault starts at {onset} s"
+    assert onset == shown + 1, f"injected with t = {shown} s on screen, the fault starts at {onset} s"
+    button(page, "Run").click()
     page.get_by_text("Warning: " + ALARM_TEXT).first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
-    screenshot(page, "trainer_warning")
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "trainer_warning.png"))     # at once: the warning lasts seconds
     page.get_by_text("Alarm: " + ALARM_TEXT).first.wait_for(state="visible", timeout=RUN_TIMEOUT_MS)
     screenshot(page, "trainer_alarm")
     ack = button(page, "Acknowledge")
@@ -258,19 +285,6 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     assert f"from t = {onset} s" in panel.inner_text(), panel.inner_text()
     panel.scroll_into_view_if_needed()
     screenshot(page, "trainer_debrief")
-
-
-def test_the_presenter_screen_at_1920x1080(oddit_page, streamlit_server):
-    page = oddit_page
-    page.set_viewport_size({"width": 1920, "height": 1080})
-    open_page(page, streamlit_server, "live?vessel=mariner&maneuver=zigzag&disturbance=actuator&seed=2"
-                                      "&speed=60x&trainer=true&world=paper")
-    button(page, "Run").click()
-    _wait_clock(page, 100)
-    assert_on_one_screen(page, 1920, 1080, ["Inject the fault now"])
-    screenshot(page, "trainer_1920x1080")
-    _human_click(page, "Pause")
-    assert_no_exception(page, "/live trainer 1920x1080")
 
 
 def test_upload_a_log_and_replay_it(oddit_page, streamlit_server, tmp_path):
@@ -297,6 +311,7 @@ def test_upload_a_log_and_replay_it(oddit_page, streamlit_server, tmp_path):
             page.get_by_text(re.compile(r"broken\.csv was not kept: the log lacks column\(s\) u")).wait_for()
             assert not list((streamlit_server.db.parent / "uploads").glob("broken*"))
     page.get_by_text(re.compile(r"log sea_trial\.csv \(mission 0, 601 s\)")).wait_for(timeout=RUN_TIMEOUT_MS)
+    assert not page.get_by_text("broken.csv was not kept").count()       # a new attempt clears the old message
     button(page, "Run").click()
     page.get_by_text("This run (finished)").wait_for(timeout=RUN_TIMEOUT_MS)
     wait_for_app_run(page)

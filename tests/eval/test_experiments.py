@@ -51,6 +51,24 @@ def test_an_evaluation_seed_draws_other_test_missions_for_the_same_cells():
         ExperimentSpec("a", "rq1", eval_seed=-2).validate()
 
 
+def test_a_cancelled_process_pool_stops_without_waiting_for_its_queue(tmp_path):
+    """Two worker processes, six missions: a Cancel after the first is stored stops the sweep (the
+    missions still queued are never run, the one running is dropped), marks it cancelled at once, and
+    a resume stores the rest, each mission once."""
+    sweep = {**SWEEP, "values": [0.6, 0.7, 0.8, 0.9, 1.0, 1.1]}
+    spec = ExperimentSpec("t", "sweep", detectors=("oddit",), sweep=sweep)
+    store = Store(tmp_path / "x.duckdb")
+    cancel = threading.Event()
+    eid = run_experiment(spec, store, workers=2, cancel=cancel,
+                         progress=lambda done, total: cancel.set() if done >= 1 else None)
+    done = store.done_missions(eid)
+    assert store.experiment(eid)["status"] == "cancelled" and 1 <= len(done) < 6
+    run_experiment(store=store, resume=eid, workers=1)
+    runs = store.runs(experiment_id=eid)
+    assert store.experiment(eid)["status"] == "done" and sorted(runs.mission.unique()) == list(range(6))
+    assert len(runs) == 6 * 2                                                          # 1 detector x 2 rules, once
+
+
 def test_cancel_then_resume_loses_and_repeats_nothing(tmp_path):
     store = Store(tmp_path / "x.duckdb")
     cancel = threading.Event()
