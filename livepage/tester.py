@@ -84,9 +84,12 @@ def _records(L, c: Choice):
 
 
 def played(L, c: Choice, recs) -> int:
-    """The index in ``recs`` of the record of what was played: the session's detector, rule and mode."""
-    return next(i for i, r in enumerate(recs) if r.detector == L.detector.name and r.rule == c.rule
-                and r.mode == c.mode)
+    """The index in ``recs`` of the record of what was played: the session's detector, rule and mode
+    (every run scores it: ``L.result`` takes the paper's four and the twin's recommended one)."""
+    found = [i for i, r in enumerate(recs) if r.detector == L.detector.name and r.rule == c.rule and r.mode == c.mode]
+    if not found:
+        raise OdditError(f"the run's records hold no {L.detector.name} under the {c.rule} rule in {c.mode} mode")
+    return found[0]
 
 
 def run_metrics(L, c: Choice, save_clicked: bool) -> None:
@@ -106,7 +109,12 @@ def run_metrics(L, c: Choice, save_clicked: bool) -> None:
     if recs is None:
         return
     every = pd.DataFrame([{"detector": r.detector, "rule": r.rule, **r.metrics} for r in recs])
-    m = every.iloc[played(L, c, recs)]
+    try:
+        i_played = played(L, c, recs)
+    except OdditError as e:
+        st.error(str(e))
+        return
+    m = every.iloc[i_played]
     no_fault = not math.isfinite(L.onset)
     k = st.columns(5)
     k[0].metric("Detection delay", "no disturbance" if no_fault else "missed" if pd.isna(m.get("delay"))
@@ -129,8 +137,8 @@ def run_metrics(L, c: Choice, save_clicked: bool) -> None:
         st.rerun()                  # redraw with the button off for this instant and the message below
     if ss.get("saved"):
         upto = "the whole mission" if L.done else f"the mission up to t = {L.t:.0f} s (paused)"
-        mine = ss.saved[played(L, c, recs)]
-        st.success(f"Saved with {upto}: run {mine} is the run you played ({L.detector.name}, {c.rule} rule, {c.mode} "
+        run_id = ss.saved[i_played]
+        st.success(f"Saved with {upto}: run {run_id} is the run you played ({L.detector.name}, {c.rule} rule, {c.mode} "
                    f"future controls); runs {ss.saved[0]} to {ss.saved[-1]} hold every detector under both rules.")
-        st.page_link("views/compare.py", label=f"Open run {mine} in Compare runs", icon=":material/compare:",
-                     query_params={"run": str(mine)})
+        st.page_link("views/compare.py", label=f"Open run {run_id} in Compare runs", icon=":material/compare:",
+                     query_params={"run": str(run_id)})
