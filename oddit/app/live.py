@@ -99,9 +99,10 @@ class LiveSession:
                 raise ConfigError(f"the twin's own threshold belongs to its {twin.future_controls!r} mode; a session "
                                   f"in {mode!r} mode needs a detector decided for that mode (the twin's calibration)")
             detector = Detector(make_scorer(ODDIT, twin, mode)).set_decision(Decision("paper", float(twin.threshold_)))
-        if detector.scorer.twin is not twin or detector.mode != mode:
-            raise ConfigError(f"the session's detector scores with another twin or in {detector.mode!r} mode; give "
-                              f"one of this twin in {mode!r} mode")
+        for role, d in (("detector", detector), ("reference", reference)):
+            if d is not None and (d.scorer.twin is not twin or d.mode != mode):
+                raise ConfigError(f"the session's {role} scores with another twin or in {d.mode!r} mode; give "
+                                  f"one of this twin in {mode!r} mode")
         self.scenario, self.twin, self.mode, self.twin_path = scenario, twin, mode, twin_path
         self.vessel, self.detector, self.plan, self.reference = twin.vessel, detector, plan, reference
         self.mission = (simulate([scenario]) if mission is None else mission).reset_index(drop=True)
@@ -120,8 +121,7 @@ class LiveSession:
         self.injected: tuple | None = None     # a fault injected into a replayed log: (kind, magnitude, control)
         self._present: tuple[int, pd.DataFrame | None] | None = None
         self._all: pd.DataFrame | None = None          # the detector's scores of the whole mission, once needed
-        self._fc = None                                # the twin's forecasts of the whole mission, with _all
-        self._ref: pd.DataFrame | None = None          # the reference's scores of the whole mission, once needed
+        self._ref: pd.DataFrame | None = None          # the reference's alarms of the whole mission, with _all
         self._dated()
         head = self.mission.iloc[: twin.window + twin.horizon + 1]
         if len(head) >= twin.window:                   # what the detector lacks (columns, a plan) is said now
@@ -158,8 +158,10 @@ class LiveSession:
         first time a present has a score (a page that only opens the session waits for none)."""
         if self._all is None:
             missions, plan = self.mission.assign(mission=0), self._plan()
-            self._fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
-            self._all = self.detector.score(missions, self._fc)[["t", "score", "alarm", "ood"]].reset_index(drop=True)
+            fc = self.twin.forecasts(missions, self.mode, None if plan is None else [plan])
+            self._all = self.detector.score(missions, fc)[["t", "score", "alarm", "ood"]].reset_index(drop=True)
+            if self.reference is not None:          # the same forecasts, so that none is kept
+                self._ref = self.reference.score(missions, fc)[["t", "alarm"]].reset_index(drop=True)
         return self._all
 
     def reference_first_alarm(self) -> float | None:
@@ -167,9 +169,7 @@ class LiveSession:
         yet, no reference, or no disturbance)."""
         if self.reference is None or not np.isfinite(self.onset) or self.k < self.twin.window:
             return None
-        if self._ref is None:
-            self._scored()
-            self._ref = self.reference.score(self.mission.assign(mission=0), self._fc)[["t", "alarm"]]
+        self._scored()
         r = self._ref[self._ref["t"] <= self.t]
         fa = M.first_alarm(r["t"], r["alarm"], self.onset, self.end)
         return None if np.isnan(fa) else fa

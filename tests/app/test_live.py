@@ -290,6 +290,8 @@ def test_the_twin_against_the_reactive_check(twin):
         assert d.reactive == words and d.envelope == "never left"
         assert dict(d.lines())["Warned before the vessel left its normal motion?"] == \
             "its motion never left its normal range"
+    with pytest.raises(ConfigError, match="reference scores with another twin or in 'recorded' mode"):
+        LiveSession(SCENARIO, twin, "causal", detector=given(twin), reference=paper_oddit(twin, "recorded", 0.5))
 
 
 def test_not_back_to_normal_while_the_fault_is_active(twin):
