@@ -68,17 +68,19 @@ class Debrief:
 
     @property
     def reactive(self) -> str:
-        """The twin against the reactive check (the DTC on the present state) in words."""
+        """The twin against the reactive check (the paper's DTC on the present state: what an alarm on the
+        motion as it is, not as it is forecast, gives) in words a class reads."""
         if self.disturbance in ("none", "unlabelled", "scheduled") and self.first_alarm is None:
             return "—"
         if self.first_alarm is None:
-            return ("the reactive check alarmed, the twin did not" if self.reactive_alarm is not None
+            return ("the check on the present motion alarmed, the twin did not" if self.reactive_alarm is not None
                     else "neither has alarmed")
         if self.reactive_alarm is None:
-            return "the twin alarmed, the reactive check has not"
+            return "the twin alarmed, the check on the present motion has not"
         d = self.reactive_lead
-        return ("at the same second as the reactive check" if abs(d) < 0.5 else
-                f"{d:.0f} s before the reactive check" if d > 0 else f"{-d:.0f} s after the reactive check")
+        it = "the check on the present motion"
+        return (f"at the same second as {it}" if abs(d) < 0.5 else
+                f"{d:.0f} s before {it}" if d > 0 else f"{-d:.0f} s after {it}")
 
     @property
     def warned(self) -> str:
@@ -96,7 +98,7 @@ class Debrief:
     def lines(self) -> list[tuple[str, str]]:
         """The scorecard as (question, answer) pairs, in the order a debrief tells it."""
         out = [("Warned before the vessel left its normal motion?", self.warned),
-               ("Twin against the reactive check", self.reactive),
+               ("The twin against a check on the present motion", self.reactive),
                ("Detection", self.detection),
                ("False alarms", "not known (unlabelled log)" if self.false_alarms is None else
                 f"{self.false_alarms}")]

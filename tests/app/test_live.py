@@ -282,7 +282,8 @@ def test_a_run_without_a_disturbance_says_so(twin):
 def test_the_twin_against_the_reactive_check(twin):
     """The reference alarms at 330 s, the twin at 320 s: 10 s before it; a reference at 310 s: 10 s
     after it.  Never left: the disturbance is over and the state never left its envelope."""
-    for ref, words in (((330, 400), "10 s before the reactive check"), ((310, 400), "10 s after the reactive check")):
+    for ref, words in (((330, 400), "10 s before the check on the present motion"),
+                       ((310, 400), "10 s after the check on the present motion")):
         live = LiveSession(SCENARIO, twin, "causal", detector=given(twin, (320, 400)), reference=given(twin, ref))
         live.advance(600)
         live.arrival = np.nan
