@@ -11,15 +11,9 @@ import appkit
 from oddit.errors import OdditError
 
 from .sidebar import Choice
+from .widgets import debrief_table
 
 ss = st.session_state
-
-
-def debrief_cards(L) -> None:
-    """The debrief as metrics (``oddit.app.debrief``): one story, each alarm situation counted once."""
-    lines = L.debrief().lines()
-    for col, (q, a) in zip(st.columns(len(lines)), lines):
-        col.metric(q, a)
 
 
 def how_to_read(L, c: Choice) -> None:
@@ -95,7 +89,7 @@ def played(L, c: Choice, recs) -> int:
 def run_metrics(L, c: Choice, save_clicked: bool) -> None:
     """After a run or on Pause: the debrief, every detector under both rules, saving."""
     st.subheader("This run" + (" (finished)" if L.done else f" so far (paused at t = {L.t:.0f} s)"))
-    debrief_cards(L)
+    debrief_table(L)
     if c.replaying:
         log_metrics(L, c)
         return

@@ -10,6 +10,7 @@ from oddit.app.words import fault_name, knots, log_fault_name
 from oddit.vessels import UNITS
 
 from .sidebar import Choice
+from .widgets import debrief_table
 
 ss = st.session_state
 HEADER_PX = 60                      # Streamlit's header, above the page's first line
@@ -68,10 +69,9 @@ def brief(L, c: Choice, waypoints) -> None:
 
 def debrief_panel(L) -> None:
     """The debrief, its own panel after the run (or on Pause): one story, in words a class reads."""
-    d = L.debrief()
-    rows = "".join(f"<tr><td>{q}</td><td><b>{a}</b></td></tr>" for q, a in d.lines())
     with st.container(border=True, key="debrief"):
-        st.markdown("<div class='oddit-big'>Debrief" + ("" if L.done else f" (paused at t = {L.t:.0f} s)")
-                    + f"</div><table class='oddit-debrief'>{rows}</table>", unsafe_allow_html=True)
+        st.markdown("<div class='oddit-big'>Debrief" + ("" if L.done else f" (paused at t = {L.t:.0f} s)") + "</div>",
+                    unsafe_allow_html=True)
+        debrief_table(L)
         if math.isfinite(L.onset):
             st.markdown(f"The fault: **{L.fault_words()}**, from t = {L.onset:.0f} s to {L.end:.0f} s.")

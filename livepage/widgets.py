@@ -262,6 +262,13 @@ def alert_timeline(L) -> None:
     st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch", key="tbl_alerts")
 
 
+def debrief_table(L) -> None:
+    """The debrief (``oddit.app.debrief``) as question and answer rows: one story, each alarm situation
+    counted once (the trainer's type makes it large)."""
+    rows = "".join(f"<tr><td>{q}</td><td><b>{a}</b></td></tr>" for q, a in L.debrief().lines())
+    st.markdown(f"<table class='oddit-debrief'>{rows}</table>", unsafe_allow_html=True)
+
+
 def plots(L, c: Choice, waypoints) -> None:
     v = c.v
     fa = L.first_alarm()

@@ -222,7 +222,7 @@ def test_live_step_moves_on_without_scoring_every_detector(db):
     _ok(at)
     assert at.session_state["live"].k == 110 and at.session_state["result"] is None
     labels = {m.label for m in at.metric}
-    assert "Detection delay" not in labels and WARNED in labels     # the debrief, not every detector
+    assert "Detection delay" not in labels and WARNED in _debrief(at)     # the debrief, not every detector
     [score] = [b for b in at.button if b.label == "Score the run so far"]
     score.click().run()                  # 110 s: too short for the residual detectors, and the page says so
     _ok(at)
