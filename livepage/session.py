@@ -13,7 +13,7 @@ import appkit
 from oddit.detect import registry as R
 from oddit.errors import OdditError
 from oddit.eval.plots import bridge_figure
-from oddit.sim.scenario import Disturbance, free_scenario
+from oddit.sim.scenario import KINDS, Disturbance, free_scenario
 from oddit.sim.simulate import simulate
 
 from .sidebar import Choice, link_notices
@@ -142,8 +142,6 @@ def captions(c: Choice, L) -> None:
                        f"{dist} · twin {c.twin_name} · **{c.mode}** future controls · **{c.rule}** alarm rule · "
                        f"detector **{L.detector.name}**")
         else:
-            from oddit.sim.scenario import KINDS
-
             dist = (KINDS[c.kind].label + (f" · {c.magnitude:g} {c.mag.unit}" if c.mag is not None else "")
                     + (" · injected by the instructor" if c.instructor else ""))
             st.caption(f"{c.v.title} · {c.maneuver} · {dist} · seed {c.seed} · twin {c.twin_name} · **{c.mode}** "

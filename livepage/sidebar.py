@@ -3,7 +3,7 @@ to the URL's query parameters, so a link reproduces the scenario.  ``sidebar()``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import pandas as pd
 import streamlit as st
@@ -64,7 +64,6 @@ class Choice:
     trainer: bool = False
     instructor: bool = False
     follow: bool = True
-    extra: dict = field(default_factory=dict)
 
 
 def keep_valid(key: str, options: list, default=None) -> None:

@@ -198,9 +198,12 @@ def status_line(L, c: Choice) -> None:
     col[1].markdown(f"score **{s.score:.3f}** / threshold {s.threshold:.3f}" if s.score is not None
                     else f"filling the twin's {L.twin.window} s window…")
     said = _fault_status(L, c, s.t)
-    if said is not None:
-        active = math.isfinite(L.onset) and L.onset <= s.t < L.end
-        (col[2].warning if active else col[2].info if said != "fault over" else col[2].markdown)(said)
+    if L.fault_active():
+        col[2].warning(said)
+    elif said == "fault over":
+        col[2].markdown(said)
+    elif said is not None:                  # scheduled, or the instructor's still to come
+        col[2].info(said)
     notes = []
     if fa is not None:
         notes.append(f"first alarm in the window at t = {fa:.0f} s ({fa - L.onset:+.0f} s after the onset)")

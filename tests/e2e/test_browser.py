@@ -244,7 +244,8 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     page = oddit_page
     page.set_viewport_size({"width": 1280, "height": 720})
     open_page(page, streamlit_server, "live?vessel=otter&maneuver=waypoint&disturbance=current&vc=1.0&seed=3"
-                                      "&speed=60x&trainer=true&world=paper")
+                                      "&speed=30x&trainer=true&world=paper")
+    # 30x: the 1,765 s mission outlasts the layout checks below on a loaded machine (a minute of wall time)
     page.get_by_text("Calm so far: the instructor injects the fault").wait_for()
     brief = page.get_by_test_id("stAlert").filter(has_text="Brief.")                      # the brief, in knots
     brief.wait_for()
