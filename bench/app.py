@@ -39,7 +39,8 @@ from pathlib import Path
 import psutil
 
 from bench.common import ROOT
-from tests.e2e.conftest import CHROMIUM_ARGS, ensure_chromium, start_server, stop_server, wait_for_app_run
+from tests.e2e.conftest import (CHROMIUM_ARGS, click_at_clock, ensure_chromium, start_server, stop_server,
+                                wait_for_app_run)
 
 SCENARIO = "vessel=otter&maneuver=waypoint&disturbance=current&vc=1&seed={seed}&speed={speed}"
 CLOCK = re.compile(r"^t = (\d+) s$")
@@ -114,27 +115,20 @@ def _stable_clock(page, quiet_s: float = 2.0, limit_s: float = 60.0) -> tuple[in
     return last, moved_at - t0
 
 
-def click_at_clock(page, where: str, pattern: str, label: str) -> int | None:
-    """Read the clock on screen (the first ``where`` element whose text matches ``pattern``) and click
-    the button ``label`` in one go, in the page (no round trip between the two): the clock [s] at the
-    click, None where the button is missing or off."""
-    return page.evaluate("""([where, pattern, label]) => {
-        const clock = [...document.querySelectorAll(where)].find(s => new RegExp(pattern).test(s.innerText.trim()));
-        const button = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === label);
-        if (!clock || !button || button.disabled) return null;
-        button.click();
-        return parseInt(clock.innerText.trim().slice(4));
-    }""", [where, pattern, label])
-
-
 def pause_overshoot(page, url: str, speed: str, seed: int) -> dict:
-    """Run for 8 s, then Pause: simulated seconds the clock moves on after the click (the shown clock
-    at the click against where it stops), also in ticks of the page's timer."""
+    """Run for 8 s (at max: until the first update is on screen), then Pause: simulated seconds the
+    clock moves on after the click (the shown clock at the click against where it stops), also in ticks
+    of the page's timer."""
     open_live(page, url, seed, speed)
     run_button(page).click()
-    time.sleep(6.0 if speed != "max" else 0.5)      # at max an Otter mission is over in a few ticks
+    if speed == "max":                              # an Otter mission is over in a few ticks
+        t0 = time.perf_counter()
+        while clock(page) == 0 and time.perf_counter() - t0 < 60:
+            time.sleep(0.02)
+    else:
+        time.sleep(6.0)
     seen, t0 = [clock(page)], time.perf_counter()    # the clock's steps on screen: one page update each
-    while time.perf_counter() - t0 < (2.0 if speed != "max" else 1.0):
+    while time.perf_counter() - t0 < (2.0 if speed != "max" else 0.0):
         now = clock(page)
         if now != seen[-1]:
             seen.append(now)
@@ -329,6 +323,37 @@ def memory_under_load(browser, url: str, server_pid: int, sessions: int, minutes
             "slope_mb_per_min": round(slope, 1), "samples": samples}
 
 
+def _actions(page, url: str) -> tuple[list, list]:
+    """Pause's overshoot and Inject's offset at 60x, 120x (and Pause at max), idle and under load."""
+    pauses = [pause_overshoot(page, url, speed, seed) for speed, seed in (("60x", 7), ("120x", 8), ("max", 9))]
+    pauses += [under_load(pause_overshoot, page, url, speed, seed) for speed, seed in (("60x", 17), ("120x", 18))]
+    injects = [inject_offset(page, url, speed, seed) for speed, seed in (("60x", 3), ("120x", 4))]
+    injects += [under_load(inject_offset, page, url, speed, seed) for speed, seed in (("60x", 13), ("120x", 14))]
+    return pauses, injects
+
+
+def _actions_met(pauses: list, injects: list) -> dict:
+    return {"pause": all(p["overshoot_ticks"] <= TARGETS["pause_ticks"] for p in pauses if "skipped" not in p),
+            "pause_updates": all((p["overshoot_updates"] or 0) <= TARGETS["pause_ticks"]
+                                 for p in pauses if "skipped" not in p),
+            "inject": all(i["offset_s"] <= TARGETS["inject_offset_s"] for i in injects if "skipped" not in i)}
+
+
+def _update(out: str, parts: dict, met: dict) -> None:
+    """Write ``parts`` (dated) and their verdicts into the existing results file ``out``."""
+    old = json.loads(Path(out).read_text())
+    when = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+    for k, v in parts.items():
+        if isinstance(v, dict):
+            old[k] = {**v, "date": when}
+        else:
+            old[k], old[f"{k}_date"] = v, when
+    old["targets"] = TARGETS
+    old["met"].update(met)
+    Path(out).write_text(json.dumps(old, indent=1))
+    print(json.dumps({k: old[k] for k in parts}, indent=1))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sessions", type=int, default=5)
@@ -336,6 +361,9 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "app.json"))
     ap.add_argument("--only-studio", action="store_true",
                     help="measure the threshold studio's update alone and write it into --out's existing JSON")
+    ap.add_argument("--only-actions", action="store_true",
+                    help="measure Pause's overshoot and Inject's offset alone (60x and 120x, idle and under load) "
+                         "and write them into --out's existing JSON")
     a = ap.parse_args()
     reason = ensure_chromium()
     if reason:
@@ -353,24 +381,18 @@ def main() -> None:
                 if a.only_studio:
                     studio = studio_update(page, server.url)
                     browser.close()
-                    old = json.loads(Path(a.out).read_text())
-                    old["studio_update"] = {**studio, "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")}
-                    old["targets"] = TARGETS
-                    old["met"]["studio_update"] = studio["median_s"] <= TARGETS["studio_update_s"]
-                    Path(a.out).write_text(json.dumps(old, indent=1))
-                    print(json.dumps(old["studio_update"], indent=1))
+                    _update(a.out, {"studio_update": studio}, {"studio_update": studio["median_s"] <= TARGETS["studio_update_s"]})
+                    return
+                if a.only_actions:
+                    pauses, injects = _actions(page, server.url)
+                    browser.close()
+                    _update(a.out, {"pause": pauses, "inject": injects}, _actions_met(pauses, injects))
                     return
                 first = [time_to_first_plot(page, server.url, speed, seed)
                          for speed, seed in (("60x", 1), ("max", 2), ("60x", 3), ("max", 4))]
                 rate = fastest_rate(page, server.url)
                 rate60 = rate_at(page, server.url, "60x")
-                pauses = [pause_overshoot(page, server.url, speed, seed)
-                          for speed, seed in (("60x", 7), ("120x", 8), ("max", 9))]
-                pauses += [under_load(pause_overshoot, page, server.url, speed, seed)
-                           for speed, seed in (("60x", 17), ("120x", 18))]
-                injects = [inject_offset(page, server.url, speed, seed) for speed, seed in (("60x", 3), ("120x", 4))]
-                injects += [under_load(inject_offset, page, server.url, speed, seed)
-                            for speed, seed in (("60x", 13), ("120x", 14))]
+                pauses, injects = _actions(page, server.url)
                 steps = step_seconds(page, server.url)
                 switch = [vessel_switch(page, server.url) for _ in range(2)]
                 studio = studio_update(page, server.url)
@@ -392,10 +414,7 @@ def main() -> None:
         "met": {"first_plot": worst_first <= TARGETS["first_plot_s"],
                 "rate": (rate["sim_seconds_per_wall_second"] or 0) >= TARGETS["sim_seconds_per_wall_second"],
                 "rate_60x": abs(rate60["relative_error"]) <= TARGETS["rate_60x_tolerance"],
-                "pause": all(p["overshoot_ticks"] <= TARGETS["pause_ticks"] for p in pauses if "skipped" not in p),
-                "pause_updates": all((p["overshoot_updates"] or 0) <= TARGETS["pause_ticks"]
-                                     for p in pauses if "skipped" not in p),
-                "inject": all(i["offset_s"] <= TARGETS["inject_offset_s"] for i in injects if "skipped" not in i),
+                **_actions_met(pauses, injects),
                 "step": steps["median_s"] <= TARGETS["step_s"],
                 "studio_update": studio["median_s"] <= TARGETS["studio_update_s"],
                 "vessel_switch": max(x["seconds"] for x in switch) <= TARGETS["vessel_switch_s"],

@@ -87,7 +87,7 @@ def open_session(c: Choice) -> Run:
         except OdditError as e:
             st.error(str(e))
             st.stop()
-        ss.live_key, ss.running, ss.saved, ss.result, ss.shown_k = key, False, None, None, None
+        ss.live_key, ss.running, ss.saved, ss.result = key, False, None, None
     return Run(ss.live, fault, waypoints)
 
 

@@ -12,11 +12,12 @@ import streamlit as st
 
 from oddit.app.alerts import WARNING_MIN_S
 from oddit.errors import OdditError
-from oddit.eval.plots import (KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
+from oddit.eval.plots import (BRIDGE_MARGIN, KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
                               display_values, timeline_figure)
 from oddit.inject import KINDS as INJECT_KINDS
 from oddit.sim.scenario import KINDS
 
+from .instant import InstantButtons, clock
 from .sidebar import FOLLOW_S, Choice
 
 TICK = 0.5                      # wall seconds between updates while running
@@ -34,10 +35,10 @@ def shown_name(v, column: str) -> str:
 
 
 # ---------------------------------------------------------------- what the buttons do (callbacks run first)
-def _at_shown(L) -> None:
-    """Back to the instant on screen: a tick still being drawn when the click came is taken back."""
-    if ss.get("shown_k") is not None:
-        L.rewind(ss.shown_k)
+def _at_shown(L, k: int) -> None:
+    """Back to the instant on screen (``k`` samples revealed, ``livepage.instant``): a tick the server
+    drew after it, or was drawing when the click came, is taken back."""
+    L.rewind(k)
 
 
 def run(L) -> None:
@@ -47,9 +48,9 @@ def run(L) -> None:
     ss.played = []
 
 
-def pause(L) -> None:
+def pause(k: int, L) -> None:
     """Stops at the instant on screen: the next run of the view sees running = False before it could advance."""
-    _at_shown(L)
+    _at_shown(L, k)
     ss.running, ss.score_now, ss.timer_change = False, True, True
 
 
@@ -62,13 +63,12 @@ def step(L) -> None:
 
 def reset(L) -> None:
     L.reset()
-    ss.shown_k = None
     ss.running, ss.saved, ss.result, ss.timer_change, ss.inject_error = False, None, None, True, None
 
 
-def inject(L, c: Choice, fault) -> None:
+def inject(k: int, L, c: Choice, fault) -> None:
     """The instructor's fault, from the instant on screen (not from a tick drawn after the click)."""
-    _at_shown(L)
+    _at_shown(L, k)
     try:
         if c.replaying:
             L.inject_log_fault(*c.log_fault)
@@ -79,9 +79,9 @@ def inject(L, c: Choice, fault) -> None:
         ss.inject_error = str(e)
 
 
-def acknowledge(L) -> None:
-    """Acknowledged at the instant on screen."""
-    L.acknowledge(at=ss.get("shown_t"))
+def acknowledge(k: int, L) -> None:
+    """Acknowledged at the instant on screen (playback goes on)."""
+    L.acknowledge(at=L.t_at(k))
 
 
 def _steps_this_tick(speed: str) -> int:
@@ -136,8 +136,10 @@ def controls(L, c: Choice, fault) -> bool:
     running = ss.get("running", False)
     alert = L.alert()
     b = st.columns([1, 1, 1, 1, 1.2, 1.4] + ([1.8] if c.instructor else []))
+    at_shown = InstantButtons()             # Pause, Acknowledge and Inject act at the clock on screen
     b[0].button("Run", on_click=run, args=(L,), type="primary", disabled=running, width="stretch")
-    b[1].button("Pause", on_click=pause, args=(L,), disabled=not running, width="stretch")
+    at_shown.button(b[1], "Pause", key="pause_button", k=L.k, on_click=pause, args=(L,), disabled=not running,
+                    width="stretch")
     b[2].button("Step", on_click=step, args=(L,), disabled=running or L.done,
                 help=f"advance {STEP} s (the run's metrics: press Score the run so far, or Pause)", width="stretch")
     b[3].button("Reset", on_click=reset, args=(L,), width="stretch")
@@ -146,18 +148,21 @@ def controls(L, c: Choice, fault) -> bool:
                        help="store this run (the paper's four detectors and the recommended one, both rules) in the "
                             "results database; once per instant (a paused run is stored with its end time). A "
                             "replayed log is not stored: download its scores below")
-    b[5].button("Acknowledge", on_click=acknowledge, args=(L,), disabled=not alert.needs_ack, width="stretch",
-                type="primary" if alert.needs_ack else "secondary",
-                help="acknowledge the alarm: it stops sounding again every 30 s (bridge alert management)")
+    at_shown.button(b[5], "Acknowledge", key="acknowledge_button", k=L.k, on_click=acknowledge, args=(L,),
+                    disabled=not alert.needs_ack, width="stretch", type="primary" if alert.needs_ack else "secondary",
+                    help="acknowledge the alarm: it stops sounding again every 30 s (bridge alert management)")
     if c.instructor:
         done = math.isfinite(L.onset) and (not c.replaying or L.injected is not None or L.onset <= L.t)
         label = ("Inject the fault now" if not done else
                  f"Fault {'injected' if not c.replaying or L.injected else 'labelled'} at {L.onset:.0f} s")
-        b[6].button(label, on_click=inject, args=(L, c, fault), disabled=done or L.done, type="primary", width="stretch",
-                    help=f"{INJECT_KINDS[c.log_fault[0]] if c.replaying else KINDS[c.kind].label}, from the instant "
-                         "on screen")
+        at_shown.button(b[6], label, key="inject_button", k=L.k, on_click=inject, args=(L, c, fault),
+                        disabled=done or L.done, type="primary", width="stretch",
+                        help=f"{INJECT_KINDS[c.log_fault[0]] if c.replaying else KINDS[c.kind].label}, from the instant "
+                             "on screen")
+    at_shown.listen()
+    note = st.empty()           # always drawn: the elements below keep their places (a shift redraws every chart)
     if ss.get("inject_error"):
-        st.error(f"The fault cannot be injected now: {ss.inject_error}")
+        note.error(f"The fault cannot be injected now: {ss.inject_error}")
     return save
 
 
@@ -188,13 +193,13 @@ def _fault_status(L, c: Choice, t: float) -> str | None:
 def status_line(L, c: Choice) -> None:
     s, fa = L.status(), L.first_alarm()
     if c.trainer:                   # one line at presenter size (24 px): the clock, the score, the fault
-        parts = [f"t = {s.t:.0f} s of {L.n - 1} s",
+        parts = [clock(L.k, f"t = {s.t:.0f} s of {L.n - 1} s"),
                  f"score {s.score:.2f} / threshold {s.threshold:.2f}" if s.score is not None
                  else f"filling the twin's {L.twin.window} s window…", _fault_status(L, c, s.t)]
         st.markdown("<div class='oddit-big'>" + " · ".join(p for p in parts if p) + "</div>", unsafe_allow_html=True)
         return
     col = st.columns([2, 2, 2, 3])
-    col[0].markdown(f"**t = {s.t:.0f} s** of {L.n - 1} s")
+    col[0].markdown(clock(L.k, f"t = {s.t:.0f} s", "strong") + f" of {L.n - 1} s", unsafe_allow_html=True)
     col[1].markdown(f"score **{s.score:.3f}** / threshold {s.threshold:.3f}" if s.score is not None
                     else f"filling the twin's {L.twin.window} s window…")
     said = _fault_status(L, c, s.t)
@@ -291,7 +296,7 @@ def plots(L, c: Choice, waypoints) -> None:
     left, right = st.columns([1, 1] if not c.trainer else [0.9, 1.1])
     chart = bridge_figure(L.mission, L.k, waypoints, fa, 420, glyph=44 if c.trainer else None)   # plan view, north up
     if c.trainer:
-        chart.update_layout(showlegend=False, title=None, margin=dict(l=10, r=10, t=10, b=10), height=440,
+        chart.update_layout(showlegend=False, title=None, margin={**BRIDGE_MARGIN, "t": 10}, height=440,
                             font=dict(size=16))
         chart.update_xaxes(tickfont_size=16).update_yaxes(tickfont_size=16)
     left.plotly_chart(chart, key="fig_track")

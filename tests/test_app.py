@@ -43,6 +43,19 @@ def _page(page: str, params: dict | None = None) -> AppTest:
     return at.run()
 
 
+def _click_at_clock(at: AppTest, key: str, k: int) -> AppTest:
+    """The browser's click on the instant button ``key`` with the clock on screen at ``k`` samples: what
+    ``livepage.instant``'s listener (a custom component, which AppTest does not run) sends."""
+    from streamlit.components.v2.bidi_component.main import _make_trigger_id
+
+    [listener] = [n for n in at.main if getattr(n, "type", None) == "bidi_component"]
+    states = at._tree.get_widget_states()
+    trigger = states.widgets.add()
+    trigger.id = _make_trigger_id(listener.proto.id, "events")
+    trigger.json_trigger_value = json.dumps([{"event": "clicked", "value": {"key": key, "k": int(k)}}])
+    return at._run(states)
+
+
 def _ok(at: AppTest) -> None:
     assert not at.exception, [e.message for e in at.exception]
 
@@ -510,8 +523,11 @@ def test_live_trainer_mode_in_the_realistic_world(db):
     assert any("Brief." in i.value and "GNSS position noisy (4x its usual error)" in i.value for i in at.info)
     live.advance(200)
     at.run()                            # t = 199 s on screen
-    live.advance(30)                    # a tick still being drawn when the click comes: taken back
-    [b for b in at.button if b.label == "Inject the fault now"][0].click().run()
+    assert any("class='oddit-clock' data-k='200'>t = 199 s" in m.value for m in at.markdown)   # the clock says its k
+    live.advance(30)
+    at.run()                            # the server draws t = 229 s, which the loaded browser has not drawn yet
+    live.advance(30)                    # and a tick still being drawn when the click comes
+    _click_at_clock(at, "inject_button", 200)         # the click, with the clock at t = 199 s (200 samples)
     live = at.session_state["live"]
     assert live.onset == 200.0 and (live.scenario.disturbance.kind, live.scenario.disturbance.magnitude) == ("sensor", 4.0)
     live.advance(400)

@@ -32,7 +32,8 @@ captions(c, L)
 def live_view() -> None:
     """One instant, drawn whole: the buttons, the status, the plots and (paused or finished) the run's
     metrics all come from the session at the same k. A click on a button here reruns only this view
-    and preempts a tick in progress, so every button acts at the instant on screen."""
+    and preempts a tick in progress; Pause, Acknowledge and Inject say the instant the browser showed
+    (``livepage.instant``) and act there."""
     if ss.pop("timer_change", False):
         st.rerun()              # the whole page: starts or stops this view's timer
     running = ss.get("running", False)
@@ -45,18 +46,21 @@ def live_view() -> None:
         trainer.title(c)
     save_clicked = W.controls(L, c, run.fault)
     W.status_line(L, c)
+    # what is there only at times sits in a slot drawn every time: the elements below keep their places
+    # (one moved up or down is a new element to the browser, and every chart after it is drawn again)
+    speed_note, brief = st.empty(), st.empty()
     if running and c.speed != "max":
         got, asked = W.achieved_speed(L), float(c.speed.rstrip("x"))
         if got is not None and abs(got / asked - 1.0) > 0.1:
-            st.caption(f"Playing at {got:.0f}x (asked {c.speed}): this machine draws the page more slowly than that, "
-                       "so the playback slows rather than skips")
+            speed_note.caption(f"Playing at {got:.0f}x (asked {c.speed}): this machine draws the page more slowly than "
+                               "that, so the playback slows rather than skips")
     if c.trainer and L.k == 0:
-        trainer.brief(L, c, run.waypoints)
+        with brief:
+            trainer.brief(L, c, run.waypoints)
     W.banner(L)
     W.plots(L, c, run.waypoints)
     if not c.trainer:
         W.alert_timeline(L)
-    ss.shown_k, ss.shown_t = L.k, L.t       # this instant is drawn whole: buttons act here at the latest
     if not running and len(L.scores) and L.k > 0:
         if c.trainer:
             trainer.debrief_panel(L)

@@ -207,7 +207,11 @@ class LiveSession:
     @property
     def t(self) -> float:
         """Present simulated time [s] (the last revealed sample)."""
-        return float(self.mission["t"].iat[max(self.k - 1, 0)])
+        return self.t_at(self.k)
+
+    def t_at(self, k: int) -> float:
+        """Simulated time [s] of the instant with ``k`` samples revealed (its last sample)."""
+        return float(self.mission["t"].iat[min(max(int(k) - 1, 0), self.n - 1)])
 
     def advance(self, steps: int) -> int:
         """Reveal up to ``steps`` more samples; returns how many were revealed."""

@@ -142,6 +142,9 @@ def _break_where_heading_wraps(t, column: str, values):
     return t, y, unit
 
 
+BRIDGE_MARGIN = dict(l=75, r=10, t=30, b=55)       # px: room for 16 px tick labels and the axis titles
+
+
 def bridge_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, alarm_t: float | None = None,
                   height: int = 520, glyph: int | None = None) -> go.Figure:
     """The chart as on a bridge: north up, the track so far, numbered waypoints (WP1 = the first
@@ -176,9 +179,13 @@ def bridge_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, 
         fig.add_trace(go.Scatter(x=[now["y"]], y=[now["x"]], mode="markers", name="vessel (arrow = heading)",
                                  marker=dict(size=glyph or 26, symbol="arrow", angle=float(np.degrees(now["psi"])) % 360.0,
                                              color="#2ca02c", line=dict(color="#145214", width=1))))
+    # fixed margins, no axis auto-margin: with equal axes (scaleanchor) a margin that follows the tick labels
+    # moves the ranges, which change the labels ("Too many auto-margin redraws"): seconds per tick on a
+    # loaded machine, the chart blank meanwhile
     fig.update_layout(xaxis_title="East [m]", yaxis_title="North [m]", yaxis_scaleanchor="x", height=height,
-                      margin=dict(l=10, r=10, t=30, b=10), uirevision="bridge", title="Chart (north up)",
-                      legend=dict(orientation="h", y=-0.12))
+                      margin=BRIDGE_MARGIN, uirevision="bridge", title="Chart (north up)",
+                      legend=dict(orientation="h", y=-0.16))
+    fig.update_xaxes(automargin=False).update_yaxes(automargin=False)
     return fig
 
 

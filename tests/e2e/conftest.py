@@ -209,6 +209,19 @@ def open_page(page, server: Server, path: str = "", timeout_ms: float = 90_000) 
     wait_for_app_run(page, timeout_ms)
 
 
+def click_at_clock(page, where: str, pattern: str, label: str) -> int | None:
+    """Read the clock on screen (the first ``where`` element whose text matches ``pattern``) and click
+    the button ``label`` in one go, in the page (no round trip between the two): the clock [s] at the
+    click, None where the button is missing or off."""
+    return page.evaluate("""([where, pattern, label]) => {
+        const clock = [...document.querySelectorAll(where)].find(s => new RegExp(pattern).test(s.innerText.trim()));
+        const button = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === label);
+        if (!clock || !button || button.disabled) return null;
+        button.click();
+        return parseInt(clock.innerText.trim().slice(4));
+    }""", [where, pattern, label])
+
+
 def screenshot(page, name: str) -> Path:
     """Full-page screenshot into ARTIFACTS/<name>.png (name sanitised)."""
     ARTIFACTS.mkdir(parents=True, exist_ok=True)

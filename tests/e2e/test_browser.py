@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from .conftest import ARTIFACTS, exception_texts, open_page, screenshot, wait_for_app_run
+from .conftest import ARTIFACTS, click_at_clock, exception_texts, open_page, screenshot, wait_for_app_run
 
 pytestmark = [
     pytest.mark.e2e,
@@ -166,27 +166,26 @@ def _human_click(page, label: str) -> None:
 
 
 def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_server):
-    """Pause at 120x stops the run at the last instant the server had drawn when the click came (the
-    one on screen, or one a busy browser had not shown yet) and it stays stopped, with the metrics'
-    'paused at' time equal to the clock.  How far past the click it stops depends on how far the
-    browser lags, so on the machine's load: bench/app.py measures it; here the bound only catches
-    a Pause that was lost (seed 16's route lasts 1,461 s: from 240 s it would play to its end in 10 s).  The instant it
-    stopped at is the server's ('paused at'), not the clock after a quiet spell: a loaded browser
-    can sit still for seconds and then draw the instants it had not shown yet."""
+    """Pause at 120x stops the run at the instant on screen: the clock is read and Pause clicked in one
+    go in the page, and the run stops there (``livepage.instant_button`` sends the instant the browser
+    drew the button with), or at most one tick (60 s at 120x) later where the browser had drawn the
+    buttons of the next instant but not yet its clock.  It stays stopped, with the metrics' 'paused
+    at' time equal to the clock (seed 16's route lasts 1,461 s: from 240 s it would play to its end in
+    12 s)."""
     import time
 
     page = oddit_page
     open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=16&speed=120x&world=paper")
     button(page, "Run").click()
     _wait_clock(page, 240)
-    before, _ = clock(page)
-    _human_click(page, "Pause")
+    before = click_at_clock(page, "strong", r"^t = \d+ s$", "Pause")
+    assert before is not None, "no enabled Pause button while playing"
     button(page, "Run").wait_for(state="visible")
     paused = page.get_by_text(re.compile(r"so far \(paused at t = \d+ s\)"))
     paused.wait_for(timeout=METRICS_TIMEOUT_MS)
     stopped = int(re.search(r"paused at t = (\d+) s", paused.inner_text()).group(1))
-    assert 0 <= stopped - before <= 1200, f"clicked at t = {before} s, stopped at t = {stopped} s"
-    deadline = time.monotonic() + 120                          # the clock catches up with it ...
+    assert 0 <= stopped - before <= 60, f"clicked with t = {before} s on screen, stopped at t = {stopped} s"
+    deadline = time.monotonic() + 120                          # the clock shows it ...
     while clock(page)[0] != stopped:
         assert time.monotonic() < deadline, f"paused at t = {stopped} s, the clock shows {clock(page)[0]} s"
         time.sleep(0.1)
@@ -205,14 +204,16 @@ def assert_on_one_screen(page, width: int, height: int, extra_buttons=()) -> Non
     the numbers a class reads (clock, score, banner) are at least 24 px."""
     import time
 
-    def box_of(loc):
-        """The element's box once it is drawn (a tick may be replacing it: poll, generous limit)."""
+    def box_of(selector: str):
+        """The box of the first ``selector`` element drawn (non-zero), measured in the page in one go: a
+        tick may be replacing the element, and a box asked for through a handle can meet it detached.
+        Polled with a generous limit."""
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
-            try:
-                box = loc.bounding_box(timeout=5_000)
-            except Exception:                   # noqa: BLE001 - detached while being redrawn
-                box = None
+            box = page.evaluate("""(sel) => { for (const e of document.querySelectorAll(sel)) {
+                const r = e.getBoundingClientRect();
+                if (r.width > 0 && r.height > 0) return {x: r.x, y: r.y, width: r.width, height: r.height}; }
+                return null; }""", selector)
             if box is not None:
                 return box
             time.sleep(0.1)
@@ -220,8 +221,10 @@ def assert_on_one_screen(page, width: int, height: int, extra_buttons=()) -> Non
 
     header = page.get_by_test_id("stHeader").bounding_box()
     top = header["y"] + header["height"]
-    boxes = {k: box_of(page.locator(f".st-key-{k}").first) for k in PRESENTER}
-    boxes |= {b: box_of(button(page, b)) for b in [*PRESENTER_BUTTONS, *extra_buttons]}
+    boxes = {k: box_of(f".st-key-{k}") for k in PRESENTER}
+    for b in [*PRESENTER_BUTTONS, *extra_buttons]:
+        button(page, b).wait_for(timeout=30_000)
+        boxes[b] = button(page, b).bounding_box()
     for name, box in boxes.items():
         assert box is not None, f"{name} is not on the page"
         assert box["y"] >= top - 0.5 and box["y"] + box["height"] <= height + 0.5, \
