@@ -1,6 +1,7 @@
 """Dashboard benchmark with the real Streamlit server and headless Debian chromium (Playwright).
 
     python -m bench.app [--sessions 5] [--minutes 5] [--out bench/results/app.json]
+    python -m bench.app --only-actions | --only-studio     (one part, written into the existing JSON)
 
 Measures, on the Live twin page:
   * time from pressing *Run* to the first plotted point (the clock moves past 0 s) and to the first

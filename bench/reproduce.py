@@ -158,12 +158,14 @@ def seeded_figures(store, eids: dict[int, list[int]], detector: str) -> dict:
             "false_alarms_by_twin": false_alarms_by_twin(store, eids, detector)}
 
 
-def experiments_by_seed(store) -> dict[int, list[int]]:
+def experiments_by_seed(store, since: int = 0) -> dict[int, list[int]]:
     """Evaluation seed -> its experiments: for each vessel, the last stored experiment run with that seed
     (its config's ``eval_seed``, 0 if none) and that vessel, so that vessels run apart add up and a rerun
-    replaces the earlier one."""
+    replaces the earlier one.  ``since``: only experiments from that id on (a batch run with other twins
+    than the database's earlier ones, summarized apart)."""
     last: dict[tuple[int, str], int] = {}
-    for _, e in store.experiments().sort_values("experiment_id").iterrows():
+    experiments = store.experiments().sort_values("experiment_id")
+    for _, e in experiments[experiments["experiment_id"] >= since].iterrows():
         config = json.loads(e["config"])
         for v in config.get("vessels") or ["all"]:
             last[int(config.get("eval_seed", 0) or 0), v] = int(e["experiment_id"])
@@ -190,11 +192,17 @@ def main() -> None:
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize this results database (a kept --db) "
                                                      "into --out, per evaluation seed the last experiment of each vessel")
+    ap.add_argument("--since-experiment", type=int, default=0, metavar="ID",
+                    help="with --summarize: only the experiments from ID on (e.g. those run after the twins were "
+                         "trained again)")
     a = ap.parse_args()
     if a.summarize:
         store = Store(a.summarize, read_only=True)
-        eids = experiments_by_seed(store)
+        eids = experiments_by_seed(store, a.since_experiment)
+        if not eids:
+            ap.error(f"{a.summarize} holds no experiment from id {a.since_experiment} on")
         result = {"benchmark": "reproduce", "summarized_from": a.summarize, "date": now(), "machine": machine(),
+                  **({"since_experiment": a.since_experiment} if a.since_experiment else {}),
                   **summarize(store, eids[min(eids)], a.report_detector), "eval_seeds": list(eids)}
         if len(eids) > 1:
             result["by_eval_seed"] = {str(k): summarize(store, e, a.report_detector) for k, e in eids.items()}

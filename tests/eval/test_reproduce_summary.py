@@ -12,3 +12,6 @@ def test_a_seeds_experiments_are_the_last_of_each_vessel(tmp_path):
         e5 = s.create_experiment("e", config={"vessels": ["npsauv"]})                   # no seed: seed 0
         got = experiments_by_seed(s)
     assert got == {0: sorted([e1, e3, e5]), 1: sorted([e2, e4])}
+    with Store(tmp_path / "r.duckdb", read_only=True) as s:
+        assert experiments_by_seed(s, since=e3) == {0: sorted([e3, e5]), 1: [e4]}     # a later batch alone
+        assert experiments_by_seed(s, since=e5 + 1) == {}
