@@ -12,8 +12,8 @@ import streamlit as st
 
 from oddit.app.alerts import WARNING_MIN_S
 from oddit.errors import OdditError
-from oddit.eval.plots import (BRIDGE_MARGIN, KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure, contribution_figure,
-                              display_values, timeline_figure)
+from oddit.eval.plots import (BRIDGE_MARGIN, KNOTS_PER_MS, bridge_figure, bridge_instruments, compass_figure,
+                              contribution_figure, display_values, timeline_figure)
 from oddit.inject import KINDS as INJECT_KINDS
 from oddit.sim.scenario import KINDS
 
@@ -35,12 +35,6 @@ def shown_name(v, column: str) -> str:
 
 
 # ---------------------------------------------------------------- what the buttons do (callbacks run first)
-def _at_shown(L, k: int) -> None:
-    """Back to the instant on screen (``k`` samples revealed, ``livepage.instant``): a tick the server
-    drew after it, or was drawing when the click came, is taken back."""
-    L.rewind(k)
-
-
 def run(L) -> None:
     if L.done:
         L.reset()
@@ -49,8 +43,9 @@ def run(L) -> None:
 
 
 def pause(k: int, L) -> None:
-    """Stops at the instant on screen: the next run of the view sees running = False before it could advance."""
-    _at_shown(L, k)
+    """Stops at the instant on screen (``k`` samples revealed, ``livepage.instant``): the ticks the server
+    drew after it are taken back, and the next run of the view sees running = False before it could advance."""
+    L.rewind(k)
     ss.running, ss.score_now, ss.timer_change = False, True, True
 
 
@@ -67,8 +62,8 @@ def reset(L) -> None:
 
 
 def inject(k: int, L, c: Choice, fault) -> None:
-    """The instructor's fault, from the instant on screen (not from a tick drawn after the click)."""
-    _at_shown(L, k)
+    """The instructor's fault, from the instant on screen (not from a tick drawn after it)."""
+    L.rewind(k)
     try:
         if c.replaying:
             L.inject_log_fault(*c.log_fault)

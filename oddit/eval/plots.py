@@ -180,8 +180,8 @@ def bridge_figure(mission: pd.DataFrame, k: int, waypoints: list | None = None, 
                                  marker=dict(size=glyph or 26, symbol="arrow", angle=float(np.degrees(now["psi"])) % 360.0,
                                              color="#2ca02c", line=dict(color="#145214", width=1))))
     # fixed margins, no axis auto-margin: with equal axes (scaleanchor) a margin that follows the tick labels
-    # moves the ranges, which change the labels ("Too many auto-margin redraws"): seconds per tick on a
-    # loaded machine, the chart blank meanwhile
+    # moves the ranges, which change the labels, and plotly redraws it again and again (its "Too many
+    # auto-margin redraws" warning, while the Live page played)
     fig.update_layout(xaxis_title="East [m]", yaxis_title="North [m]", yaxis_scaleanchor="x", height=height,
                       margin=BRIDGE_MARGIN, uirevision="bridge", title="Chart (north up)",
                       legend=dict(orientation="h", y=-0.16))

@@ -154,7 +154,7 @@ def test_relinet_fits_a_linear_system():
         net = ReLiNet(ReLiNetConfig(2, 1, hidden=16, layers=1))
         opt = torch.optim.Adam(net.parameters(), lr=0.01)
         gen = torch.Generator().manual_seed(0)
-        for _ in range(150):
+        for _ in range(60):             # mse / hold 0.001 here (150 epochs: 0.0000; 40 at twice the lr: 0.02)
             run_epoch(predictor_loss, net, (yw, uw, uf, yf), 64, opt, gen)
     with torch.no_grad():
         mse = torch.nn.functional.mse_loss(net(yw, uw, uf), yf).item()
