@@ -22,9 +22,14 @@ run: $(STAMP)
 	$(VENV)/bin/oddit warmup
 	MALLOC_ARENA_MAX=2 $(PY) serve.py --server.address 127.0.0.1
 
+# The tests run in one worker process per core (pytest-xdist), a test file to a worker (its fixtures are built
+# once), each worker on one thread: torch, BLAS and Numba threads of two workers on two cores slowed the suite
+# down (14.5 min against 13.7 serial on the 2-core dev machine; 9.9 min with one thread each).
+TEST_THREADS := OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1
+
 test: $(STAMP)
 	$(VENV)/bin/oddit warmup
-	$(PY) -m pytest -q
+	$(TEST_THREADS) $(PY) -m pytest -q -n auto --dist loadfile
 
 # Benchmarks run as modules from the checkout (python -m bench.NAME); one-off studies are in bench/studies/
 # (bench/studies/README.md), not here.  Detector lists are the registry's groups (oddit detectors).

@@ -67,3 +67,21 @@ def test_a_second_process_loads_the_runner_from_the_cache(tmp_path):
     (hits1, miss1), (hits2, miss2) = (map(int, r.stdout.split()[-2:]) for r in runs)
     assert miss1 == 1 and hits1 == 0          # the first process compiles it ...
     assert hits2 == 1 and miss2 == 0          # ... and the second loads it
+
+
+def test_the_warm_up_loads_every_kernel_the_pages_and_commands_run():
+    """``oddit warmup`` (make run/test) leaves nothing to compile later: each vessel's simulators, plan mode's
+    pilots, the EKF's prediction and the open-loop runner have a signature once it has run."""
+    from oddit.app.warmup import STEPS, warm_up
+    from oddit.sim.simulate import _propagate_for, batch_runner, open_loop_runner
+    from oddit.twin.plan import PLAN_PILOTS, _kernels
+    from oddit.vessels import VESSEL_NAMES, get_vessel
+
+    seen = []
+    warm_up(lambda done, total, what: seen.append((done, total)))
+    assert seen[-1] == (STEPS, STEPS) and len(seen) == STEPS + 1
+    kernels = {f"{v} {m} simulator": batch_runner(v, m) for v in VESSEL_NAMES for m in get_vessel(v).maneuvers}
+    kernels |= {f"{v} {m} plan {i}": k for v, m in PLAN_PILOTS for i, k in enumerate(_kernels(v, m))}
+    kernels |= {f"{v} EKF prediction": _propagate_for(v) for v in VESSEL_NAMES}
+    kernels |= {f"{v} open loop": open_loop_runner(v) for v in VESSEL_NAMES}
+    assert not [name for name, k in kernels.items() if not k.signatures]

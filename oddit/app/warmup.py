@@ -27,6 +27,33 @@ def _simulator(vessel: str, maneuver: str) -> None:
     simulate([Scenario(vessel, maneuver, duration=5.0)])      # loads or compiles the batch runner
 
 
+def _plan_pilot(vessel: str, maneuver: str) -> None:
+    """Plan mode's kernels: the pilot replayed along a short log, followed, and run one second ahead."""
+    import numpy as np
+
+    from ..sim.scenario import Scenario
+    from ..sim.simulate import simulate
+    from ..twin.plan import PlanRollout
+
+    sc = Scenario(vessel, maneuver, duration=5.0)
+    rollout = PlanRollout(sc, simulate([sc]))
+    rollout.followed()
+    rollout.start(np.array([0])).advance(rollout.Y[:1, :1], rollout.vessel.outputs[:1])
+
+
+def _models(vessel: str) -> None:
+    """The model's own integrators: the EKF's prediction and the open-loop runner (``oddit simulate --controls``)."""
+    import numpy as np
+    import pandas as pd
+
+    from ..sim.simulate import propagate, simulate_open_loop
+    from ..vessels import get_vessel
+
+    v = get_vessel(vessel)
+    propagate(vessel, v.x0()[None], np.zeros((1, len(v.controls))), v.env()[None], 1.0)
+    simulate_open_loop(vessel, pd.DataFrame({"t": [0.0], v.controls[0]: [0.0]}), duration=2.0)
+
+
 def _libraries() -> None:
     """What every dashboard page imports: tables, plots, the Live twin's session."""
     import pandas  # noqa: F401
@@ -42,15 +69,21 @@ def _twin() -> None:
     from ..twin import inference  # noqa: F401 - the forward passes (NumPy: torch is for training only)
     from ..detect.decision import AlarmLogic
 
-    AlarmLogic(2, 3).apply([True, True])     # the alarm logic's compiled state machine
+    logic = AlarmLogic(2, 3)
+    logic.episodes(logic.apply([True, True]))      # the alarm logic's compiled state machine and episode count
 
 
 def _steps() -> list[tuple[str, Callable[[], None]]]:
-    return [("the dashboard's libraries", _libraries), ("the twin's forecaster and alarm logic", _twin)] + [
-        (f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
+    from ..twin.plan import PLAN_PILOTS
+    from ..vessels import VESSEL_NAMES
+
+    return ([("the dashboard's libraries", _libraries), ("the twin's forecaster and alarm logic", _twin)]
+            + [(f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
+            + [(f"the {v} {m} plan pilot", lambda v=v, m=m: _plan_pilot(v, m)) for v, m in PLAN_PILOTS]
+            + [(f"the {v} model's integrators", lambda v=v: _models(v)) for v in VESSEL_NAMES])
 
 
-STEPS = 9   # the libraries, the twin, seven (vessel, manoeuvre) simulators
+STEPS = 18  # the libraries, the twin, seven (vessel, manoeuvre) simulators, four plan pilots, five models
 
 
 def warm_up(progress: Callable[[int, int, str], None] | None = None) -> float:
