@@ -85,3 +85,25 @@ def test_the_warm_up_loads_every_kernel_the_pages_and_commands_run():
     kernels |= {f"{v} EKF prediction": _propagate_for(v) for v in VESSEL_NAMES}
     kernels |= {f"{v} open loop": open_loop_runner(v) for v in VESSEL_NAMES}
     assert not [name for name, k in kernels.items() if not k.signatures]
+
+
+def test_the_warm_up_shares_the_vessels_out_between_processes():
+    """``oddit warmup --jobs N``: every vessel in exactly one share, the two longest to compile (the Mariner's and
+    Remus 100's kernels) in different shares with two processes, every share warmed; no process is refused."""
+    from oddit.app.warmup import _steps, vessel_parts
+    from oddit.vessels import VESSEL_NAMES
+
+    for n in (1, 2, 3, 5, 9):
+        parts = vessel_parts(n)
+        assert len(parts) == min(n, 5) and sorted(v for p in parts for v in p) == sorted(VESSEL_NAMES)
+    first, second = vessel_parts(2)
+    assert "mariner" in first and "remus100" in second
+    assert not [w for w, _ in _steps(["otter"]) if "otter" not in w] and len(_steps(["otter"])) == 3
+    r = subprocess.run([sys.executable, "-m", "oddit", "warmup", "--jobs", "2"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    shares = {line.split(" ")[0] for line in r.stdout.splitlines() if line.startswith("[") and "loading" in line}
+    assert {"[mariner,", "[remus100,"} <= shares and "warm in" in r.stdout.splitlines()[-1]
+    bad = subprocess.run([sys.executable, "-m", "oddit", "warmup", "--jobs", "0"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert bad.returncode != 0 and "--jobs needs a whole number of processes >= 1" in bad.stderr

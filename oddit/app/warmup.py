@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Callable
+from typing import Callable, Sequence
 
-__all__ = ["STEPS", "warm_up", "WarmUp", "shared"]
+__all__ = ["STEPS", "warm_up", "vessel_parts", "WarmUp", "shared"]
 
 
 def _pairs() -> list[tuple[str, str]]:
@@ -73,23 +73,46 @@ def _twin() -> None:
     logic.episodes(logic.apply([True, True]))      # the alarm logic's compiled state machine and episode count
 
 
-def _steps() -> list[tuple[str, Callable[[], None]]]:
+def _steps(vessels: Sequence[str] | None = None) -> list[tuple[str, Callable[[], None]]]:
+    """Every step, or (``vessels``) only those vessels' kernels."""
     from ..twin.plan import PLAN_PILOTS
     from ..vessels import VESSEL_NAMES
 
+    keep = set(VESSEL_NAMES if vessels is None else vessels)
     return ([("the dashboard's libraries", _libraries), ("the twin's forecaster and alarm logic", _twin)]
-            + [(f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs()]
-            + [(f"the {v} {m} plan pilot", lambda v=v, m=m: _plan_pilot(v, m)) for v, m in PLAN_PILOTS]
-            + [(f"the {v} model's integrators", lambda v=v: _models(v)) for v in VESSEL_NAMES])
+            * (vessels is None)
+            + [(f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs() if v in keep]
+            + [(f"the {v} {m} plan pilot", lambda v=v, m=m: _plan_pilot(v, m)) for v, m in PLAN_PILOTS if v in keep]
+            + [(f"the {v} model's integrators", lambda v=v: _models(v)) for v in VESSEL_NAMES if v in keep])
 
 
 STEPS = 18  # the libraries, the twin, seven (vessel, manoeuvre) simulators, four plan pilots, five models
 
+# How long each vessel's kernels take to compile relative to one another (measured on a fresh cache, 2026-12-24:
+# mariner 108 s, remus100 49, container 34, otter 31, npsauv 28), to share them out between processes.
+_COMPILE_WEIGHT = {"mariner": 108, "remus100": 49, "container": 34, "otter": 31, "npsauv": 28}
 
-def warm_up(progress: Callable[[int, int, str], None] | None = None) -> float:
-    """Run every step; ``progress(done, total, what)`` before each.  Returns the wall seconds."""
+
+def vessel_parts(n: int) -> list[list[str]]:
+    """The vessels in at most ``n`` groups of about equal compile time (longest first, each to the lightest group):
+    ``oddit warmup --jobs n`` compiles each group in its own process (the vessels share only a few small kernels,
+    the guidance laws, which a process compiles when its cache lacks them)."""
+    from ..vessels import VESSEL_NAMES
+
+    parts: list[list[str]] = [[] for _ in range(max(1, min(n, len(VESSEL_NAMES))))]
+    load = [0.0] * len(parts)
+    for v in sorted(VESSEL_NAMES, key=lambda v: -_COMPILE_WEIGHT.get(v, 50)):
+        i = load.index(min(load))
+        parts[i].append(v)
+        load[i] += _COMPILE_WEIGHT.get(v, 50)
+    return parts
+
+
+def warm_up(progress: Callable[[int, int, str], None] | None = None, vessels: Sequence[str] | None = None) -> float:
+    """Run every step (``vessels``: only those vessels' kernels); ``progress(done, total, what)`` before each.
+    Returns the wall seconds."""
     t0 = time.perf_counter()
-    steps = _steps()
+    steps = _steps(vessels)
     for i, (what, step) in enumerate(steps):
         if progress:
             progress(i, len(steps), what)
