@@ -73,14 +73,15 @@ def _twin() -> None:
     logic.episodes(logic.apply([True, True]))      # the alarm logic's compiled state machine and episode count
 
 
-def _steps(vessels: Sequence[str] | None = None) -> list[tuple[str, Callable[[], None]]]:
-    """Every step, or (``vessels``) only those vessels' kernels."""
+def _steps(vessels: Sequence[str] | None = None, common: bool | None = None) -> list[tuple[str, Callable[[], None]]]:
+    """Every step, or (``vessels``) those vessels' kernels, with the libraries and the twin's code if ``common``
+    (default: when every vessel is warmed)."""
     from ..twin.plan import PLAN_PILOTS
     from ..vessels import VESSEL_NAMES
 
     keep = set(VESSEL_NAMES if vessels is None else vessels)
     return ([("the dashboard's libraries", _libraries), ("the twin's forecaster and alarm logic", _twin)]
-            * (vessels is None)
+            * (vessels is None if common is None else common)
             + [(f"the {v} {m} simulator", lambda v=v, m=m: _simulator(v, m)) for v, m in _pairs() if v in keep]
             + [(f"the {v} {m} plan pilot", lambda v=v, m=m: _plan_pilot(v, m)) for v, m in PLAN_PILOTS if v in keep]
             + [(f"the {v} model's integrators", lambda v=v: _models(v)) for v in VESSEL_NAMES if v in keep])
@@ -108,11 +109,12 @@ def vessel_parts(n: int) -> list[list[str]]:
     return parts
 
 
-def warm_up(progress: Callable[[int, int, str], None] | None = None, vessels: Sequence[str] | None = None) -> float:
-    """Run every step (``vessels``: only those vessels' kernels); ``progress(done, total, what)`` before each.
+def warm_up(progress: Callable[[int, int, str], None] | None = None, vessels: Sequence[str] | None = None,
+            common: bool | None = None) -> float:
+    """Run every step (``vessels``, ``common``: as ``_steps``); ``progress(done, total, what)`` before each.
     Returns the wall seconds."""
     t0 = time.perf_counter()
-    steps = _steps(vessels)
+    steps = _steps(vessels, common)
     for i, (what, step) in enumerate(steps):
         if progress:
             progress(i, len(steps), what)

@@ -27,8 +27,8 @@ def cmd_warmup(a: argparse.Namespace) -> int:
     from ..errors import ConfigError
 
     jobs = (os.cpu_count() or 1) if a.jobs is None else a.jobs
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ConfigError(f"--jobs needs a whole number of processes >= 1; got {a.jobs!r}")
+    if jobs < 1:
+        raise ConfigError(f"--jobs needs a whole number of processes >= 1; got {a.jobs}")
     vessels = a.vessels.split(",") if a.vessels else None
 
     if vessels is not None:                        # one share, in a process of its own
@@ -44,7 +44,7 @@ def cmd_warmup(a: argparse.Namespace) -> int:
     return 0
 
 
-def _warm(vessels: list[str] | None, quiet: bool) -> None:
+def _warm(vessels: list[str] | None, quiet: bool, common: bool | None = None) -> None:
     """``warm_up`` in this process, its progress printed (with the share's vessels when it is one share)."""
     from ..app.warmup import warm_up
 
@@ -54,7 +54,7 @@ def _warm(vessels: list[str] | None, quiet: bool) -> None:
         if not quiet and (done < total or not vessels):
             print(f"[{who}{done}/{total}] {'loading ' + what if done < total else 'ready'}", flush=True)
 
-    warm_up(show, vessels)
+    warm_up(show, vessels, common)
 
 
 def _in_processes(jobs: int, quiet: bool) -> None:
@@ -67,11 +67,7 @@ def _in_processes(jobs: int, quiet: bool) -> None:
     cmd = [sys.executable, "-m", "oddit", "warmup", *(["--quiet"] if quiet else [])]
     children = [subprocess.Popen([*cmd, "--vessels", ",".join(part)]) for part in rest]
     try:
-        from ..app.warmup import _libraries, _twin
-
-        _libraries()
-        _twin()
-        _warm(first, quiet)
+        _warm(first, quiet, common=True)
         failed = [c.args[-1] for c in children if c.wait() != 0]
     finally:
         for c in children:
