@@ -18,6 +18,16 @@ episodes, and an alarm that is always on would "meet" any budget of episodes. Fo
 the budget also bounds the time in alarm: each budgeted false alarm may last at most
 ``FALSE_ALARM_S`` (a disturbance window), so at most per_hour x 120 s of every normal hour.
 
+Validation too short for the budget (fewer hours than even no episode is evidence for: about 3 h for
+1/h) gets the threshold by **extrapolating the tail** (``tail_threshold``, peaks over threshold after
+Coles 2001, ch. 4-5): the peaks of the ``TAIL_PEAKS`` highest validation alarm episodes (each episode's
+largest value of the statistic the alarm logic raises on) over the level where they begin are fitted
+with a generalised Pareto distribution (its shape no lighter than exponential), whose rate of
+exceedance then gives the level at which the episodes are as rare as the empirical rule would allow on
+the hours it needs (one in about 3 h for 1/h). It is never below the empirical threshold (the largest
+validation score: no episode at all). ``tail=False`` keeps that empirical threshold alone (the rule
+before; selectable).
+
 The alarm logic is chosen among ``LOGIC_CANDIDATES`` (at once, or k of n seconds; episodes within
 60 s joined or not): each gets its own threshold for the budget, and the one that detects most of
 the disturbed validation events (then the shortest median delay, then the simpler) is kept.
@@ -50,7 +60,8 @@ from ..errors import ConfigError, DataError
 from ..twin.twin import mean_plus_3std  # the paper's rule, the twin's own threshold
 
 __all__ = ["AlarmLogic", "RULES", "Decision", "LOGIC_CANDIDATES", "mean_plus_3std", "normal_hours",
-           "episodes_per_hour", "allowed_episodes", "calibrated_threshold", "tune_calibrated"]
+           "episodes_per_hour", "allowed_episodes", "hours_needed", "is_short", "calibrated_threshold",
+           "tail_threshold", "tune_calibrated"]
 
 
 def _alarm(x, k, n, off_delay, out):
@@ -180,23 +191,27 @@ class Decision:
     threshold: float
     logic: AlarmLogic = AlarmLogic()
     per_hour: float | None = None
+    tail: bool = False        # calibrated on validation too short for the budget: the tail extrapolated
 
     def describe(self) -> str:
         if self.rule == "paper":
             return "paper rule (mean + 3 std of the training errors)"
         budget = "a false-alarm budget" if self.per_hour is None else f"{self.per_hour:g} false alarm/h"
-        return f"calibrated for {budget} on validation ({self.logic.describe()})"
+        tail = "; too few validation hours: the tail extrapolated" if self.tail else ""
+        return f"calibrated for {budget} on validation ({self.logic.describe()}{tail})"
 
     def to_dict(self) -> dict:
         return {"threshold": float(self.threshold), "logic": self.logic.to_dict(),
-                **({"per_hour": self.per_hour} if self.per_hour is not None else {})}
+                **({"per_hour": self.per_hour} if self.per_hour is not None else {}),
+                **({"tail": True} if self.tail else {})}
 
     @classmethod
     def from_dict(cls, rule: str, d: dict) -> "Decision":
         thr = d["threshold"]
         if isinstance(thr, bool) or not isinstance(thr, (int, float)) or not math.isfinite(thr):
             raise DataError(f"stored {rule} threshold must be a finite number; got {thr!r}")
-        return cls(rule, float(thr), AlarmLogic(**d.get("logic", {})).validate(), d.get("per_hour"))
+        return cls(rule, float(thr), AlarmLogic(**d.get("logic", {})).validate(), d.get("per_hour"),
+                   bool(d.get("tail", False)))
 
 
 def normal_hours(scores: pd.DataFrame) -> float:
@@ -231,19 +246,9 @@ def allowed_episodes(hours: float, per_hour: float, confidence: float = CONFIDEN
     return k
 
 
-def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogic | None = None,
-                         confidence: float = CONFIDENCE) -> float:
-    """The calibrated rule on validation normal ``scores`` (columns mission, t, score; sorted by t in
-    each mission): the lowest threshold whose alarm episodes on them are few enough that the rate of
-    ``per_hour`` per hour holds with ``confidence`` (``allowed_episodes``; 0: at most per_hour x hours)."""
-    if not (isinstance(per_hour, (int, float)) and math.isfinite(per_hour) and per_hour >= 0):
-        raise DataError(f"the false-alarm budget must be a number of episodes per hour >= 0; got {per_hour!r}")
-    if scores.empty:
-        raise DataError("the calibrated threshold needs validation normal missions with scores")
-    logic = (logic or AlarmLogic()).validate()
-    hours = normal_hours(scores)
-    allowed = max(allowed_episodes(hours, per_hour, confidence), 0)
-    max_alarm_s = per_hour * hours * FALSE_ALARM_S
+def _from_above(scores: pd.DataFrame, logic: AlarmLogic, allowed: int, max_alarm_s: float) -> float:
+    """Coming down from the largest score: the last threshold before the alarm episodes on ``scores``
+    exceed ``allowed`` or their time in alarm ``max_alarm_s`` [s]."""
     s = np.unique(scores["score"].to_numpy(dtype=float))
     if not np.isfinite(s).all():
         raise DataError("validation scores contain NaN or infinite values")
@@ -271,6 +276,109 @@ def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: Ala
     return float(desc[good])
 
 
+def _check_budget(scores: pd.DataFrame, per_hour: float) -> None:
+    if not (isinstance(per_hour, (int, float)) and math.isfinite(per_hour) and per_hour >= 0):
+        raise DataError(f"the false-alarm budget must be a number of episodes per hour >= 0; got {per_hour!r}")
+    if scores.empty:
+        raise DataError("the calibrated threshold needs validation normal missions with scores")
+
+
+def hours_needed(per_hour: float, confidence: float = CONFIDENCE) -> float:
+    """Validation normal hours the budget ``per_hour`` needs to be fitted empirically: where
+    ``allowed_episodes`` reaches 0, chi2(confidence; 2) / 2 / per_hour (2.996 h for 1/h at 95 %)."""
+    from scipy.stats import chi2
+
+    return chi2.ppf(confidence, 2) / 2 / per_hour if per_hour > 0 else math.inf
+
+
+def is_short(hours: float, per_hour: float, confidence: float = CONFIDENCE) -> bool:
+    """Whether ``hours`` of validation are too few for the budget to be fitted empirically (not even
+    no episode at all would be evidence enough): the calibrated rule then extrapolates the tail."""
+    return allowed_episodes(hours, per_hour, confidence) < 0
+
+
+def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogic | None = None,
+                         confidence: float = CONFIDENCE, tail: bool = True) -> float:
+    """The calibrated rule on validation normal ``scores`` (columns mission, t, score; sorted by t in
+    each mission): the lowest threshold whose alarm episodes on them are few enough that the rate of
+    ``per_hour`` per hour holds with ``confidence`` (``allowed_episodes``; 0: at most per_hour x hours).
+    On validation too short for that (``is_short``), with ``tail``, the higher of that and
+    ``tail_threshold``."""
+    return _calibrated(scores, per_hour, logic, confidence, tail)[0]
+
+
+def _calibrated(scores, per_hour, logic, confidence, tail) -> tuple[float, bool]:
+    """``calibrated_threshold`` and whether the extrapolated tail set it."""
+    _check_budget(scores, per_hour)
+    logic = (logic or AlarmLogic()).validate()
+    hours = normal_hours(scores)
+    allowed = max(allowed_episodes(hours, per_hour, confidence), 0)
+    thr = _from_above(scores, logic, allowed, per_hour * hours * FALSE_ALARM_S)
+    if tail and is_short(hours, per_hour, confidence):
+        extrapolated = tail_threshold(scores, per_hour, logic, confidence)
+        if math.isfinite(extrapolated) and extrapolated > thr:
+            return extrapolated, True
+    return thr, False
+
+
+TAIL_PEAKS = 25           # validation alarm episodes whose peaks the tail is fitted on
+MIN_TAIL_PEAKS = 10       # fewer: no tail is fitted (the empirical threshold stands)
+# The generalised Pareto shape is clipped to this: no lighter than an exponential tail (10-25 peaks
+# cannot tell a bounded tail from an exponential one, and taking a bounded one puts the threshold too
+# low), no heavier than a variance allows.
+TAIL_SHAPE = (0.0, 0.5)
+
+
+def _raised(score: np.ndarray, k: int, n: int) -> np.ndarray:
+    """Per second, the value the alarm logic rises on: above a threshold, a k-of-n alarm can rise at t
+    only if this second and k of the last n exceed it, i.e. if min(score_t, k-th largest of the n) does."""
+    if n == 1:
+        return score
+    padded = np.concatenate([np.full(n - 1, -np.inf), score])
+    kth = np.sort(np.lib.stride_tricks.sliding_window_view(padded, n), axis=1)[:, n - k]
+    return np.minimum(score, kth)
+
+
+def _episode_peaks(alarm: np.ndarray, raised: np.ndarray, min_gap: int) -> list[float]:
+    """The largest ``raised`` value of each alarm episode in one mission (rises within ``min_gap``
+    quiet seconds of the last joined, as ``AlarmLogic.episodes`` counts them)."""
+    on = np.flatnonzero(alarm)
+    if not on.size:
+        return []
+    return [float(raised[g].max()) for g in np.split(on, np.flatnonzero(np.diff(on) > min_gap + 1) + 1)]
+
+
+def tail_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogic | None = None,
+                   confidence: float = CONFIDENCE) -> float:
+    """The threshold at which validation normal ``scores`` would raise alarm episodes at the rate the
+    empirical rule allows on the hours it needs (``per_hour`` / (chi2(confidence; 2) / 2): one in about
+    3 h for 1/h; ``confidence`` 0: ``per_hour``), extrapolated from the tail: the peaks of the (at most)
+    ``TAIL_PEAKS`` highest episodes over the level where they begin, fitted with a generalised Pareto
+    distribution (maximum likelihood, the shape clipped to ``TAIL_SHAPE``: at least exponential).  NaN where the scores give
+    fewer than ``MIN_TAIL_PEAKS`` episodes at any level (or peaks all alike)."""
+    from scipy.stats import genpareto
+
+    _check_budget(scores, per_hour)
+    logic = (logic or AlarmLogic()).validate()
+    base = _from_above(scores, logic, TAIL_PEAKS, math.inf)
+    alarm = logic.apply_frame(scores, base)
+    values = scores["score"].to_numpy(dtype=float)
+    peaks: list[float] = []
+    for pos in scores.groupby("mission", sort=False).indices.values():
+        peaks += _episode_peaks(alarm[pos], _raised(values[pos], logic.k, logic.n), logic.min_gap)
+    excess = np.asarray(peaks) - base
+    excess = excess[excess > 0]
+    if excess.size < MIN_TAIL_PEAKS or np.ptp(excess) <= 0:
+        return math.nan
+    shape, _, scale = genpareto.fit(excess, floc=0)
+    if not TAIL_SHAPE[0] <= shape <= TAIL_SHAPE[1]:
+        shape = float(np.clip(shape, *TAIL_SHAPE))
+        _, _, scale = genpareto.fit(excess, fc=shape, floc=0)
+    target = 1.0 / hours_needed(per_hour, confidence) if confidence else per_hour
+    p = min(target * normal_hours(scores) / excess.size, 1.0)     # the share of the peaks allowed above it
+    return float(base + genpareto.isf(p, shape, 0, scale)) if p > 0 else math.nan
+
+
 def _recall_and_delay(scores: pd.DataFrame, windows: dict, threshold: float, logic: AlarmLogic) -> tuple[float, float]:
     """Share of events with an alarm inside their window, and the median delay of those detected [s]."""
     alarm = logic.apply_frame(scores, threshold)
@@ -286,19 +394,20 @@ def _recall_and_delay(scores: pd.DataFrame, windows: dict, threshold: float, log
 
 
 def tune_calibrated(normal: pd.DataFrame, disturbed: pd.DataFrame, windows: dict, per_hour: float = 1.0,
-                    candidates: tuple[AlarmLogic, ...] = LOGIC_CANDIDATES, confidence: float = CONFIDENCE) -> Decision:
+                    candidates: tuple[AlarmLogic, ...] = LOGIC_CANDIDATES, confidence: float = CONFIDENCE,
+                    tail: bool = True) -> Decision:
     """The calibrated rule, fitted on validation only: for every candidate alarm logic, the threshold
-    that meets ``per_hour`` on the ``normal`` scores; of those, the one that detects most of the
-    ``disturbed`` validation events (``windows``: mission -> (onset, end) [s]), then the shortest
-    median delay, then the earlier candidate (the simpler)."""
+    that meets ``per_hour`` on the ``normal`` scores (``calibrated_threshold``, with ``tail``); of those,
+    the one that detects most of the ``disturbed`` validation events (``windows``: mission -> (onset,
+    end) [s]), then the shortest median delay, then the earlier candidate (the simpler)."""
     if disturbed.empty or not windows:
-        thr = calibrated_threshold(normal, per_hour, candidates[0], confidence)
-        return Decision("calibrated", thr, candidates[0], per_hour)
+        thr, extrapolated = _calibrated(normal, per_hour, candidates[0], confidence, tail)
+        return Decision("calibrated", thr, candidates[0], per_hour, extrapolated)
     best = None
     for i, logic in enumerate(candidates):
-        thr = calibrated_threshold(normal, per_hour, logic, confidence)
+        thr, extrapolated = _calibrated(normal, per_hour, logic, confidence, tail)
         recall, delay = _recall_and_delay(disturbed, windows, thr, logic)
         key = (-recall, delay, i)
         if best is None or key < best[0]:
-            best = (key, Decision("calibrated", thr, logic, per_hour))
+            best = (key, Decision("calibrated", thr, logic, per_hour, extrapolated))
     return best[1]

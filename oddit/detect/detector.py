@@ -73,12 +73,13 @@ class Detector:
         return self
 
     def calibrate(self, normal: pd.DataFrame, disturbed: pd.DataFrame, windows: dict, per_hour: float = 1.0,
-                  forecasts: tuple[Forecasts | None, Forecasts | None] = (None, None)) -> "Detector":
+                  forecasts: tuple[Forecasts | None, Forecasts | None] = (None, None), tail: bool = True) -> "Detector":
         """The calibrated rule's decision on validation missions: the false-alarm budget ``per_hour`` on
         the ``normal`` ones, the alarm logic chosen on the ``disturbed`` ones (``windows``: mission ->
-        (onset, end) [s]); the scorer must have its normal statistics (``fit`` or ``with_state``)."""
+        (onset, end) [s]); the scorer must have its normal statistics (``fit`` or ``with_state``).
+        ``tail``: extrapolate the tail where validation is too short for the budget (``tune_calibrated``)."""
         self.decision_ = tune_calibrated(self.scorer.score(normal, forecasts[0]),
-                                         self.scorer.score(disturbed, forecasts[1]), windows, per_hour)
+                                         self.scorer.score(disturbed, forecasts[1]), windows, per_hour, tail=tail)
         return self
 
     def set_decision(self, decision: Decision) -> "Detector":

@@ -191,10 +191,11 @@ class _Missions:
 def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...], modes: tuple[str, ...] = ("causal",),
                   seed: int = 0, rule: str = "paper", per_hour: float = 1.0,
                   states: dict[tuple[str, str], dict] | None = None,
-                  missions: _Missions | None = None) -> dict[tuple[str, str], Decision]:
+                  missions: _Missions | None = None, tail: bool = True) -> dict[tuple[str, str], Decision]:
     """Every detector's ``Decision`` in every mode under ``rule``, each on its own alarm statistic.
     ``states``: (detector, mode) -> the normal statistics of a scorer that needs them, for the
-    calibrated rule; the paper rule fits them on the training plan."""
+    calibrated rule; the paper rule fits them on the training plan.  ``tail``: the calibrated rule
+    extrapolates the tail on validation too short for the budget (``decision.tune_calibrated``)."""
     validate_rule(rule, per_hour)
     data = missions or _Missions(twin, seed)
     out = {}
@@ -210,7 +211,7 @@ def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...], modes: tuple[st
                 det.scorer.with_state(states[(d, m)])
             det.calibrate(data.normal, data.disturbed, data.windows, per_hour,
                           (data.forecasts("normal", det.scorer.forecast_mode or m),
-                           data.forecasts("disturbed", det.scorer.forecast_mode or m)))
+                           data.forecasts("disturbed", det.scorer.forecast_mode or m)), tail)
             out[(d, m)] = det.decision_
     return out
 
@@ -243,20 +244,26 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
 
 def choose(figures: dict[str, dict], card: bool = False) -> str:
     """The recommended detector among ``figures`` (in candidate order): ``RECOMMENDATION_RULE``, or for a
-    card vessel's twin ``CARD_RECOMMENDATION_RULE``."""
+    card vessel's twin ``CARD_RECOMMENDATION_RULE`` (recall first, among the candidates that rank
+    better than chance; none does: the paper's ODDIT)."""
     if card:
-        return max(figures, key=lambda d: (figures[d]["recall"], round(figures[d]["auroc"], 3)))
+        better = [d for d in figures if figures[d]["auroc"] > 0.5]
+        if not better:
+            return R.ODDIT if R.ODDIT in figures else next(iter(figures))
+        return max(better, key=lambda d: (figures[d]["recall"], round(figures[d]["auroc"], 3)))
     return max(figures, key=lambda d: (round(figures[d]["auroc"], 3), figures[d]["recall"]))
 
 
 def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] | None = None,
               modes: tuple[str, ...] = ("causal", "recorded"), rules: tuple[str, ...] = RULES,
               per_hour: float = 1.0, seed: int = 0, recommend: bool = True,
-              progress: Progress = None) -> TwinCalibration:
+              progress: Progress = None, tail: bool = True) -> TwinCalibration:
     """Fit what the twin folder's calibration lacks (see the module docstring) and write it: the
     normal statistics, both rules' decisions of ``detectors`` (default ``default_detectors``; with
     ``recommend`` the candidates too) in ``modes``, the envelope, and (``recommend``) the recommended
-    detector.  Returns the calibration of those detectors as ``read_calibration`` gives it."""
+    detector.  ``tail=False``: the calibrated thresholds stay empirical on validation too short for the
+    budget (the rule before the tail; ``decision.tune_calibrated``).  Returns the calibration of those
+    detectors as ``read_calibration`` gives it."""
     folder = Path(folder)
     for r in rules:
         validate_rule(r, per_hour)
@@ -293,7 +300,7 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
                 continue
             say(f"{rule} decisions of {len(todo)} detector(s) in {m} mode" +
                 ("" if rule == "paper" else f" ({budget:g} false alarm(s) per hour)"))
-            got = fit_decisions(twin, todo, (m,), seed, rule, budget, states, data)
+            got = fit_decisions(twin, todo, (m,), seed, rule, budget, states, data, tail)
             stored.setdefault(m, {}).update({d: dec.to_dict() for (d, _), dec in got.items()})
             write_file(folder, saved)
     env = StateEnvelope.of(twin)

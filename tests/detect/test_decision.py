@@ -6,6 +6,7 @@ import pytest
 from oddit.errors import DataError
 from oddit.detect.decision import AlarmLogic
 from oddit.detect.decision import (Decision, allowed_episodes, calibrated_threshold, episodes_per_hour, mean_plus_3std, normal_hours,
+                                   tail_threshold,
                                    tune_calibrated)
 
 
@@ -100,3 +101,67 @@ def test_tune_calibrated_chooses_the_logic_that_detects_on_validation():
     # without disturbed validation missions there is nothing to choose by: the first candidate
     assert tune_calibrated(normal, disturbed.iloc[:0], {}, 1.0).logic == AlarmLogic()
     assert "2 of 3 s" in dec.describe() and Decision.from_dict("calibrated", dec.to_dict()) == dec
+
+
+def _spikes(heights, every: int = 60, width: int = 1) -> pd.DataFrame:
+    """One mission: a floor of -1 with a spike of each height every ``every`` s, ``width`` s wide."""
+    score = np.full(every * len(heights), -1.0)
+    for i, h in enumerate(heights):
+        score[i * every + every // 2: i * every + every // 2 + width] = h
+    return pd.DataFrame({"mission": 0, "t": np.arange(score.size, dtype=float), "score": score})
+
+
+def _exponential_sample(n: int) -> np.ndarray:
+    """n spike heights at the mid-quantiles of Exp(1), shuffled: a sample with no sampling noise."""
+    return np.random.default_rng(0).permutation(-np.log((np.arange(n) + 0.5) / n))
+
+
+def test_the_tail_is_extrapolated_to_where_episodes_are_as_rare_as_three_hours_allow():
+    """0.75 h with a spike every 60 s, heights Exp(1): above u they come at 60 e^-u per hour. The rate
+    the empirical rule allows on the 2.996 h it needs (no episode in them) is 1 / 2.996 per hour, so the
+    true level is ln(60 x 2.996) = 5.19; the largest of the 45 validation spikes is only 4.50."""
+    s = _spikes(_exponential_sample(45))
+    assert normal_hours(s) == 0.75
+    assert calibrated_threshold(s, 1.0, tail=False) == pytest.approx(-np.log(0.5 / 45))       # the largest
+    assert calibrated_threshold(s, 1.0) == pytest.approx(np.log(60 * 2.996), abs=0.35)
+    assert tail_threshold(s, 1.0) == pytest.approx(np.log(60 * 2.996), abs=0.35)
+    # a budget of 2/h allows twice the rate: the level drops by ln 2
+    assert tail_threshold(s, 2.0) == pytest.approx(np.log(60 * 2.996 / 2), abs=0.35)
+    # two-second spikes under 2 of 3: the same episodes, the same level
+    assert tail_threshold(_spikes(_exponential_sample(45), width=2), 1.0, AlarmLogic(2, 3)) == pytest.approx(
+        np.log(60 * 2.996), abs=0.35)
+
+
+def test_the_tail_is_not_used_where_validation_is_long_enough_or_too_thin():
+    # 3 h of spikes: the empirical rule can fit the budget (no episode in 3 h), no extrapolation
+    s = _spikes(_exponential_sample(180))
+    assert calibrated_threshold(s, 1.0) == calibrated_threshold(s, 1.0, tail=False) == pytest.approx(
+        -np.log(0.5 / 180))
+    # under 10 episodes at any level: nothing to fit, the largest score stands
+    few = _spikes(_exponential_sample(8), every=300)
+    assert np.isnan(tail_threshold(few, 1.0))
+    assert calibrated_threshold(few, 1.0) == pytest.approx(-np.log(0.5 / 8))
+
+
+def test_the_tail_threshold_keeps_the_budget_on_unseen_hours():
+    """Twenty draws of 0.75 validation hours of Exp(1) spikes (one a minute), each threshold judged on
+    30 unseen hours of the same: the empirical rule (the largest validation spike) gives about
+    60 / 46 = 1.3 episodes per hour, over the budget; the extrapolated tail stays within it."""
+    rng = np.random.default_rng(1)
+    tail, empirical = [], []
+    for _ in range(20):
+        val = _spikes(rng.exponential(1.0, 45))
+        unseen = rng.exponential(1.0, 1800)
+        tail.append((unseen > calibrated_threshold(val, 1.0)).sum() / 30)
+        empirical.append((unseen > calibrated_threshold(val, 1.0, tail=False)).sum() / 30)
+    assert np.median(empirical) > 1.0
+    assert np.median(tail) <= 1.0 and np.mean(tail) <= 1.0
+
+
+def test_a_tail_decision_says_so_and_keeps_it():
+    s = _spikes(_exponential_sample(45))
+    dec = tune_calibrated(s, s.iloc[:0], {}, 1.0)
+    assert dec.tail and "the tail extrapolated" in dec.describe()
+    assert Decision.from_dict("calibrated", dec.to_dict()) == dec
+    assert not tune_calibrated(s, s.iloc[:0], {}, 1.0, tail=False).tail
+    assert "tail" not in Decision("calibrated", 1.0).to_dict()
