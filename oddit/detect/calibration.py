@@ -47,10 +47,13 @@ CALIBRATION_VERSION = 6   # bump when a rule changes (5: logic tuned on validati
 RECOMMENDATION_RULE = ("the candidate with the best validation AUROC (to 3 decimals), then validation event recall, "
                        "under the calibrated rule in causal mode; the earlier candidate on a tie")
 # A card vessel's twin is validated on faults injected into its own logs, each kind once per mission: what
-# its user needs is which of them the alarm catches at the budget, so recall comes first there.
+# its user needs is which of them the alarm catches at the budget, so recall comes first there; but only
+# among the candidates that rank the faults better than chance (validation AUROC above 50 %): a few
+# faults caught by one that does not are luck of its few validation hours, not skill.
 CARD_RECOMMENDATION_RULE = ("the candidate with the best validation event recall (the injected faults caught at the "
-                            "budget), then validation AUROC (to 3 decimals), under the calibrated rule in causal "
-                            "mode; the earlier candidate on a tie")
+                            "budget), then validation AUROC (to 3 decimals), among those with a validation AUROC "
+                            "above 50 % (none: the paper's oddit), under the calibrated rule in causal mode; the "
+                            "earlier candidate on a tie")
 # The budget the recommendation is chosen under, whatever budget a run asks for: one choice per twin, so
 # that which detector (and which twin) a name means never depends on the runs made before [per hour].
 RECOMMENDED_PER_HOUR = 1.0

@@ -127,6 +127,15 @@ def test_choose_by_hand():
     assert C.choose(figs) == "c"                   # 0.901 beats 0.900
 
 
+def test_a_card_twin_is_recommended_no_detector_worse_than_chance():
+    figs = {"oddit": {"auroc": 0.48, "recall": 0.0}, "response": {"auroc": 0.44, "recall": 0.22},
+            "rms": {"auroc": 0.62, "recall": 0.11}}
+    assert C.choose(figs, card=True) == "rms"      # recall first, but the response check ranks worse than chance
+    figs["rms"]["auroc"] = 0.5
+    assert C.choose(figs, card=True) == "oddit"    # none better than chance: the paper's
+    assert C.choose({"response": {"auroc": 0.44, "recall": 0.22}}, card=True) == "response"
+
+
 def test_bad_rule_budget_or_detector(otter):
     folder, twin = otter
     with pytest.raises(ConfigError, match="expected one of calibrated, paper"):
