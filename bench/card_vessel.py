@@ -11,7 +11,9 @@ Normal logs of ``--hours`` (15 min missions of no plan, seeds 2000+) train and v
 missions (seeds 3000 + 100 k + i).  On them: false alarms per hour of the recommended detector
 (calibrated rule, 1/h) on the clean logs, and the share of injected faults detected (an alarm inside
 the fault's window), one of each kind per log with a seeded onset: GNSS noise of sigma 0.1 ship
-length, each control reading frozen, each angle control's reading biased 10 deg.  Targets (issue 30):
+length, each control reading frozen, each angle control's reading biased 10 deg.  The same twin is
+calibrated again with the rule before the tail (``tail=False``) and judged on the same logs and faults
+(``empirical_rule`` in the JSON).  Targets (issue 30):
 <= 1 false alarm/h, >= 90 % of GNSS-noise events, >= 80 % of freezes and biases, training and
 calibration of a 2 h log set in <= 10 min.  Writes JSON; not a test.
 """
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -121,6 +124,23 @@ def evaluate(twin, folder, card, test_logs, detector: str, rng) -> dict:
             "false_alarms_per_hour": round(fa / hours, 4) if hours else None, "events": events}
 
 
+def pool(results: dict, detectors) -> dict:
+    """Per detector, over the evaluation seeds: false alarms per hour over all clean hours, and each
+    fault kind's share detected per seed, its median and the events in all."""
+    out = {}
+    for d in detectors:
+        fa = sum(results[k][d]["false_alarms"] for k in results)
+        hours = sum(results[k][d]["clean_hours"] for k in results)
+        kinds = next(iter(results.values()))[d]["events"].keys()
+        out[d] = {"false_alarms_per_hour": round(fa / hours, 4), "clean_hours": round(hours, 2),
+                  "detected": {kind: {"by_seed": [results[k][d]["events"][kind]["detected"] for k in results],
+                                      "median_over_seeds": float(np.median([results[k][d]["events"][kind]["detected"]
+                                                                            for k in results])),
+                                      "n": sum(results[k][d]["events"][kind]["n"] for k in results)}
+                               for kind in kinds}}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--vessel", default="container", choices=sorted(MANEUVER))
@@ -145,42 +165,43 @@ def main() -> None:
         for k, raw in enumerate(logs(a.vessel, range(2000, 2000 + n_train), card, rng)):
             raw.to_csv(folder / f"trial{k:02d}.csv", index=False)
         said: list[str] = []
-        out = Path(tmp) / "twin"
+        out, empirical = Path(tmp) / "twin", Path(tmp) / "twin-empirical"
         t0 = time.perf_counter()
         twin = train_card_twin(card, [folder], out, profile=a.profile, seed=a.seed, say=said.append)
         t1 = time.perf_counter()
+        shutil.copytree(out, empirical)
         cal = calibrate(twin, out, modes=("causal",))
         t2 = time.perf_counter()
+        cal_e = calibrate(twin, empirical, modes=("causal",), tail=False)     # the rule before the tail, same twin
         seeds = [int(k) for k in a.eval_seeds.split(",")]
-        results = {}
+        shipped, before = dict.fromkeys((cal.recommended, R.ODDIT)), dict.fromkeys((cal_e.recommended, R.ODDIT))
+        results, results_e = {}, {}
         for k in seeds:
             test_logs = logs(a.vessel, range(3000 + 100 * k, 3000 + 100 * k + n_test), card, rng)
-            results[str(k)] = {d: evaluate(twin, out, card, test_logs, d, np.random.default_rng(10_000 + k))
-                               for d in dict.fromkeys((cal.recommended, R.ODDIT))}   # the same faults for both
-    pooled = {}
-    for d in dict.fromkeys((cal.recommended, R.ODDIT)):
-        fa = sum(results[k][d]["false_alarms"] for k in results)
-        hours = sum(results[k][d]["clean_hours"] for k in results)
-        kinds = results[str(seeds[0])][d]["events"].keys()
-        pooled[d] = {"false_alarms_per_hour": round(fa / hours, 4), "clean_hours": round(hours, 2),
-                     "detected": {kind: {"by_seed": [results[k][d]["events"][kind]["detected"] for k in results],
-                                         "median_over_seeds": float(np.median([results[k][d]["events"][kind]["detected"]
-                                                                               for k in results])),
-                                         "n": sum(results[k][d]["events"][kind]["n"] for k in results)}
-                                  for kind in kinds}}
+            faults_rng = lambda: np.random.default_rng(10_000 + k)        # noqa: E731 - the same faults for all
+            results[str(k)] = {d: evaluate(twin, out, card, test_logs, d, faults_rng()) for d in shipped}
+            results_e[str(k)] = {d: evaluate(twin, empirical, card, test_logs, d, faults_rng()) for d in before}
     result = {"benchmark": "card_vessel", "date": now(), "machine": machine(), "vessel_behind_the_card": a.vessel,
               "maneuver": MANEUVER[a.vessel], "world": "realistic", "mode": "causal",
-              "rule": "calibrated, 1 false alarm per hour, on the card twin's own validation logs",
+              "rule": "calibrated, 1 false alarm per hour, on the card twin's own validation logs (the tail "
+                      "extrapolated where they are too short for the budget)",
               "profile": a.profile, "card": card.to_dict(), "train_hours": round(n_train * MISSION_S / 3600, 2),
               "test_hours_per_seed": round(n_test * MISSION_S / 3600, 2), "eval_seeds": seeds,
               "split_and_notes": [s for s in said if "training mission" in s or "warning" in s],
               "train_s": round(t1 - t0, 1), "calibrate_s": round(t2 - t1, 1),
               "train_and_calibrate_s": round(t2 - t0, 1), "target_train_and_calibrate_s": 600,
-              "recommended": cal.recommended, "recommended_why": cal.why(), "pooled": pooled,
-              "by_eval_seed": results}
+              "recommended": cal.recommended, "recommended_why": cal.why(),
+              "decisions": {d: cal.decisions[("calibrated", d, "causal")].to_dict() for d in shipped},
+              "pooled": pool(results, shipped), "by_eval_seed": results,
+              "empirical_rule": {"rule": "calibrated without the tail (the largest validation score; before "
+                                         "2026-12-24's tail rule), the same twin, logs and faults",
+                                 "recommended": cal_e.recommended,
+                                 "decisions": {d: cal_e.decisions[("calibrated", d, "causal")].to_dict() for d in before},
+                                 "pooled": pool(results_e, before), "by_eval_seed": results_e}}
     path = Path(a.out or RESULTS / f"card_vessel-{a.vessel}.json")
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps({k: result[k] for k in ("train_and_calibrate_s", "recommended", "pooled")}, indent=1))
+    print(json.dumps({k: result["empirical_rule"][k] for k in ("recommended", "pooled")}, indent=1))
 
 
 if __name__ == "__main__":
