@@ -18,13 +18,12 @@ import numpy as np
 import pandas as pd
 
 from ..cards import VesselCard
-from ..detect.decision import hours_needed, is_short
 from ..errors import ConfigError, DataError
 from ..resample import read_with_card
 from .profiles import TRAIN_CONTROLS, check_heading, get_profile
 from .twin import DigitalTwin, Progress
 
-__all__ = ["read_logs", "split_missions", "train_card_twin", "SPLITS",
+__all__ = ["read_logs", "split_missions", "train_card_twin", "validation_hours_needed", "SPLITS",
            "VALIDATION_SHARE", "CARD_TRAIN_CONTROLS"]
 
 log = logging.getLogger(__name__)
@@ -110,6 +109,13 @@ def split_missions(frame: pd.DataFrame, seed: int = 0, min_samples: int = 120) -
     return train, validation, words
 
 
+def validation_hours_needed(per_hour: float = 1.0) -> float:
+    """Normal validation hours a false-alarm budget of ``per_hour`` needs to be fitted empirically: about
+    three expected alarms' worth (``detect.decision.hours_needed`` has it exactly, 2.996 h for 1/h;
+    under it the calibrated rule extrapolates the tail)."""
+    return 3.0 / max(per_hour, 1e-9)
+
+
 def train_card_twin(card: VesselCard, paths, out: str | Path, profile: str = "quick", mode: str = "causal",
                     seed: int = 0, current: str = "observed", progress: Progress = None,
                     say=print, train_controls: str | None = None, heading: str | None = None) -> DigitalTwin:
@@ -134,8 +140,8 @@ def train_card_twin(card: VesselCard, paths, out: str | Path, profile: str = "qu
                        world="realistic", card=card)
     train, validation, words = split_missions(frame, seed, twin.window + twin.horizon)
     say(words)
-    need = hours_needed(1.0)
-    if is_short(have := len(validation) / 3600.0, 1.0):
+    need = validation_hours_needed(1.0)
+    if (have := len(validation) / 3600.0) < need:
         say(f"warning: {have:.2f} validation hours; a budget of 1 false alarm per hour needs about {need:.0f} h to be "
             f"fitted (give about {need - have:.1f} h more of normal logs), so its calibrated threshold is extrapolated "
             "from the tail of the validation scores, a rough estimate")
