@@ -354,8 +354,9 @@ def tail_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogi
     empirical rule allows on the hours it needs (``per_hour`` / (chi2(confidence; 2) / 2): one in about
     3 h for 1/h; ``confidence`` 0: ``per_hour``), extrapolated from the tail: the peaks of the (at most)
     ``TAIL_PEAKS`` highest episodes over the level where they begin, fitted with a generalised Pareto
-    distribution (maximum likelihood, the shape clipped to ``TAIL_SHAPE``: at least exponential).  NaN where the scores give
-    fewer than ``MIN_TAIL_PEAKS`` episodes at any level (or peaks all alike)."""
+    distribution (maximum likelihood, the shape clipped to ``TAIL_SHAPE``: at least exponential).  NaN
+    where the scores give fewer than ``MIN_TAIL_PEAKS`` episodes at any level (or peaks all alike).
+    The k-of-n logic's reset after an alarm is left out of the peaks (an approximation at the tail)."""
     from scipy.stats import genpareto
 
     _check_budget(scores, per_hour)
