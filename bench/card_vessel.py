@@ -196,7 +196,8 @@ def main() -> None:
               "empirical_rule": {"rule": "calibrated without the tail (the largest validation score; before "
                                          "2026-12-24's tail rule), the same twin, logs and faults",
                                  "recommended": cal_e.recommended,
-                                 "decisions": {d: cal_e.decisions[("calibrated", d, "causal")].to_dict() for d in before},
+                                 "decisions": {d: cal_e.decisions[("calibrated", d, "causal")].to_dict()
+                                               for d in before},
                                  "pooled": pool(results_e, before), "by_eval_seed": results_e}}
     path = Path(a.out or RESULTS / f"card_vessel-{a.vessel}.json")
     path.write_text(json.dumps(result, indent=1) + "\n")
