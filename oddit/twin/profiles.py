@@ -11,11 +11,12 @@ from ..errors import ConfigError
 from .inference import AE_WIDTHS
 
 __all__ = ["Profile", "PROFILES", "get_profile", "standard_profiles", "STANDARD_FILE", "TRAIN_CONTROLS", "HEADINGS",
-           "check_heading"]
+           "check_heading", "CURRENT_AXES"]
 
 STANDARD_FILE = Path(__file__).with_name("standard_profiles.json")
 TRAIN_CONTROLS = ("held", "logged")     # Profile.train_controls
 HEADINGS = ("absolute", "relative")     # Profile.heading
+CURRENT_AXES = ("speed", "body")        # Profile.current_axes
 
 
 def check_heading(heading: str) -> str:
@@ -43,6 +44,12 @@ class Profile:
         the field); ``relative``: heading-invariant, psi only through its change within the window
         (psi - psi_t, t the present sample) in the forecaster, and not at all in the autoencoder, so
         no score depends on where north is.
+    current_axes : how a twin that observes the current (``current="observed"``) reads it. ``speed``:
+        the measured current speed Vc alone, the paper's input (every twin saved before the field);
+        ``body``: the current in the vessel's axes, u_c = Vc cos(beta_c - psi) along the heading and
+        v_c = Vc sin(beta_c - psi) across it (as the vessel models
+        compute it), from the measured Vc, beta_c and psi.  A heading-invariant twin sees no absolute heading, so without it the current's direction
+        relative to the vessel, which sets how much of it pushes the vessel sideways, is unknown to it.
     """
 
     name: str
@@ -60,6 +67,7 @@ class Profile:
     ae_widths: tuple[int, ...] = AE_WIDTHS
     train_controls: str = "held"
     heading: str = "absolute"
+    current_axes: str = "speed"
 
     def __post_init__(self):
         object.__setattr__(self, "ae_widths", tuple(int(w) for w in self.ae_widths))   # JSON gives a list
@@ -68,6 +76,9 @@ class Profile:
                               f"{', '.join(TRAIN_CONTROLS)}")
         if self.heading not in HEADINGS:
             raise ConfigError(f"profile {self.name!r}: heading {self.heading!r}; expected one of {', '.join(HEADINGS)}")
+        if self.current_axes not in CURRENT_AXES:
+            raise ConfigError(f"profile {self.name!r}: current_axes {self.current_axes!r}; expected one of "
+                              f"{', '.join(CURRENT_AXES)}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -77,20 +88,22 @@ PROFILES = {
     "paper": Profile("paper", hidden=256, layers=2, lr=0.0025, batch=256, epochs_init=600, epochs_pred=1000,
                      stride=1, epochs_ae=100, lr_ae=0.001, batch_ae=128, dropout=0.25),
     "quick": Profile("quick", hidden=64, layers=2, lr=0.0025, batch=128, epochs_init=30, epochs_pred=60,
-                     stride=10, epochs_ae=30, lr_ae=0.002, batch_ae=256, heading="relative"),
+                     stride=10, epochs_ae=30, lr_ae=0.002, batch_ae=256, heading="relative",
+                     current_axes="body"),
     "test": Profile("test", hidden=16, layers=1, lr=0.005, batch=64, epochs_init=2, epochs_pred=4,
-                    stride=30, epochs_ae=4, lr_ae=0.005, batch_ae=256, heading="relative"),
+                    stride=30, epochs_ae=4, lr_ae=0.005, batch_ae=256, heading="relative",
+                    current_axes="body"),
 }
 
 
 def standard_profiles(path: Path | None = None) -> dict[str, Profile]:
     """The searched ``standard`` profiles by twin name (e.g. ``mariner-waypoint``); an entry searched
-    before the heading setting trains heading-invariant (``relative``) like the quick profile."""
+    before the heading and current-axes settings trains as the quick profile (``relative``, ``body``)."""
     path = path or STANDARD_FILE
     if not path.exists():
         return {}
     names = {f.name for f in fields(Profile)}
-    return {twin: Profile(**{"heading": "relative", **{k: v for k, v in entry["profile"].items() if k in names}})
+    return {twin: Profile(**{"heading": "relative", "current_axes": "body", **{k: v for k, v in entry["profile"].items() if k in names}})
             for twin, entry in json.loads(path.read_text()).items()}
 
 

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
 __all__ = ["DigitalTwin", "Forecasts", "MissionForecast", "mean_plus_3std", "FORMAT_VERSION"]
 
 W_DEFAULT = H_DEFAULT = 60
+BODY_CURRENT = ("u_c", "v_c")    # a body-axes current's features [m/s] (Profile.current_axes)
 REDUCE = ("max", "mean")
 Progress = Callable[[int, int], None] | None
 _CHUNK = 2048  # windows per forward pass when scoring
@@ -152,7 +153,23 @@ class DigitalTwin:
         if self.card is not None:
             c = self.card
             return c.controls + ((c.current,) if c.current and self.current == "observed" else ())
-        return get_vessel(self.vessel).twin_controls(self.current)
+        controls = get_vessel(self.vessel).twin_controls(self.current)
+        if "Vc" in controls and self._profile().current_axes == "body":
+            i = controls.index("Vc")
+            controls = controls[:i] + BODY_CURRENT + controls[i + 1:]
+        return controls
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The log columns the features are read from: the features, a body-axes current's u_c and v_c
+        read from Vc, beta_c and psi (``Profile.current_axes``)."""
+        f = self.features
+        if BODY_CURRENT[0] not in f:
+            return f
+        return tuple(dict.fromkeys(c for x in f for c in ((x,) if x not in BODY_CURRENT else ("Vc", "beta_c", "psi"))))
+
+    def _profile(self) -> Profile:
+        return getattr(self, "profile_", None) or get_profile(self.profile, self.name)
 
     @property
     def features(self) -> tuple[str, ...]:
@@ -161,8 +178,7 @@ class DigitalTwin:
     @property
     def heading(self) -> str:
         """How the twin sees psi (``Profile.heading``): "absolute" (the paper's) or "relative"."""
-        prof = getattr(self, "profile_", None) or get_profile(self.profile, self.name)
-        return prof.heading
+        return self._profile().heading
 
     @property
     def _psi(self) -> int | None:
@@ -228,10 +244,10 @@ class DigitalTwin:
                 raise TwinMismatchError(f"data of the {', '.join(worlds)} world given to a twin of the {self.world} "
                                         f"world: use a {worlds[0]} twin (`oddit twins` lists each twin's world), or "
                                         "score it on purpose with `oddit score --any-world`")
-        missing = [c for c in ("t", *self.features) if c not in missions.columns]
+        missing = [c for c in ("t", *self.columns) if c not in missions.columns]
         if missing:
             raise TwinMismatchError(f"data lacks column(s) {', '.join(missing)} that the {self.vessel} twin needs "
-                                    f"(features: {', '.join(self.features)})")
+                                    f"(columns: {', '.join(self.columns)})")
         # a canonical vessel column this vessel does not report (UNITS names every canonical column)
         v = get_vessel(self.vessel) if self.card is None else None
         extra = [] if v is None else sorted((set(UNITS) & set(missions.columns)) - set(v.outputs)
@@ -241,10 +257,10 @@ class DigitalTwin:
                                     f"is it another vessel's? ({self.vessel} columns: {', '.join(v.outputs)})")
         df = missions if "mission" in missions.columns else missions.assign(mission=0)
         try:
-            vals = df[list(self.features)].to_numpy(dtype=float)
+            vals = df[list(self.columns)].to_numpy(dtype=float)
         except (TypeError, ValueError):
-            raise DataError(f"feature columns must be numeric: {', '.join(self.features)}") from None
-        bad = [c for c, ok in zip(self.features, np.isfinite(vals).all(axis=0)) if not ok]
+            raise DataError(f"feature columns must be numeric: {', '.join(self.columns)}") from None
+        bad = [c for c, ok in zip(self.columns, np.isfinite(vals).all(axis=0)) if not ok]
         if bad:
             first = int(np.flatnonzero(~np.isfinite(vals).all(axis=1))[0])
             raise DataError(f"NaN or infinite values in column(s) {', '.join(bad)} (first at row {first}); "
@@ -254,8 +270,15 @@ class DigitalTwin:
 
     def _raw(self, g: pd.DataFrame) -> np.ndarray:
         """One mission's feature values (n, n_features) in SI units; a heading-invariant twin's psi
-        unwrapped (a wrapped log's 2 pi jumps are no change of heading)."""
-        X = g[list(self.features)].to_numpy(dtype=float, copy=True)
+        unwrapped (a wrapped log's 2 pi jumps are no change of heading); a body-axes current from Vc,
+        beta_c and psi (``Profile.current_axes``)."""
+        f = self.features
+        if BODY_CURRENT[0] in f:
+            vc, rel = g["Vc"].to_numpy(dtype=float), g["beta_c"].to_numpy(dtype=float) - g["psi"].to_numpy(dtype=float)
+            body = {"u_c": vc * np.cos(rel), "v_c": vc * np.sin(rel)}
+            X = np.column_stack([body[c] if c in body else g[c].to_numpy(dtype=float) for c in f])
+        else:
+            X = g[list(f)].to_numpy(dtype=float, copy=True)
         if self._psi is not None:
             X[:, self._psi] = np.unwrap(X[:, self._psi])
         return X
@@ -368,8 +391,8 @@ class DigitalTwin:
         df = self.check(missions)
         if "ood" in df.columns and df["ood"].any():
             raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
-        X = df[list(self.features)].to_numpy(dtype=float)
-        self.data_hash_ = hashlib.sha256(np.ascontiguousarray(X).tobytes()).hexdigest()[:16]
+        self.data_hash_ = hashlib.sha256(np.ascontiguousarray(df[list(self.columns)].to_numpy(dtype=float)).tobytes()).hexdigest()[:16]
+        X = np.concatenate([self._raw(g) for _, g in df.groupby("mission", sort=True)])
         self.scaler_ = MinMaxScaler().fit(X)
         if self._psi is not None:                     # psi is read relative to the present: scaled as such
             self.scaler_.data_min_[self._psi], self.scaler_.data_max_[self._psi] = self._relative_range(df)

@@ -177,8 +177,8 @@ def test_a_twin_without_the_measured_current(tmp_path):
     data = simulate([Scenario("otter", "waypoint", duration=300.0, seed=s) for s in range(2)])
     observed = DigitalTwin("otter", "waypoint", profile="test")
     blind = DigitalTwin("otter", "waypoint", profile="test", current="unobserved")
-    assert observed.control_features[-1] == "Vc" and "Vc" not in blind.features
-    assert blind.features == observed.features[:-1]
+    assert observed.control_features[-2:] == ("u_c", "v_c") and "Vc" not in blind.features
+    assert blind.features == observed.features[:-2]
     blind.fit(data)
     scored = _scores(blind, data.drop(columns=["Vc", "beta_c"]))
     assert len(scored) and np.isfinite(scored["score"]).all()
@@ -189,6 +189,37 @@ def test_a_twin_without_the_measured_current(tmp_path):
         DigitalTwin("otter", "waypoint", current="guessed")
     with pytest.raises(TwinMismatchError, match="Vc"):
         observed.fit(data).forecasts(data.drop(columns=["Vc"]))
+
+
+def test_a_current_in_body_axes(tmp_path):
+    """``current_axes="body"`` (the quick and test profiles) feeds the current as the vessel feels it,
+    u_c = Vc cos(beta_c - psi) and v_c = Vc sin(beta_c - psi), from the logged Vc, beta_c and psi;
+    ``speed`` keeps the paper's Vc alone.  A heading-invariant twin with it scores a mission turned
+    through any angle (heading, current direction and positions together) as the mission itself."""
+    speed = DigitalTwin("otter", "waypoint", profile=dataclasses.replace(PROFILES["test"], current_axes="speed"))
+    assert speed.control_features[-1] == "Vc" and speed.columns == speed.features
+    body = DigitalTwin("otter", "waypoint", profile="test")
+    assert body.control_features[-2:] == ("u_c", "v_c")
+    assert {"Vc", "beta_c", "psi"} <= set(body.columns) and not {"u_c", "v_c"} & set(body.columns)
+    # by hand: a 0.5 m/s current toward east (beta_c = 90 deg) on a vessel heading north pushes it to
+    # starboard (v_c = 0.5), on one heading east it is all along the heading (u_c = 0.5)
+    row = {c: 0.0 for c in body.columns} | {"Vc": 0.5, "beta_c": np.pi / 2}
+    g = pd.DataFrame([row | {"psi": 0.0}, row | {"psi": np.pi / 2}])
+    X = body._raw(g)
+    i = body.features.index("u_c")
+    np.testing.assert_allclose(X[:, i:i + 2], [[0.0, 0.5], [0.5, 0.0]], atol=1e-12)
+    data = simulate([Scenario("otter", "waypoint", duration=300.0, seed=s, Vc=0.3, beta_c=0.4) for s in range(2)])
+    body.fit(data)
+    turned = data.copy()
+    a = 1.1                                              # rad; north and east turned with the vessel
+    for x, y in (("x", "y"), ("x_meas", "y_meas")):
+        turned[x], turned[y] = (data[x] * np.cos(a) - data[y] * np.sin(a), data[x] * np.sin(a) + data[y] * np.cos(a))
+    turned["psi"], turned["beta_c"] = data["psi"] + a, data["beta_c"] + a
+    np.testing.assert_allclose(_scores(body, turned)["score"], _scores(body, data)["score"], rtol=1e-4, atol=1e-6)
+    again = DigitalTwin.load(body.save(tmp_path / "body"))
+    assert again.features == body.features
+    with pytest.raises(TwinMismatchError, match="beta_c"):
+        again.forecasts(data.drop(columns=["beta_c"]))
 
 
 LOGGED = dataclasses.replace(PROFILES["test"], name="test-logged", stride=1, train_controls="logged")
