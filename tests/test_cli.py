@@ -300,6 +300,19 @@ def test_train_controls_option(tmp_path):
     assert "a plan twin always trains on the logged controls" in r.stderr and not (tmp_path / "p").exists()
 
 
+def test_current_axes_option(tmp_path):
+    """--current-axes speed keeps the paper's Vc input on a profile whose default is the body axes."""
+    out, logged = tmp_path / "ow", tmp_path / "otter.csv"
+    subprocess.run([sys.executable, "-m", "oddit", "simulate", "--vessel", "otter", "--maneuver", "waypoint",
+                    "--duration", "300", "--out", str(logged)], cwd=ROOT, check=True, capture_output=True)
+    r = subprocess.run([sys.executable, "-m", "oddit", "train", "--vessel", "otter", "--maneuver", "waypoint",
+                        "--data", str(logged), "--profile", "test", "--current-axes", "speed", "--no-calibrate",
+                        "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["profile"]["current_axes"] == "speed" and man["control_features"][-1] == "Vc"
+
+
 def test_interrupted_training_leaves_no_twin(tmp_path):
     """Ctrl-C during the epochs: nothing is saved.  The interrupt is sent once the progress bar shows
     a rate, i.e. epochs are running (an event, not a fixed sleep: on a loaded machine the imports

@@ -43,6 +43,10 @@ def add_parsers(sub) -> None:
                    help="how the twin sees the heading (default: the profile's; quick, standard and test: relative, "
                         "heading-invariant: psi only through its change within the window; paper: absolute, the "
                         "paper's feature)")
+    t.add_argument("--current-axes", choices=["speed", "body"],
+                   help="how a twin that observes the current reads it (default: the profile's; quick, standard and "
+                        "test: body, the current along and across the heading from the measured Vc, beta_c and psi; "
+                        "paper: speed, Vc alone, the paper's input)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--current", default="observed", choices=["observed", "unobserved"],
                    help="vessels that see a current: observed = the measured Vc is a twin input (the paper); "
@@ -114,7 +118,7 @@ def _train_card(a: argparse.Namespace) -> int:
     from ..cards import load_card
     from ..twin.card_twin import train_card_twin
 
-    given = [o for o in ("vessel", "maneuver", "plan", "fidelity", "world") if getattr(a, o)]
+    given = [o for o in ("vessel", "maneuver", "plan", "fidelity", "world", "current_axes") if getattr(a, o)]
     if given:
         raise ConfigError(f"--card trains a vessel of your own on its logs; drop --{', --'.join(given)}"
                           .replace("_", "-"))
@@ -169,7 +173,7 @@ def cmd_train(a: argparse.Namespace) -> int:
     twin = train_twin(a.vessel, a.maneuver, a.out, profile=a.profile, mode=a.mode, seed=a.seed, plan=a.plan,
                       data=data, current=a.current, fidelity=fidelity or "robust", world=world or "paper",
                       checkpoint_every=a.checkpoint_every, resume=a.resume, device=a.device,
-                      train_controls=a.train_controls, heading=a.heading,
+                      train_controls=a.train_controls, heading=a.heading, current_axes=a.current_axes,
                       progress=progress_bar(f"train {a.vessel}-{a.maneuver} ({a.profile})", "epoch"))
     print(f"saved twin to {a.out}: threshold {twin.threshold_:.4f}, "
           f"forecast NRMSE {twin.metrics_['forecast_nrmse_mean']:.4f}")

@@ -10,7 +10,7 @@ from ..errors import ConfigError
 from ..sim.scenario import make_plan
 from ..sim.simulate import simulate
 from ..vessels import get_vessel
-from .profiles import TRAIN_CONTROLS, check_heading, get_profile
+from .profiles import CURRENT_AXES, TRAIN_CONTROLS, check_heading, get_profile
 from .twin import DigitalTwin, Progress, _device
 
 __all__ = ["train_twin", "checkpoint_path"]
@@ -21,7 +21,7 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
                progress: Progress = None, current: str = "observed", fidelity: str = "robust", world: str = "paper",
                checkpoint_every: int | None = None, resume: bool = False, device: str = "cpu",
                trained_on: str | None = None, train_controls: str | None = None,
-               heading: str | None = None) -> DigitalTwin:
+               heading: str | None = None, current_axes: str | None = None) -> DigitalTwin:
     """Fit a twin on ``data`` or on the training missions of ``plan`` (rq1 waypoint / rq2 zigzag,
     seeded), then save it atomically to ``out``. ``current``: is the measured Vc a twin input?
     ``fidelity``: the closed-loop setting the plan's missions are simulated with (or, for ``data``,
@@ -31,7 +31,8 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
     continues from that file (an interrupted ``paper`` fit loses at most N epochs).  The file is
     removed once the twin is saved.  Without ``resume`` an existing checkpoint is refused, never
     overwritten.  ``trained_on``: what the data is, in words, for the manifest (default: the plan and
-    seed, or "a data file").  ``train_controls``, ``heading``: override the profile's (``Profile``)."""
+    seed, or "a data file").  ``train_controls``, ``heading``, ``current_axes``: override the profile's
+    (``Profile``)."""
     v = get_vessel(vessel)
     if maneuver not in v.maneuvers:
         raise ConfigError(f"vessel {v.name!r} does not support maneuver {maneuver!r}; "
@@ -47,6 +48,10 @@ def train_twin(vessel: str, maneuver: str, out: str | Path, profile: str = "quic
     changes = {"train_controls": train_controls} if train_controls is not None and mode == "causal" else {}
     if heading is not None:
         changes["heading"] = check_heading(heading)
+    if current_axes is not None:
+        if current_axes not in CURRENT_AXES:
+            raise ConfigError(f"unknown current axes {current_axes!r}; expected one of {', '.join(CURRENT_AXES)}")
+        changes["current_axes"] = current_axes
     if changes:
         profile = replace(prof, **changes)
     v.twin_controls(current)
