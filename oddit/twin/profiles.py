@@ -47,9 +47,10 @@ class Profile:
     current_axes : how a twin that observes the current (``current="observed"``) reads it. ``speed``:
         the measured current speed Vc alone, the paper's input (every twin saved before the field);
         ``body``: the current in the vessel's axes, u_c = Vc cos(beta_c - psi) along the heading and
-        v_c = Vc sin(beta_c - psi) across it (as the vessel models
-        compute it), from the measured Vc, beta_c and psi.  A heading-invariant twin sees no absolute heading, so without it the current's direction
-        relative to the vessel, which sets how much of it pushes the vessel sideways, is unknown to it.
+        v_c = Vc sin(beta_c - psi) across it [m/s] (as the vessel models compute it), from the measured
+        Vc, beta_c and psi.  A heading-invariant twin sees no absolute heading, so without them the
+        current's direction relative to the vessel, which sets how hard it pushes the vessel sideways,
+        is unknown to it.
     """
 
     name: str
@@ -103,7 +104,8 @@ def standard_profiles(path: Path | None = None) -> dict[str, Profile]:
     if not path.exists():
         return {}
     names = {f.name for f in fields(Profile)}
-    return {twin: Profile(**{"heading": "relative", "current_axes": "body", **{k: v for k, v in entry["profile"].items() if k in names}})
+    quick = {"heading": "relative", "current_axes": "body"}
+    return {twin: Profile(**{**quick, **{k: v for k, v in entry["profile"].items() if k in names}})
             for twin, entry in json.loads(path.read_text()).items()}
 
 

@@ -274,7 +274,8 @@ class DigitalTwin:
         beta_c and psi (``Profile.current_axes``)."""
         f = self.features
         if BODY_CURRENT[0] in f:
-            vc, rel = g["Vc"].to_numpy(dtype=float), g["beta_c"].to_numpy(dtype=float) - g["psi"].to_numpy(dtype=float)
+            vc = g["Vc"].to_numpy(dtype=float)
+            rel = g["beta_c"].to_numpy(dtype=float) - g["psi"].to_numpy(dtype=float)   # off the bow
             body = {"u_c": vc * np.cos(rel), "v_c": vc * np.sin(rel)}
             X = np.column_stack([body[c] if c in body else g[c].to_numpy(dtype=float) for c in f])
         else:
@@ -391,7 +392,8 @@ class DigitalTwin:
         df = self.check(missions)
         if "ood" in df.columns and df["ood"].any():
             raise DataError("training data must be normal: it has rows with ood = 1 (train on normal data only)")
-        self.data_hash_ = hashlib.sha256(np.ascontiguousarray(df[list(self.columns)].to_numpy(dtype=float)).tobytes()).hexdigest()[:16]
+        logged = np.ascontiguousarray(df[list(self.columns)].to_numpy(dtype=float))
+        self.data_hash_ = hashlib.sha256(logged.tobytes()).hexdigest()[:16]
         X = np.concatenate([self._raw(g) for _, g in df.groupby("mission", sort=True)])
         self.scaler_ = MinMaxScaler().fit(X)
         if self._psi is not None:                     # psi is read relative to the present: scaled as such
