@@ -74,12 +74,16 @@ TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remu
 # vessel and manoeuvre and the unobserved-current variants, heading-invariant (the quick profile's heading =
 # relative); each trains in 5-15 min and calibrates in 7-30 min on 2 cores (the times in docs/twin.md).
 # The paper world's twins (make twins) keep the paper's absolute heading: they reproduce the paper's tables.
+# The quick profile reads an observed current in the vessel's axes (u_c, v_c; docs/twin.md); these read Vc alone:
+# the Otter's, whose body-axes twin validation ranked lower (2026-12-25), and those not trained with it yet.
 REALISTIC := $(TWINS)
 REALISTIC_UNOBSERVED := $(UNOBSERVED)
+REALISTIC_SPEED_CURRENT := otter-waypoint remus100-waypoint npsauv-waypoint
 twins-realistic: $(STAMP)
 	for tw in $(REALISTIC); do \
+	  case " $(REALISTIC_SPEED_CURRENT) " in *" $$tw "*) axes=speed;; *) axes=body;; esac; \
 	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile quick --seed 0 --world realistic \
-	    --no-calibrate --out data/twins/$$tw-quick-realistic || exit 1; \
+	    --current-axes $$axes --no-calibrate --out data/twins/$$tw-quick-realistic || exit 1; \
 	  $(VENV)/bin/oddit calibrate --twin data/twins/$$tw-quick-realistic || exit 1; \
 	done
 	for v in $(REALISTIC_UNOBSERVED); do \
