@@ -3,7 +3,8 @@
     python -m bench.studies.heading --before DIR --after DIR [--twins NAME ...] [--out bench/results/heading.json]
 
 ``--before`` and ``--after`` are folders of calibrated twins of the same names, trained on the same
-missions with the same seed and profile bar ``Profile.heading`` (absolute before, relative after).  Per
+missions with the same seed and profile bar one setting: ``Profile.heading`` (absolute before, relative
+after; ``heading.json``) or ``Profile.current_axes`` (speed before, body after; ``current_axes.json``).  Per
 twin, from each twin's calibration (``oddit calibrate``: the plan's validation missions): the recommended
 detector, its validation AUROC and event recall at the calibrated rule, the paper's ODDIT's, and the
 forecast RMSE of u, v, r on the training windows.  Then each twin's recommended detector, calibrated
@@ -61,7 +62,8 @@ def _figures(folder: Path) -> dict:
     man = json.loads((folder / "manifest.json").read_text())
     rec = cal["recommended"]
     v = rec["validation"]
-    return {"heading": man["profile"].get("heading", "absolute"), "recommended": rec["detector"],
+    return {"heading": man["profile"].get("heading", "absolute"),
+            "current_axes": man["profile"].get("current_axes", "speed"), "recommended": rec["detector"],
             "validation_auroc": v[rec["detector"]]["auroc"], "validation_recall": v[rec["detector"]]["recall"],
             "oddit_validation_auroc": v["oddit"]["auroc"], "oddit_validation_recall": v["oddit"]["recall"],
             "validation_normal_hours": rec["validation_normal_hours"],
