@@ -75,7 +75,8 @@ TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remu
 # relative); each trains in 5-15 min and calibrates in 7-30 min on 2 cores (the times in docs/twin.md).
 # The paper world's twins (make twins) keep the paper's absolute heading: they reproduce the paper's tables.
 # The quick profile reads an observed current in the vessel's axes (u_c, v_c; docs/twin.md); these read Vc alone:
-# the Otter's, whose body-axes twin validation ranked lower (2026-12-25), and those not trained with it yet.
+# the Otter's and Remus 100's waypoint twins, whose body-axes twins validation ranked lower (2026-12-25), and the
+# NPS AUV's, not trained with them yet.
 REALISTIC := $(TWINS)
 REALISTIC_UNOBSERVED := $(UNOBSERVED)
 REALISTIC_SPEED_CURRENT := otter-waypoint remus100-waypoint npsauv-waypoint
