@@ -166,7 +166,8 @@ class DigitalTwin:
         f = self.features
         if BODY_CURRENT[0] not in f:
             return f
-        return tuple(dict.fromkeys(c for x in f for c in ((x,) if x not in BODY_CURRENT else ("Vc", "beta_c", "psi"))))
+        read = {c: ("Vc", "beta_c", "psi") for c in BODY_CURRENT}
+        return tuple(dict.fromkeys(c for x in f for c in read.get(x, (x,))))
 
     def _profile(self) -> Profile:
         return getattr(self, "profile_", None) or get_profile(self.profile, self.name)
