@@ -127,7 +127,7 @@ def measure_twin(name: str, n_test: int, clean_h: float, detectors: tuple[str, .
     twin = DigitalTwin.load(folder)
     cal = read_calibration(twin, folder, ("causal",))
     results = []
-    for name_d in R.applicable(R.expand(detectors, cal.recommended), twin.vessel, twin.maneuver):
+    for name_d in R.applicable_to(R.expand(detectors, cal.recommended), twin):
         results += _measure_detector(name, twin, cal, name_d, n_test, clean_h)
     for r in results:
         r["seconds_for_twin"] = round(time.perf_counter() - t0, 1)

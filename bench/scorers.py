@@ -53,7 +53,7 @@ def run_one(name: str, mode: str = "causal") -> dict:
     set_num_threads(1)
     folder = twins_dir() / name
     twin = DigitalTwin.load(folder)
-    names = R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver)
+    names = R.applicable_to(R.candidates_for(twin.world), twin)
     cal = read_calibration(twin, folder, (mode,), ("calibrated",), detectors=names)
     plans = ["rq3"] if twin.current == "unobserved" else \
         [p for p in PLANS[twin.maneuver] if p != "rq3" or get_vessel(twin.vessel).supports_current]

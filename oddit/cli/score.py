@@ -63,6 +63,7 @@ def _plans_by_mission(plans: list, data) -> dict:
 def cmd_score(a: argparse.Namespace) -> int:
     from ..detect import registry as R
     from ..detect.calibration import read_calibration, recommendation
+    from ..detect.checks import reads_current
     from ..detect.decision import AlarmLogic
     from ..detect.recommend import resolve_twin
     from ..sim.instruments import log_world
@@ -97,7 +98,7 @@ def cmd_score(a: argparse.Namespace) -> int:
                               "the paper's)")
         name = rec["detector"]
     which = f"{name}, the twin's recommended detector," if a.detector == RECOMMENDED else name
-    if why := R.unavailable_why(name, twin.vessel, twin.maneuver):
+    if why := R.unavailable_why(name, twin.vessel, twin.maneuver, reads_current(twin)):
         raise ConfigError(f"{why}; choose a detector without it (e.g. {ODDIT}, the paper's)")
     needs_plan = R.needs_plan(name)
     if needs_plan and plans is None:

@@ -20,6 +20,13 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
   runs where the twin replays a pilot with a rudder (Mariner waypoint and zigzag, container zigzag)
   and on Remus 100's zigzag, whose servo-less fins never pass the zigzag angle (there: how far past,
   seen at once).  It sees only steering faults.
+- ``CurrentCheck``: the measured current speed ``Vc`` (the current sensor's, as the twin reads it)
+  over the last ``CURRENT_SHORT`` samples against its median over up to ``CURRENT_BASE`` samples before
+  those [m/s].  A current that changes faster than it wanders (the realistic world's random walk moves
+  about 0.03 m/s in two and a half minutes) stands out for as long as the median still holds the
+  current before it (up to about half of ``CURRENT_BASE``); a change that lasts longer becomes the new
+  median, and one as slow as the wander is never seen.  It runs only for twins that read the current
+  (``Vc`` observed), and it sees only the current sensor: nothing the twin forecasts.
 
 Each check's ``tolerance`` is the smallest residual it treats as a fault when folded in (the worst
 normal one sets the scale where it is larger).
@@ -35,7 +42,8 @@ from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
 __all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "position_residuals", "position_rms", "steering_residuals",
-           "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW"]
+           "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
+           "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORT", "CURRENT_BASE"]
 
 # A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
 # error in a hard turn is centimetres, and a GNSS-grade fix is no finer [m].
@@ -48,6 +56,13 @@ STEERING_TOLERANCE = math.radians(1.0)
 # its delay and how far the normal fix noise averages out (a chi-square of 2 x 30 degrees of freedom has
 # a relative spread of 18 %).
 RMS_WINDOW = 30
+# The current check, set a priori from the realistic world's figures (oddit.sim.instruments): 10 samples
+# average the current sensor's 0.02 m/s noise down to 0.006 m/s; a median over 5 minutes is the current
+# the vessel has been sailing in, robust to a change in its last 2.5 minutes; from 60 samples on it is
+# scored (the earliest onset is 120 s).  The tolerance: a change of the measured current the sensor
+# shows beyond doubt (8 x its averaged noise) [m/s].
+CURRENT_SHORT, CURRENT_BASE, CURRENT_MIN_BASE = 10, 300, 60
+CURRENT_TOLERANCE = 0.05
 
 
 def position_residuals(g: pd.DataFrame) -> np.ndarray:
@@ -78,6 +93,45 @@ def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW) -> np.ndarray:
     # summed window by window: a difference of running sums loses the quiet minutes after a noisy one to rounding
     sq = np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g)), window).sum(axis=1)
     return np.sqrt(sq / window)
+
+
+def current_residuals(vc: np.ndarray, short: int = CURRENT_SHORT, base: int = CURRENT_BASE,
+                      min_base: int = CURRENT_MIN_BASE) -> np.ndarray:
+    """(rows,) [m/s] for one mission's measured current speed ``vc`` (1 s samples, sorted by t): at row j,
+    |mean(vc[j - short + 1 .. j]) - median(vc[max(0, j - short - base + 1) .. j - short])|, NaN where
+    fewer than ``short`` + ``min_base`` samples lie behind; causal."""
+    s = pd.Series(np.asarray(vc, dtype=float))
+    recent = s.rolling(short).mean()
+    before = s.rolling(base, min_periods=min_base).median().shift(short)
+    return np.abs(recent - before).to_numpy()
+
+
+def reads_current(twin) -> bool:
+    """Whether ``twin`` reads the measured current (``Vc`` among the log columns its features come from)."""
+    return "Vc" in twin.columns
+
+
+class CurrentCheck(Scorer):
+    """The measured current speed's recent mean against its median over the minutes before [m/s] (see
+    the module docstring).  Scored from the row where ``CURRENT_SHORT`` + ``CURRENT_MIN_BASE`` samples
+    lie behind it."""
+
+    key, tolerance = "current", CURRENT_TOLERANCE
+    fold = "normal_max"      # a change a few times the normal wander, as the position RMS check's faults
+
+    def score(self, missions, forecasts=None):   # forecasts unused: it checks the current sensor's recent past
+        tw = self.twin
+        if not reads_current(tw):
+            raise ConfigError(f"the current check reads the measured current Vc, which the {tw.name} twin does not "
+                              f"(current {tw.current!r}): use a twin with the current observed, or a detector "
+                              "without +cur")
+        W, first, out = tw.window, CURRENT_SHORT + CURRENT_MIN_BASE - 1, []
+        for m, g in tw.check(missions).groupby("mission", sort=True):
+            start = max(W - 1, first)
+            if len(g) > start:
+                rows = np.arange(start, len(g))
+                out.append(score_frame(m, g, rows, current_residuals(g["Vc"].to_numpy())[rows]))
+        return _concat(out, self._too_short(f" and {first + 1} rows for the current check"))
 
 
 class PositionCheck(Scorer):

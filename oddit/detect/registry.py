@@ -34,8 +34,8 @@ if TYPE_CHECKING:
 __all__ = ["SCORERS", "CHECKS", "HOLD", "HOLD_S", "PAPER", "ODDIT", "REACTIVE", "CANDIDATES", "REALISTIC_CANDIDATES",
            "CARD_CANDIDATES",
            "MODEL_BASED", "GROUPS", "RECOMMENDED", "candidates_for", "checks_for",
-           "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "needs_plan",
-           "needs_model", "unavailable_why",
+           "DetectorName", "parse", "canonical", "expand", "make_scorer", "scorer_class", "applicable", "applicable_to",
+           "needs_plan", "needs_current", "needs_model", "unavailable_why",
            "grammar"]
 
 # name -> its scorer class (module:Class in oddit.detect): the one line a new scorer adds
@@ -52,9 +52,11 @@ SCORERS: dict[str, str] = {
     "position-check": "checks:PositionCheck",     # measured positions against the logged motion [m]
     "position-rms": "checks:PositionRmsCheck",    # the same residual's RMS over the last 30 samples [m]
     "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
+    "current-check": "checks:CurrentCheck",       # the measured current's last 10 s against its last minutes [m/s]
 }
 # check part -> the scorer it folds in (a check on its own is that scorer)
-CHECKS: dict[str, str] = {"pos": "position-check", "rms": "position-rms", "steer": "steering-check"}
+CHECKS: dict[str, str] = {"pos": "position-check", "rms": "position-rms", "steer": "steering-check",
+                          "cur": "current-check"}
 HOLD = "hold"
 # [s] the peak hold of the "+hold" part: the length with the best validation AUROC over the shipped twins
 # (bench/studies/hold.py -> bench/results/hold.json; test missions unseen)
@@ -68,7 +70,10 @@ CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hol
               "oddit-norm+pos+hold", "oddit+steer", "oddit-norm+steer", "oddit+steer+hold", "oddit-norm+steer+hold")
 # The realistic world's twins choose among these and three with the position RMS check, which only noisy
 # fixes call for (added before any realistic-world test figure of them was seen; docs/detectors.md).
-REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "oddit-norm+pos+rms+hold")
+# Then two with the current check (for the twins that read the current), added on 2026-12-25 after the
+# realistic-world test figures showed 0-50 % of the current spikes detected (docs/detectors.md).
+REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "oddit-norm+pos+rms+hold",
+                        "oddit-norm+pos+rms+cur", "oddit-norm+pos+rms+cur+hold")
 # A card vessel's twin (one ODDIT does not simulate: no steering check) also chooses among the response
 # check's, its stand-in for the steering check.  Added after the first card-vessel test figures showed no
 # candidate detecting a biased rudder reading (bench/results/card_vessel-container.json; docs/cards.md).
@@ -167,15 +172,21 @@ def needs_plan(name: str) -> bool:
     return any(scorer_class(s).needs_plan for s in parse(name).scorers)
 
 
+def needs_current(name: str) -> bool:
+    """Whether the detector reads the measured current (the current check is among its parts)."""
+    return CHECKS["cur"] in parse(name).scorers
+
+
 def needs_model(name: str) -> bool:
     """Whether the detector runs the simulated vessel's own model (the EKF baseline)."""
     return any(scorer_class(s).needs_model for s in parse(name).scorers)
 
 
-def unavailable_why(name: str, vessel: str, maneuver: str | None) -> str | None:
+def unavailable_why(name: str, vessel: str, maneuver: str | None, current: bool = True) -> str | None:
     """Why ``name`` cannot score a (vessel, manoeuvre) twin's missions, or None where it can: a steering
     check runs only where ``checks.steering_available``; a card vessel (one ODDIT does not simulate) has
-    no model for the EKF and no pilot to replay."""
+    no model for the EKF and no pilot to replay; the current check needs a twin that reads the current
+    (``current``: whether it does, ``checks.reads_current``)."""
     from ..vessels import VESSEL_NAMES
     from .checks import steering_available, steering_pilots
 
@@ -187,13 +198,23 @@ def unavailable_why(name: str, vessel: str, maneuver: str | None) -> str | None:
                 "pilot ODDIT does not have")
     if needs_plan(name) and not (maneuver is not None and steering_available(vessel, maneuver)):
         return f"{name} cannot score a {vessel} {maneuver} twin: the steering check runs for {steering_pilots()}"
+    if needs_current(name) and not current:
+        return (f"{name} reads the measured current (the current check), and this {vessel} twin reads none: "
+                "it was trained with the current unobserved, or its vessel sees no current")
     return None
 
 
-def applicable(names: Iterable[str], vessel: str, maneuver: str | None) -> tuple[str, ...]:
+def applicable(names: Iterable[str], vessel: str, maneuver: str | None, current: bool = True) -> tuple[str, ...]:
     """The detectors among ``names`` that can score a (vessel, manoeuvre) twin's missions
-    (``unavailable_why`` says why the others cannot)."""
-    return tuple(n for n in names if unavailable_why(n, vessel, maneuver) is None)
+    (``unavailable_why`` says why the others cannot; ``current``: whether the twin reads the current)."""
+    return tuple(n for n in names if unavailable_why(n, vessel, maneuver, current) is None)
+
+
+def applicable_to(names: Iterable[str], twin: DigitalTwin) -> tuple[str, ...]:
+    """``applicable`` for ``twin``: its vessel, manoeuvre and whether it reads the current."""
+    from .checks import reads_current
+
+    return applicable(names, twin.vessel, twin.maneuver, reads_current(twin))
 
 
 def candidates_for(world: str, card: bool = False) -> tuple[str, ...]:
@@ -206,8 +227,11 @@ def candidates_for(world: str, card: bool = False) -> tuple[str, ...]:
 
 def checks_for(world: str) -> tuple[str, ...]:
     """The checks on their own that a twin of ``world`` is calibrated for: all of them in the realistic
-    world; in the paper world, whose fixes are exact or the paper's per-step noise, all but the RMS one."""
-    return GROUPS["checks"] if world == "realistic" else tuple(c for c in GROUPS["checks"] if c != "position-rms")
+    world; in the paper world, whose fixes are exact or the paper's per-step noise and whose current is
+    constant, all but the RMS and current ones."""
+    if world == "realistic":
+        return GROUPS["checks"]
+    return tuple(c for c in GROUPS["checks"] if c not in ("position-rms", "current-check"))
 
 
 def make_scorer(name: str, twin: DigitalTwin, mode: str | None = None) -> Scorer:

@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from ..detect import registry as R
+from ..detect.checks import reads_current
 from ..detect.calibration import (CARD_RECOMMENDATION_RULE, RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR,
                                   TwinCalibration, decision_key, read_calibration, read_file, write_file)
 from ..detect.decision import RULES, Decision
@@ -69,7 +70,7 @@ def default_detectors(twin: DigitalTwin) -> tuple[str, ...]:
     w = twin.world
     names = (*R.PAPER, *R.candidates_for(w, twin.card is not None), *R.checks_for(w),
              *(R.MODEL_BASED if w == "realistic" else ()))
-    return R.applicable(tuple(dict.fromkeys(names)), twin.vessel, twin.maneuver)
+    return R.applicable_to(tuple(dict.fromkeys(names)), twin)
 
 
 def _plan(twin: DigitalTwin, seed: int):
@@ -268,10 +269,10 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
     for r in rules:
         validate_rule(r, per_hour)
     names = default_detectors(twin) if detectors is None else R.expand(detectors)
-    left = [why for n in names if (why := R.unavailable_why(n, twin.vessel, twin.maneuver))]
+    left = [why for n in names if (why := R.unavailable_why(n, twin.vessel, twin.maneuver, reads_current(twin)))]
     if left:
         raise ConfigError("; ".join(left))
-    candidates = R.applicable(R.candidates_for(twin.world, twin.card is not None), twin.vessel, twin.maneuver)
+    candidates = R.applicable_to(R.candidates_for(twin.world, twin.card is not None), twin)
     if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
         names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
         rules = tuple(dict.fromkeys(("calibrated", *rules)))

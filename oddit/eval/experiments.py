@@ -333,13 +333,15 @@ def twin_calibration(twin: DigitalTwin, path: str | Path, modes: tuple[str, ...]
     recommendation), ``rules`` and ``modes``: read from its folder, with whatever it lacks fitted first
     (``oddit.eval.calibrate``: an experiment may simulate)."""
     names = tuple(d for d in detectors if d != R.RECOMMENDED)
-    return calibrate(twin, path, R.applicable(R.expand(names), twin.vessel, twin.maneuver) if names else (),
+    return calibrate(twin, path, R.applicable_to(R.expand(names), twin) if names else (),
                      modes, rules, per_hour, seed, recommend=R.RECOMMENDED in detectors)
 
 
-def detectors_of(names: tuple[str, ...], calibration: TwinCalibration, vessel: str, maneuver: str) -> tuple[str, ...]:
-    """The detectors ``names`` (groups expanded, ``recommended`` = the twin's) that can score the twin's missions."""
-    return R.applicable(R.expand(names, calibration.recommended), vessel, maneuver)
+def detectors_of(names: tuple[str, ...], calibration: TwinCalibration, vessel: str, maneuver: str,
+                 current: bool = True) -> tuple[str, ...]:
+    """The detectors ``names`` (groups expanded, ``recommended`` = the twin's) that can score the twin's missions
+    (``current``: whether the twin reads the measured current)."""
+    return R.applicable(R.expand(names, calibration.recommended), vessel, maneuver, current)
 
 
 def _event(s: pd.DataFrame, alarm: np.ndarray, onset: float, end: float, ref, arrival: float, join_s: int) -> dict:
@@ -502,6 +504,7 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
                cancel: threading.Event | None) -> int:
     cal = _calibrations(spec, todo)
     n_done = len(done)
+    reads = lambda t: t.current == "observed" and get_vessel(t.scenario["vessel"]).supports_current  # noqa: E731
 
     def store_result(records: list[RunRecord]) -> None:
         nonlocal n_done
@@ -510,7 +513,7 @@ def _run_tasks(spec: ExperimentSpec, store: Store, experiment_id: int, tasks: li
         if progress:
             progress(n_done, len(tasks))
 
-    args = [(t, detectors_of(spec.detectors, cal[t.twin], *pair), modes_for(spec.modes, *pair), cal[t.twin])
+    args = [(t, detectors_of(spec.detectors, cal[t.twin], *pair, reads(t)), modes_for(spec.modes, *pair), cal[t.twin])
             for t in todo for pair in [(t.scenario["vessel"], t.scenario["maneuver"])]]
     if cluster:
         from dask.distributed import Client, as_completed

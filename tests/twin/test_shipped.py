@@ -60,8 +60,8 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     for its manifest: reading them never simulates."""
     monkeypatch.setattr("oddit.sim.simulate.simulate", lambda *a, **k: pytest.fail(f"{name}: reading simulated"))
     twin = DigitalTwin.load(twins_dir() / name)
-    names = R.applicable(tuple(dict.fromkeys((*R.PAPER, *R.candidates_for(twin.world), *R.checks_for(twin.world)))),
-                         twin.vessel, twin.maneuver)
+    names = R.applicable_to(tuple(dict.fromkeys((*R.PAPER, *R.candidates_for(twin.world), *R.checks_for(twin.world)))),
+                           twin)
     steered = (twin.vessel, twin.maneuver) in (("mariner", "waypoint"), ("mariner", "zigzag"), ("container", "zigzag"),
                                                ("remus100", "zigzag"))
     assert any(R.needs_plan(n) for n in names) == steered
@@ -70,9 +70,9 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
     assert cal.decisions[("paper", R.ODDIT, "causal")].threshold == pytest.approx(twin.threshold_)   # own mode
     env = cal.envelope(twin)
     assert (env.lower_ < env.upper_).all()
-    assert cal.recommended in R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver)
+    assert cal.recommended in R.applicable_to(R.candidates_for(twin.world), twin)
     v = cal.validation
-    assert set(v) == set(R.applicable(R.candidates_for(twin.world), twin.vessel, twin.maneuver))
+    assert set(v) == set(R.applicable_to(R.candidates_for(twin.world), twin))
     assert (round(v[cal.recommended]["auroc"], 3), v[cal.recommended]["recall"]) == \
         max((round(x["auroc"], 3), x["recall"]) for x in v.values())
 
