@@ -123,8 +123,8 @@ class CurrentCheck(Scorer):
         tw = self.twin
         if not reads_current(tw):
             raise ConfigError(f"the current check reads the measured current Vc, which the {tw.name} twin does not "
-                              f"(current {tw.current!r}): use a twin with the current observed, or a detector "
-                              "without +cur")
+                              f"(it reads {', '.join(tw.columns)}): use a twin with the current observed, or a "
+                              "detector without +cur")
         W, first, out = tw.window, CURRENT_SHORT + CURRENT_MIN_BASE - 1, []
         for m, g in tw.check(missions).groupby("mission", sort=True):
             start = max(W - 1, first)

@@ -9,6 +9,7 @@ import pytest
 
 from oddit.detect import registry as R
 from oddit.detect.detector import make_detector
+from oddit.errors import ConfigError
 from oddit.sim.mission import MissionPlan, plan_of
 from oddit.sim.scenario import Disturbance, Scenario
 
@@ -34,6 +35,10 @@ def shared(twin, zigzag_data, zigzag_scenarios):
 def test_scores_are_the_same_with_and_without_the_disturbance(name, twin, zigzag_data, shared):
     train, fault, _ = zigzag_data
     f_train, f_with, f_without = shared
+    if not R.applicable_to([name], twin):          # the current check on a twin without Vc: refused, by name
+        with pytest.raises(ConfigError, match="reads the measured current Vc"):
+            make_detector(name, twin).fit(train, f_train)
+        return
     det = make_detector(name, twin).fit(train, f_train)
     pd.testing.assert_frame_equal(det.score(fault, f_with), det.score(fault, f_without))
     assert all(type(p) is MissionPlan for p in f_with.plans.values())
