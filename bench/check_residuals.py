@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from bench.common import RESULTS, machine, now
-from oddit.detect.checks import (POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, position_residuals, position_rms,
-                                 steering_available, steering_residuals)
+from oddit.detect.checks import (POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, checks_depth, position_residuals,
+                                 position_rms, steering_available, steering_residuals)
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.vessels import VESSELS
@@ -43,14 +43,14 @@ def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.
             del _FRAMES[k]
         _FRAMES[key] = simulate(scenarios)
     frame = _FRAMES[key]
-    res, ood = [], []
+    res, ood, depth = [], [], checks_depth(key[0], key[1])
     for m, g in frame.groupby("mission", sort=True):
         g = g.sort_values("t")
         if check == "position":
-            res.append(position_residuals(g))
+            res.append(position_residuals(g, depth))
             ood.append(g["ood"].to_numpy()[1:])
         elif check == "position_rms":
-            res.append(position_rms(g))
+            res.append(position_rms(g, depth=depth))
             ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
         else:
             res.append(steering_residuals(g, scenarios[m].plan))

@@ -6,7 +6,7 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
 - ``PositionCheck``: the measured position (``x_meas``, ``y_meas``, ``z_meas``: what the guidance
   used) against the logged motion: each sample's measured displacement minus the one the velocities
   and attitude give (R(phi, theta, psi) [u v w], Fossen eq. 2.18, trapezoidal over the sample), in
-  metres.  It checks the present measurement: it reacts at once, and it sees only position faults.
+  metres; a surface vessel's GNSS height is left out in the realistic world (``checks_depth``).  It checks the present measurement: it reacts at once, and it sees only position faults.
 - ``PositionRmsCheck``: the same residual as a root mean square over the last ``RMS_WINDOW`` samples
   [m].  Where the fixes are noisy (the realistic world's GNSS or USBL) one sample's residual is the fix
   noise of two fixes and its normal tail is long; over half a minute the noise averages out, so a fix
@@ -41,7 +41,7 @@ import pandas as pd
 from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
-__all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "position_residuals", "position_rms", "steering_residuals",
+__all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "checks_depth", "position_residuals", "position_rms", "steering_residuals",
            "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
            "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORT", "CURRENT_BASE"]
 
@@ -65,12 +65,25 @@ CURRENT_SHORT, CURRENT_BASE, CURRENT_MIN_BASE = 10, 300, 60
 CURRENT_TOLERANCE = 0.05
 
 
-def position_residuals(g: pd.DataFrame) -> np.ndarray:
+def checks_depth(vessel: str, world: str) -> bool:
+    """Whether the position check holds ``z_meas`` against the motion too: not on a surface vessel in the
+    realistic world, where it is the GNSS height (twice the horizontal fix's noise, ``oddit.sim.simulate``,
+    a GNSS sensor fault leaves it alone and nothing steers on it: it would only blur the horizontal fix);
+    on the AUVs it is the depth sensor's, and in the paper world it is exact.  A card vessel's ``z_meas``
+    is what its card maps there, kept."""
+    from ..sim.instruments import SUITES
+
+    suite = SUITES.get(vessel)
+    return not (world == "realistic" and suite is not None and suite.position == "gnss")
+
+
+def position_residuals(g: pd.DataFrame, depth: bool = True) -> np.ndarray:
     """(rows - 1,) [m]: |measured displacement - dead-reckoned displacement| between consecutive rows of
     one mission; the displacement the motion gives is R(phi, theta, psi) [u v w] (Fossen eq. 2.18,
     body to NED), trapezoidal over each sample.  Needs ``x_meas``, ``y_meas`` (and ``z_meas`` for the
-    vessels that log depth), as ``oddit simulate`` writes them."""
-    has_z = "z_meas" in g.columns and "w" in g.columns
+    vessels that log depth), as ``oddit simulate`` writes them; ``depth=False`` leaves ``z_meas`` out
+    (``checks_depth``)."""
+    has_z = depth and "z_meas" in g.columns and "w" in g.columns
     need = ["x_meas", "y_meas", *(["z_meas"] if has_z else [])]
     missing = [c for c in need if c not in g.columns]
     if missing:
@@ -87,11 +100,11 @@ def position_residuals(g: pd.DataFrame) -> np.ndarray:
     return np.sqrt(np.sum(np.square(r), axis=0))
 
 
-def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW) -> np.ndarray:
+def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True) -> np.ndarray:
     """(rows - window,) [m]: element j is the RMS of the ``window`` position residuals up to row
-    j + window (residual i spans rows i and i + 1), causal."""
+    j + window (residual i spans rows i and i + 1), causal; ``depth`` as ``position_residuals``."""
     # summed window by window: a difference of running sums loses the quiet minutes after a noisy one to rounding
-    sq = np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g)), window).sum(axis=1)
+    sq = np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g, depth)), window).sum(axis=1)
     return np.sqrt(sq / window)
 
 
@@ -140,11 +153,11 @@ class PositionCheck(Scorer):
     key, tolerance = "position", POSITION_TOLERANCE
 
     def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured present
-        W, out = self.twin.window, []
+        W, out, depth = self.twin.window, [], checks_depth(self.twin.vessel, self.twin.world)
         for m, g in self.twin.check(missions).groupby("mission", sort=True):
             if len(g) >= max(W, 2):
                 rows = np.arange(max(W - 1, 1), len(g))
-                out.append(score_frame(m, g, rows, position_residuals(g)[rows - 1]))
+                out.append(score_frame(m, g, rows, position_residuals(g, depth)[rows - 1]))
         return _concat(out, self._too_short())
 
 
@@ -156,12 +169,12 @@ class PositionRmsCheck(Scorer):
     fold = "normal_max"      # folded in, its worst normal residual maps to the base's worst normal score
 
     def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
-        W, N, out = self.twin.window, RMS_WINDOW, []
+        W, N, out, depth = self.twin.window, RMS_WINDOW, [], checks_depth(self.twin.vessel, self.twin.world)
         for m, g in self.twin.check(missions).groupby("mission", sort=True):
             first = max(W - 1, N)
             if len(g) > first:
                 rows = np.arange(first, len(g))
-                out.append(score_frame(m, g, rows, position_rms(g)[rows - N]))
+                out.append(score_frame(m, g, rows, position_rms(g, depth=depth)[rows - N]))
         return _concat(out, self._too_short(f" and {N + 1} rows for the position RMS"))
 
 

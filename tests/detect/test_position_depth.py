@@ -1,0 +1,53 @@
+"""The position check in the realistic world: a surface vessel's GNSS height stays out of it, an AUV's
+depth stays in.  Expected values from the instrument suite's figures (oddit.sim.instruments), not from
+the check: one sample's displacement error is the difference of two independent fixes, so each
+horizontal axis adds 2 sigma^2 and the GNSS height (sigma_z = 2 sigma) would add 2 (2 sigma)^2."""
+import math
+
+import numpy as np
+import pytest
+
+from oddit.detect.checks import checks_depth, position_residuals, position_rms
+from oddit.sim.instruments import SUITES
+from oddit.sim.scenario import Disturbance, Scenario
+from oddit.sim.simulate import simulate
+
+ONSET = 400.0
+
+
+@pytest.fixture(scope="module")
+def otter():
+    kw = dict(vessel="otter", maneuver="waypoint", duration=1000.0, seed=11, world="realistic")
+    return simulate(Scenario(**kw)), simulate(Scenario(**kw, disturbance=Disturbance("sensor", 2.0, onset=ONSET,
+                                                                                     duration=120.0)))
+
+
+def test_which_vessels_check_depth():
+    assert not checks_depth("otter", "realistic")              # GNSS: its height is left out
+    assert checks_depth("otter", "paper")                      # exact positions: as before
+    assert checks_depth("remus100", "realistic") and checks_depth("npsauv", "realistic")   # the depth sensor
+    assert checks_depth("my-card-vessel", "realistic")         # a card's z_meas is what its card maps there
+
+
+def test_the_otters_horizontal_residual_is_its_fix_noise(otter):
+    clean, _ = otter
+    sigma = SUITES["otter"].fix_sigma_m
+    horizontal = np.sqrt(np.mean(np.square(position_residuals(clean, depth=False))))
+    with_height = np.sqrt(np.mean(np.square(position_residuals(clean))))
+    # m; 10 % for the speed log's and heading's share (about 1 %) and one mission's sampling spread
+    assert horizontal == pytest.approx(2.0 * sigma, rel=0.10)
+    assert with_height == pytest.approx(math.sqrt(4.0 * sigma ** 2 + 2.0 * (2.0 * sigma) ** 2), rel=0.10)
+
+
+def test_a_doubled_fix_noise_doubles_the_horizontal_rms_only(otter):
+    clean, faulty = otter
+    sigma, N = SUITES["otter"].fix_sigma_m, 30
+    t = faulty["t"].to_numpy()[N:]                               # row of each RMS (residual i spans rows i, i + 1)
+    inside = (t >= ONSET + N) & (t < ONSET + 120.0)
+    rms = position_rms(faulty, depth=False)
+    # m: 2 x nominal on both axes, 2 (2 sigma) against the clean 2 sigma; 20 % for a 30-sample window's spread
+    assert np.median(rms[inside]) == pytest.approx(4.0 * sigma, rel=0.20)
+    assert position_rms(clean, depth=False)[inside].max() < 1.5 * 2.0 * sigma
+    # with the untouched GNSS height in, the same fault moves the RMS by far less than 2x
+    with_height = position_rms(faulty)
+    assert np.median(with_height[inside]) / np.median(position_rms(clean)[inside]) < 1.7
