@@ -11,6 +11,12 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
   [m].  Where the fixes are noisy (the realistic world's GNSS or USBL) one sample's residual is the fix
   noise of two fixes and its normal tail is long; over half a minute the noise averages out, so a fix
   noisier than nominal (2x and up) stands out after some seconds, at the price of that delay.
+- ``PositionMedianCheck``: the same residual's median over the last ``RMS_WINDOW`` samples [m].  An
+  AUV's USBL fix comes every 10 s and jumps by its metre of noise; between fixes its position is dead
+  reckoning, whose walk moves a few centimetres a sample.  The RMS is the few fixes' jumps; the median
+  passes over them and reads the walk between, which the realistic world's position fault scales with
+  the fixes (``oddit.sim.simulate``: the whole position error k x nominal), so a fault shows in it
+  within seconds of the onset.  Where fixes come every sample (GNSS) it is the fix noise's median.
 - ``SteeringCheck``: the logged rudder against the one the vessel's own pilot and steering servo give
   (``PlanRollout.followed``: the mission's plan replayed along the log, a healthy servo law run on its
   commands from the log's first row), in radians.  A rudder that follows its servo agrees to a
@@ -41,7 +47,7 @@ import pandas as pd
 from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
-__all__ = ["PositionCheck", "PositionRmsCheck", "SteeringCheck", "checks_depth", "position_residuals", "position_rms", "steering_residuals",
+__all__ = ["PositionCheck", "PositionRmsCheck", "PositionMedianCheck", "SteeringCheck", "checks_depth", "position_residuals", "position_rms", "position_median", "steering_residuals",
            "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
            "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORT", "CURRENT_BASE"]
 
@@ -176,6 +182,30 @@ class PositionRmsCheck(Scorer):
                 rows = np.arange(first, len(g))
                 out.append(score_frame(m, g, rows, position_rms(g, depth=depth)[rows - N]))
         return _concat(out, self._too_short(f" and {N + 1} rows for the position RMS"))
+
+
+def position_median(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True) -> np.ndarray:
+    """(rows - window,) [m]: element j is the median of the ``window`` position residuals up to row
+    j + window (as ``position_rms``), causal."""
+    r = position_residuals(g, depth)
+    return np.median(np.lib.stride_tricks.sliding_window_view(r, window), axis=1)
+
+
+class PositionMedianCheck(Scorer):
+    """The position residual's median over the last ``RMS_WINDOW`` samples [m] (causal; see the module
+    docstring).  Scored from the row where a full window of residuals lies behind it."""
+
+    key, tolerance = "position_median", POSITION_TOLERANCE
+    fold = "normal_max"      # as the RMS check: its worst normal residual maps to the base's worst normal score
+
+    def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
+        W, N, out, depth = self.twin.window, RMS_WINDOW, [], checks_depth(self.twin.vessel, self.twin.world)
+        for m, g in self.twin.check(missions).groupby("mission", sort=True):
+            first = max(W - 1, N)
+            if len(g) > first:
+                rows = np.arange(first, len(g))
+                out.append(score_frame(m, g, rows, position_median(g, depth=depth)[rows - N]))
+        return _concat(out, self._too_short(f" and {N + 1} rows for the position median"))
 
 
 def steering_available(vessel: str, maneuver: str) -> bool:

@@ -51,3 +51,38 @@ def test_a_doubled_fix_noise_doubles_the_horizontal_rms_only(otter):
     # with the untouched GNSS height in, the same fault moves the RMS by far less than 2x
     with_height = position_rms(faulty)
     assert np.median(with_height[inside]) / np.median(position_rms(clean)[inside]) < 1.7
+
+
+@pytest.fixture(scope="module")
+def remus():
+    kw = dict(vessel="remus100", maneuver="waypoint", duration=1200.0, seed=11, world="realistic")
+    return simulate(Scenario(**kw)), simulate(Scenario(**kw, disturbance=Disturbance("sensor", 2.0, onset=ONSET,
+                                                                                     duration=120.0)))
+
+
+def _walk_median(horizontal: float, vertical: float) -> float:
+    """The median of |(e_x, e_y, e_z)| for independent normal components (sigma m each): a Monte Carlo, seeded."""
+    e = np.random.default_rng(0).standard_normal((200_000, 3)) * np.array([horizontal, horizontal, vertical])
+    return float(np.median(np.linalg.norm(e, axis=1)))
+
+
+def test_the_median_check_reads_the_dead_reckoning_walk_between_usbl_fixes(remus):
+    """Between fixes (every 10 s) an AUV's position error walks dr_walk m/sqrt(s) per horizontal axis and
+    its depth reading is white (two readings' difference: sqrt 2 x depth sigma); the median over 30
+    samples passes over the 3 fix jumps.  The fault multiplies the horizontal error by 2."""
+    from oddit.detect.checks import position_median
+
+    clean, faulty = remus
+    s = SUITES["remus100"]
+    vertical = math.sqrt(2.0) * s.depth_sigma
+    t = faulty["t"].to_numpy()[30:]
+    inside = (t >= ONSET + 30) & (t < ONSET + 120.0)
+    before = (t > 60.0) & (t < ONSET)
+    normal = _walk_median(s.dr_walk, vertical)                 # m, about 0.09
+    # 15 %: the speed log's and heading's share, and the windows' sampling spread
+    assert np.median(position_median(clean)[before]) == pytest.approx(normal, rel=0.15)
+    assert np.median(position_median(faulty)[inside]) == pytest.approx(_walk_median(2 * s.dr_walk, vertical), rel=0.15)
+    assert position_median(faulty)[inside].min() > position_median(clean)[before].max()
+    # the RMS over the same windows is the fix jumps': it does not separate them
+    rms = position_rms(faulty)
+    assert rms[inside].min() < position_rms(clean)[before].max()
