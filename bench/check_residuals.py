@@ -8,7 +8,7 @@ construction, and its figures say more about the simulator than about the detect
 manoeuvre with a check, this reports the residual on the normal validation missions (what thresholds
 are chosen on) and on the disturbed test missions' OOD rows (median and 5th percentile: how far a fault
 puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; position RMS check
-[m]: ``position_rms`` (30 samples); steering check [rad, reported in deg]: ``steering_residuals``.  In both worlds (``oddit.sim.instruments``): in the
+[m]: ``position_rms`` (30 samples); position median check [m]: ``position_median`` (30 samples); steering check [rad, reported in deg]: ``steering_residuals``.  In both worlds (``oddit.sim.instruments``): in the
 paper's, logged velocities are exact and the checks are near-oracles; in the realistic one the
 instruments' noise is in every residual.  Writes JSON; not a test.
 """
@@ -23,12 +23,13 @@ import numpy as np
 
 from bench.common import RESULTS, machine, now
 from oddit.detect.checks import (POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, checks_depth, position_residuals,
-                                 position_rms, steering_available, steering_residuals)
+                                 position_median, position_rms, steering_available, steering_residuals)
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.vessels import VESSELS
 
 CASES = {"position": ("rq1", "sensor", 1.0, "m"), "position_rms": ("rq1", "sensor", 1.0, "m"),
+         "position_median": ("rq1", "sensor", 1.0, "m"),
          "steering": ("rq2", "actuator", 180 / math.pi, "deg")}
 
 
@@ -49,8 +50,8 @@ def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.
         if check == "position":
             res.append(position_residuals(g, depth))
             ood.append(g["ood"].to_numpy()[1:])
-        elif check == "position_rms":
-            res.append(position_rms(g, depth=depth))
+        elif check in ("position_rms", "position_median"):
+            res.append((position_rms if check == "position_rms" else position_median)(g, depth=depth))
             ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
         else:
             res.append(steering_residuals(g, scenarios[m].plan))
@@ -85,7 +86,8 @@ def main(argv=None) -> int:
     rows = []
     for world in a.worlds.split(","):
         for name, v in sorted(VESSELS.items()):
-            for check, maneuver in (("position", "waypoint"), ("position_rms", "waypoint"), ("steering", "zigzag")):
+            for check, maneuver in (("position", "waypoint"), ("position_rms", "waypoint"), ("position_median", "waypoint"),
+                                    ("steering", "zigzag")):
                 if maneuver in v.maneuvers and (check != "steering" or steering_available(name, maneuver)):
                     rows.append(measure(name, check, world))
                     print(json.dumps(rows[-1]), flush=True)
