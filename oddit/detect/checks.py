@@ -167,23 +167,6 @@ class PositionCheck(Scorer):
         return _concat(out, self._too_short())
 
 
-class PositionRmsCheck(Scorer):
-    """The position residual's root mean square over the last ``RMS_WINDOW`` samples [m] (causal; see
-    the module docstring).  Scored from the row where a full window of residuals lies behind it."""
-
-    key, tolerance = "position_rms", POSITION_TOLERANCE
-    fold = "normal_max"      # folded in, its worst normal residual maps to the base's worst normal score
-
-    def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
-        W, N, out, depth = self.twin.window, RMS_WINDOW, [], checks_depth(self.twin.vessel, self.twin.world)
-        for m, g in self.twin.check(missions).groupby("mission", sort=True):
-            first = max(W - 1, N)
-            if len(g) > first:
-                rows = np.arange(first, len(g))
-                out.append(score_frame(m, g, rows, position_rms(g, depth=depth)[rows - N]))
-        return _concat(out, self._too_short(f" and {N + 1} rows for the position RMS"))
-
-
 def position_median(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True) -> np.ndarray:
     """(rows - window,) [m]: element j is the median of the ``window`` position residuals up to row
     j + window (as ``position_rms``), causal."""
@@ -191,12 +174,13 @@ def position_median(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = Tru
     return np.median(np.lib.stride_tricks.sliding_window_view(r, window), axis=1)
 
 
-class PositionMedianCheck(Scorer):
-    """The position residual's median over the last ``RMS_WINDOW`` samples [m] (causal; see the module
-    docstring).  Scored from the row where a full window of residuals lies behind it."""
+class PositionRmsCheck(Scorer):
+    """The position residual's root mean square over the last ``RMS_WINDOW`` samples [m] (causal; see
+    the module docstring).  Scored from the row where a full window of residuals lies behind it."""
 
-    key, tolerance = "position_median", POSITION_TOLERANCE
-    fold = "normal_max"      # as the RMS check: its worst normal residual maps to the base's worst normal score
+    key, tolerance = "position_rms", POSITION_TOLERANCE
+    fold = "normal_max"      # folded in, its worst normal residual maps to the base's worst normal score
+    statistic, label = staticmethod(position_rms), "position RMS"
 
     def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
         W, N, out, depth = self.twin.window, RMS_WINDOW, [], checks_depth(self.twin.vessel, self.twin.world)
@@ -204,8 +188,16 @@ class PositionMedianCheck(Scorer):
             first = max(W - 1, N)
             if len(g) > first:
                 rows = np.arange(first, len(g))
-                out.append(score_frame(m, g, rows, position_median(g, depth=depth)[rows - N]))
-        return _concat(out, self._too_short(f" and {N + 1} rows for the position median"))
+                out.append(score_frame(m, g, rows, self.statistic(g, depth=depth)[rows - N]))
+        return _concat(out, self._too_short(f" and {N + 1} rows for the {self.label}"))
+
+
+class PositionMedianCheck(PositionRmsCheck):
+    """The position residual's median over the last ``RMS_WINDOW`` samples [m] (causal; see the module
+    docstring), scored as the RMS check is."""
+
+    key = "position_median"
+    statistic, label = staticmethod(position_median), "position median"
 
 
 def steering_available(vessel: str, maneuver: str) -> bool:
