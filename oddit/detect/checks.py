@@ -6,7 +6,8 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
 - ``PositionCheck``: the measured position (``x_meas``, ``y_meas``, ``z_meas``: what the guidance
   used) against the logged motion: each sample's measured displacement minus the one the velocities
   and attitude give (R(phi, theta, psi) [u v w], Fossen eq. 2.18, trapezoidal over the sample), in
-  metres; a surface vessel's GNSS height is left out in the realistic world (``checks_depth``).  It checks the present measurement: it reacts at once, and it sees only position faults.
+  metres; a surface vessel's GNSS height is left out in the realistic world (``checks_depth``).  It
+  checks the present measurement: it reacts at once, and it sees only position faults.
 - ``PositionRmsCheck``: the same residual as a root mean square over the last ``RMS_WINDOW`` samples
   [m].  Where the fixes are noisy (the realistic world's GNSS or USBL) one sample's residual is the fix
   noise of two fixes and its normal tail is long; over half a minute the noise averages out, so a fix
@@ -47,8 +48,9 @@ import pandas as pd
 from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
-__all__ = ["PositionCheck", "PositionRmsCheck", "PositionMedianCheck", "SteeringCheck", "checks_depth", "position_residuals", "position_rms", "position_median", "steering_residuals",
-           "steering_available", "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
+__all__ = ["PositionCheck", "PositionRmsCheck", "PositionMedianCheck", "SteeringCheck", "checks_depth",
+           "position_residuals", "position_rms", "position_median", "steering_residuals", "steering_available",
+           "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
            "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORT", "CURRENT_BASE"]
 
 # A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's

@@ -40,6 +40,7 @@ def test_current_residuals_are_causal():
     vc = 0.5 + 0.02 * np.random.default_rng(4).standard_normal(600)
     later = vc.copy()
     later[400:] += 0.3
+    # exact: a causal residual at row j is the same operations on the same first j + 1 samples, in one process
     np.testing.assert_array_equal(current_residuals(vc)[:400], current_residuals(later)[:400])
 
 
