@@ -18,6 +18,11 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
   passes over them and reads the walk between, which the realistic world's position fault scales with
   the fixes (``oddit.sim.simulate``: the whole position error k x nominal), so a fault shows in it
   within seconds of the onset.  Where fixes come every sample (GNSS) it is the fix noise's median.
+- ``PositionTrimmedCheck``: the same residual's RMS over the last ``RMS_WINDOW`` samples with the
+  window's fix jumps left out (its ``fixes_per_window`` largest residuals: 3 of 30 for an AUV's USBL
+  fix every 10 s).  It reads the same dead reckoning as the median, but every faulty sample moves it
+  (the median moves once half its window is faulty), so a fault shows sooner.  It runs where the
+  position is dead reckoning reset by periodic fixes (the AUVs); on GNSS it would be the RMS.
 - ``SteeringCheck``: the logged rudder against the one the vessel's own pilot and steering servo give
   (``PlanRollout.followed``: the mission's plan replayed along the log, a healthy servo law run on its
   commands from the log's first row), in radians.  A rudder that follows its servo agrees to a
@@ -35,6 +40,9 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
   median, and one as slow as the wander is never seen.  It runs only for twins that read the current
   (``Vc`` observed), and it sees only the current sensor: nothing the twin forecasts.
 
+The drift check, the current check's rule on a current estimated from the motion, has a model of its own
+to fit and lives in ``oddit.detect.drift``.
+
 Each check's ``tolerance`` is the smallest residual it treats as a fault when folded in (the worst
 normal one sets the scale where it is larger).
 """
@@ -48,8 +56,9 @@ import pandas as pd
 from ..errors import ConfigError, DataError
 from .scorers import Scorer, _concat, score_frame
 
-__all__ = ["PositionCheck", "PositionRmsCheck", "PositionMedianCheck", "SteeringCheck", "checks_depth",
-           "position_residuals", "position_rms", "position_median", "steering_residuals", "steering_available",
+__all__ = ["PositionCheck", "PositionRmsCheck", "PositionMedianCheck", "PositionTrimmedCheck", "SteeringCheck",
+           "checks_depth", "fixes_per_window", "periodic_fixes", "position_residuals", "position_rms",
+           "position_median", "position_trimmed", "steering_residuals", "steering_available",
            "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
            "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORT", "CURRENT_BASE"]
 
@@ -85,6 +94,26 @@ def checks_depth(vessel: str, world: str) -> bool:
     return not (world == "realistic" and suite is not None and suite.position == "gnss")
 
 
+def periodic_fixes(vessel: str) -> bool:
+    """Whether the vessel's position is dead reckoning reset by fixes every few samples in the realistic
+    world (the AUVs' USBL, ``oddit.sim.instruments``), where the trimmed check applies."""
+    from ..sim.instruments import SUITES
+
+    suite = SUITES.get(vessel)
+    return suite is not None and suite.position == "usbl"
+
+
+def fixes_per_window(vessel: str, world: str, window: int = RMS_WINDOW) -> int:
+    """How many of ``window`` consecutive position residuals hold a fix's jump where fixes come every
+    ``fix_period_s`` (1 s samples): ceil(window / period) for the AUVs in the realistic world, 0 where
+    the position is exact or a fix every sample."""
+    from ..sim.instruments import SUITES
+
+    if world != "realistic" or not periodic_fixes(vessel):
+        return 0
+    return math.ceil(window / SUITES[vessel].fix_period_s)
+
+
 def position_residuals(g: pd.DataFrame, depth: bool = True) -> np.ndarray:
     """(rows - 1,) [m]: |measured displacement - dead-reckoned displacement| between consecutive rows of
     one mission; the displacement the motion gives is R(phi, theta, psi) [u v w] (Fossen eq. 2.18,
@@ -118,13 +147,15 @@ def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True) 
 
 def current_residuals(vc: np.ndarray, short: int = CURRENT_SHORT, base: int = CURRENT_BASE,
                       min_base: int = CURRENT_MIN_BASE) -> np.ndarray:
-    """(rows,) [m/s] for one mission's measured current speed ``vc`` (1 s samples, sorted by t): at row j,
-    |mean(vc[j - short + 1 .. j]) - median(vc[max(0, j - short - base + 1) .. j - short])|, NaN where
-    fewer than ``short`` + ``min_base`` samples lie behind; causal."""
-    s = pd.Series(np.asarray(vc, dtype=float))
+    """(rows,) [m/s] for one mission's current ``vc`` (1 s samples, sorted by t; the measured speed (rows,),
+    or a current vector (rows, k)): at row j, |mean(vc[j - short + 1 .. j]) - median(vc[max(0, j - short -
+    base + 1) .. j - short])| (the Euclidean norm for a vector, the median per component), NaN where fewer
+    than ``short`` + ``min_base`` samples lie behind; causal."""
+    x = np.asarray(vc, dtype=float)
+    s = pd.DataFrame(x.reshape(len(x), -1))
     recent = s.rolling(short).mean()
     before = s.rolling(base, min_periods=min_base).median().shift(short)
-    return np.abs(recent - before).to_numpy()
+    return np.sqrt(np.square(recent - before).sum(axis=1, min_count=s.shape[1])).to_numpy()
 
 
 def reads_current(twin) -> bool:
@@ -176,13 +207,26 @@ def position_median(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = Tru
     return np.median(np.lib.stride_tricks.sliding_window_view(r, window), axis=1)
 
 
+def position_trimmed(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True, drop: int = 0) -> np.ndarray:
+    """(rows - window,) [m]: element j is the RMS of the ``window`` position residuals up to row j + window
+    without their ``drop`` largest (as ``position_rms``), causal."""
+    if not 0 <= drop < window:
+        raise ConfigError(f"the trimmed position check drops 0 to {window - 1} of its {window} residuals; got {drop}")
+    sq = np.sort(np.lib.stride_tricks.sliding_window_view(np.square(position_residuals(g, depth)), window), axis=1)
+    return np.sqrt(sq[:, :window - drop].mean(axis=1))
+
+
 class PositionRmsCheck(Scorer):
     """The position residual's root mean square over the last ``RMS_WINDOW`` samples [m] (causal; see
     the module docstring).  Scored from the row where a full window of residuals lies behind it."""
 
     key, tolerance = "position_rms", POSITION_TOLERANCE
     fold = "normal_max"      # folded in, its worst normal residual maps to the base's worst normal score
-    statistic, label = staticmethod(position_rms), "position RMS"
+    label = "position RMS"
+
+    def statistic(self, g: pd.DataFrame, depth: bool) -> np.ndarray:
+        """One mission's windowed residual statistic (rows - RMS_WINDOW,) [m]."""
+        return position_rms(g, depth=depth)
 
     def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
         W, N, out, depth = self.twin.window, RMS_WINDOW, [], checks_depth(self.twin.vessel, self.twin.world)
@@ -198,8 +242,27 @@ class PositionMedianCheck(PositionRmsCheck):
     """The position residual's median over the last ``RMS_WINDOW`` samples [m] (causal; see the module
     docstring), scored as the RMS check is."""
 
-    key = "position_median"
-    statistic, label = staticmethod(position_median), "position median"
+    key, label = "position_median", "position median"
+
+    def statistic(self, g: pd.DataFrame, depth: bool) -> np.ndarray:
+        return position_median(g, depth=depth)
+
+
+class PositionTrimmedCheck(PositionRmsCheck):
+    """The position residual's RMS over the last ``RMS_WINDOW`` samples without the window's fix jumps
+    (``fixes_per_window``) [m] (causal; see the module docstring), scored as the RMS check is."""
+
+    key, label = "position_trimmed", "trimmed position RMS"
+
+    def score(self, missions, forecasts=None):
+        tw = self.twin
+        if not periodic_fixes(tw.vessel):
+            raise ConfigError(f"the trimmed position check leaves out the periodic fixes of an AUV's dead reckoning, "
+                              f"and the {tw.name} twin's vessel ({tw.vessel}) has no periodic fixes: use position-rms")
+        return super().score(missions, forecasts)
+
+    def statistic(self, g: pd.DataFrame, depth: bool) -> np.ndarray:
+        return position_trimmed(g, depth=depth, drop=fixes_per_window(self.twin.vessel, self.twin.world))
 
 
 def steering_available(vessel: str, maneuver: str) -> bool:

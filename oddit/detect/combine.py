@@ -9,7 +9,8 @@
   noise (the realistic world's fixes), a residual just past its normal worst must still pass a
   calibrated threshold set near the base's normal peaks, which the paper threshold is far below.  The twin's forecast for what the check cannot see, the check for a sensor or a
   steering gear the vessel should no longer trust; while the check agrees the score is the base's
-  exactly.
+  exactly.  A check with a model of its own (the drift check) is fitted with the base, and its model
+  is kept in the combined state.
 - ``Held(base)`` (``BASE+hold``): the base's score held at its largest over the last ``HOLD_S``
   seconds (``registry.HOLD_S``; a causal peak hold).  A stuck rudder still swings through its normal range when the
   command reverses (about 18 s from -45 to +45 deg at the servo's 5 deg/s), and there the held control
@@ -45,15 +46,21 @@ class Checked(Scorer):
 
     def state(self) -> dict:
         k = self.check.key
-        return {**self.base.state(), f"{k}_scale": self.scale_, f"{k}_weight": self.weight_}
+        own = {f"{k}_state": self.check.state()} if self.check.needs_state else {}
+        return {**self.base.state(), f"{k}_scale": self.scale_, f"{k}_weight": self.weight_, **own}
 
     def with_state(self, state: dict) -> "Checked":
         self.base.with_state(state)
-        self.scale_, self.weight_ = (float(state[f"{self.check.key}_{x}"]) for x in ("scale", "weight"))
+        k = self.check.key
+        self.scale_, self.weight_ = (float(state[f"{k}_{x}"]) for x in ("scale", "weight"))
+        if self.check.needs_state:                   # a check with a model of its own (the drift check)
+            self.check.with_state(state[f"{k}_state"])
         return self
 
     def fit(self, missions, forecasts=None):
         self.base.fit(missions, forecasts)           # the base's statistics and threshold
+        if self.check.needs_state:
+            self.check.fit(missions, forecasts)
         d = self.check.score(missions, forecasts)["score"].to_numpy()
         self.scale_ = max(float(d.max()), self.check.tolerance)
         if getattr(self.check, "fold", "paper_threshold") == "normal_max":

@@ -52,12 +52,15 @@ SCORERS: dict[str, str] = {
     "position-check": "checks:PositionCheck",     # measured positions against the logged motion [m]
     "position-rms": "checks:PositionRmsCheck",    # the same residual's RMS over the last 30 samples [m]
     "position-median": "checks:PositionMedianCheck",  # the same residual's median over the last 30 samples [m]
+    "position-trimmed": "checks:PositionTrimmedCheck",  # its RMS over 30 samples without the fix jumps (AUVs) [m]
     "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
     "current-check": "checks:CurrentCheck",       # the measured current's last 10 s against its last minutes [m/s]
+    "drift-check": "drift:DriftCheck",            # the same on the current the motion implies (no sensor) [m/s]
 }
 # check part -> the scorer it folds in (a check on its own is that scorer)
 CHECKS: dict[str, str] = {"pos": "position-check", "rms": "position-rms", "med": "position-median",
-                          "steer": "steering-check", "cur": "current-check"}
+                          "trim": "position-trimmed",
+                          "steer": "steering-check", "cur": "current-check", "drift": "drift-check"}
 HOLD = "hold"
 # [s] the peak hold of the "+hold" part: the length with the best validation AUROC over the shipped twins
 # (bench/studies/hold.py -> bench/results/hold.json; test missions unseen)
@@ -75,14 +78,27 @@ CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hol
 # realistic-world test figures showed 0-50 % of the current spikes detected (docs/detectors.md).
 # Then four with the position median check, added on 2026-12-25 after the test figures showed the AUVs'
 # sensor cells 6-8 points under the paper's, their 2 x cells at 67-73 % (docs/detectors.md).
+# Then four with the trimmed position check (the AUVs' twins only), added on 2026-12-25 after the test
+# figures showed their sensor cells still 1.4-2.8 points under the paper's with the median (docs/detectors.md).
+# Then eight with the drift check (the twins that read no current sensor), added on 2026-12-25 after the test
+# figures showed their current cells at chance (55-62 %; docs/detectors.md): folded into oddit-norm, and as the
+# base the position checks fold into (where the twin's forecast sees neither fault, the drift ranks the rows).
 REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "oddit-norm+pos+rms+hold",
                         "oddit-norm+pos+rms+cur", "oddit-norm+pos+rms+cur+hold",
                         "oddit-norm+pos+rms+med", "oddit-norm+pos+rms+med+hold", "oddit-norm+pos+rms+med+cur",
-                        "oddit-norm+pos+rms+med+cur+hold")
+                        "oddit-norm+pos+rms+med+cur+hold",
+                        "oddit-norm+pos+rms+trim", "oddit-norm+pos+rms+trim+hold", "oddit-norm+pos+rms+trim+cur",
+                        "oddit-norm+pos+rms+trim+cur+hold",
+                        "oddit-norm+pos+rms+drift", "oddit-norm+pos+rms+drift+hold", "oddit-norm+pos+rms+trim+drift",
+                        "oddit-norm+pos+rms+trim+drift+hold", "drift-check+pos+rms", "drift-check+pos+rms+hold",
+                        "drift-check+pos+rms+trim", "drift-check+pos+rms+trim+hold")
 # A card vessel's twin (one ODDIT does not simulate: no steering check) also chooses among the response
 # check's, its stand-in for the steering check.  Added after the first card-vessel test figures showed no
 # candidate detecting a biased rudder reading (bench/results/card_vessel-container.json; docs/cards.md).
-CARD_CANDIDATES = (*REALISTIC_CANDIDATES, "response", "response+rms", "response+pos+rms+hold")
+# The drift check's are not among them: whether a card vessel's logged speeds are over the ground is the card's
+# to say, and none does.
+CARD_CANDIDATES = (*(c for c in REALISTIC_CANDIDATES if "drift" not in c), "response",
+                   "response+rms", "response+pos+rms+hold")
 # The model-based baseline (issue 29's RQ4 reference for the realistic world): an EKF on the vessel's own
 # model and nominal instruments.  A reference, not a candidate: it knows the model exactly.
 MODEL_BASED = ("ekf", "ekf-cusum")
@@ -182,6 +198,16 @@ def needs_current(name: str) -> bool:
     return CHECKS["cur"] in parse(name).scorers
 
 
+def needs_fixes(name: str) -> bool:
+    """Whether the detector drops periodic fix jumps (the trimmed position check is among its parts)."""
+    return CHECKS["trim"] in parse(name).scorers
+
+
+def needs_drift(name: str) -> bool:
+    """Whether the detector estimates the current from the motion (the drift check is among its parts)."""
+    return CHECKS["drift"] in parse(name).scorers
+
+
 def needs_model(name: str) -> bool:
     """Whether the detector runs the simulated vessel's own model (the EKF baseline)."""
     return any(scorer_class(s).needs_model for s in parse(name).scorers)
@@ -192,8 +218,8 @@ def unavailable_why(name: str, vessel: str, maneuver: str | None, current: bool 
     check runs only where ``checks.steering_available``; a card vessel (one ODDIT does not simulate) has
     no model for the EKF and no pilot to replay; the current check needs a twin that reads the current
     (``current``: whether it does, ``checks.reads_current``)."""
-    from ..vessels import VESSEL_NAMES
-    from .checks import steering_available, steering_pilots
+    from ..vessels import VESSEL_NAMES, get_vessel
+    from .checks import periodic_fixes, steering_available, steering_pilots
 
     simulated = vessel in VESSEL_NAMES
     if not simulated and needs_model(name):
@@ -203,6 +229,14 @@ def unavailable_why(name: str, vessel: str, maneuver: str | None, current: bool 
                 "pilot ODDIT does not have")
     if needs_plan(name) and not (maneuver is not None and steering_available(vessel, maneuver)):
         return f"{name} cannot score a {vessel} {maneuver} twin: the steering check runs for {steering_pilots()}"
+    if needs_fixes(name) and not periodic_fixes(vessel):
+        return (f"{name} leaves out the periodic position fixes of an AUV's dead reckoning (the trimmed check, for "
+                f"{', '.join(v for v in VESSEL_NAMES if periodic_fixes(v))}), and {vessel!r} has none: use +rms")
+    if needs_drift(name) and current:
+        return (f"{name} estimates the current from the motion (the drift check), and this {vessel} twin reads the "
+                "current sensor: use +cur")
+    if needs_drift(name) and simulated and not get_vessel(vessel).supports_current:
+        return f"{name} estimates the current from the motion (the drift check), and the {vessel} sees no current"
     if needs_current(name) and not current:
         return (f"{name} reads the measured current (the current check), and this {vessel} twin reads none: "
                 "it was trained with the current unobserved, or its vessel sees no current")
@@ -233,10 +267,11 @@ def candidates_for(world: str, card: bool = False) -> tuple[str, ...]:
 def checks_for(world: str) -> tuple[str, ...]:
     """The checks on their own that a twin of ``world`` is calibrated for: all of them in the realistic
     world; in the paper world, whose fixes are exact or the paper's per-step noise and whose current is
-    constant, all but the RMS, median and current ones."""
+    constant, all but the RMS, median, trimmed, current and drift ones."""
     if world == "realistic":
         return GROUPS["checks"]
-    return tuple(c for c in GROUPS["checks"] if c not in ("position-rms", "position-median", "current-check"))
+    return tuple(c for c in GROUPS["checks"] if c not in ("position-rms", "position-median", "position-trimmed", "current-check",
+                                                    "drift-check"))
 
 
 def make_scorer(name: str, twin: DigitalTwin, mode: str | None = None) -> Scorer:

@@ -35,8 +35,9 @@ def shared(twin, zigzag_data, zigzag_scenarios):
 def test_scores_are_the_same_with_and_without_the_disturbance(name, twin, zigzag_data, shared):
     train, fault, _ = zigzag_data
     f_train, f_with, f_without = shared
-    if not R.applicable_to([name], twin):          # the current check on a twin without Vc: refused, by name
-        with pytest.raises(ConfigError, match="reads the measured current Vc"):
+    if not R.applicable_to([name], twin):   # the current check on a twin without Vc, the trimmed one without
+        # periodic fixes, the drift check where no current is: refused, by name
+        with pytest.raises(ConfigError, match="reads the measured current Vc|has no periodic fixes|sees no current"):
             make_detector(name, twin).fit(train, f_train)
         return
     det = make_detector(name, twin).fit(train, f_train)

@@ -5,6 +5,7 @@ horizontal axis adds 2 sigma^2 and the GNSS height (sigma_z = 2 sigma) would add
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from oddit.detect.checks import checks_depth, position_residuals, position_rms
@@ -86,3 +87,40 @@ def test_the_median_check_reads_the_dead_reckoning_walk_between_usbl_fixes(remus
     # the RMS over the same windows is the fix jumps': it does not separate them
     rms = position_rms(faulty)
     assert rms[inside].min() < position_rms(clean)[before].max()
+
+
+def test_the_trimmed_check_is_the_dead_reckoning_walks_rms_between_usbl_fixes(remus):
+    """Leaving out the window's 3 fix jumps (a USBL fix every 10 s, 30 samples), the RMS is the walk's
+    between fixes: E|e|^2 = 2 dr_walk^2 per horizontal pair plus the depth readings' 2 depth_sigma^2."""
+    from oddit.detect.checks import fixes_per_window, position_trimmed
+
+    clean, faulty = remus
+    s = SUITES["remus100"]
+    drop = fixes_per_window("remus100", "realistic")
+    assert drop == math.ceil(30 / s.fix_period_s) == 3
+    walk = lambda h: math.sqrt(2.0 * h ** 2 + 2.0 * s.depth_sigma ** 2)  # noqa: E731  m, about 0.10 clean
+    t = faulty["t"].to_numpy()[30:]
+    inside = (t >= ONSET + 30) & (t < ONSET + 120.0)
+    before = (t > 60.0) & (t < ONSET)
+    # 10 %: the speed log's and heading's share, and the windows' sampling spread
+    assert np.median(position_trimmed(clean, drop=drop)[before]) == pytest.approx(walk(s.dr_walk), rel=0.10)
+    assert np.median(position_trimmed(faulty, drop=drop)[inside]) == pytest.approx(walk(2 * s.dr_walk), rel=0.10)
+    assert position_trimmed(faulty, drop=drop)[inside].min() > position_trimmed(clean, drop=drop)[before].max()
+    # dropping nothing is the RMS
+    np.testing.assert_allclose(position_trimmed(clean, drop=0), position_rms(clean), rtol=1e-12)
+
+
+def test_the_trimmed_check_runs_only_where_fixes_are_periodic():
+    from oddit.detect import registry as R
+    from oddit.detect.checks import fixes_per_window, position_trimmed
+
+    assert fixes_per_window("npsauv", "realistic") == 3
+    assert fixes_per_window("otter", "realistic") == 0           # GNSS: a fix every sample
+    assert fixes_per_window("remus100", "paper") == 0            # exact positions
+    assert fixes_per_window("my-card-vessel", "realistic") == 0
+    why = R.unavailable_why("oddit-norm+pos+rms+trim", "otter", "waypoint")
+    assert "npsauv, remus100" in why and "+rms" in why
+    assert R.unavailable_why("oddit-norm+pos+rms+trim", "remus100", "waypoint") is None
+    assert not any("trim" in d for d in R.applicable(R.candidates_for("realistic"), "otter", "waypoint"))
+    with pytest.raises(Exception, match="drops 0 to 29"):
+        position_trimmed(pd.DataFrame(), drop=30)

@@ -10,7 +10,7 @@ from oddit.detect import registry as R
 from oddit.detect.calibration import CALIBRATION_FILE, read_calibration
 from oddit.detect.recommend import recommended_twin, resolve_twin, twin_rank
 from oddit.errors import ConfigError
-from oddit.sim.instruments import APP_WORLD
+from oddit.sim.instruments import APP_WORLD, WORLDS
 from oddit.sim.pilots import PILOTS
 from oddit.sim.scenario import Scenario
 from oddit.sim.simulate import simulate
@@ -79,10 +79,15 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
 
 def test_a_vessel_and_manoeuvre_name_loads_the_twin_validation_ranks_best():
     for name in {variant_name(m) for _, m in installed_twins() if m}:
-        best = recommended_twin(name)
-        group = [twins_dir() / n for n, m in installed_twins() if m and variant_name(m) == name]
-        assert best in group and resolve_twin(name) == best
-        assert twin_rank(best) == min(twin_rank(g) for g in group)
+        assert resolve_twin(name) == recommended_twin(name)          # the default world's
+        for world in WORLDS:                                         # each world's best among its own twins
+            best = recommended_twin(name, world=world)
+            group = [twins_dir() / n for n, m in installed_twins()
+                     if m and variant_name(m) == name and m.get("world", "paper") == world]
+            assert (best is None) == (not group)
+            if group:
+                assert best in group and resolve_twin(name, world=world) == best
+                assert twin_rank(best) == min(twin_rank(g) for g in group)
     assert resolve_twin("otter-waypoint-quick") == twins_dir() / "otter-waypoint-quick"    # a full name: that twin
     assert resolve_twin(str(twins_dir() / "otter-waypoint-quick")) == twins_dir() / "otter-waypoint-quick"
     with pytest.raises(ConfigError, match="no twin 'oter-waypoint'.*installed: .*otter-waypoint, "):
