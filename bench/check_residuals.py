@@ -8,7 +8,12 @@ construction, and its figures say more about the simulator than about the detect
 manoeuvre with a check, this reports the residual on the normal validation missions (what thresholds
 are chosen on) and on the disturbed test missions' OOD rows (median and 5th percentile: how far a fault
 puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; position RMS check
-[m]: ``position_rms`` (30 samples); position median check [m]: ``position_median`` (30 samples); steering check [rad, reported in deg]: ``steering_residuals``.  In both worlds (``oddit.sim.instruments``): in the
+[m]: ``position_rms`` (30 samples); position median check [m]: ``position_median`` (30 samples); trimmed
+position check [m]: ``position_trimmed`` (30 samples less the window's fixes; the AUVs, realistic world);
+steering check [rad, reported in deg]: ``steering_residuals``; current check [m/s]: ``current_residuals``
+of the measured ``Vc`` (realistic world, rq3's current spikes); drift check [m/s]: ``current_residuals`` of
+the current the motion implies (``oddit.detect.drift``, fitted on the plan's training missions with the
+vessel's shipped twin without Vc; realistic world, rq3).  In both worlds (``oddit.sim.instruments``): in the
 paper's, logged velocities are exact and the checks are near-oracles; in the realistic one the
 instruments' noise is in every residual.  Writes JSON; not a test.
 """
@@ -22,15 +27,23 @@ from pathlib import Path
 import numpy as np
 
 from bench.common import RESULTS, machine, now
-from oddit.detect.checks import (POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, checks_depth, position_residuals,
-                                 position_median, position_rms, steering_available, steering_residuals)
+from oddit.detect.checks import (CURRENT_TOLERANCE, POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, checks_depth,
+                                 current_residuals, fixes_per_window, periodic_fixes, position_median,
+                                 position_residuals, position_rms, position_trimmed, steering_available,
+                                 steering_residuals)
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.vessels import VESSELS
 
 CASES = {"position": ("rq1", "sensor", 1.0, "m"), "position_rms": ("rq1", "sensor", 1.0, "m"),
-         "position_median": ("rq1", "sensor", 1.0, "m"),
-         "steering": ("rq2", "actuator", 180 / math.pi, "deg")}
+         "position_median": ("rq1", "sensor", 1.0, "m"), "position_trimmed": ("rq1", "sensor", 1.0, "m"),
+         "steering": ("rq2", "actuator", 180 / math.pi, "deg"), "current": ("rq3", "current", 1.0, "m/s"),
+         "drift": ("rq3", "current", 1.0, "m/s")}
+TOLERANCE = {"steering": STEERING_TOLERANCE, "current": CURRENT_TOLERANCE, "drift": CURRENT_TOLERANCE}
+# the shipped twin whose controls the drift check reads, per vessel that sees a current (realistic world)
+DRIFT_TWINS = {"otter": "otter-waypoint-unobserved-quick-realistic",
+               "remus100": "remus100-waypoint-unobserved-quick-realistic"}
+_DRIFT: dict = {}      # vessel -> its fitted drift check
 
 
 _FRAMES: dict = {}     # (vessel, world, plan, part) -> its simulated missions: the two position checks share them
@@ -53,10 +66,30 @@ def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.
         elif check in ("position_rms", "position_median"):
             res.append((position_rms if check == "position_rms" else position_median)(g, depth=depth))
             ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
+        elif check == "position_trimmed":
+            res.append(position_trimmed(g, depth=depth, drop=fixes_per_window(key[0], key[1])))
+            ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
+        elif check in ("current", "drift"):
+            r = current_residuals(g["Vc"].to_numpy() if check == "current" else _drift(key[0]).current_ned(g))
+            keep = np.isfinite(r)                             # from 70 samples on, as the checks score
+            res.append(r[keep])
+            ood.append(g["ood"].to_numpy()[keep])
         else:
             res.append(steering_residuals(g, scenarios[m].plan))
             ood.append(g["ood"].to_numpy())
     return np.concatenate(res), np.concatenate(ood).astype(bool)
+
+
+def _drift(vessel: str):
+    """The drift check of the vessel's shipped twin without Vc, fitted on its plan's training missions."""
+    if vessel not in _DRIFT:
+        from oddit.detect.drift import DriftCheck
+        from oddit.twin import DigitalTwin
+        from oddit.twin.installed import twins_dir
+
+        twin = DigitalTwin.load(twins_dir() / DRIFT_TWINS[vessel])
+        _DRIFT[vessel] = DriftCheck(twin).fit(simulate(make_plan("rq1", vessel, seed=0, world=twin.world).train))
+    return _DRIFT[vessel]
 
 
 def measure(vessel: str, check: str, world: str = "paper") -> dict:
@@ -66,7 +99,7 @@ def measure(vessel: str, check: str, world: str = "paper") -> dict:
     test = [s for s in plan.test if s.disturbance.kind == kind]
     faulty, ood = _residuals(check, test, (vessel, world, plan_name, "test"))
     on_fault = faulty[ood]
-    tol = STEERING_TOLERANCE if check == "steering" else POSITION_TOLERANCE
+    tol = TOLERANCE.get(check, POSITION_TOLERANCE)
     q = lambda a, p: round(float(np.quantile(a, p)) * scale, 6)  # noqa: E731
     return {"vessel": vessel, "check": check, "world": world, "unit": unit, "tolerance": round(tol * scale, 6),
             "normal_validation": {"missions": len(plan.validation_normal), "rows": int(normal.size),
@@ -87,12 +120,18 @@ def main(argv=None) -> int:
     for world in a.worlds.split(","):
         for name, v in sorted(VESSELS.items()):
             for check, maneuver in (("position", "waypoint"), ("position_rms", "waypoint"), ("position_median", "waypoint"),
-                                    ("steering", "zigzag")):
-                if maneuver in v.maneuvers and (check != "steering" or steering_available(name, maneuver)):
+                                    ("position_trimmed", "waypoint"), ("steering", "zigzag"), ("current", "waypoint"),
+                                    ("drift", "waypoint")):
+                runs = {"steering": steering_available(name, maneuver),
+                        "position_trimmed": world == "realistic" and periodic_fixes(name),
+                        "current": world == "realistic" and v.supports_current,
+                        "drift": world == "realistic" and name in DRIFT_TWINS}.get(check, True)
+                if maneuver in v.maneuvers and runs:
                     rows.append(measure(name, check, world))
                     print(json.dumps(rows[-1]), flush=True)
     out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "worlds": a.worlds.split(","),
-           "plans": "rq1 (position) and rq2 (steering), seed 0: normal validation missions; test missions' OOD rows",
+           "plans": "rq1 (position), rq2 (steering) and rq3 (current, drift), seed 0: normal validation missions; test "
+                    "missions' OOD rows",
            "rows": rows}
     Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
     return 0

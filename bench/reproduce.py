@@ -149,12 +149,12 @@ def false_alarms_by_twin(store, eids: dict[int, list[int]], detector: str) -> li
 SIDE_DETECTORS = (R.ODDIT, R.REACTIVE, *R.MODEL_BASED)    # reported beside the summary detector, where run
 
 
-def seeded_figures(store, eids: dict[int, list[int]], detector: str) -> dict:
-    """The figures over evaluation seeds: per cell for ``detector`` and for each side detector that was
-    run, and per twin the false alarms over all its distinct clean hours."""
-    ran = set(seed_runs(store, next(iter(eids.values())))["detector"])
+def seeded_figures(store, eids: dict[int, list[int]], detector: str, side: tuple[str, ...] = SIDE_DETECTORS) -> dict:
+    """The figures over evaluation seeds: per cell for ``detector`` and for each side detector (``side``)
+    that was run, and per twin the false alarms over all its distinct clean hours."""
+    ran = set().union(*(seed_runs(store, e)["detector"] for e in eids.values()))
     return {"across_eval_seeds": across_eval_seeds(store, eids, detector),
-            "across_eval_seeds_by_detector": {d: across_eval_seeds(store, eids, d) for d in SIDE_DETECTORS if d in ran},
+            "across_eval_seeds_by_detector": {d: across_eval_seeds(store, eids, d) for d in side if d in ran},
             "false_alarms_by_twin": false_alarms_by_twin(store, eids, detector)}
 
 
@@ -192,6 +192,9 @@ def main() -> None:
     ap.add_argument("--db", help="the DuckDB file to run into (kept; it must not exist yet); default a temporary one")
     ap.add_argument("--summarize", metavar="DB", help="run nothing: summarize this results database (a kept --db) "
                                                      "into --out, per evaluation seed the last experiment of each vessel")
+    ap.add_argument("--side-detectors", default=",".join(SIDE_DETECTORS), metavar="LIST",
+                    help="with --summarize: the detectors reported beside the summary one over evaluation seeds, "
+                         f"where run (default {','.join(SIDE_DETECTORS)}; e.g. add the detector a change replaced)")
     ap.add_argument("--since-experiment", type=int, default=0, metavar="ID",
                     help="with --summarize: only the experiments from ID on (e.g. those run after the twins were "
                          "trained again)")
@@ -206,7 +209,7 @@ def main() -> None:
                   **summarize(store, eids[min(eids)], a.report_detector), "eval_seeds": list(eids)}
         if len(eids) > 1:
             result["by_eval_seed"] = {str(k): summarize(store, e, a.report_detector) for k, e in eids.items()}
-            result.update(seeded_figures(store, eids, a.report_detector))
+            result.update(seeded_figures(store, eids, a.report_detector, tuple(a.side_detectors.split(","))))
         Path(a.out or RESULTS / "reproduce.json").write_text(json.dumps(result, indent=1) + "\n")
         return
     variant = "small" if a.small else "full"
