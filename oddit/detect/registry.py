@@ -235,7 +235,10 @@ def unavailable_why(name: str, vessel: str, maneuver: str | None, current: bool 
     if needs_drift(name) and current:
         return (f"{name} estimates the current from the motion (the drift check), and this {vessel} twin reads the "
                 "current sensor: use +cur")
-    if needs_drift(name) and simulated and not get_vessel(vessel).supports_current:
+    if needs_drift(name) and not simulated:
+        return (f"{name} estimates the current from the motion (the drift check), and {vessel!r} is a card vessel, whose "
+                "card does not say whether its logged speeds are over the ground")
+    if needs_drift(name) and not get_vessel(vessel).supports_current:
         return f"{name} estimates the current from the motion (the drift check), and the {vessel} sees no current"
     if needs_current(name) and not current:
         return (f"{name} reads the measured current (the current check), and this {vessel} twin reads none: "

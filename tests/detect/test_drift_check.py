@@ -117,6 +117,7 @@ def test_where_the_drift_check_runs():
     assert "use +cur" in R.unavailable_why("oddit-norm+pos+rms+drift", "remus100", "waypoint", current=True)
     assert "sees no current" in R.unavailable_why("oddit-norm+drift", "mariner", "waypoint", current=False)
     assert not any("drift" in c for c in R.candidates_for("realistic", card=True))
+    assert "card vessel" in R.unavailable_why("drift-check", "my-boat", None, current=False)
     assert "drift-check" not in R.checks_for("paper")
 
 
