@@ -146,14 +146,15 @@ def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True) 
 
 
 def current_residuals(vc: np.ndarray, short: int = CURRENT_SHORT, base: int = CURRENT_BASE,
-                      min_base: int = CURRENT_MIN_BASE) -> np.ndarray:
+                      min_base: int = CURRENT_MIN_BASE, min_short: int | None = None) -> np.ndarray:
     """(rows,) [m/s] for one mission's current ``vc`` (1 s samples, sorted by t; the measured speed (rows,),
     or a current vector (rows, k)): at row j, |mean(vc[j - short + 1 .. j]) - median(vc[max(0, j - short -
     base + 1) .. j - short])| (the Euclidean norm for a vector, the median per component), NaN where fewer
-    than ``short`` + ``min_base`` samples lie behind; causal."""
+    than ``short`` + ``min_base`` samples lie behind; causal.  NaN samples are left out of both, and a mean
+    needs ``min_short`` of its ``short`` (default all)."""
     x = np.asarray(vc, dtype=float)
     s = pd.DataFrame(x.reshape(len(x), -1))
-    recent = s.rolling(short).mean()
+    recent = s.rolling(short, min_periods=min_short or short).mean()
     before = s.rolling(base, min_periods=min_base).median().shift(short)
     return np.sqrt(np.square(recent - before).sum(axis=1, min_count=s.shape[1])).to_numpy()
 

@@ -16,7 +16,9 @@ at every sample, (u_c, v_c) = ((u - a . phi) / rho, v - b . phi), turns that to 
 heading, and holds the mean over its last ``checks.CURRENT_SHORT`` samples against its median over up to
 ``checks.CURRENT_BASE`` before (``checks.current_residuals``, in m/s up to the scale k): the current
 check's rule, on a current estimated rather than measured.  A current spike moves the estimate by its
-size within seconds; a turn moves it by the model's error.  It runs where the twin reads no current
+size within seconds; a hard turn moves it by the model's error, so, as a navigator reads set and drift on
+a steady leg, the samples of a hard turn and the ``TURN_HOLD`` after it are left out (a yaw rate past
+``TURN_QUANTILE`` of the training missions' |r|) and the residual holds its last steady value through it.  It runs where the twin reads no current
 sensor (with one, ``+cur`` reads it) and the vessel sees a current.
 """
 from __future__ import annotations
@@ -35,6 +37,10 @@ __all__ = ["DriftCheck", "drift_features", "LAGS"]
 LAGS = (0, 2, 5, 10, 20)
 STATES = ("r",)                 # the measured states among the features besides the controls
 PITCH = "theta"                 # the pitch, where logged (the AUVs' speed over the ground follows cos theta)
+# A hard turn: |r| past this quantile of the training missions' (the water-velocity model's worst errors are in
+# the waypoint turns); its samples and the TURN_HOLD [samples of 1 s] after it are left out.  Set on validation
+# (Remus 100's spikes: quantiles 0.90-0.99, holds 0-10 s; the normal worst 0.22 -> 0.12 m/s, AUROC 0.972 -> 0.982)
+TURN_QUANTILE, TURN_HOLD = 0.95, 10
 # The least a training mission's heading must spread (1 - |mean exp(i psi)|, 0.05 = a standard deviation of
 # about 18 deg) for its current to be told from the vessel's own speed through the water
 MIN_HEADING_SPREAD = 0.05
@@ -103,6 +109,7 @@ class DriftCheck(Scorer):
         raw = np.vstack([drift_features(g, self.controls) for g in groups])
         self.center_, self.spread_ = raw.mean(axis=0), raw.std(axis=0)
         self.center_[0], self.spread_[self.spread_ < 1e-9] = 0.0, 1.0        # the constant stays 1
+        self.turn_ = float(np.quantile(np.abs(frame["r"].to_numpy(dtype=float)), TURN_QUANTILE))
         n, m = raw.shape[1], len(groups)
         rows, y = [], []
         for i, g in enumerate(groups):
@@ -128,12 +135,12 @@ class DriftCheck(Scorer):
 
     def state(self) -> dict:
         return {"center": self.center_.tolist(), "spread": self.spread_.tolist(), "surge": self.surge_.tolist(),
-                "sway": self.sway_.tolist(), "rho": self.rho_}
+                "sway": self.sway_.tolist(), "rho": self.rho_, "turn": self.turn_}
 
     def with_state(self, state: dict) -> "DriftCheck":
         self.center_, self.spread_, self.surge_, self.sway_ = (np.asarray(state[k], dtype=float)
                                                               for k in ("center", "spread", "surge", "sway"))
-        self.rho_ = float(state["rho"])
+        self.rho_, self.turn_ = float(state["rho"]), float(state["turn"])
         n = 1 + 2 * len(LAGS) * (len(self.controls) + len(STATES)) + 2
         if any(a.shape != (n,) for a in (self.center_, self.spread_, self.surge_, self.sway_)):
             raise DataError(f"drift check statistics of {len(self.surge_)} features given to a twin of {n} "
@@ -147,6 +154,19 @@ class DriftCheck(Scorer):
         vc = g["v"].to_numpy(dtype=float) - z @ self.sway_
         return np.column_stack([np.cos(psi) * uc - np.sin(psi) * vc, np.sin(psi) * uc + np.cos(psi) * vc])
 
+    def steady(self, g: pd.DataFrame) -> np.ndarray:
+        """(rows,) bool: not in a hard turn (|r| > ``turn_``) nor within ``TURN_HOLD`` samples after one (causal)."""
+        hard = pd.Series(np.abs(g["r"].to_numpy(dtype=float)) > self.turn_, dtype=float)
+        return hard.rolling(TURN_HOLD + 1, min_periods=1).max().to_numpy() == 0.0
+
+    def residuals(self, g: pd.DataFrame) -> np.ndarray:
+        """(rows,) [m/s] one mission's residual: the current check's on the estimated current of its steady
+        samples (a mean needs half its window), held through the turns at its last value; 0 before any."""
+        c = self.current_ned(g)
+        c[~self.steady(g)] = np.nan
+        r = current_residuals(c, min_short=CURRENT_SHORT // 2)
+        return pd.Series(r).ffill().fillna(0.0).to_numpy()
+
     def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
         if not hasattr(self, "rho_"):
             raise NotFittedError(f"{self.name or 'the drift check'} needs its water-velocity model: fit(normal "
@@ -158,5 +178,5 @@ class DriftCheck(Scorer):
             start = max(W - 1, first)
             if len(g) > start:
                 rows = np.arange(start, len(g))
-                out.append(score_frame(m, g, rows, current_residuals(self.current_ned(g))[rows]))
+                out.append(score_frame(m, g, rows, self.residuals(g)[rows]))
         return _concat(out, self._too_short(f" and {first + 1} rows for the drift check"))

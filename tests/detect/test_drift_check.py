@@ -143,3 +143,19 @@ def test_a_twin_with_a_current_sensor_is_refused_by_name(spike):
     observed = DigitalTwin.load(twins_dir() / "remus100-waypoint-quick-realistic")
     with pytest.raises(ConfigError, match=r"reads the current sensor: use the current check \(\+cur\)"):
         DriftCheck(observed).fit(spike[1].assign(mission=0))
+
+
+def test_hard_turns_are_left_out(fitted, spike):
+    """The samples of a hard turn (|r| past the training missions' 95th percentile) and the 10 s after it do
+    not move the residual: as a navigator, the check reads set and drift on steady legs."""
+    from oddit.detect.drift import TURN_HOLD, TURN_QUANTILE
+
+    _, clean = spike
+    g = clean.reset_index(drop=True)
+    steady = fitted.steady(g)
+    assert 0.0 < 1.0 - steady.mean() < 1.0 - TURN_QUANTILE + 0.15      # a few turns and their 10 s
+    hard = np.flatnonzero(np.abs(g["r"].to_numpy()) > fitted.turn_)
+    assert not steady[np.minimum(hard + TURN_HOLD, len(g) - 1)].any()
+    shaken = g.copy()
+    shaken.loc[~steady, ["u", "v"]] += 1.0                               # a 1 m/s error only inside the turns
+    np.testing.assert_allclose(fitted.residuals(shaken), fitted.residuals(g), rtol=0, atol=1e-12)
