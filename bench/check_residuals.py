@@ -11,9 +11,9 @@ puts it), with the check's tolerance.  Position check [m]: ``position_residuals`
 [m]: ``position_rms`` (30 samples); position median check [m]: ``position_median`` (30 samples); trimmed
 position check [m]: ``position_trimmed`` (30 samples less the window's fixes; the AUVs, realistic world);
 steering check [rad, reported in deg]: ``steering_residuals``; current check [m/s]: ``current_residuals``
-of the measured ``Vc`` (realistic world, rq3's current spikes); drift check [m/s]: ``current_residuals`` of
-the current the motion implies (``oddit.detect.drift``, fitted on the plan's training missions with the
-vessel's shipped twin without Vc; realistic world, rq3).  In both worlds (``oddit.sim.instruments``): in the
+of the measured ``Vc`` (realistic world, rq3's current spikes); drift check [m/s]: ``DriftCheck.residuals``, the
+same on the current the motion implies, hard turns left out (``oddit.detect.drift``, fitted on the plan's
+training missions with the vessel's shipped twin without Vc; realistic world, rq3).  In both worlds (``oddit.sim.instruments``): in the
 paper's, logged velocities are exact and the checks are near-oracles; in the realistic one the
 instruments' noise is in every residual.  Writes JSON; not a test.
 """
@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from bench.common import RESULTS, machine, now
-from oddit.detect.checks import (CURRENT_TOLERANCE, POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, checks_depth,
-                                 current_residuals, fixes_per_window, periodic_fixes, position_median,
-                                 position_residuals, position_rms, position_trimmed, steering_available,
-                                 steering_residuals)
+from oddit.detect.checks import (CURRENT_MIN_BASE, CURRENT_SHORT, CURRENT_TOLERANCE, POSITION_TOLERANCE, RMS_WINDOW,
+                                 STEERING_TOLERANCE, checks_depth, current_residuals, fixes_per_window,
+                                 periodic_fixes, position_median, position_residuals, position_rms, position_trimmed,
+                                 steering_available, steering_residuals)
 from oddit.sim.scenario import make_plan
 from oddit.sim.simulate import simulate
 from oddit.vessels import VESSELS
@@ -70,8 +70,8 @@ def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.
             res.append(position_trimmed(g, depth=depth, drop=fixes_per_window(key[0], key[1])))
             ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
         elif check in ("current", "drift"):
-            r = current_residuals(g["Vc"].to_numpy() if check == "current" else _drift(key[0]).current_ned(g))
-            keep = np.isfinite(r)                             # from 70 samples on, as the checks score
+            r = current_residuals(g["Vc"].to_numpy()) if check == "current" else _drift(key[0]).residuals(g)
+            keep = np.arange(len(r)) >= CURRENT_SHORT + CURRENT_MIN_BASE - 1   # from 70 samples on, as they score
             res.append(r[keep])
             ood.append(g["ood"].to_numpy()[keep])
         else:
