@@ -83,6 +83,8 @@ CANDIDATES = ("oddit", "oddit-norm", "innovation", "oddit+hold", "oddit-norm+hol
 # Then eight with the drift check (the twins that read no current sensor), added on 2026-12-25 after the test
 # figures showed their current cells at chance (55-62 %; docs/detectors.md): folded into oddit-norm, and as the
 # base the position checks fold into (where the twin's forecast sees neither fault, the drift ranks the rows).
+# Then four with the current check as that base (the twins that read the current), added on 2026-12-25 after
+# the drift check's test figures (and the current check's, 95-98 % against the paper's 99.9 %) were seen.
 REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "oddit-norm+pos+rms+hold",
                         "oddit-norm+pos+rms+cur", "oddit-norm+pos+rms+cur+hold",
                         "oddit-norm+pos+rms+med", "oddit-norm+pos+rms+med+hold", "oddit-norm+pos+rms+med+cur",
@@ -91,7 +93,9 @@ REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "od
                         "oddit-norm+pos+rms+trim+cur+hold",
                         "oddit-norm+pos+rms+drift", "oddit-norm+pos+rms+drift+hold", "oddit-norm+pos+rms+trim+drift",
                         "oddit-norm+pos+rms+trim+drift+hold", "drift-check+pos+rms", "drift-check+pos+rms+hold",
-                        "drift-check+pos+rms+trim", "drift-check+pos+rms+trim+hold")
+                        "drift-check+pos+rms+trim", "drift-check+pos+rms+trim+hold",
+                        "current-check+pos+rms", "current-check+pos+rms+hold", "current-check+pos+rms+trim",
+                        "current-check+pos+rms+trim+hold")
 # A card vessel's twin (one ODDIT does not simulate: no steering check) also chooses among the response
 # check's, its stand-in for the steering check.  Added after the first card-vessel test figures showed no
 # candidate detecting a biased rudder reading (bench/results/card_vessel-container.json; docs/cards.md).
