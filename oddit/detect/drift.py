@@ -18,8 +18,8 @@ heading, and holds the mean over its last ``checks.CURRENT_SHORT`` samples again
 check's rule, on a current estimated rather than measured.  A current spike moves the estimate by its
 size within seconds; a hard turn moves it by the model's error, so, as a navigator reads set and drift on
 a steady leg, the samples of a hard turn and the ``TURN_HOLD`` after it are left out (a yaw rate past
-``TURN_QUANTILE`` of the training missions' |r|) and the residual holds its last steady value through it.  It runs where the twin reads no current
-sensor (with one, ``+cur`` reads it) and the vessel sees a current.
+``TURN_QUANTILE`` of the training missions' |r|) and the residual holds its last steady value through it.
+It runs where the twin reads no current sensor (with one, ``+cur`` reads it) and the vessel sees a current.
 """
 from __future__ import annotations
 
@@ -33,7 +33,8 @@ from .scorers import Scorer, _concat, score_frame
 __all__ = ["DriftCheck", "drift_features", "LAGS"]
 
 # [samples of 1 s] how far back the water-velocity features reach: a turn's speed loss and sway follow the
-# rudder and yaw rate by seconds to tens of seconds (set on validation among {0}, {0, 3, 10} and these)
+# rudder and yaw rate by seconds to tens of seconds (set on validation: Remus 100's spikes, the check alone, per-row
+# AUROC 0.927 with the present values only, 0.972 with these, at most 0.973 with up to 10 lags out to 40 s)
 LAGS = (0, 2, 5, 10, 20)
 STATES = ("r",)                 # the measured states among the features besides the controls
 PITCH = "theta"                 # the pitch, where logged (the AUVs' speed over the ground follows cos theta)
@@ -66,8 +67,8 @@ def drift_features(g: pd.DataFrame, controls: tuple[str, ...]) -> np.ndarray:
 class DriftCheck(Scorer):
     """The current the motion implies, its recent mean against its median over the minutes before [m/s up
     to the fitted scale] (see the module docstring).  ``fit`` on normal training missions sets the
-    features' ``center_`` and ``spread_``, the water-velocity coefficients ``surge_`` and ``sway_`` and
-    ``rho_``."""
+    features' ``center_`` and ``spread_``, the water-velocity coefficients ``surge_`` and ``sway_``, ``rho_``
+    and the hard turn's yaw rate ``turn_`` [rad/s]."""
 
     key, tolerance = "drift", CURRENT_TOLERANCE
     fold = "normal_max"       # a change a few times the normal error, as the position RMS check's faults
