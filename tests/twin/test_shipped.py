@@ -80,14 +80,13 @@ def test_shipped_twin_carries_its_calibration(name, monkeypatch):
 def test_a_vessel_and_manoeuvre_name_loads_the_twin_validation_ranks_best():
     for name in {variant_name(m) for _, m in installed_twins() if m}:
         assert resolve_twin(name) == recommended_twin(name)          # the default world's
-        for world in WORLDS:                                         # each world's best among its own twins
+        groups = {w: [twins_dir() / n for n, m in installed_twins()
+                      if m and variant_name(m) == name and m.get("world", "paper") == w] for w in WORLDS}
+        assert all(recommended_twin(name, world=w) is None for w, g in groups.items() if not g)
+        for world, group in ((w, g) for w, g in groups.items() if g):   # each world's best among its own twins
             best = recommended_twin(name, world=world)
-            group = [twins_dir() / n for n, m in installed_twins()
-                     if m and variant_name(m) == name and m.get("world", "paper") == world]
-            assert (best is None) == (not group)
-            if group:
-                assert best in group and resolve_twin(name, world=world) == best
-                assert twin_rank(best) == min(twin_rank(g) for g in group)
+            assert best in group and resolve_twin(name, world=world) == best
+            assert twin_rank(best) == min(twin_rank(g) for g in group)
     assert resolve_twin("otter-waypoint-quick") == twins_dir() / "otter-waypoint-quick"    # a full name: that twin
     assert resolve_twin(str(twins_dir() / "otter-waypoint-quick")) == twins_dir() / "otter-waypoint-quick"
     with pytest.raises(ConfigError, match="no twin 'oter-waypoint'.*installed: .*otter-waypoint, "):
