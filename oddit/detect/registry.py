@@ -99,10 +99,8 @@ REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "od
 # A card vessel's twin (one ODDIT does not simulate: no steering check) also chooses among the response
 # check's, its stand-in for the steering check.  Added after the first card-vessel test figures showed no
 # candidate detecting a biased rudder reading (bench/results/card_vessel-container.json; docs/cards.md).
-# The drift check's are not among them: whether a card vessel's logged speeds are over the ground is the card's
-# to say, and none does.
-CARD_CANDIDATES = (*(c for c in REALISTIC_CANDIDATES if "drift" not in c), "response",
-                   "response+rms", "response+pos+rms+hold")
+# (The drift check's do not apply to a card vessel: ``unavailable_why`` says why.)
+CARD_CANDIDATES = (*REALISTIC_CANDIDATES, "response", "response+rms", "response+pos+rms+hold")
 # The model-based baseline (issue 29's RQ4 reference for the realistic world): an EKF on the vessel's own
 # model and nominal instruments.  A reference, not a candidate: it knows the model exactly.
 MODEL_BASED = ("ekf", "ekf-cusum")

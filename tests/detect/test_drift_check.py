@@ -116,7 +116,8 @@ def test_where_the_drift_check_runs():
     assert R.unavailable_why("oddit-norm+pos+rms+drift", "otter", "waypoint", current=False) is None
     assert "use +cur" in R.unavailable_why("oddit-norm+pos+rms+drift", "remus100", "waypoint", current=True)
     assert "sees no current" in R.unavailable_why("oddit-norm+drift", "mariner", "waypoint", current=False)
-    assert not any("drift" in c for c in R.candidates_for("realistic", card=True))
+    assert not any("drift" in c for c in R.applicable(R.candidates_for("realistic", card=True), "my-boat", None,
+                                                      current=False))
     assert "card vessel" in R.unavailable_why("drift-check", "my-boat", None, current=False)
     assert "drift-check" not in R.checks_for("paper")
 

@@ -102,7 +102,7 @@ def test_a_card_twin_is_calibrated_on_its_logs_alone(card_twin, monkeypatch):
     cal = calibrate(twin, out, modes=("causal",))
     assert cal.recommended in R.applicable(R.candidates_for("realistic", card=True), twin.vessel, None)
     refused = {d for d in R.CARD_CANDIDATES if R.needs_plan(d) or (R.needs_current(d) and "Vc" not in twin.columns)
-               or R.needs_fixes(d)}                       # a card vessel has no periodic USBL fixes
+               or R.needs_fixes(d) or R.needs_drift(d)}   # a card declares no periodic USBL fixes, no ground speeds
     assert set(cal.validation) == set(R.CARD_CANDIDATES) - refused
     assert not any(R.needs_plan(d) or R.needs_model(d) for d in cal.validation)
     events = log_events(pd.read_parquet(out / SPLITS[1]), twin, 0)[2]
