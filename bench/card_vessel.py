@@ -11,9 +11,10 @@ Normal logs of ``--hours`` (15 min missions of no plan, seeds 2000+) train and v
 missions (seeds 3000 + 100 k + i).  On them: false alarms per hour of the recommended detector
 (calibrated rule, 1/h) on the clean logs, and the share of injected faults detected (an alarm inside
 the fault's window), one of each kind per log with a seeded onset: GNSS noise of sigma 0.1 ship
-length, each control reading frozen, each angle control's reading biased 10 deg.  The same twin is
-calibrated again with the rule before the tail (``tail=False``) and judged on the same logs and faults
-(``empirical_rule`` in the JSON).  Targets (issue 30):
+length, each control reading frozen, each angle control's reading biased 10 deg.  The twin is
+calibrated as ``oddit train`` does (cross-fitted: 2 h of logs validate on 0.75 h; ``oddit.eval.crossfit``)
+and, the same twin, again by the rules before (``EARLIER``: the validation split alone with the tail,
+and without it), each judged on the same logs and faults.  Targets (issue 30):
 <= 1 false alarm/h, >= 90 % of GNSS-noise events, >= 80 % of freezes and biases, training and
 calibration of a 2 h log set in <= 10 min.  Writes JSON; not a test.
 """
@@ -45,6 +46,15 @@ STRANGER = {"t": ("time_s", "s", 1.0), "x": ("north_m", "m", 1.0), "y": ("east_m
             "delta_r": ("rudder [deg]", "deg", 180 / math.pi), "delta_s": ("stern plane [deg]", "deg", 180 / math.pi),
             "n": ("shaft [rps]", "rps", 1 / 60), "n_left": ("port shaft [rps]", "rps", 1 / 60),
             "n_right": ("stbd shaft [rps]", "rps", 1 / 60)}
+
+
+# The same twin calibrated again by the rules before, judged on the same logs and faults.
+EARLIER = {"before_crossfit": {"options": {"crossfit": False},
+                               "rule": "calibrated on the validation split alone, the tail extrapolated (before "
+                                       "2026-12-25's cross-fitting)"},
+           "empirical_rule": {"options": {"crossfit": False, "tail": False},
+                              "rule": "calibrated on the validation split alone, without the tail (the largest "
+                                      "validation score; before 2026-12-24's tail rule)"}}
 
 
 def stranger_card(vessel: str):
@@ -165,44 +175,50 @@ def main() -> None:
         for k, raw in enumerate(logs(a.vessel, range(2000, 2000 + n_train), card, rng)):
             raw.to_csv(folder / f"trial{k:02d}.csv", index=False)
         said: list[str] = []
-        out, empirical = Path(tmp) / "twin", Path(tmp) / "twin-empirical"
+        out = Path(tmp) / "twin"
         t0 = time.perf_counter()
         twin = train_card_twin(card, [folder], out, profile=a.profile, seed=a.seed, say=said.append)
         t1 = time.perf_counter()
-        shutil.copytree(out, empirical)
-        cal = calibrate(twin, out, modes=("causal",))
+        copies = {name: Path(tmp) / f"twin-{name}" for name in EARLIER}
+        for where in copies.values():
+            shutil.copytree(out, where)
+        cal = calibrate(twin, out, modes=("causal",))                       # as `oddit train` does
         t2 = time.perf_counter()
-        cal_e = calibrate(twin, empirical, modes=("causal",), tail=False)     # the rule before the tail, same twin
+        earlier = {name: calibrate(twin, copies[name], modes=("causal",), **EARLIER[name]["options"])
+                   for name in EARLIER}                                   # the same twin, the rules before
         seeds = [int(k) for k in a.eval_seeds.split(",")]
-        shipped, before = dict.fromkeys((cal.recommended, R.ODDIT)), dict.fromkeys((cal_e.recommended, R.ODDIT))
-        results, results_e = {}, {}
+        runs = {"shipped": (out, cal), **{name: (copies[name], earlier[name]) for name in EARLIER}}
+        results = {name: {} for name in runs}
         for k in seeds:
             test_logs = logs(a.vessel, range(3000 + 100 * k, 3000 + 100 * k + n_test), card, rng)
             faults_rng = lambda: np.random.default_rng(10_000 + k)        # noqa: E731 - the same faults for all
-            results[str(k)] = {d: evaluate(twin, out, card, test_logs, d, faults_rng()) for d in shipped}
-            results_e[str(k)] = {d: evaluate(twin, empirical, card, test_logs, d, faults_rng()) for d in before}
+            for name, (where, c) in runs.items():
+                results[name][str(k)] = {d: evaluate(twin, where, card, test_logs, d, faults_rng())
+                                         for d in dict.fromkeys((c.recommended, R.ODDIT))}
+
+    def figures(c, res) -> dict:
+        dets = tuple(dict.fromkeys((c.recommended, R.ODDIT)))
+        return {"recommended": c.recommended, "recommended_why": c.why(),
+                "decisions": {d: c.decisions[("calibrated", d, "causal")].to_dict() for d in dets},
+                "pooled": pool(res, dets), "by_eval_seed": res}
+
     result = {"benchmark": "card_vessel", "date": now(), "machine": machine(), "vessel_behind_the_card": a.vessel,
               "maneuver": MANEUVER[a.vessel], "world": "realistic", "mode": "causal",
-              "rule": "calibrated, 1 false alarm per hour, on the card twin's own validation logs (the tail "
-                      "extrapolated where they are too short for the budget)",
+              "rule": "calibrated, 1 false alarm per hour, on the card twin's own validation logs: every mission "
+                      "scored out of fold where the validation split is too short for the budget (cross-fitted), "
+                      "the tail extrapolated where even that is",
               "profile": a.profile, "card": card.to_dict(), "train_hours": round(n_train * MISSION_S / 3600, 2),
               "test_hours_per_seed": round(n_test * MISSION_S / 3600, 2), "eval_seeds": seeds,
               "split_and_notes": [s for s in said if "training mission" in s or "warning" in s],
               "train_s": round(t1 - t0, 1), "calibrate_s": round(t2 - t1, 1),
               "train_and_calibrate_s": round(t2 - t0, 1), "target_train_and_calibrate_s": 600,
-              "recommended": cal.recommended, "recommended_why": cal.why(),
-              "decisions": {d: cal.decisions[("calibrated", d, "causal")].to_dict() for d in shipped},
-              "pooled": pool(results, shipped), "by_eval_seed": results,
-              "empirical_rule": {"rule": "calibrated without the tail (the largest validation score; before "
-                                         "2026-12-24's tail rule), the same twin, logs and faults",
-                                 "recommended": cal_e.recommended,
-                                 "decisions": {d: cal_e.decisions[("calibrated", d, "causal")].to_dict()
-                                               for d in before},
-                                 "pooled": pool(results_e, before), "by_eval_seed": results_e}}
+              **figures(cal, results["shipped"]),
+              **{name: {"rule": EARLIER[name]["rule"], **figures(earlier[name], results[name])} for name in EARLIER}}
     path = Path(a.out or RESULTS / f"card_vessel-{a.vessel}.json")
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps({k: result[k] for k in ("train_and_calibrate_s", "recommended", "pooled")}, indent=1))
-    print(json.dumps({k: result["empirical_rule"][k] for k in ("recommended", "pooled")}, indent=1))
+    for name in EARLIER:
+        print(name, json.dumps({k: result[name][k] for k in ("recommended", "pooled")}, indent=1))
 
 
 if __name__ == "__main__":

@@ -361,6 +361,8 @@ CLI_CASES: dict[str, tuple[list[str], list[str]]] = {
     "experiment into a foreign db": ([*SWEEP, "--values", "0.6", "--n-test", "1", "--db", "{d}/foreign.duckdb"],
                                      ["not an oddit results database"]),
     "twins dir missing": (["twins", "--dir", "{d}/none"], ["is not a folder of twins"]),
+    "calibrate no-crossfit of a simulated twin": (["calibrate", "--twin", str(SHIPPED), "--no-crossfit"],
+                                                  ["--no-crossfit is for a card vessel's twin", "drop --no-crossfit"]),
 }
 
 

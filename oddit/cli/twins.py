@@ -39,6 +39,10 @@ def add_parsers(sub) -> None:
                    help="false-alarm episodes per hour of the calibrated rule (default 1)")
     c.add_argument("--no-recommend", action="store_true",
                    help="leave the recommended detector out (it needs every candidate's causal decisions)")
+    c.add_argument("--no-crossfit", action="store_true",
+                   help="a card vessel's twin: fit on its validation split alone, even where it is too short for "
+                        "the budget (by default every mission is then scored out of fold by two more twins trained "
+                        "on the other missions: cross-fitted)")
     c.set_defaults(func=cmd_calibrate)
 
     d = sub.add_parser("detectors", help="the detector names: the grammar, its parts and the groups",
@@ -72,8 +76,11 @@ def cmd_calibrate(a: argparse.Namespace) -> int:
     if asked:                # 'recommended': the stored one, or (none yet) the one this calibration chooses
         rec = recommendation(folder)
         names = R.expand([n for n in asked if n != R.RECOMMENDED or rec], rec and rec["detector"]) or None
+    if a.no_crossfit and twin.card is None:
+        raise ConfigError(f"--no-crossfit is for a card vessel's twin (calibrated on its own logs); {folder.name} is "
+                          "calibrated on its simulated validation missions: drop --no-crossfit")
     cal = calibrate(twin, folder, names, modes, per_hour=a.per_hour, recommend=not a.no_recommend,
-                    progress=lambda text: _say(f"{folder.name}: {text}"))
+                    progress=lambda text: _say(f"{folder.name}: {text}"), crossfit=False if a.no_crossfit else None)
     print(f"{folder}: {len(cal.detectors)} detectors in {', '.join(modes)} mode under {', '.join(cal.rules)}; "
           + (f"recommended {cal.why()}" if cal.recommended else "no recommendation"))
     return 0

@@ -19,6 +19,8 @@ its own logs, kept in its folder by ``oddit.twin.card_twin``: the training split
 the validation split for the budget, and the validation missions with sensor faults injected
 (``log_events``: GNSS noise of 0.1 ship length, each control reading frozen, each angle control's
 reading biased 10 deg) to choose the alarm logic and the recommended detector.  Nothing is simulated.
+Where its validation split is too short for the budget, every mission is scored out of fold instead
+(``oddit.eval.crossfit``: two more twins, each trained on the other missions) and all are validation.
 
 Everything lands in the twin's ``calibration.json`` (``oddit.detect.calibration``); what is stored
 already is kept, so a second run only fits what is new.
@@ -38,7 +40,7 @@ from ..detect import registry as R
 from ..detect.checks import reads_current
 from ..detect.calibration import (CARD_RECOMMENDATION_RULE, RECOMMENDATION_RULE, RECOMMENDED_PER_HOUR,
                                   TwinCalibration, decision_key, read_calibration, read_file, write_file)
-from ..detect.decision import RULES, Decision
+from ..detect.decision import RULES, Decision, tune_calibrated
 from ..detect.detector import make_detector
 from ..detect.envelope import StateEnvelope
 from ..errors import ConfigError, DataError
@@ -125,7 +127,25 @@ def log_events(validation: pd.DataFrame, twin: DigitalTwin, seed: int) -> tuple[
     return out, windows, what
 
 
-class _LogMissions:
+class _Scored:
+    """What ``fit_decisions`` and ``validation_figures`` read from a set of missions: a detector's scores."""
+
+    def scored(self, det, part: str) -> pd.DataFrame:
+        """``det``'s scores (mission, t, score, and ood on the disturbed part) on ``part`` ("normal":
+        the normal validation missions, "disturbed": the validation events)."""
+        return det.scorer.score(getattr(self, part), self.forecasts(part, det.scorer.forecast_mode or det.mode))
+
+    @property
+    def normal_hours(self) -> float:
+        """Hours of the normal validation missions the budget is fitted on (1 s samples)."""
+        return len(self.normal) / 3600.0
+
+    def describe(self) -> dict:
+        """What the validation is, for the calibration file: one fold (the validation split)."""
+        return {"folds": 1}
+
+
+class _LogMissions(_Scored):
     """A card twin's missions: the training and validation splits kept in its folder, the disturbed
     validation missions made by ``log_events``, and their forecasts per mode (no plans)."""
 
@@ -148,7 +168,7 @@ class _LogMissions:
         return self._fc[(part, mode)]
 
 
-class _Missions:
+class _Missions(_Scored):
     """The twin's plan simulated once: training and validation missions and their forecasts per mode."""
 
     def __init__(self, twin: DigitalTwin, seed: int):
@@ -210,10 +230,8 @@ def fit_decisions(twin: DigitalTwin, detectors: tuple[str, ...], modes: tuple[st
                 if not states or (d, m) not in states:
                     raise ConfigError(f"{d} needs its normal statistics in {m} mode to be calibrated")
                 det.scorer.with_state(states[(d, m)])
-            det.calibrate(data.normal, data.disturbed, data.windows, per_hour,
-                          (data.forecasts("normal", det.scorer.forecast_mode or m),
-                           data.forecasts("disturbed", det.scorer.forecast_mode or m)), tail)
-            out[(d, m)] = det.decision_
+            out[(d, m)] = tune_calibrated(data.scored(det, "normal"), data.scored(det, "disturbed"), data.windows,
+                                          per_hour, tail=tail)
     return out
 
 
@@ -228,12 +246,11 @@ def validation_figures(twin: DigitalTwin, calibration: TwinCalibration, detector
     out = {}
     for d in detectors:
         det = calibration.detector(d, twin, "causal", "calibrated")
-        mode = det.scorer.forecast_mode or "causal"
-        rn = det.scorer.score(data.normal, data.forecasts("normal", mode))
+        rn = data.scored(det, "normal")
         dn, join = det.decide(rn), det.decision_.logic.min_gap
         episodes = sum(M.alarm_episodes(g["t"].to_numpy(), g["alarm"].to_numpy(), join)
                        for _, g in dn.groupby("mission"))
-        rd = det.decide(det.scorer.score(data.disturbed, data.forecasts("disturbed", mode)))
+        rd = det.decide(data.scored(det, "disturbed"))
         y = np.r_[rd["ood"].to_numpy(), np.zeros(len(rn))]
         hits = sum(np.isfinite(M.detection_delay(g["t"].to_numpy(), g["alarm"].to_numpy(), *windows[m]))
                    for m, g in rd.groupby("mission"))
@@ -258,13 +275,15 @@ def choose(figures: dict[str, dict], card: bool = False) -> str:
 def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] | None = None,
               modes: tuple[str, ...] = ("causal", "recorded"), rules: tuple[str, ...] = RULES,
               per_hour: float = 1.0, seed: int = 0, recommend: bool = True,
-              progress: Progress = None, tail: bool = True) -> TwinCalibration:
+              progress: Progress = None, tail: bool = True, crossfit: bool | None = None) -> TwinCalibration:
     """Fit what the twin folder's calibration lacks (see the module docstring) and write it: the
     normal statistics, both rules' decisions of ``detectors`` (default ``default_detectors``; with
     ``recommend`` the candidates too) in ``modes``, the envelope, and (``recommend``) the recommended
     detector.  ``tail=False``: the calibrated thresholds stay empirical on validation too short for the
-    budget (the rule before the tail; ``decision.tune_calibrated``).  Returns the calibration of those
-    detectors as ``read_calibration`` gives it."""
+    budget (the rule before the tail; ``decision.tune_calibrated``).  ``crossfit`` (a card twin; None:
+    where its validation split is too short for the budget): the calibrated rule and the recommendation
+    are fitted on every mission scored out of fold (``oddit.eval.crossfit``).  Returns the calibration of
+    those detectors as ``read_calibration`` gives it."""
     folder = Path(folder)
     for r in rules:
         validate_rule(r, per_hour)
@@ -277,8 +296,18 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
         names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
         rules = tuple(dict.fromkeys(("calibrated", *rules)))
     say = progress or (lambda text: log.info("%s: %s", folder.name, text))
-    data = _Missions(twin, seed) if twin.card is None else _LogMissions(twin, folder, seed)
+    if crossfit and twin.card is None:
+        raise ConfigError(f"cross-fitting is for a card vessel's twin (calibrated on its own logs); {folder.name} is "
+                          "calibrated on its simulated validation missions")
+    data = _Missions(twin, seed) if twin.card is None else _log_missions(twin, folder, seed, crossfit, say)
     saved = read_file(folder, seed)
+    basis = data.describe()
+    if twin.card is not None and saved.get("validation_basis", {"folds": 1}) != basis:
+        say("the validation missions changed (cross-fitting on or off): the calibrated decisions fitted again")
+        for key in [k for k in saved if k.startswith("calibrated_") or k == "recommended"]:
+            saved.pop(key)
+    if twin.card is not None:
+        saved["validation_basis"] = basis
     kept = saved.setdefault("scorers", {})
     need = [(d, m) for m in modes for d in names if make_detector(d, twin, m).scorer.needs_state
             and d not in kept.get(m, {})]
@@ -322,7 +351,19 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
                                     "per_hour": RECOMMENDED_PER_HOUR,
                                     "chosen_by": CARD_RECOMMENDATION_RULE if card else RECOMMENDATION_RULE,
                                     "candidates": list(candidates), "validation": figures,
-                                    "validation_normal_hours": round(len(data.normal) / 3600.0, 3),
+                                    "validation_normal_hours": round(data.normal_hours, 3),
                                     "validation_events": len(data.events)}
             write_file(folder, saved)
     return read_calibration(twin, folder, tuple(modes), tuple(rules), per_hour, seed, names)
+
+
+def _log_missions(twin: DigitalTwin, folder: Path, seed: int, crossfit: bool | None, say) -> _LogMissions:
+    """A card twin's calibration missions: its kept splits, cross-fitted where ``crossfit`` says (None:
+    where the validation split is too short for the budget; ``oddit.eval.crossfit``)."""
+    from .crossfit import CrossFitted, needs_crossfit
+
+    data = _LogMissions(twin, folder, seed)
+    if crossfit or (crossfit is None and needs_crossfit(data.normal, RECOMMENDED_PER_HOUR)):
+        say("validation too short for the budget: every mission scored out of fold (cross-fitted)")
+        return CrossFitted(twin, folder, seed, say)
+    return data

@@ -142,9 +142,12 @@ def train_card_twin(card: VesselCard, paths, out: str | Path, profile: str = "qu
     say(words)
     need = validation_hours_needed(1.0)
     if (have := len(validation) / 3600.0) < need:
+        every = (len(train) + len(validation)) / 3600.0
         say(f"warning: {have:.2f} validation hours; a budget of 1 false alarm per hour needs about {need:.0f} h to be "
-            f"fitted (give about {need - have:.1f} h more of normal logs), so its calibrated threshold is extrapolated "
-            "from the tail of the validation scores, a rough estimate")
+            f"fitted (give about {need - have:.1f} h more of normal logs), so calibration scores every mission out of "
+            f"fold ({every:.2f} h, with two more twins trained on the other missions: cross-fitted)"
+            + (", and its calibrated threshold is extrapolated from the tail of those scores, a rough estimate"
+               if every < need else ""))
     twin.trained_on_ = f"logs through card {card.name!r}: {words}"
     twin.fit(train, progress=progress)
     folder = twin.save(out)

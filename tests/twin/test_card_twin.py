@@ -110,6 +110,47 @@ def test_a_card_twin_is_calibrated_on_its_logs_alone(card_twin, monkeypatch):
                                                         "control-bias delta_r"]
 
 
+def test_short_validation_is_cross_fitted_every_mission_scored_out_of_fold(card_twin, monkeypatch):
+    """15 min of validation is too short for 1 false alarm per hour: each of the five segments (four
+    trials) is validation once, scored by a twin that did not train on it, and the budget is fitted on
+    all their hours; a second calibration reuses the fold twins; crossfit=False goes back to the split."""
+    import json
+    import shutil
+
+    from oddit.eval.crossfit import CrossFitted
+
+    twin, out, _ = card_twin
+    train, val = (pd.read_parquet(out / n) for n in SPLITS)
+    calibrate(twin, out, modes=("causal",))
+    saved = json.loads((out / "calibration.json").read_text())
+    folds = saved["validation_basis"]["missions"]
+    assert len(folds) == 3 and folds[0] == sorted(val["source"].unique())
+    assert sorted(m for f in folds for m in f) == sorted(set(train["source"]) | set(val["source"]))   # each once
+    hours = (len(train) + len(val)) / 3600.0                                # the samples are 1 s apart
+    assert saved["recommended"]["validation_normal_hours"] == pytest.approx(hours, abs=1e-3)
+    data = CrossFitted(twin, out, 0, say=lambda _: None)
+    for f in data.folds:                                                  # out of fold: never trained on
+        assert set(f.train["source"]).isdisjoint(f.normal["source"]) and len(f.train) + len(f.normal) == len(train) + len(val)
+        assert (out / "crossfit" / f"fold{f.number}" / "fold.json").is_file()
+    assert len(data.windows) == len(data.events) == 4 * 5                  # four faults per segment, pooled
+    det = _calibrated_oddit(twin, out)
+    assert [data.scored(det, part)["mission"].nunique() for part in ("normal", "disturbed")] == [5, 20]
+    monkeypatch.setattr(DigitalTwin, "fit", lambda *a, **k: pytest.fail("a kept fold twin was trained again"))
+    calibrate(twin, out, modes=("causal",), detectors=("oddit",))
+    copy = out.parent / "harbour-ship-split-only"
+    shutil.copytree(out, copy)
+    calibrate(twin, copy, modes=("causal",), crossfit=False)
+    alone = json.loads((copy / "calibration.json").read_text())
+    assert alone["validation_basis"] == {"folds": 1}
+    assert alone["recommended"]["validation_normal_hours"] == pytest.approx(len(val) / 3600.0, abs=1e-3)
+
+
+def _calibrated_oddit(twin, out):
+    from oddit.detect.calibration import read_calibration
+
+    return read_calibration(twin, out, ("causal",), ("calibrated",)).detector("oddit", twin, "causal", "calibrated")
+
+
 def test_simulator_detectors_are_unavailable_and_say_why(card_twin):
     twin, out, _ = card_twin
     assert "card vessel, which ODDIT does not simulate" in R.unavailable_why("ekf", twin.vessel, None)
