@@ -736,7 +736,8 @@ def test_twins_page_trains_a_vessel_of_your_own_on_its_logs(db, uploads, tmp_pat
     _ok(at)
     table = at.dataframe[0].value
     row = table[table["twin"] == "my-ship-try"].iloc[0]
-    assert row["vessel"] == "my-ship" and row["validation h"] == pytest.approx(600 / 3600, abs=0.01)
+    # 10 min of validation is too short for the budget: all three trials are validated out of fold (cross-fitted)
+    assert row["vessel"] == "my-ship" and row["validation h"] == pytest.approx(3 * 600 / 3600, abs=0.01)
     assert row["validation FA/h"] >= 0
     # the card vessel's log replayed on the Live twin with its card twin, a GNSS fault injected at the instant shown
     name = f"{logs.CARD_LOG}my-ship/trial2.csv"
