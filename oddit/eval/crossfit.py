@@ -26,7 +26,7 @@ import pandas as pd
 
 from ..detect.decision import hours_needed
 from ..detect.detector import make_detector
-from ..errors import TwinFormatError
+from ..errors import DataError, TwinFormatError
 from .calibrate import _LogMissions, _Scored, log_events
 
 __all__ = ["CrossFitted", "FOLDS", "needs_crossfit", "fold_missions"]
@@ -60,12 +60,15 @@ class _Fold(_Scored):
     missions, their injected faults, and the detectors fitted on the twin's training missions."""
 
     def __init__(self, twin, train: pd.DataFrame, normal: pd.DataFrame, seed: int, number: int):
-        self.twin, self.train, self.normal, self.number, self._fc, self._det = twin, train, normal, number, {}, {}
-        disturbed, windows, self.events = log_events(normal, twin, seed + number)
-        off = number * MISSION_OFFSET
-        self.disturbed = disturbed.assign(mission=disturbed["mission"] + off)
-        self.windows = {m + off: w for m, w in windows.items()}
+        self.twin, self.train, self.number, self._fc, self._det = twin, train, number, {}, {}
         self.normal = normal.assign(mission=[f"fold{number}/{m}" for m in normal["mission"]])
+        try:
+            disturbed, windows, self.events = log_events(normal, twin, seed + number)
+        except DataError:                 # no mission of the fold is long enough for a fault: its normal hours count
+            disturbed, windows, self.events = None, {}, []
+        off = number * MISSION_OFFSET
+        self.disturbed = None if disturbed is None else disturbed.assign(mission=disturbed["mission"] + off)
+        self.windows = {m + off: w for m, w in windows.items()}
 
     def forecasts(self, part: str, mode: str):
         if (part, mode) not in self._fc:
@@ -107,8 +110,8 @@ class CrossFitted(_LogMissions):
 
     def scored(self, det, part: str) -> pd.DataFrame:
         own = super().scored(det, part)
-        return pd.concat([own, *(f.scored(f.detector(det.name, det.mode), part) for f in self.folds)],
-                         ignore_index=True)
+        return pd.concat([own, *(f.scored(f.detector(det.name, det.mode), part) for f in self.folds
+                                 if getattr(f, part) is not None)], ignore_index=True)
 
     @property
     def normal_hours(self) -> float:
