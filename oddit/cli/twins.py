@@ -29,7 +29,9 @@ def add_parsers(sub) -> None:
                                    "and alarm logic on the validation missions for --per-hour false alarms), the normal "
                                    "statistics the scorers need, the state envelope, and the recommended detector (best "
                                    "validation AUROC, then recall). Test missions are never used. It simulates the "
-                                   "twin's plan: minutes.")
+                                   "twin's plan: minutes. A card vessel's twin is calibrated on its own kept logs "
+                                   "instead (nothing simulated), every mission scored out of fold where its "
+                                   "validation split is too short for the budget (cross-fitted).")
     c.add_argument("--twin", required=True, metavar="DIR|NAME", help="a twin folder, a twin's or a vessel+manoeuvre name")
     c.add_argument("--detectors", help=f"comma list of detectors or groups ({grammar()}); default the paper's four, "
                                        "the candidates and the checks on their own, and for a twin of the realistic "
