@@ -472,7 +472,7 @@ def test_detector_options_read_the_registry(tmp_path):
     assert rep.default == RECOMMENDED
     r = oddit("score", "--twin", "otter-waypoint", "--input", tmp_path / "x.csv", "--detector", "oddit+lof",
               "--out", tmp_path / "s.csv")
-    assert r.returncode == 2 and "'lof' is no check (checks: pos, rms, med, trim, steer, cur, drift)" in r.stderr
+    assert r.returncode == 2 and "'lof' is no check (checks: pos, rms, med, trim, steer, cur, drift, frozen)" in r.stderr
     listing = oddit("detectors")
     assert listing.returncode == 0 and "BASE[+CHECK...][+hold]" in listing.stdout and "+steer" in listing.stdout
 

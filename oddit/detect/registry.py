@@ -56,11 +56,13 @@ SCORERS: dict[str, str] = {
     "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
     "current-check": "checks:CurrentCheck",       # the measured current's last 10 s against its last minutes [m/s]
     "drift-check": "drift:DriftCheck",            # the same on the current the motion implies (no sensor) [m/s]
+    "frozen-check": "frozen:FrozenCheck",         # a reading's exact repeat over its longest normal one [-]
 }
 # check part -> the scorer it folds in (a check on its own is that scorer)
 CHECKS: dict[str, str] = {"pos": "position-check", "rms": "position-rms", "med": "position-median",
                           "trim": "position-trimmed",
-                          "steer": "steering-check", "cur": "current-check", "drift": "drift-check"}
+                          "steer": "steering-check", "cur": "current-check", "drift": "drift-check",
+                          "frozen": "frozen-check"}
 HOLD = "hold"
 # [s] the peak hold of the "+hold" part: the length with the best validation AUROC over the shipped twins
 # (bench/studies/hold.py -> bench/results/hold.json; test missions unseen)
@@ -100,7 +102,11 @@ REALISTIC_CANDIDATES = (*CANDIDATES, "oddit-norm+rms", "oddit-norm+pos+rms", "od
 # check's, its stand-in for the steering check.  Added after the first card-vessel test figures showed no
 # candidate detecting a biased rudder reading (bench/results/card_vessel-container.json; docs/cards.md).
 # (The drift check's do not apply to a card vessel: ``unavailable_why`` says why.)
-CARD_CANDIDATES = (*REALISTIC_CANDIDATES, "response", "response+rms", "response+pos+rms+hold")
+# Then four with the frozen-reading check, added on 2026-12-25 after the card-vessel test figures showed no
+# frozen propeller or thruster reading caught (0 % on the container and the Otter; docs/cards.md).
+CARD_CANDIDATES = (*REALISTIC_CANDIDATES, "response", "response+rms", "response+pos+rms+hold",
+                   "oddit-norm+pos+frozen", "oddit-norm+pos+frozen+hold", "oddit-norm+pos+rms+frozen",
+                   "oddit-norm+pos+rms+frozen+hold")
 # The model-based baseline (issue 29's RQ4 reference for the realistic world): an EKF on the vessel's own
 # model and nominal instruments.  A reference, not a candidate: it knows the model exactly.
 MODEL_BASED = ("ekf", "ekf-cusum")
@@ -269,14 +275,18 @@ def candidates_for(world: str, card: bool = False) -> tuple[str, ...]:
     return REALISTIC_CANDIDATES if world == "realistic" else CANDIDATES
 
 
-def checks_for(world: str) -> tuple[str, ...]:
-    """The checks on their own that a twin of ``world`` is calibrated for: all of them in the realistic
-    world; in the paper world, whose fixes are exact or the paper's per-step noise and whose current is
-    constant, all but the RMS, median, trimmed, current and drift ones."""
-    if world == "realistic":
+def checks_for(world: str, card: bool = False) -> tuple[str, ...]:
+    """The checks on their own that a twin of ``world`` is calibrated for by default: all of them in the
+    realistic world, the frozen-reading check only for a card vessel's twin (frozen readings are among the
+    faults its logs are checked with; a simulated twin has it when asked by name); in the paper world,
+    whose fixes are exact or the paper's per-step noise and whose current is constant, all but the RMS,
+    median, trimmed, current, drift and frozen-reading ones."""
+    if card:
         return GROUPS["checks"]
+    if world == "realistic":
+        return tuple(c for c in GROUPS["checks"] if c != "frozen-check")
     return tuple(c for c in GROUPS["checks"] if c not in ("position-rms", "position-median", "position-trimmed", "current-check",
-                                                    "drift-check"))
+                                                    "drift-check", "frozen-check"))
 
 
 def make_scorer(name: str, twin: DigitalTwin, mode: str | None = None) -> Scorer:

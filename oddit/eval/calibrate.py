@@ -70,7 +70,7 @@ def default_detectors(twin: DigitalTwin) -> tuple[str, ...]:
     checks on their own, those that apply to its vessel and manoeuvre; for a twin of the realistic
     world also the model-based baseline (the EKF, RQ4's reference there)."""
     w = twin.world
-    names = (*R.PAPER, *R.candidates_for(w, twin.card is not None), *R.checks_for(w),
+    names = (*R.PAPER, *R.candidates_for(w, twin.card is not None), *R.checks_for(w, twin.card is not None),
              *(R.MODEL_BASED if w == "realistic" else ()))
     return R.applicable_to(tuple(dict.fromkeys(names)), twin)
 
