@@ -43,7 +43,7 @@ from oddit.detect.calibration import read_calibration
 from oddit.detect.decision import normal_hours, tune_calibrated
 from oddit.detect.envelope import arrival_time, lead_before_arrival
 from oddit.eval import metrics as M
-from oddit.eval.calibrate import validation_events
+from oddit.eval.missions import validation_events
 from oddit.sim.scenario import Disturbance, make_plan
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin

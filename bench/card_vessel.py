@@ -184,6 +184,7 @@ def main() -> None:
             shutil.copytree(out, where)
         cal = calibrate(twin, out, modes=("causal",))                       # as `oddit train` does
         t2 = time.perf_counter()
+        runs_state = json.loads((out / "calibration.json").read_text())["scorers"]["causal"].get(R.CHECKS["frozen"], {})
         earlier = {name: calibrate(twin, copies[name], modes=("causal",), **EARLIER[name]["options"])
                    for name in EARLIER}                                   # the same twin, the rules before
         seeds = [int(k) for k in a.eval_seeds.split(",")]
@@ -213,6 +214,7 @@ def main() -> None:
               "train_s": round(t1 - t0, 1), "calibrate_s": round(t2 - t1, 1),
               "train_and_calibrate_s": round(t2 - t0, 1), "target_train_and_calibrate_s": 600,
               **figures(cal, results["shipped"]),
+              "frozen_check_normal_runs_s": dict(zip(runs_state.get("readings", []), runs_state.get("normal_runs", []))),
               **{name: {"rule": EARLIER[name]["rule"], **figures(earlier[name], results[name])} for name in EARLIER}}
     path = Path(a.out or RESULTS / f"card_vessel-{a.vessel}.json")
     path.write_text(json.dumps(result, indent=1) + "\n")

@@ -53,7 +53,7 @@ def run_one(name: str) -> dict:
     from bench.studies.ensemble import _evaluate
     from oddit.detect.detector import make_detector
     from oddit.detect.scorers import InnovationScorer
-    from oddit.eval.calibrate import _plan, validation_events
+    from oddit.eval.missions import _plan, validation_events
     from oddit.sim.scenario import Disturbance
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin

@@ -45,7 +45,7 @@ def _evaluate(rn, rd, windows) -> dict:
 
 def run_one(name: str) -> dict:
     from oddit.detect.detector import make_detector
-    from oddit.eval.calibrate import _plan, validation_events
+    from oddit.eval.missions import _plan, validation_events
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
     from oddit.twin.inference import set_num_threads

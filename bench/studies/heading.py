@@ -73,7 +73,7 @@ def _figures(folder: Path) -> dict:
 def run_one(before: Path, after: Path) -> dict:
     from oddit.detect.calibration import read_calibration
     from oddit.eval import metrics as M
-    from oddit.eval.calibrate import _plan
+    from oddit.eval.missions import _plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
 

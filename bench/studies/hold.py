@@ -34,7 +34,7 @@ def run_one(name: str, mode: str = "causal") -> dict:
     from oddit.detect.combine import held_scores
     from oddit.detect.detector import make_detector
     from oddit.eval import metrics as M
-    from oddit.eval.calibrate import validation_events
+    from oddit.eval.missions import validation_events
     from oddit.sim.scenario import make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin

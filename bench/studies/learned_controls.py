@@ -157,7 +157,7 @@ def run_one(name: str) -> dict:
 
     torch.set_num_threads(1)
     from oddit.eval import metrics as M
-    from oddit.eval.calibrate import validation_events
+    from oddit.eval.missions import validation_events
     from oddit.sim.scenario import make_plan
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin

@@ -40,7 +40,7 @@ def statistics(r: np.ndarray, window: int) -> dict[str, np.ndarray]:
 def run_one(name: str, seed: int) -> dict:
     from oddit.detect.checks import checks_depth, position_residuals
     from oddit.eval import metrics as M
-    from oddit.eval.calibrate import _Missions
+    from oddit.eval.missions import _Missions
     from oddit.sim.simulate import simulate
     from oddit.twin import DigitalTwin
     from oddit.twin.installed import twins_dir

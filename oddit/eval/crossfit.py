@@ -27,7 +27,7 @@ import pandas as pd
 from ..detect.decision import hours_needed
 from ..detect.detector import make_detector
 from ..errors import DataError, TwinFormatError
-from .calibrate import _LogMissions, _Scored, log_events
+from .missions import _LogMissions, _Scored, log_events
 
 __all__ = ["CrossFitted", "FOLDS", "needs_crossfit", "fold_missions"]
 

@@ -59,7 +59,7 @@ def _suggest(trial) -> dict:
 
 def _data(vessel: str, maneuver: str, current: str, seed: int):
     """Training and validation missions of the twin's plan (with their scenarios, for plan mode)."""
-    from .calibrate import validation_events
+    from .missions import validation_events
     from ..sim.scenario import make_plan
     from ..sim.simulate import simulate
     from ..twin import DigitalTwin

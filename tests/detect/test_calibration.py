@@ -8,6 +8,7 @@ import pytest
 from sklearn.metrics import roc_auc_score
 
 import oddit.eval.calibrate as C
+import oddit.eval.missions as missions
 from oddit.detect.calibration import CALIBRATION_FILE, read_calibration, recommendation
 from oddit.detect.decision import AlarmLogic, Decision
 from oddit.detect.detector import make_detector
@@ -30,7 +31,7 @@ def otter(tmp_path, monkeypatch):
 
     def plan(twin, seed):
         return make_plan("rq1", twin.vessel, seed=seed, n_train=3, n_val=1, n_val_normal=3, duration=900.0)
-    monkeypatch.setattr(C, "_plan", plan)
+    monkeypatch.setattr("oddit.eval.missions._plan", plan)
     return folder, DigitalTwin.load(folder)
 
 
@@ -82,7 +83,7 @@ def test_a_retrained_twin_is_never_read_with_the_old_calibration(otter, monkeypa
 
 def test_scorer_statistics_come_from_the_training_plan(otter, monkeypatch):
     folder, twin = otter
-    small = C._plan(twin, 0)
+    small = missions._plan(twin, 0)
     C.calibrate(twin, folder, ("oddit-norm",), ("causal",), ("paper",), recommend=False)
     stored = json.loads((folder / CALIBRATION_FILE).read_text())["scorers"]["causal"]["oddit-norm"]
     direct = make_detector("oddit-norm", twin, "causal").fit(simulate(small.train)).scorer

@@ -7,6 +7,7 @@ Full-page screenshots of every page visited go to ``$ODDIT_TEST_ARTIFACTS`` (``r
 from __future__ import annotations
 
 import re
+import time
 
 import pytest
 
@@ -133,8 +134,6 @@ def test_live_run_alarm_save_compare(oddit_page, streamlit_server):
 
 def _wait_clock(page, at_least: int, timeout_s: float = 180.0) -> int:
     """Poll the clock until it shows at least ``at_least`` s (a generous limit, never a tight one)."""
-    import time
-
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout_s:
         now, _ = clock(page)
@@ -146,8 +145,6 @@ def _wait_clock(page, at_least: int, timeout_s: float = 180.0) -> int:
 
 def _settled_clock(page, quiet_s: float = 2.0, timeout_s: float = 120.0) -> int:
     """The clock once it has stopped moving for ``quiet_s``."""
-    import time
-
     t0 = time.monotonic()
     last, since = clock(page)[0], time.monotonic()
     while time.monotonic() - since < quiet_s:
@@ -159,10 +156,19 @@ def _settled_clock(page, quiet_s: float = 2.0, timeout_s: float = 120.0) -> int:
     return last
 
 
-def _human_click(page, label: str) -> None:
-    """Click where the button is, as a person does (no waiting for the page to stop redrawing)."""
-    box = button(page, label).bounding_box()
+def _human_click(page, label: str, required: bool = True, timeout_s: float = 10.0) -> bool:
+    """Click where the button is, as a person does (no waiting for the page to stop redrawing).  A rerun
+    may take the button off the page for a moment: its place is looked for again until ``timeout_s``;
+    a button that stays away fails the test, or (not ``required``: a click the scene may no longer
+    offer) is left unclicked.  Returns whether it was clicked."""
+    t0 = time.monotonic()
+    while (box := button(page, label).bounding_box()) is None:
+        if time.monotonic() - t0 > timeout_s:
+            assert not required, f"the {label!r} button was not on the page for {timeout_s:g} s"
+            return False
+        time.sleep(0.1)
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    return True
 
 
 def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_server):
@@ -172,8 +178,6 @@ def test_pause_at_120x_stops_at_the_instant_on_screen(oddit_page, streamlit_serv
     buttons of the next instant but not yet its clock.  It stays stopped, with the metrics' 'paused
     at' time equal to the clock (seed 16's route lasts 1,461 s: from 240 s it would play to its end in
     12 s)."""
-    import time
-
     page = oddit_page
     open_page(page, streamlit_server, "live?vessel=remus100&maneuver=waypoint&disturbance=none&seed=16&speed=120x&world=paper")
     button(page, "Run").click()
@@ -202,8 +206,6 @@ def assert_on_one_screen(page, width: int, height: int, extra_buttons=()) -> Non
     """The presenter screen: the banner, the bridge chart, the instruments, the score timeline and the
     buttons each lie inside the viewport and below Streamlit's header; the sidebar is collapsed;
     the numbers a class reads (clock, score, banner) are at least 24 px."""
-    import time
-
     def box_of(selector: str):
         """The box of the first ``selector`` element drawn (non-zero), measured in the page in one go: a
         tick may be replacing the element, and a box asked for through a handle can meet it detached.
@@ -278,10 +280,10 @@ def test_trainer_mode_fault_injection_and_debrief(oddit_page, streamlit_server):
     screenshot(page, "trainer_alarm")
     ack = button(page, "Acknowledge")
     if ack.is_enabled():
-        _human_click(page, "Acknowledge")
+        _human_click(page, "Acknowledge", required=False, timeout_s=5.0)
     pause = button(page, "Pause")
     if pause.is_enabled():
-        _human_click(page, "Pause")
+        _human_click(page, "Pause", required=False, timeout_s=5.0)
     page.get_by_text("Warned before the vessel left its normal motion?").wait_for(timeout=METRICS_TIMEOUT_MS)
     wait_for_app_run(page, METRICS_TIMEOUT_MS)
     assert_no_exception(page, "/live trainer debrief")

@@ -247,7 +247,6 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
     import json
     import shutil
 
-    import oddit.eval.calibrate as C
     from oddit.detect.calibration import CALIBRATION_FILE
     from oddit.detect.detector import make_detector
     from oddit.eval import metrics as M
@@ -260,7 +259,7 @@ def test_our_scorer_runs_beside_oddit_with_its_kept_statistics(tmp_path, monkeyp
     shutil.copytree(twins_dir() / "otter-waypoint-quick", folder)
     (folder / CALIBRATION_FILE).unlink()                    # fitted here, on a small plan
     small = make_plan("rq1", "otter", seed=0, n_train=3, n_val=1, n_val_normal=3, duration=900.0)
-    monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
+    monkeypatch.setattr("oddit.eval.missions._plan", lambda twin, seed: small)
     sweep = {**SWEEP, "values": [1.0]}
     spec = ExperimentSpec("norm", "sweep", detectors=("oddit", "oddit-norm", "oddit-norm+pos"), sweep=sweep,
                           twins={"otter-waypoint": str(folder)})
@@ -290,7 +289,6 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     scores the experiment's other detectors only."""
     import shutil
 
-    import oddit.eval.calibrate as C
     from oddit.detect.calibration import CALIBRATION_FILE
     from oddit.detect.registry import applicable
     from oddit.sim.scenario import make_plan
@@ -300,7 +298,7 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     shutil.copytree(twins_dir() / "mariner-zigzag-quick", folder)
     (folder / CALIBRATION_FILE).unlink()                    # fitted here, on a small plan
     small = make_plan("rq2", "mariner", seed=0, duration=700.0, zigzag_runs=1, zigzag_val=1, zigzag_tests=1)
-    monkeypatch.setattr(C, "_plan", lambda twin, seed: small)
+    monkeypatch.setattr("oddit.eval.missions._plan", lambda twin, seed: small)
     sweep = {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator", "parameter": "magnitude",
              "values": [45.0], "n_paths": 1}
     spec = ExperimentSpec("steer", "sweep", detectors=("oddit", "oddit-norm+steer"), sweep=sweep, rules=("paper",),

@@ -10,7 +10,8 @@ import pytest
 from oddit.cards import VesselCard, save_card
 from oddit.detect import registry as R
 from oddit.errors import ConfigError, DataError
-from oddit.eval.calibrate import calibrate, log_events
+from oddit.eval.calibrate import calibrate
+from oddit.eval.missions import log_events
 from oddit.inject import inject
 from oddit.resample import read_with_card
 from oddit.sim.scenario import free_scenario
