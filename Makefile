@@ -80,6 +80,9 @@ TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remu
 REALISTIC := $(TWINS)
 REALISTIC_UNOBSERVED := $(UNOBSERVED)
 REALISTIC_SPEED_CURRENT := otter-waypoint remus100-waypoint npsauv-waypoint
+# Realistic twins trained with their searched standard profile too, where validation says it pays (the container's
+# zigzag: recommended 99.05 -> 99.17 %, the paper's ODDIT 90.7 -> 96.3 %; docs/evaluation.md), <twin>-standard-realistic.
+REALISTIC_STANDARD := container-zigzag
 twins-realistic: $(STAMP)
 	for tw in $(REALISTIC); do \
 	  case " $(REALISTIC_SPEED_CURRENT) " in *" $$tw "*) axes=speed;; *) axes=body;; esac; \
@@ -91,6 +94,11 @@ twins-realistic: $(STAMP)
 	  $(VENV)/bin/oddit train --vessel $$v --maneuver waypoint --current unobserved --profile quick --seed 0 \
 	    --world realistic --no-calibrate --out data/twins/$$v-waypoint-unobserved-quick-realistic || exit 1; \
 	  $(VENV)/bin/oddit calibrate --twin data/twins/$$v-waypoint-unobserved-quick-realistic || exit 1; \
+	done
+	for tw in $(REALISTIC_STANDARD); do \
+	  $(VENV)/bin/oddit train --vessel $${tw%-*} --maneuver $${tw#*-} --profile standard --seed 0 --world realistic \
+	    --no-calibrate --out data/twins/$$tw-standard-realistic || exit 1; \
+	  $(VENV)/bin/oddit calibrate --twin data/twins/$$tw-standard-realistic || exit 1; \
 	done
 twins: $(STAMP)
 	for tw in $(TWINS); do \
