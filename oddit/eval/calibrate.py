@@ -164,9 +164,10 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
     data = _Missions(twin, seed) if twin.card is None else _log_missions(twin, folder, seed, crossfit, say)
     saved = read_file(folder, seed)
     basis = data.describe()
-    if twin.card is not None and saved.get("validation_basis", {"folds": 1}) != basis:
+    stale = [k for k in saved if k.startswith("calibrated_") or k == "recommended"]
+    if twin.card is not None and saved.get("validation_basis", {"folds": 1}) != basis and stale:
         say("the validation missions changed (cross-fitting on or off): the calibrated decisions fitted again")
-        for key in [k for k in saved if k.startswith("calibrated_") or k == "recommended"]:
+        for key in stale:
             saved.pop(key)
     if twin.card is not None:
         saved["validation_basis"] = basis
