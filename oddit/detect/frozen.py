@@ -6,7 +6,9 @@ that a failed sensor, a dead data link or a logger that forward-fills the last v
 repeats the same number, bit for bit.  The check counts, for each logged reading (the twin's states
 and controls and the measured position), how many samples the present value has repeated exactly, and
 divides by the longest such run of that reading on the normal training missions: 1 is the longest
-normal run, 2 a run twice as long.  The score is the largest over the readings (dimensionless).
+normal run, 2 a run twice as long.  The score is the largest over the readings (dimensionless; 0 where
+no reading is checked).  A reading that holds one value through a whole normal training mission (a
+column logged as a constant) is left out: its repeating says nothing.
 
 It sees only readings frozen at a value; a reading stuck with its noise still on (an analogue output
 at a fixed level, digitised afresh each sample), or biased, or drifting, is not frozen to it.  A
@@ -51,11 +53,15 @@ class FrozenCheck(Scorer):
 
     def fit(self, missions, forecasts=None):
         frame = self.twin.check(missions)
-        self.readings_ = self.readings(frame)
-        runs = np.zeros(len(self.readings_))
+        readings = self.readings(frame)
+        runs, constant = np.zeros(len(readings)), np.zeros(len(readings), dtype=bool)
         for _, g in frame.groupby("mission", sort=True):
-            runs = np.maximum(runs, [repeat_runs(g[c].to_numpy()).max(initial=0) for c in self.readings_])
-        self.normal_runs_ = np.maximum(runs, 1.0)             # a reading that never repeats: one sample's
+            longest = np.array([repeat_runs(g[c].to_numpy()).max(initial=0) for c in readings])
+            runs, constant = np.maximum(runs, longest), constant | (longest >= len(g) - 1)
+        # a reading that holds one value through a whole normal mission (a column logged as a constant) says
+        # nothing by repeating itself: it is left out
+        self.readings_ = tuple(c for c, k in zip(readings, constant) if not k)
+        self.normal_runs_ = np.maximum(runs[~constant], 1.0)   # a reading that never repeats: one sample's
         return super().fit(missions, forecasts)
 
     def state(self) -> dict:
@@ -80,7 +86,8 @@ class FrozenCheck(Scorer):
         W, out = self.twin.window, []
         for m, g in frame.groupby("mission", sort=True):
             if len(g) >= W:
-                runs = np.column_stack([repeat_runs(g[c].to_numpy()) for c in self.readings_])
+                runs = np.column_stack([np.zeros(len(g)), *(repeat_runs(g[c].to_numpy()) / k
+                                                            for c, k in zip(self.readings_, self.normal_runs_))])
                 rows = np.arange(W - 1, len(g))
-                out.append(score_frame(m, g, rows, (runs / self.normal_runs_).max(axis=1)[rows]))
+                out.append(score_frame(m, g, rows, runs.max(axis=1)[rows]))
         return _concat(out, self._too_short())

@@ -68,6 +68,18 @@ def test_a_frozen_thruster_reading_rises_with_the_freeze_and_not_before(twin, mi
     np.testing.assert_array_equal(back.score(frozen)["score"].to_numpy(), b["score"].to_numpy())
 
 
+def test_a_reading_logged_as_a_constant_is_left_out(twin, missions):
+    """A column that holds one value through a normal mission (a heave logged as 0) would otherwise make
+    every longer held-out mission look frozen."""
+    first = missions["mission"].min()
+    train = missions[(missions["mission"] == first) & (missions["t"] < missions["t"].min() + 300)]   # 5 min
+    check = R.make_scorer("frozen-check", twin).fit(train.assign(w=0.0))
+    assert "w" not in check.readings_ and "u" in check.readings_
+    later = missions[missions["mission"] != first]                     # 15 min: w's run three times as long
+    np.testing.assert_array_equal(check.score(later.assign(w=0.0))["score"].to_numpy(),
+                                  check.score(later)["score"].to_numpy())
+
+
 def test_folded_in_and_refused_without_its_statistics(twin, missions):
     assert R.canonical("oddit-norm+frozen+pos") == "oddit-norm+pos+frozen"
     assert "frozen-check" in R.checks_for("realistic", card=True)
