@@ -16,7 +16,6 @@ second calibration adds detectors without training them again.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 from typing import Callable
@@ -24,9 +23,10 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from ..detect.calibration import _sha
 from ..detect.decision import hours_needed
 from ..detect.detector import make_detector
-from ..errors import DataError, TwinFormatError
+from ..errors import DataError
 from .missions import _LogMissions, _Scored, log_events
 
 __all__ = ["CrossFitted", "FOLDS", "needs_crossfit", "fold_missions"]
@@ -134,12 +134,11 @@ def _fold_twin(twin, folder: Path, number: int, train: pd.DataFrame, names: list
     from ..twin import DigitalTwin
 
     where = Path(folder) / FOLD_DIR / f"fold{number}"
-    tag = {"of_manifest_sha256": hashlib.sha256((Path(folder) / "manifest.json").read_bytes()).hexdigest(),
-           "validates_on": sorted(map(str, names))}
+    tag = {"of_manifest_sha256": _sha(Path(folder)), "validates_on": sorted(map(str, names))}
     try:
         if json.loads((where / "fold.json").read_text()) == tag:
             return DigitalTwin.load(where)
-    except (OSError, ValueError, TwinFormatError):
+    except (OSError, ValueError):                  # ValueError: also a TwinFormatError
         pass                                        # none kept, or for another manifest: train it
     say(f"cross-fitting: fold twin {number} of {total}, trained on {train[_key(train)].nunique()} mission(s) "
         f"({len(train) / 3600.0:.2f} h), validates on {len(names)}")
