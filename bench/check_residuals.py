@@ -10,9 +10,10 @@ are chosen on) and on the disturbed test missions' OOD rows (median and 5th perc
 puts it), with the check's tolerance.  Position check [m]: ``position_residuals``; position RMS check
 [m]: ``position_rms`` (30 samples); position median check [m]: ``position_median`` (30 samples); trimmed
 position check [m]: ``position_trimmed`` (30 samples less the window's fixes; the AUVs, realistic world);
-steering check [rad, reported in deg]: ``steering_residuals``; current check [m/s]: ``current_residuals``
-of the measured ``Vc`` (realistic world, rq3's current spikes); drift check [m/s]: ``DriftCheck.residuals``, the
-same on the current the motion implies, hard turns left out (``oddit.detect.drift``, fitted on the plan's
+steering check [rad, reported in deg]: ``steering_residuals``; current check [m/s]: ``CurrentCheck.residuals``
+of the measured ``Vc`` (realistic world, rq3's current spikes; its normal worst per recent mean fitted on the
+plan's training missions with the vessel's shipped twin with Vc); drift check [m/s]: ``DriftCheck.residuals``,
+the same on the current the motion implies, hard turns left out (``oddit.detect.drift``, fitted on the plan's
 training missions with the vessel's shipped twin without Vc; realistic world, rq3).  In both worlds (``oddit.sim.instruments``): in the
 paper's, logged velocities are exact and the checks are near-oracles; in the realistic one the
 instruments' noise is in every residual.  Writes JSON; not a test.
@@ -27,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from bench.common import RESULTS, machine, now
-from oddit.detect.checks import (CURRENT_MIN_BASE, CURRENT_SHORT, CURRENT_TOLERANCE, POSITION_TOLERANCE, RMS_WINDOW,
-                                 STEERING_TOLERANCE, checks_depth, current_residuals, fixes_per_window,
+from oddit.detect.checks import (CURRENT_TOLERANCE, POSITION_TOLERANCE, RMS_WINDOW, STEERING_TOLERANCE, RecentChange,
+                                 checks_depth, fixes_per_window,
                                  periodic_fixes, position_median, position_residuals, position_rms, position_trimmed,
                                  steering_available, steering_residuals)
 from oddit.sim.scenario import make_plan
@@ -40,10 +41,11 @@ CASES = {"position": ("rq1", "sensor", 1.0, "m"), "position_rms": ("rq1", "senso
          "steering": ("rq2", "actuator", 180 / math.pi, "deg"), "current": ("rq3", "current", 1.0, "m/s"),
          "drift": ("rq3", "current", 1.0, "m/s")}
 TOLERANCE = {"steering": STEERING_TOLERANCE, "current": CURRENT_TOLERANCE, "drift": CURRENT_TOLERANCE}
-# the shipped twin whose controls the drift check reads, per vessel that sees a current (realistic world)
-DRIFT_TWINS = {"otter": "otter-waypoint-unobserved-quick-realistic",
-               "remus100": "remus100-waypoint-unobserved-quick-realistic"}
-_DRIFT: dict = {}      # vessel -> its fitted drift check
+# the shipped twin each check is fitted with (realistic world): with Vc for the current check, per vessel
+# that sees a current; without for the drift check, whose controls it reads
+CHECK_TWINS = {"current": {v: f"{v}-waypoint-quick-realistic" for v in ("otter", "npsauv", "remus100")},
+               "drift": {v: f"{v}-waypoint-unobserved-quick-realistic" for v in ("otter", "remus100")}}
+_FITTED: dict = {}     # (check, vessel) -> the fitted check
 
 
 _FRAMES: dict = {}     # (vessel, world, plan, part) -> its simulated missions: the two position checks share them
@@ -70,8 +72,8 @@ def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.
             res.append(position_trimmed(g, depth=depth, drop=fixes_per_window(key[0], key[1])))
             ood.append(g["ood"].to_numpy()[RMS_WINDOW:])
         elif check in ("current", "drift"):
-            r = current_residuals(g["Vc"].to_numpy()) if check == "current" else _drift(key[0]).residuals(g)
-            keep = np.arange(len(r)) >= CURRENT_SHORT + CURRENT_MIN_BASE - 1   # from 70 samples on, as they score
+            r = _fitted(check, key[0]).residuals(g)
+            keep = np.arange(len(r)) >= RecentChange.first    # from the row they score on
             res.append(r[keep])
             ood.append(g["ood"].to_numpy()[keep])
         else:
@@ -80,16 +82,18 @@ def _residuals(check: str, scenarios: list, key: tuple) -> tuple[np.ndarray, np.
     return np.concatenate(res), np.concatenate(ood).astype(bool)
 
 
-def _drift(vessel: str):
-    """The drift check of the vessel's shipped twin without Vc, fitted on its plan's training missions."""
-    if vessel not in _DRIFT:
-        from oddit.detect.drift import DriftCheck
+def _fitted(check: str, vessel: str) -> RecentChange:
+    """The current or drift check of the vessel's shipped twin (``CHECK_TWINS``), fitted on its plan's
+    training missions."""
+    if (check, vessel) not in _FITTED:
+        from oddit.detect.registry import make_scorer
         from oddit.twin import DigitalTwin
         from oddit.twin.installed import twins_dir
 
-        twin = DigitalTwin.load(twins_dir() / DRIFT_TWINS[vessel])
-        _DRIFT[vessel] = DriftCheck(twin).fit(simulate(make_plan("rq1", vessel, seed=0, world=twin.world).train))
-    return _DRIFT[vessel]
+        twin = DigitalTwin.load(twins_dir() / CHECK_TWINS[check][vessel])
+        train = simulate(make_plan("rq1", vessel, seed=0, world=twin.world).train)
+        _FITTED[(check, vessel)] = make_scorer(f"{check}-check", twin).fit(train)
+    return _FITTED[(check, vessel)]
 
 
 def measure(vessel: str, check: str, world: str = "paper") -> dict:
@@ -124,8 +128,8 @@ def main(argv=None) -> int:
                                     ("drift", "waypoint")):
                 runs = {"steering": steering_available(name, maneuver),
                         "position_trimmed": world == "realistic" and periodic_fixes(name),
-                        "current": world == "realistic" and v.supports_current,
-                        "drift": world == "realistic" and name in DRIFT_TWINS}.get(check, True)
+                        "current": world == "realistic" and name in CHECK_TWINS["current"],
+                        "drift": world == "realistic" and name in CHECK_TWINS["drift"]}.get(check, True)
                 if maneuver in v.maneuvers and runs:
                     rows.append(measure(name, check, world))
                     print(json.dumps(rows[-1]), flush=True)

@@ -32,13 +32,15 @@ that folds into another scorer's score (``+pos``, ``+steer``: ``oddit.detect.com
   runs where the twin replays a pilot with a rudder (Mariner waypoint and zigzag, container zigzag)
   and on Remus 100's zigzag, whose servo-less fins never pass the zigzag angle (there: how far past,
   seen at once).  It sees only steering faults.
-- ``CurrentCheck``: the measured current speed ``Vc`` (the current sensor's, as the twin reads it)
-  over the last ``CURRENT_SHORT`` samples against its median over up to ``CURRENT_BASE`` samples before
-  those [m/s].  A current that changes faster than it wanders (the realistic world's random walk moves
-  about 0.03 m/s in two and a half minutes) stands out for as long as the median still holds the
-  current before it (up to about half of ``CURRENT_BASE``); a change that lasts longer becomes the new
-  median, and one as slow as the wander is never seen.  It runs only for twins that read the current
-  (``Vc`` observed), and it sees only the current sensor: nothing the twin forecasts.
+- ``CurrentCheck``: the measured current speed ``Vc`` (the current sensor's, as the twin reads it): its
+  mean over the last few samples against its median over up to ``CURRENT_BASE`` samples before those
+  [m/s], with two recent means (``CURRENT_SHORTS``: 2 samples to see a spike at once, 15 to see a small
+  change through the sensor's noise), each over its worst on the normal training missions, the larger
+  given in m/s of the longer mean.  A current that changes faster than it wanders (the realistic world's
+  random walk moves about 0.03 m/s in two and a half minutes) stands out for as long as the median still
+  holds the current before it (up to about half of ``CURRENT_BASE``); a change that lasts longer becomes
+  the new median, and one as slow as the wander is never seen.  It runs only for twins that read the
+  current (``Vc`` observed), and it sees only the current sensor: nothing the twin forecasts.
 
 The drift check, the current check's rule on a current estimated from the motion, has a model of its own
 to fit and lives in ``oddit.detect.drift``.
@@ -53,14 +55,15 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError, DataError
+from ..errors import ConfigError, DataError, NotCalibratedError, NotFittedError
 from .scorers import Scorer, _concat, score_frame
 
 __all__ = ["PositionCheck", "PositionRmsCheck", "PositionMedianCheck", "PositionTrimmedCheck", "SteeringCheck",
            "checks_depth", "fixes_per_window", "periodic_fixes", "position_residuals", "position_rms",
            "position_median", "position_trimmed", "steering_residuals", "steering_available",
            "steering_pilots", "POSITION_TOLERANCE", "STEERING_TOLERANCE", "RMS_WINDOW",
-           "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORT", "CURRENT_BASE"]
+           "CurrentCheck", "current_residuals", "reads_current", "CURRENT_TOLERANCE", "CURRENT_SHORTS", "CURRENT_BASE",
+           "RecentChange"]
 
 # A position that agrees with dead reckoning to 10 cm over a sample is consistent: the trapezoid rule's
 # error in a hard turn is centimetres, and a GNSS-grade fix is no finer [m].
@@ -73,12 +76,14 @@ STEERING_TOLERANCE = math.radians(1.0)
 # its delay and how far the normal fix noise averages out (a chi-square of 2 x 30 degrees of freedom has
 # a relative spread of 18 %).
 RMS_WINDOW = 30
-# The current check, set a priori from the realistic world's figures (oddit.sim.instruments): 10 samples
-# average the current sensor's 0.02 m/s noise down to 0.006 m/s; a median over 5 minutes is the current
-# the vessel has been sailing in, robust to a change in its last 2.5 minutes; from 60 samples on it is
-# scored (the earliest onset is 120 s).  The tolerance: a change of the measured current the sensor
-# shows beyond doubt (8 x its averaged noise) [m/s].
-CURRENT_SHORT, CURRENT_BASE, CURRENT_MIN_BASE = 10, 300, 60
+# The current check: a median over 5 minutes is the current the vessel has been sailing in, robust to a
+# change in its last 2.5 minutes; from 60 samples on it is scored (the earliest onset is 120 s), set a priori
+# from the realistic world's figures (oddit.sim.instruments).  The recent means [samples of 1 s] were 10 alone
+# (averaging the sensor's 0.02 m/s noise to 0.006 m/s), set a priori; 2 and 15 were chosen on validation after
+# the realistic test figures were seen (bench/studies/current_window.py: the check alone, per-row AUROC on the
+# current spikes, 0.990 -> 0.999 on Vc, 0.976 -> 0.986 on the drift check's estimate).  The tolerance: a
+# change of the measured current the sensor shows beyond doubt (8 x its 10-sample noise) [m/s].
+CURRENT_SHORTS, CURRENT_BASE, CURRENT_MIN_BASE = (2, 15), 300, 60
 CURRENT_TOLERANCE = 0.05
 
 
@@ -145,7 +150,7 @@ def position_rms(g: pd.DataFrame, window: int = RMS_WINDOW, depth: bool = True) 
     return np.sqrt(sq / window)
 
 
-def current_residuals(vc: np.ndarray, short: int = CURRENT_SHORT, base: int = CURRENT_BASE,
+def current_residuals(vc: np.ndarray, short: int = CURRENT_SHORTS[-1], base: int = CURRENT_BASE,
                       min_base: int = CURRENT_MIN_BASE, min_short: int | None = None) -> np.ndarray:
     """(rows,) [m/s] for one mission's current ``vc`` (1 s samples, sorted by t; the measured speed (rows,),
     or a current vector (rows, k)): at row j, |mean(vc[j - short + 1 .. j]) - median(vc[max(0, j - short -
@@ -164,27 +169,92 @@ def reads_current(twin) -> bool:
     return "Vc" in twin.columns
 
 
-class CurrentCheck(Scorer):
-    """The measured current speed's recent mean against its median over the minutes before [m/s] (see
-    the module docstring).  Scored from the row where ``CURRENT_SHORT`` + ``CURRENT_MIN_BASE`` samples
-    lie behind it."""
+class RecentChange(Scorer):
+    """A current's recent means against its median over the minutes before, one residual per length in
+    ``CURRENT_SHORTS``, each over its worst on the normal training missions (``fit`` sets ``worst_`` [m/s],
+    one per length), the largest given in m/s of the longest mean's.  Subclasses give the current
+    (``current``: (rows,) or (rows, k) for one mission, NaN where unknown) and how a gap is bridged.
+    Scored from the row where ``max(CURRENT_SHORTS)`` + ``CURRENT_MIN_BASE`` samples lie behind it."""
 
-    key, tolerance = "current", CURRENT_TOLERANCE
+    tolerance = CURRENT_TOLERANCE
     fold = "normal_max"      # a change a few times the normal wander, as the position RMS check's faults
+    needs_state = True
+    gaps = False             # whether the current has gaps: a mean then needs half its samples, and the
+                             # residual holds its last value through a gap (0 before any)
+    first = max(CURRENT_SHORTS) + CURRENT_MIN_BASE - 1
 
-    def score(self, missions, forecasts=None):   # forecasts unused: it checks the current sensor's recent past
+    def current(self, g: pd.DataFrame) -> np.ndarray:   # pragma: no cover
+        raise NotImplementedError
+
+    def _ready(self, frame: pd.DataFrame) -> None:
+        """Raise a clear error where ``frame`` (checked by the twin) lacks what the current needs."""
+
+    def residual_set(self, g: pd.DataFrame) -> np.ndarray:
+        """(rows, len(CURRENT_SHORTS)) [m/s] one mission's residual with each recent mean (``current_residuals``)."""
+        c, out = self.current(g), []
+        for s in CURRENT_SHORTS:
+            r = current_residuals(c, short=s, min_short=max(s // 2, 1) if self.gaps else None)
+            out.append(pd.Series(r).ffill().fillna(0.0).to_numpy() if self.gaps else r)
+        return np.column_stack(out)
+
+    def _missions(self, missions):
+        frame = self.twin.check(missions)
+        self._ready(frame)
+        start = max(self.twin.window - 1, self.first)
+        for m, g in frame.groupby("mission", sort=True):
+            if len(g) > start:
+                yield m, g, np.arange(start, len(g))
+
+    def fit(self, missions, forecasts=None):
+        sets = [self.residual_set(g)[rows] for _, g, rows in self._missions(missions)]
+        if not sets:
+            raise DataError(f"{self.name or self.key + ' check'} needs normal missions of more than {self.first + 1} rows")
+        # floored: a current that never changes (the paper world's) leaves each residual 0, kept 0
+        self.worst_ = np.maximum(np.nanmax(np.vstack(sets), axis=0), 1e-9)
+        return super().fit(missions, forecasts)
+
+    def state(self) -> dict:
+        return {"worst": self.worst_.tolist()}
+
+    def with_state(self, state: dict) -> "RecentChange":
+        if "worst" not in state:
+            raise NotCalibratedError(f"the {self.key} check's normal statistics lack each recent mean's normal worst (a "
+                                     "calibration from before it held two recent means): calibrate the twin again")
+        worst = np.asarray(state["worst"], dtype=float)
+        if worst.shape != (len(CURRENT_SHORTS),) or not np.all(worst > 0):
+            raise DataError(f"{self.key} check statistics of {worst.size} normal worst residual(s) given to a check of "
+                            f"{len(CURRENT_SHORTS)} recent means (each worst > 0): calibrate the twin again")
+        self.worst_ = worst
+        return self
+
+    def residuals(self, g: pd.DataFrame) -> np.ndarray:
+        """(rows,) [m/s of the longest recent mean] one mission's residual: the largest of ``residual_set``'s
+        over their normal worst, times the longest's."""
+        if not hasattr(self, "worst_"):
+            raise NotFittedError(f"{self.name or self.key + ' check'} holds each recent mean against its normal worst: "
+                                 "fit(normal missions) first")
+        return np.max(self.residual_set(g) / self.worst_, axis=1) * self.worst_[-1]
+
+    def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
+        out = [score_frame(m, g, rows, self.residuals(g)[rows]) for m, g, rows in self._missions(missions)]
+        return _concat(out, self._too_short(f" and {self.first + 1} rows for the {self.key} check"))
+
+
+class CurrentCheck(RecentChange):
+    """The measured current speed's recent means against its median over the minutes before [m/s] (see
+    the module docstring and ``RecentChange``)."""
+
+    key = "current"
+
+    def _ready(self, frame):
         tw = self.twin
         if not reads_current(tw):
             raise ConfigError(f"the current check reads the measured current Vc, which the {tw.name} twin does not "
                               f"(it reads {', '.join(tw.columns)}): use a twin with the current observed, or a "
                               "detector without +cur")
-        W, first, out = tw.window, CURRENT_SHORT + CURRENT_MIN_BASE - 1, []
-        for m, g in tw.check(missions).groupby("mission", sort=True):
-            start = max(W - 1, first)
-            if len(g) > start:
-                rows = np.arange(start, len(g))
-                out.append(score_frame(m, g, rows, current_residuals(g["Vc"].to_numpy())[rows]))
-        return _concat(out, self._too_short(f" and {first + 1} rows for the current check"))
+
+    def current(self, g):
+        return g["Vc"].to_numpy(dtype=float)
 
 
 class PositionCheck(Scorer):

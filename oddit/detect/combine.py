@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import NotFittedError
+from ..errors import NotCalibratedError, NotFittedError
 from .scorers import Scorer
 
 __all__ = ["Checked", "Held", "trailing_max", "held_scores"]
@@ -53,7 +53,10 @@ class Checked(Scorer):
         self.base.with_state(state)
         k = self.check.key
         self.scale_, self.weight_ = (float(state[f"{k}_{x}"]) for x in ("scale", "weight"))
-        if self.check.needs_state:                   # a check with a model of its own (the drift check)
+        if self.check.needs_state:                   # a check with normal statistics of its own
+            if f"{k}_state" not in state:
+                raise NotCalibratedError(f"{self.name}'s normal statistics lack the {self.check.name}'s own (a calibration "
+                                         "from before that check had any): calibrate the twin again")
             self.check.with_state(state[f"{k}_state"])
         return self
 

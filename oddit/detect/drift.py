@@ -13,9 +13,9 @@ revolutions gives less thrust in a following current: Remus 100 keeps about 56 %
 ``fit`` finds a, b and rho by least squares on normal training missions, each with a current of its own
 that it never reads (a constant per mission: the walk's slow part is noise here).  ``score`` inverts it
 at every sample, (u_c, v_c) = ((u - a . phi) / rho, v - b . phi), turns that to NED with the measured
-heading, and holds the mean over its last ``checks.CURRENT_SHORT`` samples against its median over up to
-``checks.CURRENT_BASE`` before (``checks.current_residuals``, in m/s up to the scale k): the current
-check's rule, on a current estimated rather than measured.  A current spike moves the estimate by its
+heading, and holds its recent means (``checks.CURRENT_SHORTS``) against its median over up to
+``checks.CURRENT_BASE`` before (``checks.RecentChange``, in m/s up to the scale k): the current check's
+rule, on a current estimated rather than measured.  A current spike moves the estimate by its
 size within seconds; a hard turn moves it by the model's error, so, as a navigator reads set and drift on
 a steady leg, the samples of a hard turn and the ``TURN_HOLD`` after it are left out (a yaw rate past
 ``TURN_QUANTILE`` of the training missions' |r|) and the residual holds its last steady value through it.
@@ -27,8 +27,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError, DataError, NotFittedError
-from .checks import CURRENT_MIN_BASE, CURRENT_SHORT, CURRENT_TOLERANCE, current_residuals
-from .scorers import Scorer, _concat, score_frame
+from .checks import RecentChange
 
 __all__ = ["DriftCheck", "drift_features", "LAGS"]
 
@@ -64,21 +63,20 @@ def drift_features(g: pd.DataFrame, controls: tuple[str, ...]) -> np.ndarray:
     return np.column_stack([*cols, th, np.cos(th)])
 
 
-class DriftCheck(Scorer):
-    """The current the motion implies, its recent mean against its median over the minutes before [m/s up
+class DriftCheck(RecentChange):
+    """The current the motion implies, its recent means against its median over the minutes before [m/s up
     to the fitted scale] (see the module docstring).  ``fit`` on normal training missions sets the
     features' ``center_`` and ``spread_``, the water-velocity coefficients ``surge_`` and ``sway_``, ``rho_``
-    and the hard turn's yaw rate ``turn_`` [rad/s]."""
+    and the hard turn's yaw rate ``turn_`` [rad/s], then ``RecentChange``'s ``worst_``."""
 
-    key, tolerance = "drift", CURRENT_TOLERANCE
-    fold = "normal_max"       # a change a few times the normal error, as the position RMS check's faults
-    needs_state = True
+    key = "drift"
+    gaps = True               # the hard turns are left out
 
     @property
     def controls(self) -> tuple[str, ...]:
         return tuple(self.twin.control_features)
 
-    def _needed(self, frame: pd.DataFrame) -> None:
+    def _ready(self, frame: pd.DataFrame) -> None:
         from ..vessels import VESSEL_NAMES, get_vessel
         from .checks import reads_current
 
@@ -100,7 +98,7 @@ class DriftCheck(Scorer):
 
     def fit(self, missions, forecasts=None):
         frame = self.twin.check(missions)
-        self._needed(frame)
+        self._ready(frame)
         groups = [g for _, g in frame.groupby("mission", sort=True)]
         spread = max(1.0 - abs(np.mean(np.exp(1j * g["psi"].to_numpy(dtype=float)))) for g in groups)
         if spread < MIN_HEADING_SPREAD:
@@ -136,7 +134,7 @@ class DriftCheck(Scorer):
 
     def state(self) -> dict:
         return {"center": self.center_.tolist(), "spread": self.spread_.tolist(), "surge": self.surge_.tolist(),
-                "sway": self.sway_.tolist(), "rho": self.rho_, "turn": self.turn_}
+                "sway": self.sway_.tolist(), "rho": self.rho_, "turn": self.turn_, **super().state()}
 
     def with_state(self, state: dict) -> "DriftCheck":
         self.center_, self.spread_, self.surge_, self.sway_ = (np.asarray(state[k], dtype=float)
@@ -146,7 +144,7 @@ class DriftCheck(Scorer):
         if any(a.shape != (n,) for a in (self.center_, self.spread_, self.surge_, self.sway_)):
             raise DataError(f"drift check statistics of {len(self.surge_)} features given to a twin of {n} "
                             f"(controls {', '.join(self.controls)})")
-        return self
+        return super().with_state(state)
 
     def current_ned(self, g: pd.DataFrame) -> np.ndarray:
         """(rows, 2) the current the motion implies, NED, in m/s up to the scale k (one mission)."""
@@ -160,24 +158,11 @@ class DriftCheck(Scorer):
         hard = pd.Series(np.abs(g["r"].to_numpy(dtype=float)) > self.turn_, dtype=float)
         return hard.rolling(TURN_HOLD + 1, min_periods=1).max().to_numpy() == 0.0
 
-    def residuals(self, g: pd.DataFrame) -> np.ndarray:
-        """(rows,) [m/s] one mission's residual: the current check's on the estimated current of its steady
-        samples (a mean needs half its window), held through the turns at its last value; 0 before any."""
-        c = self.current_ned(g)
-        c[~self.steady(g)] = np.nan
-        r = current_residuals(c, min_short=CURRENT_SHORT // 2)
-        return pd.Series(r).ffill().fillna(0.0).to_numpy()
-
-    def score(self, missions, forecasts=None):   # forecasts unused: it checks the measured recent past
+    def current(self, g: pd.DataFrame) -> np.ndarray:
+        """(rows, 2) ``current_ned`` on the steady samples, NaN in the hard turns."""
         if not hasattr(self, "rho_"):
             raise NotFittedError(f"{self.name or 'the drift check'} needs its water-velocity model: fit(normal "
                                  "missions) first")
-        frame = self.twin.check(missions)
-        self._needed(frame)
-        W, first, out = self.twin.window, CURRENT_SHORT + CURRENT_MIN_BASE - 1, []
-        for m, g in frame.groupby("mission", sort=True):
-            start = max(W - 1, first)
-            if len(g) > start:
-                rows = np.arange(start, len(g))
-                out.append(score_frame(m, g, rows, self.residuals(g)[rows]))
-        return _concat(out, self._too_short(f" and {first + 1} rows for the drift check"))
+        c = self.current_ned(g)
+        c[~self.steady(g)] = np.nan
+        return c

@@ -54,7 +54,7 @@ SCORERS: dict[str, str] = {
     "position-median": "checks:PositionMedianCheck",  # the same residual's median over the last 30 samples [m]
     "position-trimmed": "checks:PositionTrimmedCheck",  # its RMS over 30 samples without the fix jumps (AUVs) [m]
     "steering-check": "checks:SteeringCheck",     # logged rudder against the pilot and a healthy servo [rad]
-    "current-check": "checks:CurrentCheck",       # the measured current's last 10 s against its last minutes [m/s]
+    "current-check": "checks:CurrentCheck",       # the measured current's last 2 s and 15 s against its last minutes [m/s]
     "drift-check": "drift:DriftCheck",            # the same on the current the motion implies (no sensor) [m/s]
     "frozen-check": "frozen:FrozenCheck",         # a reading's exact repeat over its longest normal one [-]
 }

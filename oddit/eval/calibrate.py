@@ -23,7 +23,9 @@ Where its validation split is too short for the budget, every mission is scored 
 (``oddit.eval.crossfit``: two more twins, each trained on the other missions) and all are validation.
 
 Everything lands in the twin's ``calibration.json`` (``oddit.detect.calibration``); what is stored
-already is kept, so a second run only fits what is new.
+already is kept, so a second run only fits what is new.  What an older ODDIT stored that its scorer no
+longer loads (normal statistics without what it now needs: ``NotCalibratedError``) is fitted again, with
+that detector's decisions and the recommendation that ranked it.
 """
 from __future__ import annotations
 
@@ -40,7 +42,7 @@ from ..detect.calibration import (CARD_RECOMMENDATION_RULE, RECOMMENDATION_RULE,
 from ..detect.decision import RULES, Decision, tune_calibrated
 from ..detect.detector import make_detector
 from ..detect.envelope import StateEnvelope
-from ..errors import ConfigError
+from ..errors import ConfigError, NotCalibratedError
 from ..twin import DigitalTwin
 from . import metrics as M
 from .crossfit import CrossFitted, needs_crossfit
@@ -171,6 +173,9 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
             saved.pop(key)
     if twin.card is not None:
         saved["validation_basis"] = basis
+    dropped = _drop_stale(twin, saved)
+    if dropped:
+        say(f"normal statistics of an older ODDIT fitted again, with their decisions: {', '.join(dropped)}")
     kept = saved.setdefault("scorers", {})
     need = [(d, m) for m in modes for d in names if make_detector(d, twin, m).scorer.needs_state
             and d not in kept.get(m, {})]
@@ -218,6 +223,36 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
                                     "validation_events": len(data.events)}
             write_file(folder, saved)
     return read_calibration(twin, folder, tuple(modes), tuple(rules), per_hour, seed, names)
+
+
+def _drop_stale(twin: DigitalTwin, saved: dict) -> list[str]:
+    """Drop from ``saved`` (a calibration file's content) the normal statistics its scorers no longer load
+    (``with_state`` raises ``NotCalibratedError``), and the decisions of every detector whose statistics
+    were dropped or are missing though it needs them, in that mode, under every rule, and the recommendation
+    where one of them was a candidate.  Returns the dropped ``detector (mode)``s."""
+    kept = saved.get("scorers", {})
+    rules = [k for k in saved if k == "paper" or k.startswith("calibrated_")]
+    stored = {(d, m) for k in rules for m, ds in saved[k].items() for d in ds} | {(d, m) for m in kept for d in kept[m]}
+    stale = []
+    for d, m in sorted(stored, key=lambda x: (x[1], x[0])):
+        try:
+            scorer = make_detector(d, twin, m).scorer
+        except ConfigError:
+            continue                       # a detector this twin cannot run: left for the reader to refuse
+        if not scorer.needs_state:
+            continue
+        try:
+            scorer.with_state(kept[m][d])
+        except (KeyError, NotCalibratedError):     # decisions without their statistics, or statistics of old
+            stale.append((d, m))
+    for d, m in stale:
+        kept.get(m, {}).pop(d, None)
+        for k in rules:
+            saved[k].get(m, {}).pop(d, None)
+    rec = saved.get("recommended")
+    if isinstance(rec, dict) and any(m == rec.get("mode", "causal") and d in rec.get("candidates", ()) for d, m in stale):
+        saved.pop("recommended")
+    return [f"{d} ({m})" for d, m in stale]
 
 
 def _log_missions(twin: DigitalTwin, folder: Path, seed: int, crossfit: bool | None, say) -> _LogMissions:

@@ -81,6 +81,27 @@ def test_a_retrained_twin_is_never_read_with_the_old_calibration(otter, monkeypa
     assert read_calibration(twin, folder, ("causal",), ("paper",)).detectors == ("oddit",)
 
 
+def test_statistics_of_an_older_oddit_are_fitted_again_with_their_decisions(otter):
+    """A file from before the current check had statistics of its own: reading it says to calibrate again,
+    and calibrating fits that detector's statistics and decisions again, keeping the others'."""
+    folder, twin = otter
+    C.calibrate(twin, folder, ("oddit", "oddit-norm+cur"), ("causal",), ("paper",), recommend=False)
+    path = folder / CALIBRATION_FILE
+    saved = json.loads(path.read_text())
+    assert len(saved["scorers"]["causal"]["oddit-norm+cur"]["current_state"]["worst"]) == 2
+    del saved["scorers"]["causal"]["oddit-norm+cur"]["current_state"]
+    saved["paper"]["causal"]["oddit-norm+cur"]["threshold"] = 123.0          # marks the old decision
+    path.write_text(json.dumps(saved))
+    old = read_calibration(twin, folder, ("causal",), ("paper",))
+    with pytest.raises(NotCalibratedError, match="calibrate the twin again"):
+        old.detector("oddit-norm+cur", twin, "causal")
+    kept = old.decisions[("paper", "oddit", "causal")]
+    again = C.calibrate(twin, folder, ("oddit", "oddit-norm+cur"), ("causal",), ("paper",), recommend=False)
+    assert again.decisions[("paper", "oddit", "causal")] == kept
+    assert again.decisions[("paper", "oddit-norm+cur", "causal")].threshold != 123.0
+    assert again.detector("oddit-norm+cur", twin, "causal").scorer.check.worst_.shape == (2,)
+
+
 def test_scorer_statistics_come_from_the_training_plan(otter, monkeypatch):
     folder, twin = otter
     small = missions._plan(twin, 0)

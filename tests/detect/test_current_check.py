@@ -1,12 +1,13 @@
 """The current check (``+cur``): the measured current's last seconds against its median over the minutes
-before, worked out by hand, causal, on a simulated spike, and refused where the twin reads no current."""
+before, worked out by hand (one recent mean, and the two over their normal worst), causal, on a simulated
+spike, and refused where the twin reads no current."""
 import numpy as np
 import pytest
 
 from oddit.detect import registry as R
-from oddit.detect.checks import CURRENT_BASE, CURRENT_SHORT, current_residuals, reads_current
+from oddit.detect.checks import CURRENT_BASE, current_residuals, reads_current
 from oddit.detect.detector import make_detector
-from oddit.errors import ConfigError
+from oddit.errors import ConfigError, NotCalibratedError, NotFittedError
 from oddit.sim.scenario import Disturbance, Scenario
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
@@ -28,11 +29,11 @@ def test_current_residuals_by_hand():
     10 + 60 samples behind it."""
     vc = 0.5 + 0.02 * np.random.default_rng(3).standard_normal(700)
     vc[450:] += SPIKE
-    r = current_residuals(vc)
-    first = CURRENT_SHORT + 60 - 1
+    r = current_residuals(vc, short=10)
+    first = 10 + 60 - 1
     assert np.isnan(r[:first]).all() and np.isfinite(r[first:]).all()
     for j in (first, 100, 320, 455, 460, 520, 699):
-        assert r[j] == pytest.approx(by_hand(vc, j, CURRENT_SHORT, CURRENT_BASE), abs=1e-12)
+        assert r[j] == pytest.approx(by_hand(vc, j, 10, CURRENT_BASE), abs=1e-12)
     assert r[460:560].min() > 0.12 and r[first:450].max() < 0.03    # the step against the sensor's noise
 
 
@@ -42,6 +43,36 @@ def test_current_residuals_are_causal():
     later[400:] += 0.3
     # exact: a causal residual at row j is the same operations on the same first j + 1 samples, in one process
     np.testing.assert_array_equal(current_residuals(vc)[:400], current_residuals(later)[:400])
+
+
+def clean_missions(seeds, duration=900.0):
+    return simulate([Scenario(vessel="otter", maneuver="waypoint", duration=duration, seed=s, world="realistic")
+                     for s in seeds])
+
+
+def test_the_check_holds_two_recent_means_over_their_normal_worst():
+    """Fitted on normal missions: the worst of the 2- and the 15-sample residual over their scored rows (from
+    15 + 60 - 1 on); then at a row, the larger of the two over its worst, in m/s of the 15-sample one's."""
+    twin = DigitalTwin.load(twins_dir() / "otter-waypoint-quick-realistic")
+    check = make_detector("current-check", twin).scorer
+    with pytest.raises(NotFittedError, match="fit"):
+        check.score(clean_missions([11], 300.0))
+    train, other = clean_missions([11, 12]), clean_missions([13])
+    check.fit(train)
+    first = max(twin.window - 1, 15 + 60 - 1)
+    vcs = [g.sort_values("t")["Vc"].to_numpy() for _, g in train.groupby("mission")]
+    worst = [max(max(by_hand(v, j, s, CURRENT_BASE) for j in range(first, len(v))) for v in vcs) for s in (2, 15)]
+    np.testing.assert_allclose(check.worst_, worst, rtol=1e-9)
+    v = other.sort_values("t")["Vc"].to_numpy()
+    got = check.score(other)
+    assert got["t"].iloc[0] == pytest.approx(other.sort_values("t")["t"].iloc[first])
+    for j in (first, 200, 500, len(v) - 1):
+        want = max(by_hand(v, j, 2, CURRENT_BASE) / worst[0], by_hand(v, j, 15, CURRENT_BASE) / worst[1]) * worst[1]
+        assert got["score"].iloc[j - first] == pytest.approx(want, rel=1e-9)
+    again = make_detector("current-check", twin).scorer.with_state(check.state())
+    np.testing.assert_allclose(again.score(other)["score"], got["score"], rtol=1e-12)
+    with pytest.raises(NotCalibratedError, match="calibrate the twin again"):
+        make_detector("current-check", twin).scorer.with_state({})          # a calibration from before
 
 
 @pytest.fixture(scope="module")
@@ -60,11 +91,11 @@ def test_the_current_check_sees_the_spike_through_the_noisy_sensor(spike):
     step = disturbed["Vc"].to_numpy() - clean["Vc"].to_numpy()      # the same draws: the spike alone
     np.testing.assert_allclose(step[on], SPIKE, atol=1e-9)
     np.testing.assert_allclose(step[~on], 0.0, atol=1e-9)
-    check = make_detector("current-check", twin).scorer
+    check = make_detector("current-check", twin).scorer.fit(clean_missions([11, 12]))
     s, c = check.score(disturbed), check.score(clean)
-    during = s["t"].between(ONSET + CURRENT_SHORT, ONSET + 119)
-    # m/s: most of the 0.15 m/s step, less what the random walk wanders meanwhile (in this mission it
-    # drifts down), against the wander of the same 20 minutes without it
+    during = s["t"].between(ONSET + 15, ONSET + 119)        # both recent means hold the spike alone
+    # m/s: at least the 15-sample mean's residual, most of the 0.15 m/s step, less what the random walk wanders
+    # meanwhile (in this mission it drifts down), against the wander of the same 20 minutes without it
     assert s.loc[during, "score"].median() > 0.1 and s.loc[during, "score"].min() > 0.06
     assert c["score"].max() < 0.08
     folded = make_detector("oddit-norm+pos+rms+cur", twin)

@@ -8,9 +8,8 @@ import pandas as pd
 import pytest
 
 from oddit.detect import registry as R
-from oddit.detect.checks import CURRENT_MIN_BASE, CURRENT_SHORT
 from oddit.detect.drift import DriftCheck
-from oddit.errors import DataError
+from oddit.errors import DataError, NotCalibratedError
 from oddit.sim.scenario import Disturbance, Scenario
 from oddit.sim.simulate import simulate
 from oddit.twin import DigitalTwin
@@ -78,7 +77,7 @@ def test_the_drift_check_sees_a_spike_of_its_size(fitted, spike):
     assert np.median(d["score"].to_numpy()[inside]) == pytest.approx(SPIKE, rel=0.3)
     assert np.median(c["score"].to_numpy()[c["t"].to_numpy() < ONSET]) < SPIKE / 3
     assert np.mean(d["score"].to_numpy()[inside] > np.quantile(c["score"].to_numpy(), 0.99)) > 0.8
-    first = max(fitted.twin.window - 1, CURRENT_SHORT + CURRENT_MIN_BASE - 1)
+    first = max(fitted.twin.window - 1, 15 + 60 - 1)     # the longer recent mean and the least median
     assert d["t"].iloc[0] == pytest.approx(disturbed["t"].iloc[first])
 
 
@@ -98,6 +97,9 @@ def test_its_model_is_kept_in_the_state(twin, fitted, spike):
     np.testing.assert_allclose(again.score(spike[0])["score"], fitted.score(spike[0])["score"], rtol=1e-12)
     with pytest.raises(DataError, match="features"):
         R.make_scorer("drift-check", twin).with_state({**fitted.state(), "surge": [0.0, 1.0]})
+    old = {k: v for k, v in fitted.state().items() if k != "worst"}       # a calibration from one recent mean
+    with pytest.raises(NotCalibratedError, match="calibrate the twin again"):
+        R.make_scorer("drift-check", twin).with_state(old)
     folded = R.make_scorer("oddit-norm+pos+rms+drift", twin)
     assert isinstance(folded.check, DriftCheck)
 
