@@ -1,6 +1,6 @@
 """Check residuals: how far each consistency check's residual is from zero on normal missions.
 
-    python -m bench.check_residuals [--out bench/results/check_residuals.json] [--worlds paper,realistic]
+    python -m bench.check_residuals [--out bench/results/check_residuals.json] [--worlds paper,realistic] [--checks LIST]
 
 A check (``oddit.detect.checks``) compares a logged measurement with what the rest of the log says it
 should be.  Where its normal residual is zero, or far below any fault's, the check cannot miss by
@@ -119,13 +119,24 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(RESULTS / "check_residuals.json"))
     ap.add_argument("--worlds", default="paper,realistic", help="comma list of paper,realistic (default both)")
+    ap.add_argument("--checks", default=",".join(CASES),
+                    help=f"comma list of {','.join(CASES)} (default all); with fewer, the out file's other rows are kept")
     a = ap.parse_args(argv)
+    checks, worlds = a.checks.split(","), a.worlds.split(",")
+    unknown = sorted(set(checks) - set(CASES))
+    if unknown:
+        ap.error(f"unknown check(s) {', '.join(unknown)}; expected some of {', '.join(CASES)}")
+    out_path = Path(a.out)
+    before = json.loads(out_path.read_text()) if out_path.exists() and set(checks) != set(CASES) else {"rows": []}
+    kept = [r for r in before["rows"] if not (r["check"] in checks and r["world"] in worlds)]
     rows = []
-    for world in a.worlds.split(","):
+    for world in worlds:
         for name, v in sorted(VESSELS.items()):
             for check, maneuver in (("position", "waypoint"), ("position_rms", "waypoint"), ("position_median", "waypoint"),
                                     ("position_trimmed", "waypoint"), ("steering", "zigzag"), ("current", "waypoint"),
                                     ("drift", "waypoint")):
+                if check not in checks:
+                    continue
                 runs = {"steering": steering_available(name, maneuver),
                         "position_trimmed": world == "realistic" and periodic_fixes(name),
                         "current": world == "realistic" and name in CHECK_TWINS["current"],
@@ -133,11 +144,12 @@ def main(argv=None) -> int:
                 if maneuver in v.maneuvers and runs:
                     rows.append(measure(name, check, world))
                     print(json.dumps(rows[-1]), flush=True)
-    out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "worlds": a.worlds.split(","),
+    out = {"benchmark": "check_residuals", "date": now(), "machine": machine(), "worlds": worlds,
+           "checks": checks, "kept_rows": {"n": len(kept), "date": before.get("date")},
            "plans": "rq1 (position), rq2 (steering) and rq3 (current, drift), seed 0: normal validation missions; test "
                     "missions' OOD rows",
-           "rows": rows}
-    Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
+           "rows": kept + rows}
+    out_path.write_text(json.dumps(out, indent=1) + "\n")
     return 0
 
 
