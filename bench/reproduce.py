@@ -159,18 +159,19 @@ def seeded_figures(store, eids: dict[int, list[int]], detector: str, side: tuple
 
 
 def experiments_by_seed(store, since: int = 0) -> dict[int, list[int]]:
-    """Evaluation seed -> its experiments: for each vessel, the last stored experiment run with that seed
-    (its config's ``eval_seed``, 0 if none) and that vessel, so that vessels run apart add up and a rerun
-    replaces the earlier one.  ``since``: only experiments from that id on (a batch run with other twins
-    than the database's earlier ones, summarized apart)."""
-    last: dict[tuple[int, str], int] = {}
+    """Evaluation seed -> its experiments: for each vessel, plan and current variants, the last stored
+    experiment run with that seed (its config's ``eval_seed``, 0 if none), so that vessels, plans and
+    variants run apart add up and a rerun replaces the earlier one.  ``since``: only experiments from that
+    id on (a batch run with other twins than the database's earlier ones, summarized apart)."""
+    last: dict[tuple, int] = {}
     experiments = store.experiments().sort_values("experiment_id")
     for _, e in experiments[experiments["experiment_id"] >= since].iterrows():
         config = json.loads(e["config"])
         for v in config.get("vessels") or ["all"]:
-            last[int(config.get("eval_seed", 0) or 0), v] = int(e["experiment_id"])
+            key = (int(config.get("eval_seed", 0) or 0), v, config.get("plan"), tuple(config.get("currents") or ()))
+            last[key] = int(e["experiment_id"])
     out: dict[int, set[int]] = {}
-    for (k, _), eid in last.items():
+    for (k, *_), eid in last.items():
         out.setdefault(k, set()).add(eid)
     return {k: sorted(v) for k, v in sorted(out.items())}
 
