@@ -82,7 +82,7 @@ REALISTIC_UNOBSERVED := $(UNOBSERVED)
 REALISTIC_SPEED_CURRENT := otter-waypoint remus100-waypoint npsauv-waypoint
 # Realistic twins trained with their searched standard profile too, where validation says it pays (the container's
 # zigzag: recommended 99.05 -> 99.17 %, the paper's ODDIT 90.7 -> 96.3 %; docs/evaluation.md), <twin>-standard-realistic.
-REALISTIC_STANDARD := container-zigzag
+REALISTIC_STANDARD := container-zigzag mariner-zigzag
 twins-realistic: $(STAMP)
 	for tw in $(REALISTIC); do \
 	  case " $(REALISTIC_SPEED_CURRENT) " in *" $$tw "*) axes=speed;; *) axes=body;; esac; \
