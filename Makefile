@@ -81,7 +81,9 @@ REALISTIC := $(TWINS)
 REALISTIC_UNOBSERVED := $(UNOBSERVED)
 REALISTIC_SPEED_CURRENT := otter-waypoint remus100-waypoint npsauv-waypoint
 # Realistic twins trained with their searched standard profile too, where validation says it pays (the container's
-# zigzag: recommended 99.05 -> 99.17 %, the paper's ODDIT 90.7 -> 96.3 %; docs/evaluation.md), <twin>-standard-realistic.
+# zigzag: recommended 99.05 -> 99.17 %, the paper's ODDIT 90.7 -> 96.3 %; the Mariner's: 99.27 -> 99.28 %, 92.1 -> 97.9 %;
+# docs/evaluation.md), <twin>-standard-realistic.  Not the Mariner's waypoint twin: its standard profile did not beat
+# quick under other training seeds (bench.studies.tune_seeds); nor Remus 100's zigzag: 100 % on validation already.
 REALISTIC_STANDARD := container-zigzag mariner-zigzag
 twins-realistic: $(STAMP)
 	for tw in $(REALISTIC); do \
