@@ -58,7 +58,8 @@ def test_a_frozen_thruster_reading_rises_with_the_freeze_and_not_before(twin, mi
     frozen.loc[after, "n_left"] = frozen.loc[frozen["t"] == ONSET, "n_left"].iloc[0]   # the reading sticks
     a, b = check.score(held), check.score(frozen)
     before = a["t"] < ONSET
-    np.testing.assert_array_equal(a.loc[before, "score"].to_numpy(), b.loc[before, "score"].to_numpy())   # causal
+    # causal, and exact: a score is a count of repeats over a stored count, no arithmetic that rounds differently
+    np.testing.assert_array_equal(a.loc[before, "score"].to_numpy(), b.loc[before, "score"].to_numpy())
     for k in (30, 120):                               # k s into the freeze the reading has repeated k times
         s = b.loc[b["t"] == ONSET + k, "score"].iloc[0]
         assert s >= k / want["n_left"] - 1e-9

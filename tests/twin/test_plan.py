@@ -144,7 +144,8 @@ def test_plan_mode_sees_the_fault_coming_no_earlier_than_it_happens(plan_twin, z
     a = _scores(plan_twin, fault, [sc_f])
     b = _scores(plan_twin, clean, [sc_c])
     before = a.t < 300
-    np.testing.assert_array_equal(a.loc[before, "score"].to_numpy(), b.loc[before, "score"].to_numpy())
+    # causal: the same forecasts of the same rows before the fault (1e-12: BLAS may round a batch differently)
+    np.testing.assert_allclose(a.loc[before, "score"].to_numpy(), b.loc[before, "score"].to_numpy(), rtol=0, atol=1e-12)
     assert a.loc[(a.t >= 300) & (a.t < 420), "score"].max() > b.loc[(b.t >= 300) & (b.t < 420), "score"].max()
 
 
