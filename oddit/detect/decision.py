@@ -11,6 +11,14 @@ Threshold rules, both kept (SPEC section 4), applied by every detector to its ow
 The calibrated threshold is empirical, with a margin for the hours validation did not see: the
 validation normal hours may show at most as many episodes as keep the Poisson 95 % upper bound on
 the rate within the budget (``allowed_episodes``: 4 episodes in 10 h for 1/h; none in under 3 h).
+Episodes that come by mission rather than one by one (a mission whose current or instrument errors run
+high alarms several times; the realistic world) carry less evidence than their count: the margin takes
+the Pearson dispersion phi of the per-mission episode counts at the level of the ``TAIL_PEAKS`` highest
+episodes (``episode_dispersion``, at least 1) and counts k clustered episodes in h hours as k / phi
+independent ones in h / phi (quasi-Poisson; ``DISPERSION``, the decision keeps its phi).  Fitted on
+validation draws and counted on unseen validation missions, the Poisson margin alone broke the budget for
+up to 13 % of draws of a realistic waypoint twin and 42 % of a zigzag one; with phi, at most 4 % and
+7.5 % (``bench/studies/calibration_hours.py``).  ``dispersion=False`` keeps the Poisson margin alone.
 Coming down from the largest validation score, it takes the last threshold before the episodes
 first exceed that count (steps that double, then bisection between the last threshold inside and
 the first outside). It comes from above on purpose: far down, exceedances merge into few long
@@ -60,7 +68,7 @@ from ..errors import ConfigError, DataError
 from ..twin.twin import mean_plus_3std  # the paper's rule, the twin's own threshold
 
 __all__ = ["AlarmLogic", "RULES", "Decision", "LOGIC_CANDIDATES", "mean_plus_3std", "normal_hours",
-           "episodes_per_hour", "allowed_episodes", "hours_needed", "is_short", "calibrated_threshold",
+           "episodes_per_hour", "allowed_episodes", "episode_dispersion", "hours_needed", "is_short", "calibrated_threshold",
            "tail_threshold", "tune_calibrated"]
 
 
@@ -174,6 +182,7 @@ class AlarmLogic:
 RULES = ("calibrated", "paper")      # the first is the headline (the app's and the tables' default)
 FALSE_ALARM_S = 120.0     # the longest a budgeted false alarm may last [s] (a disturbance window)
 CONFIDENCE = 0.95         # the calibrated budget holds with this confidence on the validation hours
+DISPERSION = True         # the margin allows for episodes clustered by mission (``episode_dispersion``)
 # The alarm logics the calibrated rule chooses among (on validation): at once, or k of n seconds, and
 # episodes closer than 60 s joined into one (one situation, one alarm). The first is the paper's.
 LOGIC_CANDIDATES = tuple(AlarmLogic(k, n, 0, gap) for gap in (0, 60) for k, n in ((1, 1), (2, 3), (3, 5), (5, 10)))
@@ -192,26 +201,32 @@ class Decision:
     logic: AlarmLogic = AlarmLogic()
     per_hour: float | None = None
     tail: bool = False        # calibrated on validation too short for the budget: the tail extrapolated
+    dispersion: float = 1.0   # the clustering of episodes by mission the margin allowed for (1: none)
 
     def describe(self) -> str:
         if self.rule == "paper":
             return "paper rule (mean + 3 std of the training errors)"
         budget = "a false-alarm budget" if self.per_hour is None else f"{self.per_hour:g} false alarm/h"
         tail = "; too few validation hours: the tail extrapolated" if self.tail else ""
-        return f"calibrated for {budget} on validation ({self.logic.describe()}{tail})"
+        clustered = f"; episodes clustered by mission, dispersion {self.dispersion:.2f}" if self.dispersion > 1 else ""
+        return f"calibrated for {budget} on validation ({self.logic.describe()}{tail}{clustered})"
 
     def to_dict(self) -> dict:
         return {"threshold": float(self.threshold), "logic": self.logic.to_dict(),
                 **({"per_hour": self.per_hour} if self.per_hour is not None else {}),
-                **({"tail": True} if self.tail else {})}
+                **({"tail": True} if self.tail else {}),
+                **({"dispersion": float(self.dispersion)} if self.dispersion > 1 else {})}
 
     @classmethod
     def from_dict(cls, rule: str, d: dict) -> "Decision":
         thr = d["threshold"]
         if isinstance(thr, bool) or not isinstance(thr, (int, float)) or not math.isfinite(thr):
             raise DataError(f"stored {rule} threshold must be a finite number; got {thr!r}")
+        phi = d.get("dispersion", 1.0)
+        if isinstance(phi, bool) or not isinstance(phi, (int, float)) or not math.isfinite(phi) or phi < 1:
+            raise DataError(f"stored {rule} dispersion must be a finite number >= 1; got {phi!r}")
         return cls(rule, float(thr), AlarmLogic(**d.get("logic", {})).validate(), d.get("per_hour"),
-                   bool(d.get("tail", False)))
+                   bool(d.get("tail", False)), float(phi))
 
 
 def normal_hours(scores: pd.DataFrame) -> float:
@@ -230,20 +245,39 @@ def episodes_per_hour(scores: pd.DataFrame, threshold: float, logic: AlarmLogic 
 
 
 @cache
-def allowed_episodes(hours: float, per_hour: float, confidence: float = CONFIDENCE) -> int:
+def allowed_episodes(hours: float, per_hour: float, confidence: float = CONFIDENCE, dispersion: float = 1.0) -> int:
     """The most false-alarm episodes ``hours`` of validation may show for the budget to hold on
     unseen hours: the largest k whose Poisson upper confidence bound on the rate, chi2(confidence;
     2k + 2) / 2 / hours, is within ``per_hour``; ``confidence`` 0: simply floor(per_hour x hours).
+    ``dispersion`` phi >= 1 (``episode_dispersion``): episodes that come in clusters count as k / phi
+    independent ones in hours / phi (a quasi-Poisson bound, phi x chi2(confidence; 2k / phi + 2) / 2 / hours).
     -1 when not even 0 episodes would be enough evidence (too few hours).  Cached: a calibration asks it
     the same hours for every alarm logic and detector."""
     if not confidence:
         return math.floor(per_hour * hours + 1e-9)
     from scipy.stats import chi2
 
+    phi = max(float(dispersion), 1.0)
     k = -1
-    while chi2.ppf(confidence, 2 * (k + 2)) / 2 <= per_hour * hours + 1e-9:
+    while phi * chi2.ppf(confidence, 2 * (k + 1) / phi + 2) / 2 <= per_hour * hours + 1e-9:
         k += 1
     return k
+
+
+def episode_dispersion(scores: pd.DataFrame, threshold: float, logic: AlarmLogic | None = None) -> float:
+    """How much more the alarm episodes above ``threshold`` vary from one normal mission to the next than
+    episodes that come one by one would: Pearson's dispersion of the per-mission counts against one rate per
+    hour, sum((c_i - e_i)^2 / e_i) / (missions - 1) with e_i the mission's hours x the pooled rate; at least 1
+    (1: as a Poisson process; 1 too with no episode or a single mission)."""
+    logic = (logic or AlarmLogic()).validate()
+    alarm = logic.apply_frame(scores, threshold)
+    idx = list(scores.groupby("mission", sort=False).indices.values())
+    counts = np.array([logic.episodes(alarm[pos]) for pos in idx], dtype=float)
+    hours = np.array([pos.size for pos in idx], dtype=float)
+    if len(idx) < 2 or counts.sum() == 0:
+        return 1.0
+    expected = counts.sum() * hours / hours.sum()
+    return max(float(((counts - expected) ** 2 / expected).sum() / (len(idx) - 1)), 1.0)
 
 
 def _from_above(scores: pd.DataFrame, logic: AlarmLogic, allowed: int, max_alarm_s: float) -> float:
@@ -298,27 +332,29 @@ def is_short(hours: float, per_hour: float, confidence: float = CONFIDENCE) -> b
 
 
 def calibrated_threshold(scores: pd.DataFrame, per_hour: float = 1.0, logic: AlarmLogic | None = None,
-                         confidence: float = CONFIDENCE, tail: bool = True) -> float:
+                         confidence: float = CONFIDENCE, tail: bool = True, dispersion: bool | None = None) -> float:
     """The calibrated rule on validation normal ``scores`` (columns mission, t, score; sorted by t in
     each mission): the lowest threshold whose alarm episodes on them are few enough that the rate of
     ``per_hour`` per hour holds with ``confidence`` (``allowed_episodes``; 0: at most per_hour x hours).
     On validation too short for that (``is_short``), with ``tail``, the higher of that and
-    ``tail_threshold``."""
-    return _calibrated(scores, per_hour, logic, confidence, tail)[0]
+    ``tail_threshold``.  ``dispersion`` (None: ``DISPERSION``): the margin allows for episodes that cluster by
+    mission (``episode_dispersion`` at the level of the ``TAIL_PEAKS`` highest episodes)."""
+    return _calibrated(scores, per_hour, logic, confidence, tail, DISPERSION if dispersion is None else dispersion)[0]
 
 
-def _calibrated(scores, per_hour, logic, confidence, tail) -> tuple[float, bool]:
-    """``calibrated_threshold`` and whether the extrapolated tail set it."""
+def _calibrated(scores, per_hour, logic, confidence, tail, dispersion=DISPERSION) -> tuple[float, bool, float]:
+    """``calibrated_threshold``, whether the extrapolated tail set it, and the dispersion allowed for."""
     _check_budget(scores, per_hour)
     logic = (logic or AlarmLogic()).validate()
     hours = normal_hours(scores)
-    allowed = max(allowed_episodes(hours, per_hour, confidence), 0)
+    phi = episode_dispersion(scores, _from_above(scores, logic, TAIL_PEAKS, math.inf), logic) if dispersion else 1.0
+    allowed = max(allowed_episodes(hours, per_hour, confidence, round(phi, 3)), 0)
     thr = _from_above(scores, logic, allowed, per_hour * hours * FALSE_ALARM_S)
     if tail and is_short(hours, per_hour, confidence):
         extrapolated = tail_threshold(scores, per_hour, logic, confidence)
         if math.isfinite(extrapolated) and extrapolated > thr:
-            return extrapolated, True
-    return thr, False
+            return extrapolated, True, 1.0
+    return thr, False, round(phi, 3)
 
 
 TAIL_PEAKS = 25           # validation alarm episodes whose peaks the tail is fitted on
@@ -396,19 +432,21 @@ def _recall_and_delay(scores: pd.DataFrame, windows: dict, threshold: float, log
 
 def tune_calibrated(normal: pd.DataFrame, disturbed: pd.DataFrame, windows: dict, per_hour: float = 1.0,
                     candidates: tuple[AlarmLogic, ...] = LOGIC_CANDIDATES, confidence: float = CONFIDENCE,
-                    tail: bool = True) -> Decision:
+                    tail: bool = True, dispersion: bool | None = None) -> Decision:
     """The calibrated rule, fitted on validation only: for every candidate alarm logic, the threshold
     that meets ``per_hour`` on the ``normal`` scores (``calibrated_threshold``, with ``tail``); of those,
     the one that detects most of the ``disturbed`` validation events (``windows``: mission -> (onset,
-    end) [s]), then the shortest median delay, then the earlier candidate (the simpler)."""
+    end) [s]), then the shortest median delay, then the earlier candidate (the simpler).  ``dispersion``: as in
+    ``calibrated_threshold``."""
+    dispersion = DISPERSION if dispersion is None else dispersion
     if disturbed.empty or not windows:
-        thr, extrapolated = _calibrated(normal, per_hour, candidates[0], confidence, tail)
-        return Decision("calibrated", thr, candidates[0], per_hour, extrapolated)
+        thr, extrapolated, phi = _calibrated(normal, per_hour, candidates[0], confidence, tail, dispersion)
+        return Decision("calibrated", thr, candidates[0], per_hour, extrapolated, phi)
     best = None
     for i, logic in enumerate(candidates):
-        thr, extrapolated = _calibrated(normal, per_hour, logic, confidence, tail)
+        thr, extrapolated, phi = _calibrated(normal, per_hour, logic, confidence, tail, dispersion)
         recall, delay = _recall_and_delay(disturbed, windows, thr, logic)
         key = (-recall, delay, i)
         if best is None or key < best[0]:
-            best = (key, Decision("calibrated", thr, logic, per_hour, extrapolated))
+            best = (key, Decision("calibrated", thr, logic, per_hour, extrapolated, phi))
     return best[1]

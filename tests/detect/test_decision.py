@@ -5,7 +5,7 @@ import pytest
 
 from oddit.errors import DataError
 from oddit.detect.decision import AlarmLogic
-from oddit.detect.decision import (Decision, allowed_episodes, calibrated_threshold, episodes_per_hour, mean_plus_3std, normal_hours,
+from oddit.detect.decision import (Decision, allowed_episodes, calibrated_threshold, episode_dispersion, episodes_per_hour, mean_plus_3std, normal_hours,
                                    tail_threshold,
                                    tune_calibrated)
 
@@ -31,6 +31,43 @@ def test_calibrated_threshold_meets_the_budget_by_hand():
     # with a 2-of-2 on-delay the single-second spikes never alarm, so any threshold up to 0.9 meets 1/h
     assert calibrated_threshold(s, per_hour=1.0, logic=AlarmLogic(k=2, n=2), confidence=0) == 0.1
     assert episodes_per_hour(s, 0.9) == 1.0 and episodes_per_hour(s, 0.1) == 4.0
+
+
+def _missions_with_spikes(counts, hours=1.0):
+    """One mission per count, each ``hours`` long at 0.1 with that many 1-s spikes of 0.9, 600 s apart."""
+    n = int(hours * 3600)
+    rows = []
+    for m, c in enumerate(counts):
+        score = np.full(n, 0.1)
+        score[600 * (np.arange(c) + 1)] = 0.9
+        rows.append(pd.DataFrame({"mission": m, "t": np.arange(n, dtype=float), "score": score}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_episode_dispersion_by_hand():
+    """Pearson's dispersion of per-mission episode counts against one rate per hour: counts 3, 0, 0 in three
+    1-h missions (rate 1/h, 1 expected each) give ((3-1)^2 + 1 + 1) / 1 / (3 - 1) = 3; 1, 1, 1 give 0,
+    clipped to 1 (as a Poisson process); no episode, 1."""
+    assert episode_dispersion(_missions_with_spikes([3, 0, 0]), 0.5) == pytest.approx(3.0, abs=1e-12)
+    assert episode_dispersion(_missions_with_spikes([1, 1, 1]), 0.5) == 1.0
+    assert episode_dispersion(_missions_with_spikes([0, 0]), 0.5) == 1.0
+    # 2 h and 1 h, counts 4 and 0: expected 8/3 and 4/3, ((4/3)^2 / (8/3) + (4/3)^2 / (4/3)) / 1 = 2
+    two = pd.concat([_missions_with_spikes([4], 2.0), _missions_with_spikes([0]).assign(mission=1)], ignore_index=True)
+    assert episode_dispersion(two, 0.5) == pytest.approx(2.0, abs=1e-12)
+
+
+def test_clustered_episodes_count_as_fewer_independent_ones():
+    """The quasi-Poisson bound, phi x chi2(0.95; 2k / phi + 2) / 2 within per_hour x hours: with phi = 2 in
+    10 h at 1/h, chi2(0.95; k + 2) <= 10, and chi2(0.95; 4) = 9.488 < 10 < chi2(0.95; 5) = 11.070 (tables),
+    so k = 2 (4 without the clusters); in 9.4 h, k = 1."""
+    assert allowed_episodes(10.0, 1.0, dispersion=2.0) == 2 and allowed_episodes(9.4, 1.0, dispersion=2.0) == 1
+    assert allowed_episodes(10.0, 1.0, dispersion=1.0) == allowed_episodes(10.0, 1.0) == 4
+    assert allowed_episodes(10.0, 1.0, dispersion=0.5) == 4                        # never below Poisson
+    # 10 one-hour missions, the spikes of 0.2..0.8 all in the first two: clustered, so fewer may alarm
+    score = np.full(36000, 0.1)
+    score[np.r_[np.arange(10) * 300 + 300, 3600 + np.arange(10) * 300 + 300]] = np.linspace(0.2, 0.8, 20)
+    s = pd.DataFrame({"mission": np.repeat(np.arange(10), 3600), "t": np.tile(np.arange(3600.0), 10), "score": score})
+    assert calibrated_threshold(s, 1.0, dispersion=True) > calibrated_threshold(s, 1.0, dispersion=False)
 
 
 def test_calibrated_threshold_on_random_scores_is_the_lowest_that_fits():
