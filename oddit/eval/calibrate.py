@@ -156,9 +156,6 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
     if left:
         raise ConfigError("; ".join(left))
     candidates = R.applicable_to(R.candidates_for(twin.world, twin.card is not None), twin)
-    if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
-        names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
-        rules = tuple(dict.fromkeys(("calibrated", *rules)))
     say = progress or (lambda text: log.info("%s: %s", folder.name, text))
     if crossfit and twin.card is None:
         raise ConfigError(f"cross-fitting is for a card vessel's twin (calibrated on its own logs); {folder.name} is "
@@ -167,12 +164,24 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
     saved = read_file(folder, seed)
     basis = data.describe()
     stale = [k for k in saved if k.startswith("calibrated_") or k == "recommended"]
-    if twin.card is not None and saved.get("validation_basis", {"folds": 1}) != basis and stale:
-        say("the validation missions changed (cross-fitting on or off): the calibrated decisions fitted again")
+    budgets: tuple[float, ...] = ()
+    if saved.get("validation_basis", {"folds": 1}) != basis and stale:
+        # fitted on other validation missions: every calibrated decision stored and the recommendation, again
+        say("the validation missions changed (cross-fitting on or off, more normal missions): the calibrated "
+            "decisions and the recommendation fitted again")
+        again = {(d, m) for k in stale if k != "recommended" for m, ds in saved[k].items() for d in ds}
+        names = tuple(dict.fromkeys((*names, *sorted(d for d, _ in again))))
+        modes = tuple(dict.fromkeys((*modes, *sorted(m for _, m in again))))
+        budgets = tuple(float(k.removeprefix("calibrated_").removesuffix("_per_hour")) for k in stale
+                        if k.startswith("calibrated_"))
+        rules = tuple(dict.fromkeys(("calibrated", *rules)))
+        recommend = recommend or "recommended" in saved
         for key in stale:
             saved.pop(key)
-    if twin.card is not None:
-        saved["validation_basis"] = basis
+    saved["validation_basis"] = basis
+    if recommend:                         # the recommendation is chosen on the candidates' causal calibrated decisions
+        names, modes = tuple(dict.fromkeys((*names, *candidates))), tuple(dict.fromkeys(("causal", *modes)))
+        rules = tuple(dict.fromkeys(("calibrated", *rules)))
     dropped = _drop_stale(twin, saved)
     if dropped:
         say(f"normal statistics of an older ODDIT fitted again, with their decisions: {', '.join(dropped)}")
@@ -188,6 +197,7 @@ def calibrate(twin: DigitalTwin, folder: str | Path, detectors: tuple[str, ...] 
         write_file(folder, saved)
     states = {(d, m): kept[m][d] for m in kept for d in kept[m]}
     fits = [(rule, per_hour, names, modes) for rule in rules]
+    fits += [("calibrated", b, names, modes) for b in budgets if b != per_hour]   # the other budgets stored
     if recommend and per_hour != RECOMMENDED_PER_HOUR:    # the recommendation's own budget, whatever was asked
         fits.append(("calibrated", RECOMMENDED_PER_HOUR, candidates, ("causal",)))
     for rule, budget, fit_names, fit_modes in fits:

@@ -12,6 +12,7 @@ disturbed ones, which ``oddit.eval.calibrate`` fits decisions and chooses the re
 """
 from __future__ import annotations
 
+import inspect
 import math
 from functools import cached_property
 from pathlib import Path
@@ -20,17 +21,37 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError, DataError
-from ..sim.scenario import make_plan
+from ..sim.scenario import ZIGZAG_ANGLES, make_plan
 from ..twin import DigitalTwin
 from ..vessels import UNITS, get_vessel
 
 __all__ = ["validation_events", "log_events", "EVENT_S"]
 
 
+# How many times the plan's own normal validation missions (30 waypoint paths, 8-18 h by vessel; 8 zigzag runs
+# per rudder angle, 10.7 h) a twin's false-alarm budget is fitted on, per world.  In the realistic world a
+# mission's random-walk current and instrument errors shape its whole normal tail, so alarm episodes come by
+# mission, and on the plan's own split the threshold was left to the luck of the draw.  Chosen on validation
+# alone (bench/studies/calibration_hours.py): with the margin for clustered episodes (decision.DISPERSION),
+# twice the split broke the budget on unseen validation missions for at most 4 % of draws on every realistic
+# waypoint twin studied (7.5 % on the zigzag ones, the least of the sizes tried) and used more of it than the
+# split alone.  The plan's own missions come first; the rest are further missions of the same validation
+# stream (never a training or test mission).
+CALIBRATION_SCALE = {"paper": 1, "realistic": 2}
+_SPLIT = {k: p.default for k, p in inspect.signature(make_plan).parameters.items() if k in ("n_val_normal", "zigzag_val")}
+
+
+def _split_key(twin: DigitalTwin) -> str:
+    """The plan's count of normal validation missions for this twin's manoeuvre."""
+    return "zigzag_val" if twin.maneuver == "zigzag" else "n_val_normal"
+
+
 def _plan(twin: DigitalTwin, seed: int):
-    """The twin's own plan, simulated with the closed-loop fidelity and in the world it was trained on."""
-    return make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed,
-                     fidelity=twin.fidelity, world=twin.world)
+    """The twin's own plan, simulated with the closed-loop fidelity and in the world it was trained on, with
+    ``CALIBRATION_SCALE`` times the plan's own normal validation missions."""
+    key = _split_key(twin)
+    return make_plan("rq2" if twin.maneuver == "zigzag" else "rq1", twin.vessel, seed=seed, fidelity=twin.fidelity,
+                     world=twin.world, **{key: CALIBRATION_SCALE[twin.world] * _SPLIT[key]})
 
 
 def validation_events(twin: DigitalTwin, seed: int) -> list:
@@ -152,6 +173,13 @@ class _Missions(_Scored):
     @property
     def windows(self) -> dict:
         return {i: (s.onset(), s.onset() + s.disturbance.duration) for i, s in enumerate(self.events)}
+
+    def describe(self) -> dict:
+        """What the validation is, for the calibration file: one fold, and its normal missions where they are
+        not the plan's own split (``CALIBRATION_SCALE``; a file without them had that split)."""
+        n = len(self.plan.validation_normal)
+        own = _SPLIT[_split_key(self.twin)] * (len(ZIGZAG_ANGLES) if self.twin.maneuver == "zigzag" else 1)
+        return {"folds": 1} | ({"normal_missions": n} if n != own else {})
 
     def forecasts(self, part: str, mode: str):
         """One DTM pass per part and mode, shared by every detector (with the missions' plans)."""

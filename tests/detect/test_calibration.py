@@ -102,6 +102,55 @@ def test_statistics_of_an_older_oddit_are_fitted_again_with_their_decisions(otte
     assert again.detector("oddit-norm+cur", twin, "causal").scorer.check.worst_.shape == (2,)
 
 
+def test_other_normal_validation_missions_refit_every_calibrated_decision(otter, monkeypatch):
+    """A calibration fitted on other normal validation missions than the twin's calibration now takes (a file from
+    before ``CALIBRATION_SCALE``) gets every calibrated decision it held fitted again, those of detectors the call
+    did not name too, under each budget it held; the paper rule's, fitted on the training missions, stay."""
+    folder, twin = otter
+    first = C.calibrate(twin, folder, ("oddit", "oddit-norm"), ("causal",), ("paper", "calibrated"), recommend=False)
+    C.calibrate(twin, folder, ("oddit",), ("causal",), ("calibrated",), per_hour=2.0, recommend=False)
+    assert json.loads((folder / CALIBRATION_FILE).read_text())["validation_basis"] == {"folds": 1, "normal_missions": 3}
+
+    def more(tw, seed):
+        return make_plan("rq1", tw.vessel, seed=seed, n_train=3, n_val=1, n_val_normal=4, duration=900.0)
+    monkeypatch.setattr("oddit.eval.missions._plan", more)
+    calls = []
+    real = C.fit_decisions
+    monkeypatch.setattr(C, "fit_decisions", lambda tw, dets, modes, seed, rule, budget, *a, **k: calls.append((rule, budget, dets))
+                        or real(tw, dets, modes, seed, rule, budget, *a, **k))
+    again = C.calibrate(twin, folder, ("oddit",), ("causal",), ("paper",), recommend=False)
+    assert sorted(calls) == [("calibrated", 1.0, ("oddit", "oddit-norm")), ("calibrated", 2.0, ("oddit", "oddit-norm"))]
+    assert again.decisions[("paper", "oddit", "causal")] == first.decisions[("paper", "oddit", "causal")]
+    saved = json.loads((folder / CALIBRATION_FILE).read_text())
+    assert saved["validation_basis"] == {"folds": 1, "normal_missions": 4}
+    assert set(saved["calibrated_1_per_hour"]["causal"]) == set(saved["calibrated_2_per_hour"]["causal"]) == {"oddit", "oddit-norm"}
+
+
+@pytest.mark.parametrize("name", ["remus100-waypoint-unobserved-quick-realistic", "container-zigzag-quick-realistic"])
+def test_a_realistic_twin_is_calibrated_on_twice_the_plans_normal_validation_missions(name):
+    """The realistic world's budget is fitted on twice the plan's normal validation missions (60 paths; 16 zigzag
+    runs per rudder angle): the plan's own first (the same paths, runs and seeds), then more of the validation
+    stream, none a training or test mission; a paper twin on the plan's own."""
+    twin = DigitalTwin.load(twins_dir() / name)
+    zigzag = twin.maneuver == "zigzag"
+    own = make_plan("rq2" if zigzag else "rq1", twin.vessel, seed=0, fidelity=twin.fidelity, world="realistic")
+    more = missions._plan(twin, 0)
+    assert len(own.validation_normal) == (32 if zigzag else 30)                 # 8 runs x 4 angles; 30 paths
+    assert len(more.validation_normal) == 2 * len(own.validation_normal)
+    if zigzag:                                                                  # per angle: the plan's 8 first
+        per = len(more.validation_normal) // 4
+        assert all(more.validation_normal[a * per:a * per + 8] == own.validation_normal[a * 8:(a + 1) * 8] for a in range(4))
+    else:
+        assert more.validation_normal[:30] == own.validation_normal
+    seeds = {s.seed for s in more.validation_normal}
+    assert len(seeds) == len(more.validation_normal)
+    assert not seeds & {s.seed for s in own.train + own.test}
+    assert more.train == own.train and more.validation_disturbed == own.validation_disturbed
+    paper = DigitalTwin.load(twins_dir() / name.removesuffix("-realistic"))
+    assert missions._plan(paper, 0).validation_normal == make_plan(
+        "rq2" if zigzag else "rq1", twin.vessel, seed=0, fidelity=paper.fidelity).validation_normal
+
+
 def test_scorer_statistics_come_from_the_training_plan(otter, monkeypatch):
     folder, twin = otter
     small = missions._plan(twin, 0)
