@@ -81,8 +81,8 @@ def main() -> None:
             runs.append(play(vessel, maneuver, kind, magnitude, seed, twin, detector, envelope, a.world))
             tried_of[vessel] = tried_of.get(vessel, 0) + 1
             print(json.dumps(runs[-1]), flush=True)
-        clean = [r for r in runs if r["warned_first"] and r["false_alarms"] == 0]
-        led = [r for r in clean if r["lead_s"] is not None]
+        clean = [r for r in runs if r["false_alarms"] == 0 and r["first_alarm_s"] is not None]
+        led = [r for r in clean if r["warned_first"] and r["lead_s"] is not None]
         if led:
             best = max(led, key=lambda r: r["lead_s"])
             best["name"] = (f"{v.title}{world_tag}: {KINDS[best['disturbance']].label}, warned {best['lead_s']:.0f} s "
