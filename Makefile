@@ -72,7 +72,9 @@ STANDARD := mariner-zigzag container-zigzag remus100-zigzag npsauv-waypoint otte
 TWINS := mariner-waypoint mariner-zigzag container-zigzag remus100-waypoint remus100-zigzag npsauv-waypoint otter-waypoint
 # Quick twins of the realistic world (oddit.sim.instruments; the app's world), named <twin>-quick-realistic, one per
 # vessel and manoeuvre and the unobserved-current variants, heading-invariant (the quick profile's heading =
-# relative); each trains in 5-15 min and calibrates in 7-30 min on 2 cores (the times in docs/twin.md).
+# relative); each trains in 5-15 min and calibrates in 7-30 min on 2 cores (the times in docs/twin.md), on twice the
+# plan's normal validation missions (missions.CALIBRATION_SCALE; refitting only the calibrated decisions and the
+# recommendation took 4-17 min a twin on 2 cores shared with other jobs, 2026-12-25).
 # The paper world's twins (make twins) keep the paper's absolute heading: they reproduce the paper's tables.
 # The quick profile reads an observed current in the vessel's axes (u_c, v_c; docs/twin.md); these read Vc alone:
 # the Otter's and Remus 100's waypoint twins, whose body-axes twins validation ranked lower (2026-12-25), and the
