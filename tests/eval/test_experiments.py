@@ -297,8 +297,11 @@ def test_an_experiment_gives_the_steering_check_each_missions_plan(tmp_path, mon
     folder = tmp_path / "mariner-zigzag"
     shutil.copytree(twins_dir() / "mariner-zigzag-quick", folder)
     (folder / CALIBRATION_FILE).unlink()                    # fitted here, on a small plan
+    import oddit.eval.missions as missions
+
     small = make_plan("rq2", "mariner", seed=0, duration=700.0, zigzag_runs=1, zigzag_val=1, zigzag_tests=1)
-    monkeypatch.setattr("oddit.eval.missions._plan", lambda twin, seed: small)
+    own = missions._plan                                     # the small plan is the Mariner twin's alone
+    monkeypatch.setattr("oddit.eval.missions._plan", lambda twin, seed: small if twin.vessel == "mariner" else own(twin, seed))
     sweep = {"vessel": "mariner", "maneuver": "zigzag", "disturbance": "actuator", "parameter": "magnitude",
              "values": [45.0], "n_paths": 1}
     spec = ExperimentSpec("steer", "sweep", detectors=("oddit", "oddit-norm+steer"), sweep=sweep, rules=("paper",),
