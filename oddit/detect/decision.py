@@ -17,8 +17,8 @@ the Pearson dispersion phi of the per-mission episode counts at the level of the
 episodes (``episode_dispersion``, at least 1) and counts k clustered episodes in h hours as k / phi
 independent ones in h / phi (quasi-Poisson; ``DISPERSION``, the decision keeps its phi).  Fitted on
 validation draws and counted on unseen validation missions, the Poisson margin alone broke the budget for
-up to 13 % of draws of a realistic waypoint twin and 42 % of a zigzag one; with phi, at most 4 % and
-7.5 % (``bench/studies/calibration_hours.py``).  ``dispersion=False`` keeps the Poisson margin alone.
+up to 13 % of draws of a realistic waypoint twin and 42.5 % of a zigzag one; with phi and twice the
+validation missions (``missions.CALIBRATION_SCALE``), at most 4 % and 7.5 % (``bench/studies/calibration_hours.py``).  ``dispersion=False`` keeps the Poisson margin alone.
 Coming down from the largest validation score, it takes the last threshold before the episodes
 first exceed that count (steps that double, then bisection between the last threshold inside and
 the first outside). It comes from above on purpose: far down, exceedances merge into few long
