@@ -125,7 +125,9 @@ class Disturbance:
     duration: float = 120.0
     rate_hz: float | None = None
 
-    def validate(self) -> None:
+    def validate(self, world: str | None = None) -> None:
+        """Raise ``ConfigError`` naming what is wrong and what is valid; ``world`` (where known) names the
+        sensor magnitude's one unit."""
         if self.kind not in DISTURBANCES:
             raise ConfigError(f"unknown disturbance {self.kind!r}; expected one of {', '.join(DISTURBANCES)}")
         if self.kind == "none":
@@ -140,6 +142,8 @@ class Disturbance:
                 raise ConfigError(f"{what}; got {shown}")
         elif self.kind in _MAGNITUDE_RANGE:
             lo, hi, unit, lo_open, hi_open = _MAGNITUDE_RANGE[self.kind]
+            if self.kind == "sensor" and world in ("paper", "realistic"):
+                unit = "m" if world == "paper" else "x nominal"
             V.finite(f"the {self.kind} disturbance's magnitude", m, lo, hi, unit, lo_open=lo_open, hi_open=hi_open)
         elif m != 0:
             raise ConfigError(f"the {self.kind} disturbance takes no magnitude (give 0); got {m!r}")
@@ -196,7 +200,7 @@ class Scenario(MissionPlan):
         if isinstance(d, dict):
             d = Disturbance(**d)
             object.__setattr__(self, "disturbance", d)
-        d.validate()
+        d.validate(self.world)
         if d.kind not in valid_disturbances(self.vessel, self.maneuver):
             from ..vessels import VESSELS
 
