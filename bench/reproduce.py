@@ -14,8 +14,10 @@ and the recommended) sets what is scored; ``by_detector`` compares them.  ``--pr
 database (default: a temporary one), for ``oddit report --detector`` of the other detectors.
 ``--eval-seeds`` repeats the reproduction over evaluation seeds (fresh test missions, the same twins and
 calibrations; ``oddit reproduce --eval-seed``) and adds ``across_eval_seeds``: per cell each seed's mean
-AUROC, their median, and a 95 % bootstrap interval over the pooled missions; recall, false alarms per
-hour over every seed's distinct clean hours, and median leads with n.  Writes JSON; not a test.
+AUROC, their median, and a 95 % bootstrap interval over the pooled missions (and, where a cell holds several
+magnitudes, the mean AUROC per magnitude over every seed: the sensor cells' multiples of nominal, to set beside
+the paper's sigma rows); recall, false alarms per hour over every seed's distinct clean hours, and median leads
+with n.  Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -125,6 +127,9 @@ def across_eval_seeds(store, eids: dict[int, list[int]], detector: str) -> list[
                     "auroc_ci95": [round(lo, 4), round(hi, 4)],
                     "detected": round(float(g["detected"].mean()), 4) if "detected" in g else None,
                     "false_alarms_per_hour": rate, "clean_hours": hours})
+        if "magnitude" in g and g["magnitude"].nunique() > 1:   # the sensor cells: one figure per multiple of nominal
+            row["auroc_by_magnitude"] = {f"{m:g}": round(float(a), 4)
+                                         for m, a in g.groupby("magnitude")["auroc"].mean().items()}
         for c in LEADS:
             if c in g:
                 row[f"{c}_median"] = float(g[c].median()) if g[c].notna().any() else None
