@@ -32,7 +32,7 @@ from pathlib import Path
 
 from bench.common import RESULTS, ROOT, machine, now
 from oddit.detect import registry as R
-from oddit.eval.report import bootstrap_interval, distinct_false_alarms, run_table, runs_of
+from oddit.eval.report import bootstrap_interval, distinct_false_alarms, rate_interval, run_table, runs_of
 from oddit.eval.store import Store
 
 TARGET_S = {"full": 2 * 3600}
@@ -99,15 +99,22 @@ def _seeded_runs(store, eids: dict[int, list[int]], detector: str):
     return runs[runs["rule"] == "calibrated"] if "calibrated" in set(runs["rule"]) else runs
 
 
-def _false_alarms_over_seeds(g) -> tuple[float | None, float]:
-    """(false alarms per hour, clean hours) of runs over evaluation seeds: each seed's distinct clean
-    missions (``distinct_false_alarms``), the seeds' missions all counted (each seed draws new ones)."""
+def _false_alarms_over_seeds(g) -> tuple[float | None, float, list | None]:
+    """(false alarms per hour, clean hours, its 95 % interval with the distinct clean missions resampled)
+    of runs over evaluation seeds: each seed's distinct clean missions (``distinct_false_alarms``), the
+    seeds' missions all counted (each seed draws new ones)."""
     import numpy as np
+    import pandas as pd
 
     fa = [distinct_false_alarms(s) for _, s in g.groupby("eval_seed")]
     hours = float(np.nansum([f["clean_hours"] for f in fa]))
     alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
-    return (round(alarms / hours, 4) if hours else None), round(hours, 2)
+    ci = None
+    if {"false_alarms_clean", "clean_hours", "clean_mission"} <= set(g.columns):
+        once = pd.concat([s.drop_duplicates(["twin", "clean_mission"]) for _, s in g.groupby("eval_seed")])
+        lo, hi = rate_interval(once["false_alarms_clean"], once["clean_hours"])
+        ci = None if np.isnan(lo) else [round(lo, 4), round(hi, 4)]
+    return (round(alarms / hours, 4) if hours else None), round(hours, 2), ci
 
 
 def across_eval_seeds(store, eids: dict[int, list[int]], detector: str) -> list[dict]:
@@ -120,13 +127,13 @@ def across_eval_seeds(store, eids: dict[int, list[int]], detector: str) -> list[
     for key, g in runs.groupby(keys, observed=True):
         per_seed = g.groupby("eval_seed")["auroc"].mean()
         lo, hi = bootstrap_interval(g["auroc"])
-        rate, hours = _false_alarms_over_seeds(g)
+        rate, hours, rate_ci = _false_alarms_over_seeds(g)
         row = dict(zip(keys, key))
         row.update({"eval_seeds": sorted(int(k) for k in per_seed.index), "missions": int(len(g)),
                     "auroc_by_seed": [round(float(x), 4) for x in per_seed], "auroc_median": round(float(per_seed.median()), 4),
                     "auroc_ci95": [round(lo, 4), round(hi, 4)],
                     "detected": round(float(g["detected"].mean()), 4) if "detected" in g else None,
-                    "false_alarms_per_hour": rate, "clean_hours": hours})
+                    "false_alarms_per_hour": rate, "false_alarms_per_hour_ci95": rate_ci, "clean_hours": hours})
         if "magnitude" in g and g["magnitude"].nunique() > 1:   # the sensor cells: one figure per multiple of nominal
             row["auroc_by_magnitude"] = {f"{m:g}": round(float(a), 4)
                                          for m, a in g.groupby("magnitude")["auroc"].mean().items()}
@@ -144,10 +151,10 @@ def false_alarms_by_twin(store, eids: dict[int, list[int]], detector: str) -> li
     runs = _seeded_runs(store, eids, detector)
     out = []
     for twin, g in runs.groupby("twin"):
-        rate, hours = _false_alarms_over_seeds(g)
+        rate, hours, rate_ci = _false_alarms_over_seeds(g)
         out.append({"twin": twin, "detector": ", ".join(sorted(set(g["detector"]))),
                     "eval_seeds": sorted(int(k) for k in g["eval_seed"].unique()),
-                    "false_alarms_per_hour": rate, "clean_hours": hours})
+                    "false_alarms_per_hour": rate, "false_alarms_per_hour_ci95": rate_ci, "clean_hours": hours})
     return out
 
 

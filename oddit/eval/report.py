@@ -48,6 +48,21 @@ def bootstrap_interval(values, level: float = 0.95, n: int = BOOTSTRAP, seed: in
     return float(lo), float(hi)
 
 
+def rate_interval(counts, hours, level: float = 0.95, n: int = BOOTSTRAP, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of a rate (sum of ``counts`` / sum of ``hours``, one pair per mission)
+    with the missions resampled: false alarms cluster by mission, so the mission is the unit that is drawn
+    (NaNs for fewer than 2 missions or no hours)."""
+    c, h = np.asarray(counts, dtype=float), np.asarray(hours, dtype=float)
+    ok = np.isfinite(c) & np.isfinite(h)
+    c, h = c[ok], h[ok]
+    if len(c) < 2 or h.sum() <= 0:
+        return math.nan, math.nan
+    idx = np.random.default_rng(seed).integers(0, len(c), size=(n, len(c)))
+    rates = c[idx].sum(axis=1) / np.maximum(h[idx].sum(axis=1), 1e-12)
+    lo, hi = np.quantile(rates, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
+
+
 def run_table(store: Store, experiment_id: int | None) -> pd.DataFrame:
     """One row per run: grouping columns, zigzag delta [deg] and every metric (wide).
     ``experiment_id=None``: the runs saved from the live page (no experiment)."""

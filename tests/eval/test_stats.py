@@ -97,3 +97,16 @@ def test_bootstrap_interval_of_a_mean_matches_the_normal_approximation():
     assert lo == pytest.approx(0.5 - 1.96 * 0.05, abs=0.015) and hi == pytest.approx(0.5 + 1.96 * 0.05, abs=0.015)
     assert bootstrap_interval([0.7] * 10) == pytest.approx((0.7, 0.7))
     assert all(map(math.isnan, bootstrap_interval([0.3, float("nan")])))
+
+
+def test_rate_interval_resamples_missions_so_clustered_alarms_widen_it():
+    """A rate's interval draws whole missions: where one mission of ten holds all 10 alarms, 0.9^10 = 35 % of
+    resamples miss it, so the lower bound is 0; where each mission holds one alarm an hour, every resample
+    gives 1/h; fewer than two missions give no interval."""
+    from oddit.eval.report import rate_interval
+
+    lo, hi = rate_interval([10] + [0] * 9, [1.0] * 10)
+    assert lo == 0.0 and hi > 1.0                         # the point rate is 1/h
+    assert rate_interval([1, 2, 3], [1.0, 2.0, 3.0]) == pytest.approx((1.0, 1.0))
+    assert all(map(math.isnan, rate_interval([3], [1.0])))
+    assert all(map(math.isnan, rate_interval([0, 0], [0.0, 0.0])))
