@@ -15,8 +15,8 @@ database (default: a temporary one), for ``oddit report --detector`` of the othe
 ``--eval-seeds`` repeats the reproduction over evaluation seeds (fresh test missions, the same twins and
 calibrations; ``oddit reproduce --eval-seed``) and adds ``across_eval_seeds``: per cell each seed's mean
 AUROC, their median, and a 95 % bootstrap interval over the pooled missions (and, where a cell holds several
-magnitudes, the mean AUROC per magnitude over every seed: the sensor cells' multiples of nominal, to set beside
-the paper's sigma rows); recall, false alarms per hour over every seed's distinct clean hours, and median leads
+magnitudes or zigzag angles, the mean AUROC per magnitude and per angle over every seed: the sensor cells'
+multiples of nominal beside the paper's sigma rows, the rudder cells' zigzag angles beside its 10-30 deg columns); recall, false alarms per hour over every seed's distinct clean hours, and median leads
 with n.  Writes JSON; not a test.
 """
 from __future__ import annotations
@@ -137,6 +137,9 @@ def across_eval_seeds(store, eids: dict[int, list[int]], detector: str) -> list[
         if "magnitude" in g and g["magnitude"].nunique() > 1:   # the sensor cells: one figure per multiple of nominal
             row["auroc_by_magnitude"] = {f"{m:g}": round(float(a), 4)
                                          for m, a in g.groupby("magnitude")["auroc"].mean().items()}
+        if "delta_deg" in g and g["delta_deg"].nunique() > 1:   # the zigzag cells: one figure per zigzag angle [deg]
+            row["auroc_by_zigzag_deg"] = {f"{d:g}": round(float(a), 4)
+                                          for d, a in g.groupby("delta_deg")["auroc"].mean().items()}
         for c in LEADS:
             if c in g:
                 row[f"{c}_median"] = float(g[c].median()) if g[c].notna().any() else None
