@@ -16,8 +16,9 @@ database (default: a temporary one), for ``oddit report --detector`` of the othe
 calibrations; ``oddit reproduce --eval-seed``) and adds ``across_eval_seeds``: per cell each seed's mean
 AUROC, their median, and a 95 % bootstrap interval over the pooled missions (and, where a cell holds several
 magnitudes or zigzag angles, the mean AUROC per magnitude and per angle over every seed: the sensor cells'
-multiples of nominal beside the paper's sigma rows, the rudder cells' zigzag angles beside its 10-30 deg columns); recall, false alarms per hour over every seed's distinct clean hours, and median leads
-with n.  Writes JSON; not a test.
+multiples of nominal beside the paper's sigma rows, the rudder cells' zigzag angles beside its 10-30 deg
+columns); recall, false alarms per hour over every seed's distinct clean hours with a 95 % interval that
+resamples those missions (``report.rate_interval``), and median leads with n.  Writes JSON; not a test.
 """
 from __future__ import annotations
 
@@ -32,7 +33,8 @@ from pathlib import Path
 
 from bench.common import RESULTS, ROOT, machine, now
 from oddit.detect import registry as R
-from oddit.eval.report import bootstrap_interval, distinct_false_alarms, rate_interval, run_table, runs_of
+from oddit.eval.report import (bootstrap_interval, distinct_clean_missions, distinct_false_alarms, rate_interval,
+                               run_table, runs_of)
 from oddit.eval.store import Store
 
 TARGET_S = {"full": 2 * 3600}
@@ -111,7 +113,7 @@ def _false_alarms_over_seeds(g) -> tuple[float | None, float, list | None]:
     alarms = float(np.nansum([f["false_alarms_per_hour"] * f["clean_hours"] for f in fa]))
     ci = None
     if {"false_alarms_clean", "clean_hours", "clean_mission"} <= set(g.columns):
-        once = pd.concat([s.drop_duplicates(["twin", "clean_mission"]) for _, s in g.groupby("eval_seed")])
+        once = pd.concat([distinct_clean_missions(s) for _, s in g.groupby("eval_seed")])
         lo, hi = rate_interval(once["false_alarms_clean"], once["clean_hours"])
         ci = None if np.isnan(lo) else [round(lo, 4), round(hi, 4)]
     return (round(alarms / hours, 4) if hours else None), round(hours, 2), ci

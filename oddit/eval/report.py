@@ -27,7 +27,8 @@ from . import paper_values as P
 from . import stats as S
 from .store import Store
 
-__all__ = ["run_table", "runs_of", "distinct_false_alarms", "report_tables", "render", "bootstrap_interval"]
+__all__ = ["run_table", "runs_of", "distinct_clean_missions", "distinct_false_alarms", "report_tables", "render",
+           "bootstrap_interval", "rate_interval"]
 
 MEAN_METRICS = ("auroc", "tnr_at_tpr95", "detected", "delay", "left_envelope", "warned_before_arrival")
 MEDIAN_METRICS = ("lead", "lead_before_arrival", "lead_beyond_onset_alarm")     # given as median with n
@@ -113,11 +114,16 @@ def _paper(table: dict, key, metric: str):
     return np.nan if not cell or metric not in cell else cell[metric]
 
 
+def distinct_clean_missions(g: pd.DataFrame) -> pd.DataFrame:
+    """One run per distinct clean mission of a cell's runs (each twin's clean copy counted once)."""
+    return g.drop_duplicates(["twin", "clean_mission"])
+
+
 def distinct_false_alarms(g: pd.DataFrame) -> pd.Series:
     """False alarms per hour over a cell's distinct clean missions, and those hours."""
     if not {"false_alarms_clean", "clean_hours"} <= set(g.columns) or g["clean_hours"].isna().all():
         return pd.Series({"false_alarms_per_hour": g["false_alarms_per_hour"].mean(), "clean_hours": math.nan})
-    once = g.drop_duplicates(["twin", "clean_mission"])
+    once = distinct_clean_missions(g)
     hours = float(once["clean_hours"].sum())
     return pd.Series({"false_alarms_per_hour": float(once["false_alarms_clean"].sum()) / hours if hours else math.nan,
                       "clean_hours": hours})
